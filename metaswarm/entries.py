@@ -1,0 +1,82 @@
+"""What plugins register: algorithm, problem and command entries (operators register as classes)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from .errors import config_error
+
+
+class NoParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class AlgorithmEntry:
+    """A named algorithm: ``build(params)`` returns an :class:`~metaswarm.optimizer.Optimizer`.
+
+    ``params`` is a pydantic model of the hyperparameters with defaults and allowed ranges.
+    """
+
+    name: str
+    build: Callable[[Any], Any]
+    params: type[BaseModel] = NoParams
+    description: str = ""
+
+    def validate(self, values: dict[str, Any]) -> BaseModel:
+        try:
+            return self.params(**values)
+        except ValidationError as exc:
+            raise config_error(f"algorithm '{self.name}'", exc) from None
+
+    def create(self, **values: Any):
+        """Validate ``values`` and build the optimizer."""
+        model = self.validate(values)
+        optimizer = self.build(model)
+        optimizer.name = self.name
+        optimizer.params = model.model_dump(mode="json")
+        return optimizer
+
+
+@dataclass(frozen=True)
+class ProblemEntry:
+    """A named problem: ``build(params)`` returns a :class:`~metaswarm.problem.Problem`."""
+
+    name: str
+    build: Callable[[Any], Any]
+    params: type[BaseModel] = NoParams
+    description: str = ""
+
+    def validate(self, values: dict[str, Any]) -> BaseModel:
+        try:
+            return self.params(**values)
+        except ValidationError as exc:
+            raise config_error(f"problem '{self.name}'", exc) from None
+
+    def create(self, **values: Any):
+        model = self.validate(values)
+        problem = self.build(model)
+        problem.name = self.name
+        problem.params = model.model_dump(mode="json")
+        return problem
+
+
+@dataclass(frozen=True)
+class Command:
+    """A ``metaswarm`` subcommand.
+
+    ``configure(parser)`` adds the arguments; ``run(args)`` does the work and returns the exit
+    code. Raise :class:`~metaswarm.errors.MetaswarmError` for bad input: the CLI prints its
+    message on one line and exits with code 2.
+    """
+
+    name: str
+    help: str
+    configure: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+    description: str = ""

@@ -1,0 +1,83 @@
+"""The hooks a metaswarm plugin implements. Their docstrings are the reference.
+
+A plugin is a module (or object) registered under the entry-point group
+``metaswarm.plugins``; it implements any subset of these hooks with
+``@metaswarm.hookimpl``. The built-in plugins use exactly the same hooks.
+
+Example::
+
+    from metaswarm import hookimpl
+
+    @hookimpl
+    def metaswarm_operators():
+        return [MyOperator]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import pluggy
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .entries import AlgorithmEntry, Command, ProblemEntry
+    from .operator import Operator
+    from .problem import Problem
+
+PROJECT = "metaswarm"
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@hookspec
+def metaswarm_operators() -> "Sequence[type[Operator]]":
+    """Return the operator classes this plugin provides.
+
+    Each class sets ``name`` (unique across all plugins), ``description`` and ``Params``
+    (a pydantic model of its hyperparameters). They become usable by name in composed
+    pipelines (``[[algorithm.phases]]`` in a run file) and appear in ``metaswarm list``.
+    """
+
+
+@hookspec
+def metaswarm_algorithms() -> "Sequence[AlgorithmEntry]":
+    """Return :class:`~metaswarm.entries.AlgorithmEntry` objects: named, parameterised algorithms.
+
+    An entry's ``build(params)`` receives its validated ``params`` model and returns an
+    :class:`~metaswarm.optimizer.Optimizer`.
+    """
+
+
+@hookspec
+def metaswarm_problems() -> "Sequence[ProblemEntry]":
+    """Return :class:`~metaswarm.entries.ProblemEntry` objects: named, parameterised problems."""
+
+
+@hookspec
+def metaswarm_commands() -> "Sequence[Command]":
+    """Return extra :class:`~metaswarm.entries.Command` objects for the ``metaswarm`` CLI."""
+
+
+@hookspec(firstresult=True)
+def metaswarm_solution_metrics(problem: "Problem", x: "np.ndarray") -> "Mapping[str, Any] | None":
+    """Describe a solution of ``problem`` beyond its cost (e.g. ``{"feasible": True, ...}``).
+
+    Return ``None`` for problems this plugin does not know. Reports use a ``feasible`` key,
+    where present, for the share of runs whose best solution is feasible.
+    """
+
+
+@hookspec(firstresult=True)
+def metaswarm_solution_report(
+    problem: "Problem", solutions: "Mapping[str, np.ndarray]", out_dir: Path
+) -> "Sequence[Path] | None":
+    """Write domain files and figures for the best solution of each algorithm.
+
+    ``solutions`` maps an algorithm label to its best decision vector. Write into ``out_dir``
+    and return the paths written, or ``None`` for problems this plugin does not know. The CLI
+    calls this for ``metaswarm run --out`` (one solution) and experiment reports (several).
+    """

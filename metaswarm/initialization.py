@@ -1,0 +1,35 @@
+"""Initialisation operators: where a run's first population comes from."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .operator import Operator
+
+
+class UniformInitParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    population_size: int = Field(50, ge=1, description="number of individuals Np")
+    velocity_scale: float | None = Field(
+        0.1, ge=0, description="initial velocities uniform in ±scale·(ub − lb); None: no velocities"
+    )
+
+
+class UniformInit(Operator):
+    """Positions uniform in the box; velocities uniform in ``±velocity_scale·(ub − lb)`` (spec A5).
+
+    Sets ``X`` (Np × d) and, unless ``velocity_scale`` is ``None``, ``V``.
+    """
+
+    name = "uniform_init"
+    description = "uniform random positions in the box and small random velocities (A5)"
+    Params = UniformInitParams
+
+    def step(self, state, ctx):
+        n, d = self.params.population_size, ctx.dimension
+        X = ctx.lower + ctx.rng.random((n, d)) * ctx.span
+        out = {"X": X}
+        if self.params.velocity_scale is not None:
+            half = self.params.velocity_scale * ctx.span
+            out["V"] = (2.0 * ctx.rng.random((n, d)) - 1.0) * half
+        return out

@@ -1,0 +1,346 @@
+"""The engine: :class:`Optimizer` runs a schedule of pipelines, with ask/tell and ``run``.
+
+One code path serves both modes: :meth:`Optimizer.run` is ``ask``/evaluate/``tell`` in a loop,
+so driving an optimizer by hand gives exactly the result of ``run`` for the same seed.
+"""
+
+from __future__ import annotations
+
+import math
+import secrets
+import time
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+from .initialization import UniformInit
+from .operator import EVALUATE, Evaluate, Pipeline, Schedule
+from .problem import Problem
+from .result import Result
+from .state import RunContext, SwarmState
+from .termination import MaxIterations, Progress, Termination, limits, termination as make_termination
+
+#: ``callback(state, ctx)`` is called after every iteration; returning ``True`` stops the run.
+Callback = Callable[[SwarmState, RunContext], "bool | None"]
+
+
+class Optimizer:
+    """An optimisation algorithm: an initialisation pipeline and a schedule of pipelines.
+
+    Parameters
+    ----------
+    schedule:
+        A :class:`~metaswarm.operator.Schedule`, or a :class:`~metaswarm.operator.Pipeline`
+        run at every iteration.
+    init:
+        Pipeline that creates and evaluates the first population. Default:
+        ``UniformInit(population_size) → EVALUATE`` (spec A5).
+    population_size:
+        ``Np``, used by the default ``init``.
+    planned_iterations:
+        ``Nc`` used when the termination sets neither an iteration nor an FE budget (spec A17).
+    name, params:
+        Reported in the :class:`~metaswarm.result.Result`.
+
+    Ask/tell::
+
+        opt.start(problem, termination, seed=1)
+        while not opt.done:
+            X = opt.ask()
+            opt.tell(problem.evaluate(X))
+        result = opt.result()
+    """
+
+    def __init__(
+        self,
+        schedule: Schedule | Pipeline,
+        *,
+        init: Pipeline | None = None,
+        population_size: int = 50,
+        planned_iterations: int = 200,
+        name: str = "custom",
+        params: dict[str, Any] | None = None,
+    ):
+        self.schedule = Schedule.of(schedule)
+        self.init = init if init is not None else Pipeline(UniformInit(population_size=population_size), EVALUATE)
+        if self.init.evaluations_per_pass < 1:
+            raise ConfigError("the initialisation pipeline must evaluate the first population (add EVALUATE)")
+        if isinstance(planned_iterations, bool) or not isinstance(planned_iterations, int) or planned_iterations < 1:
+            raise ConfigError(f"planned_iterations = {planned_iterations!r} is invalid: must be a whole number >= 1")
+        self.planned_iterations = planned_iterations
+        self.name = name
+        self.params = dict(params or {})
+        self._gen = None
+        self._state: SwarmState | None = None
+
+    # ------------------------------------------------------------------ ask/tell
+    def start(
+        self,
+        space: Problem,
+        termination: Termination | None = None,
+        seed: int | None = None,
+        callbacks: Iterable[Callback] = (),
+    ) -> "Optimizer":
+        """Begin a run over ``space`` (anything with ``lower``/``upper`` bounds)."""
+        if termination is None:
+            termination = MaxIterations(self.planned_iterations)
+        if seed is None:
+            seed = secrets.randbits(63)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ConfigError(f"seed = {seed!r} is invalid: must be a whole number >= 0")
+        self._seed = int(seed)
+        lower = np.asarray(space.lower, dtype=float)
+        upper = np.asarray(space.upper, dtype=float)
+        self._ctx = RunContext(lower, upper, np.random.default_rng(self._seed), self.planned_iterations)
+        self._space = space
+        self._termination = termination
+        self._max_iterations, max_fe = limits(termination)
+        self._max_fe = max_fe if max_fe is not None else math.inf
+        self._other_criteria = tuple(
+            c for c in termination.criteria if c.reason not in ("max_iterations", "max_evaluations")
+        )
+        self._callbacks = tuple(callbacks)
+        self._state = SwarmState(
+            X=np.empty((0, lower.shape[0])), costs=np.empty(0), best_x=None, best_cost=math.inf,
+            iteration=0, evaluations=0,
+        )
+        self._invalid = 0
+        self._last_improvement = 0
+        self._hist_it: list[int] = []
+        self._hist_fe: list[int] = []
+        self._hist_best: list[float] = []
+        self._stop_reason: str | None = None
+        self._t0 = time.perf_counter()
+        self._elapsed = 0.0
+        self._pending: np.ndarray | None = None
+        self._gen = self._engine()
+        self._advance(None)
+        return self
+
+    @property
+    def done(self) -> bool:
+        """True once the run has terminated."""
+        return self._gen is None and self._state is not None
+
+    @property
+    def state(self) -> SwarmState:
+        """The live state of the current run (read it, do not modify it)."""
+        if self._state is None:
+            raise RuntimeError("no run started: call start() or run() first")
+        return self._state
+
+    def ask(self) -> np.ndarray:
+        """Positions to evaluate next, shape ``(k, d)``. Evaluate them and pass the costs to :meth:`tell`."""
+        if self._pending is None:
+            raise RuntimeError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
+        return self._pending
+
+    def tell(self, costs) -> None:
+        """Report the costs of the positions from the last :meth:`ask`."""
+        if self._pending is None:
+            raise RuntimeError("tell() without a pending ask()")
+        costs = np.asarray(costs, dtype=float)
+        if costs.shape != (self._pending.shape[0],):
+            raise ValueError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+        self._advance(costs)
+
+    def _advance(self, costs) -> None:
+        try:
+            self._pending = self._gen.send(costs)
+        except StopIteration:
+            self._pending = None
+            self._gen = None
+            self._elapsed = time.perf_counter() - self._t0
+
+    # ------------------------------------------------------------------ engine
+    def _account(self, X: np.ndarray, k: int, costs: np.ndarray) -> bool:
+        """Record the costs of the first ``k`` rows of ``X``; True when the FE budget is spent."""
+        st = self._state
+        if not math.isfinite(costs.sum()):
+            bad = ~np.isfinite(costs)
+            if bad.any():
+                self._invalid += int(bad.sum())
+                costs = np.where(bad, math.inf, costs)
+        n = X.shape[0]
+        if k < n:
+            full = np.full(n, math.inf)
+            full[:k] = costs
+            costs = full
+        st.costs = costs
+        st.evaluations += k
+        i = int(costs.argmin())
+        c = costs[i]
+        if c < st.best_cost:
+            st.best_cost = float(c)
+            st.best_x = X[i].copy()
+            self._last_improvement = st.iteration
+        return st.evaluations >= self._max_fe
+
+    def _record(self) -> None:
+        st = self._state
+        self._hist_it.append(st.iteration)
+        self._hist_fe.append(st.evaluations)
+        self._hist_best.append(st.best_cost)
+
+    def _engine(self):
+        st, ctx = self._state, self._ctx
+        max_fe = self._max_fe
+        yield_rows = self._rows_to_evaluate
+
+        for step in self.init.steps:
+            if type(step) is Evaluate:
+                X = st.X
+                k = yield_rows(X)
+                costs = yield (X if k == X.shape[0] else X[:k])
+                if self._account(X, k, costs):
+                    self._stop_reason = "max_evaluations"
+                    self._record()
+                    return
+            else:
+                st.update(step.step(st, ctx))
+        self._record()
+
+        phases = self.schedule.phases
+        fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
+        if self._max_iterations is not None:
+            ctx.planned_iterations = self._max_iterations
+        elif max_fe != math.inf and fes_per_iteration > 0:
+            ctx.planned_iterations = max(1, int(max_fe // fes_per_iteration))
+        ends = self.schedule.phase_ends(ctx.planned_iterations)
+
+        seen: set[int] = set()
+        for op in self.schedule.operators:
+            if id(op) not in seen:
+                seen.add(id(op))
+                extra = op.setup(st, ctx)
+                if extra:
+                    st.update(extra)
+
+        max_it = self._max_iterations
+        others = self._other_criteria
+        callbacks = self._callbacks
+        phase_index = 0
+        steps = phases[0].pipeline.steps
+        t = 0
+        while True:
+            t += 1
+            st.iteration = t
+            while phase_index < len(ends) and t > ends[phase_index]:
+                phase_index += 1
+                steps = phases[phase_index].pipeline.steps
+            for step in steps:
+                if type(step) is Evaluate:
+                    X = st.X
+                    k = yield_rows(X)
+                    costs = yield (X if k == X.shape[0] else X[:k])
+                    if self._account(X, k, costs):
+                        self._stop_reason = "max_evaluations"
+                        self._record()
+                        return
+                else:
+                    st.update(step.step(st, ctx))
+            self._record()
+            if max_it is not None and t >= max_it:
+                self._stop_reason = "max_iterations"
+                return
+            if others:
+                progress = Progress(t, st.evaluations, st.best_cost, self._t0, self._last_improvement)
+                for criterion in others:
+                    if criterion.met(progress):
+                        self._stop_reason = criterion.reason
+                        return
+            for callback in callbacks:
+                if callback(st, ctx):
+                    self._stop_reason = "callback"
+                    return
+
+    def _rows_to_evaluate(self, X: np.ndarray) -> int:
+        n = X.shape[0]
+        remaining = self._max_fe - self._state.evaluations
+        return n if remaining >= n else int(remaining)
+
+    # ------------------------------------------------------------------ results
+    def result(self) -> Result:
+        """The :class:`~metaswarm.result.Result` of the run (also available mid-run)."""
+        st = self.state
+        elapsed = self._elapsed if self.done else time.perf_counter() - self._t0
+        best_x = st.best_x if st.best_x is not None else np.full(self._ctx.dimension, np.nan)
+        return Result(
+            best_x=np.array(best_x, dtype=float),
+            best_cost=float(st.best_cost),
+            evaluations=int(st.evaluations),
+            iterations=int(st.iteration),
+            stop_reason=self._stop_reason or "running",
+            seed=self._seed,
+            elapsed_s=float(elapsed),
+            history_iterations=np.asarray(self._hist_it, dtype=np.int64),
+            history_evaluations=np.asarray(self._hist_fe, dtype=np.int64),
+            history_best=np.asarray(self._hist_best, dtype=float),
+            invalid_evaluations=self._invalid,
+            algorithm=self.name,
+            problem=getattr(self._space, "name", ""),
+            params=dict(self.params),
+        )
+
+    def run(
+        self,
+        problem: Problem,
+        termination: Termination | None = None,
+        seed: int | None = None,
+        callbacks: Iterable[Callback] = (),
+    ) -> Result:
+        """Minimise ``problem`` until ``termination``; the same seed gives the same result."""
+        self.start(problem, termination, seed, callbacks)
+        evaluate = problem.evaluate
+        while self._pending is not None:
+            self.tell(evaluate(self._pending))
+        return self.result()
+
+    # ------------------------------------------------------------------ misc
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        for key in list(d):
+            if key.startswith("_") and key not in ("_gen", "_state"):
+                del d[key]
+        d["_gen"] = None
+        d["_state"] = None
+        return d
+
+    def __repr__(self) -> str:
+        return f"<Optimizer {self.name!r} {self.params}>"
+
+
+def minimize(
+    problem: Problem | str,
+    algorithm: Optimizer | str,
+    termination: Termination | None = None,
+    seed: int | None = None,
+    *,
+    iterations: int | None = None,
+    evaluations: int | None = None,
+    target: float | None = None,
+    callbacks: Sequence[Callback] = (),
+    problem_params: dict[str, Any] | None = None,
+    **algorithm_params: Any,
+) -> Result:
+    """Minimise a problem with an algorithm; names are looked up in the plugin registry.
+
+    >>> from metaswarm import minimize
+    >>> r = minimize("sphere", "random_search", evaluations=500, seed=1, problem_params={"dim": 3})
+    >>> r.evaluations
+    500
+    """
+    from .registry import get_registry
+
+    registry = get_registry()
+    if isinstance(problem, str):
+        problem = registry.make_problem(problem, **(problem_params or {}))
+    if isinstance(algorithm, str):
+        algorithm = registry.make_algorithm(algorithm, **algorithm_params)
+    elif algorithm_params:
+        raise ConfigError("hyperparameters go with an algorithm name; an Optimizer object is already built")
+    if termination is None and (iterations is not None or evaluations is not None or target is not None):
+        termination = make_termination(iterations=iterations, evaluations=evaluations, target=target)
+    return algorithm.run(problem, termination, seed, callbacks)

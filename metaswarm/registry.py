@@ -1,0 +1,200 @@
+"""Plugin manager and registry: everything named comes from plugins, through pluggy.
+
+Plugins are found through the entry-point group ``metaswarm.plugins``. The core imports none
+of them; the built-in ones are found the same way as a third party's.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as importlib_metadata
+import warnings
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import pluggy
+
+from . import hookspecs
+from .entries import AlgorithmEntry, Command, ProblemEntry
+from .errors import PluginError, UnknownNameError
+from .operator import Operator
+
+ENTRY_POINT_GROUP = "metaswarm.plugins"
+
+
+class PluginLoadWarning(UserWarning):
+    """A plugin failed to load; everything else keeps working."""
+
+
+@dataclass(frozen=True)
+class Registered:
+    """A registered object and the plugin that provides it."""
+
+    name: str
+    obj: Any
+    provider: str
+    description: str
+
+
+class Registry:
+    """Named operators, algorithms, problems and commands, with their providers.
+
+    Build one with :func:`get_registry` (all installed plugins) or :meth:`from_plugins`
+    (explicit plugin objects, e.g. in tests).
+    """
+
+    def __init__(self, pm: pluggy.PluginManager, distributions: dict[str, str] | None = None):
+        self.pm = pm
+        self.distributions = dict(distributions or {})
+        self.operators: dict[str, Registered] = {}
+        self.algorithms: dict[str, Registered] = {}
+        self.problems: dict[str, Registered] = {}
+        self.commands: dict[str, Registered] = {}
+        self._collect()
+
+    # ------------------------------------------------------------------ construction
+    @staticmethod
+    def new_plugin_manager() -> pluggy.PluginManager:
+        pm = pluggy.PluginManager(hookspecs.PROJECT)
+        pm.add_hookspecs(hookspecs)
+        return pm
+
+    @classmethod
+    def from_entry_points(cls, extra_plugins: Iterable[tuple[str, Any]] = ()) -> "Registry":
+        pm = cls.new_plugin_manager()
+        distributions: dict[str, str] = {}
+        for ep in _entry_points():
+            if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
+                continue
+            try:
+                plugin = ep.load()
+                pm.register(plugin, name=ep.name)
+                if ep.dist is not None:
+                    distributions[ep.name] = f"{ep.dist.name} {ep.dist.version}"
+            except Exception as exc:  # a broken plugin must not break the others
+                warnings.warn(
+                    f"metaswarm plugin '{ep.name}' ({ep.value}) failed to load and is skipped: "
+                    f"{type(exc).__name__}: {exc}",
+                    PluginLoadWarning,
+                    stacklevel=2,
+                )
+        for name, plugin in extra_plugins:
+            pm.register(plugin, name=name)
+        return cls(pm, distributions)
+
+    @classmethod
+    def from_plugins(cls, plugins: Iterable[tuple[str, Any]]) -> "Registry":
+        """A registry of exactly these ``(name, plugin)`` pairs, without entry points."""
+        pm = cls.new_plugin_manager()
+        for name, plugin in plugins:
+            pm.register(plugin, name=name)
+        return cls(pm)
+
+    def distribution(self, plugin_name: str) -> str | None:
+        """``"name version"`` of the distribution whose entry point provided a plugin, if any."""
+        return self.distributions.get(plugin_name)
+
+    def _collect(self) -> None:
+        self._gather("metaswarm_operators", self.operators, "operator", _operator_info)
+        self._gather("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry))
+        self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
+        self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
+
+    def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
+        hook = getattr(self.pm.hook, hook_name)
+        for impl in reversed(hook.get_hookimpls()):  # registration order
+            try:
+                items = impl.function() or ()
+                described = [info(item) for item in items]
+            except Exception as exc:
+                warnings.warn(
+                    f"metaswarm plugin '{impl.plugin_name}' failed in {hook_name}() and its {kind}s are "
+                    f"skipped: {type(exc).__name__}: {exc}",
+                    PluginLoadWarning,
+                    stacklevel=3,
+                )
+                continue
+            for name, obj, description in described:
+                if name in table:
+                    raise PluginError(
+                        f"{kind} '{name}' is registered twice: by plugin '{table[name].provider}' "
+                        f"and by plugin '{impl.plugin_name}'"
+                    )
+                table[name] = Registered(name, obj, impl.plugin_name, description)
+
+    # ------------------------------------------------------------------ lookup
+    def _get(self, table: dict[str, Registered], kind: str, name: str) -> Registered:
+        try:
+            return table[name]
+        except KeyError:
+            raise UnknownNameError(kind, name, table) from None
+
+    def operator_class(self, name: str) -> type[Operator]:
+        return self._get(self.operators, "operator", name).obj
+
+    def make_operator(self, name: str, **params: Any) -> Operator:
+        return self.operator_class(name)(**params)
+
+    def algorithm(self, name: str) -> AlgorithmEntry:
+        return self._get(self.algorithms, "algorithm", name).obj
+
+    def make_algorithm(self, name: str, **params: Any):
+        return self.algorithm(name).create(**params)
+
+    def problem(self, name: str) -> ProblemEntry:
+        return self._get(self.problems, "problem", name).obj
+
+    def make_problem(self, name: str, **params: Any):
+        return self.problem(name).create(**params)
+
+    def command(self, name: str) -> Command:
+        return self._get(self.commands, "command", name).obj
+
+    # ------------------------------------------------------------------ hooks with results
+    def solution_metrics(self, problem, x) -> dict[str, Any]:
+        return dict(self.pm.hook.metaswarm_solution_metrics(problem=problem, x=x) or {})
+
+    def solution_report(self, problem, solutions, out_dir) -> list:
+        return list(self.pm.hook.metaswarm_solution_report(problem=problem, solutions=solutions, out_dir=out_dir) or [])
+
+    def listing(self) -> dict[str, list[dict[str, str]]]:
+        """Everything registered, as plain data (``metaswarm list --json``)."""
+
+        def rows(table: dict[str, Registered]) -> list[dict[str, str]]:
+            return [
+                {"name": r.name, "plugin": r.provider, "distribution": self.distribution(r.provider) or "",
+                 "description": r.description}
+                for r in sorted(table.values(), key=lambda r: r.name)
+            ]
+
+        return {"algorithms": rows(self.algorithms), "operators": rows(self.operators), "problems": rows(self.problems)}
+
+
+def _operator_info(cls):
+    if not (isinstance(cls, type) and issubclass(cls, Operator)) or not cls.name:
+        raise TypeError(f"{cls!r} is not an Operator subclass with a name")
+    return cls.name, cls, cls.description
+
+
+def _entry_info(kind):
+    def info(entry):
+        if not isinstance(entry, kind):
+            raise TypeError(f"expected {kind.__name__}, got {type(entry).__name__}")
+        return entry.name, entry, getattr(entry, "description", "") or getattr(entry, "help", "")
+
+    return info
+
+
+def _entry_points():
+    return importlib_metadata.entry_points(group=ENTRY_POINT_GROUP)
+
+
+_REGISTRY: Registry | None = None
+
+
+def get_registry(refresh: bool = False) -> Registry:
+    """The registry of all installed plugins (built once, cached)."""
+    global _REGISTRY
+    if _REGISTRY is None or refresh:
+        _REGISTRY = Registry.from_entry_points()
+    return _REGISTRY

@@ -1,0 +1,50 @@
+"""Standard operators and the baseline algorithm, registered as a plugin like any other.
+
+Operators: ``uniform_init`` (A5), boundary handling ``clip`` (A2), ``reflect`` and
+``random_reinit``, and ``uniform_sample``. Algorithm: ``random_search``.
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from metaswarm import EVALUATE, AlgorithmEntry, Clip, Operator, Optimizer, Pipeline, RandomReinit, Reflect, UniformInit
+from metaswarm import hookimpl
+
+
+class UniformSample(Operator):
+    """Replace every position by a fresh uniform draw in the box (random search's whole step)."""
+
+    name = "uniform_sample"
+    description = "replace every position by a fresh uniform draw in the box"
+
+    def step(self, state, ctx):
+        return {"X": ctx.lower + ctx.rng.random(state.X.shape) * ctx.span}
+
+
+class RandomSearchParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    population_size: int = Field(50, ge=1, description="points drawn per iteration")
+
+
+def build_random_search(p: RandomSearchParams) -> Optimizer:
+    """Uniform random sampling of the box, ``population_size`` points per iteration."""
+    return Optimizer(
+        Pipeline(UniformSample(), EVALUATE),
+        init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
+    )
+
+
+@hookimpl
+def metaswarm_operators():
+    return [UniformInit, Clip, Reflect, RandomReinit, UniformSample]
+
+
+@hookimpl
+def metaswarm_algorithms():
+    return [
+        AlgorithmEntry(
+            "random_search", build_random_search, RandomSearchParams,
+            "baseline: uniform random sampling of the box",
+        )
+    ]
