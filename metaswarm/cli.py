@@ -1,0 +1,304 @@
+"""The ``metaswarm`` command line: ``list``, ``run``, ``experiment`` and plugin commands.
+
+Bad input (an unknown name, a bad value, an unreadable file) gives a one-line message on
+stderr and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from .entries import Command
+from .errors import ConfigError, MetaswarmError, format_validation_error
+
+PROG = "metaswarm"
+
+
+class UsageError(MetaswarmError):
+    """The command line is inconsistent (e.g. neither --config nor --problem)."""
+
+
+# ---------------------------------------------------------------------------------------- helpers
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is invalid: must be >= 1")
+    return value
+
+
+def nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is invalid: must be >= 0")
+    return value
+
+
+def assignments(items: Sequence[str] | None) -> dict[str, Any]:
+    from .config import parse_assignment
+
+    return dict(parse_assignment(item) for item in items or ())
+
+
+def progress_callback(total: int | None, unit: str, description: str):
+    """A tqdm progress bar on a terminal (none when stderr is piped) and its per-iteration callback."""
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=total, unit=unit, desc=description, disable=not sys.stderr.isatty(), leave=False, file=sys.stderr)
+
+    def callback(state, ctx):
+        done = state.evaluations if unit == "FE" else state.iteration
+        if total is not None:
+            done = min(done, total)
+        bar.update(done - bar.n)
+        bar.set_postfix_str(f"best {state.best_cost:.6g}", refresh=False)
+
+    return bar, callback
+
+
+def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
+    """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a directory")
+    if not overwrite:
+        for name in protected:
+            if (out / name).exists():
+                raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".metaswarm-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+# ---------------------------------------------------------------------------------------- list
+def _configure_list(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+
+
+def _run_list(args: argparse.Namespace) -> int:
+    from .registry import get_registry
+
+    listing = get_registry().listing()
+    if args.json:
+        print(json.dumps(listing, indent=2))
+        return 0
+    for kind in ("algorithms", "operators", "problems"):
+        rows = listing[kind]
+        print(f"{kind} ({len(rows)}):")
+        width = max((len(r["name"]) for r in rows), default=4)
+        pwidth = max((len(r["plugin"]) for r in rows), default=6)
+        for r in rows:
+            print(f"  {r['name']:<{width}}  [{r['plugin']:<{pwidth}}]  {r['description']}")
+        print()
+    return 0
+
+
+# ---------------------------------------------------------------------------------------- run
+def _configure_run(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, metavar="FILE", help="run file (TOML or JSON): problem, algorithm (named or composed), termination, seed; the options below override it")
+    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list')")
+    p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
+    p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
+    p.add_argument("--set", action="append", metavar="K=V", dest="algorithm_set", help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
+    budget = p.add_mutually_exclusive_group()
+    budget.add_argument("--iterations", type=positive_int, metavar="N", help="stop after N iterations")
+    budget.add_argument("--evaluations", type=positive_int, metavar="N", help="stop after N function evaluations (never exceeded)")
+    p.add_argument("--target", type=float, metavar="F", help="also stop once the best cost is <= F")
+    p.add_argument("--seed", type=nonnegative_int, metavar="S", help="random seed (default: drawn at random and reported)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
+    p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def run_spec_from_args(args: argparse.Namespace):
+    """The :class:`~metaswarm.config.RunSpec` a ``run`` command line describes (all validation here)."""
+    from .config import RunSpec, algorithm_spec, load_run_spec
+
+    if args.config is not None:
+        base = load_run_spec(args.config).model_dump(mode="python")
+        algorithm = base["algorithm"]
+        problem = base["problem"]
+        term = base["termination"]
+        seed = base["seed"]
+    else:
+        algorithm = problem = None
+        term, seed = {}, None
+    if args.problem is not None:
+        problem = {"name": args.problem, "params": {}}
+    if args.algorithm is not None:
+        algorithm = {"name": args.algorithm, "params": {}}
+    if problem is None:
+        raise UsageError("run: give --problem NAME (or --config FILE)")
+    if algorithm is None:
+        raise UsageError("run: give --algorithm NAME (or --config FILE)")
+    problem["params"] = {**problem.get("params", {}), **assignments(args.problem_set)}
+    overrides = assignments(args.algorithm_set)
+    if "phases" in algorithm:
+        algorithm.update(overrides)
+    else:
+        algorithm["params"] = {**algorithm.get("params", {}), **overrides}
+    if args.iterations is not None or args.evaluations is not None:
+        term = {k: v for k, v in term.items() if k not in ("iterations", "evaluations")}
+        term["iterations"], term["evaluations"] = args.iterations, args.evaluations
+    if args.target is not None:
+        term["target"] = args.target
+    if args.seed is not None:
+        seed = args.seed
+    try:
+        return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error("run", exc)) from None
+
+
+def _run_run(args: argparse.Namespace) -> int:
+    from .plotting import plot_convergence
+    from .registry import get_registry
+
+    registry = get_registry()
+    spec = run_spec_from_args(args)
+    problem = spec.problem.build(registry)
+    optimizer = spec.algorithm.build(registry)
+    termination = spec.termination.build()
+    if args.out is not None:
+        check_out_dir(args.out, ["result.json"], args.overwrite)
+
+    from .termination import limits
+
+    max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
+    unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
+    bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}")
+    try:
+        result = optimizer.run(problem, termination, spec.seed, callbacks=[callback])
+    finally:
+        bar.close()
+    result.problem_params = dict(spec.problem.params)
+    payload = result.to_dict()
+    metrics = registry.solution_metrics(problem, result.best_x)
+    if metrics:
+        payload["solution"] = metrics
+
+    if args.out is not None:
+        from .io import write_text_atomic
+
+        written = [args.out / "result.json"]
+        write_text_atomic(written[0], json.dumps(payload, indent=2))
+        written.append(plot_convergence({result.algorithm: [result]}, args.out / "convergence.png",
+                                        title=f"{result.algorithm} on {problem.name}"))
+        written += registry.solution_report(problem, {result.algorithm: result.best_x}, args.out)
+        payload["files"] = [str(p) for p in written]
+
+    if args.json:
+        print(json.dumps(payload))
+    else:
+        params = ", ".join(f"{k}={v}" for k, v in spec.problem.params.items())
+        print(f"{result.algorithm} on {problem.name}{f' ({params})' if params else ''}, seed {result.seed}")
+        print(f"  best cost   {result.best_cost:.10g}")
+        shown = ", ".join(f"{v:.6g}" for v in result.best_x[:8]) + (", …" if result.best_x.size > 8 else "")
+        print(f"  best x      [{shown}]")
+        print(f"  spent       {result.evaluations} evaluations, {result.iterations} iterations in {result.elapsed_s:.3f} s")
+        print(f"  stopped by  {result.stop_reason}")
+        if result.invalid_evaluations:
+            print(f"  invalid     {result.invalid_evaluations} NaN/inf costs (treated as worst)")
+        for key, value in (metrics or {}).items():
+            if isinstance(value, (int, float, str, bool)):
+                print(f"  {key:<11} {value}")
+        if args.out is not None:
+            print(f"  wrote       {', '.join(payload['files'])}")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------- main
+BUILTIN_COMMANDS = (
+    Command("list", "list algorithms, operators and problems with their plugins", _configure_list, _run_list,
+            "List every registered algorithm, operator and problem, with its providing plugin."),
+    Command("run", "run one algorithm on one problem", _configure_run, _run_run,
+            "Run one algorithm on one problem. Examples:\n"
+            "  metaswarm run --problem sphere --problem-set dim=10 --algorithm random_search --evaluations 2000 --seed 1 --json\n"
+            "  metaswarm run --config examples/pp-pso.toml --out out/"),
+)
+
+
+def _optional_core_commands() -> list[Command]:
+    commands = []
+    try:
+        from .experiments.command import COMMANDS
+    except ImportError:
+        COMMANDS = ()
+    commands.extend(COMMANDS)
+    return commands
+
+
+def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="metaswarm: swarm and evolutionary optimisation from composable operators.",
+        epilog="Run 'metaswarm COMMAND --help' for a command's options.",
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"metaswarm {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    for command in commands:
+        p = sub.add_parser(command.name, help=command.help, description=command.description or command.help,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        command.configure(p)
+        p.set_defaults(_command=command)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``metaswarm`` console script; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        from .registry import get_registry
+
+        registry = get_registry()
+        commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
+        names = {c.name for c in commands}
+        commands += [r.obj for r in registry.commands.values() if r.name not in names]
+        parser = build_parser(commands)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:
+            return int(exc.code or 0)
+        if getattr(args, "_command", None) is None:
+            parser.print_help()
+            return 2
+        return int(args._command.run(args) or 0)
+    except MetaswarmError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except ValidationError as exc:
+        print(f"{PROG}: error: {format_validation_error('input', exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into e.g. `head`, which closed early
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+
+
+def console_main() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console_main()

@@ -1,0 +1,252 @@
+"""Configuration models (pydantic): problems, algorithms (named or composed), terminations, runs.
+
+A run file (TOML or JSON)::
+
+    seed = 1
+
+    [problem]
+    name = "sphere"
+    dim = 10                 # any other key is a parameter of the problem
+
+    [algorithm]              # a named algorithm ...
+    name = "pso"
+    population_size = 30     # ... any other key is one of its hyperparameters
+
+    [termination]
+    evaluations = 20000
+
+A composed algorithm lists registered operators instead of a name::
+
+    [algorithm]
+    label = "pp-pso"
+    population_size = 50
+    [[algorithm.phases]]
+    steps = ["pso_update", "clip", "evaluate", "personal_best",
+             { operator = "predator_prey", rho = 0.05 }, "clip", "evaluate", "personal_best"]
+
+A step is an operator name (default hyperparameters), ``"evaluate"``, or a table with
+``operator`` and the hyperparameters. Phases take ``share`` (of the planned iterations) or
+``iterations``; the last may take neither. Errors name the field, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import ConfigError, config_error
+from .io import read_mapping
+from .operator import EVALUATE, Phase, Pipeline, Schedule
+from .termination import Termination, termination as make_termination
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _split_params(data: Any, fixed: set[str]) -> Any:
+    """Move every key but the ``fixed`` ones into ``params`` (inline parameters in files)."""
+    if not isinstance(data, dict):
+        return data
+    out = {k: v for k, v in data.items() if k in fixed}
+    params = dict(data.get("params") or {})
+    params.update({k: v for k, v in data.items() if k not in fixed and k != "params"})
+    out["params"] = params
+    return out
+
+
+class ProblemSpec(_Model):
+    """A registered problem and its parameters: ``{name = "sphere", dim = 10}``."""
+
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _inline(cls, data):
+        return _split_params(data, {"name"})
+
+    def build(self, registry=None):
+        from .registry import get_registry
+
+        return (registry or get_registry()).make_problem(self.name, **self.params)
+
+    @property
+    def label(self) -> str:
+        return self.name if not self.params else self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) + ")"
+
+
+class AlgorithmSpec(_Model):
+    """A registered algorithm and its hyperparameters: ``{name = "pso", population_size = 30}``."""
+
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _inline(cls, data):
+        return _split_params(data, {"name"})
+
+    @property
+    def label(self) -> str:
+        return self.name
+
+    def build(self, registry=None):
+        from .registry import get_registry
+
+        return (registry or get_registry()).make_algorithm(self.name, **self.params)
+
+
+class StepSpec(_Model):
+    """One pipeline step: an operator name with hyperparameters, or ``evaluate``."""
+
+    operator: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _coerce(cls, data):
+        if isinstance(data, str):
+            return {"operator": data, "params": {}}
+        return _split_params(data, {"operator"})
+
+    def build(self, registry):
+        if self.operator == "evaluate":
+            if self.params:
+                raise ConfigError("step 'evaluate' takes no parameters")
+            return EVALUATE
+        return registry.make_operator(self.operator, **self.params)
+
+
+class PhaseSpec(_Model):
+    steps: list[StepSpec] = Field(min_length=1)
+    share: float | None = Field(None, gt=0, le=1)
+    iterations: int | None = Field(None, ge=1)
+
+
+class ComposedAlgorithmSpec(_Model):
+    """An algorithm assembled from registered operators (no Python needed)."""
+
+    label: str = "composed"
+    population_size: int = Field(50, ge=1)
+    planned_iterations: int = Field(200, ge=1)
+    init: list[StepSpec] | None = None
+    phases: list[PhaseSpec] = Field(min_length=1)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _single_phase(cls, data):
+        if isinstance(data, dict) and "steps" in data:
+            if "phases" in data:
+                raise ValueError("give either 'steps' (one phase) or 'phases', not both")
+            data = dict(data)
+            data["phases"] = [{"steps": data.pop("steps")}]
+        return data
+
+    @property
+    def name(self) -> str:
+        return self.label
+
+    def build(self, registry=None):
+        from .optimizer import Optimizer
+        from .registry import get_registry
+
+        registry = registry or get_registry()
+        phases = [
+            Phase(Pipeline(*(s.build(registry) for s in ph.steps)), share=ph.share, iterations=ph.iterations)
+            for ph in self.phases
+        ]
+        schedule = Schedule(phases)
+        schedule.phase_ends(self.planned_iterations)  # raises if a non-final phase has no length
+        init = None
+        if self.init is not None:
+            init = Pipeline(*(s.build(registry) for s in self.init))
+        return Optimizer(
+            schedule, init=init, population_size=self.population_size,
+            planned_iterations=self.planned_iterations, name=self.label,
+            params=self.model_dump(mode="json", exclude={"label"}),
+        )
+
+
+AnyAlgorithmSpec = Union[AlgorithmSpec, ComposedAlgorithmSpec]
+
+
+def algorithm_spec(data: Any) -> AnyAlgorithmSpec:
+    """Parse a named (``name = …``) or composed (``phases``/``steps``) algorithm spec."""
+    if isinstance(data, (AlgorithmSpec, ComposedAlgorithmSpec)):
+        return data
+    if isinstance(data, str):
+        data = {"name": data}
+    if not isinstance(data, dict):
+        raise ConfigError(f"algorithm: expected a table, got {type(data).__name__}")
+    composed = "phases" in data or "steps" in data
+    model = ComposedAlgorithmSpec if composed else AlgorithmSpec
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise config_error("algorithm", exc) from None
+
+
+class TerminationSpec(_Model):
+    """Limits; the run stops at the first one met. None given: the algorithm's planned length."""
+
+    iterations: int | None = Field(None, ge=1)
+    evaluations: int | None = Field(None, ge=1)
+    target: float | None = None
+    stagnation: int | None = Field(None, ge=1)
+    seconds: float | None = Field(None, gt=0)
+
+    def build(self) -> Termination | None:
+        values = self.model_dump()
+        if all(v is None for v in values.values()):
+            return None
+        return make_termination(**values)
+
+
+class RunSpec(_Model):
+    """One run: problem × algorithm × termination × seed."""
+
+    problem: ProblemSpec
+    algorithm: AnyAlgorithmSpec
+    termination: TerminationSpec = Field(default_factory=TerminationSpec)
+    seed: int | None = Field(None, ge=0)
+
+    @field_validator("algorithm", mode="before")
+    @classmethod
+    def _algorithm(cls, value):
+        return algorithm_spec(value)
+
+    def execute(self, registry=None, callbacks=()):
+        """Build everything (all validation happens here) and run; returns the Result."""
+        problem = self.problem.build(registry)
+        optimizer = self.algorithm.build(registry)
+        result = optimizer.run(problem, self.termination.build(), self.seed, callbacks)
+        result.problem_params = dict(self.problem.params)
+        return result
+
+
+def load_run_spec(path: str | Path) -> RunSpec:
+    """Read a run file (TOML or JSON); errors name the file and the field."""
+    data = read_mapping(path)
+    try:
+        return RunSpec.model_validate(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    except ValidationError as exc:
+        raise config_error(str(path), exc) from None
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``K=V`` from the command line; V is read as JSON when it parses (numbers, lists, true), else a string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    return key, value
