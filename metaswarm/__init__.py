@@ -11,7 +11,7 @@ The core knows no algorithm and no problem by name: they come from plugins (entr
 """
 
 from .boundary import Clip, RandomReinit, Reflect, boundary_operator
-from .entries import AlgorithmEntry, Command, ProblemEntry
+from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
 from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
 from .hookspecs import hookimpl
 from .initialization import UniformInit
@@ -28,7 +28,7 @@ from .termination import (
 __version__ = "0.1.0"
 
 __all__ = [
-    "AlgorithmEntry", "AnyOf", "Clip", "Command", "ConfigError", "EVALUATE", "Evaluate",
+    "AlgorithmEntry", "AnyOf", "ExperimentEntry", "Clip", "Command", "ConfigError", "EVALUATE", "Evaluate",
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
     "Registry", "Result", "RunContext", "Schedule", "Stagnation", "SwarmState", "TargetCost",

@@ -80,3 +80,12 @@ class Command:
     configure: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace], int]
     description: str = ""
+
+
+@dataclass(frozen=True)
+class ExperimentEntry:
+    """A bundled experiment: ``path`` is its spec file (TOML), run by ``metaswarm reproduce NAME``."""
+
+    name: str
+    path: Any  # pathlib.Path or importlib.resources Traversable
+    description: str = ""

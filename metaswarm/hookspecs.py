@@ -24,7 +24,7 @@ import pluggy
 if TYPE_CHECKING:
     import numpy as np
 
-    from .entries import AlgorithmEntry, Command, ProblemEntry
+    from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
     from .operator import Operator
     from .problem import Problem
 
@@ -60,6 +60,12 @@ def metaswarm_problems() -> "Sequence[ProblemEntry]":
 @hookspec
 def metaswarm_commands() -> "Sequence[Command]":
     """Return extra :class:`~metaswarm.entries.Command` objects for the ``metaswarm`` CLI."""
+
+
+@hookspec
+def metaswarm_experiments() -> "Sequence[ExperimentEntry]":
+    """Return bundled experiments (:class:`~metaswarm.entries.ExperimentEntry`), run by name with
+    ``metaswarm reproduce NAME``."""
 
 
 @hookspec(firstresult=True)

@@ -15,7 +15,7 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .entries import AlgorithmEntry, Command, ProblemEntry
+from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
 from .errors import PluginError, UnknownNameError
 from .operator import Operator
 
@@ -50,6 +50,7 @@ class Registry:
         self.algorithms: dict[str, Registered] = {}
         self.problems: dict[str, Registered] = {}
         self.commands: dict[str, Registered] = {}
+        self.experiments: dict[str, Registered] = {}
         self._collect()
 
     # ------------------------------------------------------------------ construction
@@ -99,6 +100,7 @@ class Registry:
         self._gather("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry))
         self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
         self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
+        self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
 
     def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
         hook = getattr(self.pm.hook, hook_name)
@@ -149,6 +151,9 @@ class Registry:
 
     def command(self, name: str) -> Command:
         return self._get(self.commands, "command", name).obj
+
+    def experiment(self, name: str) -> ExperimentEntry:
+        return self._get(self.experiments, "experiment", name).obj
 
     # ------------------------------------------------------------------ hooks with results
     def solution_metrics(self, problem, x) -> dict[str, Any]:
