@@ -1,0 +1,25 @@
+"""The paper's comparison as a bundled experiment: ``metaswarm reproduce`` (name ``paper``).
+
+The experiment is data: the TOML spec files in ``experiments/`` next to this module
+(``paper.toml`` lists the parts (a)–(d) and holds the paper's Table 1 as reference values).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from metaswarm import ExperimentEntry, hookimpl
+
+EXPERIMENTS = Path(__file__).resolve().parent / "experiments"
+
+
+@hookimpl
+def metaswarm_experiments():
+    return [
+        ExperimentEntry(
+            "paper",
+            EXPERIMENTS / "paper.toml",
+            "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
+            "equal FE budget, PPPIO parameter analysis, ablation",
+        )
+    ]
