@@ -38,6 +38,7 @@ class Clip(Operator):
 
     name = "clip"
     description = "clip positions to the bounds (A2, default boundary handling)"
+    keeps_in_bounds = True
 
     def step(self, state, ctx):
         return {"X": np.clip(state.X, ctx.lower, ctx.upper)}
@@ -48,6 +49,7 @@ class Reflect(Operator):
 
     name = "reflect"
     description = "mirror positions that left the box back into it"
+    keeps_in_bounds = True
 
     def step(self, state, ctx):
         return {"X": reflect_kernel(state.X, ctx.lower, ctx.upper)}
@@ -62,6 +64,7 @@ class RandomReinit(Operator):
 
     name = "random_reinit"
     description = "redraw components that left the box uniformly inside it"
+    keeps_in_bounds = True
 
     def step(self, state, ctx):
         u = ctx.rng.random(state.X.shape)

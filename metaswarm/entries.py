@@ -51,6 +51,8 @@ class ProblemEntry:
     build: Callable[[Any], Any]
     params: type[BaseModel] = NoParams
     description: str = ""
+    #: Parameter sets the conformance suite builds and checks (the defaults, unless a parameter is required).
+    examples: tuple[dict[str, Any], ...] = ({},)
 
     def validate(self, values: dict[str, Any]) -> BaseModel:
         try:

@@ -17,7 +17,7 @@ class ConfigError(MetaswarmError, ValueError):
     """A configuration value is invalid. The message names the field, the value and what is allowed."""
 
 
-class UnknownNameError(MetaswarmError, KeyError):
+class UnknownNameError(ConfigError, KeyError):
     """A name (algorithm, operator, problem) is not registered."""
 
     def __init__(self, kind: str, name: str, known: Iterable[str]):

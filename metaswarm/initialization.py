@@ -24,6 +24,8 @@ class UniformInit(Operator):
     name = "uniform_init"
     description = "uniform random positions in the box and small random velocities (A5)"
     Params = UniformInitParams
+    provides = ("X", "V")
+    resizes_population = True
 
     def step(self, state, ctx):
         n, d = self.params.population_size, ctx.dimension

@@ -47,8 +47,18 @@ class Operator:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     Params: ClassVar[type[BaseModel]] = NoParams
-    #: Fields of the state this operator reads (besides ``X``); used by checks and docs.
+    #: State fields this operator reads beyond the standard ones (``X``, ``costs``, ``best_x``,
+    #: ``best_cost``, ``iteration``, ``evaluations``). A pipeline in which no earlier step (or
+    #: any operator's ``setup``) provides them is rejected when it is built.
     requires: ClassVar[tuple[str, ...]] = ()
+    #: State fields ``step`` or ``setup`` may return.
+    provides: ClassVar[tuple[str, ...]] = ("X",)
+    #: True if ``step`` may change the number of individuals (initialisation; landmark halving, Eq. 18).
+    resizes_population: ClassVar[bool] = False
+    #: True if ``step`` always returns positions inside the box (boundary handling).
+    keeps_in_bounds: ClassVar[bool] = False
+    #: State fields ``setup`` returns (available from the first iteration on).
+    setup_provides: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **params: Any):
         try:
@@ -73,6 +83,27 @@ class Operator:
 
     def __hash__(self) -> int:
         return hash((type(self), tuple(self.params.model_dump().items())))
+
+
+STANDARD_FIELDS = frozenset({"X", "costs", "best_x", "best_cost", "iteration", "evaluations"})
+
+
+def check_fields(init: "Pipeline", schedule: "Schedule") -> None:
+    """Raise :class:`ConfigError` if an operator reads a field no earlier step provides."""
+    available = set(STANDARD_FIELDS)
+    for op in init.operators:
+        available.update(op.provides)
+    for op in schedule.operators:  # setup() of every operator runs before iteration 1
+        available.update(getattr(op, "setup_provides", ()))
+    for phase in schedule.phases:
+        for op in phase.pipeline.operators:
+            missing = [f for f in op.requires if f not in available]
+            if missing:
+                raise ConfigError(
+                    f"operator '{op.name}' reads state field(s) {', '.join(missing)} that no earlier step "
+                    f"provides; put an operator that provides them before it"
+                )
+            available.update(op.provides)
 
 
 class Evaluate:

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .initialization import UniformInit
-from .operator import EVALUATE, Evaluate, Pipeline, Schedule
+from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields
 from .problem import Problem
 from .result import Result
 from .state import RunContext, SwarmState
@@ -67,6 +67,7 @@ class Optimizer:
         self.init = init if init is not None else Pipeline(UniformInit(population_size=population_size), EVALUATE)
         if self.init.evaluations_per_pass < 1:
             raise ConfigError("the initialisation pipeline must evaluate the first population (add EVALUATE)")
+        check_fields(self.init, self.schedule)
         if isinstance(planned_iterations, bool) or not isinstance(planned_iterations, int) or planned_iterations < 1:
             raise ConfigError(f"planned_iterations = {planned_iterations!r} is invalid: must be a whole number >= 1")
         self.planned_iterations = planned_iterations

@@ -104,7 +104,7 @@ class Registry:
 
     def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
         hook = getattr(self.pm.hook, hook_name)
-        for impl in reversed(hook.get_hookimpls()):  # registration order
+        for impl in hook.get_hookimpls():  # registration order
             try:
                 items = impl.function() or ()
                 described = [info(item) for item in items]

@@ -78,6 +78,10 @@ class Result:
         write_text_atomic(Path(path), self.to_json(indent=2))
 
     def __eq__(self, other: object) -> bool:
+        """Same outcome: every field but the wall time ``elapsed_s``."""
         if not isinstance(other, Result):
             return NotImplemented
-        return self.to_dict() == other.to_dict()
+        a, b = self.to_dict(), other.to_dict()
+        a.pop("elapsed_s")
+        b.pop("elapsed_s")
+        return a == b

@@ -1,0 +1,12 @@
+import os
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session")
+def registry():
+    from metaswarm.registry import get_registry
+
+    return get_registry()

@@ -1,0 +1,75 @@
+"""Benchmark functions: known optima, batch equals row-by-row, shifts."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from metaswarm import ConfigError
+from metaswarm.testing import check_problem
+from metaswarm.testing.strategies import benchmark_problems
+
+NAMES = ["sphere", "ellipsoid", "rosenbrock", "rastrigin", "ackley", "griewank", "schwefel", "levy", "zakharov", "styblinski_tang"]
+
+# Known optimum values from the literature (Jamil & Yang 2013; SFU library), d = 2.
+KNOWN_2D = {
+    "sphere": ([0, 0], 0.0), "ellipsoid": ([0, 0], 0.0), "rosenbrock": ([1, 1], 0.0), "rastrigin": ([0, 0], 0.0),
+    "ackley": ([0, 0], 0.0), "griewank": ([0, 0], 0.0), "schwefel": ([420.9687, 420.9687], 0.0),
+    "levy": ([1, 1], 0.0), "zakharov": ([0, 0], 0.0), "styblinski_tang": ([-2.903534, -2.903534], -78.33233),
+}
+# Values at a non-optimal point, computed by hand from the definitions.
+AT_ONES = {"sphere": 3.0, "ellipsoid": 6.0, "rastrigin": 3.0, "zakharov": 3 + 3.0**2 + 3.0**4, "styblinski_tang": 1.5 * (1 - 16 + 5)}
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_known_optimum_2d(registry, name):
+    p = registry.make_problem(name, dim=2)
+    x, f = KNOWN_2D[name]
+    assert p.evaluate(np.array([x], dtype=float))[0] == pytest.approx(f, abs=1e-4)
+    assert p.optimum_cost == pytest.approx(f, abs=1e-4)
+    assert p.evaluate(p.optimum_x[None])[0] == pytest.approx(p.optimum_cost, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(AT_ONES))
+def test_hand_computed_values_at_ones(registry, name):
+    p = registry.make_problem(name, dim=3)
+    assert p.evaluate(np.ones((1, 3)))[0] == pytest.approx(AT_ONES[name])
+
+
+def test_default_dimension_and_bounds(registry):
+    p = registry.make_problem("ackley")
+    assert p.dimension == 30 and p.lower[0] == -32.768 and p.upper[0] == 32.768
+
+
+@settings(max_examples=40, deadline=None)
+@given(benchmark_problems(max_dim=12), st.integers(1, 30), st.integers(0, 2**31))
+def test_batch_equals_row_by_row(problem, n, seed):
+    rng = np.random.default_rng(seed)
+    X = problem.lower + rng.random((n, problem.dimension)) * (problem.upper - problem.lower)
+    batch = problem.evaluate(X)
+    rows = np.array([problem.evaluate(X[i : i + 1])[0] for i in range(n)])
+    np.testing.assert_allclose(batch, rows, rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.sampled_from(NAMES), st.integers(1, 8), st.integers(0, 10_000))
+def test_shift_moves_the_optimum(name, dim, shift_seed):
+    from metaswarm.registry import get_registry
+
+    reg = get_registry()
+    base = reg.make_problem(name, dim=dim)
+    shifted = reg.make_problem(name, dim=dim, shift_seed=shift_seed)
+    check_problem(shifted, n=4)
+    assert shifted.evaluate(shifted.optimum_x[None])[0] == pytest.approx(base.optimum_cost, abs=1e-6 * max(1, abs(base.optimum_cost)))
+    assert np.all(shifted.optimum_x >= shifted.lower) and np.all(shifted.optimum_x <= shifted.upper)
+
+
+def test_explicit_shift_and_errors(registry):
+    p = registry.make_problem("sphere", dim=3, shift=[1.0, -2.0, 0.5])
+    assert p.evaluate(np.array([[1.0, -2.0, 0.5]]))[0] == 0.0
+    with pytest.raises(ConfigError, match="out of the bounds"):
+        registry.make_problem("sphere", dim=2, shift=9.0)
+    with pytest.raises(ConfigError, match="shift has 2 entries but dim = 3"):
+        registry.make_problem("sphere", dim=3, shift=[1.0, 2.0])
+    with pytest.raises(ConfigError, match="not both"):
+        registry.make_problem("sphere", dim=3, shift=1.0, shift_seed=2)

@@ -1,0 +1,123 @@
+"""The metaswarm CLI: list, run, errors with exit code 2 and no traceback."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from metaswarm.cli import main
+
+RUN = ["run", "--problem", "sphere", "--problem-set", "dim=10", "--algorithm", "random_search", "--evaluations", "2000", "--seed", "1", "--json"]
+
+
+def cli(*args):
+    """Run the real console entry point in a subprocess: exit code, stdout, stderr."""
+    p = subprocess.run([sys.executable, "-m", "metaswarm.cli", *args], capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_list_json_has_every_builtin_with_provider(capsys):
+    assert main(["list", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    algorithms = {r["name"]: r for r in data["algorithms"]}
+    problems = {r["name"] for r in data["problems"]}
+    assert "random_search" in algorithms and algorithms["random_search"]["plugin"] == "standard"
+    assert {"sphere", "ellipsoid", "rosenbrock", "rastrigin", "ackley", "griewank", "schwefel", "levy", "zakharov", "styblinski_tang"} <= problems
+    assert all(r["description"] for kind in data.values() for r in kind)
+
+
+def test_list_table(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "algorithms (" in out and "random_search" in out and "[benchmarks]" in out
+
+
+def test_run_json_budget_and_byte_identical_best_x():
+    code, out1, err = cli(*RUN)
+    assert code == 0, err
+    data = json.loads(out1)
+    for key in ("problem", "algorithm", "params", "seed", "best_cost", "best_x", "evaluations", "iterations", "stop_reason", "elapsed_s"):
+        assert key in data
+    assert data["evaluations"] <= 2000 and data["seed"] == 1 and data["problem"] == "sphere" and len(data["best_x"]) == 10
+    code, out2, _ = cli(*RUN)
+    assert json.dumps(json.loads(out2)["best_x"]) == json.dumps(data["best_x"])
+    assert out2.count("\n") == 1 and "best_cost" in out2  # one JSON object, no progress bar when piped
+
+
+def test_run_readable_output(capsys):
+    assert main(RUN[:-1]) == 0
+    out = capsys.readouterr().out
+    assert "best cost" in out and "2000 evaluations" in out and "max_evaluations" in out
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "--problem", "spher", "--algorithm", "random_search"], "unknown problem 'spher'; known problems: ackley"),
+        (["run", "--problem", "sphere", "--algorithm", "nope"], "unknown algorithm 'nope'; known algorithms:"),
+        (["run", "--problem", "sphere", "--problem-set", "dim=0", "--algorithm", "random_search"], "dim = 0 is invalid"),
+        (["run", "--problem", "sphere", "--algorithm", "random_search", "--set", "population_size=-2"], "population_size = -2"),
+        (["run", "--problem", "sphere", "--algorithm", "random_search", "--set", "colour=red"], "unknown field 'colour'"),
+        (["run", "--problem", "sphere", "--algorithm", "random_search", "--problem-set", "dim"], "KEY=VALUE"),
+        (["run", "--config", "/no/such/file.toml"], "no such file"),
+        (["run", "--problem", "sphere"], "--algorithm"),
+        (["run", "--problem", "sphere", "--algorithm", "random_search", "--iterations", "0"], "must be >= 1"),
+        (["run", "--problem", "sphere", "--algorithm", "random_search", "--seed", "x"], "not a whole number"),
+        (["bogus"], "invalid choice"),
+    ],
+)
+def test_bad_input_one_line_exit_2(args, message, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_unreadable_and_malformed_files_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["run", "--config", str(bad)]) == 2
+    assert "invalid JSON" in capsys.readouterr().err
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00")
+    assert main(["run", "--config", str(binary)]) == 2
+    assert "UTF-8" in capsys.readouterr().err
+    assert main(["run", "--config", str(tmp_path)]) == 2
+    assert "directory" in capsys.readouterr().err
+
+
+def test_run_out_writes_json_and_plot_and_protects_earlier_results(tmp_path, capsys):
+    out = tmp_path / "res"
+    args = ["run", "--problem", "sphere", "--problem-set", "dim=3", "--algorithm", "random_search", "--iterations", "5", "--seed", "2", "--out", str(out)]
+    assert main(args) == 0
+    saved = json.loads((out / "result.json").read_text())
+    assert saved["iterations"] == 5 and saved["seed"] == 2
+    png = (out / "convergence.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    before = (out / "result.json").read_text()
+    assert main(args[:-2] + ["--seed", "3", "--out", str(out)]) == 2
+    assert "already holds result.json" in capsys.readouterr().err
+    assert (out / "result.json").read_text() == before
+    assert main(args + ["--overwrite"]) == 0
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(args[:-1] + [str(blocker)]) == 2
+
+
+def test_run_config_file_with_overrides(tmp_path, capsys):
+    f = tmp_path / "run.toml"
+    f.write_text('seed = 4\n[problem]\nname = "sphere"\ndim = 2\n[algorithm]\nname = "random_search"\n[termination]\niterations = 3\n')
+    assert main(["run", "--config", str(f), "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)
+    assert a["iterations"] == 3 and a["seed"] == 4 and len(a["best_x"]) == 2
+    assert main(["run", "--config", str(f), "--problem-set", "dim=5", "--evaluations", "120", "--seed", "9", "--json"]) == 0
+    b = json.loads(capsys.readouterr().out)
+    assert b["evaluations"] == 120 and b["seed"] == 9 and len(b["best_x"]) == 5 and b["stop_reason"] == "max_evaluations"
+
+
+def test_help_explains_commands():
+    code, out, _ = cli("--help")
+    assert code == 0 and "list" in out and "run" in out
+    code, out, _ = cli("run", "--help")
+    assert code == 0 and "--evaluations" in out and "never exceeded" in out
