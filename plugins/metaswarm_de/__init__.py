@@ -1,1 +1,45 @@
-"""placeholder"""
+"""Differential evolution as a metaswarm plugin.
+
+Operators: ``de_trial`` (rand/1 mutation, binomial crossover), ``de_selection`` (greedy
+one-to-one). Algorithm: ``de`` (DE/rand/1/bin, spec A16), a composition of the two.
+
+::
+
+    de = de_trial → bound → EVALUATE → de_selection
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, boundary_operator, hookimpl
+from metaswarm_pio import SwarmParams, configured
+
+from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams
+
+__all__ = ["DeParams", "DeSelection", "DeTrial", "DeTrialParams", "build_de"]
+
+
+class DeParams(DeTrialParams, SwarmParams):
+    """DE/rand/1/bin (A16): ``F = 0.5``, ``CR = 0.9``; ``Np = 150`` (at least 4)."""
+
+    population_size: int = Field(150, ge=4, description="population size Np (DE/rand/1 needs at least 4)")
+
+
+def build_de(p: DeParams) -> Optimizer:
+    """DE/rand/1/bin with greedy one-to-one selection; ``Np`` FEs per iteration; no velocities."""
+    return Optimizer(
+        Pipeline(configured(DeTrial, p), boundary_operator(p.boundary), EVALUATE, DeSelection()),
+        init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
+        population_size=p.population_size, planned_iterations=p.planned_iterations,
+    )
+
+
+@hookimpl
+def metaswarm_operators():
+    return list(OPERATORS)
+
+
+@hookimpl
+def metaswarm_algorithms():
+    return [AlgorithmEntry("de", build_de, DeParams, "differential evolution, DE/rand/1/bin")]

@@ -1,1 +1,40 @@
-"""placeholder"""
+"""Pigeon-inspired optimisation as a metaswarm plugin.
+
+Operators: ``map_compass`` (Eqs. 16–17), ``landmark_halving`` (Eqs. 18–20),
+``parallel_landmark`` (Eqs. 23–26), ``predator_prey`` (Eqs. 21–22). Algorithms: ``pio``
+(basic PIO, two phases) and ``pppio`` (predator-prey PIO), compositions of these operators.
+Equations are those of the paper (``paper/pppio-ucav-paper.md``); the readings A1–A18 are
+those of ``spec/algorithms.md``.
+"""
+
+from __future__ import annotations
+
+from metaswarm import AlgorithmEntry, hookimpl
+
+from .algorithms import Boundary, PioParams, PppioParams, SwarmParams, build_pio, build_pppio
+from .operators import (
+    OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark, Params, PredatorPrey, PredatorPreyParams,
+    configured,
+)
+
+__all__ = [
+    "Boundary", "LandmarkHalving", "MapCompass", "ParallelLandmark", "Params", "PioParams",
+    "PppioParams", "PredatorPrey", "PredatorPreyParams", "SwarmParams", "build_pio", "build_pppio",
+    "configured",
+]
+
+
+@hookimpl
+def metaswarm_operators():
+    return list(OPERATORS)
+
+
+@hookimpl
+def metaswarm_algorithms():
+    return [
+        AlgorithmEntry("pio", build_pio, PioParams, "basic pigeon-inspired optimisation: map and compass, then landmark"),
+        AlgorithmEntry(
+            "pppio", build_pppio, PppioParams,
+            "predator-prey PIO: map and compass, parallel landmark and predator-prey at every iteration",
+        ),
+    ]

@@ -1,0 +1,127 @@
+"""Pure, vectorised kernels of pigeon-inspired optimisation (PIO and PPPIO).
+
+Every function takes arrays and the random draws it needs and returns new arrays: no state,
+no generator, no per-individual Python loop. The operators in :mod:`metaswarm_pio.operators`
+draw the random numbers from the run's generator and call these. Notation: ``n`` pigeons in
+``d`` dimensions; ``X`` (n, d) positions, ``V`` (n, d) velocities, ``costs`` (n,).
+Spec items (A1, A2, ...) are those of ``spec/algorithms.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: ``ε`` of the fitness ``1 / (f + ε)`` (spec A4).
+EPS = 1e-12
+
+
+def fitness(costs: np.ndarray, eps: float = EPS) -> np.ndarray:
+    """Fitness weights of minimisation costs: ``1 / (f + ε)`` (paper Section 3.2; spec A4).
+
+    Where some cost is negative (benchmark functions), the costs are shifted first,
+    ``f − min(f)``, so every weight is positive and the best pigeon weighs most (A4).
+    ``inf`` costs (rows the engine did not evaluate, or whose cost was NaN/inf) get weight 0;
+    if every cost is ``inf``, all weights are 1. Costs are never NaN (the engine maps NaN to
+    ``inf``).
+    """
+    fmin = costs[costs.argmin()]
+    if fmin == math.inf:
+        return np.ones_like(costs)
+    f = costs - fmin if fmin < 0 else costs
+    return 1.0 / (f + eps)
+
+
+def weighted_center(X: np.ndarray, costs: np.ndarray) -> np.ndarray:
+    """Landmark centre ``X_c = Σ X_i·fitness_i / Σ fitness_i`` (Eqs. 19 and 24).
+
+    Spec A6: no extra ``N_p`` factor in the denominator. Returns shape ``(d,)``.
+    """
+    w = fitness(costs)
+    return (w @ X) / w.sum()
+
+
+def map_compass(X: np.ndarray, V: np.ndarray, x_g: np.ndarray, t: int, R: float, r: np.ndarray):
+    """Map and compass operator (Eqs. 16–17). Returns ``(X_new, V_new)``.
+
+    ``V ← V·e^(−R·t) + r·(X_g − X)`` (Eq. 16), ``X ← X + V`` (Eq. 17).
+
+    Arguments: ``x_g`` is ``X_g``, the best position found so far (A1); ``t`` the iteration
+    (Eq. 16 uses ``t`` alone, A17); ``R`` the map and compass factor; ``r`` the random number
+    ``r_1``, one per pigeon, shape ``(n, 1)`` (A3).
+    """
+    V_new = V * math.exp(-R * t) + r * (x_g - X)
+    return X + V_new, V_new
+
+
+def landmark_move(X: np.ndarray, x_c: np.ndarray, r: np.ndarray, omega: float = 1.0) -> np.ndarray:
+    """Landmark move ``X ← X + r·ω·(X_c − X)``: Eq. 20 with ``ω = 1``, Eq. 26 of PPPIO.
+
+    ``r`` is ``r_2``, one per pigeon, shape ``(n, 1)`` (A3); ``x_c`` the centre ``X_c`` (d,).
+    For ``r·ω ∈ [0, 1]`` no pigeon ends farther from ``X_c`` than it started.
+    """
+    return X + (r * omega) * (x_c - X)
+
+
+def halved(n: int) -> int:
+    """Pigeons kept by one landmark iteration of basic PIO: ``ceil(n/2)``, at least 1 (Eq. 18)."""
+    return max(1, (n + 1) // 2)
+
+
+def landmark_count(c: float, n_max: int) -> int:
+    """Pigeons that give ``X_c`` in PPPIO: ``Np(t) = c·Np_max`` (Eq. 23), rounded up, at least 1.
+
+    The paper does not say how ``c·Np_max`` is rounded; rounding up keeps at least one pigeon
+    and matches basic PIO's ``ceil`` (``1e-9`` absorbs float error, e.g. ``0.3·10``).
+    """
+    return max(1, min(n_max, math.ceil(c * n_max - 1e-9)))
+
+
+def landmark_weight(s: float, progress: float) -> float:
+    """``ω = s + (1 − s)·t/Nc`` (Eq. 25 read as in spec A9), ``progress = t/Nc``."""
+    return s + (1.0 - s) * progress
+
+
+def predator_prey(
+    X: np.ndarray,
+    costs: np.ndarray,
+    scale: np.ndarray,
+    rho: float,
+    progress: float,
+    u: np.ndarray,
+    worst_becomes_predator: bool = True,
+) -> np.ndarray:
+    """Predator-prey move (Eqs. 21–22) in coordinates ``z = (x − lb)/scale``.
+
+    With ``scale = ub − lb`` these are the coordinates normalised to [0, 1] per dimension of
+    spec A10; with ``scale = 1`` the problem's own coordinates. The predator is
+    ``p = z_worst + ρ·(1 − t/Nc)·u`` (Eq. 21; A11: ``u ~ U(−1, 1)^d`` makes the scalar term a
+    vector); every other pigeon moves away from it in every dimension, ``δ = z − p``,
+    ``z ← z + sign(δ)·ρ·e^(−|δ|)`` (Eq. 22; A12: the second case's sign is read as ``+``).
+    The prey always move (A13): the elite is kept by ``X_g``, not by a selection here.
+
+    Arguments: ``costs`` pick the worst pigeon; ``scale`` (d,); ``rho`` is the hunting rate
+    ``ρ``; ``progress`` is ``t/Nc``; ``u`` has shape ``(d,)``. The worst pigeon is the
+    predator's origin: with ``worst_becomes_predator`` it takes the predator's position (Eq. 21
+    calls the predator "a possible solution", so it is evaluated like the others); otherwise it
+    stays where it is. Returns the new positions in the original coordinates, not yet bounded.
+    """
+    worst = int(costs.argmax())
+    rho_scale = rho * scale
+    p = X[worst] + (1.0 - progress) * rho_scale * u  # lb + scale·(z_worst + ρ(1 − t/Nc)·u)
+    D = X - p
+    step = np.exp(-np.abs(D) / scale)
+    step *= rho_scale
+    X_new = X + np.sign(D) * step
+    X_new[worst] = p if worst_becomes_predator else X[worst]
+    return X_new
+
+
+def progress(t: int, planned_iterations: int) -> float:
+    """``t/Nc`` for the schedules of Eqs. 21 and 25 (``Nc`` is the planned length, A17).
+
+    Capped at 1: a run that goes on past its plan (under a target-cost or time termination)
+    keeps ``ω = 1`` and the predator's offset at 0 instead of extrapolating them.
+    """
+    return min(1.0, t / planned_iterations)

@@ -1,0 +1,78 @@
+"""PSO operators: ``pso_update`` (velocity and position) and ``personal_best``."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from metaswarm import Operator
+from metaswarm_pio.kernels import progress
+from metaswarm_pio.operators import Params, global_best
+
+from .kernels import improved_bests, pso_velocity
+
+
+class PsoUpdateParams(Params):
+    w: float = Field(0.7298, ge=0, lt=1, description="inertia weight w (constriction form, A15)")
+    c1: float = Field(1.49618, ge=0, description="cognitive coefficient c1 (pull towards the personal best)")
+    c2: float = Field(1.49618, ge=0, description="social coefficient c2 (pull towards the global best X_g)")
+    vmax: float = Field(0.2, gt=0, description="velocity clamp as a share of the box width: |V| <= vmax*(ub - lb) (A15)")
+    w_end: float | None = Field(
+        None, ge=0, lt=1,
+        description="if set, the inertia falls linearly from w at t = 0 to w_end at t = Nc (A17); default: constant w",
+    )
+
+
+class PsoUpdate(Operator):
+    """Global-best PSO move, constriction form (spec A15), see :func:`~metaswarm_pso.kernels.pso_velocity`.
+
+    ``V ← w·V + c1·r1∘(P_i − X) + c2·r2∘(X_g − X)``, clamped to ``±vmax·(ub − lb)``;
+    ``X ← X + V``. ``r1``, ``r2`` are drawn per component; ``P_i`` is ``state.pbest_X``
+    (kept by :class:`PersonalBest`), ``X_g`` is ``state.best_x`` (A1). With ``w_end``, the
+    inertia is ``w + (w_end − w)·t/Nc``, ``Nc = ctx.planned_iterations`` (A17).
+    """
+
+    name = "pso_update"
+    description = "PSO velocity (inertia, personal and global pull, clamp) and position update (A15)"
+    Params = PsoUpdateParams
+    requires = ("V", "pbest_X")
+    provides = ("X", "V")
+    setup_provides = ("V",)
+
+    def setup(self, state, ctx):
+        if "V" not in state:
+            return {"V": np.zeros_like(state.X)}
+        return None
+
+    def step(self, state, ctx):
+        p = self.params
+        X = state.X
+        w = p.w if p.w_end is None else p.w + (p.w_end - p.w) * progress(state.iteration, ctx.planned_iterations)
+        r1 = ctx.rng.random(X.shape)
+        r2 = ctx.rng.random(X.shape)
+        V = pso_velocity(X, state.V, state.pbest_X, global_best(state), w, p.c1, p.c2, r1, r2, p.vmax * ctx.span)
+        return {"X": X + V, "V": V}
+
+
+class PersonalBest(Operator):
+    """Personal bests ``P_i`` with their costs: ``pbest_X`` (n, d), ``pbest_cost`` (n,).
+
+    ``setup`` starts them at the evaluated initial population; ``step`` replaces ``P_i`` by
+    ``X_i`` where the latest evaluation found it better (greedy). Put it after every
+    ``EVALUATE`` of a swarm that uses personal bests.
+    """
+
+    name = "personal_best"
+    description = "keep each particle's best position and cost (put after every evaluation)"
+    provides = ("pbest_X", "pbest_cost")
+    setup_provides = ("pbest_X", "pbest_cost")
+
+    def setup(self, state, ctx):
+        return {"pbest_X": state.X.copy(), "pbest_cost": state.costs.copy()}
+
+    def step(self, state, ctx):
+        P, P_cost = improved_bests(state.X, state.costs, state.pbest_X, state.pbest_cost)
+        return {"pbest_X": P, "pbest_cost": P_cost}
+
+
+OPERATORS = (PsoUpdate, PersonalBest)
