@@ -1,0 +1,31 @@
+"""The docs stay true: every hook is documented, the README's commands are the CI's."""
+
+import re
+from pathlib import Path
+
+from metaswarm import hookspecs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_hook_is_in_the_reference():
+    text = (ROOT / "docs" / "hooks.md").read_text()
+    hooks = [name for name in dir(hookspecs) if name.startswith("metaswarm_")]
+    assert hooks
+    for name in hooks:
+        assert f"`{name}(" in text, f"docs/hooks.md does not document {name}"
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    blocks = re.findall(r"```(?:bash|console|sh)?\n(.*?)```", readme, re.S)
+    test_cmds = [b.strip() for b in blocks if "pytest" in b]
+    assert test_cmds, "README has no test command"
+    assert test_cmds[0] in ci
+
+
+def test_docs_link_targets_exist():
+    for md in list((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]:
+        for target in re.findall(r"\]\(([^)#:]+\.md)\)", md.read_text()):
+            assert (md.parent / target).exists(), f"{md.name} links to missing {target}"
