@@ -1,0 +1,55 @@
+"""Experiments: specs, seeds, runner and executors, store, statistics and reports.
+
+Generic: nothing here knows a problem or an algorithm by name. Bundled experiments come from
+plugins through the ``metaswarm_experiments`` hook.
+
+>>> from metaswarm.experiments import load_experiment, run_experiment   # doctest: +SKIP
+>>> report = run_experiment(load_experiment("bench.toml"), "results/bench", workers=2)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .runner import DaskExecutor, InProcessExecutor, ProcessExecutor, RunFailed, execute_run, make_executor, plan
+from .seeds import run_seed
+from .spec import ExperimentSpec, SectionSpec, load_experiment, parse_section
+from .store import CorruptRecord, Store, Task, read_record
+
+
+def run_experiment(
+    experiment: ExperimentSpec,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    runs: int | None = None,
+    quick: bool = False,
+    resume: bool = False,
+    progress: bool | None = None,
+) -> Path:
+    """Run (what is missing of) an experiment into ``out`` and write its report; returns REPORT.md."""
+    from ..registry import get_registry
+    from .command import prepare_out
+    from .report import write_report
+    from .runner import run_tasks, validate_buildable
+
+    out = Path(out)
+    registry = get_registry()
+    validate_buildable(experiment, registry)
+    tasks = plan(experiment, quick=quick, runs=runs)
+    prepare_out(out, resume)
+    store = Store(out)
+    summary = run_tasks(tasks, store, resume=resume, progress=progress,
+                        executor_factory=lambda: make_executor(workers, dask))
+    invocation = {"executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
+                  "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
+                  "redone_corrupt": summary.redone_corrupt}
+    return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation)
+
+
+__all__ = [
+    "CorruptRecord", "DaskExecutor", "ExperimentSpec", "InProcessExecutor", "ProcessExecutor", "RunFailed",
+    "SectionSpec", "Store", "Task", "execute_run", "load_experiment", "make_executor", "parse_section", "plan",
+    "read_record", "run_experiment", "run_seed",
+]

@@ -1,0 +1,160 @@
+"""The ``metaswarm experiment`` and ``metaswarm reproduce`` commands."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from ..entries import Command
+from ..errors import ConfigError, MetaswarmError
+
+
+def _positive_int(text: str) -> int:
+    from ..cli import positive_int
+
+    return positive_int(text)
+
+
+def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
+    p.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default: {default_out})")
+    p.add_argument("--runs", type=_positive_int, metavar="N", help="runs per cell, overriding the experiment file")
+    p.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="worker processes (default: all cores); with --dask local, the LocalCluster's workers")
+    p.add_argument("--dask", metavar="ADDRESS|local",
+                   help="run on Dask distributed: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the sound records already in --out and do only the missing or corrupt runs")
+
+
+class OutDirError(MetaswarmError):
+    pass
+
+
+def prepare_out(out: Path, resume: bool) -> None:
+    """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
+    from .store import Store
+
+    if out.exists() and not out.is_dir():
+        raise OutDirError(f"--out {out}: exists and is not a directory")
+    if not resume and Store(out).has_records():
+        raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
+                          f"or choose another directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".metaswarm-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutDirError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:
+    """Load, validate, run (what is missing), and report. Shared by both commands."""
+    from ..registry import get_registry
+    from .report import write_report
+    from .runner import make_executor, plan, run_tasks, validate_buildable
+    from .spec import load_experiment
+    from .store import Store
+
+    experiment = load_experiment(spec_path)
+    registry = get_registry()
+    validate_buildable(experiment, registry)
+    if args.dask is not None and not args.dask.strip():
+        raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
+    tasks = plan(experiment, quick=quick, runs=args.runs)
+    out = args.out if args.out is not None else default_out
+    prepare_out(out, args.resume)
+    store = Store(out)
+    summary = run_tasks(tasks, store, resume=args.resume,
+                        executor_factory=lambda: make_executor(args.workers, args.dask))
+    invocation = {
+        "command": command_line, "executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
+        "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
+        "redone_corrupt": summary.redone_corrupt,
+    }
+    report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation)
+    done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
+        (f", {summary.shared} shared" if summary.shared else "")
+    print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"
+          + (f" on {summary.executor}" if summary.executor else ""))
+    print(f"report: {report}")
+    return 0
+
+
+def _command_line(name: str, target: str | None, args: argparse.Namespace, extra: list[str]) -> str:
+    parts = ["metaswarm", name] + ([target] if target else []) + extra
+    for flag in ("out", "runs", "workers", "dask"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            parts += [f"--{flag}", str(value)]
+    if args.resume:
+        parts.append("--resume")
+    return shlex.join(parts)
+
+
+# ------------------------------------------------------------------------------------- experiment
+def _configure_experiment(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", type=Path, metavar="FILE.toml", help="experiment spec (a section or a suite of parts)")
+    _add_execution_options(p, "results/<FILE name without .toml>")
+    p.add_argument("--quick", action="store_true", help="use each section's quick_runs instead of runs")
+
+
+def _run_experiment(args: argparse.Namespace) -> int:
+    default_out = Path("results") / args.file.stem
+    extra = ["--quick"] if args.quick else []
+    return execute(args.file, args, quick=args.quick, default_out=default_out,
+                   command_line=_command_line("experiment", str(args.file), args, extra))
+
+
+# ------------------------------------------------------------------------------------- reproduce
+def _configure_reproduce(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", default="paper", metavar="NAME",
+                   help="bundled experiment (default: paper); see --list")
+    _add_execution_options(p, "results/NAME, or results/NAME-full with --full")
+    p.add_argument("--full", action="store_true", help="the full number of runs per cell (30 for the paper)")
+    p.add_argument("--list", action="store_true", help="list the bundled experiments and exit")
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    from ..registry import get_registry
+
+    registry = get_registry()
+    if args.list:
+        for r in sorted(registry.experiments.values(), key=lambda r: r.name):
+            print(f"{r.name:<12} [{r.provider}]  {r.description}")
+        if not registry.experiments:
+            print("no bundled experiments installed")
+        return 0
+    entry = registry.experiment(args.name)
+    path = Path(str(entry.path))
+    default_out = Path("results") / (args.name + ("-full" if args.full else ""))
+    extra = ["--full"] if args.full else []
+    return execute(path, args, quick=not args.full, default_out=default_out,
+                   command_line=_command_line("reproduce", args.name, args, extra))
+
+
+experiment_command = Command(
+    "experiment", "run an experiment file: problems × algorithms × runs, with a statistical report",
+    _configure_experiment, _run_experiment,
+    "Run every cell (problem × algorithm) of an experiment file the given number of times, in local\n"
+    "processes (default: all cores) or on Dask, store one record per run and write REPORT.md,\n"
+    "summary.csv, summary.json and figures into --out. Results are the same whatever the executor.\n"
+    "Examples:\n"
+    "  metaswarm experiment bench.toml --out results/bench --workers 2\n"
+    "  metaswarm experiment bench.toml --out results/bench --resume          # after an interruption\n"
+    "  metaswarm experiment bench.toml --out results/bench --dask tcp://scheduler:8786",
+)
+
+reproduce_command = Command(
+    "reproduce", "run a bundled experiment (default: the paper's comparison)",
+    _configure_reproduce, _run_reproduce,
+    "Run a bundled experiment and write its report. 'metaswarm reproduce' runs the paper's\n"
+    "comparison with a reduced number of runs per cell; --full runs 30 per cell.\n"
+    "Examples:\n"
+    "  metaswarm reproduce                      # results/paper/REPORT.md\n"
+    "  metaswarm reproduce --full --workers 2   # results/paper-full/REPORT.md",
+)
+
+COMMANDS = (experiment_command, reproduce_command)

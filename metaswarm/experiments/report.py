@@ -1,0 +1,490 @@
+"""The report of an experiment: ``REPORT.md``, ``summary.csv``, ``summary.json``, figures (PNG).
+
+Per group of cells (a problem of a comparison; a swept parameter of a sweep), for every
+algorithm (or value): runs, mean, std, median, best, worst of the final cost, mean FEs, mean
+time, the share of runs whose best solution is feasible (``feasible`` from the problem's
+``metaswarm_solution_metrics`` hook), and the two-sided Wilcoxon rank-sum test of each against
+the best one (lowest mean), Holm-corrected; average ranks across problems; convergence curves
+(median and interquartile band over runs, against iterations and against FEs); box plots; the
+best solution of every algorithm through the problem's ``metaswarm_solution_report`` hook; and,
+where the section has ``[reference]`` values, our table beside the published one with the
+orderings compared in plain words.
+
+Records are read one cell at a time, so the report's memory is that of one cell's histories.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import write_text_atomic
+from .spec import Cell, ExperimentSpec, SectionSpec
+from .stats import average_ranks, holm, rank_sum, ranks, summarize
+from .store import Store, Task, slug
+
+#: Fields of summary.json/summary.csv that depend on the machine, not on the seeds.
+TIMING_FIELDS = ("mean_time_s", "total_time_s")
+
+
+@dataclass
+class RowStats:
+    """One row of a table: one cell's runs, reduced."""
+
+    row: str
+    problem: str
+    algorithm: str
+    costs: list[float]
+    stats: dict[str, float]
+    mean_fes: float
+    mean_iterations: float
+    mean_time_s: float
+    total_time_s: float
+    feasible_share: float | None
+    best_x: np.ndarray | None
+    best_seed: int | None
+    best_record: str | None
+    unspent_fes: float | None = None
+    p_value: float = math.nan
+    p_holm: float = math.nan
+    verdict: str = ""
+
+
+@dataclass
+class GroupReport:
+    name: str
+    title: str
+    rows: list[RowStats]
+    best: str | None
+    figures: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "–"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _upper_first(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def _fmt_p(p: float) -> str:
+    if p is None or math.isnan(p):
+        return "–"
+    return "<1e-4" if p < 1e-4 else f"{p:.4f}" if p < 0.01 else f"{p:.3f}"
+
+
+def _cost(v) -> float:
+    return float(v)  # Result.to_dict writes non-finite floats as "inf"/"nan" strings
+
+
+class _CellData:
+    """Final values and curves of one cell, read from its records."""
+
+    def __init__(self, tasks: Sequence[Task], store: Store):
+        self.costs: list[float] = []
+        self.fes: list[int] = []
+        self.iterations: list[int] = []
+        self.times: list[float] = []
+        self.feasible: list[bool] = []
+        self.curves_it: list[tuple[np.ndarray, np.ndarray]] = []
+        self.curves_fe: list[tuple[np.ndarray, np.ndarray]] = []
+        self.best_cost = math.inf
+        self.best_x = None
+        self.best_seed = None
+        self.best_record = None
+        for task in tasks:
+            record = store.load(task)
+            r = record["result"]
+            cost = _cost(r["best_cost"])
+            self.costs.append(cost)
+            self.fes.append(int(r["evaluations"]))
+            self.iterations.append(int(r["iterations"]))
+            self.times.append(float(r["elapsed_s"]))
+            feasible = (record.get("metrics") or {}).get("feasible")
+            if isinstance(feasible, bool):
+                self.feasible.append(feasible)
+            best = np.asarray([_cost(v) for v in r["history_best"]], dtype=float)
+            self.curves_it.append((np.asarray(r["history_iterations"]), best))
+            self.curves_fe.append((np.asarray(r["history_evaluations"]), best))
+            if cost < self.best_cost or self.best_x is None:
+                self.best_cost = cost
+                self.best_x = np.asarray([_cost(v) for v in r["best_x"]], dtype=float)
+                self.best_seed = record["task"]["seed"]
+                self.best_record = task.path
+
+
+def _cell_tasks(tasks: Sequence[Task]) -> dict[tuple[str, str, str], list[Task]]:
+    out: dict[tuple[str, str, str], list[Task]] = {}
+    for t in tasks:
+        out.setdefault((t.section, t.problem_label, t.algorithm_label), []).append(t)
+    for group in out.values():
+        group.sort(key=lambda t: t.run)
+    return out
+
+
+def _groups(section: SectionSpec) -> dict[str, list[Cell]]:
+    groups: dict[str, list[Cell]] = {}
+    for cell in section.cells():
+        groups.setdefault(cell.group, []).append(cell)
+    return groups
+
+
+def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, store: Store, out: Path,
+                  registry, warn: Callable[[str], None]) -> GroupReport:
+    from .figures import convergence_band, plot_bands
+
+    rows: list[RowStats] = []
+    bands_it, bands_fe = {}, {}
+    budget_fe = section.termination.evaluations
+    for cell in cells:
+        tasks = by_cell[(section.name, cell.problem.label, cell.algorithm.label)]
+        data = _CellData(tasks, store)
+        stats = summarize(data.costs)
+        unspent = None
+        if budget_fe is not None:
+            unspent = float(np.mean([budget_fe - f for f in data.fes]))
+        rows.append(RowStats(
+            row=cell.row, problem=cell.problem.label, algorithm=cell.algorithm.label, costs=data.costs, stats=stats,
+            mean_fes=float(np.mean(data.fes)), mean_iterations=float(np.mean(data.iterations)),
+            mean_time_s=float(np.mean(data.times)), total_time_s=float(np.sum(data.times)),
+            feasible_share=(float(np.mean(data.feasible)) if data.feasible else None),
+            best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
+        ))
+        if section.reports.convergence:
+            bands_it[cell.row] = convergence_band(data.curves_it)
+            bands_fe[cell.row] = convergence_band(data.curves_fe)
+        del data
+
+    means = {r.row: r.stats["mean"] for r in rows}
+    finite = {k: v for k, v in means.items() if math.isfinite(v)}
+    best = min(finite, key=finite.get) if finite else None
+    group_title = name if not section.is_sweep else f"{name.split('.', 1)[1]} ({name.split('.', 1)[0]} parameter)"
+    report = GroupReport(name, group_title, rows, best)
+    if best is not None and section.reports.tests and len(rows) > 1:
+        best_costs = next(r.costs for r in rows if r.row == best)
+        others = [r for r in rows if r.row != best]
+        ps = [rank_sum(r.costs, best_costs) for r in others]
+        adj = holm(ps)
+        for r, p, q in zip(others, ps, adj):
+            r.p_value, r.p_holm = p, q
+            if math.isnan(q):
+                r.verdict = "too few runs to test"
+            elif q < section.reports.alpha:
+                r.verdict = "worse" if r.stats["median"] >= next(x.stats["median"] for x in rows if x.row == best) else "differs"
+            else:
+                r.verdict = "no significant difference"
+        next(r for r in rows if r.row == best).verdict = "best (lowest mean)"
+
+    fig_dir = out / "figures" / section.name / slug(name)
+    rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
+    title = f"{section.title}: {group_title}"
+    if section.reports.convergence and bands_it:
+        report.figures.append(rel(plot_bands(bands_it, fig_dir / "convergence-iterations.png", xlabel="iteration", title=title)))
+        report.figures.append(rel(plot_bands(bands_fe, fig_dir / "convergence-evaluations.png",
+                                             xlabel="function evaluations", title=title)))
+    if section.reports.boxes:
+        from ..plotting import plot_boxes
+
+        report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title)))
+    if section.reports.solutions:
+        problems = {json.dumps(c.problem.spec.model_dump(mode="json"), sort_keys=True) for c in cells}
+        if len(problems) == 1:
+            try:
+                problem = cells[0].problem.spec.build(registry)
+                solutions = {r.row: r.best_x for r in rows if r.best_x is not None and np.all(np.isfinite(r.best_x))}
+                written = registry.solution_report(problem, solutions, fig_dir)
+                report.figures += [rel(p) for p in written if Path(p).suffix.lower() in (".png", ".svg", ".jpg")]
+                report.notes += [f"also written: `{rel(p)}`" for p in written if Path(p).suffix.lower() not in (".png", ".svg", ".jpg")]
+            except Exception as exc:  # a plugin's figure failing must not lose the report
+                msg = f"solution figures for {name} failed: {type(exc).__name__}: {exc}"
+                warn(f"report: {msg}")
+                report.notes.append(msg)
+    return report
+
+
+def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float | None) -> dict[str, Any]:
+    def num(v):
+        return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+    return {
+        "section": section.name, "group": group.name, "row": r.row, "problem": r.problem, "algorithm": r.algorithm,
+        **{k: num(v) for k, v in r.stats.items()},
+        "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
+        "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
+        "feasible_share": r.feasible_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
+        "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
+        "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
+    }
+
+
+# ------------------------------------------------------------------------------------- reference
+def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs: dict[str, list[float]],
+                      alpha: float, ref_name: str = "the paper") -> tuple[list[str], dict[str, Any]]:
+    """Plain-words comparison of two orderings (lower is better) over their common labels."""
+    labels = [k for k in reference if k in ours and math.isfinite(ours[k])]
+    ref_order = sorted(labels, key=lambda k: reference[k])
+    our_order = sorted(labels, key=lambda k: ours[k])
+    lines = [f"{_upper_first(ref_name)}: {' < '.join(ref_order)}; ours: {' < '.join(our_order)}."]
+    pairs = [(a, b) for i, a in enumerate(labels) for b in labels[i + 1:]]
+    agree, disagree = [], []
+    for a, b in pairs:
+        ref_lt = reference[a] < reference[b]
+        our_lt = ours[a] < ours[b]
+        (agree if ref_lt == our_lt else disagree).append((a, b) if ref_lt else (b, a))
+    same_best = bool(labels) and ref_order[0] == our_order[0]
+    if ref_order == our_order:
+        lines.append("The ordering agrees fully.")
+    else:
+        if same_best:
+            lines.append(f"Both find {ref_order[0]} best.")
+        else:
+            p = rank_sum(costs[our_order[0]], costs[ref_order[0]])
+            sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
+            lines.append(f"{_upper_first(ref_name)} finds {ref_order[0]} best; we find {our_order[0]} best "
+                         f"(rank-sum p = {_fmt_p(p)}, {sig} at {alpha:g}).")
+        if ref_order[-1] == our_order[-1]:
+            lines.append(f"Both find {ref_order[-1]} worst.")
+        else:
+            lines.append(f"{_upper_first(ref_name)} finds {ref_order[-1]} worst; we find {our_order[-1]} worst.")
+        lines.append(f"{len(agree)} of {len(pairs)} pairs are ordered as in {ref_name}.")
+        for lo, hi in disagree:
+            p = rank_sum(costs[lo], costs[hi])
+            sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
+            lines.append(f"- {lo} vs {hi}: {ref_name} has {lo} lower ({_fmt(reference[lo])} vs {_fmt(reference[hi])}); "
+                         f"we find {hi} lower ({_fmt(ours[hi])} vs {_fmt(ours[lo])}; rank-sum p = {_fmt_p(p)}, {sig}).")
+    return lines, {"reference_order": ref_order, "our_order": our_order, "same_best": same_best,
+                   "same_worst": bool(labels) and ref_order[-1] == our_order[-1],
+                   "pairs_agreeing": len(agree), "pairs": len(pairs), "identical": ref_order == our_order}
+
+
+# ------------------------------------------------------------------------------------- markdown
+def _budget(section: SectionSpec) -> str:
+    t = section.termination.model_dump()
+    parts = [f"{k} = {v:,}" if isinstance(v, int) else f"{k} = {v}" for k, v in t.items() if v is not None]
+    return ", ".join(parts) or "each algorithm's planned length"
+
+
+def _table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    line = "| " + " | ".join(headers) + " |"
+    sep = "|" + "|".join("---" if i == 0 else "---:" for i in range(len(headers))) + "|"
+    body = ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join([line, sep, *body])
+
+
+def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, show_unspent: bool) -> list[str]:
+    md = [f"#### {g.title}", ""]
+    head = ["algorithm" if not section.is_sweep else "value", "runs", "mean", "std", "median", "best", "worst",
+            "mean FEs"]
+    if show_unspent:
+        head.append("unspent FEs")
+    head += ["mean time (s)"]
+    if show_feasible:
+        head.append("feasible")
+    if section.reports.tests and len(g.rows) > 1:
+        head += ["p (rank-sum vs best)", "p (Holm)", "verdict"]
+    rows = []
+    for r in g.rows:
+        name = f"**{r.row}**" if r.row == g.best else r.row
+        if section.is_sweep:
+            name += "" if r.row != _base_row(section, g) else " (base)"
+        cells = [name, str(r.stats["n"]) + (f" (+{r.stats['n_invalid']} invalid)" if r.stats["n_invalid"] else ""),
+                 _fmt(r.stats["mean"]), _fmt(r.stats["std"], 3), _fmt(r.stats["median"]), _fmt(r.stats["best"]),
+                 _fmt(r.stats["worst"]), f"{r.mean_fes:,.0f}"]
+        if show_unspent:
+            cells.append(f"{r.unspent_fes:,.0f}" if r.unspent_fes is not None else "–")
+        cells.append(f"{r.mean_time_s:.3f}")
+        if show_feasible:
+            cells.append("–" if r.feasible_share is None else f"{100 * r.feasible_share:.0f}%")
+        if section.reports.tests and len(g.rows) > 1:
+            cells += ["" if r.row == g.best else _fmt_p(r.p_value), "" if r.row == g.best else _fmt_p(r.p_holm), r.verdict]
+        rows.append(cells)
+    md += [_table(head, rows), ""]
+    for fig in g.figures:
+        md.append(f"![{Path(fig).stem}]({fig})")
+    if g.figures:
+        md.append("")
+    md += [f"- {n}" for n in g.notes]
+    if g.notes:
+        md.append("")
+    return md
+
+
+def _base_row(section: SectionSpec, g: GroupReport) -> str:
+    target, param = g.name.split(".", 1)
+    spec = section.problems[0].spec if target == "problem" else section.algorithms[0].spec
+    from .spec import _fmt as fmt_value, _param_of
+
+    return f"{param}={fmt_value(_param_of(spec, param))}"
+
+
+def write_report(
+    experiment: ExperimentSpec,
+    tasks: Sequence[Task],
+    store: Store,
+    out: Path,
+    *,
+    registry,
+    invocation: dict[str, Any],
+    warn: Callable[[str], None] = lambda m: print(m, file=sys.stderr),
+) -> Path:
+    """Write REPORT.md, summary.csv, summary.json and the figures; returns the REPORT.md path."""
+    out = Path(out)
+    by_cell = _cell_tasks(tasks)
+    runs_per_section: dict[str, int] = {}
+    for t in tasks:
+        runs_per_section[t.section] = max(runs_per_section.get(t.section, 0), t.run + 1)
+    md: list[str] = [f"# {experiment.title}", ""]
+    if experiment.description:
+        md += [experiment.description.strip(), ""]
+    md += _invocation_markdown(invocation)
+    sections_json = []
+    csv_rows: list[dict[str, Any]] = []
+    for section in experiment.sections:
+        groups = [
+            _group_report(section, name, cells, by_cell, store, out, registry, warn)
+            for name, cells in _groups(section).items()
+        ]
+        if len(experiment.sections) > 1 or section.title != experiment.title:
+            md += [f"## {section.title}", ""]
+        if section.description and section.description != experiment.description:
+            md += [section.description.strip(), ""]
+        n_runs = runs_per_section.get(section.name, 0)
+        md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}. "
+               f"Final cost = best cost found in a run. Tests: two-sided Wilcoxon rank-sum of each "
+               f"{'algorithm' if not section.is_sweep else 'value'} against the best (lowest mean), "
+               f"Holm-corrected over the group, significance level {section.reports.alpha:g}.", ""]
+        show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
+        show_unspent = any((r.unspent_fes or 0) > 0 for g in groups for r in g.rows)
+        group_ranks: dict[str, dict[str, float]] = {}
+        for g in groups:
+            group_ranks[g.name] = ranks({r.row: r.stats["mean"] for r in g.rows})
+            md += _group_markdown(section, g, show_feasible, show_unspent)
+        avg = {}
+        if not section.is_sweep and len(groups) > 1:
+            avg = average_ranks({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups})
+            md += ["#### Average rank across problems (1 = lowest mean final cost)", ""]
+            md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
+                          [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
+                           for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
+        ref_json = None
+        if section.reference is not None:
+            ref_md, ref_json = _reference_markdown(section, groups)
+            md += ref_md
+        sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
+                    "budget": section.termination.model_dump(), "seed": section.seed,
+                    "groups": [], "average_ranks": avg, "reference": ref_json}
+        for g in groups:
+            rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
+            sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
+            csv_rows += rows_json
+        sections_json.append(sec_json)
+    md += _reproduce_markdown()
+    summary = {"experiment": experiment.name, "title": experiment.title, "sections": sections_json,
+               "invocation": invocation}
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False, default=str))
+    write_text_atomic(out / "summary.csv", _csv(csv_rows))
+    path = out / "REPORT.md"
+    write_text_atomic(path, "\n".join(md).rstrip() + "\n")
+    return path
+
+
+def _csv(rows: list[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    fields = [k for k in (rows[0] if rows else {}) if k != "final_costs"]
+    w = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r[k] is None else r[k]) for k in fields})
+    return buf.getvalue()
+
+
+def _reference_markdown(section: SectionSpec, groups: list[GroupReport]) -> tuple[list[str], dict[str, Any]]:
+    ref = section.reference
+    stat = ref.statistic
+    md = [f"#### Ours beside {ref.title}", ""]
+    if ref.source:
+        md += [f"Source: {ref.source}.", ""]
+    by_name = {g.name: g for g in groups}
+    algorithms = list(dict.fromkeys(a for row in ref.values.values() for a in row))
+    head = ["problem"] + [f"{a} ({ref.title})" for a in algorithms] + [f"{a} (ours, {stat})" for a in algorithms]
+    table = []
+    for p_label, row in ref.values.items():
+        g = by_name.get(p_label)
+        ours = {r.row: r.stats[stat] for r in g.rows} if g else {}
+        table.append([p_label] + [_fmt(row.get(a)) for a in algorithms] + [_fmt(ours.get(a)) for a in algorithms])
+    md += [_table(head, table), ""]
+    out: dict[str, Any] = {"title": ref.title, "statistic": stat, "problems": {}}
+    n_best = n_problems = n_agree = n_pairs = 0
+    for p_label, row in ref.values.items():
+        g = by_name.get(p_label)
+        if g is None:
+            continue
+        ours = {r.row: r.stats[stat] for r in g.rows}
+        costs = {r.row: r.costs for r in g.rows}
+        lines, facts = compare_orderings(dict(row), ours, costs, section.reports.alpha, ref_name=ref.title)
+        facts["reference"] = dict(row)
+        facts["ours"] = {k: ours[k] for k in row if k in ours}
+        out["problems"][p_label] = facts
+        md += [f"**{p_label}.** " + lines[0], ""]
+        md += lines[1:]
+        md.append("")
+        n_problems += 1
+        n_best += facts["same_best"]
+        n_agree += facts["pairs_agreeing"]
+        n_pairs += facts["pairs"]
+    if n_problems:
+        verdict = (f"In short: the best algorithm agrees with {ref.title} on {n_best} of {n_problems} problem(s); "
+                   f"{n_agree} of {n_pairs} pairwise orderings agree (ours by {stat} final cost).")
+        md += [verdict, ""]
+        out["summary"] = {"same_best": n_best, "problems": n_problems, "pairs_agreeing": n_agree, "pairs": n_pairs}
+    return md, out
+
+
+def _invocation_markdown(inv: dict[str, Any]) -> list[str]:
+    md = []
+    if inv.get("command"):
+        md += [f"Made by `{inv['command']}`."]
+    parts = []
+    if "executed" in inv:
+        parts.append(f"{inv['executed']} runs executed, {inv.get('reused', 0)} reused from earlier records"
+                     + (f", {inv['shared']} shared between sections" if inv.get("shared") else ""))
+    if inv.get("executor"):
+        parts.append(f"on {inv['executor']}")
+    if inv.get("run_seconds") is not None:
+        parts.append(f"in {inv['run_seconds']:.1f} s wall time")
+    if parts:
+        md.append(" ".join(parts) + ".")
+    if inv.get("redone_corrupt"):
+        md.append(f"Redone because their records were corrupt: {', '.join(inv['redone_corrupt'])}.")
+    return md + [""] if md else []
+
+
+def _reproduce_markdown() -> list[str]:
+    return [
+        "## Re-running one run",
+        "",
+        "Every run's record (`records/…/run-NNNN.json`) holds its seed, a complete run spec "
+        "(`run_spec`; save it as `run.json` and run `metaswarm run --config run.json`) and, for "
+        "named algorithms, the equivalent `metaswarm run` command line (`command`). Either repeats "
+        "the run alone with the same numbers. The best run of each cell is listed in `summary.json` "
+        "(`best_run_record`, `best_run_seed`).",
+        "",
+    ]

@@ -1,0 +1,360 @@
+"""Planning and running an experiment: tasks, ``execute_run``, and the executors.
+
+Every executor calls the same function, :func:`execute_run`, on the same small
+:class:`~metaswarm.experiments.store.Task` objects, and each run is seeded from its own
+derived seed alone, so results are identical number for number whatever the executor and the
+number of workers. The parent process keeps only a bounded number of runs in flight and writes
+each record as soon as it arrives, so its memory does not grow with the number of runs.
+
+Executors:
+
+* :class:`InProcessExecutor` (``--workers 1``),
+* :class:`ProcessExecutor` (``--workers N``: a pool of N local processes, the default),
+* :class:`DaskExecutor` (``--dask ADDRESS`` for an existing cluster, ``--dask local`` for a
+  :class:`distributed.LocalCluster` of ``--workers`` processes).
+"""
+
+from __future__ import annotations
+
+import functools
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..config import RunSpec
+from ..errors import ConfigError, MetaswarmError
+from .seeds import run_seed
+from .spec import ExperimentSpec, SectionSpec
+from .store import Store, Task, canonical, plain, slug, task_key
+
+
+class RunFailed(MetaswarmError):
+    """A run raised an exception; the records already written are kept."""
+
+
+# ------------------------------------------------------------------------------------- planning
+def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
+    """The tasks of a section, in report order (cell by cell, run by run)."""
+    tasks = []
+    p_slugs = _slugs([c.problem.label for c in section.cells()])
+    a_slugs = _slugs([c.algorithm.label for c in section.cells()])
+    seen: set[tuple[str, str]] = set()
+    for cell in section.cells():
+        ident = (cell.problem.label, cell.algorithm.label)
+        if ident in seen:  # the base cell of a sweep appears once per swept parameter
+            continue
+        seen.add(ident)
+        for run in range(runs):
+            seed = run_seed(section.seed, cell.problem.label, cell.algorithm.label, run)
+            spec = RunSpec(problem=cell.problem.spec, algorithm=cell.algorithm.spec,
+                           termination=section.termination, seed=seed)
+            run_spec = spec.model_dump(mode="json")
+            path = f"records/{section.name}/{p_slugs[cell.problem.label]}/{a_slugs[cell.algorithm.label]}/run-{run:04d}.json"
+            tasks.append(Task(section.name, cell.problem.label, cell.algorithm.label, run, seed, run_spec,
+                              task_key(run_spec), path))
+    return tasks
+
+
+def _slugs(labels: Iterable[str]) -> dict[str, str]:
+    from .seeds import label_key
+
+    unique = list(dict.fromkeys(labels))
+    out = {label: slug(label) for label in unique}
+    counts: dict[str, int] = {}
+    for s in out.values():
+        counts[s] = counts.get(s, 0) + 1
+    for label, s in out.items():
+        if counts[s] > 1 or s.lower() != s and sum(1 for v in out.values() if v.lower() == s.lower()) > 1:
+            out[label] = f"{s}-{label_key(label):08x}"
+    return out
+
+
+def plan(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = None) -> list[Task]:
+    tasks: list[Task] = []
+    for section in experiment.sections:
+        tasks += section_tasks(section, section.runs_for(quick=quick, override=runs))
+    return tasks
+
+
+def validate_buildable(experiment: ExperimentSpec, registry) -> None:
+    """Build every problem and algorithm once, in the parent, so bad names and values fail before
+    any run (with the section and label in the message)."""
+    built: set[str] = set()
+    for section in experiment.sections:
+        for cell in section.cells():
+            for kind, item in (("problem", cell.problem), ("algorithm", cell.algorithm)):
+                key = kind + canonical(item.spec.model_dump(mode="json"))
+                if key in built:
+                    continue
+                built.add(key)
+                try:
+                    item.spec.build(registry)
+                except MetaswarmError as exc:
+                    raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
+                except (ValueError, TypeError) as exc:
+                    raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
+
+
+# ------------------------------------------------------------------------------------- one run
+@functools.lru_cache(maxsize=16)
+def _problem(problem_json: str):
+    from ..config import ProblemSpec
+    from ..registry import get_registry
+
+    import json
+
+    return ProblemSpec.model_validate(json.loads(problem_json)).build(get_registry())
+
+
+def execute_run(task: Task) -> dict[str, Any]:
+    """Do one run; returns its payload ``{"key", "result", "metrics"}`` (plain JSON data).
+
+    The same function in every executor. The problem is built once per worker process and
+    reused (problems are immutable); the optimizer is built anew for each run.
+    """
+    from ..registry import get_registry
+
+    registry = get_registry()
+    spec = RunSpec.model_validate(task.run_spec)
+    problem = _problem(canonical(task.run_spec["problem"]))
+    optimizer = spec.algorithm.build(registry)
+    result = optimizer.run(problem, spec.termination.build(), spec.seed)
+    result.problem_params = dict(spec.problem.params)
+    metrics = registry.solution_metrics(problem, result.best_x)
+    return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics or {})}
+
+
+def _safe_execute(task: Task) -> dict[str, Any]:
+    try:
+        return execute_run(task)
+    except BaseException as exc:  # carried back as data: every executor reports failures alike
+        return {"key": task.key, "error": f"{type(exc).__name__}: {exc}"}
+
+
+def _init_worker() -> None:
+    from ..registry import get_registry
+
+    get_registry()
+
+
+# ------------------------------------------------------------------------------------- executors
+class InProcessExecutor:
+    """Runs the tasks one after the other in this process (``--workers 1``)."""
+
+    description = "1 worker (this process)"
+
+    def __init__(self):
+        self.workers = 1
+
+    def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
+        for task in tasks:
+            yield fn(task)
+
+    def close(self) -> None:
+        pass
+
+
+class _WindowedExecutor:
+    """Keeps at most ``window`` tasks in flight; yields results as they complete."""
+
+    workers: int
+
+    def _window(self) -> int:
+        return max(2, 2 * self.workers)
+
+
+class ProcessExecutor(_WindowedExecutor):
+    """A pool of local worker processes (``--workers N``)."""
+
+    def __init__(self, workers: int):
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.workers = workers
+        self.description = f"{workers} local worker processes"
+        methods = multiprocessing.get_all_start_methods()
+        if "forkserver" in methods:
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(["metaswarm.experiments.runner"])
+        else:
+            ctx = multiprocessing.get_context("spawn")
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+
+    def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        it = iter(tasks)
+        pending = set()
+        for task in it:
+            pending.add(self._pool.submit(fn, task))
+            if len(pending) >= self._window():
+                break
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                result = future.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(self._pool.submit(fn, nxt))
+                yield result
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(_WindowedExecutor):
+    """Dask distributed: an existing scheduler (``tcp://host:8786``) or ``local`` (a LocalCluster)."""
+
+    def __init__(self, address: str, workers: int):
+        try:
+            import logging
+
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ConfigError("--dask needs the 'distributed' package: pip install 'metaswarm[dask]'") from None
+        self._cluster = None
+        if address == "local":
+            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=logging.ERROR)
+            self._client = Client(self._cluster)
+            self.description = f"Dask LocalCluster of {workers} worker processes"
+        else:
+            try:
+                self._client = Client(address, timeout="15s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError(f"--dask {address}: cannot reach the Dask scheduler ({type(exc).__name__}: {exc})") from None
+            info = self._client.scheduler_info()
+            n = len(info.get("workers", {}))
+            self.description = f"Dask cluster at {address} ({n} workers)"
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info().get("workers", {}).values()))
+
+    def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
+        from distributed import as_completed
+
+        it = iter(tasks)
+        futures = as_completed()
+        n = 0
+        for task in it:
+            futures.add(self._client.submit(fn, task, pure=False))
+            n += 1
+            if n >= self._window():
+                break
+        for future in futures:
+            result = future.result()
+            future.release()
+            nxt = next(it, None)
+            if nxt is not None:
+                futures.add(self._client.submit(fn, nxt, pure=False))
+            yield result
+
+    def close(self) -> None:
+        try:
+            self._client.close()
+        finally:
+            if self._cluster is not None:
+                self._cluster.close()
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def make_executor(workers: int | None = None, dask: str | None = None):
+    workers = workers or default_workers()
+    if dask is not None:
+        return DaskExecutor(dask, workers)
+    if workers == 1:
+        return InProcessExecutor()
+    return ProcessExecutor(workers)
+
+
+# ------------------------------------------------------------------------------------- running
+@dataclass
+class RunSummary:
+    total: int = 0
+    reused: int = 0
+    executed: int = 0
+    shared: int = 0  # records written from a run of another section with the same key
+    redone_corrupt: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    executor: str = ""
+
+
+def run_tasks(
+    tasks: list[Task],
+    store: Store,
+    *,
+    resume: bool,
+    executor_factory: Callable[[], Any],
+    progress: bool | None = None,
+    warn: Callable[[str], None] = lambda msg: print(msg, file=sys.stderr),
+) -> RunSummary:
+    """Run what is not done yet and write one record per task as results arrive."""
+    summary = RunSummary(total=len(tasks))
+    t0 = time.perf_counter()
+    todo: list[Task] = []
+    corrupt: list[tuple[Task, str]] = []
+    if resume:
+        removed = store.clean_temporary()
+        if removed:
+            warn(f"resume: removed {removed} temporary file(s) of interrupted writes")
+        for task in tasks:
+            state, why = store.status(task)
+            if state == "done":
+                summary.reused += 1
+            elif state == "other":
+                raise ConfigError(
+                    f"--resume: {store.path(task)}: {why}; the experiment file changed since those records "
+                    f"were made. Use another --out directory (nothing was changed)"
+                )
+            else:
+                todo.append(task)
+                if state == "corrupt":
+                    corrupt.append((task, why))
+        for task, why in corrupt:  # only once no record of another configuration was found
+            moved = store.quarantine(task)
+            summary.redone_corrupt.append(f"{task.path} ({why})")
+            warn(f"resume: {task.path} is corrupt ({why}); moved to {moved.name}, the run is redone")
+    else:
+        todo = list(tasks)
+
+    by_key: dict[str, list[Task]] = {}
+    for task in todo:
+        by_key.setdefault(task.key, []).append(task)
+    unique = [group[0] for group in by_key.values()]
+    summary.shared = len(todo) - len(unique)
+    if not unique:
+        summary.seconds = time.perf_counter() - t0
+        return summary
+
+    executor = executor_factory()
+    summary.executor = executor.description
+    from tqdm.auto import tqdm
+
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = tqdm(total=len(unique), unit="run", desc="runs", disable=not show, file=sys.stderr, smoothing=0.1)
+    try:
+        for payload in executor.map_unordered(_safe_execute, unique):
+            if "error" in payload:
+                task = by_key[payload["key"]][0]
+                raise RunFailed(
+                    f"run {task.run} of {task.algorithm_label} on {task.problem_label} (section {task.section}, "
+                    f"seed {task.seed}) failed: {payload['error']}. The {summary.executed} records written so far "
+                    f"are kept; fix the cause and continue with --resume"
+                )
+            for task in by_key.pop(payload["key"]):
+                store.write(task, payload)
+            summary.executed += 1
+            bar.update(1)
+    finally:
+        bar.close()
+        executor.close()
+    summary.seconds = time.perf_counter() - t0
+    return summary
+

@@ -1,0 +1,243 @@
+"""The store: one JSON record per run, written atomically, with a checksum of its content.
+
+Layout under the output directory::
+
+    records/<section>/<problem>/<algorithm>/run-0000.json
+
+A record holds ``format``, ``key`` (hash of what determines the run's numbers: problem,
+algorithm, termination, seed), ``task`` (section, labels, run index, seed), ``run_spec`` (a
+complete :class:`~metaswarm.config.RunSpec`: ``metaswarm run --config`` repeats the run
+alone), ``command`` (the same as a ``metaswarm run`` command line, for named algorithms),
+``result`` (:meth:`Result.to_dict <metaswarm.result.Result.to_dict>`), ``metrics`` (from the
+``metaswarm_solution_metrics`` hook) and ``checksum`` (SHA-256 of the canonical JSON of all
+the rest). A record that does not parse, lacks a field or fails its checksum is *corrupt*: it
+is never used; ``--resume`` moves it aside (``*.corrupt``) and redoes the run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import write_text_atomic
+
+RECORD_FORMAT = "metaswarm-run-record/1"
+RECORD_FIELDS = ("format", "key", "task", "run_spec", "command", "result", "metrics", "checksum")
+
+
+def canonical(data: Any) -> str:
+    """Canonical JSON (sorted keys, no spaces): what keys and checksums are computed over."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def digest(data: Any) -> str:
+    return hashlib.sha256(canonical(data).encode("ascii")).hexdigest()
+
+
+def plain(value: Any) -> Any:
+    """JSON-safe copy of hook output: numpy scalars/arrays to Python, non-finite floats to strings."""
+    if isinstance(value, Mapping):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [plain(v) for v in value.tolist()]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def slug(label: str) -> str:
+    s = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.")
+    return s or "x"
+
+
+@dataclass
+class Task:
+    """One run to do: its identity, its complete run spec and its key."""
+
+    section: str
+    problem_label: str
+    algorithm_label: str
+    run: int
+    seed: int
+    run_spec: dict[str, Any]
+    key: str
+    path: str  # record path relative to the output directory
+
+    def identity(self) -> dict[str, Any]:
+        return {"section": self.section, "problem": self.problem_label, "algorithm": self.algorithm_label,
+                "run": self.run, "seed": self.seed}
+
+
+def task_key(run_spec: Mapping[str, Any]) -> str:
+    """Hash of everything that determines a run's numbers (labels and section do not)."""
+    return digest(run_spec)[:32]
+
+
+class CorruptRecord(Exception):
+    """A record that cannot be trusted; the message says why."""
+
+
+def make_record(task: Task, payload: Mapping[str, Any]) -> dict[str, Any]:
+    record = {
+        "format": RECORD_FORMAT,
+        "key": task.key,
+        "task": task.identity(),
+        "run_spec": task.run_spec,
+        "command": run_command(task.run_spec),
+        "result": payload["result"],
+        "metrics": payload["metrics"],
+    }
+    record["checksum"] = digest(record)
+    return record
+
+
+def run_command(run_spec: Mapping[str, Any]) -> str | None:
+    """The ``metaswarm run`` command line that repeats a run (named algorithms only)."""
+    algorithm = run_spec["algorithm"]
+    if "name" not in algorithm or "phases" in algorithm:
+        return None
+    import shlex
+
+    def value(v):
+        return shlex.quote(v if isinstance(v, str) and not _json_like(v) else json.dumps(v))
+
+    parts = ["metaswarm", "run", "--problem", shlex.quote(run_spec["problem"]["name"])]
+    for k, v in run_spec["problem"].get("params", {}).items():
+        parts += ["--problem-set", f"{k}={value(v)}"]
+    parts += ["--algorithm", shlex.quote(algorithm["name"])]
+    for k, v in algorithm.get("params", {}).items():
+        parts += ["--set", f"{k}={value(v)}"]
+    term = run_spec.get("termination") or {}
+    if term.get("iterations") is not None:
+        parts += ["--iterations", str(term["iterations"])]
+    if term.get("evaluations") is not None:
+        parts += ["--evaluations", str(term["evaluations"])]
+    if term.get("target") is not None:
+        parts += ["--target", repr(term["target"])]
+    if term.get("stagnation") is not None or term.get("seconds") is not None:
+        return None  # not expressible on the run command line; use run_spec with --config
+    parts += ["--seed", str(run_spec["seed"])]
+    return " ".join(parts)
+
+
+def _json_like(text: str) -> bool:
+    try:
+        json.loads(text)
+    except (json.JSONDecodeError, ValueError):
+        return False
+    return True
+
+
+def verify(record: Any) -> dict[str, Any]:
+    """Return the record if it is complete and its checksum matches; else raise CorruptRecord."""
+    if not isinstance(record, dict):
+        raise CorruptRecord("not a JSON object")
+    missing = [f for f in RECORD_FIELDS if f not in record]
+    if missing:
+        raise CorruptRecord(f"missing field(s) {', '.join(missing)}")
+    if record["format"] != RECORD_FORMAT:
+        raise CorruptRecord(f"unknown format {record['format']!r}")
+    body = {k: v for k, v in record.items() if k != "checksum"}
+    try:
+        actual = digest(body)
+    except (TypeError, ValueError) as exc:
+        raise CorruptRecord(f"content is not plain JSON ({exc})") from None
+    if actual != record["checksum"]:
+        raise CorruptRecord("checksum mismatch (the file was changed or damaged)")
+    return record
+
+
+def read_record(path: Path) -> dict[str, Any]:
+    """Read and verify a record file; CorruptRecord if it cannot be trusted."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise CorruptRecord("not UTF-8 text") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CorruptRecord(f"invalid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}): truncated?") from None
+    return verify(data)
+
+
+class Store:
+    """The records of one experiment output directory."""
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self.root = self.out / "records"
+
+    def path(self, task: Task) -> Path:
+        return self.out / task.path
+
+    def has_records(self) -> bool:
+        return self.root.is_dir() and any(self.root.rglob("run-*.json"))
+
+    def status(self, task: Task) -> tuple[str, str]:
+        """``("done", "")``, ``("missing", "")``, ``("corrupt", why)`` or ``("other", why)``.
+
+        ``other``: a sound record of a different run (the experiment file changed since).
+        """
+        path = self.path(task)
+        if not path.exists():
+            return "missing", ""
+        try:
+            record = read_record(path)
+        except CorruptRecord as exc:
+            return "corrupt", str(exc)
+        except OSError as exc:
+            return "corrupt", f"cannot read ({exc.strerror or exc})"
+        if record["key"] != task.key or record["task"] != task.identity():
+            return "other", "it holds a run of a different configuration"
+        return "done", ""
+
+    def quarantine(self, task: Task) -> Path:
+        """Move a corrupt record aside (never deleted, never used) and return its new path."""
+        path = self.path(task)
+        target = path.with_name(path.name + ".corrupt")
+        n = 1
+        while target.exists():
+            n += 1
+            target = path.with_name(f"{path.name}.corrupt{n}")
+        path.replace(target)
+        return target
+
+    def write(self, task: Task, payload: Mapping[str, Any]) -> Path:
+        path = self.path(task)
+        write_text_atomic(path, json.dumps(make_record(task, payload), indent=1, allow_nan=False))
+        return path
+
+    def load(self, task: Task) -> dict[str, Any]:
+        record = read_record(self.path(task))
+        if record["key"] != task.key:
+            raise CorruptRecord("the record belongs to another run")
+        return record
+
+    def clean_temporary(self) -> int:
+        """Remove temporary files left by writes that a kill interrupted; returns how many."""
+        n = 0
+        if self.root.is_dir():
+            for tmp in self.root.rglob(".run-*.tmp"):
+                try:
+                    tmp.unlink()
+                    n += 1
+                except OSError:
+                    pass
+        return n

@@ -1,0 +1,143 @@
+"""Experiment specs: parsing, sweeps, seeds, and clear errors for bad files (exit 2, one line)."""
+
+import textwrap
+
+import pytest
+
+from metaswarm.cli import main
+from metaswarm.errors import ConfigError
+from metaswarm.experiments import load_experiment, plan, run_seed
+from metaswarm.experiments.seeds import label_key
+
+BASE = """
+title = "tiny"
+seed = 3
+runs = 2
+[termination]
+evaluations = 200
+[[problems]]
+name = "sphere"
+dim = 3
+[[algorithms]]
+name = "random_search"
+label = "RS"
+population_size = 10
+"""
+
+
+def write(tmp_path, text, name="exp.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_section_parses_labels_params_and_composed_algorithms(tmp_path):
+    spec = load_experiment(write(tmp_path, BASE + """
+[[algorithms]]
+label = "composed"
+population_size = 5
+steps = ["uniform_sample", "evaluate"]
+"""))
+    (section,) = spec.sections
+    assert section.name == "exp" and section.runs == 2 and section.seed == 3
+    assert [p.label for p in section.problems] == ["sphere(dim=3)"]
+    assert [a.label for a in section.algorithms] == ["RS", "composed"]
+    assert section.algorithms[0].spec.params == {"population_size": 10}
+    assert section.algorithms[1].spec.population_size == 5
+    tasks = plan(spec)
+    assert len(tasks) == 4 and {t.run for t in tasks} == {0, 1}
+    assert tasks[0].run_spec["termination"]["evaluations"] == 200
+
+
+def test_seeds_depend_on_labels_not_on_position_or_other_cells(tmp_path):
+    one = plan(load_experiment(write(tmp_path, BASE, "one.toml")))
+    more = plan(load_experiment(write(tmp_path, BASE.replace('[[problems]]', '''[[problems]]
+name = "ackley"
+dim = 2
+[[problems]]''', 1), "more.toml")))
+    seeds_one = {(t.problem_label, t.algorithm_label, t.run): t.seed for t in one}
+    seeds_more = {(t.problem_label, t.algorithm_label, t.run): t.seed for t in more}
+    assert len(seeds_more) == 2 * len(seeds_one)
+    for key, seed in seeds_one.items():
+        assert seeds_more[key] == seed  # the added problem (listed first) changes nothing else
+    assert len(set(seeds_more.values())) == len(seeds_more)
+    # the derivation is fixed: SeedSequence(base, spawn_key=(h(problem), h(algorithm), run))
+    import numpy as np
+
+    ss = np.random.SeedSequence(3, spawn_key=(label_key("sphere(dim=3)"), label_key("RS"), 1))
+    assert seeds_one[("sphere(dim=3)", "RS", 1)] == int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
+    assert run_seed(0, "a", "b", 0) == run_seed(0, "a", "b", 0) != run_seed(0, "a", "b", 1) != run_seed(1, "a", "b", 1)
+
+
+def test_sweep_varies_one_parameter_at_a_time_around_a_shared_base(tmp_path):
+    spec = load_experiment(write(tmp_path, BASE + """
+[sweep]
+"algorithm.population_size" = [5, 10, 20]
+"problem.dim" = [2, 3]
+"""))
+    (section,) = spec.sections
+    cells = section.cells()
+    assert [(c.group, c.row) for c in cells] == [
+        ("algorithm.population_size", "population_size=5"), ("algorithm.population_size", "population_size=10"),
+        ("algorithm.population_size", "population_size=20"), ("problem.dim", "dim=2"), ("problem.dim", "dim=3"),
+    ]
+    base = [c for c in cells if c.problem.label == "sphere(dim=3)" and c.algorithm.label == "RS"]
+    assert len(base) == 2  # the base cell belongs to both sweeps ...
+    tasks = plan(spec)
+    assert len(tasks) == 4 * 2  # ... and is run once: 5, 20 (algorithm), 2 (problem), base
+    assert {t.algorithm_label for t in tasks} == {"RS", "RS population_size=5", "RS population_size=20"}
+    assert {t.run_spec["problem"]["params"]["dim"] for t in tasks} == {2, 3}
+
+
+def test_suite_parts_inherit_defaults(tmp_path):
+    write(tmp_path, 'name = "first"\n' + BASE.replace("seed = 3\n", "").replace("runs = 2\n", ""), "a.toml")
+    write(tmp_path, BASE.replace("seed = 3\n", "seed = 9\n"), "b.toml")
+    spec = load_experiment(write(tmp_path, 'title = "suite"\nseed = 5\nruns = 4\nquick_runs = 1\nparts = ["a.toml", "b.toml"]\n', "s.toml"))
+    assert [s.name for s in spec.sections] == ["first", "b"]
+    assert [(s.seed, s.runs, s.quick_runs) for s in spec.sections] == [(5, 4, 1), (9, 2, 1)]
+    assert len(plan(spec, quick=True)) == 2 and len(plan(spec)) == 6 and len(plan(spec, runs=3)) == 6
+
+
+BAD = [
+    (BASE + "colour = 1\n", "unknown field 'colour'"),
+    (BASE.replace("runs = 2", "runs = 0"), "runs = 0 is invalid: must be a whole number >= 1"),
+    (BASE.replace("seed = 3", "seed = -1"), "seed = -1 is invalid"),
+    (BASE.replace('[[problems]]\nname = "sphere"\ndim = 3\n', ""), "missing required field 'problems'"),
+    (BASE.replace('name = "sphere"', 'name = "spher"'), "problem 'spher(dim=3)': unknown problem 'spher'; known problems: ackley"),
+    (BASE.replace("dim = 3", "dim = 0"), "dim = 0 is invalid"),
+    (BASE.replace('name = "random_search"', 'name = "nope"'), "algorithm 'RS': unknown algorithm 'nope'"),
+    (BASE.replace("population_size = 10", "population_size = -1"), "population_size = -1 is invalid"),
+    (BASE.replace("evaluations = 200", "evaluations = 0"), "termination: evaluations = 0 is invalid"),
+    (BASE + '[[algorithms]]\nname = "random_search"\nlabel = "RS"\n', "two algorithms have the label 'RS'"),
+    (BASE + '[[algorithms]]\nlabel = "c"\nsteps = ["no_such_op", "evaluate"]\n', "unknown operator 'no_such_op'"),
+    (BASE + '[reference.values."sphere(dim=3)"]\nRX = 1.0\n', "unknown algorithm label 'RX'"),
+    (BASE + '[reference.values."sphere"]\nRS = 1.0\n', "unknown problem label 'sphere'"),
+    (BASE + '[sweep]\n"algorithm.R" = [1, 2]\n', "set R in the base algorithm"),
+    (BASE + '[sweep]\n"colour.R" = [1, 2]\n', "sweep key 'colour.R' is invalid"),
+    (BASE + "[termination\n", "invalid TOML"),
+    ('parts = ["x.toml"]\n' + BASE, "in a suite file (it has 'parts')"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD, ids=[m[:30] for _, m in BAD])
+def test_bad_experiment_files_give_one_clear_line_and_exit_2(tmp_path, capsys, text, message):
+    path = write(tmp_path, text)
+    out = tmp_path / "out"
+    assert main(["experiment", str(path), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert err.startswith("metaswarm: error: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert not (out / "records").exists()  # nothing ran
+
+
+def test_missing_file_and_missing_part(tmp_path, capsys):
+    assert main(["experiment", str(tmp_path / "nope.toml")]) == 2
+    assert "nope.toml: no such file" in capsys.readouterr().err
+    path = write(tmp_path, 'parts = ["missing.toml"]\n', "suite.toml")
+    with pytest.raises(ConfigError, match="missing.toml: no such file"):
+        load_experiment(path)
+
+
+def test_unknown_bundled_experiment(capsys):
+    assert main(["reproduce", "nope"]) == 2
+    assert "unknown experiment 'nope'; known experiments: paper" in capsys.readouterr().err
