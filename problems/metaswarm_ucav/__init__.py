@@ -1,1 +1,94 @@
-"""placeholder"""
+"""UCAV 3D path planning in a dynamic environment (Zhang & Duan, PPPIO paper) as a metaswarm plugin.
+
+Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios) and
+``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate``
+command, and the solution metrics and report hooks (path files and figures for ``run --out``
+and experiment reports). See ``docs/ucav.md``.
+
+Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
+:func:`~.scenario.bundled_scenario`, :func:`~.cost.evaluate_polylines` (any polyline from S to
+T), :class:`~.problem.UcavProblem` (the decision vector of Section 2.3),
+:func:`~.smoothing.smooth_path`.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from metaswarm import ProblemEntry, hookimpl
+
+from .cost import DEFAULT_SAMPLE_STEP, RECHECK_SAMPLE_STEP, TERM_KEYS, CostTerms, evaluate_polylines
+from .problem import Polyline, UcavProblem
+from .scenario import BUNDLED, Scenario, Zone, bundled_scenario, load_scenario
+from .smoothing import SmoothedPath, smooth_path
+
+__all__ = [
+    "BUNDLED", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
+    "SmoothedPath", "TERM_KEYS", "UcavProblem", "Zone", "bundled_scenario", "evaluate_polylines",
+    "load_scenario", "smooth_path",
+]
+
+
+class CaseParams(BaseModel):
+    """Parameters of ``ucav-case1`` … ``ucav-case3``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    sample_step: float = Field(DEFAULT_SAMPLE_STEP, gt=0, le=100, description="step of the collision sampling (U12)")
+    waypoints: int | None = Field(None, ge=1, le=1000, description="D, interior waypoints (default: the scenario's, 10)")
+
+
+class ScenarioParams(CaseParams):
+    """Parameters of ``ucav``: a scenario file (TOML or JSON) and the case parameters."""
+
+    scenario: Path = Field(description="scenario file, TOML or JSON (schema: docs/ucav.md)")
+
+
+def _build(case: str | None, params: CaseParams) -> UcavProblem:
+    from metaswarm.errors import ConfigError
+
+    try:
+        scenario = bundled_scenario(case) if case is not None else load_scenario(params.scenario)
+    except ConfigError as exc:
+        raise ConfigError(f"problem '{'ucav-' + case if case else 'ucav'}': {exc}") from None
+    scenario = scenario.with_overrides(waypoints=params.waypoints)
+    return UcavProblem(scenario, params.sample_step, name=f"ucav-{case}" if case else "ucav")
+
+
+@hookimpl
+def metaswarm_problems():
+    entries = [
+        ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
+                     f"UCAV 3D path planning, bundled {bundled_scenario(case).description}")
+        for case in BUNDLED
+    ]
+    entries.append(ProblemEntry("ucav", partial(_build, None), ScenarioParams,
+                                "UCAV 3D path planning on a scenario file (--problem-set scenario=FILE)"))
+    return entries
+
+
+@hookimpl
+def metaswarm_commands():
+    from .cli import EVALUATE
+
+    return [EVALUATE]
+
+
+@hookimpl
+def metaswarm_solution_metrics(problem, x):
+    if not isinstance(problem, UcavProblem):
+        return None
+    from .report import solution_metrics
+
+    return solution_metrics(problem, x)
+
+
+@hookimpl
+def metaswarm_solution_report(problem, solutions, out_dir):
+    if not isinstance(problem, UcavProblem):
+        return None
+    from .report import write_report
+
+    return write_report(problem, solutions, Path(out_dir))

@@ -1,0 +1,201 @@
+"""Scenario model: terrain, start and target, danger zones, UCAV limits and the path encoding.
+
+A scenario is a pydantic model; every constant of the problem definition is a field with the
+default of the spec (``docs/ucav.md`` documents the schema with an example). It loads from
+TOML or JSON (:func:`load_scenario`); the three bundled cases ship as TOML files in
+``scenarios/`` (:func:`bundled_scenario`).
+
+Derived constants (the raised endpoints of U2, ``L_ST``, ``Z_min``/``Z_max`` of U7, the maximum
+length of U6, the heading of Eq. (15)) are computed once per scenario and cached.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property, lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from metaswarm.errors import ConfigError, config_error
+from metaswarm.io import read_mapping
+
+from .terrain import altitude_limits, height
+
+BUNDLED = ("case1", "case2", "case3")
+
+_STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+Point2 = tuple[float, float]
+Point3 = tuple[float, float, float]
+
+
+class Zone(BaseModel):
+    """A danger zone: a vertical cylinder of infinite height (U3) moving at constant velocity.
+
+    Its center at time ``t`` is ``center + velocity·t``; ``velocity = (0, 0)`` is a fixed zone.
+    """
+
+    model_config = _STRICT
+    center: Point2 = Field(description="(X, Y) of the center at time 0")
+    radius: float = Field(gt=0, description="radius r")
+    velocity: Point2 = Field((0.0, 0.0), description="(Vx, Vy), map units per time unit")
+
+    def center_at(self, t) -> np.ndarray:
+        """Center position(s) at time(s) ``t``: shape ``(2,)`` or ``(len(t), 2)``."""
+        t = np.asarray(t, dtype=float)
+        return np.asarray(self.center) + np.multiply.outer(t, np.asarray(self.velocity))
+
+
+class TerrainSettings(BaseModel):
+    """Terrain of Eq. (1), the map rectangle and the altitude limits (U1, U7)."""
+
+    model_config = _STRICT
+    a: float = Field(0.2, description="constant a of Eq. (1) (U1)")
+    b: float = Field(0.1, description="constant b of Eq. (1) (U1)")
+    x_range: Point2 = Field((0.0, 100.0), description="map rectangle, x")
+    y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
+    grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
+    altitude_margin: float = Field(0.5, ge=0, description="Z_min = grid min − margin, Z_max = grid max + margin (U7)")
+
+    @field_validator("x_range", "y_range")
+    @classmethod
+    def _ordered(cls, v: Point2) -> Point2:
+        if not v[0] < v[1]:
+            raise ValueError(f"must be (low, high) with low < high, got {v}")
+        return v
+
+
+class UcavSettings(BaseModel):
+    """The vehicle: constant speed (U4), minimum turn radius (U5), range as a length factor (U6)."""
+
+    model_config = _STRICT
+    speed: float = Field(1.0, gt=0, description="constant speed (U4)")
+    min_turn_radius: float = Field(4.0, ge=0, description="smallest fillet radius a connection may need (U5)")
+    max_length_factor: float = Field(1.5, ge=1, description="max_length = factor · L_ST (U6)")
+
+
+class Scenario(BaseModel):
+    """A UCAV path-planning scenario. Field defaults are those of the spec (and of ``case1``
+    except for its zones)."""
+
+    model_config = _STRICT
+    name: str = Field("custom", description="short name, used in figures and file names")
+    description: str = ""
+    start: Point3 = Field((10.0, 16.0, 0.0), description="S; an altitude below the terrain is raised to it (U2)")
+    target: Point3 = Field((55.0, 100.0, 0.0), description="T; raised like S (U2)")
+    terrain: TerrainSettings = TerrainSettings()
+    zones: tuple[Zone, ...] = Field((), description="danger zones")
+    ucav: UcavSettings = UcavSettings()
+    penalty: float = Field(5.0, gt=3, description="penalty constant P; must exceed 3, the worst feasible cost")
+    waypoints: int = Field(10, ge=1, le=1000, description="D, interior waypoints of the decision vector")
+    lateral_range: float = Field(30.0, gt=0, description="bounds of the lateral offsets y'_k (U9)")
+
+    @model_validator(mode="after")
+    def _geometry(self) -> "Scenario":
+        (xs, ys, _), (xt, yt, _) = self.start, self.target
+        if xs == xt and ys == yt:
+            raise ValueError(
+                f"start {self.start} and target {self.target} coincide horizontally; the path needs a direction S'T'"
+            )
+        for label, (x, y, _) in (("start", self.start), ("target", self.target)):
+            for i, zone in enumerate(self.zones, start=1):
+                dist = math.hypot(x - zone.center[0], y - zone.center[1])
+                if dist < zone.radius:
+                    raise ValueError(
+                        f"{label} ({x:g}, {y:g}) is inside zone {i} at time 0 "
+                        f"(distance {dist:.4g} < radius {zone.radius:g})"
+                    )
+        z_min, z_max = self.z_limits
+        if not z_min < z_max:
+            raise ValueError("the terrain is flat over the map rectangle and altitude_margin = 0: Z_min = Z_max")
+        return self
+
+    # ------------------------------------------------------------------ derived constants
+    @cached_property
+    def start_point(self) -> np.ndarray:
+        """S with its altitude raised to the terrain when below it (U2)."""
+        return self._raised(self.start)
+
+    @cached_property
+    def target_point(self) -> np.ndarray:
+        """T with its altitude raised to the terrain when below it (U2)."""
+        return self._raised(self.target)
+
+    def _raised(self, p: Point3) -> np.ndarray:
+        ground = float(height(p[0], p[1], self.terrain.a, self.terrain.b))
+        out = np.array([p[0], p[1], max(p[2], ground)], dtype=float)
+        out.flags.writeable = False
+        return out
+
+    @cached_property
+    def straight_length(self) -> float:
+        """``L_ST``: 3D distance from S to T after U2."""
+        return float(np.linalg.norm(self.target_point - self.start_point))
+
+    @cached_property
+    def z_limits(self) -> tuple[float, float]:
+        """``(Z_min, Z_max)`` of U7."""
+        t = self.terrain
+        return altitude_limits(t.a, t.b, t.x_range, t.y_range, t.grid_step, t.altitude_margin)
+
+    @cached_property
+    def max_length(self) -> float:
+        """Range of the UCAV: ``max_length_factor · L_ST`` (U6)."""
+        return self.ucav.max_length_factor * self.straight_length
+
+    @cached_property
+    def heading(self) -> float:
+        """``θ = atan2(y_T − y_S, x_T − x_S)`` of Eq. (15)."""
+        return math.atan2(self.target[1] - self.start[1], self.target[0] - self.start[0])
+
+    @cached_property
+    def horizontal_length(self) -> float:
+        """``L' = |S'T'|``, the horizontal distance from S to T."""
+        return math.hypot(self.target[0] - self.start[0], self.target[1] - self.start[1])
+
+    @cached_property
+    def zone_arrays(self) -> np.ndarray:
+        """Zones as a ``(5, n_zones)`` array of rows ``X, Y, r, Vx, Vy``."""
+        rows = [[z.center[0], z.center[1], z.radius, z.velocity[0], z.velocity[1]] for z in self.zones]
+        arr = np.array(rows, dtype=float).reshape(-1, 5).T.copy()
+        arr.flags.writeable = False
+        return arr
+
+    def with_overrides(self, **values: Any) -> "Scenario":
+        """A validated copy with some top-level fields replaced (e.g. ``waypoints=12``)."""
+        values = {k: v for k, v in values.items() if v is not None}
+        if not values:
+            return self
+        return scenario_from_mapping({**self.model_dump(), **values}, f"scenario {self.name}")
+
+
+def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Scenario:
+    """Validate a mapping into a :class:`Scenario`; a :class:`ConfigError` names the bad field
+    (or, for the checks across fields, says what is wrong)."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        whole = [e for e in exc.errors() if not e.get("loc")]
+        if not whole:
+            raise config_error(source, exc) from None
+        message = "; ".join(f"{source}: {e['msg'].removeprefix('Value error, ')}" for e in whole)
+        raise ConfigError(message) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario from a TOML (``.toml``) or JSON file."""
+    path = Path(path)
+    return scenario_from_mapping(read_mapping(path), f"scenario {path}")
+
+
+@lru_cache(maxsize=None)
+def bundled_scenario(name: str) -> Scenario:
+    """One of the bundled scenarios: ``case1`` (every zone moves), ``case2`` (one fixed), ``case3`` (all fixed)."""
+    if name not in BUNDLED:
+        raise ConfigError(f"unknown bundled scenario '{name}'; known: {', '.join(BUNDLED)}")
+    with resources.as_file(resources.files(__package__) / "scenarios" / f"{name}.toml") as path:
+        return load_scenario(path)
