@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 
 
-def donor_scales(n: int) -> np.ndarray:
-    """How many choices each of ``r1, r2, r3`` has, shape (3, 1): ``n−1, n−2, n−3``.
+def donor_scales(n: int) -> tuple[int, int, int]:
+    """How many choices each of ``r1, r2, r3`` has: ``n−1, n−2, n−3``.
 
     Below ``n = 4`` there are not enough others: the indices are then drawn from all ``n``
     individuals, with repetition (the algorithm ``de`` requires ``Np >= 4``).
     """
-    return np.array([[n - 1], [n - 2], [n - 3]]) if n >= 4 else np.full((3, 1), n)
+    return (n - 1, n - 2, n - 3) if n >= 4 else (n, n, n)
 
 
 def donor_indices(k: np.ndarray):

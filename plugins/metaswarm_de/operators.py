@@ -33,7 +33,7 @@ class DeTrial(Operator):
     def step(self, state, ctx):
         X = state.X
         n, d = X.shape
-        scale = np.vstack((donor_scales(n), [[d]]))
+        scale = np.array((*donor_scales(n), d))[:, None]
         k = (ctx.rng.random((4, n)) * scale).astype(np.intp)
         np.minimum(k, scale - 1, out=k)  # u·m rounds up to m for u within 2^-53 of 1
         r1, r2, r3 = donor_indices(k[:3])

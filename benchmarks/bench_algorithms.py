@@ -1,0 +1,165 @@
+"""Time each algorithm per generation: the framework against a hand-written numpy loop.
+
+    python benchmarks/bench_algorithms.py                  # pso, de, pio, pppio; sphere, rastrigin
+    python benchmarks/bench_algorithms.py --rounds 9 --mealpy-python .venv-mealpy/bin/python
+
+For every algorithm and problem (d = 30, Np = 50, 500 generations, bounds [−5.12, 5.12]) it
+runs the registered algorithm (default hyperparameters, ``clip``) and the loop of the same
+name in ``benchmarks/bare.py``, which makes the same numpy calls and random draws, so both
+give the same best cost (checked every round). Runs are interleaved (bare first in even
+rounds, framework first in odd ones), one seed per round; the table shows the median time per
+generation of each and the median of the per-round ratios framework / bare.
+
+mealpy 3.0.3 pins numpy <= 1.26, so it cannot share this environment (numpy 2): with
+``--mealpy-python`` (or ``METASWARM_MEALPY_PYTHON``) naming the Python of another virtual
+environment that has mealpy, its PSO and DE are timed there, in a subprocess, once per round.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import bare  # noqa: E402
+
+from metaswarm import MaxIterations, get_registry  # noqa: E402
+
+#: mealpy's counterparts of our PSO (A15) and DE (A16), with the same hyperparameters.
+MEALPY_SCRIPT = r"""
+import json, sys, time
+import numpy as np
+from mealpy import DE, PSO, FloatVar
+
+d, n, generations, seed = (int(a) for a in sys.argv[1:5])
+problems = sys.argv[5].split(",")
+functions = {
+    "sphere": lambda x: float(np.sum(x * x)),
+    "rastrigin": lambda x: float(10.0 * x.size + np.sum(x * x - 10.0 * np.cos(2.0 * np.pi * x))),
+}
+makers = {
+    "pso": lambda: PSO.OriginalPSO(epoch=generations, pop_size=n, c1=1.49618, c2=1.49618, w=0.7298),
+    "de": lambda: DE.OriginalDE(epoch=generations, pop_size=n, wf=0.5, cr=0.9, strategy=0),
+}
+out = {}
+for name, make in makers.items():
+    for prob in problems:
+        problem = {"obj_func": functions[prob], "bounds": FloatVar(lb=[-5.12] * d, ub=[5.12] * d),
+                   "minmax": "min", "log_to": None}
+        model = make()
+        t0 = time.perf_counter()
+        model.solve(problem, seed=seed)
+        out[f"{name}/{prob}"] = (time.perf_counter() - t0) / generations * 1e6
+print(json.dumps(out))
+"""
+
+
+def time_framework(optimizer, problem, generations: int, seed: int) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    result = optimizer.run(problem, MaxIterations(generations), seed=seed)
+    return time.perf_counter() - t0, result.best_cost
+
+
+def time_bare(loop, problem, population: int, generations: int, seed: int) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    best, _ = loop(problem.function, problem.lower, problem.upper, population, generations, seed)
+    return time.perf_counter() - t0, best
+
+
+def time_mealpy(python: str, args, seed: int) -> dict[str, float]:
+    cmd = [python, "-c", MEALPY_SCRIPT, str(args.dim), str(args.population), str(args.generations), str(seed),
+           ",".join(args.problems)]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"mealpy run failed ({python}):\n{done.stderr.strip()}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--algorithms", type=lambda s: s.split(","), default=list(bare.LOOPS))
+    parser.add_argument("--problems", type=lambda s: s.split(","), default=["sphere", "rastrigin"])
+    parser.add_argument("--dim", type=int, default=30)
+    parser.add_argument("--population", type=int, default=50)
+    parser.add_argument("--generations", type=int, default=500)
+    parser.add_argument("--rounds", type=int, default=5, help="rounds (at least 5 for the reported medians)")
+    parser.add_argument("--mealpy-python", default=os.environ.get("METASWARM_MEALPY_PYTHON"),
+                        help="Python of a virtual environment with mealpy 3.0.3 installed")
+    parser.add_argument("--max-ratio", type=float, default=None,
+                        help="exit with status 1 if a median ratio framework/bare exceeds this")
+    parser.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
+    args = parser.parse_args(argv)
+
+    registry = get_registry()
+    unknown = [a for a in args.algorithms if a not in bare.LOOPS]
+    if unknown:
+        parser.error(f"no bare loop for {', '.join(unknown)}; choose from {', '.join(bare.LOOPS)}")
+    problems = {p: registry.make_problem(p, dim=args.dim) for p in args.problems}
+    cases = [(a, p) for a in args.algorithms for p in args.problems]
+    optimizers = {a: registry.make_algorithm(a, population_size=args.population) for a in args.algorithms}
+    times = {c: {"bare": [], "framework": [], "ratio": []} for c in cases}
+    mealpy_times: dict[str, list[float]] = {}
+
+    for alg, prob in cases:  # warm-up, not timed: first calls, caches
+        time_bare(bare.LOOPS[alg], problems[prob], args.population, 10, 0)
+        time_framework(optimizers[alg], problems[prob], 10, 0)
+
+    for r in range(args.rounds):
+        seed = 1000 + r
+        for case in cases:
+            alg, prob = case
+            problem = problems[prob]
+            runs = [
+                ("bare", lambda: time_bare(bare.LOOPS[alg], problem, args.population, args.generations, seed)),
+                ("framework", lambda: time_framework(optimizers[alg], problem, args.generations, seed)),
+            ]
+            if r % 2:
+                runs.reverse()
+            bests = {}
+            for label, run in runs:
+                elapsed, bests[label] = run()
+                times[case][label].append(elapsed / args.generations * 1e6)
+            if bests["bare"] != bests["framework"]:
+                raise SystemExit(f"{alg} on {prob}: bare loop and framework disagree ({bests['bare']} vs {bests['framework']})")
+            times[case]["ratio"].append(times[case]["framework"][-1] / times[case]["bare"][-1])
+        if args.mealpy_python:
+            for key, us in time_mealpy(args.mealpy_python, args, seed).items():
+                mealpy_times.setdefault(key, []).append(us)
+
+    med = statistics.median
+    header = f"{'algorithm':<10}{'problem':<11}{'bare µs/gen':>12}{'framework µs/gen':>18}{'ratio':>8}"
+    if mealpy_times:
+        header += f"{'mealpy µs/gen':>15}{'mealpy/bare':>13}"
+    print(f"d = {args.dim}, Np = {args.population}, {args.generations} generations, {args.rounds} rounds (medians)")
+    print(header)
+    rows, worst = [], 0.0
+    for case in cases:
+        alg, prob = case
+        b, f, ratio = med(times[case]["bare"]), med(times[case]["framework"]), med(times[case]["ratio"])
+        worst = max(worst, ratio)
+        line = f"{alg:<10}{prob:<11}{b:>12.1f}{f:>18.1f}{ratio:>7.2f}×"
+        row = {"algorithm": alg, "problem": prob, "bare_us": b, "framework_us": f, "ratio": ratio}
+        m = mealpy_times.get(f"{alg}/{prob}")
+        if m:
+            ratios = [mu / bu for mu, bu in zip(m, times[case]["bare"])]
+            line += f"{med(m):>15.1f}{med(ratios):>12.1f}×"
+            row.update(mealpy_us=med(m), mealpy_ratio=med(ratios))
+        print(line)
+        rows.append(row)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    if args.max_ratio is not None and worst > args.max_ratio:
+        print(f"worst ratio {worst:.2f} exceeds --max-ratio {args.max_ratio}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
