@@ -58,8 +58,8 @@ def _split_params(data: Any, fixed: set[str]) -> Any:
     return out
 
 
-class ProblemSpec(_Model):
-    """A registered problem and its parameters: ``{name = "sphere", dim = 10}``."""
+class _NamedSpec(_Model):
+    """A registered name and its parameters; in files the parameters may stand inline."""
 
     name: str
     params: dict[str, Any] = Field(default_factory=dict)
@@ -68,6 +68,10 @@ class ProblemSpec(_Model):
     @classmethod
     def _inline(cls, data):
         return _split_params(data, {"name"})
+
+
+class ProblemSpec(_NamedSpec):
+    """A registered problem and its parameters: ``{name = "sphere", dim = 10}``."""
 
     def build(self, registry=None):
         from .registry import get_registry
@@ -76,19 +80,13 @@ class ProblemSpec(_Model):
 
     @property
     def label(self) -> str:
-        return self.name if not self.params else self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) + ")"
+        if not self.params:
+            return self.name
+        return self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) + ")"
 
 
-class AlgorithmSpec(_Model):
+class AlgorithmSpec(_NamedSpec):
     """A registered algorithm and its hyperparameters: ``{name = "pso", population_size = 30}``."""
-
-    name: str
-    params: dict[str, Any] = Field(default_factory=dict)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _inline(cls, data):
-        return _split_params(data, {"name"})
 
     @property
     def label(self) -> str:

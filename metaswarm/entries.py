@@ -17,55 +17,48 @@ class NoParams(BaseModel):
 
 
 @dataclass(frozen=True)
-class AlgorithmEntry:
+class _BuiltEntry:
+    """A named thing built from validated parameters: ``build(params_model) -> object``."""
+
+    name: str
+    build: Callable[[Any], Any]
+    params: type[BaseModel] = NoParams
+    description: str = ""
+    kind = "entry"
+
+    def validate(self, values: dict[str, Any]) -> BaseModel:
+        """The validated ``params`` model; a :class:`ConfigError` names field, value and range."""
+        try:
+            return self.params(**values)
+        except ValidationError as exc:
+            raise config_error(f"{self.kind} '{self.name}'", exc) from None
+
+    def create(self, **values: Any):
+        """Validate ``values`` and build; the object carries ``name`` and its ``params`` as plain data."""
+        model = self.validate(values)
+        obj = self.build(model)
+        obj.name = self.name
+        obj.params = model.model_dump(mode="json")
+        return obj
+
+
+@dataclass(frozen=True)
+class AlgorithmEntry(_BuiltEntry):
     """A named algorithm: ``build(params)`` returns an :class:`~metaswarm.optimizer.Optimizer`.
 
     ``params`` is a pydantic model of the hyperparameters with defaults and allowed ranges.
     """
 
-    name: str
-    build: Callable[[Any], Any]
-    params: type[BaseModel] = NoParams
-    description: str = ""
-
-    def validate(self, values: dict[str, Any]) -> BaseModel:
-        try:
-            return self.params(**values)
-        except ValidationError as exc:
-            raise config_error(f"algorithm '{self.name}'", exc) from None
-
-    def create(self, **values: Any):
-        """Validate ``values`` and build the optimizer."""
-        model = self.validate(values)
-        optimizer = self.build(model)
-        optimizer.name = self.name
-        optimizer.params = model.model_dump(mode="json")
-        return optimizer
+    kind = "algorithm"
 
 
 @dataclass(frozen=True)
-class ProblemEntry:
+class ProblemEntry(_BuiltEntry):
     """A named problem: ``build(params)`` returns a :class:`~metaswarm.problem.Problem`."""
 
-    name: str
-    build: Callable[[Any], Any]
-    params: type[BaseModel] = NoParams
-    description: str = ""
     #: Parameter sets the conformance suite builds and checks (the defaults, unless a parameter is required).
     examples: tuple[dict[str, Any], ...] = ({},)
-
-    def validate(self, values: dict[str, Any]) -> BaseModel:
-        try:
-            return self.params(**values)
-        except ValidationError as exc:
-            raise config_error(f"problem '{self.name}'", exc) from None
-
-    def create(self, **values: Any):
-        model = self.validate(values)
-        problem = self.build(model)
-        problem.name = self.name
-        problem.params = model.model_dump(mode="json")
-        return problem
+    kind = "problem"
 
 
 @dataclass(frozen=True)

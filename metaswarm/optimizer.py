@@ -185,30 +185,34 @@ class Optimizer:
         self._hist_fe.append(st.evaluations)
         self._hist_best.append(st.best_cost)
 
-    def _engine(self):
+    def _pass(self, steps):
+        """Run ``steps`` once, yielding at every EVALUATE; returns True when the FE budget is spent."""
         st, ctx = self._state, self._ctx
-        max_fe = self._max_fe
-        yield_rows = self._rows_to_evaluate
-
-        for step in self.init.steps:
+        for step in steps:
             if type(step) is Evaluate:
                 X = st.X
-                k = yield_rows(X)
+                k = self._rows_to_evaluate(X)
                 costs = yield (X if k == X.shape[0] else X[:k])
                 if self._account(X, k, costs):
                     self._stop_reason = "max_evaluations"
                     self._record()
-                    return
+                    return True
             else:
                 st.update(step.step(st, ctx))
+        return False
+
+    def _engine(self):
+        st, ctx = self._state, self._ctx
+        if (yield from self._pass(self.init.steps)):
+            return
         self._record()
 
         phases = self.schedule.phases
         fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
         if self._max_iterations is not None:
             ctx.planned_iterations = self._max_iterations
-        elif max_fe != math.inf and fes_per_iteration > 0:
-            ctx.planned_iterations = max(1, int(max_fe // fes_per_iteration))
+        elif self._max_fe != math.inf and fes_per_iteration > 0:
+            ctx.planned_iterations = max(1, int(self._max_fe // fes_per_iteration))
         ends = self.schedule.phase_ends(ctx.planned_iterations)
 
         seen: set[int] = set()
@@ -231,17 +235,8 @@ class Optimizer:
             while phase_index < len(ends) and t > ends[phase_index]:
                 phase_index += 1
                 steps = phases[phase_index].pipeline.steps
-            for step in steps:
-                if type(step) is Evaluate:
-                    X = st.X
-                    k = yield_rows(X)
-                    costs = yield (X if k == X.shape[0] else X[:k])
-                    if self._account(X, k, costs):
-                        self._stop_reason = "max_evaluations"
-                        self._record()
-                        return
-                else:
-                    st.update(step.step(st, ctx))
+            if (yield from self._pass(steps)):
+                return
             self._record()
             if max_it is not None and t >= max_it:
                 self._stop_reason = "max_iterations"
