@@ -40,6 +40,7 @@ from mealpy import DE, PSO, FloatVar
 
 d, n, generations, seed = (int(a) for a in sys.argv[1:5])
 problems = sys.argv[5].split(",")
+clock = time.process_time if sys.argv[6] == "cpu" else time.perf_counter
 functions = {
     "sphere": lambda x: float(np.sum(x * x)),
     "rastrigin": lambda x: float(10.0 * x.size + np.sum(x * x - 10.0 * np.cos(2.0 * np.pi * x))),
@@ -54,28 +55,32 @@ for name, make in makers.items():
         problem = {"obj_func": functions[prob], "bounds": FloatVar(lb=[-5.12] * d, ub=[5.12] * d),
                    "minmax": "min", "log_to": None}
         model = make()
-        t0 = time.perf_counter()
+        t0 = clock()
         model.solve(problem, seed=seed)
-        out[f"{name}/{prob}"] = (time.perf_counter() - t0) / generations * 1e6
+        out[f"{name}/{prob}"] = (clock() - t0) / generations * 1e6
 print(json.dumps(out))
 """
 
 
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+clock = CLOCKS["wall"]
+
+
 def time_framework(optimizer, problem, generations: int, seed: int) -> tuple[float, float]:
-    t0 = time.perf_counter()
+    t0 = clock()
     result = optimizer.run(problem, MaxIterations(generations), seed=seed)
-    return time.perf_counter() - t0, result.best_cost
+    return clock() - t0, result.best_cost
 
 
 def time_bare(loop, problem, population: int, generations: int, seed: int) -> tuple[float, float]:
-    t0 = time.perf_counter()
+    t0 = clock()
     best, _ = loop(problem.function, problem.lower, problem.upper, population, generations, seed)
-    return time.perf_counter() - t0, best
+    return clock() - t0, best
 
 
 def time_mealpy(python: str, args, seed: int) -> dict[str, float]:
     cmd = [python, "-c", MEALPY_SCRIPT, str(args.dim), str(args.population), str(args.generations), str(seed),
-           ",".join(args.problems)]
+           ",".join(args.problems), args.clock]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise SystemExit(f"mealpy run failed ({python}):\n{done.stderr.strip()}")
@@ -90,12 +95,16 @@ def main(argv=None) -> int:
     parser.add_argument("--population", type=int, default=50)
     parser.add_argument("--generations", type=int, default=500)
     parser.add_argument("--rounds", type=int, default=5, help="rounds (at least 5 for the reported medians)")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                        help="wall time (default) or this process's CPU time, steadier on a busy machine")
     parser.add_argument("--mealpy-python", default=os.environ.get("METASWARM_MEALPY_PYTHON"),
                         help="Python of a virtual environment with mealpy 3.0.3 installed")
     parser.add_argument("--max-ratio", type=float, default=None,
                         help="exit with status 1 if a median ratio framework/bare exceeds this")
     parser.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
     args = parser.parse_args(argv)
+    global clock
+    clock = CLOCKS[args.clock]
 
     registry = get_registry()
     unknown = [a for a in args.algorithms if a not in bare.LOOPS]
@@ -137,7 +146,8 @@ def main(argv=None) -> int:
     header = f"{'algorithm':<10}{'problem':<11}{'bare µs/gen':>12}{'framework µs/gen':>18}{'ratio':>8}"
     if mealpy_times:
         header += f"{'mealpy µs/gen':>15}{'mealpy/bare':>13}"
-    print(f"d = {args.dim}, Np = {args.population}, {args.generations} generations, {args.rounds} rounds (medians)")
+    print(f"d = {args.dim}, Np = {args.population}, {args.generations} generations, {args.rounds} rounds (medians), "
+          f"{args.clock} clock")
     print(header)
     rows, worst = [], 0.0
     for case in cases:

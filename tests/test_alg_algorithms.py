@@ -182,7 +182,7 @@ def test_example_run_file_is_the_registered_pp_pso():
     problem = spec.problem.build()
     composed = spec.algorithm.build().run(problem, spec.termination.build(), spec.seed)
     registered = REG.make_algorithm("pp-pso", population_size=50).run(problem, spec.termination.build(), spec.seed)
-    assert composed.evaluations == registered.evaluations == 20_000
+    assert composed.evaluations == registered.evaluations == spec.termination.evaluations
     assert composed.best_cost == registered.best_cost
     assert np.array_equal(composed.history_best, registered.history_best)
 
