@@ -61,11 +61,14 @@ def _build(case: str | None, params: CaseParams) -> UcavProblem:
 def metaswarm_problems():
     entries = [
         ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
-                     f"UCAV 3D path planning, bundled {bundled_scenario(case).description}")
+                     f"UCAV 3D path planning, bundled {bundled_scenario(case).description}",
+                     examples=({}, {"waypoints": 3, "sample_step": 1.0}))
         for case in BUNDLED
     ]
+    example_file = Path(__file__).parent / "scenarios" / "case2.toml"
     entries.append(ProblemEntry("ucav", partial(_build, None), ScenarioParams,
-                                "UCAV 3D path planning on a scenario file (--problem-set scenario=FILE)"))
+                                "UCAV 3D path planning on a scenario file (--problem-set scenario=FILE)",
+                                examples=({"scenario": str(example_file)},)))
     return entries
 
 

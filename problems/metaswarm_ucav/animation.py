@@ -61,8 +61,8 @@ class BlitGifWriter(AbstractMovieWriter):
                              duration=int(1000 / self.fps), loop=0)
 
 
-def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 36, dpi: int = 60,
-                     fps: int = 9, label: str = "") -> Path:
+def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 30, dpi: int = 60,
+                     fps: int = 8, label: str = "") -> Path:
     """Write the animation of one path to ``path`` (a ``.gif``) and return ``path``."""
     if not 2 <= frames <= 400:
         raise ValueError(f"frames must be between 2 and 400, got {frames}")
@@ -81,11 +81,10 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
         ax.plot(p[0], p[1], "o", color="white", mec="black", ms=6)
         ax.annotate(name, (p[0], p[1]), xytext=(5, 5), textcoords="offset points", fontsize=9, weight="bold")
     zones = []
-    for i, zone in enumerate(scenario.zones, start=1):
+    for zone in scenario.zones:
         patch = Circle(zone.center, zone.radius, fc=ZONE_COLOR, ec=ZONE_COLOR, alpha=0.3, lw=1.2)
         ax.add_patch(patch)
-        text = ax.text(*zone.center, f"Z{i}", ha="center", va="center", fontsize=8, weight="bold", color="#5a0f0f")
-        zones.append((zone, patch, text))
+        zones.append((zone, patch))
     color = color_for(0)
     trail, = ax.plot([], [], color=color, lw=2.2)
     ucav, = ax.plot([], [], marker="^", ms=9, color=color, mec="black", ls="none")
@@ -98,7 +97,7 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    moving = [trail, ucav, title] + [a for _, patch, text in zones for a in (patch, text)]
+    moving = [trail, ucav, title] + [patch for _, patch in zones]
     writer = BlitGifWriter(moving, fps=fps)
     with writer.saving(fig, str(path), dpi):
         for t in np.linspace(0.0, t_end, frames):
@@ -107,10 +106,9 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
             trail.set_data(np.append(sm.points[done, 0], pos[0]), np.append(sm.points[done, 1], pos[1]))
             ucav.set_data([pos[0]], [pos[1]])
             inside = False
-            for zone, patch, text in zones:
+            for zone, patch in zones:
                 c = zone.center_at(t)
                 patch.center = c
-                text.set_position(c)
                 hit = np.hypot(pos[0] - c[0], pos[1] - c[1]) < zone.radius
                 patch.set_alpha(0.65 if hit else 0.3)
                 inside |= bool(hit)

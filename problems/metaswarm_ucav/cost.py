@@ -98,8 +98,10 @@ class CostModel:
         self.speed = scenario.ucav.speed
         self.a, self.b = scenario.terrain.a, scenario.terrain.b
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
-        self.zone_x, self.zone_y, self.zone_r2 = zx, zy, zr * zr
-        self.zone_vx, self.zone_vy = zvx, zvy
+        self.zone_count = zx.size
+        self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
+        self._zone_vx, self._zone_vy = zvx[:, None], zvy[:, None]
+        self._zone_ux, self._zone_uy = (zvx / self.speed)[:, None], (zvy / self.speed)[:, None]
         self.diameter_sum = float(2 * zr.sum())
         self._range = np.arange(0, dtype=np.float32)
 
@@ -178,37 +180,59 @@ class CostModel:
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk.
 
-        Arrays are laid out ``(zone, segment)`` so that every operation runs over long rows.
+        On segment ``j`` at arc length ``s`` (time ``t_j + s/speed``) the horizontal offset of
+        the UCAV from zone ``i`` is ``p + u·s`` with ``p = A_j − C_i − V_i t_j`` and ``u =
+        (B_j − A_j)_xy / L_j − V_i / speed``; it is inside while ``|u|² s² + 2(p·u) s + |p|² − r_i²
+        < 0``, between the two roots (clipped to ``[0, L_j]``). Arrays are laid out ``(zone,
+        segment)`` so that every operation runs over long rows.
         """
         n, m = L.shape
-        if self.zone_x.size == 0:
+        if self.zone_count == 0:
             return np.zeros(n)
         Ls = L.ravel()
-        zvx, zvy = self.zone_vx[:, None], self.zone_vy[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_L = np.where(Ls > 0, 1.0 / Ls, 0.0)
             t0 = ((np.cumsum(L, axis=1) - L) / self.speed).ravel()          # time at segment start
-            ux = D[..., 0].ravel() * inv_L - zvx / self.speed                # d(rel. position)/ds
-            uy = D[..., 1].ravel() * inv_L - zvy / self.speed
-            px = W[:, :-1, 0].ravel() - self.zone_x[:, None] - zvx * t0      # rel. position at s = 0
-            py = W[:, :-1, 1].ravel() - self.zone_y[:, None] - zvy * t0
-            qa = ux * ux + uy * uy
-            qb = px * ux + py * uy
-            qc = px * px + py * py - self.zone_r2[:, None]
-            disc = qb * qb - qa * qc
-            q = -(qb + np.copysign(np.sqrt(np.maximum(disc, 0.0)), qb))     # stable roots q/qa, qc/q
-            r1, r2 = q / qa, qc / q
-        lo = np.maximum(np.minimum(r1, r2), 0.0)
-        hi = np.minimum(np.maximum(r1, r2), Ls)
-        hit = (qa > 0) & (disc > 0) & (hi > lo)
-        still = (qa == 0) & (qc < 0)                 # constant distance, inside all along
-        lo = np.where(hit, lo, 0.0)
-        hi = np.where(hit, hi, np.where(still, Ls, 0.0))
-        length = hi - lo                             # (zone, segment)
+            ux = D[..., 0].ravel() * inv_L - self._zone_ux                   # d(offset)/ds
+            uy = D[..., 1].ravel() * inv_L - self._zone_uy
+            px = W[:, :-1, 0].ravel() - self._zone_x - self._zone_vx * t0    # offset at s = 0
+            py = W[:, :-1, 1].ravel() - self._zone_y - self._zone_vy * t0
+            qa = ux * ux
+            qa += uy * uy
+            qb = px * ux
+            qb += py * uy
+            qc = px * px
+            qc += py * py
+            qc -= self._zone_r2
+            disc = qb * qb
+            disc -= qa * qc
+            w = np.maximum(disc, 0.0)
+            np.sqrt(w, out=w)
+            np.copysign(w, qb, out=w)
+            w += qb                                   # stable roots −w/qa and −qc/w
+            r1 = np.divide(w, qa, out=qa)
+            np.negative(r1, out=r1)
+            r2 = np.divide(qc, w, out=qc)
+            np.negative(r2, out=r2)
+        lo = np.minimum(r1, r2)
+        np.maximum(lo, 0.0, out=lo)
+        hi = np.maximum(r1, r2)
+        np.minimum(hi, Ls, out=hi)
+        length = np.where(disc > 0, hi - lo, 0.0)    # (zone, segment); NaN roots only where disc <= 0
+        np.maximum(length, 0.0, out=length)
+        still = ux == 0
+        still &= uy == 0
+        if still.any():                               # constant offset: inside all along or never
+            zi, sj = np.nonzero(still)
+            inside = px[zi, sj] ** 2 + py[zi, sj] ** 2 < self._zone_r2[zi, 0]
+            length[zi, sj] = np.where(inside, Ls[sj], 0.0)
+            lo[zi, sj] = 0.0
         per_segment = length.sum(axis=0)
-        multi = np.flatnonzero(np.count_nonzero(length > 0, axis=0) > 1)
+        multi = np.flatnonzero((length > 0).sum(axis=0) > 1)
         if multi.size:                               # segments inside two or more zones: union
-            per_segment[multi] = _union_length(lo[:, multi], hi[:, multi])
+            sub = length[:, multi] > 0
+            per_segment[multi] = _union_length(np.where(sub, lo[:, multi], 0.0),
+                                               np.where(sub, lo[:, multi] + length[:, multi], 0.0))
         return per_segment.reshape(n, m).sum(axis=1)
 
     def _under(self, W, D, L, step) -> np.ndarray:
@@ -230,10 +254,11 @@ class CostModel:
         steps[:, :m] = D / counts[:, :m, None]
         starts, steps = W.reshape(-1, 3), steps.reshape(-1, 3)
 
-        rows = np.empty((7, n * p), dtype=np.float32)
+        rows = np.empty((8, n * p), dtype=np.float32)
         rows[0:3] = starts.T
         rows[3:6] = steps.T
         rows[6] = first
+        rows[7] = np.arange(n * p)                       # segment index (exact in float32)
         R = np.repeat(rows, flat, axis=1)
         k = np.subtract(self._arange32(N), R[6], out=R[6])   # sample index within its segment
         x, y, z = R[3], R[4], R[5]
@@ -244,31 +269,33 @@ class CostModel:
         z += R[2]
         z -= height_f32(x, y, self.a, self.b)            # z is now the clearance g (float32)
         g32 = z
+        g32[first.reshape(n, p)[:, [0, m]].ravel()] = np.inf   # S and T: excluded
+        seg_of = R[7]
 
-        extent = np.abs(W).reshape(-1, 3).max(axis=0)
-        tol = fast_error_bound(float(extent[0]), float(extent[1]), float(extent[2]), self.a, self.b)
+        tol = fast_error_bound(*np.abs(rows[0:3]).max(axis=1).tolist(), self.a, self.b)
         neg = g32 < 0
         near = np.flatnonzero(np.abs(g32) <= tol)
-        neg[near] = self._clearance(near, first, starts, steps, p) < 0
-        ends = first.reshape(n, p)[:, [0, m]].ravel()   # S and T: excluded
-        neg[ends] = False
+        if near.size:
+            neg[near] = self._clearance(near, seg_of[near].astype(np.intp), first, starts, steps, p) < 0
 
         sel = np.flatnonzero(neg[:-1] | neg[1:])         # pieces with an end below the terrain
         if sel.size == 0:
             return np.zeros(n)
-        seg = np.searchsorted(first, sel, side="right") - 1
+        seg = seg_of[sel].astype(np.intp)
         below = (neg[sel] & neg[sel + 1]).astype(float)  # 1 for a piece below all along
         cross = np.flatnonzero(below == 0)               # pieces with exactly one end below
         if cross.size:
-            g0 = self._clearance(sel[cross], first, starts, steps, p)
-            g1 = self._clearance(sel[cross] + 1, first, starts, steps, p)
+            ends = np.concatenate([sel[cross], sel[cross] + 1])
+            g = self._clearance(ends, seg_of[ends].astype(np.intp), first, starts, steps, p)
+            g0, g1 = g[: cross.size], g[cross.size :]
             below[cross] = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-        piece = L.ravel()[seg - seg // p] / flat[seg]    # (a T sample never starts a selected piece)
-        return np.bincount(seg // p, weights=below * piece, minlength=n)
+        piece = np.zeros((n, p))
+        piece[:, :m] = L / counts[:, :m]                 # (a T sample never starts a selected piece)
+        return np.bincount(seg // p, weights=below * piece.ravel()[seg], minlength=n)
 
-    def _clearance(self, idx, first, starts, steps, p) -> np.ndarray:
-        """Double-precision clearance ``z − z_terrain`` at samples ``idx``; ``>= 0`` at S and T."""
-        seg = np.searchsorted(first, idx, side="right") - 1
+    def _clearance(self, idx, seg, first, starts, steps, p) -> np.ndarray:
+        """Double-precision clearance ``z − z_terrain`` at samples ``idx`` of segments ``seg``;
+        ``>= 0`` at S and T."""
         k = (idx - first[seg]).astype(float)
         pos = starts[seg] + k[:, None] * steps[seg]
         g = pos[:, 2] - height(pos[:, 0], pos[:, 1], self.a, self.b)

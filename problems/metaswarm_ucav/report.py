@@ -100,7 +100,7 @@ def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_
         figures += [("smoothing.png", smoothing_figure(scenario, W, title=f"{label}: path smoothing, Section 5")),
                     ("terrain.png", terrain_figure(scenario))]
     for name, fig in figures:
-        fig.savefig(out_dir / name, dpi=110)
+        fig.savefig(out_dir / name, dpi=100)
         written.append(out_dir / name)
     if animation if animation is not None else single:
         label, W = next(iter(paths.items()))

@@ -1,0 +1,163 @@
+"""Throughput of the UCAV cost: the vectorised batch evaluation against a per-path loop.
+
+    python benchmarks/bench_ucav.py            # 9 rounds, batches of 150, peak memory at 100,000 paths
+    python benchmarks/bench_ucav.py --quick    # 5 rounds, smaller memory run
+
+Populations of 150 paths on ``ucav-case1`` at the default ``sample_step`` (0.5):
+
+- *random*: decision vectors uniform in the bounds;
+- *converged*: small offsets (1% of the box, normal) around a good path found by a short PSO run.
+
+Each round times (CPU time of the process, which other load on the machine does not inflate as
+much as wall time; both are shown), interleaved in rotating order, three ways to evaluate the same population:
+``batch`` (``UcavProblem.evaluate``, one call), ``row by row`` (the same vectorised code, one
+path per call) and ``reference`` (``metaswarm_ucav.reference.path_cost``, a straightforward
+per-path implementation with loops over segments and zones, in the same process). The table
+shows medians over the rounds: paths per second and the ratio of each to ``batch``; every round
+also checks that the three agree.
+
+The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
+of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
+Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads are pinned to 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+import metaswarm as ms  # noqa: E402
+from metaswarm_ucav.reference import path_cost  # noqa: E402
+
+TARGET_RATIO = 30.0
+TARGET_RATE = 30_000.0
+TARGET_MEMORY_MB = 1024.0
+
+MEMORY_SCRIPT = r"""
+import resource, sys, tracemalloc
+import numpy as np
+from metaswarm import get_registry
+n = int(sys.argv[1])
+p = get_registry().make_problem("ucav-case1")
+X = p.lower + np.random.default_rng(0).random((n, p.dimension)) * (p.upper - p.lower)
+p.evaluate(X[:10])                                    # imports and caches outside the measurement
+base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+tracemalloc.start()
+f = p.evaluate(X)
+_, peak = tracemalloc.get_traced_memory()
+tracemalloc.stop()
+rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+assert f.shape == (n,) and np.isfinite(f).all()
+print(peak / 2**20, rss / 1024, base_rss / 1024)
+"""
+
+
+def populations(problem, size: int, seed: int = 7):
+    """``random`` and ``converged`` populations of ``size`` decision vectors."""
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.lower, problem.upper
+    good = ms.minimize(problem, "pso", iterations=150, seed=seed, population_size=60).best_x
+    random = lo + rng.random((size, problem.dimension)) * (hi - lo)
+    converged = np.clip(good + rng.normal(0.0, 0.01, (size, problem.dimension)) * (hi - lo), lo, hi)
+    return {"random": random, "converged": converged}, good
+
+
+def time_once(fn) -> tuple[float, float]:
+    """``(CPU seconds of this process, wall seconds)`` of one call."""
+    c0, w0 = time.process_time(), time.perf_counter()
+    fn()
+    return time.process_time() - c0, time.perf_counter() - w0
+
+
+def run(rounds: int, size: int, memory_paths: int) -> int:
+    problem = ms.get_registry().make_problem("ucav-case1")
+    scenario, step = problem.scenario, problem.sample_step
+    pops, good = populations(problem, size)
+    good_terms = problem.terms(good).row()
+    print(f"ucav-case1, sample_step {step}, populations of {size}; converged around a path of cost "
+          f"{good_terms['total']:.4f} ({'feasible' if good_terms['feasible'] else 'infeasible'})")
+
+    ways = {
+        "batch": lambda X: problem.evaluate(X),
+        "row by row": lambda X: np.array([problem.evaluate(X[i : i + 1])[0] for i in range(X.shape[0])]),
+        "reference": lambda X: np.array([path_cost(scenario, w, step)["total"] for w in problem.polylines(X)]),
+    }
+    times = {(p, w): [] for p in pops for w in ways}
+    walls = {(p, w): [] for p in pops for w in ways}
+    ratios = {(p, w): [] for p in pops for w in ways}
+    names = list(ways)
+    for r in range(rounds):
+        for pop, X in pops.items():
+            results, elapsed = {}, {}
+            order = names[r % len(names):] + names[: r % len(names)]
+            for w in order:
+                out = []
+                elapsed[w] = time_once(lambda: out.append(ways[w](X)))
+                results[w] = out[0]
+            for w in names:
+                if not np.allclose(results[w], results["batch"], rtol=1e-9, atol=1e-9):
+                    raise SystemExit(f"round {r}: '{w}' disagrees with 'batch' on the {pop} population")
+                times[pop, w].append(elapsed[w][0])
+                walls[pop, w].append(elapsed[w][1])
+                ratios[pop, w].append(elapsed[w][0] / elapsed["batch"][0])
+
+    print(f"\nmedian of {rounds} interleaved rounds; CPU time of this process (wall clock in brackets)\n")
+    header = f"{'population':<11} {'evaluation':<11} {'paths/s':>10} {'(wall)':>10} {'ms/batch':>9} {'time / batch':>13}"
+    print(header)
+    print("-" * len(header))
+    for pop in pops:
+        for w in names:
+            t = statistics.median(times[pop, w])
+            wall = statistics.median(walls[pop, w])
+            ratio = statistics.median(ratios[pop, w])
+            print(f"{pop:<11} {w:<11} {size / t:>10,.0f} {f'({size / wall:,.0f})':>10} {1e3 * t:>9.2f} {ratio:>12.1f}×")
+    print()
+
+    failures = []
+    rate = size / statistics.median(times["converged", "batch"])
+    for pop in pops:
+        ratio = statistics.median(ratios[pop, "reference"])
+        ok = ratio >= TARGET_RATIO
+        failures += [] if ok else [f"{pop}: batch only {ratio:.1f}× the reference"]
+        print(f"target: batch >= {TARGET_RATIO:.0f}× the per-path reference ({pop}): {ratio:.1f}×  {'ok' if ok else 'MISSED'}")
+    ok = rate >= TARGET_RATE
+    failures += [] if ok else [f"converged batch {rate:,.0f} paths/s"]
+    print(f"target: >= {TARGET_RATE:,.0f} paths/s, converged population of {size}: {rate:,.0f}  {'ok' if ok else 'MISSED'}")
+
+    if memory_paths:
+        proc = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT, str(memory_paths)], capture_output=True,
+                              text=True, env={**os.environ}, timeout=600)
+        if proc.returncode != 0:
+            raise SystemExit(f"memory run failed:\n{proc.stderr}")
+        traced, rss, base = map(float, proc.stdout.split())
+        ok = traced < TARGET_MEMORY_MB and rss < TARGET_MEMORY_MB
+        failures += [] if ok else [f"memory {traced:.0f} MB traced, {rss:.0f} MB resident"]
+        print(f"target: {memory_paths:,} random paths in one evaluate call under {TARGET_MEMORY_MB:.0f} MB: "
+              f"peak traced {traced:.0f} MB, peak resident {rss:.0f} MB (process before: {base:.0f} MB)  "
+              f"{'ok' if ok else 'MISSED'}")
+    return 1 if failures else 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="5 rounds and a 20,000-path memory run")
+    parser.add_argument("--rounds", type=int, help="rounds (default 9, quick 5; at least 5)")
+    parser.add_argument("--size", type=int, default=150, help="population size (default 150)")
+    parser.add_argument("--memory-paths", type=int, help="paths in the memory run (default 100,000; 0: skip)")
+    args = parser.parse_args(argv)
+    rounds = max(5, args.rounds or (5 if args.quick else 9))
+    memory = args.memory_paths if args.memory_paths is not None else (20_000 if args.quick else 100_000)
+    return run(rounds, args.size, memory)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

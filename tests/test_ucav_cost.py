@@ -1,0 +1,345 @@
+"""The UCAV cost, Eq. (2): hand-computable cases, exact L_inside, sampling, ranges, batches."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from metaswarm.errors import ConfigError
+from metaswarm_ucav.cost import TERM_KEYS, CostModel, evaluate_polylines
+from metaswarm_ucav.problem import UcavProblem
+from metaswarm_ucav.reference import path_cost
+from metaswarm_ucav.scenario import Scenario, bundled_scenario
+from metaswarm_ucav.terrain import fast_error_bound, height, height_f32
+
+HIGH = dict(start=(10, 16, 10), target=(55, 100, 10))   # above the terrain (|z| <= 4): no U2, no collision
+S_HIGH, T_HIGH = np.array([10.0, 16, 10]), np.array([55.0, 100, 10])
+L_HIGH = float(np.linalg.norm(T_HIGH - S_HIGH))
+U_HIGH = (T_HIGH - S_HIGH) / L_HIGH
+
+
+def along(s, z=10.0):
+    """The point at horizontal distance s along S–T (scenario HIGH)."""
+    p = S_HIGH + s * U_HIGH
+    p[2] = z
+    return p
+
+
+def zone_at(s, r, velocity=(0.0, 0.0)):
+    p = along(s)
+    return {"center": [float(p[0]), float(p[1])], "radius": r, "velocity": list(velocity)}
+
+
+def straight(scenario):
+    return np.array([scenario.start_point, scenario.target_point])
+
+
+# ------------------------------------------------------------------------------ hand-computable
+def test_straight_path_through_a_fixed_zone_center_is_inside_2r():
+    s = Scenario(**HIGH, zones=[zone_at(40.0, 6.0)])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(12.0, abs=1e-9)
+    assert t["danger"] == pytest.approx(12.0 / 12.0)
+
+
+def test_inside_length_is_measured_along_the_3d_path():
+    s = Scenario(start=(10, 16, 4), target=(55, 100, 24), zones=[zone_at(40.0, 6.0)])
+    W = straight(s)
+    horizontal = np.linalg.norm(W[1, :2] - W[0, :2])
+    t = evaluate_polylines(s, W).row()
+    assert t["L_inside"] == pytest.approx(12.0 * t["L_traj"] / horizontal, abs=1e-9)
+
+
+@pytest.mark.parametrize("v", [0.5, -0.5, 0.25])
+def test_zone_moving_along_the_path(v):
+    """A zone moving along S–T with speed v towards S (v < 0: away from S) meets the UCAV
+    (speed 1) while |t(1 + v) − c0| < r: an inside length of 2r / (1 + v)."""
+    c0, r = 30.0, 5.0                     # the meeting ends before T for every v here
+    s = Scenario(**HIGH, zones=[zone_at(c0, r, velocity=(-v * U_HIGH[0], -v * U_HIGH[1]))])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(2 * r / (1 + v), abs=1e-9)
+
+
+def test_zone_moving_with_the_ucav_is_never_reached():
+    s = Scenario(**HIGH, zones=[zone_at(30.0, 5.0, velocity=(U_HIGH[0], U_HIGH[1]))])
+    assert evaluate_polylines(s, straight(s)).row()["L_inside"] == 0.0
+    s2 = Scenario(**HIGH, zones=[zone_at(30.0, 5.0, velocity=(2 * U_HIGH[0], 2 * U_HIGH[1]))])
+    assert evaluate_polylines(s2, straight(s2)).row()["L_inside"] == 0.0
+
+
+def test_overlapping_zones_count_once_U10():
+    s = Scenario(**HIGH, zones=[zone_at(40.0, 5.0), zone_at(46.0, 5.0), zone_at(80.0, 2.0)])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(16.0 + 4.0, abs=1e-9)   # [35, 51] and [78, 82]
+    assert t["danger"] == pytest.approx(20.0 / 24.0)
+
+
+def test_spec_inside_lengths_of_case1_on_the_straight_path():
+    case1 = bundled_scenario("case1")
+    W = straight(case1)
+    each = [evaluate_polylines(case1.with_overrides(zones=[z.model_dump()]), W).row()["L_inside"] for z in case1.zones]
+    assert each == pytest.approx([11.4, 8.5, 5.9, 13.9, 8.0], abs=0.06)
+    union = evaluate_polylines(case1, W).row()["L_inside"]
+    assert max(each) < union < sum(each)
+
+
+def test_straight_path_costs():
+    s = Scenario(**HIGH)
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["length"] == 0.0 and t["danger"] == 0.0 and t["N_total"] == 0 and t["smoothing"] == 0.0
+    assert t["L_traj"] == t["L_ST"] == pytest.approx(L_HIGH)
+    z_min, z_max = s.z_limits
+    assert t["altitude"] == pytest.approx((10 - z_min) / (z_max - z_min))
+    # collinear interior points change nothing but N_total
+    W = np.array([along(0), along(30), along(60), along(L_HIGH)])
+    t2 = evaluate_polylines(s, W).row()
+    assert t2["length"] == pytest.approx(0.0, abs=1e-15) and t2["N_total"] == 2 and t2["N_impossible"] == 0
+    assert t2["total"] == pytest.approx(t["total"])
+
+
+def test_altitude_is_the_exact_length_weighted_mean():
+    s = Scenario(**HIGH)
+    W = np.array([S_HIGH, along(50, z=20.0), T_HIGH])
+    L1, L2 = np.linalg.norm(W[1] - W[0]), np.linalg.norm(W[2] - W[1])
+    t = evaluate_polylines(s, W).row()
+    assert t["A_traj"] == pytest.approx((L1 * 15 + L2 * 15) / (L1 + L2))
+    assert t["L_traj"] == pytest.approx(L1 + L2)
+    assert t["length"] == pytest.approx(1 - L_HIGH / (L1 + L2))
+
+
+def test_power_penalty_beyond_the_range_U6():
+    s = Scenario(**HIGH)
+    detour = along(45.0)
+    detour[:2] += 60 * np.array([-U_HIGH[1], U_HIGH[0]])
+    W = np.array([S_HIGH, detour, T_HIGH])
+    t = evaluate_polylines(s, W).row()
+    L = np.linalg.norm(W[1] - W[0]) + np.linalg.norm(W[2] - W[1])
+    assert L > 1.5 * L_HIGH
+    assert t["L_nf"] == pytest.approx(L - 1.5 * L_HIGH)
+    assert t["power"] == pytest.approx(5 + (L - 1.5 * L_HIGH) / L)
+    assert not t["feasible"]
+
+
+def test_smoothing_penalty_counts_impossible_connections():
+    """At w1 the path turns almost straight back: R = 0.5·25·tan(β/2) with cos β = 0.9985, far
+    below 4; at w2 (β ≈ 42.5°) R ≈ 4.9 fits; at w3 the turn is gentle."""
+    s = Scenario(**HIGH)
+    side = np.array([-U_HIGH[1], U_HIGH[0], 0.0])
+    W = np.array([S_HIGH, along(30) + 20 * side, along(10) + 5 * side, along(60), T_HIGH])
+    t = evaluate_polylines(s, W).row()
+    assert t["N_total"] == 3 and t["N_impossible"] == 1 == path_cost(s, W)["N_impossible"]
+    assert t["smoothing"] == pytest.approx(5 + 1 / 3)
+    relaxed = Scenario(**HIGH, ucav={"min_turn_radius": 0.3})
+    assert evaluate_polylines(relaxed, W).row()["N_impossible"] == 0
+
+
+def test_collision_sampling_converges_to_the_exact_length():
+    """A straight dive under a known terrain crossing: L_under at shrinking steps converges, within
+    about one step per crossing (U12), to a very fine midpoint estimate."""
+    s = Scenario()
+    S, T = s.start_point, s.target_point
+    mid = 0.5 * (S + T)
+    mid[2] = -6.0
+    W = np.array([S, mid, T])
+    fine = _under_by_midpoints(s, W, 400_000)
+    crossings = 2
+    for step in (1.0, 0.5, 0.1, 0.01):
+        got = evaluate_polylines(s, W, step).row()["L_under"]
+        assert abs(got - fine) <= crossings * step + 1e-6, step
+    t = evaluate_polylines(s, W, 0.5).row()
+    assert t["collision"] == pytest.approx(5 + t["L_under"] / t["L_traj"])
+
+
+def _under_by_midpoints(s, W, n):
+    seg = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    total = 0.0
+    for j, L in enumerate(seg):
+        u = (np.arange(n) + 0.5) / n
+        p = W[j] + u[:, None] * (W[j + 1] - W[j])
+        total += L * np.mean(p[:, 2] < height(p[:, 0], p[:, 1]))
+    return total
+
+
+def test_endpoints_on_the_terrain_are_not_under_it():
+    """S and T raised onto the terrain (U2) have clearance 0; a path that climbs away from S and
+    dives onto T steeply is never below the ground, and the endpoints themselves do not count."""
+    s = Scenario(target=(55, 100, -10))
+    S, T = s.start_point, s.target_point
+    assert S[2] == height(*S[:2]) and T[2] == height(*T[:2])
+    W = np.array([S, S + [0.2, 0.3, 6.0], T + [-0.2, -0.3, 6.0], T])
+    for step in (0.5, 0.01):
+        t = evaluate_polylines(s, W, step).row()
+        assert t["L_under"] == 0.0 and t["collision"] == 0.0
+
+
+# ------------------------------------------------------------------------------ properties
+def random_paths(scenario, n, k, seed, spread=30.0):
+    """n polylines with k interior points around the S–T line, altitudes across [Z_min, Z_max]."""
+    rng = np.random.default_rng(seed)
+    S, T = scenario.start_point, scenario.target_point
+    frac = np.sort(rng.random((n, k)), axis=1)
+    W = np.empty((n, k + 2, 3))
+    W[:, 0], W[:, -1] = S, T
+    W[:, 1:-1] = S + frac[..., None] * (T - S)
+    W[:, 1:-1, :2] += rng.uniform(-spread, spread, (n, k, 2))
+    z_min, z_max = scenario.z_limits
+    W[:, 1:-1, 2] = rng.uniform(z_min, z_max, (n, k))
+    return W
+
+
+def random_zones(rng, count):
+    return [{"center": [float(rng.uniform(10, 90)), float(rng.uniform(30, 90))], "radius": float(rng.uniform(2, 12)),
+             "velocity": [float(rng.uniform(-0.4, 0.4)), float(rng.uniform(-0.4, 0.4))]} for _ in range(count)]
+
+
+@settings(max_examples=25, deadline=None)
+@given(case=st.sampled_from(["case1", "case2", "case3"]), seed=st.integers(0, 2**32 - 1))
+def test_term_ranges_inside_the_bounds(case, seed):
+    p = UcavProblem(bundled_scenario(case))
+    rng = np.random.default_rng(seed)
+    X = p.lower + rng.random((40, p.dimension)) * (p.upper - p.lower)
+    X[:5] = np.clip(X[:5], p.lower, p.lower + 1e-3 * (p.upper - p.lower))   # corners of the box
+    t = p.terms(X)
+    P = p.scenario.penalty
+    for name in ("length", "altitude", "danger"):
+        v = getattr(t, name)
+        assert np.all((v >= 0) & (v <= 1)), name
+    for name in ("power", "collision", "smoothing"):
+        v = getattr(t, name)
+        assert np.all((v == 0) | ((v >= P) & (v <= P + 1))), name
+    parts = t.length + t.altitude + t.danger + t.power + t.collision + t.smoothing
+    assert np.allclose(t.total, parts, rtol=0, atol=1e-12)
+    feasible = (t.power == 0) & (t.collision == 0) & (t.smoothing == 0)
+    assert np.array_equal(t.feasible, feasible)
+    assert np.all(t.total[feasible] <= 3)
+    assert np.all(t.total[~feasible] >= P)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), zones=st.integers(1, 6), k=st.integers(0, 6))
+def test_exact_inside_length_matches_fine_sampling(seed, zones, k):
+    rng = np.random.default_rng(seed)
+    s = Scenario(**HIGH, zones=[z for z in random_zones(rng, 12) if _outside_at_zero(z)][:zones])
+    W = random_paths(s, 3, k, seed)
+    exact = evaluate_polylines(s, W).L_inside
+    n = 20_000
+    for i in range(3):
+        seg = np.linalg.norm(np.diff(W[i], axis=0), axis=1)
+        cum = np.concatenate([[0], np.cumsum(seg)])
+        u = (np.arange(n) + 0.5) / n * cum[-1]                 # midpoints in arc length
+        pts = np.stack([np.interp(u, cum, W[i][:, c]) for c in range(3)], axis=1)
+        inside = np.zeros(n, bool)
+        for z in s.zones:
+            c = z.center_at(u / s.ucav.speed)
+            inside |= np.hypot(*(pts[:, :2] - c).T) < z.radius
+        sampled = inside.mean() * cum[-1]
+        boundaries = 2 * len(s.zones) * (k + 1)
+        assert abs(exact[i] - sampled) <= boundaries * cum[-1] / n + 1e-9
+
+
+def _outside_at_zero(z):
+    return all(math.dist(p[:2], z["center"]) >= z["radius"] for p in (S_HIGH, T_HIGH))
+
+
+@settings(max_examples=20, deadline=None)
+@given(case=st.sampled_from(["case1", "case2", "case3"]), seed=st.integers(0, 2**32 - 1),
+       k=st.integers(0, 12), step=st.sampled_from([0.5, 0.3, 1.7]))
+def test_batch_equals_the_per_path_reference(case, seed, k, step):
+    s = bundled_scenario(case)
+    W = random_paths(s, 12, k, seed)
+    t = evaluate_polylines(s, W, step)
+    for i in range(W.shape[0]):
+        ref = path_cost(s, W[i], step)
+        got = t.row(i)
+        for key in TERM_KEYS:
+            if isinstance(ref[key], (bool, int)):
+                assert got[key] == ref[key], key
+            else:
+                assert got[key] == pytest.approx(ref[key], rel=1e-9, abs=1e-9), key
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_paths_grazing_the_terrain_match_the_double_precision_reference(seed):
+    """Waypoints a hair above or below the ground: the single-precision pre-check must not
+    change which samples are under the terrain."""
+    s = bundled_scenario("case1")
+    W = random_paths(s, 10, 8, seed)
+    rng = np.random.default_rng(seed)
+    ground = height(W[:, 1:-1, 0], W[:, 1:-1, 1])
+    W[:, 1:-1, 2] = ground + rng.choice([-1e-7, -1e-9, 0.0, 1e-9, 1e-7, 1e-3], size=ground.shape)
+    t = evaluate_polylines(s, W, 0.5)
+    ref = np.array([path_cost(s, w, 0.5)["L_under"] for w in W])
+    assert np.allclose(t.L_under, ref, rtol=1e-9, atol=1e-12)
+    assert np.array_equal(t.L_under > 0, ref > 0)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 30), k=st.integers(0, 10))
+def test_batch_equals_one_by_one_and_chunking_changes_nothing(seed, n, k):
+    s = bundled_scenario("case2")
+    W = random_paths(s, n, k, seed)
+    whole = CostModel(s)
+    tiny = CostModel(s)
+    tiny.chunk_points = 64          # forces many chunks (at least one path each)
+    tiny.chunk_paths = 3
+    a, b = whole.terms(W), tiny.terms(W)
+    for key in TERM_KEYS:
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    rows = [whole.terms(W[i : i + 1]).total[0] for i in range(n)]
+    assert np.array_equal(a.total, np.array(rows))
+
+
+def test_chunks_bound_the_samples_per_chunk():
+    s = bundled_scenario("case1")
+    W = random_paths(s, 500, 10, 3)
+    cm = CostModel(s)
+    cm.chunk_points = 5000
+    D = np.diff(W, axis=1)
+    L = np.linalg.norm(D, axis=2)
+    points = np.maximum(1, np.ceil(L / 0.5)).sum(axis=1) + 1
+    chunks = list(cm._chunks(L, 0.5))
+    assert chunks[0][0] == 0 and chunks[-1][1] == 500
+    assert all(a[1] == b[0] for a, b in zip(chunks, chunks[1:]))
+    assert all(points[lo:hi].sum() <= 5000 or hi - lo == 1 for lo, hi in chunks)
+    assert len(chunks) > 5
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([1.0, 10.0, 300.0]),
+       a=st.floats(-1, 1), b=st.floats(-1, 1))
+def test_single_precision_terrain_stays_within_its_bound(seed, scale, a, b):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-scale, scale, 5000)
+    y = rng.uniform(-scale, scale, 5000)
+    z = rng.uniform(-4, 4, 5000)
+    x32, y32, z32 = x.astype(np.float32), y.astype(np.float32), z.astype(np.float32)
+    g32 = z32 - height_f32(x32.copy(), y32.copy(), a, b)
+    g = z - height(x, y, a, b)
+    bound = fast_error_bound(np.abs(x).max(), np.abs(y).max(), np.abs(z).max(), a, b)
+    assert np.abs(g32 - g).max() <= bound
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.zeros((5, 2)), "expected shape"),
+    ([[10, 16, 0]], "expected shape"),
+    ([[10, 16, 0], [55, 100, float("nan")]], "finite"),
+    ([[11, 16, 0], [55, 100, 0]], "first point must be the start S"),
+    ([[10, 16, 0], [55, 101, 0]], "last point must be the target T"),
+    ([[10, 16, 3], [55, 100, 0]], "first point must be the start S"),
+    ("abc", "list of [x, y, z]"),
+])
+def test_bad_polylines_give_a_clear_error(bad, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[")):
+        evaluate_polylines(bundled_scenario("case1"), bad)
+
+
+def test_endpoints_may_be_given_raised_or_as_in_the_scenario():
+    s = bundled_scenario("case1")
+    raw = [list(s.start), list(s.target)]
+    raised = [s.start_point.tolist(), s.target_point.tolist()]
+    assert evaluate_polylines(s, raw).row() == evaluate_polylines(s, raised).row()
+    with pytest.raises(ConfigError, match="sample_step"):
+        evaluate_polylines(s, raised, 0)
