@@ -33,7 +33,7 @@ from .stats import average_ranks, holm, rank_sum, ranks, summarize
 from .store import Store, Task, slug
 
 #: Fields of summary.json/summary.csv that depend on the machine, not on the seeds.
-TIMING_FIELDS = ("mean_time_s", "total_time_s")
+TIMING_FIELDS = ("mean_time_s", "total_time_s", "mean_cpu_s", "total_cpu_s")
 
 
 @dataclass
@@ -49,6 +49,8 @@ class RowStats:
     mean_iterations: float
     mean_time_s: float
     total_time_s: float
+    mean_cpu_s: float
+    total_cpu_s: float
     feasible_share: float | None
     best_x: np.ndarray | None
     best_seed: int | None
@@ -103,6 +105,7 @@ class _CellData:
         self.fes: list[int] = []
         self.iterations: list[int] = []
         self.times: list[float] = []
+        self.cpu: list[float] = []
         self.feasible: list[bool] = []
         self.curves_it: list[tuple[np.ndarray, np.ndarray]] = []
         self.curves_fe: list[tuple[np.ndarray, np.ndarray]] = []
@@ -118,6 +121,7 @@ class _CellData:
             self.fes.append(int(r["evaluations"]))
             self.iterations.append(int(r["iterations"]))
             self.times.append(float(r["elapsed_s"]))
+            self.cpu.append(float(record["cpu_s"]))
             feasible = (record.get("metrics") or {}).get("feasible")
             if isinstance(feasible, bool):
                 self.feasible.append(feasible)
@@ -165,6 +169,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             row=cell.row, problem=cell.problem.label, algorithm=cell.algorithm.label, costs=data.costs, stats=stats,
             mean_fes=float(np.mean(data.fes)), mean_iterations=float(np.mean(data.iterations)),
             mean_time_s=float(np.mean(data.times)), total_time_s=float(np.sum(data.times)),
+            mean_cpu_s=float(np.mean(data.cpu)), total_cpu_s=float(np.sum(data.cpu)),
             feasible_share=(float(np.mean(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
         ))
@@ -212,7 +217,9 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
                 solutions = {r.row: r.best_x for r in rows if r.best_x is not None and np.all(np.isfinite(r.best_x))}
                 written = registry.solution_report(problem, solutions, fig_dir)
                 report.figures += [rel(p) for p in written if Path(p).suffix.lower() in (".png", ".svg", ".jpg")]
-                report.notes += [f"also written: `{rel(p)}`" for p in written if Path(p).suffix.lower() not in (".png", ".svg", ".jpg")]
+                data_files = [f"`{rel(p)}`" for p in written if Path(p).suffix.lower() not in (".png", ".svg", ".jpg")]
+                if data_files:
+                    report.notes.append("best solutions, as data: " + ", ".join(data_files))
             except Exception as exc:  # a plugin's figure failing must not lose the report
                 msg = f"solution figures for {name} failed: {type(exc).__name__}: {exc}"
                 warn(f"report: {msg}")
@@ -229,6 +236,7 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         **{k: num(v) for k, v in r.stats.items()},
         "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
         "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
+        "mean_cpu_s": r.mean_cpu_s, "total_cpu_s": r.total_cpu_s,
         "feasible_share": r.feasible_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
         "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
@@ -277,9 +285,12 @@ def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs
 
 # ------------------------------------------------------------------------------------- markdown
 def _budget(section: SectionSpec) -> str:
-    t = section.termination.model_dump()
-    parts = [f"{k} = {v:,}" if isinstance(v, int) else f"{k} = {v}" for k, v in t.items() if v is not None]
-    return ", ".join(parts) or "each algorithm's planned length"
+    def text(t: dict) -> str:
+        return ", ".join(f"{k} = {v:,}" if isinstance(v, int) else f"{k} = {v}" for k, v in t.items() if v is not None)
+
+    out = text(section.termination.model_dump()) or "each algorithm's planned length"
+    overrides = [f"{a.label}: {text(a.termination)}" for a in section.algorithms if a.termination]
+    return out + (f" (except {'; '.join(overrides)})" if overrides else "")
 
 
 def _table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -295,7 +306,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
             "mean FEs"]
     if show_unspent:
         head.append("unspent FEs")
-    head += ["mean time (s)"]
+    head += ["mean time (s)", "mean CPU (s)"]
     if show_feasible:
         head.append("feasible")
     if section.reports.tests and len(g.rows) > 1:
@@ -310,7 +321,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
                  _fmt(r.stats["worst"]), f"{r.mean_fes:,.0f}"]
         if show_unspent:
             cells.append(f"{r.unspent_fes:,.0f}" if r.unspent_fes is not None else "–")
-        cells.append(f"{r.mean_time_s:.3f}")
+        cells += [f"{r.mean_time_s:.3f}", f"{r.mean_cpu_s:.3f}"]
         if show_feasible:
             cells.append("–" if r.feasible_share is None else f"{100 * r.feasible_share:.0f}%")
         if section.reports.tests and len(g.rows) > 1:
@@ -355,6 +366,8 @@ def write_report(
     if experiment.description:
         md += [experiment.description.strip(), ""]
     md += _invocation_markdown(invocation)
+    head_at = len(md)
+    summary_lines: list[str] = []
     sections_json = []
     csv_rows: list[dict[str, Any]] = []
     for section in experiment.sections:
@@ -367,7 +380,10 @@ def write_report(
         if section.description and section.description != experiment.description:
             md += [section.description.strip(), ""]
         n_runs = runs_per_section.get(section.name, 0)
-        md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}. "
+        per_cell = {(r.problem, r.algorithm): r.total_cpu_s for g in groups for r in g.rows}
+        cpu = sum(per_cell.values())  # a sweep's base cell is a row of every group: counted once
+        md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}; "
+               f"CPU time of the runs {cpu:.3g} s. "
                f"Final cost = best cost found in a run. Tests: two-sided Wilcoxon rank-sum of each "
                f"{'algorithm' if not section.is_sweep else 'value'} against the best (lowest mean), "
                f"Holm-corrected over the group, significance level {section.reports.alpha:g}.", ""]
@@ -388,6 +404,7 @@ def write_report(
         if section.reference is not None:
             ref_md, ref_json = _reference_markdown(section, groups)
             md += ref_md
+        summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
                     "groups": [], "average_ranks": avg, "reference": ref_json}
@@ -396,6 +413,8 @@ def write_report(
             sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
             csv_rows += rows_json
         sections_json.append(sec_json)
+    if len(experiment.sections) > 1 or any(s.reference is not None for s in experiment.sections):
+        md[head_at:head_at] = ["## Summary", "", *summary_lines, ""]
     md += _reproduce_markdown()
     summary = {"experiment": experiment.name, "title": experiment.title, "sections": sections_json,
                "invocation": invocation}
@@ -404,6 +423,20 @@ def write_report(
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(md).rstrip() + "\n")
     return path
+
+
+def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, avg: dict[str, float],
+                  ref_json: dict[str, Any] | None) -> str:
+    what = "values" if section.is_sweep else "algorithm"
+    best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
+    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean final cost ({what}): {best}."
+    if avg:
+        line += " Average ranks: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(avg.items(), key=lambda kv: kv[1])) + "."
+    if ref_json and ref_json.get("summary"):
+        s = ref_json["summary"]
+        line += (f" Against {ref_json['title']}: same best algorithm on {s['same_best']} of {s['problems']} problem(s), "
+                 f"{s['pairs_agreeing']} of {s['pairs']} pairwise orderings agree.")
+    return line
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -424,12 +457,13 @@ def _reference_markdown(section: SectionSpec, groups: list[GroupReport]) -> tupl
         md += [f"Source: {ref.source}.", ""]
     by_name = {g.name: g for g in groups}
     algorithms = list(dict.fromkeys(a for row in ref.values.values() for a in row))
-    head = ["problem"] + [f"{a} ({ref.title})" for a in algorithms] + [f"{a} (ours, {stat})" for a in algorithms]
+    head = ["problem", "values"] + algorithms
     table = []
     for p_label, row in ref.values.items():
         g = by_name.get(p_label)
         ours = {r.row: r.stats[stat] for r in g.rows} if g else {}
-        table.append([p_label] + [_fmt(row.get(a)) for a in algorithms] + [_fmt(ours.get(a)) for a in algorithms])
+        table.append([p_label, ref.title] + [_fmt(row.get(a)) for a in algorithms])
+        table.append(["", f"ours ({stat} of {g.rows[0].stats['n'] if g else 0} runs)"] + [_fmt(ours.get(a)) for a in algorithms])
     md += [_table(head, table), ""]
     out: dict[str, Any] = {"title": ref.title, "statistic": stat, "problems": {}}
     n_best = n_problems = n_agree = n_pairs = 0

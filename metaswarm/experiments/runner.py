@@ -51,7 +51,7 @@ def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
         for run in range(runs):
             seed = run_seed(section.seed, cell.problem.label, cell.algorithm.label, run)
             spec = RunSpec(problem=cell.problem.spec, algorithm=cell.algorithm.spec,
-                           termination=section.termination, seed=seed)
+                           termination=section.termination_for(cell), seed=seed)
             run_spec = spec.model_dump(mode="json")
             path = f"records/{section.name}/{p_slugs[cell.problem.label]}/{a_slugs[cell.algorithm.label]}/run-{run:04d}.json"
             tasks.append(Task(section.name, cell.problem.label, cell.algorithm.label, run, seed, run_spec,
@@ -111,13 +111,17 @@ def _problem(problem_json: str):
 
 
 def execute_run(task: Task) -> dict[str, Any]:
-    """Do one run; returns its payload ``{"key", "result", "metrics"}`` (plain JSON data).
+    """Do one run; returns its payload ``{"key", "result", "metrics", "cpu_s"}`` (plain JSON data).
+
+    ``cpu_s`` is the CPU time of the run and its solution metrics in the worker (the wall time
+    is the result's ``elapsed_s``; on a busy machine the two differ).
 
     The same function in every executor. The problem is built once per worker process and
     reused (problems are immutable); the optimizer is built anew for each run.
     """
     from ..registry import get_registry
 
+    cpu0 = time.process_time()
     registry = get_registry()
     spec = RunSpec.model_validate(task.run_spec)
     problem = _problem(canonical(task.run_spec["problem"]))
@@ -125,7 +129,8 @@ def execute_run(task: Task) -> dict[str, Any]:
     result = optimizer.run(problem, spec.termination.build(), spec.seed)
     result.problem_params = dict(spec.problem.params)
     metrics = registry.solution_metrics(problem, result.best_x)
-    return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics or {})}
+    return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics or {}),
+            "cpu_s": time.process_time() - cpu0}
 
 
 def _safe_execute(task: Task) -> dict[str, Any]:

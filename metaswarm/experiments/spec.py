@@ -25,6 +25,7 @@ A section::
     [[algorithms]]                 # ... or a composed one (metaswarm.config.ComposedAlgorithmSpec)
     label = "my-pipeline"
     steps = ["uniform_sample", "evaluate"]
+    termination = { iterations = 300 }   # replaces these fields of [termination] for this one
 
     [reports]                      # which parts of the report to make (all by default)
     convergence = true
@@ -64,7 +65,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -115,6 +116,8 @@ class ProblemItem:
 class AlgorithmItem:
     label: str
     spec: AnyAlgorithmSpec
+    #: fields of the section's termination this algorithm replaces (e.g. an iteration cap)
+    termination: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -160,9 +163,16 @@ class SectionSpec:
                     if target == "problem":
                         p = ProblemItem(f"{base_p.label} {param}={_fmt(value)}", _with_param(base_p.spec, param, value))
                     else:
-                        a = AlgorithmItem(f"{base_a.label} {param}={_fmt(value)}", _with_param(base_a.spec, param, value))
+                        a = AlgorithmItem(f"{base_a.label} {param}={_fmt(value)}", _with_param(base_a.spec, param, value),
+                                          base_a.termination)
                 cells.append(Cell(p, a, group, f"{param}={_fmt(value)}"))
         return cells
+
+    def termination_for(self, cell: Cell) -> TerminationSpec:
+        """The section's termination with the algorithm's own replacements, if any."""
+        if not cell.algorithm.termination:
+            return self.termination
+        return TerminationSpec.model_validate({**self.termination.model_dump(), **cell.algorithm.termination})
 
     def runs_for(self, *, quick: bool = False, override: int | None = None) -> int:
         if override is not None:
@@ -230,6 +240,10 @@ def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a table with 'name' (or 'steps'/'phases'), got {type(data).__name__}")
     data = dict(data)
+    termination = data.pop("termination", None) or {}
+    if not isinstance(termination, dict):
+        raise ConfigError(f"{where}: termination must be a table, e.g. {{ iterations = 600 }}")
+    overrides = _validate(TerminationSpec, termination, f"{where}: termination").model_dump(exclude_unset=True)
     composed = "phases" in data or "steps" in data
     label = None if composed else data.pop("label", None)
     if not composed and "name" not in data:
@@ -238,7 +252,7 @@ def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
         spec = algorithm_spec(data)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {str(exc).removeprefix('algorithm: ')}") from None
-    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec)
+    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec, overrides)
 
 
 def _label(label: Any, default: str, where: str) -> str:

@@ -9,7 +9,7 @@ algorithm, termination, seed), ``task`` (section, labels, run index, seed), ``ru
 complete :class:`~metaswarm.config.RunSpec`: ``metaswarm run --config`` repeats the run
 alone), ``command`` (the same as a ``metaswarm run`` command line, for named algorithms),
 ``result`` (:meth:`Result.to_dict <metaswarm.result.Result.to_dict>`), ``metrics`` (from the
-``metaswarm_solution_metrics`` hook) and ``checksum`` (SHA-256 of the canonical JSON of all
+``metaswarm_solution_metrics`` hook), ``cpu_s`` (CPU time of the run in its worker) and ``checksum`` (SHA-256 of the canonical JSON of all
 the rest). A record that does not parse, lacks a field or fails its checksum is *corrupt*: it
 is never used; ``--resume`` moves it aside (``*.corrupt``) and redoes the run.
 """
@@ -30,7 +30,7 @@ import numpy as np
 from ..io import write_text_atomic
 
 RECORD_FORMAT = "metaswarm-run-record/1"
-RECORD_FIELDS = ("format", "key", "task", "run_spec", "command", "result", "metrics", "checksum")
+RECORD_FIELDS = ("format", "key", "task", "run_spec", "command", "result", "metrics", "cpu_s", "checksum")
 
 
 def canonical(data: Any) -> str:
@@ -103,6 +103,7 @@ def make_record(task: Task, payload: Mapping[str, Any]) -> dict[str, Any]:
         "command": run_command(task.run_spec),
         "result": payload["result"],
         "metrics": payload["metrics"],
+        "cpu_s": payload["cpu_s"],
     }
     record["checksum"] = digest(record)
     return record

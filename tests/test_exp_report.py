@@ -1,0 +1,124 @@
+"""Statistics and report contents: Holm, rank-sum, ranks, orderings in words, sweeps, UCAV paths."""
+
+import json
+import math
+import textwrap
+
+import numpy as np
+import pytest
+from scipy.stats import ranksums
+
+from metaswarm.experiments import load_experiment, plan, run_experiment
+from metaswarm.experiments.report import compare_orderings
+from metaswarm.experiments.stats import average_ranks, holm, rank_sum, ranks, summarize
+
+
+def test_holm_matches_the_step_down_procedure():
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.5, 0.001]) == pytest.approx([0.5, 0.002])
+    out = holm([0.2, math.nan, 0.9])
+    assert out[0] == pytest.approx(0.4) and math.isnan(out[1]) and out[2] == pytest.approx(0.9)
+    assert holm([0.6, 0.7, 0.8]) == pytest.approx([1.0, 1.0, 1.0])
+
+
+def test_rank_sum_summaries_and_ranks():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(0, 1, 12), rng.normal(1, 1, 9)
+    assert rank_sum(a, b) == pytest.approx(ranksums(a, b).pvalue)
+    assert math.isnan(rank_sum([1.0], [1.0, 2.0]))
+    assert rank_sum([1.0, math.inf, 2.0], [0.5, 0.6, 0.7]) < 0.1  # no valid solution ranks worst
+    s = summarize([3.0, 1.0, 2.0, math.inf])
+    assert s == {"n": 3, "n_invalid": 1, "mean": 2.0, "std": 1.0, "median": 2.0, "best": 1.0, "worst": 3.0}
+    assert ranks({"a": 2.0, "b": 1.0, "c": 2.0, "d": math.nan}) == {"a": 2.5, "b": 1.0, "c": 2.5, "d": 4.0}
+    assert average_ranks({"p": {"x": 1, "y": 2}, "q": {"x": 3, "y": 2, "z": 0}}) == {"x": 1.5, "y": 1.5}
+
+
+def test_orderings_in_plain_words():
+    costs = {"A": [1.0, 1.1, 1.2], "B": [2.0, 2.1, 2.2], "C": [3.0, 3.1, 3.2]}
+    lines, facts = compare_orderings({"A": 0.1, "B": 0.2, "C": 0.3}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05, "Table 1")
+    assert lines == ["Table 1: A < B < C; ours: A < B < C.", "The ordering agrees fully."]
+    assert facts["identical"] and facts["pairs_agreeing"] == 3
+    lines, facts = compare_orderings({"A": 0.3, "B": 0.2, "C": 0.1}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05, "Table 1")
+    text = "\n".join(lines)
+    assert "Table 1 finds C best; we find A best" in text and "Both find" not in text
+    assert "0 of 3 pairs are ordered as in Table 1." in text
+    assert "- C vs A: Table 1 has C lower (0.1 vs 0.3); we find A lower (1.1 vs 3.1" in text
+    lines, facts = compare_orderings({"A": 0.1, "B": 0.3, "C": 0.2}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05)
+    assert "Both find A best." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
+
+
+SWEEP = """
+title = "sweep"
+seed = 1
+runs = 3
+[termination]
+iterations = 15
+[[problems]]
+name = "sphere"
+label = "sphere"
+dim = 3
+[[algorithms]]
+name = "random_search"
+label = "RS"
+population_size = 10
+termination = { iterations = 10 }
+[sweep]
+"algorithm.population_size" = [2, 10, 40]
+"problem.dim" = [1, 3]
+"""
+
+
+def test_sweep_report_and_termination_override(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(textwrap.dedent(SWEEP))
+    spec = load_experiment(path)
+    tasks = plan(spec)
+    assert {t.run_spec["termination"]["iterations"] for t in tasks} == {10}  # the algorithm's own cap
+    report = run_experiment(spec, tmp_path / "out", workers=1, progress=False).read_text()
+    assert "#### population_size (algorithm parameter)" in report and "#### dim (problem parameter)" in report
+    assert "population_size=10 (base)" in report and "| **population_size=40**" in report
+    assert "RS: iterations = 10" in report
+    data = json.loads((tmp_path / "out" / "summary.json").read_text())
+    groups = {g["name"]: g for g in data["sections"][0]["groups"]}
+    assert [r["row"] for r in groups["algorithm.population_size"]["rows"]] == ["population_size=2", "population_size=10", "population_size=40"]
+    assert groups["algorithm.population_size"]["best"] == "population_size=40"
+    fes = [r["mean_fes"] for r in groups["algorithm.population_size"]["rows"]]
+    assert fes == [2 * 11, 10 * 11, 40 * 11]
+    base = [g["rows"][i] for g, i in ((groups["algorithm.population_size"], 1), (groups["problem.dim"], 1))]
+    assert base[0]["final_costs"] == base[1]["final_costs"]  # one base cell, shared by both sweeps
+
+
+def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
+    if "ucav-case1" not in registry.problems:
+        pytest.skip("the UCAV problem plugin is not installed")
+    path = tmp_path / "ucav.toml"
+    path.write_text(textwrap.dedent("""
+        title = "tiny UCAV"
+        runs = 2
+        [termination]
+        iterations = 4
+        [[problems]]
+        name = "ucav-case1"
+        label = "case 1"
+        [[algorithms]]
+        name = "pppio"
+        label = "PPPIO"
+        population_size = 8
+        [[algorithms]]
+        name = "pso"
+        label = "PSO"
+        population_size = 8
+    """))
+    out = tmp_path / "out"
+    report = run_experiment(load_experiment(path), out, workers=1, progress=False).read_text()
+    assert "| feasible |" in report
+    data = json.loads((out / "summary.json").read_text())
+    rows = data["sections"][0]["groups"][0]["rows"]
+    records = sorted((out / "records").rglob("run-*.json"))
+    flags = [json.loads(f.read_text())["metrics"]["feasible"] for f in records]
+    assert all(isinstance(v, bool) for v in flags) and len(flags) == 4
+    assert sum(r["feasible_share"] * r["n"] for r in rows) == pytest.approx(sum(flags))
+    figures = [f for f in data["sections"][0]["groups"][0]["figures"]]
+    assert any("convergence" in f for f in figures) and len(figures) > 3  # plus the plugin's path figures
+    for f in figures:
+        assert (out / f).exists() and f in report
