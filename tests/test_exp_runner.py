@@ -39,7 +39,7 @@ steps = ["uniform_sample", "clip", "evaluate"]
 """
 
 #: fields that depend on the machine (time), not on the seeds
-TIMING = {"elapsed_s", "mean_time_s", "total_time_s"}
+TIMING = {"elapsed_s", "cpu_s", "mean_time_s", "total_time_s", "mean_cpu_s", "total_cpu_s"}
 
 
 def spec_file(tmp_path, text=SPEC, name="det.toml"):
