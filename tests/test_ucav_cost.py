@@ -76,6 +76,19 @@ def test_overlapping_zones_count_once_U10():
     assert t["danger"] == pytest.approx(20.0 / 24.0)
 
 
+def test_vertical_segment_inside_a_fixed_zone_counts_whole():
+    """A climb on the spot at a fixed zone's center (no horizontal motion relative to the zone)
+    is inside all along; the legs to and from the center are inside for r horizontally."""
+    s = Scenario(**HIGH, zones=[zone_at(40.0, 5.0)])
+    c = along(40.0)
+    W = np.array([S_HIGH, c, c + [0, 0, 6.0], c + [0, 0, 6.0], T_HIGH])   # with a zero-length segment
+    t = evaluate_polylines(s, W).row()
+    rest = L_HIGH - 40.0
+    assert t["L_inside"] == pytest.approx(5 + 6 + 5 * math.hypot(1, 6 / rest), abs=1e-9)
+    assert t["N_impossible"] == 3   # both ends of the zero-length segment (U11); the turn up at c: R = 3 < 4
+    assert t["N_impossible"] == path_cost(s, W)["N_impossible"]
+
+
 def test_spec_inside_lengths_of_case1_on_the_straight_path():
     case1 = bundled_scenario("case1")
     W = straight(case1)
@@ -334,6 +347,24 @@ def test_single_precision_terrain_stays_within_its_bound(seed, scale, a, b):
 def test_bad_polylines_give_a_clear_error(bad, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[")):
         evaluate_polylines(bundled_scenario("case1"), bad)
+
+
+def test_rows_with_non_finite_coordinates_cost_nan():
+    p = UcavProblem(bundled_scenario("case1"))
+    X = np.random.default_rng(0).uniform(p.lower, p.upper, (4, 20))
+    X[1, 3], X[2, 12] = np.nan, np.inf
+    t = p.terms(X)
+    assert np.isnan(t.total[[1, 2]]).all() and np.isfinite(t.total[[0, 3]]).all()
+    assert not t.feasible[[1, 2]].any()
+    assert np.array_equal(t.total[[0, 3]], p.evaluate(X[[0, 3]]))
+
+
+def test_too_many_samples_is_an_error_not_a_crash():
+    s = bundled_scenario("case1")
+    with pytest.raises(ConfigError, match="collision samples at sample_step 1e-07"):
+        evaluate_polylines(s, straight(s), 1e-7)
+    with pytest.raises(ConfigError, match="sample_step = 1e-06 is too small"):
+        UcavProblem(s, 1e-6)
 
 
 def test_endpoints_may_be_given_raised_or_as_in_the_scenario():

@@ -160,3 +160,20 @@ def test_overrides_are_validated():
         s.with_overrides(waypoints=0)
     with pytest.raises(ConfigError, match="unknown bundled scenario 'case9'"):
         bundled_scenario("case9")
+
+
+def test_equal_scenarios_stay_equal_once_their_constants_are_used():
+    from pathlib import Path
+
+    import metaswarm_ucav
+    from metaswarm_ucav.cost import cost_model
+
+    a = bundled_scenario("case1")
+    b = load_scenario(Path(metaswarm_ucav.__file__).parent / "scenarios" / "case1.toml")
+    assert a is not b
+    a.start_point, a.z_limits, a.max_length, a.zone_arrays
+    assert a == b and hash(a) == hash(b)
+    b.start_point, b.z_limits, b.max_length
+    assert a == b
+    assert cost_model(a) is cost_model(b)
+    assert a != a.with_overrides(waypoints=11)

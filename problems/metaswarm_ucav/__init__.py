@@ -61,7 +61,7 @@ def _build(case: str | None, params: CaseParams) -> UcavProblem:
 def metaswarm_problems():
     entries = [
         ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
-                     f"UCAV 3D path planning, bundled {bundled_scenario(case).description}",
+                     f"UCAV 3D path planning, bundled {case}: {bundled_scenario(case).description}",
                      examples=({}, {"waypoints": 3, "sample_step": 1.0}))
         for case in BUNDLED
     ]

@@ -27,12 +27,16 @@ from functools import lru_cache
 
 import numpy as np
 
+from metaswarm.errors import ConfigError
+
 from .scenario import Scenario
 from .smoothing import connections_possible
 from .terrain import fast_error_bound, height, height_f32
 
 DEFAULT_SAMPLE_STEP = 0.5
 RECHECK_SAMPLE_STEP = 0.01
+#: Sample indices are exact in float32 below 2**24.
+MAX_SAMPLES_PER_PATH = 2**24 - 1
 
 #: Keys of a cost breakdown, in the order of the CLI output.
 TERM_KEYS = ("length", "altitude", "danger", "power", "collision", "smoothing", "total",
@@ -114,6 +118,9 @@ class CostModel:
             return self._assemble(empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+        finite = np.isfinite(L).all(axis=1)
+        if not finite.all():
+            return self._with_invalid_rows(W, finite, sample_step)
         out = {k: np.empty(n) for k in ("L_traj", "A_traj", "L_inside", "L_under")}
         n_impossible = np.empty(n, dtype=np.int64)
         for lo, hi in self._chunks(L, sample_step):
@@ -127,13 +134,27 @@ class CostModel:
         """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked)."""
         return self.terms(W, sample_step).total
 
+    def _with_invalid_rows(self, W, finite, sample_step) -> CostTerms:
+        """Terms of the rows with finite coordinates; NaN costs (and not feasible) for the others."""
+        good = self.terms(W[finite], sample_step)
+        values = {}
+        for f in fields(CostTerms):
+            part = getattr(good, f.name)
+            full = np.zeros(W.shape[0], dtype=part.dtype) if part.dtype.kind in "ib" else np.full(W.shape[0], np.nan)
+            full[finite] = part
+            values[f.name] = full
+        return CostTerms(**values)
+
     def _chunks(self, L: np.ndarray, step: float):
         """Path ranges ``[lo, hi)`` of at most :attr:`chunk_points` samples (at least one path)."""
         n = L.shape[0]
+        points = np.maximum(1.0, np.ceil(L / step)).sum(axis=1) + 1
+        if points.max(initial=0) > MAX_SAMPLES_PER_PATH:
+            raise ConfigError(f"a path needs {points.max():,.0f} collision samples at sample_step {step:g}; "
+                              f"at most {MAX_SAMPLES_PER_PATH:,} are supported: use a larger sample_step")
         if n <= 1:
             yield 0, n
             return
-        points = np.maximum(1.0, np.ceil(L / step)).sum(axis=1) + 1
         cum = np.cumsum(points)
         lo = 0
         while lo < n:
@@ -206,33 +227,38 @@ class CostModel:
             qc -= self._zone_r2
             disc = qb * qb
             disc -= qa * qc
-            w = np.maximum(disc, 0.0)
-            np.sqrt(w, out=w)
-            np.copysign(w, qb, out=w)
-            w += qb                                   # stable roots −w/qa and −qc/w
-            r1 = np.divide(w, qa, out=qa)
-            np.negative(r1, out=r1)
-            r2 = np.divide(qc, w, out=qc)
-            np.negative(r2, out=r2)
+        hit = np.flatnonzero(disc > 0)               # pairs whose line of relative motion meets the circle
+        M = Ls.shape[0]
+        seg = hit % M
+        a, b, c = qa.ravel()[hit], qb.ravel()[hit], qc.ravel()[hit]
+        w = np.sqrt(disc.ravel()[hit])
+        np.copysign(w, b, out=w)
+        w += b
+        np.negative(w, out=w)                        # stable roots w/a and c/w (a > 0 where disc > 0)
+        r1 = w / a
+        r2 = c / w
         lo = np.minimum(r1, r2)
         np.maximum(lo, 0.0, out=lo)
-        hi = np.maximum(r1, r2)
-        np.minimum(hi, Ls, out=hi)
-        length = np.where(disc > 0, hi - lo, 0.0)    # (zone, segment); NaN roots only where disc <= 0
+        length = np.maximum(r1, r2)
+        np.minimum(length, Ls[seg], out=length)
+        length -= lo
         np.maximum(length, 0.0, out=length)
-        still = ux == 0
-        still &= uy == 0
-        if still.any():                               # constant offset: inside all along or never
-            zi, sj = np.nonzero(still)
-            inside = px[zi, sj] ** 2 + py[zi, sj] ** 2 < self._zone_r2[zi, 0]
-            length[zi, sj] = np.where(inside, Ls[sj], 0.0)
-            lo[zi, sj] = 0.0
-        per_segment = length.sum(axis=0)
-        multi = np.flatnonzero((length > 0).sum(axis=0) > 1)
+        if not qa.all():                             # constant offset (u = 0): inside all along or never
+            zi, sj = np.nonzero(qa == 0)
+            inside = qc[zi, sj] < 0
+            hit = np.concatenate([hit, (zi * M + sj)[inside]])
+            seg = np.concatenate([seg, sj[inside]])
+            lo = np.concatenate([lo, np.zeros(inside.sum())])
+            length = np.concatenate([length, Ls[sj[inside]]])
+        per_segment = np.bincount(seg, weights=length, minlength=M)
+        multi = np.flatnonzero(np.bincount(seg[length > 0], minlength=M) > 1)
         if multi.size:                               # segments inside two or more zones: union
-            sub = length[:, multi] > 0
-            per_segment[multi] = _union_length(np.where(sub, lo[:, multi], 0.0),
-                                               np.where(sub, lo[:, multi] + length[:, multi], 0.0))
+            lo_all = np.zeros(qa.size)
+            hi_all = np.zeros(qa.size)
+            lo_all[hit] = np.where(length > 0, lo, 0.0)
+            hi_all[hit] = np.where(length > 0, lo + length, 0.0)
+            shape = qa.shape
+            per_segment[multi] = _union_length(lo_all.reshape(shape)[:, multi], hi_all.reshape(shape)[:, multi])
         return per_segment.reshape(n, m).sum(axis=1)
 
     def _under(self, W, D, L, step) -> np.ndarray:
@@ -335,8 +361,6 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
     altitude given in the scenario or the one raised by U2 (the raised one is used).
     Raises :class:`~metaswarm.errors.ConfigError` naming what is wrong.
     """
-    from metaswarm.errors import ConfigError
-
     try:
         W = np.array(waypoints, dtype=float)
     except (TypeError, ValueError):
@@ -366,8 +390,6 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
 def evaluate_polylines(scenario: Scenario, waypoints, sample_step: float = DEFAULT_SAMPLE_STEP) -> CostTerms:
     """Cost terms of one polyline ``(p, 3)`` or a batch ``(n, p, 3)``, each from S to T with any
     number ``p − 2 >= 0`` of interior waypoints (checked, see :func:`as_polylines`)."""
-    from metaswarm.errors import ConfigError
-
     if not (isinstance(sample_step, (int, float)) and np.isfinite(sample_step) and sample_step > 0):
         raise ConfigError(f"sample_step = {sample_step!r} is invalid: must be a finite number > 0")
     return cost_model(scenario).terms(as_polylines(scenario, waypoints), float(sample_step))

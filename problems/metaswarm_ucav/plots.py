@@ -123,6 +123,10 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
         text = label + (f" — {costs[label]}" if costs and label in costs else "")
         ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=text)
         ax.plot(W[1:-1, 0], W[1:-1, 1], "o", color=color, ms=3.5, mec="white", mew=0.6, zorder=5)
+        if len(paths) > 1:                       # name each path on the plot, not only in the legend
+            at = sm.points[int((0.3 + 0.4 * j / max(len(paths) - 1, 1)) * (len(sm.points) - 1))]
+            ax.annotate(label, at[:2], xytext=(6, -4), textcoords="offset points", fontsize=8, color=color,
+                        weight="bold", zorder=7, bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=color, alpha=0.85))
         for i, (zone, t) in enumerate(zip(scenario.zones, nearest_times(scenario, W)), start=1):
             if not any(zone.velocity):
                 continue

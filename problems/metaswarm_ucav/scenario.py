@@ -115,21 +115,24 @@ class Scenario(BaseModel):
         return self
 
     # ------------------------------------------------------------------ derived constants
-    @cached_property
+    # (cached values are floats and tuples, so that pydantic's equality keeps working)
+    @property
     def start_point(self) -> np.ndarray:
         """S with its altitude raised to the terrain when below it (U2)."""
-        return self._raised(self.start)
+        return np.array(self._endpoints[0])
 
-    @cached_property
+    @property
     def target_point(self) -> np.ndarray:
         """T with its altitude raised to the terrain when below it (U2)."""
-        return self._raised(self.target)
+        return np.array(self._endpoints[1])
 
-    def _raised(self, p: Point3) -> np.ndarray:
-        ground = float(height(p[0], p[1], self.terrain.a, self.terrain.b))
-        out = np.array([p[0], p[1], max(p[2], ground)], dtype=float)
-        out.flags.writeable = False
-        return out
+    @cached_property
+    def _endpoints(self) -> tuple[Point3, Point3]:
+        def raised(p: Point3) -> Point3:
+            ground = float(height(p[0], p[1], self.terrain.a, self.terrain.b))
+            return (float(p[0]), float(p[1]), max(float(p[2]), ground))
+
+        return raised(self.start), raised(self.target)
 
     @cached_property
     def straight_length(self) -> float:
@@ -157,13 +160,11 @@ class Scenario(BaseModel):
         """``L' = |S'T'|``, the horizontal distance from S to T."""
         return math.hypot(self.target[0] - self.start[0], self.target[1] - self.start[1])
 
-    @cached_property
+    @property
     def zone_arrays(self) -> np.ndarray:
         """Zones as a ``(5, n_zones)`` array of rows ``X, Y, r, Vx, Vy``."""
         rows = [[z.center[0], z.center[1], z.radius, z.velocity[0], z.velocity[1]] for z in self.zones]
-        arr = np.array(rows, dtype=float).reshape(-1, 5).T.copy()
-        arr.flags.writeable = False
-        return arr
+        return np.array(rows, dtype=float).reshape(-1, 5).T.copy()
 
     def with_overrides(self, **values: Any) -> "Scenario":
         """A validated copy with some top-level fields replaced (e.g. ``waypoints=12``)."""
