@@ -4,7 +4,7 @@ Plan view over the terrain; the UCAV follows the smoothed path on the clock of t
 (:class:`~.smoothing.SmoothedPath`), the zones move with their velocities, and a zone turns dark
 while the UCAV is inside it. Frames are drawn on an Agg canvas (no pyplot state) by
 :class:`BlitGifWriter`, a matplotlib movie writer that draws the static background once and
-only the moving artists per frame, so a GIF takes about a second.
+only the moving artists per frame, so a GIF takes a second or two.
 """
 
 from __future__ import annotations

@@ -192,7 +192,7 @@ class CostModel:
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
         if W.shape[1] > 2:
             possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], self.min_radius)
-            n_impossible = possible.shape[1] - np.count_nonzero(possible, axis=1)
+            n_impossible = possible.shape[1] - possible.sum(axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
         return {"L_traj": L_traj, "A_traj": A_traj, "L_inside": self._inside(W, D, L),
@@ -327,6 +327,11 @@ class CostModel:
         g = pos[:, 2] - height(pos[:, 0], pos[:, 1], self.a, self.b)
         at_end = ((seg % p == 0) & (k == 0)) | (seg % p == p - 1)
         return np.where(at_end, np.maximum(g, 0.0), g)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_range"] = np.arange(0, dtype=np.float32)   # scratch, not worth pickling
+        return state
 
     def _arange32(self, N: int) -> np.ndarray:
         """``0, 1, …, N−1`` as float32 (kept between calls)."""
