@@ -304,20 +304,21 @@ class CostModel:
         if near.size:
             neg[near] = self._clearance(near, seg_of[near].astype(np.intp), first, starts, steps, p) < 0
 
-        sel = np.flatnonzero(neg[:-1] | neg[1:])         # pieces with an end below the terrain
-        if sel.size == 0:
-            return np.zeros(n)
-        seg = seg_of[sel].astype(np.intp)
-        below = (neg[sel] & neg[sel + 1]).astype(float)  # 1 for a piece below all along
-        cross = np.flatnonzero(below == 0)               # pieces with exactly one end below
+        piece = np.zeros((n, p))
+        piece[:, :m] = L / counts[:, :m]                 # piece length per segment (0 for T)
+        both = np.zeros(N, dtype=np.int8)                # pieces below the terrain at both ends
+        np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
+        under = np.add.reduceat(both, first, dtype=np.int64).reshape(n, p) * piece
+        under = under.sum(axis=1)
+        cross = np.flatnonzero(neg[:-1] != neg[1:])      # pieces with exactly one end below
         if cross.size:
-            ends = np.concatenate([sel[cross], sel[cross] + 1])
+            ends = np.concatenate([cross, cross + 1])
             g = self._clearance(ends, seg_of[ends].astype(np.intp), first, starts, steps, p)
             g0, g1 = g[: cross.size], g[cross.size :]
-            below[cross] = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-        piece = np.zeros((n, p))
-        piece[:, :m] = L / counts[:, :m]                 # (a T sample never starts a selected piece)
-        return np.bincount(seg // p, weights=below * piece.ravel()[seg], minlength=n)
+            share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
+            seg = seg_of[cross].astype(np.intp)
+            under += np.bincount(seg // p, weights=share * piece.ravel()[seg], minlength=n)
+        return under
 
     def _clearance(self, idx, seg, first, starts, steps, p) -> np.ndarray:
         """Double-precision clearance ``z − z_terrain`` at samples ``idx`` of segments ``seg``;
