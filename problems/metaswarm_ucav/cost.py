@@ -280,11 +280,10 @@ class CostModel:
         steps[:, :m] = D / counts[:, :m, None]
         starts, steps = W.reshape(-1, 3), steps.reshape(-1, 3)
 
-        rows = np.empty((8, n * p), dtype=np.float32)
+        rows = np.empty((7, n * p), dtype=np.float32)
         rows[0:3] = starts.T
         rows[3:6] = steps.T
-        rows[6] = first
-        rows[7] = np.arange(n * p)                       # segment index (exact in float32)
+        rows[6] = first                                  # (exact in float32 below 2**24)
         R = np.repeat(rows, flat, axis=1)
         k = np.subtract(self._arange32(N), R[6], out=R[6])   # sample index within its segment
         x, y, z = R[3], R[4], R[5]
@@ -296,13 +295,12 @@ class CostModel:
         z -= height_f32(x, y, self.a, self.b)            # z is now the clearance g (float32)
         g32 = z
         g32[first.reshape(n, p)[:, [0, m]].ravel()] = np.inf   # S and T: excluded
-        seg_of = R[7]
 
         tol = fast_error_bound(*np.abs(rows[0:3]).max(axis=1).tolist(), self.a, self.b)
         neg = g32 < 0
         near = np.flatnonzero(np.abs(g32) <= tol)
         if near.size:
-            neg[near] = self._clearance(near, seg_of[near].astype(np.intp), first, starts, steps, p) < 0
+            neg[near] = self._clearance(near, first, starts, steps, p) < 0
 
         piece = np.zeros((n, p))
         piece[:, :m] = L / counts[:, :m]                 # piece length per segment (0 for T)
@@ -313,16 +311,16 @@ class CostModel:
         cross = np.flatnonzero(neg[:-1] != neg[1:])      # pieces with exactly one end below
         if cross.size:
             ends = np.concatenate([cross, cross + 1])
-            g = self._clearance(ends, seg_of[ends].astype(np.intp), first, starts, steps, p)
+            g = self._clearance(ends, first, starts, steps, p)
             g0, g1 = g[: cross.size], g[cross.size :]
             share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-            seg = seg_of[cross].astype(np.intp)
+            seg = np.searchsorted(first, cross, side="right") - 1
             under += np.bincount(seg // p, weights=share * piece.ravel()[seg], minlength=n)
         return under
 
-    def _clearance(self, idx, seg, first, starts, steps, p) -> np.ndarray:
-        """Double-precision clearance ``z − z_terrain`` at samples ``idx`` of segments ``seg``;
-        ``>= 0`` at S and T."""
+    def _clearance(self, idx, first, starts, steps, p) -> np.ndarray:
+        """Double-precision clearance ``z − z_terrain`` at samples ``idx``; ``>= 0`` at S and T."""
+        seg = np.searchsorted(first, idx, side="right") - 1
         k = (idx - first[seg]).astype(float)
         pos = starts[seg] + k[:, None] * steps[seg]
         g = pos[:, 2] - height(pos[:, 0], pos[:, 1], self.a, self.b)
