@@ -81,6 +81,7 @@ def test_evaluate_scenario_file_problem(tmp_path, capsys):
     ({"waypoints": [[10, 16, 0], [50, 100, 0]]}, "last point must be the target T"),
     ({"waypoints": [[10, 16, 0], ["a", 1, 2], [55, 100, 0]]}, "list of [x, y, z] points"),
     ({"waypoints": [[10, 16, 0], [30, 50], [55, 100, 0]]}, "list of [x, y, z] points"),
+    ({"waypoints": [[[10, 16, 0], [55, 100, 0]]] * 2}, "expected one path (a list of [x, y, z] points), got 2 paths"),
 ])
 def test_evaluate_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, message):
     f = str(tmp_path / "missing.json") if content is None else write(tmp_path, "p.json", content)

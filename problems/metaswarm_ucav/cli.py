@@ -19,7 +19,7 @@ import numpy as np
 from metaswarm.entries import Command
 from metaswarm.errors import ConfigError
 
-from .cost import TERM_KEYS, evaluate_polylines
+from .cost import TERM_KEYS, as_polylines, evaluate_polylines
 from .problem import UcavProblem
 
 
@@ -49,24 +49,18 @@ def path_from_mapping(problem: UcavProblem, data: dict, source: str) -> np.ndarr
     """The polyline ``(p, 3)`` a path file describes (see the module docstring)."""
     if "waypoints" in data:
         try:
-            return evaluate_input_polyline(problem, data["waypoints"])
+            W = as_polylines(problem.scenario, data["waypoints"])
         except ConfigError as exc:
             raise ConfigError(f"{source}: {exc}") from None
+        if W.shape[0] != 1:
+            raise ConfigError(f"{source}: waypoints: expected one path (a list of [x, y, z] points), got {W.shape[0]} paths")
+        return W[0]
     if "x" in data:
         return problem.decode(decision_vector(problem, data["x"], source)).waypoints
     raise ConfigError(
         f"{source}: expected a key 'waypoints' ([[x, y, z], ...], S first, T last) or 'x' "
         f"(a decision vector of {problem.dimension} numbers)"
     )
-
-
-def evaluate_input_polyline(problem: UcavProblem, waypoints) -> np.ndarray:
-    from .cost import as_polylines
-
-    W = as_polylines(problem.scenario, waypoints)
-    if W.shape[0] != 1:
-        raise ConfigError(f"waypoints: expected one path, a list of [x, y, z] points, got shape {W.shape}")
-    return W[0]
 
 
 def decision_vector(problem: UcavProblem, values, source: str) -> np.ndarray:
