@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from .operator import Operator
@@ -24,13 +25,14 @@ class UniformInit(Operator):
     name = "uniform_init"
     description = "uniform random positions in the box and small random velocities (A5)"
     Params = UniformInitParams
-    provides = ("X", "V")
+    provides = ("X", "V", "costs")
+    per_individual = ("X", "V")
     resizes_population = True
 
     def step(self, state, ctx):
         n, d = self.params.population_size, ctx.dimension
         X = ctx.lower + ctx.rng.random((n, d)) * ctx.span
-        out = {"X": X}
+        out = {"X": X, "costs": np.full(n, np.inf)}  # not evaluated yet
         if self.params.velocity_scale is not None:
             half = self.params.velocity_scale * ctx.span
             out["V"] = (2.0 * ctx.rng.random((n, d)) - 1.0) * half

@@ -53,6 +53,9 @@ class Operator:
     requires: ClassVar[tuple[str, ...]] = ()
     #: State fields ``step`` or ``setup`` may return.
     provides: ClassVar[tuple[str, ...]] = ("X",)
+    #: Fields it provides that hold one row per individual (they follow their individual when a
+    #: population is sorted or shrunk).
+    per_individual: ClassVar[tuple[str, ...]] = ()
     #: True if ``step`` may change the number of individuals (initialisation; landmark halving, Eq. 18).
     resizes_population: ClassVar[bool] = False
     #: True if ``step`` always returns positions inside the box (boundary handling).
@@ -104,6 +107,14 @@ def check_fields(init: "Pipeline", schedule: "Schedule") -> None:
                     f"provides; put an operator that provides them before it"
                 )
             available.update(op.provides)
+
+
+def per_individual_fields(init: "Pipeline", schedule: "Schedule") -> frozenset:
+    """Every field with one row per individual in a run of these pipelines."""
+    fields = {"X", "costs"}
+    for op in init.operators + schedule.operators:
+        fields.update(op.per_individual)
+    return frozenset(fields)
 
 
 class Evaluate:
@@ -195,8 +206,9 @@ class Phase:
     """A pipeline run for part of a schedule.
 
     The length is either ``iterations`` (fixed) or ``share`` of the run's planned length
-    ``Nc`` (rounded); the last phase of a schedule may leave both unset and then runs until
-    the run terminates.
+    ``Nc`` (rounded). The last phase of a schedule may leave both unset and then runs until
+    the run terminates; if it has a length, the run ends with it (stop reason
+    ``schedule_complete``), even where an FE budget is left unspent (spec A18).
     """
 
     pipeline: Pipeline
@@ -247,6 +259,17 @@ class Schedule:
                 raise ConfigError("only the last phase of a schedule may run without a length")
             ends.append(total)
         return ends
+
+    def total_length(self, planned_iterations: int) -> int | None:
+        """Iterations until the last phase ends, or ``None`` if it runs until termination."""
+        last = self.phases[-1]
+        if last.iterations is None and last.share is None:
+            return None
+        ends = self.phase_ends(planned_iterations)
+        start = ends[-1] if ends else 0
+        if last.iterations is not None:
+            return start + last.iterations
+        return start + max(1, round(last.share * planned_iterations))
 
     @property
     def operators(self) -> tuple[Operator, ...]:

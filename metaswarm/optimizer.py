@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .initialization import UniformInit
-from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields
+from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
 from .problem import Problem
 from .result import Result
 from .state import RunContext, SwarmState
@@ -94,7 +94,10 @@ class Optimizer:
         self._seed = int(seed)
         lower = np.asarray(space.lower, dtype=float)
         upper = np.asarray(space.upper, dtype=float)
-        self._ctx = RunContext(lower, upper, np.random.default_rng(self._seed), self.planned_iterations)
+        self._ctx = RunContext(
+            lower, upper, np.random.default_rng(self._seed), self.planned_iterations,
+            per_individual_fields(self.init, self.schedule),
+        )
         self._space = space
         self._termination = termination
         self._max_iterations, max_fe = limits(termination)
@@ -159,11 +162,11 @@ class Optimizer:
     def _account(self, X: np.ndarray, k: int, costs: np.ndarray) -> bool:
         """Record the costs of the first ``k`` rows of ``X``; True when the FE budget is spent."""
         st = self._state
-        if not math.isfinite(costs.sum()):
+        lo, hi = costs[costs.argmin()], costs[costs.argmax()]
+        if not (-math.inf < lo and hi < math.inf):  # a NaN fails both comparisons
             bad = ~np.isfinite(costs)
-            if bad.any():
-                self._invalid += int(bad.sum())
-                costs = np.where(bad, math.inf, costs)
+            self._invalid += int(bad.sum())
+            costs = np.where(bad, math.inf, costs)
         n = X.shape[0]
         if k < n:
             full = np.full(n, math.inf)
@@ -214,6 +217,10 @@ class Optimizer:
         elif self._max_fe != math.inf and fes_per_iteration > 0:
             ctx.planned_iterations = max(1, int(self._max_fe // fes_per_iteration))
         ends = self.schedule.phase_ends(ctx.planned_iterations)
+        last = phases[-1]
+        schedule_end = None
+        if last.iterations is not None or last.share is not None:
+            schedule_end = self.schedule.total_length(ctx.planned_iterations)
 
         seen: set[int] = set()
         for op in self.schedule.operators:
@@ -238,19 +245,23 @@ class Optimizer:
             if (yield from self._pass(steps)):
                 return
             self._record()
+            stop = None
+            for callback in callbacks:
+                if callback(st, ctx):
+                    stop = "callback"
             if max_it is not None and t >= max_it:
-                self._stop_reason = "max_iterations"
-                return
-            if others:
+                stop = "max_iterations"
+            elif schedule_end is not None and t >= schedule_end:
+                stop = "schedule_complete"
+            elif others:
                 progress = Progress(t, st.evaluations, st.best_cost, self._t0, self._last_improvement)
                 for criterion in others:
                     if criterion.met(progress):
-                        self._stop_reason = criterion.reason
-                        return
-            for callback in callbacks:
-                if callback(st, ctx):
-                    self._stop_reason = "callback"
-                    return
+                        stop = criterion.reason
+                        break
+            if stop is not None:
+                self._stop_reason = stop
+                return
 
     def _rows_to_evaluate(self, X: np.ndarray) -> int:
         n = X.shape[0]

@@ -45,6 +45,11 @@ class SwarmState:
     def fields(self) -> dict[str, Any]:
         return dict(self.__dict__)
 
+    def global_best(self) -> np.ndarray:
+        """``X_g``: the best position so far (A1); while no cost was finite yet, the current
+        population's lowest-cost row stands in."""
+        return self.best_x if self.best_x is not None else self.X[self.costs.argmin()]
+
     def __contains__(self, name: str) -> bool:
         return name in self.__dict__
 
@@ -69,9 +74,18 @@ class RunContext:
     upper: np.ndarray
     rng: np.random.Generator
     planned_iterations: int = 200
+    #: State fields with one row per individual; operators that resize the population
+    #: (landmark halving) keep exactly these in step. The engine fills it from the
+    #: ``per_individual`` declarations of the run's operators.
+    per_individual: frozenset = frozenset({"X", "costs", "V"})
 
     def __post_init__(self):
         self.span = self.upper - self.lower
+
+    def progress(self, t: int) -> float:
+        """``t / Nc`` for schedules such as Eqs. 21 and 25, capped at 1 for runs that go past
+        their plan (under a target-cost or time termination)."""
+        return min(1.0, t / self.planned_iterations)
 
     @property
     def dimension(self) -> int:

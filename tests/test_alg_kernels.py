@@ -15,7 +15,7 @@ from metaswarm_de import DeSelection, DeTrial
 from metaswarm_de.kernels import de_select, de_trial, donor_indices, donor_scales
 from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey
 from metaswarm_pio.kernels import (
-    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey, progress,
+    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
     weighted_center,
 )
 from metaswarm_pso import PersonalBest, PsoUpdate
@@ -94,7 +94,6 @@ def test_landmark_weight_eq_25_as_read_in_a9():
     assert landmark_weight(0.2, 0.0) == approx(0.2)
     assert landmark_weight(0.2, 0.5) == approx(0.6)
     assert landmark_weight(0.2, 1.0) == approx(1.0)
-    assert progress(5, 10) == 0.5 and progress(15, 10) == 1.0
 
 
 # ------------------------------------------------------------------------------ predator-prey
@@ -225,7 +224,9 @@ def test_map_compass_operator_draws_one_rand_per_pigeon():
 
 def test_landmark_halving_operator_keeps_best_half_with_their_fields():
     st = _state(n=5, costs=np.array([5.0, 1.0, 4.0, 2.0, 3.0]), pbest_cost=np.arange(5.0))
-    out = LandmarkHalving().step(st, _ctx())
+    ctx = _ctx()
+    ctx.per_individual = frozenset({"X", "costs", "V", "pbest_cost"})  # as the engine derives it from the run's operators
+    out = LandmarkHalving().step(st, ctx)
     keep = [1, 3, 4]
     assert out["costs"].tolist() == [1.0, 2.0, 3.0]
     assert np.array_equal(out["V"], st.V[keep]) and out["pbest_cost"].tolist() == [1.0, 3.0, 4.0]

@@ -172,6 +172,26 @@ def test_schedule_phases_follow_planned_iterations_a17_a18():
     assert max(t for t, _, _ in RecordT.seen) == 30
 
 
+def test_run_context_progress_is_capped():
+    from metaswarm import RunContext
+
+    ctx = RunContext.for_bounds([0], [1], planned_iterations=10)
+    assert ctx.progress(5) == 0.5 and ctx.progress(15) == 1.0
+
+
+def test_schedule_with_a_fixed_end_stops_there_and_leaves_fes_unspent():
+    sched = Schedule([Phase(Pipeline(Jitter(), EVALUATE), share=0.5), Phase(Pipeline(Jitter(), EVALUATE), share=0.25)])
+    r = Optimizer(sched, population_size=4).run(sphere_problem(), MaxEvaluations(400), seed=0)
+    assert r.stop_reason == "schedule_complete"
+    assert r.iterations == 75 and r.evaluations == 4 + 75 * 4
+
+
+def test_callbacks_see_the_last_iteration():
+    seen = []
+    make().run(sphere_problem(), MaxIterations(3), seed=0, callbacks=[lambda s, c: seen.append(s.iteration)])
+    assert seen == [1, 2, 3]
+
+
 def test_fixed_length_phases_and_invalid_phases():
     s = Schedule([Phase(Pipeline(EVALUATE), iterations=3), Phase(Pipeline(EVALUATE), share=0.5), Phase(Pipeline(EVALUATE))])
     assert s.phase_ends(10) == [3, 8]

@@ -58,7 +58,9 @@ def example_state(
     running the ``providers`` (operator classes whose ``provides`` cover them) and evaluating.
     """
     problem = problem or ShiftedSphere(d, shift=1.0)
-    ctx = RunContext(problem.lower.copy(), problem.upper.copy(), np.random.default_rng(seed), planned_iterations=10)
+    per_individual = {"X", "costs", "V"}.union(operator.per_individual, *(p.per_individual for p in providers))
+    ctx = RunContext(problem.lower.copy(), problem.upper.copy(), np.random.default_rng(seed), planned_iterations=10,
+                     per_individual=frozenset(per_individual))
     state = _standard_state(n, d, ctx, problem)
     missing = [f for f in operator.requires if f not in state]
     for provider_cls in providers:
@@ -159,7 +161,10 @@ def check_operator(
             assert key in after and _same(before[key], after[key]), (
                 f"operator '{name}': modified its input state (field '{key}', n={n}, d={d}); return new values instead"
             )
-        undeclared = set(out) - set(operator_cls.provides) - set(operator_cls.setup_provides)
+        allowed = set(operator_cls.provides) | set(operator_cls.setup_provides)
+        if operator_cls.resizes_population:
+            allowed |= ctx.per_individual
+        undeclared = set(out) - allowed
         assert not undeclared, f"operator '{name}': returned field(s) {sorted(undeclared)} not listed in 'provides'"
         X_new = out.get("X", state.X)
         if operator_cls.resizes_population:
@@ -167,11 +172,14 @@ def check_operator(
                 f"operator '{name}': X has shape {X_new.shape}, expected (k >= 1, {d})"
             )
         k = X_new.shape[0]
+        if operator_cls.resizes_population and k != n:
+            stale = [f for f in ctx.per_individual if f in before and f not in out and isinstance(before[f], np.ndarray)]
+            assert not stale, f"operator '{name}': resized the population but left per-individual field(s) {stale} at {n} rows"
         for key, value in out.items():
             if key in before and isinstance(before[key], np.ndarray) and isinstance(value, np.ndarray):
                 old = before[key]
                 expected = old.shape
-                if operator_cls.resizes_population and old.ndim >= 1 and old.shape[0] == n and key not in ("best_x",):
+                if operator_cls.resizes_population and key in ctx.per_individual:
                     expected = (k,) + old.shape[1:]
                 assert value.shape == expected, f"operator '{name}': field '{key}' changed shape {old.shape} -> {value.shape}"
                 assert value.dtype == old.dtype, f"operator '{name}': field '{key}' changed dtype {old.dtype} -> {value.dtype}"
@@ -223,8 +231,11 @@ def check_algorithm(
 
     for budget in budgets:
         r = make().run(problem, MaxEvaluations(budget), seed=3)
-        assert r.evaluations == budget, f"algorithm '{name}': used {r.evaluations} FEs of a budget of {budget}"
-        assert r.stop_reason == "max_evaluations", f"algorithm '{name}': stopped by {r.stop_reason!r} before its budget"
+        if r.stop_reason == "schedule_complete":  # a schedule with a fixed end may leave FEs unspent (A18)
+            assert r.evaluations <= budget, f"algorithm '{name}': used {r.evaluations} FEs of a budget of {budget}"
+        else:
+            assert r.stop_reason == "max_evaluations", f"algorithm '{name}': stopped by {r.stop_reason!r} before its budget"
+            assert r.evaluations == budget, f"algorithm '{name}': used {r.evaluations} FEs of a budget of {budget}"
         hist = r.history_best
         assert np.all(np.diff(hist) <= 0), f"algorithm '{name}': best-so-far got worse during the run"
         assert np.all(np.diff(r.history_evaluations) >= 0), f"algorithm '{name}': FE history not monotone"

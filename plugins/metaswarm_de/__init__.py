@@ -13,7 +13,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, boundary_operator, hookimpl
-from metaswarm_pio import SwarmParams, configured
+from metaswarm.params import SwarmParams, configured
 
 from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams
 

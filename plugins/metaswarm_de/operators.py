@@ -6,7 +6,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm_pio import Params
+from metaswarm.params import Params
 
 from .kernels import de_select, de_trial, donor_indices, donor_scales
 
@@ -29,6 +29,7 @@ class DeTrial(Operator):
     description = "DE/rand/1/bin: mutation x_r1 + F (x_r2 - x_r3), binomial crossover; keeps the parents (A16)"
     Params = DeTrialParams
     provides = ("X", "parent_X", "parent_cost")
+    per_individual = ("parent_X", "parent_cost")
 
     def step(self, state, ctx):
         X = state.X

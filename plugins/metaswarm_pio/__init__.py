@@ -11,16 +11,12 @@ from __future__ import annotations
 
 from metaswarm import AlgorithmEntry, hookimpl
 
-from .algorithms import Boundary, PioParams, PppioParams, SwarmParams, build_pio, build_pppio
-from .operators import (
-    OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark, Params, PredatorPrey, PredatorPreyParams,
-    configured,
-)
+from .algorithms import PioParams, PppioParams, build_pio, build_pppio
+from .operators import OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey, PredatorPreyParams
 
 __all__ = [
-    "Boundary", "LandmarkHalving", "MapCompass", "ParallelLandmark", "Params", "PioParams",
-    "PppioParams", "PredatorPrey", "PredatorPreyParams", "SwarmParams", "build_pio", "build_pppio",
-    "configured",
+    "LandmarkHalving", "MapCompass", "ParallelLandmark", "PioParams", "PppioParams", "PredatorPrey",
+    "PredatorPreyParams", "build_pio", "build_pppio",
 ]
 
 

@@ -12,30 +12,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 from pydantic import Field
 
 from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule, boundary_operator
+from metaswarm.params import SwarmParams, configured
 
 from .operators import (
-    LandmarkHalving, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams, Params,
-    PredatorPrey, PredatorPreyParams, configured,
+    LandmarkHalving, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams, PredatorPrey,
+    PredatorPreyParams,
 )
-
-Boundary = Literal["clip", "reflect", "random_reinit"]
-
-
-class SwarmParams(Params):
-    """Hyperparameters every algorithm of these plugins has."""
-
-    population_size: int = Field(150, ge=2, description="population size Np")
-    planned_iterations: int = Field(
-        200, ge=1,
-        description="Nc, the planned length, used when the termination has no iteration or FE budget (A17)",
-    )
-    boundary: Boundary = Field("clip", description="boundary handling after every move (A2)")
-
 
 class PioParams(MapCompassParams, SwarmParams):
     """Basic PIO: ``Np = 150``, ``R = 0.2``, ``Nc1 : Nc2 = 150 : 50`` of ``Nc = 200`` (A7, A18)."""
@@ -60,7 +45,7 @@ def build_pio(p: PioParams) -> Optimizer:
     map_and_compass = Pipeline(configured(MapCompass, p), bound, EVALUATE)
     landmark = Pipeline(LandmarkHalving(), bound, EVALUATE)
     return Optimizer(
-        Schedule([Phase(map_and_compass, share=p.map_compass_share), Phase(landmark)]),
+        Schedule([Phase(map_and_compass, share=p.map_compass_share), Phase(landmark, share=1.0 - p.map_compass_share)]),
         population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
 

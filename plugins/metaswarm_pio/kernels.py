@@ -116,12 +116,3 @@ def predator_prey(
     X_new = X + np.sign(D) * step
     X_new[worst] = p if worst_becomes_predator else X[worst]
     return X_new
-
-
-def progress(t: int, planned_iterations: int) -> float:
-    """``t/Nc`` for the schedules of Eqs. 21 and 25 (``Nc`` is the planned length, A17).
-
-    Capped at 1: a run that goes on past its plan (under a target-cost or time termination)
-    keeps ``ω = 1`` and the predator's offset at 0 instead of extrapolating them.
-    """
-    return min(1.0, t / planned_iterations)

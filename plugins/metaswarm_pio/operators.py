@@ -10,42 +10,14 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from metaswarm import Operator
+from metaswarm.params import Params
 
 from .kernels import (
-    halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey, progress,
-    weighted_center,
+    halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey, weighted_center,
 )
-
-
-class Params(BaseModel):
-    """Base of the hyperparameter models: unknown fields, NaN and inf are rejected."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-def configured(operator_cls: type[Operator], params: BaseModel) -> Operator:
-    """``operator_cls`` with its hyperparameters taken from an algorithm's ``params``.
-
-    An algorithm's parameter model inherits the ``Params`` of its operators, so every field
-    the operator has is there, with the same default and range.
-    """
-    return operator_cls(**{name: getattr(params, name) for name in operator_cls.Params.model_fields})
-
-
-#: Per-pigeon fields that follow their pigeon when a population shrinks (besides ``X``, ``costs``).
-PER_INDIVIDUAL_FIELDS = ("V", "pbest_X", "pbest_cost")
-
-
-def global_best(state) -> np.ndarray:
-    """``X_g``: the best position found so far (A1).
-
-    While no evaluation has given a finite cost yet, the engine has no best position; the
-    current population's lowest-cost row (the first, all being ``inf``) stands in.
-    """
-    return state.best_x if state.best_x is not None else state.X[state.costs.argmin()]
 
 
 class MapCompassParams(Params):
@@ -66,6 +38,7 @@ class MapCompass(Operator):
     requires = ("V",)
     provides = ("X", "V")
     setup_provides = ("V",)
+    per_individual = ("V",)
 
     def setup(self, state, ctx):
         if "V" not in state:
@@ -75,7 +48,7 @@ class MapCompass(Operator):
     def step(self, state, ctx):
         X = state.X
         r = ctx.rng.random((X.shape[0], 1))
-        X_new, V_new = map_compass(X, state.V, global_best(state), state.iteration, self.params.R, r)
+        X_new, V_new = map_compass(X, state.V, state.global_best(), state.iteration, self.params.R, r)
         return {"X": X_new, "V": V_new}
 
 
@@ -91,7 +64,7 @@ class LandmarkHalving(Operator):
 
     name = "landmark_halving"
     description = "basic PIO landmark: keep the better half, move towards their weighted centre (Eqs. 18-20)"
-    provides = ("X", "costs") + PER_INDIVIDUAL_FIELDS
+    provides = ("X", "costs")
     resizes_population = True
 
     def step(self, state, ctx):
@@ -101,8 +74,8 @@ class LandmarkHalving(Operator):
         x_c = weighted_center(X_kept, costs_kept)
         r = ctx.rng.random((keep.shape[0], 1))
         out = {"X": landmark_move(X_kept, x_c, r), "costs": costs_kept}
-        for field in PER_INDIVIDUAL_FIELDS:
-            if field in state:
+        for field in ctx.per_individual:
+            if field not in out and field in state:
                 out[field] = getattr(state, field)[keep]
         return out
 
@@ -131,7 +104,7 @@ class ParallelLandmark(Operator):
         n = X.shape[0]
         best = np.argsort(costs)[: landmark_count(self.params.c, n)]
         x_c = weighted_center(X[best], costs[best])
-        omega = landmark_weight(self.params.s, progress(state.iteration, ctx.planned_iterations))
+        omega = landmark_weight(self.params.s, ctx.progress(state.iteration))
         r = ctx.rng.random((n, 1))
         return {"X": landmark_move(X, x_c, r, omega)}
 
@@ -170,7 +143,7 @@ class PredatorPrey(Operator):
         u = 2.0 * ctx.rng.random(ctx.lower.shape[0]) - 1.0
         p = self.params
         scale = ctx.span if p.coordinates == "normalised" else np.ones_like(ctx.span)
-        tau = progress(state.iteration, ctx.planned_iterations)
+        tau = ctx.progress(state.iteration)
         return {"X": predator_prey(state.X, state.costs, scale, p.rho, tau, u, p.worst_becomes_predator)}
 
 

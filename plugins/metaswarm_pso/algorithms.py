@@ -14,7 +14,8 @@ assembles in a run file.
 from __future__ import annotations
 
 from metaswarm import EVALUATE, Optimizer, Pipeline, boundary_operator
-from metaswarm_pio import PredatorPrey, PredatorPreyParams, SwarmParams, configured
+from metaswarm.params import SwarmParams, configured
+from metaswarm_pio import PredatorPrey, PredatorPreyParams
 
 from .operators import PersonalBest, PsoUpdate, PsoUpdateParams
 

@@ -6,8 +6,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm_pio.kernels import progress
-from metaswarm_pio.operators import Params, global_best
+from metaswarm.params import Params
 
 from .kernels import improved_bests, pso_velocity
 
@@ -38,6 +37,7 @@ class PsoUpdate(Operator):
     requires = ("V", "pbest_X")
     provides = ("X", "V")
     setup_provides = ("V",)
+    per_individual = ("V",)
 
     def setup(self, state, ctx):
         if "V" not in state:
@@ -47,10 +47,10 @@ class PsoUpdate(Operator):
     def step(self, state, ctx):
         p = self.params
         X = state.X
-        w = p.w if p.w_end is None else p.w + (p.w_end - p.w) * progress(state.iteration, ctx.planned_iterations)
+        w = p.w if p.w_end is None else p.w + (p.w_end - p.w) * ctx.progress(state.iteration)
         r1 = ctx.rng.random(X.shape)
         r2 = ctx.rng.random(X.shape)
-        V = pso_velocity(X, state.V, state.pbest_X, global_best(state), w, p.c1, p.c2, r1, r2, p.vmax * ctx.span)
+        V = pso_velocity(X, state.V, state.pbest_X, state.global_best(), w, p.c1, p.c2, r1, r2, p.vmax * ctx.span)
         return {"X": X + V, "V": V}
 
 
@@ -66,6 +66,7 @@ class PersonalBest(Operator):
     description = "keep each particle's best position and cost (put after every evaluation)"
     provides = ("pbest_X", "pbest_cost")
     setup_provides = ("pbest_X", "pbest_cost")
+    per_individual = ("pbest_X", "pbest_cost")
 
     def setup(self, state, ctx):
         return {"pbest_X": state.X.copy(), "pbest_cost": state.costs.copy()}

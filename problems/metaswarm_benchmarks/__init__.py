@@ -48,7 +48,8 @@ class BenchmarkProblem(Problem):
         if params.shift is not None:
             shift = np.broadcast_to(np.asarray(params.shift, dtype=float), (d,)).copy()
         elif params.shift_seed is not None:
-            rng = np.random.default_rng(params.shift_seed)
+            # salted, so that the shift is not the random stream of a run seeded with the same number
+            rng = np.random.default_rng(np.random.SeedSequence(params.shift_seed, spawn_key=(0x5817F7,)))
             target = lo + (0.1 + 0.8 * rng.random(d)) * (hi - lo)
             shift = target - x_opt
         optimum_x = np.full(d, x_opt) + shift
