@@ -10,6 +10,7 @@ import argparse
 import json
 import os
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -212,9 +213,11 @@ def _run_run(args: argparse.Namespace) -> int:
         print(f"  stopped by  {result.stop_reason}")
         if result.invalid_evaluations:
             print(f"  invalid     {result.invalid_evaluations} NaN/inf costs (treated as worst)")
-        for key, value in (metrics or {}).items():
-            if isinstance(value, (int, float, str, bool)):
-                print(f"  {key:<11} {value}")
+        scalars = [f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
+                   for k, v in (metrics or {}).items() if isinstance(v, (int, float, str, bool))]
+        if scalars:
+            text = textwrap.fill(", ".join(scalars), width=100, initial_indent="  solution    ", subsequent_indent=" " * 14)
+            print(text)
         if args.out is not None:
             print(f"  wrote       {', '.join(payload['files'])}")
     return 0
