@@ -39,7 +39,12 @@ class BenchmarkParams(BaseModel):
 
 
 class BenchmarkProblem(Problem):
-    """A test function ``f(x − s)`` over its standard box; ``s`` is the optional shift."""
+    """A test function over its standard box, with the optimum optionally moved by ``s``.
+
+    Shifted, the function is evaluated at ``z = clip(x − s, lb, ub)``: the optimum moves by
+    ``s`` and the function keeps the values of its own box (Schwefel 2.26, for one, has lower
+    values than its optimum outside it).
+    """
 
     def __init__(self, name: str, params: BenchmarkParams):
         fn, lo, hi, x_opt, f_opt, description = CATALOGUE[name]
@@ -66,7 +71,7 @@ class BenchmarkProblem(Problem):
 
     def evaluate(self, X):
         if self.shift is not None:
-            X = X - self.shift
+            X = np.minimum(np.maximum(X - self.shift, self.lower), self.upper)
         return self.function(X)
 
 
