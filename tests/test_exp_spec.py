@@ -141,3 +141,26 @@ def test_missing_file_and_missing_part(tmp_path, capsys):
 def test_unknown_bundled_experiment(capsys):
     assert main(["reproduce", "nope"]) == 2
     assert "unknown experiment 'nope'; known experiments: paper" in capsys.readouterr().err
+
+
+def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path, registry):
+    import re
+    from pathlib import Path
+
+    from metaswarm.experiments.runner import validate_buildable
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "experiments.md").read_text()
+    example = re.findall(r"```toml\n(.*?)```", doc, re.S)[0]
+    spec = load_experiment(write(tmp_path, example, "study.toml"))
+    validate_buildable(spec, registry)
+    assert [a.label for a in spec.sections[0].algorithms] == ["PSO", "de", "PSO+predator-prey"]
+    assert len(plan(spec, quick=True)) == 2 * 3 * 5
+    paper = load_experiment(registry.experiment("paper").path)
+    validate_buildable(paper, registry)
+    assert [s.name for s in paper.sections] == ["a-paper-style", "b-equal-budget", "c-parameters", "d-ablation"]
+    assert {s.runs for s in paper.sections} == {30}
+    table1 = paper.sections[0].reference.values
+    assert table1["case 1"] == {"PPPIO": 0.1411, "PIO": 0.2866, "PSO": 0.1670, "DE": 0.3933}
+    assert table1["case 2"]["DE"] == 0.2995 and table1["case 3"]["PSO"] == 0.1267
+    a = paper.sections[0]
+    assert a.termination.iterations == 200 and {x.spec.params["population_size"] for x in a.algorithms} == {150}

@@ -45,7 +45,10 @@ def run_experiment(
     invocation = {"executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
                   "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
                   "redone_corrupt": summary.redone_corrupt}
-    return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation)
+    from .runner import default_workers
+
+    return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
+                        workers=1 if workers == 1 else (workers or default_workers()))
 
 
 __all__ = [

@@ -74,7 +74,10 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
         "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
         "redone_corrupt": summary.redone_corrupt,
     }
-    report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation)
+    from .runner import default_workers
+
+    report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
+                          workers=args.workers or default_workers())
     done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
         (f", {summary.shared} shared" if summary.shared else "")
     print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"

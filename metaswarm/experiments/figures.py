@@ -63,7 +63,8 @@ class _quiet:
 
 def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, title: str = "") -> Path:
     """Median line and interquartile band per label; log scale when all values are positive."""
-    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    fig = Figure(figsize=(7.0, 4.2))  # fixed margins: a layout engine would double the drawing time
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.12, top=0.92 if title else 0.97)
     ax = fig.add_subplot()
     positive = True
     for i, (label, band) in enumerate(bands.items()):

@@ -354,11 +354,19 @@ def write_report(
     *,
     registry,
     invocation: dict[str, Any],
+    workers: int = 1,
     warn: Callable[[str], None] = lambda m: print(m, file=sys.stderr),
 ) -> Path:
-    """Write REPORT.md, summary.csv, summary.json and the figures; returns the REPORT.md path."""
+    """Write REPORT.md, summary.csv, summary.json and the figures; returns the REPORT.md path.
+
+    With ``workers > 1`` the groups (their records and figures) are done in that many local
+    processes; the text is the same either way.
+    """
     out = Path(out)
     by_cell = _cell_tasks(tasks)
+    jobs = [(section, name, cells, {k: v for k, v in by_cell.items() if k[0] == section.name}, out)
+            for section in experiment.sections for name, cells in _groups(section).items()]
+    done = iter(_map_groups(jobs, workers, registry, warn))
     runs_per_section: dict[str, int] = {}
     for t in tasks:
         runs_per_section[t.section] = max(runs_per_section.get(t.section, 0), t.run + 1)
@@ -371,10 +379,7 @@ def write_report(
     sections_json = []
     csv_rows: list[dict[str, Any]] = []
     for section in experiment.sections:
-        groups = [
-            _group_report(section, name, cells, by_cell, store, out, registry, warn)
-            for name, cells in _groups(section).items()
-        ]
+        groups = [next(done) for _ in _groups(section)]
         if len(experiment.sections) > 1 or section.title != experiment.title:
             md += [f"## {section.title}", ""]
         if section.description and section.description != experiment.description:
@@ -423,6 +428,25 @@ def write_report(
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(md).rstrip() + "\n")
     return path
+
+
+def _group_job(job) -> GroupReport:
+    from ..registry import get_registry
+
+    section, name, cells, by_cell, out = job
+    return _group_report(section, name, cells, by_cell, Store(out), out, get_registry(),
+                         lambda m: print(m, file=sys.stderr))
+
+
+def _map_groups(jobs: list, workers: int, registry, warn) -> list[GroupReport]:
+    if workers <= 1 or len(jobs) <= 1:
+        return [_group_report(s, n, c, b, Store(o), o, registry, warn) for s, n, c, b, o in jobs]
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .runner import process_context
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context()) as pool:
+        return list(pool.map(_group_job, jobs))
 
 
 def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, avg: dict[str, float],

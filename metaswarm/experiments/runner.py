@@ -147,6 +147,15 @@ def _init_worker() -> None:
 
 
 # ------------------------------------------------------------------------------------- executors
+def process_context():
+    """Start method of local worker processes: a fork server (no threads inherited) where there is one."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["metaswarm.experiments.runner"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
 class InProcessExecutor:
     """Runs the tasks one after the other in this process (``--workers 1``)."""
 
@@ -180,13 +189,7 @@ class ProcessExecutor(_WindowedExecutor):
 
         self.workers = workers
         self.description = f"{workers} local worker processes"
-        methods = multiprocessing.get_all_start_methods()
-        if "forkserver" in methods:
-            ctx = multiprocessing.get_context("forkserver")
-            ctx.set_forkserver_preload(["metaswarm.experiments.runner"])
-        else:
-            ctx = multiprocessing.get_context("spawn")
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=process_context(), initializer=_init_worker)
 
     def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
         from concurrent.futures import FIRST_COMPLETED, wait
