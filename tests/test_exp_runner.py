@@ -215,3 +215,27 @@ def test_store_status_and_temporary_files(reference_run, tmp_path):
     (tmp_path / "records" / "x").mkdir(parents=True)
     (tmp_path / "records" / "x" / ".run-0000.json.abc.tmp").write_text("{")
     assert other.clean_temporary() == 1
+
+
+def test_a_failing_run_stops_with_one_line_and_keeps_the_records(tmp_path, capsys, monkeypatch):
+    import metaswarm.experiments.runner as runner
+
+    path = spec_file(tmp_path)
+    out = tmp_path / "fail"
+    original = runner.execute_run
+
+    def flaky(task):
+        if task.run == 2 and task.algorithm_label == "composed":
+            raise RuntimeError("boom")
+        return original(task)
+
+    monkeypatch.setattr(runner, "execute_run", flaky)
+    assert main(["experiment", str(path), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "run 2 of composed on sphere(dim=4)" in err and "RuntimeError: boom" in err
+    assert "continue with --resume" in err
+    kept = len(list((out / "records").rglob("run-*.json")))
+    assert kept == 5 and not (out / "REPORT.md").exists()
+    monkeypatch.setattr(runner, "execute_run", original)
+    assert main(["experiment", str(path), "--out", str(out), "--workers", "1", "--resume"]) == 0
+    assert f"{kept} reused" in capsys.readouterr().out

@@ -87,6 +87,12 @@ def _upper_first(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
+def _p_is(p: float) -> str:
+    """``p = 0.053`` or ``p < 1e-4``, for sentences."""
+    text = _fmt_p(p)
+    return f"p {text[0]} {text[1:]}" if text.startswith("<") else f"p = {text}"
+
+
 def _fmt_p(p: float) -> str:
     if p is None or math.isnan(p):
         return "–"
@@ -267,7 +273,7 @@ def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs
             p = rank_sum(costs[our_order[0]], costs[ref_order[0]])
             sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
             lines.append(f"{_upper_first(ref_name)} finds {ref_order[0]} best; we find {our_order[0]} best "
-                         f"(rank-sum p = {_fmt_p(p)}, {sig} at {alpha:g}).")
+                         f"(rank-sum {_p_is(p)}, {sig} at {alpha:g}).")
         if ref_order[-1] == our_order[-1]:
             lines.append(f"Both find {ref_order[-1]} worst.")
         else:
@@ -277,7 +283,7 @@ def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs
             p = rank_sum(costs[lo], costs[hi])
             sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
             lines.append(f"- {lo} vs {hi}: {ref_name} has {lo} lower ({_fmt(reference[lo])} vs {_fmt(reference[hi])}); "
-                         f"we find {hi} lower ({_fmt(ours[hi])} vs {_fmt(ours[lo])}; rank-sum p = {_fmt_p(p)}, {sig}).")
+                         f"we find {hi} lower ({_fmt(ours[hi])} vs {_fmt(ours[lo])}; rank-sum {_p_is(p)}, {sig}).")
     return lines, {"reference_order": ref_order, "our_order": our_order, "same_best": same_best,
                    "same_worst": bool(labels) and ref_order[-1] == our_order[-1],
                    "pairs_agreeing": len(agree), "pairs": len(pairs), "identical": ref_order == our_order}
@@ -451,9 +457,11 @@ def _map_groups(jobs: list, workers: int, registry, warn) -> list[GroupReport]:
 
 def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, avg: dict[str, float],
                   ref_json: dict[str, Any] | None) -> str:
-    what = "values" if section.is_sweep else "algorithm"
-    best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
-    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean final cost ({what}): {best}."
+    if section.is_sweep:
+        best = ", ".join(g.best for g in groups if g.best is not None)
+    else:
+        best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
+    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean final cost: {best}."
     if avg:
         line += " Average ranks: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(avg.items(), key=lambda kv: kv[1])) + "."
     if ref_json and ref_json.get("summary"):

@@ -136,14 +136,33 @@ def execute_run(task: Task) -> dict[str, Any]:
 def _safe_execute(task: Task) -> dict[str, Any]:
     try:
         return execute_run(task)
-    except BaseException as exc:  # carried back as data: every executor reports failures alike
+    except Exception as exc:  # carried back as data: every executor reports failures alike
         return {"key": task.key, "error": f"{type(exc).__name__}: {exc}"}
 
 
-def _init_worker() -> None:
+def _init_worker(parent_pid: int | None = None) -> None:
+    """Build the registry once per worker; exit when the parent process is gone.
+
+    A pool worker waits on its task queue forever once its parent is killed (SIGKILL runs no
+    clean-up), so a watchdog thread ends it, and with it the last user of the fork server.
+    """
     from ..registry import get_registry
 
     get_registry()
+    if parent_pid is not None:
+        import threading
+
+        def watch() -> None:
+            while True:
+                time.sleep(0.5)
+                try:
+                    os.kill(parent_pid, 0)
+                except ProcessLookupError:
+                    os._exit(1)
+                except PermissionError:  # the pid was reused by another user's process
+                    os._exit(1)
+
+        threading.Thread(target=watch, name="metaswarm-parent-watch", daemon=True).start()
 
 
 # ------------------------------------------------------------------------------------- executors
@@ -189,7 +208,8 @@ class ProcessExecutor(_WindowedExecutor):
 
         self.workers = workers
         self.description = f"{workers} local worker processes"
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=process_context(), initializer=_init_worker)
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=process_context(), initializer=_init_worker,
+                                         initargs=(os.getpid(),))
 
     def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -200,10 +220,17 @@ class ProcessExecutor(_WindowedExecutor):
             pending.add(self._pool.submit(fn, task))
             if len(pending) >= self._window():
                 break
+        from concurrent.futures.process import BrokenProcessPool
+
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                result = future.result()
+                try:
+                    result = future.result()
+                except BrokenProcessPool:
+                    raise RunFailed("a worker process died (killed, out of memory, or, from a Python script, a "
+                                    "call not guarded by `if __name__ == \"__main__\":`); the records written "
+                                    "so far are kept: continue with --resume") from None
                 nxt = next(it, None)
                 if nxt is not None:
                     pending.add(self._pool.submit(fn, nxt))
