@@ -60,17 +60,15 @@ def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
 
 
 def _slugs(labels: Iterable[str]) -> dict[str, str]:
+    """Folder names for labels; labels whose names would collide (even ignoring case) get a hash suffix."""
     from .seeds import label_key
 
     unique = list(dict.fromkeys(labels))
     out = {label: slug(label) for label in unique}
     counts: dict[str, int] = {}
     for s in out.values():
-        counts[s] = counts.get(s, 0) + 1
-    for label, s in out.items():
-        if counts[s] > 1 or s.lower() != s and sum(1 for v in out.values() if v.lower() == s.lower()) > 1:
-            out[label] = f"{s}-{label_key(label):08x}"
-    return out
+        counts[s.lower()] = counts.get(s.lower(), 0) + 1
+    return {label: (f"{s}-{label_key(label):08x}" if counts[s.lower()] > 1 else s) for label, s in out.items()}
 
 
 def plan(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = None) -> list[Task]:
