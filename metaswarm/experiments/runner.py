@@ -251,7 +251,7 @@ class DaskExecutor(_WindowedExecutor):
         self._cluster = None
         if address == "local":
             self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR)
+                                         dashboard_address=":0", silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
             self.description = f"Dask LocalCluster of {workers} worker processes"
         else:
