@@ -14,7 +14,7 @@ from .boundary import Clip, RandomReinit, Reflect, boundary_operator
 from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
 from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
 from .hookspecs import hookimpl
-from .initialization import UniformInit
+from .initialization import UniformInit, VelocityOperator
 from .operator import EVALUATE, Evaluate, Operator, Phase, Pipeline, Schedule, chain
 from .optimizer import Optimizer, minimize
 from .problem import FunctionProblem, Problem
@@ -32,6 +32,6 @@ __all__ = [
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
     "Registry", "Result", "RunContext", "Schedule", "Stagnation", "SwarmState", "TargetCost",
-    "Termination", "UniformInit", "UnknownNameError", "WallTime", "boundary_operator", "chain",
+    "Termination", "UniformInit", "UnknownNameError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
     "get_registry", "hookimpl", "minimize", "termination",
 ]

@@ -69,19 +69,15 @@ def progress_callback(total: int | None, unit: str, description: str):
 
 def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
     """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
+    from .io import prepare_out_dir
+
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a directory")
     if not overwrite:
         for name in protected:
             if (out / name).exists():
                 raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".metaswarm-write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise UsageError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+    prepare_out_dir(out)
 
 
 # ---------------------------------------------------------------------------------------- list

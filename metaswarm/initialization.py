@@ -37,3 +37,21 @@ class UniformInit(Operator):
             half = self.params.velocity_scale * ctx.span
             out["V"] = (2.0 * ctx.rng.random((n, d)) - 1.0) * half
         return out
+
+
+class VelocityOperator(Operator):
+    """Base of operators that move positions with velocities ``V`` (PIO's map and compass, PSO).
+
+    ``V`` comes from the initialisation (spec A5); a run whose initialisation made none starts
+    from ``V = 0``.
+    """
+
+    requires = ("V",)
+    provides = ("X", "V")
+    setup_provides = ("V",)
+    per_individual = ("V",)
+
+    def setup(self, state, ctx):
+        if "V" not in state:
+            return {"V": np.zeros_like(state.X)}
+        return None

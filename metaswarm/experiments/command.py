@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..entries import Command
 from ..errors import ConfigError, MetaswarmError
+from ..io import prepare_out_dir
 
 
 def _positive_int(text: str) -> int:
@@ -41,13 +42,7 @@ def prepare_out(out: Path, resume: bool) -> None:
     if not resume and Store(out).has_records():
         raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
                           f"or choose another directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".metaswarm-write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise OutDirError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+    prepare_out_dir(out)
 
 
 def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:

@@ -13,6 +13,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
+from metaswarm.initialization import VelocityOperator
 from metaswarm.params import Params
 
 from .kernels import (
@@ -24,7 +25,7 @@ class MapCompassParams(Params):
     R: float = Field(0.2, gt=0, description="map and compass factor R of Eq. 16")
 
 
-class MapCompass(Operator):
+class MapCompass(VelocityOperator):
     """Map and compass operator of PIO (paper Eqs. 16–17), see :func:`~metaswarm_pio.kernels.map_compass`.
 
     ``V ← V·e^(−R·t) + rand·(X_g − X)``, ``X ← X + V`` with ``X_g = state.best_x`` (A1),
@@ -35,16 +36,6 @@ class MapCompass(Operator):
     name = "map_compass"
     description = "PIO map and compass: V = V*exp(-R t) + rand*(X_g - X), X = X + V (Eqs. 16-17)"
     Params = MapCompassParams
-    requires = ("V",)
-    provides = ("X", "V")
-    setup_provides = ("V",)
-    per_individual = ("V",)
-
-    def setup(self, state, ctx):
-        if "V" not in state:
-            return {"V": np.zeros_like(state.X)}
-        return None
-
     def step(self, state, ctx):
         X = state.X
         r = ctx.rng.random((X.shape[0], 1))

@@ -6,6 +6,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
+from metaswarm.initialization import VelocityOperator
 from metaswarm.params import Params
 
 from .kernels import improved_bests, pso_velocity
@@ -22,7 +23,7 @@ class PsoUpdateParams(Params):
     )
 
 
-class PsoUpdate(Operator):
+class PsoUpdate(VelocityOperator):
     """Global-best PSO move, constriction form (spec A15), see :func:`~metaswarm_pso.kernels.pso_velocity`.
 
     ``V ← w·V + c1·r1∘(P_i − X) + c2·r2∘(X_g − X)``, clamped to ``±vmax·(ub − lb)``;
@@ -35,14 +36,6 @@ class PsoUpdate(Operator):
     description = "PSO velocity (inertia, personal and global pull, clamp) and position update (A15)"
     Params = PsoUpdateParams
     requires = ("V", "pbest_X")
-    provides = ("X", "V")
-    setup_provides = ("V",)
-    per_individual = ("V",)
-
-    def setup(self, state, ctx):
-        if "V" not in state:
-            return {"V": np.zeros_like(state.X)}
-        return None
 
     def step(self, state, ctx):
         p = self.params
