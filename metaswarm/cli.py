@@ -178,10 +178,9 @@ def _run_run(args: argparse.Namespace) -> int:
     unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
     bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}")
     try:
-        result = optimizer.run(problem, termination, spec.seed, callbacks=[callback])
+        result = spec.execute(registry, [callback], problem=problem, optimizer=optimizer)
     finally:
         bar.close()
-    result.problem_params = dict(spec.problem.params)
     payload = result.to_dict()
     metrics = registry.solution_metrics(problem, result.best_x)
     if metrics:

@@ -217,10 +217,14 @@ class RunSpec(_Model):
     def _algorithm(cls, value):
         return algorithm_spec(value)
 
-    def execute(self, registry=None, callbacks=()):
-        """Build everything (all validation happens here) and run; returns the Result."""
-        problem = self.problem.build(registry)
-        optimizer = self.algorithm.build(registry)
+    def execute(self, registry=None, callbacks=(), *, problem=None, optimizer=None):
+        """Build everything (all validation happens here) and run; returns the Result.
+
+        ``problem`` and ``optimizer`` are objects already built from this spec, for callers
+        that reuse a problem across runs or need the optimizer before the run.
+        """
+        problem = problem if problem is not None else self.problem.build(registry)
+        optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)
         result = optimizer.run(problem, self.termination.build(), self.seed, callbacks)
         result.problem_params = dict(self.problem.params)
         return result

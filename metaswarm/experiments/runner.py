@@ -123,9 +123,7 @@ def execute_run(task: Task) -> dict[str, Any]:
     registry = get_registry()
     spec = RunSpec.model_validate(task.run_spec)
     problem = _problem(canonical(task.run_spec["problem"]))
-    optimizer = spec.algorithm.build(registry)
-    result = optimizer.run(problem, spec.termination.build(), spec.seed)
-    result.problem_params = dict(spec.problem.params)
+    result = spec.execute(registry, problem=problem)
     metrics = registry.solution_metrics(problem, result.best_x)
     return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics or {}),
             "cpu_s": time.process_time() - cpu0}
