@@ -162,20 +162,21 @@ class Optimizer:
     def _account(self, X: np.ndarray, k: int, costs: np.ndarray) -> bool:
         """Record the costs of the first ``k`` rows of ``X``; True when the FE budget is spent."""
         st = self._state
-        lo, hi = costs[costs.argmin()], costs[costs.argmax()]
-        if not (-math.inf < lo and hi < math.inf):  # a NaN fails both comparisons
+        i = int(costs.argmin())
+        c, worst = costs[i], costs[costs.argmax()]
+        if not (-math.inf < c and worst < math.inf):  # a NaN fails both comparisons
             bad = ~np.isfinite(costs)
             self._invalid += int(bad.sum())
             costs = np.where(bad, math.inf, costs)
+            i = int(costs.argmin())
+            c = costs[i]
         n = X.shape[0]
-        if k < n:
+        if k < n:  # rows past the FE budget were not evaluated
             full = np.full(n, math.inf)
             full[:k] = costs
             costs = full
         st.costs = costs
         st.evaluations += k
-        i = int(costs.argmin())
-        c = costs[i]
         if c < st.best_cost:
             st.best_cost = float(c)
             st.best_x = X[i].copy()

@@ -246,15 +246,16 @@ def check_algorithm(
         assert np.all((r.best_x >= problem.lower) & (r.best_x <= problem.upper)), f"algorithm '{name}': best x outside the box"
 
     term = MaxIterations(7)
-    a = make().run(problem, term, seed=42)
-    b = make().run(problem, term, seed=42)
-    assert a.best_cost == b.best_cost and np.array_equal(a.best_x, b.best_x) and a.evaluations == b.evaluations, (
-        f"algorithm '{name}': the same seed gave different results"
-    )
-    c = _drive_by_hand(make(), problem, term, seed=42)
-    assert c.best_cost == a.best_cost and np.array_equal(c.best_x, a.best_x) and np.array_equal(c.history_best, a.history_best), (
-        f"algorithm '{name}': ask/tell by hand differs from run()"
-    )
+    runs = []
+    for _ in range(2):
+        opt = make()
+        runs.append((opt.run(problem, term, seed=42), opt.state.X.copy()))
+    (a, a_X), (b, b_X) = runs
+    # the final swarm too: the best-so-far alone can coincide when no step improves on the start
+    assert a == b and np.array_equal(a_X, b_X), f"algorithm '{name}': the same seed gave different results"
+    by_hand = make()
+    c = _drive_by_hand(by_hand, problem, term, seed=42)
+    assert c == a and np.array_equal(by_hand.state.X, a_X), f"algorithm '{name}': ask/tell by hand differs from run()"
 
     r = make().run(problem, MaxEvaluations(convergence_evaluations), seed=5)
     initial = r.history_best[0]
