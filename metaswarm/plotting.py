@@ -6,7 +6,9 @@ backend), so they are safe in worker processes and on machines without a display
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,19 +23,69 @@ def color_for(index: int) -> str:
     return PALETTE[index % len(PALETTE)]
 
 
-def _curve_grid(results: Sequence[Result], axis: str) -> tuple[np.ndarray, np.ndarray]:
-    """Best-so-far of every run on a common x grid (step-wise, last value carried forward)."""
-    key = "history_iterations" if axis == "iterations" else "history_evaluations"
-    xs = [np.asarray(getattr(r, key), dtype=float) for r in results]
-    grid = np.unique(np.concatenate(xs)) if len(results) > 1 else xs[0]
-    if axis == "evaluations" and grid.size > 400:
-        grid = np.linspace(grid[0], grid[-1], 400)
-    curves = np.empty((len(results), grid.size))
-    for i, (x, r) in enumerate(zip(xs, results)):
+MAX_POINTS = 400
+
+
+@dataclass
+class Band:
+    """Median and interquartile band of ``n`` best-so-far curves on a common grid ``x``."""
+
+    x: np.ndarray
+    median: np.ndarray
+    q1: np.ndarray
+    q3: np.ndarray
+    n: int
+
+
+def convergence_band(histories: Sequence[tuple[np.ndarray, np.ndarray]]) -> Band:
+    """Median and quartiles of best-so-far curves ``(x, best)`` on their union grid (≤ 400 points).
+
+    Each curve is a step function: its value at ``g`` is the last entry at ``x <= g``. Only
+    one group of runs is held at a time, so experiment reports stay flat in memory.
+    """
+    xs = [np.asarray(x, dtype=float) for x, _ in histories]
+    grid = np.unique(np.concatenate(xs))
+    if grid.size > MAX_POINTS:
+        grid = np.unique(np.concatenate([np.linspace(grid[0], grid[-1], MAX_POINTS), grid[-1:]]))
+    curves = np.empty((len(histories), grid.size))
+    for i, (x, (_, y)) in enumerate(zip(xs, histories)):
         idx = np.searchsorted(x, grid, side="right") - 1
-        y = np.asarray(r.history_best, dtype=float)
+        y = np.asarray(y, dtype=float)
         curves[i] = np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
-    return grid, curves
+    curves = np.where(np.isfinite(curves), curves, np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns (no finite cost yet)
+        med = np.nanmedian(curves, axis=0)
+        q1, q3 = np.nanpercentile(curves, [25, 75], axis=0)
+    return Band(grid, med, q1, q3, len(histories))
+
+
+def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, title: str = "") -> Path:
+    """Median line and interquartile band per label; log scale when all values are positive."""
+    fig = Figure(figsize=(7.0, 4.2))  # fixed margins: a layout engine would double the drawing time
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.12, top=0.92 if title else 0.97)
+    ax = fig.add_subplot()
+    positive = True
+    for i, (label, band) in enumerate(bands.items()):
+        color = color_for(i)
+        ax.plot(band.x, band.median, color=color, lw=1.8,
+                label=f"{label} (median of {band.n})" if band.n > 1 else label)
+        if band.n > 1:
+            ax.fill_between(band.x, band.q1, band.q3, color=color, alpha=0.2, lw=0)
+        finite = band.q1[np.isfinite(band.q1)]
+        positive &= bool(finite.size == 0 or finite.min() > 0)
+    if positive and bands:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("best cost so far")
+    if title:
+        ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(frameon=False, fontsize="small")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
 
 
 def plot_convergence(
@@ -42,44 +94,17 @@ def plot_convergence(
     *,
     axis: str = "iterations",
     title: str = "",
-    log: bool | None = None,
 ) -> Path:
-    """Best-so-far cost against iterations or FEs: median line and interquartile band per algorithm.
+    """Best-so-far cost against iterations or FEs: median line and interquartile band per label.
 
     ``runs`` maps a label to the results of its runs (one run: a plain line).
     """
     if axis not in ("iterations", "evaluations"):
         raise ValueError("axis must be 'iterations' or 'evaluations'")
-    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
-    ax = fig.add_subplot()
-    all_positive = True
-    for i, (label, results) in enumerate(runs.items()):
-        if not results:
-            continue
-        grid, curves = _curve_grid(results, axis)
-        finite = np.where(np.isfinite(curves), curves, np.nan)
-        with np.errstate(all="ignore"):
-            med = np.nanmedian(finite, axis=0)
-        all_positive &= bool(np.nanmin(finite) > 0) if np.isfinite(finite).any() else True
-        color = color_for(i)
-        n = len(results)
-        ax.plot(grid, med, color=color, lw=1.8, label=f"{label} (median of {n})" if n > 1 else label)
-        if n > 1:
-            with np.errstate(all="ignore"):
-                q1, q3 = np.nanpercentile(finite, [25, 75], axis=0)
-            ax.fill_between(grid, q1, q3, color=color, alpha=0.2, lw=0)
-    if log if log is not None else all_positive:
-        ax.set_yscale("log")
-    ax.set_xlabel("iteration" if axis == "iterations" else "function evaluations")
-    ax.set_ylabel("best cost so far")
-    if title:
-        ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(frameon=False)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    key = "history_iterations" if axis == "iterations" else "history_evaluations"
+    bands = {label: convergence_band([(getattr(r, key), r.history_best) for r in results])
+             for label, results in runs.items() if results}
+    return plot_bands(bands, path, xlabel="iteration" if axis == "iterations" else "function evaluations", title=title)
 
 
 def plot_boxes(values: Mapping[str, Sequence[float]], path: str | Path, *, title: str = "", ylabel: str = "final cost") -> Path:

@@ -159,7 +159,7 @@ def _groups(section: SectionSpec) -> dict[str, list[Cell]]:
 
 def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, store: Store, out: Path,
                   registry, warn: Callable[[str], None]) -> GroupReport:
-    from .figures import convergence_band, plot_bands
+    from ..plotting import convergence_band, plot_bands
 
     rows: list[RowStats] = []
     bands_it, bands_fe = {}, {}

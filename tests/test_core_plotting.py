@@ -1,0 +1,33 @@
+"""Generic figures: the convergence band is computed right and the files are real PNGs."""
+
+import numpy as np
+import pytest
+
+from metaswarm.plotting import convergence_band, plot_boxes, plot_convergence
+from metaswarm.testing import ShiftedSphere
+
+
+def test_band_is_the_median_and_quartiles_of_step_curves():
+    a = (np.array([0, 10, 20]), np.array([9.0, 5.0, 1.0]))
+    b = (np.array([0, 15]), np.array([7.0, 3.0]))
+    c = (np.array([0, 5]), np.array([8.0, 2.0]))
+    band = convergence_band([a, b, c])
+    assert band.x.tolist() == [0, 5, 10, 15, 20] and band.n == 3
+    # values at each grid point: a = 9,9,5,5,1; b = 7,7,7,3,3; c = 8,2,2,2,2
+    assert band.median.tolist() == [8.0, 7.0, 5.0, 3.0, 2.0]
+    assert band.q1.tolist() == pytest.approx([7.5, 4.5, 3.5, 2.5, 1.5])
+    assert band.q3.tolist() == pytest.approx([8.5, 8.0, 6.0, 4.0, 2.5])
+
+
+def test_convergence_and_box_plots_write_pngs(tmp_path):
+    from metaswarm import MaxEvaluations, get_registry
+
+    opt = get_registry().make_algorithm("random_search", population_size=10)
+    results = [opt.run(ShiftedSphere(3), MaxEvaluations(95), seed=s) for s in range(3)]
+    for axis in ("iterations", "evaluations"):
+        path = plot_convergence({"rs": results}, tmp_path / f"{axis}.png", axis=axis, title="t")
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="axis"):
+        plot_convergence({"rs": results}, tmp_path / "x.png", axis="time")
+    box = plot_boxes({"rs": [r.best_cost for r in results]}, tmp_path / "box.png")
+    assert box.read_bytes()[:4] == b"\x89PNG"
