@@ -29,3 +29,19 @@ def test_docs_link_targets_exist():
     for md in list((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]:
         for target in re.findall(r"\]\(([^)#:]+\.md)\)", md.read_text()):
             assert (md.parent / target).exists(), f"{md.name} links to missing {target}"
+
+
+def test_api_reference_builds_for_the_core_and_every_plugin(tmp_path):
+    """The rendered API reference (scripts/build_api_reference.py, pdoc) builds from the docstrings,
+    with a page for the core and for every installed plugin package."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("build_api_reference", ROOT / "scripts" / "build_api_reference.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    modules = module.build(tmp_path)
+    assert modules[0] == "metaswarm" and "metaswarm_ucav" in modules and "metaswarm_pio" in modules
+    for name in modules:
+        assert (tmp_path / f"{name}.html").is_file(), f"no API page for {name}"
+    core = (tmp_path / "metaswarm.html").read_text(encoding="utf-8")
+    assert "Optimizer" in core and "minimize" in core
