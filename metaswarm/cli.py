@@ -18,37 +18,10 @@ from typing import Any
 from pydantic import ValidationError
 
 from .entries import Command
+from .cliutil import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
 from .errors import ConfigError, MetaswarmError, format_validation_error
 
 PROG = "metaswarm"
-
-
-class UsageError(MetaswarmError):
-    """The command line is inconsistent (e.g. neither --config nor --problem)."""
-
-
-# ---------------------------------------------------------------------------------------- helpers
-def _whole_number_at_least(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"{value} is invalid: must be >= {minimum}")
-        return value
-
-    return parse
-
-
-positive_int = _whole_number_at_least(1)
-nonnegative_int = _whole_number_at_least(0)
-
-
-def assignments(items: Sequence[str] | None) -> dict[str, Any]:
-    from .config import parse_assignment
-
-    return dict(parse_assignment(item) for item in items or ())
 
 
 def progress_callback(total: int | None, unit: str, description: str):
@@ -65,19 +38,6 @@ def progress_callback(total: int | None, unit: str, description: str):
         bar.set_postfix_str(f"best {state.best_cost:.6g}", refresh=False)
 
     return bar, callback
-
-
-def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
-    """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
-    from .io import prepare_out_dir
-
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
-    if not overwrite:
-        for name in protected:
-            if (out / name).exists():
-                raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
-    prepare_out_dir(out)
 
 
 # ---------------------------------------------------------------------------------------- list

@@ -10,14 +10,16 @@ import math
 import secrets
 import time
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .checkpoint import Checkpoint
 from .errors import ConfigError
 from .initialization import UniformInit
 from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
-from .problem import Problem
+from .problem import FunctionProblem, Problem, function_bounds, start_points
 from .result import Result
 from .state import RunContext, SwarmState
 from .termination import MaxIterations, Progress, Termination, limits, termination as make_termination
@@ -75,6 +77,7 @@ class Optimizer:
         self.params = dict(params or {})
         self._gen = None
         self._state: SwarmState | None = None
+        self._at_boundary = False
 
     # ------------------------------------------------------------------ ask/tell
     def start(
@@ -83,17 +86,43 @@ class Optimizer:
         termination: Termination | None = None,
         seed: int | None = None,
         callbacks: Iterable[Callback] = (),
+        *,
+        x0=None,
+        checkpoint: str | Path | None = None,
+        checkpoint_every: int = 10,
+        resume: Checkpoint | str | Path | None = None,
     ) -> "Optimizer":
-        """Begin a run over ``space`` (anything with ``lower``/``upper`` bounds)."""
+        """Begin a run over ``space`` (anything with ``lower``/``upper`` bounds).
+
+        ``x0``: start points, shape ``(d,)`` or ``(k, d)``, that replace the first ``k`` rows of
+        the first population before it is evaluated. ``checkpoint``: a file written atomically
+        every ``checkpoint_every`` iterations; ``resume``: a :class:`~metaswarm.checkpoint.Checkpoint`
+        (or its file) to continue from, which gives the result of the uninterrupted run.
+        """
         if termination is None:
             termination = MaxIterations(self.planned_iterations)
+        lower = np.asarray(space.lower, dtype=float)
+        upper = np.asarray(space.upper, dtype=float)
+        if resume is not None:
+            if not isinstance(resume, Checkpoint):
+                resume = Checkpoint.load(resume)
+            resume.check_matches(self.name, self.params, getattr(space, "name", ""), lower, upper)
+            if seed is not None and seed != resume.seed:
+                raise ConfigError(f"seed = {seed!r} differs from the seed {resume.seed} of the checkpoint to resume")
+            if x0 is not None:
+                raise ConfigError("x0 only applies to a new run, not to one resumed from a checkpoint")
+            seed = resume.seed
         if seed is None:
             seed = secrets.randbits(63)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ConfigError(f"seed = {seed!r} is invalid: must be a whole number >= 0")
+        if checkpoint is not None and (isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int)
+                                       or checkpoint_every < 1):
+            raise ConfigError(f"checkpoint_every = {checkpoint_every!r} is invalid: must be a whole number >= 1")
         self._seed = int(seed)
-        lower = np.asarray(space.lower, dtype=float)
-        upper = np.asarray(space.upper, dtype=float)
+        self._at_boundary = False
+        self._x0 = None if x0 is None else start_points(x0, lower, upper)
+        self._checkpoint = None if checkpoint is None else (Path(checkpoint), checkpoint_every)
         self._ctx = RunContext(
             lower, upper, np.random.default_rng(self._seed), self.planned_iterations,
             per_individual_fields(self.init, self.schedule),
@@ -119,9 +148,43 @@ class Optimizer:
         self._t0 = time.perf_counter()
         self._elapsed = 0.0
         self._pending: np.ndarray | None = None
-        self._gen = self._engine()
+        if resume is not None:
+            self._restore(resume)
+        self._gen = self._engine(resumed=resume is not None)
         self._advance(None)
         return self
+
+    def _restore(self, ckpt: Checkpoint) -> None:
+        """Put the run back in the state of ``ckpt`` (an iteration boundary)."""
+        self._ctx.rng.bit_generator.state = ckpt.rng_state
+        self._ctx.planned_iterations = ckpt.planned_iterations
+        self._state = SwarmState(**{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in ckpt.state.items()})
+        self._invalid = ckpt.invalid_evaluations
+        self._last_improvement = ckpt.last_improvement
+        self._hist_it = list(ckpt.history_iterations)
+        self._hist_fe = list(ckpt.history_evaluations)
+        self._hist_best = list(ckpt.history_best)
+        self._t0 = time.perf_counter() - ckpt.elapsed_s
+
+    def checkpoint(self) -> Checkpoint:
+        """The explicit state of the run at this iteration boundary, to resume from later.
+
+        Valid between iterations, i.e. inside a callback; ``start(..., checkpoint=FILE)`` writes
+        one every few iterations without any callback.
+        """
+        if not self._at_boundary:
+            raise RuntimeError("a checkpoint is taken between iterations: call checkpoint() from a callback, "
+                               "or pass checkpoint=FILE to start() or run()")
+        st = self._state
+        return Checkpoint(
+            algorithm=self.name, params=dict(self.params), problem=getattr(self._space, "name", ""),
+            lower=self._ctx.lower.copy(), upper=self._ctx.upper.copy(), seed=self._seed,
+            rng_state=self._ctx.rng.bit_generator.state, state=st.copy().fields(),
+            planned_iterations=self._ctx.planned_iterations, invalid_evaluations=self._invalid,
+            last_improvement=self._last_improvement, elapsed_s=time.perf_counter() - self._t0,
+            history_iterations=list(self._hist_it), history_evaluations=list(self._hist_fe),
+            history_best=list(self._hist_best),
+        )
 
     @property
     def done(self) -> bool:
@@ -194,6 +257,8 @@ class Optimizer:
         st, ctx = self._state, self._ctx
         for step in steps:
             if type(step) is Evaluate:
+                if self._x0 is not None:  # the first evaluation of a run given start points
+                    st.X = self._with_start_points(st.X)
                 X = st.X
                 k = self._rows_to_evaluate(X)
                 costs = yield (X if k == X.shape[0] else X[:k])
@@ -205,38 +270,55 @@ class Optimizer:
                 st.update(step.step(st, ctx))
         return False
 
-    def _engine(self):
-        st, ctx = self._state, self._ctx
-        if (yield from self._pass(self.init.steps)):
-            return
-        self._record()
+    def _with_start_points(self, X: np.ndarray) -> np.ndarray:
+        points, self._x0 = self._x0, None
+        if points.shape[0] > X.shape[0]:
+            raise ConfigError(f"x0 has {points.shape[0]} points, more than the first population of {X.shape[0]}")
+        X = X.copy()
+        X[: points.shape[0]] = points
+        return X
 
+    def _engine(self, resumed: bool = False):
+        """The run as a generator: yields each batch to evaluate and receives its costs.
+
+        A resumed run (:meth:`_restore`) skips the initialisation and the operators' ``setup``
+        (their results are in the restored state) and continues after the checkpoint's iteration.
+        """
+        st, ctx = self._state, self._ctx
         phases = self.schedule.phases
-        fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
-        if self._max_iterations is not None:
-            ctx.planned_iterations = self._max_iterations
-        elif self._max_fe != math.inf and fes_per_iteration > 0:
-            ctx.planned_iterations = max(1, int(self._max_fe // fes_per_iteration))
+        if not resumed:
+            if (yield from self._pass(self.init.steps)):
+                return
+            self._record()
+            fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
+            if self._max_iterations is not None:
+                ctx.planned_iterations = self._max_iterations
+            elif self._max_fe != math.inf and fes_per_iteration > 0:
+                ctx.planned_iterations = max(1, int(self._max_fe // fes_per_iteration))
         ends = self.schedule.phase_ends(ctx.planned_iterations)
         last = phases[-1]
         schedule_end = None
         if last.iterations is not None or last.share is not None:
             schedule_end = self.schedule.total_length(ctx.planned_iterations)
 
-        seen: set[int] = set()
-        for op in self.schedule.operators:
-            if id(op) not in seen:
-                seen.add(id(op))
-                extra = op.setup(st, ctx)
-                if extra:
-                    st.update(extra)
+        if not resumed:
+            seen: set[int] = set()
+            for op in self.schedule.operators:
+                if id(op) not in seen:
+                    seen.add(id(op))
+                    extra = op.setup(st, ctx)
+                    if extra:
+                        st.update(extra)
 
-        max_it = self._max_iterations
-        others = self._other_criteria
         callbacks = self._callbacks
         phase_index = 0
         steps = phases[0].pipeline.steps
-        t = 0
+        t = st.iteration
+        if resumed:  # a checkpoint taken in a callback may be at the run's last iteration
+            stop = "max_evaluations" if st.evaluations >= self._max_fe else self._criteria_stop(t, schedule_end)
+            if stop is not None:
+                self._stop_reason = stop
+                return
         while True:
             t += 1
             st.iteration = t
@@ -247,22 +329,33 @@ class Optimizer:
                 return
             self._record()
             stop = None
+            self._at_boundary = True
             for callback in callbacks:
                 if callback(st, ctx):
                     stop = "callback"
-            if max_it is not None and t >= max_it:
-                stop = "max_iterations"
-            elif schedule_end is not None and t >= schedule_end:
-                stop = "schedule_complete"
-            elif others:
-                progress = Progress(t, st.evaluations, st.best_cost, self._t0, self._last_improvement)
-                for criterion in others:
-                    if criterion.met(progress):
-                        stop = criterion.reason
-                        break
+            self._at_boundary = False
+            stop = self._criteria_stop(t, schedule_end) or stop
             if stop is not None:
                 self._stop_reason = stop
                 return
+            if self._checkpoint is not None and t % self._checkpoint[1] == 0:
+                self._at_boundary = True
+                self.checkpoint().save(self._checkpoint[0])
+                self._at_boundary = False
+
+    def _criteria_stop(self, t: int, schedule_end: int | None) -> str | None:
+        """The termination criterion met after iteration ``t``, if any."""
+        if self._max_iterations is not None and t >= self._max_iterations:
+            return "max_iterations"
+        if schedule_end is not None and t >= schedule_end:
+            return "schedule_complete"
+        if self._other_criteria:
+            st = self._state
+            progress = Progress(t, st.evaluations, st.best_cost, self._t0, self._last_improvement)
+            for criterion in self._other_criteria:
+                if criterion.met(progress):
+                    return criterion.reason
+        return None
 
     def _rows_to_evaluate(self, X: np.ndarray) -> int:
         n = X.shape[0]
@@ -298,12 +391,34 @@ class Optimizer:
         termination: Termination | None = None,
         seed: int | None = None,
         callbacks: Iterable[Callback] = (),
+        *,
+        workers=None,
+        x0=None,
+        checkpoint: str | Path | None = None,
+        checkpoint_every: int = 10,
+        resume: Checkpoint | str | Path | None = None,
     ) -> Result:
-        """Minimise ``problem`` until ``termination``; the same seed gives the same result."""
-        self.start(problem, termination, seed, callbacks)
-        evaluate = problem.evaluate
-        while self._pending is not None:
-            self.tell(evaluate(self._pending))
+        """Minimise ``problem`` until ``termination``; the same seed gives the same result.
+
+        ``workers``: evaluate each batch in parallel, on ``N`` local processes, a Dask
+        ``Client`` or a ``concurrent.futures`` executor (:mod:`metaswarm.parallel`); the result
+        is that of the serial run. ``x0``, ``checkpoint``, ``checkpoint_every``, ``resume``: as
+        in :meth:`start`.
+        """
+        evaluator = None
+        if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers == 1):
+            from .parallel import ParallelEvaluator
+
+            evaluator = ParallelEvaluator(problem, workers)
+        try:
+            self.start(problem, termination, seed, callbacks, x0=x0, checkpoint=checkpoint,
+                       checkpoint_every=checkpoint_every, resume=resume)
+            evaluate = evaluator if evaluator is not None else problem.evaluate
+            while self._pending is not None:
+                self.tell(evaluate(self._pending))
+        finally:
+            if evaluator is not None:
+                evaluator.close()
         return self.result()
 
     # ------------------------------------------------------------------ misc
@@ -321,21 +436,53 @@ class Optimizer:
 
 
 def minimize(
-    problem: Problem | str,
-    algorithm: Optimizer | str,
+    problem: Problem | str | Callable[[np.ndarray], Any],
+    bounds: Any = None,
     termination: Termination | None = None,
     seed: int | None = None,
     *,
+    algorithm: Optimizer | str | None = None,
+    x0=None,
+    vectorized: bool = False,
+    workers=None,
     iterations: int | None = None,
     evaluations: int | None = None,
     target: float | None = None,
     callbacks: Sequence[Callback] = (),
     problem_params: dict[str, Any] | None = None,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: int = 10,
+    resume: Checkpoint | str | Path | None = None,
     **algorithm_params: Any,
 ) -> Result:
-    """Minimise a problem with an algorithm; names are looked up in the plugin registry.
+    """Minimise a function, a :class:`~metaswarm.problem.Problem` or a registered problem.
+
+    Your own function, as with ``scipy.optimize``::
+
+        minimize(func, bounds)                       # func(x) -> float, one point x of shape (d,)
+        minimize(func, bounds, vectorized=True)      # func(X) -> (n,), a batch X of shape (n, d)
+        minimize(func, [(-5, 5)] * 10, algorithm="pso", evaluations=20_000, seed=1, x0=x_guess)
+
+    ``bounds`` is a sequence of ``(low, high)`` pairs, one per dimension, or an object with
+    ``.lb`` and ``.ub`` such as ``scipy.optimize.Bounds``. ``x0`` (a point or ``(k, d)``
+    points) replaces the first rows of the first population. ``algorithm`` is a registered
+    name (default ``"pppio"``; ``metaswarm list``) or an :class:`Optimizer`; any other keyword
+    is one of its hyperparameters (``population_size=60``; ``metaswarm describe NAME``).
+
+    A registered problem or a Problem object takes the algorithm as second argument::
+
+        minimize("rastrigin", "pppio", evaluations=30_000, seed=1, problem_params={"dim": 10})
+
+    The budget: ``termination``, or ``iterations`` / ``evaluations`` / ``target``; none of them:
+    the algorithm's planned length. ``workers`` evaluates batches in parallel (a number of
+    processes or a Dask ``Client``; the result equals the serial one); ``checkpoint=FILE`` saves
+    the run every ``checkpoint_every`` iterations and ``resume=FILE`` continues it.
 
     >>> from metaswarm import minimize
+    >>> r = minimize(lambda x: float((x ** 2).sum()), [(-5, 5)] * 3, algorithm="random_search",
+    ...              evaluations=500, seed=1)
+    >>> r.evaluations, r.success
+    (500, True)
     >>> r = minimize("sphere", "random_search", evaluations=500, seed=1, problem_params={"dim": 3})
     >>> r.evaluations
     500
@@ -343,12 +490,43 @@ def minimize(
     from .registry import get_registry
 
     registry = get_registry()
-    if isinstance(problem, str):
-        problem = registry.make_problem(problem, **(problem_params or {}))
+    if isinstance(problem, str) or isinstance(problem, Problem):
+        if bounds is not None:
+            if isinstance(bounds, (str, Optimizer)):
+                if algorithm is not None:
+                    raise ConfigError("give the algorithm once: as the second argument or as algorithm=")
+                algorithm = bounds
+            else:
+                raise ConfigError("bounds go with a function; a registered problem or a Problem object has its own")
+        if isinstance(problem, str):
+            given = dict(problem_params or {})
+            problem = registry.make_problem(problem, **given)
+        else:
+            if problem_params:
+                raise ConfigError("problem_params go with a problem name; a Problem object is already built")
+            given = dict(getattr(problem, "params", None) or {})
+    elif callable(problem):
+        if bounds is None:
+            raise ConfigError("bounds: give one (low, high) pair per dimension, e.g. minimize(f, [(-5, 5)] * 3)")
+        if problem_params:
+            raise ConfigError("problem_params go with a problem name, not with a function")
+        lower, upper = function_bounds(bounds, x0)
+        problem = FunctionProblem(problem, lower, upper, vectorized=vectorized)
+        given = {}
+    else:
+        raise ConfigError(f"problem: expected a function, a Problem or a registered problem name, got "
+                          f"{type(problem).__name__}")
+    if algorithm is None:
+        algorithm = "pppio"
     if isinstance(algorithm, str):
         algorithm = registry.make_algorithm(algorithm, **algorithm_params)
+    elif not isinstance(algorithm, Optimizer):
+        raise ConfigError(f"algorithm: expected a registered name or an Optimizer, got {type(algorithm).__name__}")
     elif algorithm_params:
         raise ConfigError("hyperparameters go with an algorithm name; an Optimizer object is already built")
     if termination is None and (iterations is not None or evaluations is not None or target is not None):
         termination = make_termination(iterations=iterations, evaluations=evaluations, target=target)
-    return algorithm.run(problem, termination, seed, callbacks)
+    result = algorithm.run(problem, termination, seed, callbacks, workers=workers, x0=x0, checkpoint=checkpoint,
+                           checkpoint_every=checkpoint_every, resume=resume)
+    result.problem_params = given
+    return result

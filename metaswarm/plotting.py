@@ -6,6 +6,7 @@ backend), so they are safe in worker processes and on machines without a display
 
 from __future__ import annotations
 
+import textwrap
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -60,28 +61,80 @@ def convergence_band(histories: Sequence[tuple[np.ndarray, np.ndarray]]) -> Band
     return Band(grid, med, q1, q3, len(histories))
 
 
-def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, title: str = "") -> Path:
-    """Median line and interquartile band per label; log scale when all values are positive."""
-    fig = Figure(figsize=(7.0, 4.2))  # fixed margins: a layout engine would double the drawing time
-    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.12, top=0.92 if title else 0.97)
+def _wrapped_title(fig: Figure, ax, title: str, width: int) -> int:
+    """Set a title wrapped to ``width`` characters (never clipped at the figure's edges); returns its lines."""
+    if not title:
+        return 0
+    lines = textwrap.wrap(title, width=width) or [title]
+    ax.set_title("\n".join(lines), fontsize="medium")
+    return len(lines)
+
+
+def readable_log_axis(ax, values: np.ndarray) -> None:
+    """Log scale whose ticks read as numbers: over less than two decades, labelled 1-2-5 ticks
+    in plain notation instead of one lone power of ten."""
+    from matplotlib import ticker
+
+    ax.set_yscale("log")
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size and values.max() / values.min() < 100:
+        ax.yaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_minor_locator(ticker.LogLocator(base=10, subs=np.arange(1, 10)))
+        ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.4g}"))
+        ax.yaxis.set_minor_formatter(ticker.NullFormatter())
+
+
+def convergence_figure(bands: Mapping[str, Band], *, xlabel: str, title: str = "") -> Figure:
+    """Median line and interquartile band per label; log scale when all values are positive.
+
+    The legend stands to the right of the axes (never over the curves) and names what the
+    shaded band is: the interquartile range (IQR, 25th to 75th percentile) of the runs.
+    """
+    from matplotlib.patches import Patch
+
+    shaded = any(band.n > 1 for band in bands.values())
+    legend_needed = shaded or len(bands) > 1  # a single run is named by the title
+    # fixed margins: a layout engine would double the drawing time
+    fig = Figure(figsize=(8.6, 4.4) if legend_needed else (7.0, 4.2))
     ax = fig.add_subplot()
-    positive = True
+    handles, labels, values = [], [], []
     for i, (label, band) in enumerate(bands.items()):
         color = color_for(i)
-        ax.plot(band.x, band.median, color=color, lw=1.8,
-                label=f"{label} (median of {band.n})" if band.n > 1 else label)
+        (line,) = ax.plot(band.x, band.median, color=color, lw=1.8)
         if band.n > 1:
             ax.fill_between(band.x, band.q1, band.q3, color=color, alpha=0.2, lw=0)
-        finite = band.q1[np.isfinite(band.q1)]
-        positive &= bool(finite.size == 0 or finite.min() > 0)
-    if positive and bands:
-        ax.set_yscale("log")
+            handles.append((Patch(color=color, alpha=0.2, lw=0), line))
+            labels.append(f"{label}: median of {band.n} runs")
+            values.append(band.q1)
+        else:
+            handles.append(line)
+            labels.append(label)
+        values.append(band.median)
+    finite = np.concatenate(values) if values else np.empty(0)
+    finite = finite[np.isfinite(finite)]
+    if bands and finite.size and finite.min() > 0:
+        readable_log_axis(ax, finite)
     ax.set_xlabel(xlabel)
     ax.set_ylabel("best cost so far")
-    if title:
-        ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(frameon=False, fontsize="small")
+    ax.grid(True, which="major", alpha=0.3)
+    lines = _wrapped_title(fig, ax, title, width=70 if legend_needed else 60)
+    fig.subplots_adjust(left=0.1 if legend_needed else 0.11, right=0.68 if legend_needed else 0.97, bottom=0.12,
+                        top=0.95 - 0.055 * lines)
+    if legend_needed:
+        from matplotlib.legend_handler import HandlerTuple
+
+        legend = ax.legend(handles, [textwrap.fill(t, 30) for t in labels], loc="upper left",
+                           bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False, fontsize="small",
+                           handler_map={tuple: HandlerTuple(ndivide=1)})
+        if shaded:
+            legend.set_title("line: median; band: IQR\n(25th-75th percentile)", prop={"size": "small"})
+            legend._legend_box.align = "left"
+    return fig
+
+
+def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, title: str = "") -> Path:
+    """:func:`convergence_figure` saved to ``path``."""
+    fig = convergence_figure(bands, xlabel=xlabel, title=title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -119,8 +172,7 @@ def plot_boxes(values: Mapping[str, Sequence[float]], path: str | Path, *, title
     for i, v in enumerate(data, start=1):
         ax.scatter(i + rng.uniform(-0.12, 0.12, v.size), v, s=10, color=color_for(i - 1), alpha=0.7, zorder=3)
     ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title)
+    _wrapped_title(fig, ax, title, width=max(30, int(12 * fig.get_figwidth())))
     ax.grid(True, axis="y", alpha=0.3)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
+
 
 class Problem:
     """A minimisation problem over the box ``[lower, upper]`` of dimension ``d``.
@@ -76,17 +78,176 @@ class Problem:
 
 
 class FunctionProblem(Problem):
-    """A :class:`Problem` made from a batch function ``f(X (n, d)) -> (n,)``.
+    """A :class:`Problem` made from your function.
+
+    ``vectorized=True`` (the default here): ``function(X)`` takes a batch ``X`` of shape
+    ``(n, d)`` and returns the ``n`` costs. ``vectorized=False``: ``function(x)`` takes one
+    point of shape ``(d,)`` and returns one number; the problem calls it row by row (a Python
+    loop: write the function for batches where speed matters). A function that returns the
+    wrong shape for its mode gets a :class:`~metaswarm.errors.ConfigError` saying which mode fits.
 
     >>> import numpy as np
     >>> p = FunctionProblem(lambda X: (X**2).sum(axis=1), lower=[-5] * 3, upper=[5] * 3)
     >>> p.evaluate(np.zeros((2, 3))).tolist()
     [0.0, 0.0]
+    >>> q = FunctionProblem(lambda x: float(x @ x), lower=[-5] * 3, upper=[5] * 3, vectorized=False)
+    >>> q.evaluate(np.ones((2, 3))).tolist()
+    [3.0, 3.0]
     """
 
-    def __init__(self, function: Callable[[np.ndarray], np.ndarray], lower, upper, **kwargs):
+    def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True, **kwargs):
+        if not callable(function):
+            raise ConfigError(f"the function to minimise must be callable, got {type(function).__name__}")
+        if "name" not in kwargs:
+            kwargs["name"] = getattr(function, "__name__", "function")
         super().__init__(lower, upper, **kwargs)
         self.function = function
+        self.vectorized = bool(vectorized)
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
-        return np.asarray(self.function(X), dtype=float)
+        n = X.shape[0]
+        if self.vectorized:
+            try:
+                out = np.asarray(self.function(X), dtype=float)
+            except Exception as exc:
+                exc.add_note(f"metaswarm called {self.name}(X) with a batch X of shape {X.shape} (vectorized=True); "
+                             f"for a function of one point x (d,) -> float, pass vectorized=False")
+                raise
+            if out.shape == (n,):
+                return out
+            if out.size == n and out.ndim == 2:  # (n, 1), as pymoo returns
+                return out.reshape(n)
+            if out.ndim == 0:
+                raise ConfigError(f"{self.name}(X) returned one number for a batch X of shape {X.shape}: a function "
+                                  f"of one point x (d,) -> float needs vectorized=False")
+            raise ConfigError(f"{self.name}(X) returned an array of shape {out.shape} for a batch X of shape "
+                              f"{X.shape}: expected one cost per row, shape ({n},)")
+        costs = np.empty(n)
+        for i in range(n):
+            try:
+                value = np.asarray(self.function(X[i]), dtype=float)
+            except Exception as exc:
+                exc.add_note(f"metaswarm called {self.name}(x) with one point x of shape {X[i].shape} "
+                             f"(vectorized=False); for a function of a batch X (n, d) -> (n,), pass vectorized=True")
+                raise
+            if value.size != 1:
+                raise ConfigError(f"{self.name}(x) returned an array of shape {value.shape} for one point x of shape "
+                                  f"{X[i].shape}: expected one number; a function of a batch X (n, d) -> (n,) "
+                                  f"needs vectorized=True")
+            costs[i] = value.reshape(())
+        return costs
+
+
+def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` from scipy-style bounds: a sequence of ``(low, high)`` pairs, one per
+    dimension, or an object with ``.lb`` and ``.ub`` (``scipy.optimize.Bounds``; scalar ``lb``/``ub``
+    take their dimension from ``x0``). A :class:`ConfigError` names what is wrong."""
+    if hasattr(bounds, "lb") and hasattr(bounds, "ub"):
+        try:
+            lower = np.atleast_1d(np.asarray(bounds.lb, dtype=float))
+            upper = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
+        except (TypeError, ValueError):
+            raise ConfigError("bounds: .lb and .ub must be numbers or arrays of numbers") from None
+        if lower.size == 1 and upper.size == 1:
+            if x0 is None:
+                raise ConfigError("bounds: scalar lb and ub leave the dimension open; give arrays of one value per "
+                                  "dimension, or x0")
+            d = np.atleast_2d(np.asarray(x0, dtype=float)).shape[1]
+            lower, upper = np.full(d, lower[0]), np.full(d, upper[0])
+        try:
+            lower, upper = np.broadcast_arrays(lower, upper)
+        except ValueError:
+            raise ConfigError(f"bounds: lb has {lower.size} values but ub has {upper.size}") from None
+    else:
+        try:
+            pairs = np.asarray(bounds, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError("bounds: expected a sequence of (low, high) pairs, one per dimension, or an object "
+                              "with .lb and .ub (scipy.optimize.Bounds)") from None
+        if pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.shape[0] == 0:
+            raise ConfigError(f"bounds: expected a sequence of (low, high) pairs, one per dimension, or an object "
+                              f"with .lb and .ub (scipy.optimize.Bounds); got an array of shape {pairs.shape}")
+        lower, upper = pairs[:, 0], pairs[:, 1]
+    if lower.ndim != 1:
+        raise ConfigError(f"bounds: lb and ub must be one-dimensional, got shape {lower.shape}")
+    for i in range(lower.shape[0]):
+        if not (np.isfinite(lower[i]) and np.isfinite(upper[i])):
+            raise ConfigError(f"bounds: dimension {i} is ({lower[i]}, {upper[i]}); swarm methods need a finite box")
+        if not lower[i] < upper[i]:
+            raise ConfigError(f"bounds: dimension {i} has low {lower[i]} >= high {upper[i]}")
+    return lower.copy(), upper.copy()
+
+
+def start_points(x0, lower, upper) -> np.ndarray:
+    """``x0`` as a ``(k, d)`` array of points inside the box, or a :class:`ConfigError`."""
+    try:
+        points = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError("x0: expected a point (d,) or points (k, d) of numbers") from None
+    d = np.asarray(lower).shape[0]
+    if points.ndim == 1:
+        points = points[None, :]
+    if points.ndim != 2 or points.shape[1] != d or points.shape[0] == 0:
+        raise ConfigError(f"x0: expected a point of shape ({d},) or points of shape (k, {d}); got shape "
+                          f"{np.asarray(x0).shape}")
+    outside = ~(np.isfinite(points) & (points >= lower) & (points <= upper))
+    if outside.any():
+        row, col = np.argwhere(outside)[0]
+        raise ConfigError(f"x0: point {row} has x[{col}] = {points[row, col]}, outside the bounds "
+                          f"[{lower[col]}, {upper[col]}]")
+    return points
+
+
+def problem_from_reference(reference: str, params: dict[str, Any]) -> Problem:
+    """The problem a ``"module:attribute"`` reference names, for run and experiment files.
+
+    The attribute is a :class:`Problem`, a callable returning one (called with ``params``), or a
+    plain cost function, which needs ``bounds`` (``[[low, high], ...]``) in ``params`` and may
+    take ``vectorized`` (default ``false``: one point at a time) and ``name``. The module is
+    imported like any other, with the current directory searched too.
+    """
+    import importlib
+    import inspect
+    import os
+    import sys
+
+    module_name, _, attribute = reference.partition(":")
+    where = f"problem '{reference}'"
+    if not module_name or not attribute:
+        raise ConfigError(f"{where}: a reference is written 'module:function'")
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.append(os.getcwd())
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ConfigError(f"{where}: cannot import module '{module_name}' ({exc})") from None
+    obj = module
+    for part in attribute.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise ConfigError(f"{where}: module '{module_name}' has no attribute '{attribute}'") from None
+    params = dict(params)
+    if isinstance(obj, Problem):
+        if params:
+            raise ConfigError(f"{where} is a Problem object and takes no parameters, got {', '.join(params)}")
+        return obj
+    if not callable(obj):
+        raise ConfigError(f"{where}: is a {type(obj).__name__}, not a problem or a function")
+    if isinstance(obj, type) and issubclass(obj, Problem) or "bounds" not in params:
+        try:
+            built = obj(**params)
+        except TypeError as exc:
+            raise ConfigError(f"{where}: {exc}; a plain cost function needs 'bounds' = [[low, high], ...]") from None
+        if not isinstance(built, Problem):
+            raise ConfigError(f"{where}: a plain cost function needs the parameter 'bounds' = [[low, high], ...]")
+        return built
+    lower, upper = function_bounds(params.pop("bounds"))
+    vectorized = params.pop("vectorized", False)
+    name = params.pop("name", reference)
+    if not isinstance(vectorized, bool):
+        raise ConfigError(f"{where}: vectorized = {vectorized!r} is invalid: must be true or false")
+    if params:
+        raise ConfigError(f"{where}: unknown parameter(s) {', '.join(sorted(params))}; a cost function takes "
+                          f"bounds, vectorized and name")
+    return FunctionProblem(obj, lower, upper, vectorized=vectorized, name=str(name))

@@ -19,9 +19,12 @@ def _from_json_float(v) -> float:
     return float(v)
 
 
-@dataclass
+@dataclass(repr=False)
 class Result:
     """Outcome of one run.
+
+    As in scipy, ``x``, ``fun``, ``nfev``, ``nit``, ``success`` and ``message`` are available too;
+    :meth:`plot` draws the convergence curve and :meth:`to_csv` writes the history.
 
     ``history_best[i]`` is the best-so-far cost after iteration ``history_iterations[i]``,
     when ``history_evaluations[i]`` FEs had been spent; entry 0 is the initial population
@@ -44,6 +47,99 @@ class Result:
     params: dict[str, Any] = field(default_factory=dict)
     problem_params: dict[str, Any] = field(default_factory=dict)
 
+    # ------------------------------------------------------------------ scipy-style views
+    @property
+    def x(self) -> np.ndarray:
+        """``best_x``, under scipy's name."""
+        return self.best_x
+
+    @property
+    def fun(self) -> float:
+        """``best_cost``, under scipy's name."""
+        return self.best_cost
+
+    @property
+    def nfev(self) -> int:
+        """``evaluations``, under scipy's name."""
+        return self.evaluations
+
+    @property
+    def nit(self) -> int:
+        """``iterations``, under scipy's name."""
+        return self.iterations
+
+    @property
+    def success(self) -> bool:
+        """True when the run ended by one of its criteria and found a finite cost.
+
+        A budget running out is the normal end of a swarm method, so it counts as success; a
+        run still in progress, or one where every cost was NaN/inf, does not.
+        """
+        return self.stop_reason != "running" and math.isfinite(self.best_cost)
+
+    @property
+    def message(self) -> str:
+        """Why the run stopped, in words (as ``scipy.optimize.OptimizeResult.message``)."""
+        reasons = {
+            "max_iterations": f"Iteration budget reached ({self.iterations} iterations).",
+            "max_evaluations": f"Evaluation budget reached ({self.evaluations} evaluations).",
+            "target_cost": "Target cost reached.",
+            "schedule_complete": f"The algorithm's schedule is complete ({self.iterations} iterations).",
+            "stagnation": "No improvement for the set number of iterations.",
+            "wall_time": "Time limit reached.",
+            "callback": "Stopped by a callback.",
+            "running": "The run is still in progress.",
+        }
+        text = reasons.get(self.stop_reason, f"Stopped: {self.stop_reason}.")
+        if not math.isfinite(self.best_cost):
+            text += f" No finite cost was found in {self.evaluations} evaluations."
+        elif self.invalid_evaluations:
+            text += f" {self.invalid_evaluations} evaluations gave NaN/inf (treated as worst)."
+        return text
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{v:.6g}" for v in self.best_x[:6]) + (", ..." if self.best_x.size > 6 else "")
+        return (f"Result(algorithm={self.algorithm!r}, problem={self.problem!r}, best_cost={self.best_cost:.6g}, "
+                f"best_x=[{shown}] (d={self.best_x.size}), evaluations={self.evaluations}, "
+                f"iterations={self.iterations}, stop_reason={self.stop_reason!r}, seed={self.seed}, "
+                f"elapsed_s={self.elapsed_s:.3g})")
+
+    # ------------------------------------------------------------------ history
+    def history_csv(self) -> str:
+        """The convergence history as CSV: ``iteration,evaluations,best_cost``, one row per record."""
+        rows = ["iteration,evaluations,best_cost"]
+        rows += [f"{int(i)},{int(e)},{float(b)!r}" for i, e, b in
+                 zip(self.history_iterations, self.history_evaluations, self.history_best)]
+        return "\n".join(rows) + "\n"
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :meth:`history_csv` to ``path`` (atomically); returns the path."""
+        from .io import write_text_atomic
+
+        path = Path(path)
+        write_text_atomic(path, self.history_csv())
+        return path
+
+    def plot(self, path: str | Path | None = None, *, axis: str = "iterations", title: str | None = None):
+        """The convergence curve (best cost so far). With ``path``: saved there, the path returned;
+        without: the :class:`matplotlib.figure.Figure` (shown inline in a notebook)."""
+        from .plotting import convergence_band, convergence_figure
+
+        key = "history_iterations" if axis == "iterations" else "history_evaluations"
+        if axis not in ("iterations", "evaluations"):
+            raise ValueError("axis must be 'iterations' or 'evaluations'")
+        band = convergence_band([(getattr(self, key), self.history_best)])
+        title = f"{self.algorithm} on {self.problem}" if title is None else title
+        fig = convergence_figure({self.algorithm or "run": band},
+                                 xlabel="iteration" if axis == "iterations" else "function evaluations", title=title)
+        if path is None:
+            return fig
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+        return path
+
+    # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["best_x"] = [float(v) for v in self.best_x]

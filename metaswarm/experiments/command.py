@@ -7,15 +7,10 @@ import shlex
 import sys
 from pathlib import Path
 
+from ..cliutil import positive_int as _positive_int
 from ..entries import Command
 from ..errors import ConfigError, MetaswarmError
 from ..io import prepare_out_dir
-
-
-def _positive_int(text: str) -> int:
-    from ..cli import positive_int
-
-    return positive_int(text)
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:

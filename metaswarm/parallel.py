@@ -1,0 +1,127 @@
+"""Parallel evaluation inside one run: each batch's rows split over worker processes or Dask.
+
+For an expensive objective, :class:`ParallelEvaluator` cuts every batch ``X`` the engine asks
+for into as many contiguous row blocks as there are workers, evaluates the blocks at the same
+time and joins the costs in row order. The engine sees the same costs as from
+``problem.evaluate(X)``, so a seeded run gives the same result as a serial one, provided the
+problem's cost of a row does not depend on the other rows of its batch (the
+:class:`~metaswarm.problem.Problem` contract).
+
+``workers`` is one of
+
+- a whole number ``N >= 2``: a pool of ``N`` local processes, each holding one copy of the problem;
+- a Dask ``distributed.Client``: the problem is sent to every worker once (``scatter``);
+- any :class:`concurrent.futures.Executor`: the problem travels with every block.
+
+The problem (for :func:`~metaswarm.optimizer.minimize`, your function) must be picklable:
+defined at module level, not a lambda or a local function.
+
+>>> # ms.minimize(expensive, bounds, algorithm="pso", evaluations=20_000, workers=4)
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+_PROBLEM = None  # the problem of this worker process (ParallelEvaluator with N processes)
+
+
+def _install(blob: bytes) -> None:
+    global _PROBLEM
+    _PROBLEM = pickle.loads(blob)
+
+
+def _evaluate_installed(X: np.ndarray) -> np.ndarray:
+    return np.asarray(_PROBLEM.evaluate(X), dtype=float)
+
+
+def _evaluate_with(problem, X: np.ndarray) -> np.ndarray:
+    return np.asarray(problem.evaluate(X), dtype=float)
+
+
+def _is_dask_client(obj: Any) -> bool:
+    return all(callable(getattr(obj, name, None)) for name in ("scatter", "submit", "gather"))
+
+
+def _process_context():
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+class ParallelEvaluator:
+    """``evaluator(X)`` is ``problem.evaluate(X)`` computed in parallel (see the module docstring).
+
+    Use it as a context manager, or call :meth:`close`, to stop a process pool it started.
+    """
+
+    def __init__(self, problem, workers: Any):
+        self.problem = problem
+        self._owned = None
+        self._dask = None
+        self._remote = None
+        try:
+            blob = pickle.dumps(problem)
+        except Exception as exc:
+            raise ConfigError(
+                f"workers: the problem '{getattr(problem, 'name', problem)}' cannot be sent to worker processes "
+                f"({type(exc).__name__}: {exc}); define the function at module level (not a lambda or a local "
+                f"function)"
+            ) from None
+        if isinstance(workers, (int, np.integer)) and not isinstance(workers, bool):
+            if workers < 1:
+                raise ConfigError(f"workers = {workers!r} is invalid: must be a whole number >= 1")
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.workers = int(workers)
+            self._owned = ProcessPoolExecutor(max_workers=self.workers, mp_context=_process_context(),
+                                              initializer=_install, initargs=(blob,))
+            self.description = f"{self.workers} local processes"
+        elif _is_dask_client(workers):
+            self._dask = workers
+            self._remote = workers.scatter(problem, broadcast=True)
+            nthreads = workers.nthreads() if callable(getattr(workers, "nthreads", None)) else {}
+            self.workers = max(1, sum(nthreads.values()) if isinstance(nthreads, dict) else 1)
+            self.description = f"Dask ({self.workers} worker threads)"
+        elif callable(getattr(workers, "submit", None)):
+            self._executor = workers
+            self.workers = int(getattr(workers, "_max_workers", 0) or 2)
+            self.description = type(workers).__name__
+        else:
+            raise ConfigError(
+                f"workers = {workers!r} is invalid: give a number of processes, a Dask Client or a "
+                f"concurrent.futures Executor"
+            )
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        n = X.shape[0]
+        blocks = np.array_split(X, min(self.workers, n)) if n else [X]
+        if self._owned is not None:
+            futures = [self._owned.submit(_evaluate_installed, b) for b in blocks]
+            parts = [f.result() for f in futures]
+        elif self._dask is not None:
+            futures = [self._dask.submit(_evaluate_with, self._remote, b, pure=False) for b in blocks]
+            parts = self._dask.gather(futures)
+        else:
+            futures = [self._executor.submit(_evaluate_with, self.problem, b) for b in blocks]
+            parts = [f.result() for f in futures]
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def close(self) -> None:
+        if self._owned is not None:
+            self._owned.shutdown(wait=True, cancel_futures=True)
+            self._owned = None
+
+    def __enter__(self) -> "ParallelEvaluator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"<ParallelEvaluator {getattr(self.problem, 'name', '')!r} on {self.description}>"

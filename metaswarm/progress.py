@@ -1,0 +1,142 @@
+"""Progress of long work on stderr, for any command or library caller.
+
+:class:`ProgressReport` shows ``done/total`` as a tqdm bar when the stream is a terminal and,
+when it is not (CI logs, ``| tee``), one plain line every few seconds with the rate and the
+time left::
+
+    pppio on ucav-case1: 5400/30000 FE (18%), 1630 FE/s, ETA 15 s, best 41.27
+
+Use it as a context manager and call :meth:`ProgressReport.update` as work completes::
+
+    with ProgressReport(total=len(tasks), unit="runs", description="report") as progress:
+        for task in tasks:
+            ...
+            progress.update(progress.done + 1)
+
+``mode`` is ``"auto"`` (bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` or
+``"off"`` (``--quiet``). The module imports nothing heavy; tqdm is loaded only for a bar.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from typing import TextIO
+
+MODES = ("auto", "bar", "lines", "off")
+
+
+def format_seconds(seconds: float) -> str:
+    """``"42 s"``, ``"3 min 05 s"``, ``"1 h 02 min"``."""
+    seconds = max(0.0, float(seconds))
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    minutes, s = divmod(int(round(seconds)), 60)
+    if minutes < 60:
+        return f"{minutes} min {s:02d} s"
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours} h {minutes:02d} min"
+
+
+class ProgressReport:
+    """``done`` out of ``total`` units of work (``total=None``: unknown), reported on ``stream``.
+
+    Parameters
+    ----------
+    total, unit, description:
+        What is counted: ``ProgressReport(30000, "FE", "pppio on sphere")``.
+    mode:
+        ``"auto"``, ``"bar"``, ``"lines"`` or ``"off"`` (see the module docstring).
+    interval:
+        Seconds between two plain lines.
+    stream:
+        Default ``sys.stderr``.
+    clock:
+        A monotonic clock in seconds (tests pass their own).
+    """
+
+    def __init__(
+        self,
+        total: int | None,
+        unit: str,
+        description: str,
+        *,
+        mode: str = "auto",
+        interval: float = 5.0,
+        stream: TextIO | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ):
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r} is invalid: must be one of {', '.join(MODES)}")
+        self.stream = stream if stream is not None else sys.stderr
+        if mode == "auto":
+            isatty = getattr(self.stream, "isatty", None)
+            mode = "bar" if callable(isatty) and isatty() else "lines"
+        self.mode = mode
+        self.total, self.unit, self.description = total, unit, description
+        self.interval = float(interval)
+        self.clock = clock
+        self.done = 0
+        self.note = ""
+        self.lines = 0
+        self._start = clock()
+        self._last_line = self._start
+        self._bar = None
+        if mode == "bar":
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(total=total, unit=unit, desc=description, leave=False, file=self.stream)
+
+    def update(self, done: int, note: str = "") -> None:
+        """Set the amount of work done so far (not an increment) and an optional short note."""
+        if self.total is not None:
+            done = min(done, self.total)
+        self.done, self.note = done, note
+        if self._bar is not None:
+            self._bar.update(done - self._bar.n)
+            if note:
+                self._bar.set_postfix_str(note, refresh=False)
+        elif self.mode == "lines":
+            now = self.clock()
+            if now - self._last_line >= self.interval:
+                self._last_line = now
+                self._write(now)
+
+    def line(self, now: float | None = None) -> str:
+        """The plain progress line as of ``now``."""
+        now = self.clock() if now is None else now
+        elapsed = max(now - self._start, 1e-9)
+        rate = self.done / elapsed
+        parts = [f"{self.description}: {self.done}"]
+        if self.total:
+            parts[0] += f"/{self.total} {self.unit} ({100.0 * self.done / self.total:.0f}%)"
+        else:
+            parts[0] += f" {self.unit}"
+        parts.append(f"{rate:.3g} {self.unit}/s")
+        if self.total and 0 < self.done < self.total and rate > 0:
+            parts.append(f"ETA {format_seconds((self.total - self.done) / rate)}")
+        elif self.total and self.done >= self.total:
+            parts.append(f"done in {format_seconds(elapsed)}")
+        if self.note:
+            parts.append(self.note)
+        return ", ".join(parts)
+
+    def _write(self, now: float) -> None:
+        print(self.line(now), file=self.stream, flush=True)
+        self.lines += 1
+
+    def close(self) -> None:
+        """End the report; in line mode a last line closes a report that printed any."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        elif self.mode == "lines" and self.lines:
+            self._write(self.clock())
+        self.mode = "off"
+
+    def __enter__(self) -> "ProgressReport":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
