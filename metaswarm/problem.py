@@ -148,7 +148,7 @@ def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
             upper = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
         except (TypeError, ValueError):
             raise ConfigError("bounds: .lb and .ub must be numbers or arrays of numbers") from None
-        if lower.size == 1 and upper.size == 1:
+        if np.ndim(bounds.lb) == 0 and np.ndim(bounds.ub) == 0:
             if x0 is None:
                 raise ConfigError("bounds: scalar lb and ub leave the dimension open; give arrays of one value per "
                                   "dimension, or x0")
