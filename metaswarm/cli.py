@@ -18,26 +18,35 @@ from typing import Any
 from pydantic import ValidationError
 
 from .entries import Command
+from .describe import describe_command
 from .cliutil import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
 from .errors import ConfigError, MetaswarmError, format_validation_error
 
 PROG = "metaswarm"
 
 
-def progress_callback(total: int | None, unit: str, description: str):
-    """A tqdm progress bar on a terminal (none when stderr is piped) and its per-iteration callback."""
-    from tqdm.auto import tqdm
+def progress_callback(total: int | None, unit: str, description: str, mode: str = "auto"):
+    """A progress report on stderr (a bar on a terminal, a line every few seconds when piped,
+    nothing with ``mode="off"``) and the per-iteration callback that feeds it."""
+    from .progress import ProgressReport
 
-    bar = tqdm(total=total, unit=unit, desc=description, disable=not sys.stderr.isatty(), leave=False, file=sys.stderr)
+    report = ProgressReport(total, unit, description, mode=mode)
 
     def callback(state, ctx):
-        done = state.evaluations if unit == "FE" else state.iteration
-        if total is not None:
-            done = min(done, total)
-        bar.update(done - bar.n)
-        bar.set_postfix_str(f"best {state.best_cost:.6g}", refresh=False)
+        report.update(state.evaluations if unit == "FE" else state.iteration, f"best {state.best_cost:.6g}")
 
-    return bar, callback
+    return report, callback
+
+
+def iteration_log(stream=None):
+    """``run --verbose``: one line per iteration on stderr (iteration, FEs, best cost, population)."""
+    stream = stream if stream is not None else sys.stderr
+
+    def callback(state, ctx):
+        print(f"iteration {state.iteration:>5}  evaluations {state.evaluations:>8}  best {state.best_cost:.10g}  "
+              f"population {state.X.shape[0]}", file=stream, flush=True)
+
+    return callback
 
 
 # ---------------------------------------------------------------------------------------- list
@@ -48,10 +57,14 @@ def _configure_list(p: argparse.ArgumentParser) -> None:
 def _run_list(args: argparse.Namespace) -> int:
     from .registry import get_registry
 
-    listing = get_registry().listing()
+    registry = get_registry()
     if args.json:
-        print(json.dumps(listing, indent=2))
+        from .describe import listing as full_listing
+
+        listing = full_listing(registry)
+        print(json.dumps(listing, indent=2, default=str))
         return 0
+    listing = registry.listing()
     for kind in ("algorithms", "operators", "problems"):
         rows = listing[kind]
         print(f"{kind} ({len(rows)}):")
@@ -78,6 +91,15 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
     p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--eval-workers", type=positive_int, metavar="N",
+                   help="evaluate each batch on N local processes (same result as serial; for expensive problems)")
+    p.add_argument("--checkpoint", type=Path, metavar="FILE",
+                   help="save the run to FILE every --checkpoint-every iterations; if FILE exists, resume from it")
+    p.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="K",
+                   help="iterations between two checkpoints (default: 10)")
+    talk = p.add_mutually_exclusive_group()
+    talk.add_argument("--verbose", action="store_true", help="log every iteration on stderr")
+    talk.add_argument("--quiet", action="store_true", help="no progress report on stderr")
 
 
 def run_spec_from_args(args: argparse.Namespace):
@@ -136,9 +158,20 @@ def _run_run(args: argparse.Namespace) -> int:
 
     max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
     unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
-    bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}")
+    bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}",
+                                      "off" if args.quiet or args.verbose else "auto")
+    callbacks = [iteration_log()] if args.verbose else [callback]
+    resume = None
+    if args.checkpoint is not None and args.checkpoint.exists():
+        from .checkpoint import Checkpoint
+
+        resume = Checkpoint.load(args.checkpoint)
+        if not args.quiet:
+            print(f"resuming from {args.checkpoint} (iteration {resume.iteration}, {resume.evaluations} evaluations)",
+                  file=sys.stderr)
     try:
-        result = spec.execute(registry, [callback], problem=problem, optimizer=optimizer)
+        result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer, workers=args.eval_workers,
+                              checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
     finally:
         bar.close()
     payload = result.to_dict()
@@ -185,7 +218,9 @@ BUILTIN_COMMANDS = (
     Command("run", "run one algorithm on one problem", _configure_run, _run_run,
             "Run one algorithm on one problem. Examples:\n"
             "  metaswarm run --problem sphere --problem-set dim=10 --algorithm random_search --evaluations 2000 --seed 1 --json\n"
-            "  metaswarm run --config examples/pp-pso.toml --out out/"),
+            "  metaswarm run --config examples/pp-pso.toml --out out/\n"
+            "  metaswarm run --problem ucav-case1 --algorithm pppio --checkpoint case1.ckpt --eval-workers 2"),
+    describe_command,
 )
 
 

@@ -74,6 +74,12 @@ class ProblemSpec(_NamedSpec):
     """A registered problem and its parameters: ``{name = "sphere", dim = 10}``."""
 
     def build(self, registry=None):
+        """The registered problem, or for a ``"module:function"`` name your own (see
+        :func:`~metaswarm.problem.problem_from_reference`)."""
+        if ":" in self.name:
+            from .problem import problem_from_reference
+
+            return problem_from_reference(self.name, self.params)
         from .registry import get_registry
 
         return (registry or get_registry()).make_problem(self.name, **self.params)
@@ -217,15 +223,16 @@ class RunSpec(_Model):
     def _algorithm(cls, value):
         return algorithm_spec(value)
 
-    def execute(self, registry=None, callbacks=(), *, problem=None, optimizer=None):
+    def execute(self, registry=None, callbacks=(), *, problem=None, optimizer=None, **run_options):
         """Build everything (all validation happens here) and run; returns the Result.
 
         ``problem`` and ``optimizer`` are objects already built from this spec, for callers
-        that reuse a problem across runs or need the optimizer before the run.
+        that reuse a problem across runs or need the optimizer before the run. ``run_options``
+        go to :meth:`Optimizer.run <metaswarm.optimizer.Optimizer.run>` (``workers``, ``checkpoint``...).
         """
         problem = problem if problem is not None else self.problem.build(registry)
         optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)
-        result = optimizer.run(problem, self.termination.build(), self.seed, callbacks)
+        result = optimizer.run(problem, self.termination.build(), self.seed, callbacks, **run_options)
         result.problem_params = dict(self.problem.params)
         return result
 

@@ -31,7 +31,7 @@ class _BuiltEntry:
         try:
             return self.params(**values)
         except ValidationError as exc:
-            raise config_error(f"{self.kind} '{self.name}'", exc) from None
+            raise config_error(f"{self.kind} '{self.name}'", exc, self.params.model_fields) from None
 
     def create(self, **values: Any):
         """Validate ``values`` and build; the object carries ``name`` and its ``params`` as plain data."""

@@ -22,7 +22,8 @@ class UnknownNameError(ConfigError, KeyError):
 
     def __init__(self, kind: str, name: str, known: Iterable[str]):
         self.kind, self.name, self.known = kind, name, sorted(known)
-        super().__init__(f"unknown {kind} '{name}'; known {kind}s: {', '.join(self.known) or '(none)'}")
+        super().__init__(f"unknown {kind} '{name}'{did_you_mean(name, self.known)}; known {kind}s: "
+                         f"{', '.join(self.known) or '(none)'}")
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])
@@ -32,8 +33,22 @@ class PluginError(MetaswarmError):
     """Plugins conflict, e.g. two of them register the same name."""
 
 
-def format_validation_error(owner: str, error) -> str:
-    """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed."""
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """``" (did you mean 'pppio'?)"`` for the known names closest to a misspelled one, else ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(known), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    names = [repr(c) for c in close]
+    return f" (did you mean {', '.join(names[:-1]) + ' or ' if len(names) > 1 else ''}{names[-1]}?)"
+
+
+def format_validation_error(owner: str, error, fields: Iterable[str] | None = None) -> str:
+    """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed.
+
+    With ``fields`` (the model's field names), an unknown field gets the closest valid names
+    and the list of valid ones."""
     parts = []
     for item in error.errors():
         field = ".".join(str(p) for p in item.get("loc", ())) or "(value)"
@@ -42,12 +57,16 @@ def format_validation_error(owner: str, error) -> str:
         if item.get("type") == "missing":
             parts.append(f"{owner}: missing required field '{field}'")
         elif item.get("type") == "extra_forbidden":
-            parts.append(f"{owner}: unknown field '{field}'")
+            hint = ""
+            if fields is not None:
+                valid = list(fields)
+                hint = did_you_mean(field, valid) + f"; valid fields: {', '.join(valid) or '(none)'}"
+            parts.append(f"{owner}: unknown field '{field}'{hint}")
         else:
             parts.append(f"{owner}: {field} = {value!r} is invalid: {msg}")
     return "; ".join(parts)
 
 
-def config_error(owner: str, error) -> ConfigError:
+def config_error(owner: str, error, fields: Iterable[str] | None = None) -> ConfigError:
     """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` with a readable message."""
-    return ConfigError(format_validation_error(owner, error))
+    return ConfigError(format_validation_error(owner, error, fields))

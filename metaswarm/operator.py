@@ -67,7 +67,7 @@ class Operator:
         try:
             self.params = self.Params(**params)
         except ValidationError as exc:
-            raise config_error(f"operator '{self.name or type(self).__name__}'", exc) from None
+            raise config_error(f"operator '{self.name or type(self).__name__}'", exc, self.Params.model_fields) from None
 
     def setup(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any] | None:
         """Fields to add once, after the initial population is evaluated (e.g. personal bests)."""

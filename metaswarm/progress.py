@@ -14,11 +14,13 @@ Use it as a context manager and call :meth:`ProgressReport.update` as work compl
             progress.update(progress.done + 1)
 
 ``mode`` is ``"auto"`` (bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` or
-``"off"`` (``--quiet``). The module imports nothing heavy; tqdm is loaded only for a bar.
+``"off"`` (``--quiet``). The interval between two lines is 5 s, or the environment variable
+``METASWARM_PROGRESS_SECONDS``. The module imports nothing heavy; tqdm is loaded only for a bar.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -39,6 +41,16 @@ def format_seconds(seconds: float) -> str:
     return f"{hours} h {minutes:02d} min"
 
 
+def default_interval() -> float:
+    """Seconds between two progress lines: ``METASWARM_PROGRESS_SECONDS``, else 5."""
+    text = os.environ.get("METASWARM_PROGRESS_SECONDS", "")
+    try:
+        value = float(text)
+    except ValueError:
+        return 5.0
+    return value if value >= 0 else 5.0
+
+
 class ProgressReport:
     """``done`` out of ``total`` units of work (``total=None``: unknown), reported on ``stream``.
 
@@ -49,7 +61,7 @@ class ProgressReport:
     mode:
         ``"auto"``, ``"bar"``, ``"lines"`` or ``"off"`` (see the module docstring).
     interval:
-        Seconds between two plain lines.
+        Seconds between two plain lines (default: ``METASWARM_PROGRESS_SECONDS`` or 5).
     stream:
         Default ``sys.stderr``.
     clock:
@@ -63,7 +75,7 @@ class ProgressReport:
         description: str,
         *,
         mode: str = "auto",
-        interval: float = 5.0,
+        interval: float | None = None,
         stream: TextIO | None = None,
         clock: Callable[[], float] = time.monotonic,
     ):
@@ -75,11 +87,12 @@ class ProgressReport:
             mode = "bar" if callable(isatty) and isatty() else "lines"
         self.mode = mode
         self.total, self.unit, self.description = total, unit, description
-        self.interval = float(interval)
+        self.interval = default_interval() if interval is None else float(interval)
         self.clock = clock
         self.done = 0
         self.note = ""
         self.lines = 0
+        self._written = None
         self._start = clock()
         self._last_line = self._start
         self._bar = None
@@ -125,13 +138,14 @@ class ProgressReport:
     def _write(self, now: float) -> None:
         print(self.line(now), file=self.stream, flush=True)
         self.lines += 1
+        self._written = self.done
 
     def close(self) -> None:
         """End the report; in line mode a last line closes a report that printed any."""
         if self._bar is not None:
             self._bar.close()
             self._bar = None
-        elif self.mode == "lines" and self.lines:
+        elif self.mode == "lines" and self.lines and self._written != self.done:
             self._write(self.clock())
         self.mode = "off"
 

@@ -54,7 +54,7 @@ def test_run_readable_output(capsys):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["run", "--problem", "spher", "--algorithm", "random_search"], "unknown problem 'spher'; known problems: ackley"),
+        (["run", "--problem", "spher", "--algorithm", "random_search"], "unknown problem 'spher' (did you mean 'sphere'?); known problems: ackley"),
         (["run", "--problem", "sphere", "--algorithm", "nope"], "unknown algorithm 'nope'; known algorithms:"),
         (["run", "--problem", "sphere", "--problem-set", "dim=0", "--algorithm", "random_search"], "dim = 0 is invalid"),
         (["run", "--problem", "sphere", "--algorithm", "random_search", "--set", "population_size=-2"], "population_size = -2"),

@@ -1,0 +1,75 @@
+"""Start-up time of the command line: ``metaswarm list``, ``--help`` and ``describe``.
+
+    python benchmarks/bench_startup.py             # 9 interleaved rounds
+    python benchmarks/bench_startup.py --rounds 15
+
+Each round starts a fresh interpreter for every command, in rotating order, and measures its
+wall time. Beside the absolute medians the table shows the ratio to the floor every metaswarm
+command pays, ``import numpy, pluggy; from pydantic import BaseModel`` (the core's three dependencies),
+measured in the same rounds: on a loaded machine both grow, the ratio much less. The run also
+checks that none of the heavy optional modules (scipy, matplotlib, tqdm, distributed, PIL) is
+imported by these commands.
+
+Targets: ``list`` and ``--help`` under 0.5 s on an idle machine, and at most 1.6 times the floor.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+
+HEAVY = ("scipy", "matplotlib", "tqdm", "distributed", "dask", "PIL")
+
+COMMANDS = {
+    "floor (numpy, pydantic models, pluggy)": ["-c", "import numpy, pluggy; from pydantic import BaseModel, Field"],
+    "metaswarm list": ["-m", "metaswarm", "list"],
+    "metaswarm --help": ["-m", "metaswarm", "--help"],
+    "metaswarm describe pppio": ["-m", "metaswarm", "describe", "pppio"],
+}
+
+PROBE = """
+import contextlib, io, json, sys
+from metaswarm.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    main(sys.argv[1:])
+print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & set(%r))))
+""" % (HEAVY,)
+
+
+def heavy_modules(argv: list[str]) -> list[str]:
+    """The heavy modules a command imports (run in a fresh interpreter)."""
+    out = subprocess.run([sys.executable, "-c", PROBE, *argv], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=9)
+    args = parser.parse_args()
+    names = list(COMMANDS)
+    times: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(args.rounds):
+        for name in names[r % len(names):] + names[: r % len(names)]:
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, *COMMANDS[name]], stdout=subprocess.DEVNULL, check=True)
+            times[name].append(time.perf_counter() - t0)
+    floor = statistics.median(times[names[0]])
+    print(f"{'command':<34} {'median s':>9} {'x floor':>8}")
+    for name in names:
+        median = statistics.median(times[name])
+        print(f"{name:<34} {median:>9.3f} {median / floor:>8.2f}")
+    print()
+    ok = True
+    for argv in (["list"], ["--help"], ["describe", "pppio"]):
+        heavy = heavy_modules(argv)
+        ok &= not heavy
+        print(f"metaswarm {' '.join(argv):<20} imports {', '.join(heavy) if heavy else 'none of ' + ', '.join(HEAVY)}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

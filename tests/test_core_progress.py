@@ -1,0 +1,104 @@
+"""Progress when piped (lines with done/total, rate, ETA), --verbose, --quiet, python -m metaswarm,
+checkpoint and parallel evaluation from the command line, and a start-up free of heavy imports."""
+
+import io
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from metaswarm.progress import ProgressReport, format_seconds
+
+
+class Clock:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_piped_progress_prints_a_line_per_interval():
+    stream, clock = io.StringIO(), Clock()
+    with ProgressReport(200, "it", "pso on sphere", stream=stream, interval=5, clock=clock) as report:
+        assert report.mode == "lines"
+        for done in range(1, 201):
+            clock.now += 0.125  # 8 it/s: a line every 40 iterations
+            report.update(done, f"best {1.0 / done:.3g}")
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 5  # the last one at the end of the work, not repeated by close()
+    assert lines[0] == "pso on sphere: 40/200 it (20%), 8 it/s, ETA 20 s, best 0.025"
+    assert lines[-1] == "pso on sphere: 200/200 it (100%), 8 it/s, done in 25 s, best 0.005"
+
+
+def test_progress_off_and_unknown_total():
+    stream, clock = io.StringIO(), Clock()
+    report = ProgressReport(None, "runs", "report", stream=stream, interval=0, clock=clock)
+    clock.now += 2
+    report.update(4)
+    assert stream.getvalue() == "report: 4 runs, 2 runs/s\n"
+    quiet = ProgressReport(10, "it", "x", mode="off", stream=stream, interval=0, clock=clock)
+    quiet.update(5)
+    quiet.close()
+    assert stream.getvalue().count("\n") == 1
+    with pytest.raises(ValueError, match="mode = 'loud'"):
+        ProgressReport(1, "it", "x", mode="loud")
+    assert [format_seconds(s) for s in (4.2, 185, 3725)] == ["4 s", "3 min 05 s", "1 h 02 min"]
+
+
+def cli(*args, env=None):
+    full_env = dict(os.environ, **(env or {}))
+    p = subprocess.run([sys.executable, "-m", "metaswarm", *args], capture_output=True, text=True, timeout=120,
+                       env=full_env)
+    return p.returncode, p.stdout, p.stderr
+
+
+RUN = ["run", "--problem", "rastrigin", "--problem-set", "dim=4", "--algorithm", "pso", "--set", "population_size=10",
+       "--iterations", "30", "--seed", "3", "--json"]
+
+
+def test_run_piped_reports_progress_lines_and_quiet_silences():
+    code, out, err = cli(*RUN, env={"METASWARM_PROGRESS_SECONDS": "0"})
+    assert code == 0, err
+    lines = err.splitlines()
+    assert len(lines) >= 30 and lines[-1].startswith("pso on rastrigin: 30/30 it (100%)")
+    assert "it/s" in lines[0] and "ETA" in lines[0] and "best" in lines[0]
+    code, out_quiet, err = cli(*RUN, "--quiet", env={"METASWARM_PROGRESS_SECONDS": "0"})
+    assert code == 0 and err == ""
+    assert json.loads(out_quiet)["best_x"] == json.loads(out)["best_x"]
+
+
+def test_run_verbose_logs_every_iteration():
+    code, out, err = cli(*RUN, "--verbose")
+    assert code == 0
+    lines = err.splitlines()
+    assert len(lines) == 30 and lines[0].startswith("iteration     1  evaluations       20  best ")
+    assert cli(*RUN, "--verbose", "--quiet")[0] == 2
+
+
+def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
+    code, out, _ = cli(*RUN, "--quiet")
+    whole = json.loads(out)
+    ckpt = tmp_path / "run.ckpt"
+    short = [a if a != "30" else "17" for a in RUN]  # an interrupted run: 17 of 30 iterations
+    assert cli(*short, "--quiet", "--checkpoint", str(ckpt), "--checkpoint-every", "5")[0] == 0
+    code, out, err = cli(*RUN, "--checkpoint", str(ckpt), "--eval-workers", "2")
+    assert code == 0, err
+    assert "resuming from" in err and "iteration 15" in err
+    resumed = json.loads(out)
+    for key in ("best_x", "best_cost", "evaluations", "iterations", "history_best", "seed"):
+        assert resumed[key] == whole[key], key
+
+
+def test_python_m_metaswarm_and_light_start_up():
+    code, out, _ = cli("--help")
+    assert code == 0 and "describe" in out and "list" in out
+    probe = ("import sys, io, contextlib\nfrom metaswarm.cli import main\n"
+             "with contextlib.redirect_stdout(io.StringIO()):\n    main(sys.argv[1:])\n"
+             "print(sorted({m.split('.')[0] for m in sys.modules} & "
+             "{'scipy', 'matplotlib', 'tqdm', 'distributed', 'dask', 'PIL'}))")
+    for argv in (["list"], ["--help"], ["describe", "pppio"]):
+        p = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=120)
+        assert p.stdout.strip().splitlines()[-1] == "[]", (argv, p.stdout, p.stderr)
