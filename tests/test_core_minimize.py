@@ -163,3 +163,23 @@ def test_problem_reference_builds_a_function_problem():
     ]:
         with pytest.raises(ConfigError, match=words):
             problem_from_reference(ref, params)
+
+
+def test_a_function_reference_in_run_and_experiment_files(tmp_path, capsys):
+    import json
+
+    from metaswarm.cli import main
+    from metaswarm.experiments import load_experiment, run_experiment
+
+    assert main(["run", "--problem", "tests.test_core_minimize:sphere_point", "--problem-set", "bounds=[[-2,2],[-2,2]]",
+                 "--algorithm", "pso", "--set", "population_size=8", "--iterations", "5", "--seed", "1", "--json",
+                 "--quiet"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    direct = ms.minimize(sphere_point, [(-2, 2)] * 2, algorithm="pso", population_size=8, iterations=5, seed=1)
+    assert data["best_x"] == direct.best_x.tolist() and data["problem"] == "tests.test_core_minimize:sphere_point"
+    spec = tmp_path / "own.toml"
+    spec.write_text('title = "own"\nruns = 2\nseed = 1\n[[problems]]\nname = "tests.test_core_minimize:sphere_batch"\n'
+                    'label = "bowl"\nbounds = [[-2, 2], [-2, 2]]\nvectorized = true\n'
+                    '[[algorithms]]\nname = "pso"\npopulation_size = 8\n[termination]\niterations = 5\n')
+    report = run_experiment(load_experiment(spec), tmp_path / "out", workers=1, progress=False)
+    assert "bowl" in report.read_text()

@@ -366,10 +366,10 @@ def run_tasks(
 
     executor = executor_factory()
     summary.executor = executor.description
-    from tqdm.auto import tqdm
+    from ..progress import ProgressReport
 
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=len(unique), unit="run", desc="runs", disable=not show, file=sys.stderr, smoothing=0.1)
+    # a bar on a terminal, a line every few seconds when stderr is piped (CI, tee)
+    bar = ProgressReport(len(unique), "runs", "runs", mode="off" if progress is False else "auto")
     try:
         for payload in executor.map_unordered(_safe_execute, unique):
             if "error" in payload:
@@ -382,7 +382,7 @@ def run_tasks(
             for task in by_key.pop(payload["key"]):
                 store.write(task, payload)
             summary.executed += 1
-            bar.update(1)
+            bar.update(summary.executed)
     finally:
         bar.close()
         executor.close()
