@@ -25,12 +25,15 @@ from .scenario import Scenario
 
 class BlitGifWriter(AbstractMovieWriter):
     """A matplotlib movie writer for GIFs that redraws only ``artists`` (made animated) on top
-    of a background drawn once, and maps every frame to the palette of the first one."""
+    of a background drawn once, and maps every frame to one palette drawn from frames across
+    the animation."""
 
-    def __init__(self, artists, fps: int = 9, colors: int = 128):
+    def __init__(self, artists, fps: int = 9, colors: int = 255, key_colors=()):
         super().__init__(fps=fps)
         self.artists = list(artists)
         self.colors = colors
+        #: colours that must be exact in the palette although they cover few pixels (markers, lines)
+        self.key_colors = tuple(key_colors)
         for artist in self.artists:
             artist.set_animated(True)
 
@@ -50,20 +53,35 @@ class BlitGifWriter(AbstractMovieWriter):
             canvas.restore_region(self._background)
         for artist in self.artists:
             self.fig.draw_artist(artist)
-        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
-        if not self._frames:
-            self._frames.append(rgb.quantize(colors=self.colors))
-        else:
-            self._frames.append(rgb.quantize(palette=self._frames[0], dither=Image.Dither.NONE))
+        self._frames.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy()))
 
     def finish(self):
-        self._frames[0].save(self.outfile, save_all=True, append_images=self._frames[1:],
-                             duration=int(1000 / self.fps), loop=0)
+        from PIL import Image
+
+        # one palette for every frame (no flicker), made from frames across the whole flight so
+        # that colours which appear late (the UCAV inside a zone) are in it
+        sample = self._frames[:: max(1, len(self._frames) // 6)]
+        w, h = sample[0].size
+        block = h // 8
+        strip = Image.new("RGB", (w // 2, (h // 2) * len(sample) + block * len(self.key_colors)))
+        for k, frame in enumerate(sample):
+            strip.paste(frame.reduce(2), (0, (h // 2) * k))
+        from matplotlib.colors import to_rgb
+
+        for k, color in enumerate(self.key_colors):
+            rgb = tuple(int(round(255 * c)) for c in to_rgb(color))
+            strip.paste(rgb, (0, (h // 2) * len(sample) + block * k, w // 2, (h // 2) * len(sample) + block * (k + 1)))
+        palette = strip.quantize(colors=self.colors)
+        frames = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in self._frames]
+        frames[0].save(self.outfile, save_all=True, append_images=frames[1:], duration=int(1000 / self.fps), loop=0)
 
 
-def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 30, dpi: int = 60,
+def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 30, dpi: int = 125,
                      fps: int = 8, label: str = "") -> Path:
-    """Write the animation of one path to ``path`` (a ``.gif``) and return ``path``."""
+    """Write the animation of one path to ``path`` (a ``.gif``) and return ``path``.
+
+    At the default ``dpi`` the frames are 825 px wide, large enough to read the title and
+    tell the zones apart."""
     if not 2 <= frames <= 400:
         raise ValueError(f"frames must be between 2 and 400, got {frames}")
     W = np.asarray(waypoints, dtype=float)
@@ -71,7 +89,7 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
     t_end = flight_time(scenario, W)
     extent = plot_extent(scenario, {"path": W}, t_end)
 
-    fig = Figure(figsize=(4.6, 5.0))
+    fig = Figure(figsize=(6.6, 7.0))
     FigureCanvasAgg(fig)
     ax = fig.add_axes((0.02, 0.02, 0.96, 0.9))
     X, Y, Z = terrain_grid(scenario, extent, resolution=100)
@@ -93,12 +111,12 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
-    title = ax.set_title("", fontsize=9)
+    title = ax.set_title("", fontsize=11)
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     moving = [trail, ucav, title] + [patch for _, patch in zones]
-    writer = BlitGifWriter(moving, fps=fps)
+    writer = BlitGifWriter(moving, fps=fps, key_colors=(color, ZONE_COLOR, "black", "white"))
     with writer.saving(fig, str(path), dpi):
         for t in np.linspace(0.0, t_end, frames):
             pos = sm.position_at(t)

@@ -8,6 +8,7 @@ smoothed path (Section 5) is what is drawn, the waypoints are marked on it.
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping
 
 import numpy as np
@@ -91,17 +92,19 @@ def _label_endpoints(ax, scenario):
 
 
 def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapping[str, str] | None = None,
-                title: str | None = None) -> Figure:
+                title: str | None = None, nearest_for: str | None = None) -> Figure:
     """2D plan (Figs. 8, 11, 14): terrain contours; each zone at its start position (solid),
-    its track (black line, arrow at the end of the flight), and its position when each path's
-    UCAV is nearest to it (dashed, in the path's color); the smoothed paths; S and T.
+    its track (black line, arrow at the end of the flight), and its position when the UCAV of
+    one path, ``nearest_for`` (default: the first), is nearest to it (dashed, in that path's
+    color: circles for several paths at once could not be told apart); the smoothed paths; S and T.
 
     ``costs`` maps a label to a short text shown after it (e.g. the cost).
     """
     paths = {k: np.asarray(v, dtype=float) for k, v in paths.items()}
     t_end = max((flight_time(scenario, W) for W in paths.values()), default=scenario.max_length / scenario.ucav.speed)
     extent = plot_extent(scenario, paths, t_end)
-    fig = Figure(figsize=(7.6, 7.6), layout="constrained")
+    legend_rows = len(paths) + 3 if len(paths) >= 3 else 3
+    fig = Figure(figsize=(7.6, 7.2 + 0.17 * legend_rows), layout="constrained")
     ax = fig.add_subplot()
     _draw_terrain_contours(fig, ax, scenario, extent)
 
@@ -117,16 +120,21 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
         ax.text(c0[0], c0[1] + 0.5 * zone.radius, f"Z{i}" + ("" if moving else " (fixed)"), ha="center", va="center", fontsize=9,
                 weight="bold", color="#5a0f0f", zorder=5)
 
+    if nearest_for is None:
+        nearest_for = next(iter(paths), None)
     for j, (label, W) in enumerate(paths.items()):
         color = color_for(j)
         sm = smoothed(scenario, W)
         text = label + (f" — {costs[label]}" if costs and label in costs else "")
-        ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=text)
+        ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=textwrap.fill(text, 60))
         ax.plot(W[1:-1, 0], W[1:-1, 1], "o", color=color, ms=3.5, mec="white", mew=0.6, zorder=5)
         if len(paths) > 1:                       # name each path on the plot, not only in the legend
             at = sm.points[int((0.3 + 0.4 * j / max(len(paths) - 1, 1)) * (len(sm.points) - 1))]
             ax.annotate(label, at[:2], xytext=(6, -4), textcoords="offset points", fontsize=8, color=color,
                         weight="bold", zorder=7, bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=color, alpha=0.85))
+        if label != nearest_for:
+            continue
+        nearest_color = color
         for i, (zone, t) in enumerate(zip(scenario.zones, nearest_times(scenario, W)), start=1):
             if not any(zone.velocity):
                 continue
@@ -138,15 +146,18 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
 
     handles, _ = ax.get_legend_handles_labels()
     handles += [Patch(fc=ZONE_COLOR, ec=ZONE_COLOR, alpha=0.4, label="danger zone at t = 0"),
-                Line2D([], [], color=TRACK_COLOR, lw=1.6, label="zone track until the UCAV reaches T"),
-                Line2D([], [], color="grey", ls="--", lw=1.1, label="zone when the UCAV is nearest (path color)")]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=2, fontsize=8, frameon=False)
+                Line2D([], [], color=TRACK_COLOR, lw=1.6, label="zone track until the UCAV reaches T")]
+    if any(any(z.velocity) for z in scenario.zones) and nearest_for in paths:
+        who = "the UCAV" if len(paths) == 1 else f"the {nearest_for} UCAV"
+        handles.append(Line2D([], [], color=nearest_color, ls="--", lw=1.1, label=f"zone when {who} is nearest"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=2 if len(paths) < 3 else 1, fontsize=8,
+               frameon=False)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.set_title(title or f"{scenario.name}: {scenario.description}", fontsize=10)
+    ax.set_title(textwrap.fill(title or f"{scenario.name}: {scenario.description}", 80), fontsize=10)
     return fig
 
 
@@ -155,10 +166,10 @@ def _cylinder(ax, center, radius, z0, z1, color):
     zz = np.array([z0, z1])
     TH, ZZ = np.meshgrid(th, zz)
     ax.plot_surface(center[0] + radius * np.cos(TH), center[1] + radius * np.sin(TH), ZZ,
-                    color=color, alpha=0.22, linewidth=0, shade=False)
+                    color=color, alpha=0.22, linewidth=0, shade=False, zorder=2)
     for z in (z0, z1):
         ax.plot(center[0] + radius * np.cos(th), center[1] + radius * np.sin(th), np.full_like(th, z),
-                color=color, lw=0.8, alpha=0.8)
+                color=color, lw=0.8, alpha=0.8, zorder=2)
 
 
 def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapping[str, str] | None = None,
@@ -170,23 +181,29 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
     extent = plot_extent(scenario, paths, t_end)
     z_min, z_max = scenario.z_limits
     top = z_max + 0.15 * (z_max - z_min)
-    fig = Figure(figsize=(8.4, 7.0), layout="constrained")
-    ax = fig.add_subplot(projection="3d")
+    fig = Figure(figsize=(8.4, 7.4), layout="constrained")
+    # drawn in the order of zorder, not by depth: terrain, then zones, then the paths on top,
+    # so that no hill hides a path (the paths fly above the terrain anyway)
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
     X, Y, Z = terrain_grid(scenario, extent, resolution=70)
-    ax.plot_surface(X, Y, Z, cmap=TERRAIN_CMAP, alpha=0.55, linewidth=0, antialiased=True, rcount=70, ccount=70)
+    ax.plot_surface(X, Y, Z, cmap=TERRAIN_CMAP, alpha=0.5, linewidth=0, antialiased=True, rcount=70, ccount=70,
+                    zorder=1)
     for i, zone in enumerate(scenario.zones, start=1):
         _cylinder(ax, zone.center, zone.radius, z_min, top, ZONE_COLOR)
         if any(zone.velocity):
             c = zone.center_at(np.array([0.0, t_end]))
-            ax.plot(c[:, 0], c[:, 1], [top, top], color=TRACK_COLOR, lw=1.8)
-        ax.text(zone.center[0], zone.center[1], top + 0.4, f"Z{i}", color="#5a0f0f", fontsize=8, weight="bold")
+            ax.plot(c[:, 0], c[:, 1], [top, top], color=TRACK_COLOR, lw=1.8, zorder=3)
+        ax.text(zone.center[0], zone.center[1], top + 0.4, f"Z{i}", color="#5a0f0f", fontsize=8, weight="bold",
+                zorder=3)
     for j, (label, W) in enumerate(paths.items()):
         sm = smoothed(scenario, W)
         text = label + (f" — {costs[label]}" if costs and label in costs else "")
-        ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color=color_for(j), lw=2.4, label=text)
+        ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color="white", lw=4.2, alpha=0.8, zorder=5)
+        ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color=color_for(j), lw=2.4, zorder=6,
+                label=textwrap.fill(text, 60))
     for name, p in (("S", scenario.start_point), ("T", scenario.target_point)):
-        ax.scatter([p[0]], [p[1]], [p[2]], color="white", edgecolor="black", s=50, depthshade=False)
-        ax.text(p[0], p[1], p[2] + 0.6, name, fontsize=10, weight="bold")
+        ax.scatter([p[0]], [p[1]], [p[2]], color="white", edgecolor="black", s=50, depthshade=False, zorder=7)
+        ax.text(p[0], p[1], p[2] + 0.6, name, fontsize=10, weight="bold", zorder=7)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_zlim(z_min, top + 1)
@@ -198,8 +215,9 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
     handles, _ = ax.get_legend_handles_labels()
     handles += [Patch(fc=ZONE_COLOR, alpha=0.4, label="danger zone at t = 0 (cylinder)"),
                 Line2D([], [], color=TRACK_COLOR, lw=1.8, label="zone track")]
-    ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=False)
-    ax.set_title(title or f"{scenario.name}: {scenario.description} (3D)", fontsize=10)
+    fig.legend(handles=handles, loc="outside lower center", ncol=2 if len(paths) < 3 else 1, fontsize=8,
+               frameon=False)
+    ax.set_title(textwrap.fill(title or f"{scenario.name}: {scenario.description} (3D)", 80), fontsize=10)
     return fig
 
 

@@ -71,6 +71,24 @@ def _cost_text(record: dict) -> str:
     return f"F = {record['terms']['total']:.4f}" + ("" if fine["feasible"] else ", infeasible")
 
 
+def explain_order(records: Mapping[str, dict], costs: dict[str, str]) -> dict[str, str]:
+    """Add to the label of an infeasible path whose F is below a feasible path's F why that is,
+    so that a legend never seems to rank an infeasible path first without a reason."""
+    feasible = [r["terms"]["total"] for r in records.values() if r["terms_recheck"]["feasible"]]
+    if not feasible:
+        return costs
+    out = dict(costs)
+    for label, r in records.items():
+        if r["terms_recheck"]["feasible"] or not r["terms"]["total"] < max(feasible):
+            continue
+        if r["terms"]["feasible"]:
+            out[label] += (f" (F at the search step {r['terms']['sample_step']:g}, which misses a dip below the "
+                           f"terrain that the {r['terms_recheck']['sample_step']:g} re-check finds)")
+        else:
+            out[label] += " (F adds penalties for the infeasible parts, yet stays below a feasible path's F)"
+    return out
+
+
 def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_dir: Path, *,
                  animation: bool | None = None) -> list[Path]:
     """Write ``path.json`` (one solution) or ``path-<label>.json`` (several), ``plan.png`` and
@@ -93,8 +111,11 @@ def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_
 
     scenario = problem.scenario
     paths = {label: np.asarray(r["waypoints"]) for label, r in records.items()}
-    costs = {label: _cost_text(r) for label, r in records.items()}
-    figures = [("plan.png", plan_figure(scenario, paths, costs)), ("plan3d.png", view3d_figure(scenario, paths, costs))]
+    costs = explain_order(records, {label: _cost_text(r) for label, r in records.items()})
+    # the zones at closest approach are drawn for one path: the best feasible one (else the best)
+    shown = min(records, key=lambda k: (not records[k]["terms_recheck"]["feasible"], records[k]["terms"]["total"]))
+    figures = [("plan.png", plan_figure(scenario, paths, costs, nearest_for=shown)),
+               ("plan3d.png", view3d_figure(scenario, paths, costs))]
     if single:
         (label, W), = paths.items()
         figures += [("smoothing.png", smoothing_figure(scenario, W, title=f"{label}: path smoothing, Section 5")),
