@@ -11,6 +11,7 @@ The core knows no algorithm and no problem by name: they come from plugins (entr
 """
 
 from .boundary import Clip, RandomReinit, Reflect, boundary_operator
+from .checkpoint import Checkpoint
 from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
 from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
 from .hookspecs import hookimpl
@@ -28,7 +29,7 @@ from .termination import (
 __version__ = "0.1.0"
 
 __all__ = [
-    "AlgorithmEntry", "AnyOf", "ExperimentEntry", "Clip", "Command", "ConfigError", "EVALUATE", "Evaluate",
+    "AlgorithmEntry", "AnyOf", "Checkpoint", "ExperimentEntry", "Clip", "Command", "ConfigError", "EVALUATE", "Evaluate",
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
     "Registry", "Result", "RunContext", "Schedule", "Stagnation", "SwarmState", "TargetCost",
