@@ -66,7 +66,10 @@ class Checkpoint:
 
         payload = {"format": FORMAT, "version": VERSION, **self.__dict__}
         path = Path(path)
-        write_bytes_atomic(path, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+        try:
+            write_bytes_atomic(path, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+        except OSError as exc:
+            raise ConfigError(f"checkpoint {path}: cannot write it ({exc.strerror or exc})") from None
         return path
 
     @classmethod

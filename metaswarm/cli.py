@@ -79,7 +79,7 @@ def _run_list(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------- run
 def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, metavar="FILE", help="run file (TOML or JSON): problem, algorithm (named or composed), termination, seed; the options below override it")
-    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list')")
+    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list'), or your function as module:function (with --problem-set bounds=...)")
     p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
     p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
     p.add_argument("--set", action="append", metavar="K=V", dest="algorithm_set", help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
@@ -162,6 +162,8 @@ def _run_run(args: argparse.Namespace) -> int:
                                       "off" if args.quiet or args.verbose else "auto")
     callbacks = [iteration_log()] if args.verbose else [callback]
     resume = None
+    if args.checkpoint is not None and args.checkpoint.is_dir():
+        raise UsageError(f"--checkpoint {args.checkpoint}: is a directory; give a file name")
     if args.checkpoint is not None and args.checkpoint.exists():
         from .checkpoint import Checkpoint
 

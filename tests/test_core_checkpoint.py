@@ -94,3 +94,16 @@ def test_bad_checkpoint_files_are_named(tmp_path):
     with pytest.raises(ConfigError, match="checkpoint_every"):
         ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=tmp_path / "x",
                     checkpoint_every=0)
+
+
+def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
+    from metaswarm.cli import main
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ConfigError, match="cannot write it"):
+        ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=blocker / "c.ckpt",
+                    checkpoint_every=2, population_size=8)
+    assert main(["run", "--problem", "sphere", "--algorithm", "pso", "--iterations", "2", "--quiet",
+                 "--checkpoint", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err

@@ -295,8 +295,8 @@ def smoothing_figure(scenario: Scenario, waypoints, connection: int | None = Non
         right.annotate(f"R = {f.radius:.3g}", mid, xytext=(4, -12), textcoords="offset points", fontsize=9)
     verdict = "possible" if f.possible else "impossible"
     radius = "∞" if not math.isfinite(f.radius) else f"{f.radius:.3g}"
-    right.set_title(f"connection at w{f.index}: β = {math.degrees(f.beta):.1f}°, R = {radius}, "
-                    f"min turn radius {scenario.ucav.min_turn_radius:g} → {verdict}", fontsize=10)
+    right.set_title(textwrap.fill(f"connection at w{f.index}: β = {math.degrees(f.beta):.1f}°, R = {radius}, "
+                                  f"min turn radius {scenario.ucav.min_turn_radius:g} → {verdict}", 60), fontsize=10)
     right.set_aspect("equal")
     right.set_xlabel("along the incoming segment")
     right.set_ylabel("across, in the plane of the two segments")
