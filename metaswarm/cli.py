@@ -139,7 +139,7 @@ def run_spec_from_args(args: argparse.Namespace):
     try:
         return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error("run", exc)) from None
+        raise ConfigError(format_validation_error("run", exc, RunSpec)) from None
 
 
 def _run_run(args: argparse.Namespace) -> int:

@@ -191,7 +191,7 @@ def algorithm_spec(data: Any) -> AnyAlgorithmSpec:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise config_error("algorithm", exc) from None
+        raise config_error("algorithm", exc, model) from None
 
 
 class TerminationSpec(_Model):
@@ -245,7 +245,7 @@ def load_run_spec(path: str | Path) -> RunSpec:
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     except ValidationError as exc:
-        raise config_error(str(path), exc) from None
+        raise config_error(str(path), exc, RunSpec) from None
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:

@@ -44,11 +44,36 @@ def did_you_mean(name: str, known: Iterable[str]) -> str:
     return f" (did you mean {', '.join(names[:-1]) + ' or ' if len(names) > 1 else ''}{names[-1]}?)"
 
 
-def format_validation_error(owner: str, error, fields: Iterable[str] | None = None) -> str:
+def _valid_fields(fields, loc: tuple) -> list[str] | None:
+    """The field names valid where ``loc`` points: ``fields`` is a list of names or a pydantic
+    model class, whose nested models are followed along ``loc``."""
+    import typing
+
+    if fields is None:
+        return None
+    if not hasattr(fields, "model_fields"):
+        return list(fields)
+    model = fields
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        candidates = [field.annotation, *typing.get_args(field.annotation)]
+        candidates += [a for c in list(candidates) for a in typing.get_args(c)]
+        nested = [c for c in candidates if isinstance(c, type) and hasattr(c, "model_fields")]
+        if not nested:
+            return None
+        model = nested[0]
+    return list(model.model_fields)
+
+
+def format_validation_error(owner: str, error, fields=None) -> str:
     """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed.
 
-    With ``fields`` (the model's field names), an unknown field gets the closest valid names
-    and the list of valid ones."""
+    With ``fields`` (the model's field names, or the model class), an unknown field gets the
+    closest valid names and the list of valid ones."""
     parts = []
     for item in error.errors():
         field = ".".join(str(p) for p in item.get("loc", ())) or "(value)"
@@ -58,15 +83,16 @@ def format_validation_error(owner: str, error, fields: Iterable[str] | None = No
             parts.append(f"{owner}: missing required field '{field}'")
         elif item.get("type") == "extra_forbidden":
             hint = ""
-            if fields is not None:
-                valid = list(fields)
-                hint = did_you_mean(field, valid) + f"; valid fields: {', '.join(valid) or '(none)'}"
+            valid = _valid_fields(fields, tuple(item.get("loc", ())))
+            if valid is not None:
+                name = str(item.get("loc", (field,))[-1])
+                hint = did_you_mean(name, valid) + f"; valid fields: {', '.join(valid) or '(none)'}"
             parts.append(f"{owner}: unknown field '{field}'{hint}")
         else:
             parts.append(f"{owner}: {field} = {value!r} is invalid: {msg}")
     return "; ".join(parts)
 
 
-def config_error(owner: str, error, fields: Iterable[str] | None = None) -> ConfigError:
+def config_error(owner: str, error, fields=None) -> ConfigError:
     """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` with a readable message."""
     return ConfigError(format_validation_error(owner, error, fields))

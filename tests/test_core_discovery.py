@@ -65,3 +65,12 @@ def test_helpers():
     assert spec_items("see A8, U12 and A8 again (Eq. 21)", "A14") == ["A8", "U12", "A14"]
     assert type_name(int | None) == "int | None" and type_name(list[float]) == "list[float]"
     assert [d["kind"] for d in describe(ms.get_registry(), "clip")] == ["operator"]
+
+
+def test_unknown_field_in_a_run_file_lists_the_valid_ones(tmp_path, capsys):
+    path = tmp_path / "run.toml"
+    path.write_text('seed = 1\n[problem]\nname = "sphere"\n[algorithm]\nname = "pso"\n[termination]\niteration = 5\n')
+    assert main(["run", "--config", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown field 'termination.iteration' (did you mean 'iterations'" in err
+    assert "valid fields: iterations, evaluations, target, stagnation, seconds" in err

@@ -103,7 +103,7 @@ BAD = [
     (BASE.replace("runs = 2", "runs = 0"), "runs = 0 is invalid: must be a whole number >= 1"),
     (BASE.replace("seed = 3", "seed = -1"), "seed = -1 is invalid"),
     (BASE.replace('[[problems]]\nname = "sphere"\ndim = 3\n', ""), "missing required field 'problems'"),
-    (BASE.replace('name = "sphere"', 'name = "spher"'), "problem 'spher(dim=3)': unknown problem 'spher'; known problems: ackley"),
+    (BASE.replace('name = "sphere"', 'name = "spher"'), "problem 'spher(dim=3)': unknown problem 'spher' (did you mean 'sphere'?); known problems: ackley"),
     (BASE.replace("dim = 3", "dim = 0"), "dim = 0 is invalid"),
     (BASE.replace('name = "random_search"', 'name = "nope"'), "algorithm 'RS': unknown algorithm 'nope'"),
     (BASE.replace("population_size = 10", "population_size = -1"), "population_size = -1 is invalid"),

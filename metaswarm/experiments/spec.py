@@ -220,7 +220,7 @@ def _validate(model, data: Any, where: str):
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise config_error(where, exc) from None
+        raise config_error(where, exc, model) from None
 
 
 def _parse_problem(data: Any, where: str) -> ProblemItem:
