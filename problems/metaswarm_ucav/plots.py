@@ -103,8 +103,13 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     paths = {k: np.asarray(v, dtype=float) for k, v in paths.items()}
     t_end = max((flight_time(scenario, W) for W in paths.values()), default=scenario.max_length / scenario.ucav.speed)
     extent = plot_extent(scenario, paths, t_end)
-    legend_rows = len(paths) + 3 if len(paths) >= 3 else 3
-    fig = Figure(figsize=(7.6, 7.2 + 0.17 * legend_rows), layout="constrained")
+    texts = {label: textwrap.fill(label + (f" — {costs[label]}" if costs and label in costs else ""), 60)
+             for label in paths}
+    if len(paths) >= 3:  # one column: a row per text line and three for the zone symbols
+        legend_rows = sum(t.count("\n") + 1 for t in texts.values()) + 3
+    else:
+        legend_rows = max(2, max((t.count("\n") + 1 for t in texts.values()), default=1) + 1)
+    fig = Figure(figsize=(7.6, 7.0 + 0.2 * legend_rows), layout="constrained")
     ax = fig.add_subplot()
     _draw_terrain_contours(fig, ax, scenario, extent)
 
@@ -125,8 +130,7 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     for j, (label, W) in enumerate(paths.items()):
         color = color_for(j)
         sm = smoothed(scenario, W)
-        text = label + (f" — {costs[label]}" if costs and label in costs else "")
-        ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=textwrap.fill(text, 60))
+        ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=texts[label])
         ax.plot(W[1:-1, 0], W[1:-1, 1], "o", color=color, ms=3.5, mec="white", mew=0.6, zorder=5)
         if len(paths) > 1:                       # name each path on the plot, not only in the legend
             at = sm.points[int((0.3 + 0.4 * j / max(len(paths) - 1, 1)) * (len(sm.points) - 1))]
