@@ -122,7 +122,7 @@ class Result:
 
     def plot(self, path: str | Path | None = None, *, axis: str = "iterations", title: str | None = None):
         """The convergence curve (best cost so far). With ``path``: saved there, the path returned;
-        without: the :class:`matplotlib.figure.Figure` (shown inline in a notebook)."""
+        without: the :class:`matplotlib.figure.Figure`, to show, save or draw on."""
         from .plotting import convergence_band, convergence_figure
 
         key = "history_iterations" if axis == "iterations" else "history_evaluations"
