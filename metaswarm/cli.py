@@ -93,6 +93,9 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--eval-workers", type=positive_int, metavar="N",
                    help="evaluate each batch on N local processes (same result as serial; for expensive problems)")
+    p.add_argument("--eval-dask", metavar="ADDRESS|local",
+                   help="evaluate each batch on Dask: a scheduler address, or 'local' for a LocalCluster of "
+                        "--eval-workers processes")
     p.add_argument("--checkpoint", type=Path, metavar="FILE",
                    help="save the run to FILE every --checkpoint-every iterations; if FILE exists, resume from it")
     p.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="K",
@@ -171,9 +174,15 @@ def _run_run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"resuming from {args.checkpoint} (iteration {resume.iteration}, {resume.evaluations} evaluations)",
                   file=sys.stderr)
+    from contextlib import nullcontext
+
+    from .parallel import dask_client
+
     try:
-        result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer, workers=args.eval_workers,
-                              checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
+        with dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
+            result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer,
+                                  workers=client if client is not None else args.eval_workers,
+                                  checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
     finally:
         bar.close()
     payload = result.to_dict()

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import multiprocessing
 import pickle
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -125,3 +126,34 @@ class ParallelEvaluator:
 
     def __repr__(self) -> str:
         return f"<ParallelEvaluator {getattr(self.problem, 'name', '')!r} on {self.description}>"
+
+
+@contextmanager
+def dask_client(address: str, workers: int | None = None):
+    """A Dask ``Client`` for the command line's ``--eval-dask``, closed on exit.
+
+    ``"local"`` starts a LocalCluster of ``workers`` processes (default 2) with one thread each;
+    anything else is a scheduler address (``tcp://host:8786``).
+    """
+    try:
+        import logging
+
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("--eval-dask needs the 'distributed' package: pip install 'metaswarm[dask]'") from None
+    cluster = None
+    if address == "local":
+        cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout="15s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"--eval-dask {address}: cannot reach the Dask scheduler ({type(exc).__name__}: {exc})") from None
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -61,3 +61,18 @@ def test_unpicklable_function_and_bad_workers_are_named():
         ms.minimize(shifted_sphere, [(-1, 1)], vectorized=True, iterations=2, workers="many")
     with pytest.raises(ConfigError, match="workers = 0 is invalid"):
         ms.minimize(shifted_sphere, [(-1, 1)], vectorized=True, iterations=2, workers=0)
+
+
+def test_eval_dask_local_on_the_command_line_gives_the_serial_result(capsys):
+    pytest.importorskip("distributed")
+    import json
+
+    from metaswarm.cli import main
+
+    args = ["run", "--problem", "rastrigin", "--problem-set", "dim=3", "--algorithm", "pso", "--set",
+            "population_size=8", "--iterations", "4", "--seed", "2", "--json", "--quiet"]
+    assert main(args) == 0
+    serial = json.loads(capsys.readouterr().out)
+    assert main(args + ["--eval-dask", "local", "--eval-workers", "1"]) == 0
+    on_dask = json.loads(capsys.readouterr().out)
+    assert on_dask["best_x"] == serial["best_x"] and on_dask["history_best"] == serial["history_best"]
