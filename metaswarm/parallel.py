@@ -51,8 +51,13 @@ def _is_dask_client(obj: Any) -> bool:
 
 
 def _process_context():
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    """A fork server where there is one (workers start without inheriting threads, and quickly:
+    forked from a server that imported metaswarm once), else spawn."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["metaswarm.parallel"])
+        return ctx
+    return multiprocessing.get_context("spawn")
 
 
 class ParallelEvaluator:
