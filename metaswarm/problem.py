@@ -170,11 +170,14 @@ def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
         lower, upper = pairs[:, 0], pairs[:, 1]
     if lower.ndim != 1:
         raise ConfigError(f"bounds: lb and ub must be one-dimensional, got shape {lower.shape}")
-    for i in range(lower.shape[0]):
-        if not (np.isfinite(lower[i]) and np.isfinite(upper[i])):
-            raise ConfigError(f"bounds: dimension {i} is ({lower[i]}, {upper[i]}); swarm methods need a finite box")
-        if not lower[i] < upper[i]:
-            raise ConfigError(f"bounds: dimension {i} has low {lower[i]} >= high {upper[i]}")
+    infinite = ~(np.isfinite(lower) & np.isfinite(upper))
+    if infinite.any():
+        i = int(infinite.argmax())
+        raise ConfigError(f"bounds: dimension {i} is ({lower[i]}, {upper[i]}); swarm methods need a finite box")
+    empty = ~(lower < upper)
+    if empty.any():
+        i = int(empty.argmax())
+        raise ConfigError(f"bounds: dimension {i} has low {lower[i]} >= high {upper[i]}")
     return lower.copy(), upper.copy()
 
 

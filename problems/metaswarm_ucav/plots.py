@@ -257,7 +257,7 @@ def smoothing_figure(scenario: Scenario, waypoints, connection: int | None = Non
     left.set_aspect("equal")
     left.set_xlabel("x")
     left.set_ylabel("y")
-    left.legend(loc="lower right", fontsize=8, frameon=False)
+    left.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
     left.set_title("the path before and after smoothing (plan view)", fontsize=10)
 
     if not sm.fillets:
@@ -304,7 +304,7 @@ def smoothing_figure(scenario: Scenario, waypoints, connection: int | None = Non
     right.set_aspect("equal")
     right.set_xlabel("along the incoming segment")
     right.set_ylabel("across, in the plane of the two segments")
-    right.legend(loc="best", fontsize=8, frameon=False)
+    right.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=8, frameon=False)
     if title:
         fig.suptitle(title)
     return fig
