@@ -216,7 +216,8 @@ def check_algorithm(
     convergence_evaluations: int = 10_000,
 ) -> None:
     """Check an algorithm: exact FE budget, monotone best-so-far, determinism, ask/tell equals
-    run, and progress toward the optimum of a shifted sphere (not toward the box centre).
+    run, resuming from a checkpoint equals the uninterrupted run, and progress toward the
+    optimum of a shifted sphere (not toward the box centre).
     """
     if isinstance(entry, AlgorithmEntry):
         name = entry.name
@@ -256,6 +257,15 @@ def check_algorithm(
     by_hand = make()
     c = _drive_by_hand(by_hand, problem, term, seed=42)
     assert c == a and np.array_equal(by_hand.state.X, a_X), f"algorithm '{name}': ask/tell by hand differs from run()"
+    # checkpoint at iteration 3, resume: the uninterrupted run (operators keep no hidden state)
+    interrupted, saved = make(), []
+    interrupted.run(problem, term, seed=42,
+                    callbacks=[lambda st, ctx: saved.append(interrupted.checkpoint()) if st.iteration == 3 else None])
+    resumed = make()
+    d = resumed.run(problem, term, resume=saved[0])
+    assert d == a and np.array_equal(resumed.state.X, a_X), (
+        f"algorithm '{name}': a run resumed from its checkpoint differs from the uninterrupted run"
+    )
 
     r = make().run(problem, MaxEvaluations(convergence_evaluations), seed=5)
     initial = r.history_best[0]
