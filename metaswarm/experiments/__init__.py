@@ -9,16 +9,29 @@ plugins through the ``metaswarm_experiments`` hook.
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
-from .runner import DaskExecutor, InProcessExecutor, ProcessExecutor, RunFailed, execute_run, make_executor, plan
-from .seeds import run_seed
-from .spec import ExperimentSpec, SectionSpec, load_experiment, parse_section
-from .store import CorruptRecord, Store, Task, read_record
+# loaded on first use, so that importing the commands (every ``metaswarm`` start) stays light
+_LAZY = {
+    **dict.fromkeys(("DaskExecutor", "InProcessExecutor", "ProcessExecutor", "RunFailed", "execute_run",
+                     "make_executor", "plan"), "runner"),
+    "run_seed": "seeds",
+    **dict.fromkeys(("ExperimentSpec", "SectionSpec", "load_experiment", "parse_section"), "spec"),
+    **dict.fromkeys(("CorruptRecord", "Store", "Task", "read_record"), "store"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def run_experiment(
-    experiment: ExperimentSpec,
+    experiment: "ExperimentSpec",
     out: str | Path,
     *,
     workers: int | None = None,
@@ -32,7 +45,7 @@ def run_experiment(
     from ..registry import get_registry
     from .command import prepare_out
     from .report import write_report
-    from .runner import run_tasks, validate_buildable
+    from .runner import make_executor, plan, run_tasks, validate_buildable
 
     out = Path(out)
     registry = get_registry()
