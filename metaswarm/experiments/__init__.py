@@ -46,6 +46,7 @@ def run_experiment(
     from .command import prepare_out
     from .report import write_report
     from .runner import make_executor, plan, run_tasks, validate_buildable
+    from .store import Store
 
     out = Path(out)
     registry = get_registry()
