@@ -2,6 +2,8 @@
 
 import pickle
 
+from hypothesis import given, settings, strategies as st
+
 import numpy as np
 import pytest
 
@@ -107,3 +109,22 @@ def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
     assert main(["run", "--problem", "sphere", "--algorithm", "pso", "--iterations", "2", "--quiet",
                  "--checkpoint", str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err
+
+
+@settings(max_examples=15, deadline=None)
+@given(algorithm=st.sampled_from(["pppio", "pio", "pso", "de", "pp-pso", "random_search"]),
+       total=st.integers(2, 12), data=st.data(), seed=st.integers(0, 2**31))
+def test_resume_from_any_iteration_equals_the_uninterrupted_run(algorithm, total, data, seed):
+    at = data.draw(st.integers(1, total), label="checkpoint iteration")
+    registry = ms.get_registry()
+    problem = registry.make_problem("rastrigin", dim=3)
+    make = lambda: registry.make_algorithm(algorithm, population_size=12)  # noqa: E731
+    term = ms.MaxIterations(total)
+    whole = make().run(problem, term, seed=seed)
+    opt, saved = make(), []
+    opt.run(problem, term, seed=seed, callbacks=[lambda s, c: saved.append(opt.checkpoint()) if s.iteration == at else None])
+    if not saved:  # the run ended before that iteration (a schedule with a fixed end)
+        assert whole.iterations < at
+        return
+    resumed = make().run(problem, term, resume=saved[0])
+    assert resumed == whole
