@@ -98,8 +98,9 @@ class FunctionProblem(Problem):
     def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True, **kwargs):
         if not callable(function):
             raise ConfigError(f"the function to minimise must be callable, got {type(function).__name__}")
-        if "name" not in kwargs:
-            kwargs["name"] = getattr(function, "__name__", "function")
+        if "name" not in kwargs:  # the function's own name; a lambda is "function"
+            name = getattr(function, "__name__", "function")
+            kwargs["name"] = "function" if name == "<lambda>" else name
         super().__init__(lower, upper, **kwargs)
         self.function = function
         self.vectorized = bool(vectorized)
