@@ -142,7 +142,8 @@ def format_description(info: dict[str, Any], width: int = 100) -> str:
         return "\n".join(lines)
     lines.append("  parameters:")
     for row in rows:
-        head = f"    {row['name']}: {row['type']} = {_text(row['default'])}"
+        required = isinstance(row["default"], str) and row["default"] == "(required)"
+        head = f"    {row['name']}: {row['type']}" + (" (required)" if required else f" = {_text(row['default'])}")
         if row["range"]:
             head += f"  ({row['range']})"
         lines.append(head)

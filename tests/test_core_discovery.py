@@ -74,3 +74,8 @@ def test_unknown_field_in_a_run_file_lists_the_valid_ones(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "unknown field 'termination.iteration' (did you mean 'iterations'" in err
     assert "valid fields: iterations, evaluations, target, stagnation, seconds" in err
+
+
+def test_describe_marks_required_parameters(capsys):
+    assert main(["describe", "ucav"]) == 0
+    assert "    scenario: Path (required)" in capsys.readouterr().out
