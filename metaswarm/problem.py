@@ -211,7 +211,6 @@ def problem_from_reference(reference: str, params: dict[str, Any]) -> Problem:
     imported like any other, with the current directory searched too.
     """
     import importlib
-    import inspect
     import os
     import sys
 

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .spec import ExperimentSpec
 
 # loaded on first use, so that importing the commands (every ``metaswarm`` start) stays light
 _LAZY = {
