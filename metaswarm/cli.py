@@ -19,33 +19,10 @@ from pydantic import ValidationError
 from .entries import Command
 from .describe import describe_command
 from .cliutil import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
+from .progress import end_run, iteration_log, run_progress
 from .errors import ConfigError, MetaswarmError, format_validation_error
 
 PROG = "metaswarm"
-
-
-def progress_callback(total: int | None, unit: str, description: str, mode: str = "auto"):
-    """A progress report on stderr (a bar on a terminal, a line every few seconds when piped,
-    nothing with ``mode="off"``) and the per-iteration callback that feeds it."""
-    from .progress import ProgressReport
-
-    report = ProgressReport(total, unit, description, mode=mode)
-
-    def callback(state, ctx):
-        report.update(state.evaluations if unit == "FE" else state.iteration, f"best {state.best_cost:.6g}")
-
-    return report, callback
-
-
-def iteration_log(stream=None):
-    """``run --verbose``: one line per iteration on stderr (iteration, FEs, best cost, population)."""
-    stream = stream if stream is not None else sys.stderr
-
-    def callback(state, ctx):
-        print(f"iteration {state.iteration:>5}  evaluations {state.evaluations:>8}  best {state.best_cost:.10g}  "
-              f"population {state.X.shape[0]}", file=stream, flush=True)
-
-    return callback
 
 
 # ---------------------------------------------------------------------------------------- list
@@ -156,12 +133,7 @@ def _run_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_out_dir(args.out, ["result.json"], args.overwrite)
 
-    from .termination import limits
-
-    max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
-    unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
-    bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}",
-                                      "off" if args.quiet or args.verbose else "auto")
+    bar, callback = run_progress(optimizer, problem, termination, "off" if args.quiet or args.verbose else "auto")
     callbacks = [iteration_log()] if args.verbose else [callback]
     resume = None
     if args.checkpoint is not None and args.checkpoint.is_dir():
@@ -182,8 +154,10 @@ def _run_run(args: argparse.Namespace) -> int:
             result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer,
                                   workers=client if client is not None else args.eval_workers,
                                   checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
-    finally:
+    except BaseException:
         bar.close()
+        raise
+    end_run(bar, result)
     payload = result.to_dict()
     metrics = registry.solution_metrics(problem, result.best_x)
     if metrics:

@@ -453,6 +453,7 @@ def minimize(
     checkpoint: str | Path | None = None,
     checkpoint_every: int = 10,
     resume: Checkpoint | str | Path | None = None,
+    progress: bool = False,
     **algorithm_params: Any,
 ) -> Result:
     """Minimise a function, a :class:`~metaswarm.problem.Problem` or a registered problem.
@@ -476,7 +477,9 @@ def minimize(
     The budget: ``termination``, or ``iterations`` / ``evaluations`` / ``target``; none of them:
     the algorithm's planned length. ``workers`` evaluates batches in parallel (a number of
     processes or a Dask ``Client``; the result equals the serial one); ``checkpoint=FILE`` saves
-    the run every ``checkpoint_every`` iterations and ``resume=FILE`` continues it.
+    the run every ``checkpoint_every`` iterations and ``resume=FILE`` continues it. ``progress=True``
+    reports on stderr (:mod:`metaswarm.progress`: a bar on a terminal, a line every few seconds
+    otherwise).
 
     >>> from metaswarm import minimize
     >>> r = minimize(lambda x: float((x ** 2).sum()), [(-5, 5)] * 3, algorithm="random_search",
@@ -526,7 +529,22 @@ def minimize(
         raise ConfigError("hyperparameters go with an algorithm name; an Optimizer object is already built")
     if termination is None and (iterations is not None or evaluations is not None or target is not None):
         termination = make_termination(iterations=iterations, evaluations=evaluations, target=target)
-    result = algorithm.run(problem, termination, seed, callbacks, workers=workers, x0=x0, checkpoint=checkpoint,
-                           checkpoint_every=checkpoint_every, resume=resume)
+    report = None
+    if progress:
+        from .progress import run_progress
+
+        report, callback = run_progress(algorithm, problem, termination)
+        callbacks = [*callbacks, callback]
+    try:
+        result = algorithm.run(problem, termination, seed, callbacks, workers=workers, x0=x0, checkpoint=checkpoint,
+                               checkpoint_every=checkpoint_every, resume=resume)
+    except BaseException:
+        if report is not None:
+            report.close()
+        raise
+    if report is not None:
+        from .progress import end_run
+
+        end_run(report, result)
     result.problem_params = given
     return result

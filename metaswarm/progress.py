@@ -154,3 +154,43 @@ class ProgressReport:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+# ------------------------------------------------------------------------------ run callbacks
+def progress_callback(total: int | None, unit: str, description: str, mode: str = "auto"):
+    """A progress report on stderr (a bar on a terminal, a line every few seconds when piped,
+    nothing with ``mode="off"``) and the per-iteration callback that feeds it."""
+    report = ProgressReport(total, unit, description, mode=mode)
+
+    def callback(state, ctx):
+        report.update(state.evaluations if unit == "FE" else state.iteration, f"best {state.best_cost:.6g}")
+
+    return report, callback
+
+
+def iteration_log(stream=None):
+    """``run --verbose``: one line per iteration on stderr (iteration, FEs, best cost, population)."""
+    stream = stream if stream is not None else sys.stderr
+
+    def callback(state, ctx):
+        print(f"iteration {state.iteration:>5}  evaluations {state.evaluations:>8}  best {state.best_cost:.10g}  "
+              f"population {state.X.shape[0]}", file=stream, flush=True)
+
+    return callback
+
+
+def run_progress(optimizer, problem, termination, mode: str = "auto"):
+    """:func:`progress_callback` for one run: counted in FEs when the budget is FEs only, else in
+    iterations (the termination's, or the optimizer's planned length)."""
+    from .termination import limits
+
+    max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
+    unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
+    return progress_callback(total, unit, f"{optimizer.name} on {getattr(problem, 'name', 'problem')}", mode)
+
+
+def end_run(report: ProgressReport, result) -> None:
+    """Bring a run's report to the run's end (an FE budget can end a run between two
+    iterations, where no callback sees it) and close it."""
+    report.update(result.evaluations if report.unit == "FE" else result.iterations, f"best {result.best_cost:.6g}")
+    report.close()

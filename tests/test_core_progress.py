@@ -102,3 +102,15 @@ def test_python_m_metaswarm_and_light_start_up():
     for argv in (["list"], ["--help"], ["describe", "pppio"]):
         p = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=120)
         assert p.stdout.strip().splitlines()[-1] == "[]", (argv, p.stdout, p.stderr)
+
+
+def test_minimize_progress_reaches_the_end_of_an_fe_budget(monkeypatch, capsys):
+    import metaswarm as ms
+
+    monkeypatch.setenv("METASWARM_PROGRESS_SECONDS", "0")
+    r = ms.minimize(lambda X: (X ** 2).sum(axis=1), [(-1, 1)] * 2, algorithm="pso", vectorized=True,
+                    evaluations=1000, seed=1, population_size=30, progress=True)
+    lines = capsys.readouterr().err.splitlines()
+    assert r.evaluations == 1000 and len(lines) >= 2
+    assert lines[0].startswith("pso on function: 60/1000 FE (6%)")  # after iteration 1: 30 + 30 FEs
+    assert lines[-1].startswith("pso on function: 1000/1000 FE (100%)") and f"best {r.best_cost:.6g}" in lines[-1]
