@@ -159,6 +159,7 @@ def _run_run(args: argparse.Namespace) -> int:
         raise
     end_run(bar, result)
     payload = result.to_dict()
+    payload.update(success=result.success, message=result.message)
     metrics = registry.solution_metrics(problem, result.best_x)
     if metrics:
         payload["solution"] = metrics

@@ -88,6 +88,7 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
     assert code == 0, err
     assert "resuming from" in err and "iteration 15" in err
     resumed = json.loads(out)
+    assert resumed["success"] is True and resumed["message"] == "Iteration budget reached (30 iterations)."
     for key in ("best_x", "best_cost", "evaluations", "iterations", "history_best", "seed"):
         assert resumed[key] == whole[key], key
 
