@@ -13,71 +13,16 @@ import sys
 import textwrap
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from pydantic import ValidationError
 
 from .entries import Command
+from .describe import describe_command
+from .cliutil import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
+from .progress import end_run, iteration_log, run_progress
 from .errors import ConfigError, MetaswarmError, format_validation_error
 
 PROG = "metaswarm"
-
-
-class UsageError(MetaswarmError):
-    """The command line is inconsistent (e.g. neither --config nor --problem)."""
-
-
-# ---------------------------------------------------------------------------------------- helpers
-def _whole_number_at_least(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"{value} is invalid: must be >= {minimum}")
-        return value
-
-    return parse
-
-
-positive_int = _whole_number_at_least(1)
-nonnegative_int = _whole_number_at_least(0)
-
-
-def assignments(items: Sequence[str] | None) -> dict[str, Any]:
-    from .config import parse_assignment
-
-    return dict(parse_assignment(item) for item in items or ())
-
-
-def progress_callback(total: int | None, unit: str, description: str):
-    """A tqdm progress bar on a terminal (none when stderr is piped) and its per-iteration callback."""
-    from tqdm.auto import tqdm
-
-    bar = tqdm(total=total, unit=unit, desc=description, disable=not sys.stderr.isatty(), leave=False, file=sys.stderr)
-
-    def callback(state, ctx):
-        done = state.evaluations if unit == "FE" else state.iteration
-        if total is not None:
-            done = min(done, total)
-        bar.update(done - bar.n)
-        bar.set_postfix_str(f"best {state.best_cost:.6g}", refresh=False)
-
-    return bar, callback
-
-
-def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
-    """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
-    from .io import prepare_out_dir
-
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
-    if not overwrite:
-        for name in protected:
-            if (out / name).exists():
-                raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
-    prepare_out_dir(out)
 
 
 # ---------------------------------------------------------------------------------------- list
@@ -88,10 +33,14 @@ def _configure_list(p: argparse.ArgumentParser) -> None:
 def _run_list(args: argparse.Namespace) -> int:
     from .registry import get_registry
 
-    listing = get_registry().listing()
+    registry = get_registry()
     if args.json:
-        print(json.dumps(listing, indent=2))
+        from .describe import listing as full_listing
+
+        listing = full_listing(registry)
+        print(json.dumps(listing, indent=2, default=str))
         return 0
+    listing = registry.listing()
     for kind in ("algorithms", "operators", "problems"):
         rows = listing[kind]
         print(f"{kind} ({len(rows)}):")
@@ -106,7 +55,7 @@ def _run_list(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------- run
 def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, metavar="FILE", help="run file (TOML or JSON): problem, algorithm (named or composed), termination, seed; the options below override it")
-    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list')")
+    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list'), or your function as module:function (with --problem-set bounds=...)")
     p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
     p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
     p.add_argument("--set", action="append", metavar="K=V", dest="algorithm_set", help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
@@ -118,6 +67,18 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
     p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--eval-workers", type=positive_int, metavar="N",
+                   help="evaluate each batch on N local processes (same result as serial; for expensive problems)")
+    p.add_argument("--eval-dask", metavar="ADDRESS|local",
+                   help="evaluate each batch on Dask: a scheduler address, or 'local' for a LocalCluster of "
+                        "--eval-workers processes")
+    p.add_argument("--checkpoint", type=Path, metavar="FILE",
+                   help="save the run to FILE every --checkpoint-every iterations; if FILE exists, resume from it")
+    p.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="K",
+                   help="iterations between two checkpoints (default: 10)")
+    talk = p.add_mutually_exclusive_group()
+    talk.add_argument("--verbose", action="store_true", help="log every iteration on stderr")
+    talk.add_argument("--quiet", action="store_true", help="no progress report on stderr")
 
 
 def run_spec_from_args(args: argparse.Namespace):
@@ -157,7 +118,7 @@ def run_spec_from_args(args: argparse.Namespace):
     try:
         return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error("run", exc)) from None
+        raise ConfigError(format_validation_error("run", exc, RunSpec)) from None
 
 
 def _run_run(args: argparse.Namespace) -> int:
@@ -172,16 +133,33 @@ def _run_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_out_dir(args.out, ["result.json"], args.overwrite)
 
-    from .termination import limits
+    bar, callback = run_progress(optimizer, problem, termination, "off" if args.quiet or args.verbose else "auto")
+    callbacks = [iteration_log()] if args.verbose else [callback]
+    resume = None
+    if args.checkpoint is not None and args.checkpoint.is_dir():
+        raise UsageError(f"--checkpoint {args.checkpoint}: is a directory; give a file name")
+    if args.checkpoint is not None and args.checkpoint.exists():
+        from .checkpoint import Checkpoint
 
-    max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
-    unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)
-    bar, callback = progress_callback(total, unit, f"{optimizer.name} on {problem.name}")
+        resume = Checkpoint.load(args.checkpoint)
+        if not args.quiet:
+            print(f"resuming from {args.checkpoint} (iteration {resume.iteration}, {resume.evaluations} evaluations)",
+                  file=sys.stderr)
+    from contextlib import nullcontext
+
+    from .parallel import dask_client
+
     try:
-        result = spec.execute(registry, [callback], problem=problem, optimizer=optimizer)
-    finally:
+        with dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
+            result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer,
+                                  workers=client if client is not None else args.eval_workers,
+                                  checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
+    except BaseException:
         bar.close()
+        raise
+    end_run(bar, result)
     payload = result.to_dict()
+    payload.update(success=result.success, message=result.message)
     metrics = registry.solution_metrics(problem, result.best_x)
     if metrics:
         payload["solution"] = metrics
@@ -225,7 +203,9 @@ BUILTIN_COMMANDS = (
     Command("run", "run one algorithm on one problem", _configure_run, _run_run,
             "Run one algorithm on one problem. Examples:\n"
             "  metaswarm run --problem sphere --problem-set dim=10 --algorithm random_search --evaluations 2000 --seed 1 --json\n"
-            "  metaswarm run --config examples/pp-pso.toml --out out/"),
+            "  metaswarm run --config examples/pp-pso.toml --out out/\n"
+            "  metaswarm run --problem ucav-case1 --algorithm pppio --checkpoint case1.ckpt --eval-workers 2"),
+    describe_command,
 )
 
 

@@ -22,7 +22,8 @@ class UnknownNameError(ConfigError, KeyError):
 
     def __init__(self, kind: str, name: str, known: Iterable[str]):
         self.kind, self.name, self.known = kind, name, sorted(known)
-        super().__init__(f"unknown {kind} '{name}'; known {kind}s: {', '.join(self.known) or '(none)'}")
+        super().__init__(f"unknown {kind} '{name}'{did_you_mean(name, self.known)}; known {kind}s: "
+                         f"{', '.join(self.known) or '(none)'}")
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])
@@ -32,8 +33,47 @@ class PluginError(MetaswarmError):
     """Plugins conflict, e.g. two of them register the same name."""
 
 
-def format_validation_error(owner: str, error) -> str:
-    """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed."""
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """``" (did you mean 'pppio'?)"`` for the known names closest to a misspelled one, else ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(known), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    names = [repr(c) for c in close]
+    return f" (did you mean {', '.join(names[:-1]) + ' or ' if len(names) > 1 else ''}{names[-1]}?)"
+
+
+def _valid_fields(fields, loc: tuple) -> list[str] | None:
+    """The field names valid where ``loc`` points: ``fields`` is a list of names or a pydantic
+    model class, whose nested models are followed along ``loc``."""
+    import typing
+
+    if fields is None:
+        return None
+    if not hasattr(fields, "model_fields"):
+        return list(fields)
+    model = fields
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        candidates = [field.annotation, *typing.get_args(field.annotation)]
+        candidates += [a for c in list(candidates) for a in typing.get_args(c)]
+        nested = [c for c in candidates if isinstance(c, type) and hasattr(c, "model_fields")]
+        if not nested:
+            return None
+        model = nested[0]
+    return list(model.model_fields)
+
+
+def format_validation_error(owner: str, error, fields=None) -> str:
+    """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed.
+
+    With ``fields`` (the model's field names, or the model class), an unknown field gets the
+    closest valid names and the list of valid ones."""
     parts = []
     for item in error.errors():
         field = ".".join(str(p) for p in item.get("loc", ())) or "(value)"
@@ -42,12 +82,17 @@ def format_validation_error(owner: str, error) -> str:
         if item.get("type") == "missing":
             parts.append(f"{owner}: missing required field '{field}'")
         elif item.get("type") == "extra_forbidden":
-            parts.append(f"{owner}: unknown field '{field}'")
+            hint = ""
+            valid = _valid_fields(fields, tuple(item.get("loc", ())))
+            if valid is not None:
+                name = str(item.get("loc", (field,))[-1])
+                hint = did_you_mean(name, valid) + f"; valid fields: {', '.join(valid) or '(none)'}"
+            parts.append(f"{owner}: unknown field '{field}'{hint}")
         else:
             parts.append(f"{owner}: {field} = {value!r} is invalid: {msg}")
     return "; ".join(parts)
 
 
-def config_error(owner: str, error) -> ConfigError:
+def config_error(owner: str, error, fields=None) -> ConfigError:
     """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` with a readable message."""
-    return ConfigError(format_validation_error(owner, error))
+    return ConfigError(format_validation_error(owner, error, fields))
