@@ -1,0 +1,187 @@
+"""CMA-ES operators. The search distribution ``N(m, σ² C)`` and its evolution paths are state
+fields like any other operator's (``cma_mean``, ``cma_sigma``, ``cma_C`` with its
+eigendecomposition ``cma_B``, ``cma_D``, ``cma_p_sigma``, ``cma_p_c``), as are the offspring
+number ``cma_lambda``, the generation and restart counters and the recent best costs.
+
+One generation, after :class:`CmaStart` and a first :class:`CmaSample` → EVALUATE::
+
+    cma_mean → cma_step_size → cma_covariance → [cma_restart] → cma_sample → bound → EVALUATE
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field
+
+from metaswarm import Operator
+from metaswarm.params import Params
+
+from . import kernels
+from .kernels import default_population_size, strategy
+
+DISTRIBUTION = ("cma_mean", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_p_sigma", "cma_p_c")
+COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_stop")
+
+
+class CmaStartParams(Params):
+    population_size: int | None = Field(
+        None, ge=2, description="offspring per generation λ (of the first run); None: 4 + floor(3 ln d)"
+    )
+    initial_sigma: float = Field(
+        0.2, gt=0, le=1, description="σ₀ as a share of the box width (0.2: σ₀ = 2 on bbob's [-5, 5], COCO's usual)"
+    )
+    init_margin: float = Field(
+        0.1, ge=0, lt=0.5, description="initial means are uniform in the box less this share of its width on each side"
+    )
+
+
+def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int) -> dict:
+    """A fresh distribution: mean uniform in the inner box, ``σ = σ₀``, ``C = I``, zero paths."""
+    d = ctx.dimension
+    low = ctx.lower + params.init_margin * ctx.span
+    mean = low + ctx.rng.random(d) * (1 - 2 * params.init_margin) * ctx.span
+    return {
+        "cma_mean": mean, "cma_sigma": initial_sigma(ctx, params), "cma_C": np.eye(d), "cma_B": np.eye(d),
+        "cma_D": np.ones(d), "cma_p_sigma": np.zeros(d), "cma_p_c": np.zeros(d), "cma_lambda": int(lam),
+        "cma_generation": 0, "cma_restarts": restarts, "cma_recent_best": (), "cma_stop": "",
+    }
+
+
+def initial_sigma(ctx, params: CmaStartParams) -> float:
+    return float(params.initial_sigma * ctx.span.mean())
+
+
+class CmaStart(Operator):
+    """The first search distribution (put it in the initialisation, before ``cma_sample``)."""
+
+    name = "cma_start"
+    description = "CMA-ES: initial distribution, mean uniform in the inner box, sigma0 a share of its width"
+    Params = CmaStartParams
+    provides = DISTRIBUTION + COUNTERS
+
+    def step(self, state, ctx):
+        lam = self.params.population_size or default_population_size(ctx.dimension)
+        return initial_distribution(ctx, lam, self.params, 0)
+
+
+class CmaSample(Operator):
+    """``cma_lambda`` offspring ``m + σ B D z``, ``z ~ N(0, I)`` (tutorial Eqs. 38–40).
+
+    Replaces the population (its costs become ``inf`` until evaluated). Other per-individual
+    fields of a composed algorithm (velocities…) start at zero for the new offspring.
+    """
+
+    name = "cma_sample"
+    description = "CMA-ES: sample lambda offspring from N(m, sigma^2 C)"
+    requires = ("cma_mean", "cma_sigma", "cma_B", "cma_D", "cma_lambda")
+    provides = ("X", "costs")
+    resizes_population = True
+
+    def step(self, state, ctx):
+        lam, d = state.cma_lambda, ctx.dimension
+        z = ctx.rng.standard_normal((lam, d))
+        out = {"X": kernels.sample(state.cma_mean, state.cma_sigma, state.cma_B, state.cma_D, z),
+               "costs": np.full(lam, np.inf)}
+        for name in ctx.per_individual - {"X", "costs"}:
+            value = getattr(state, name, None)
+            if isinstance(value, np.ndarray) and value.shape[:1] != (lam,):
+                out[name] = np.zeros((lam,) + value.shape[1:], dtype=value.dtype)
+        return out
+
+
+class CmaMean(Operator):
+    """Selection and weighted recombination of the evaluated offspring (Eqs. 41–42).
+
+    Sets the new ``cma_mean`` and keeps the sorted steps ``cma_y`` and their weighted mean
+    ``cma_y_w`` for the step-size and covariance updates.
+    """
+
+    name = "cma_mean"
+    description = "CMA-ES: new mean by weighted recombination of the best mu offspring"
+    requires = ("cma_mean", "cma_sigma", "cma_generation")
+    provides = ("cma_mean", "cma_y", "cma_y_w", "cma_generation")
+
+    def step(self, state, ctx):
+        s = strategy(state.X.shape[0], ctx.dimension)
+        mean, y, y_w = kernels.recombine(state.X, state.costs, state.cma_mean, state.cma_sigma, s)
+        return {"cma_mean": mean, "cma_y": y, "cma_y_w": y_w, "cma_generation": state.cma_generation + 1}
+
+
+class CmaStepSize(Operator):
+    """Cumulative step-size adaptation of ``σ`` through the path ``p_σ`` (Eqs. 43–44)."""
+
+    name = "cma_step_size"
+    description = "CMA-ES: cumulative step-size adaptation (CSA) of sigma"
+    requires = ("cma_p_sigma", "cma_sigma", "cma_B", "cma_D", "cma_y_w")
+    provides = ("cma_p_sigma", "cma_sigma")
+
+    def step(self, state, ctx):
+        s = strategy(state.X.shape[0], ctx.dimension)
+        p_sigma, sigma = kernels.step_size(state.cma_p_sigma, state.cma_sigma, state.cma_B, state.cma_D, state.cma_y_w, s)
+        return {"cma_p_sigma": p_sigma, "cma_sigma": sigma}
+
+
+class CmaCovariance(Operator):
+    """Rank-one and (active) rank-μ update of ``C`` and its eigendecomposition (Eqs. 45–47)."""
+
+    name = "cma_covariance"
+    description = "CMA-ES: rank-one and active rank-mu covariance matrix update"
+    requires = ("cma_C", "cma_B", "cma_D", "cma_p_c", "cma_p_sigma", "cma_y", "cma_y_w", "cma_generation")
+    provides = ("cma_C", "cma_B", "cma_D", "cma_p_c")
+
+    def step(self, state, ctx):
+        s = strategy(state.X.shape[0], ctx.dimension)
+        C, B, D, p_c = kernels.covariance(state.cma_C, state.cma_B, state.cma_D, state.cma_p_c, state.cma_p_sigma,
+                                          state.cma_y, state.cma_y_w, max(1, state.cma_generation), s)
+        return {"cma_C": C, "cma_B": B, "cma_D": D, "cma_p_c": p_c}
+
+
+class CmaRestartParams(CmaStartParams):
+    population_increase: float = Field(
+        2.0, ge=1, le=10, description="IPOP: factor on lambda at every restart (Auger & Hansen 2005: 2)"
+    )
+    tol_fun: float = Field(1e-11, gt=0, description="restart when recent and current costs lie within this range")
+    tol_fun_hist: float = Field(1e-12, gt=0, description="restart when the recent best costs lie within this range")
+    tol_x: float = Field(1e-11, gt=0, description="restart when every step is below tol_x * sigma0")
+    max_condition: float = Field(1e14, gt=1, description="restart when the condition number of C exceeds this")
+
+
+class CmaRestart(Operator):
+    """IPOP-CMA-ES restarts (Auger & Hansen 2005, "A restart CMA evolution strategy with
+    increasing population size", CEC 2005): when a stopping criterion of
+    :func:`~metaswarm_cmaes.kernels.should_restart` is met, start a fresh distribution (mean
+    uniform in the inner box, ``σ₀``, ``C = I``) with ``λ`` multiplied by ``population_increase``.
+
+    Keeps the recent best costs (``cma_recent_best``, ``10 + ⌈30 d/λ⌉`` generations) the
+    criteria use, and names the criterion that ended the last run in ``cma_stop``.
+    """
+
+    name = "cma_restart"
+    description = "CMA-ES: IPOP restart with a larger population when a stopping criterion is met"
+    Params = CmaRestartParams
+    requires = DISTRIBUTION + COUNTERS
+    provides = DISTRIBUTION + COUNTERS
+
+    def step(self, state, ctx):
+        p = self.params
+        costs = state.costs
+        d = ctx.dimension
+        keep = 10 + math.ceil(30 * d / max(1, costs.shape[0]))
+        best = float(costs.min()) if costs.size else math.inf
+        recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-keep:]
+        why = kernels.should_restart(
+            costs, recent, state.cma_mean, state.cma_sigma, initial_sigma(ctx, p), state.cma_C, state.cma_B,
+            state.cma_D, state.cma_p_c, state.cma_generation,
+            tol_fun=p.tol_fun, tol_fun_hist=p.tol_fun_hist, tol_x=p.tol_x, max_condition=p.max_condition,
+        )
+        if why is None and np.all(np.isfinite(state.cma_C)) and state.cma_sigma > 0 and math.isfinite(state.cma_sigma):
+            return {"cma_recent_best": recent}
+        lam = math.ceil(state.cma_lambda * p.population_increase)
+        fresh = initial_distribution(ctx, lam, p, state.cma_restarts + 1)
+        fresh["cma_stop"] = why or "numerics"
+        return fresh
+
+
+OPERATORS = (CmaStart, CmaSample, CmaMean, CmaStepSize, CmaCovariance, CmaRestart)

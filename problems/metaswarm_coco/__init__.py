@@ -1,0 +1,39 @@
+"""COCO's bbob suite for metaswarm: the ``bbob`` problem and the ``metaswarm coco`` command.
+
+``bbob`` (``function`` 1–24, ``instance``, ``dim``) is evaluated by ``cocoex``; ``metaswarm
+coco ALGORITHM…`` runs the suite through the experiment runner and writes COCO's own data
+format (read by ``cocopp``) next to metaswarm's records and report. Needs the ``coco`` extra:
+``pip install 'metaswarm[coco]'``.
+"""
+
+from __future__ import annotations
+
+from metaswarm import ProblemEntry, hookimpl
+
+from .bbob import FUNCTION_GROUPS, BbobParams, BbobProblem, function_group
+
+__all__ = ["FUNCTION_GROUPS", "BbobParams", "BbobProblem", "function_group"]
+
+
+def _build(params: BbobParams) -> BbobProblem:
+    return BbobProblem(params)
+
+
+@hookimpl
+def metaswarm_problems():
+    return [
+        ProblemEntry(
+            "bbob", _build, BbobParams,
+            "COCO bbob suite: function 1-24, instance, dim in 2,3,5,10,20,40 (cocoex; target f_opt)",
+            examples=({"function": 1, "dim": 2}, {"function": 8, "instance": 3, "dim": 5},
+                      {"function": 21, "instance": 2, "dim": 3}),
+        )
+    ]
+
+
+@hookimpl
+def metaswarm_solution_metrics(problem, x):
+    if not isinstance(problem, BbobProblem):
+        return None
+    return {"f_opt": problem.optimum_cost, "function": problem.bbob_params.function,
+            "group": problem.group, "coco_id": problem.coco_id}
