@@ -129,9 +129,9 @@ def execute_run(task: Task) -> dict[str, Any]:
             "cpu_s": time.process_time() - cpu0}
 
 
-def _safe_execute(task: Task) -> dict[str, Any]:
+def _safe_execute(task: Task, execute: Callable[[Task], dict[str, Any]] = execute_run) -> dict[str, Any]:
     try:
-        return execute_run(task)
+        return execute(task)
     except Exception as exc:  # carried back as data: every executor reports failures alike
         return {"key": task.key, "error": f"{type(exc).__name__}: {exc}"}
 
@@ -325,8 +325,13 @@ def run_tasks(
     executor_factory: Callable[[], Any],
     progress: bool | None = None,
     warn: Callable[[str], None] = lambda msg: print(msg, file=sys.stderr),
+    execute: Callable[[Task], dict[str, Any]] | None = None,
 ) -> RunSummary:
-    """Run what is not done yet and write one record per task as results arrive."""
+    """Run what is not done yet and write one record per task as results arrive.
+
+    ``execute`` replaces :func:`execute_run` (a picklable function of a task returning the same
+    payload), for runs that need more than a run spec, such as an observer.
+    """
     summary = RunSummary(total=len(tasks))
     t0 = time.perf_counter()
     todo: list[Task] = []
@@ -371,7 +376,8 @@ def run_tasks(
     show = sys.stderr.isatty() if progress is None else progress
     bar = tqdm(total=len(unique), unit="run", desc="runs", disable=not show, file=sys.stderr, smoothing=0.1)
     try:
-        for payload in executor.map_unordered(_safe_execute, unique):
+        run = _safe_execute if execute is None else functools.partial(_safe_execute, execute=execute)
+        for payload in executor.map_unordered(run, unique):
             if "error" in payload:
                 task = by_key[payload["key"]][0]
                 raise RunFailed(

@@ -1,7 +1,8 @@
 """Differential evolution as a metaswarm plugin.
 
 Operators: ``de_trial`` (rand/1 mutation, binomial crossover), ``de_selection`` (greedy
-one-to-one). Algorithm: ``de`` (DE/rand/1/bin, spec A16), a composition of the two.
+one-to-one); ``jade_trial``, ``jade_selection``. Algorithms: ``de`` (DE/rand/1/bin, spec A16),
+a composition of the first two, and ``jade`` (adaptive DE, :mod:`metaswarm_de.jade`).
 
 ::
 
@@ -15,9 +16,10 @@ from pydantic import Field
 from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, boundary_operator, hookimpl
 from metaswarm.params import SwarmParams, configured
 
+from .jade import JADE_OPERATORS, JadeParams, build_jade
 from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams
 
-__all__ = ["DeParams", "DeSelection", "DeTrial", "DeTrialParams", "build_de"]
+__all__ = ["DeParams", "JadeParams", "build_jade", "DeSelection", "DeTrial", "DeTrialParams", "build_de"]
 
 
 class DeParams(DeTrialParams, SwarmParams):
@@ -37,9 +39,11 @@ def build_de(p: DeParams) -> Optimizer:
 
 @hookimpl
 def metaswarm_operators():
-    return list(OPERATORS)
+    return list(OPERATORS) + list(JADE_OPERATORS)
 
 
 @hookimpl
 def metaswarm_algorithms():
-    return [AlgorithmEntry("de", build_de, DeParams, "differential evolution, DE/rand/1/bin")]
+    return [AlgorithmEntry("de", build_de, DeParams, "differential evolution, DE/rand/1/bin"),
+            AlgorithmEntry("jade", build_jade, JadeParams,
+                           "JADE, adaptive DE/current-to-pbest/1 with archive (Zhang & Sanderson 2009)")]

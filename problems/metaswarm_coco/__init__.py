@@ -32,6 +32,13 @@ def metaswarm_problems():
 
 
 @hookimpl
+def metaswarm_commands():
+    from .command import coco_command
+
+    return [coco_command]
+
+
+@hookimpl
 def metaswarm_solution_metrics(problem, x):
     if not isinstance(problem, BbobProblem):
         return None

@@ -63,11 +63,13 @@ _CWD_LOCK = threading.Lock()
 
 
 def coco_problem(function: int, instance: int, dim: int):
-    """A fresh, unobserved ``cocoex`` problem."""
-    import cocoex
-
+    """A fresh, unobserved ``cocoex`` problem and its suite (which must outlive it)."""
+    try:
+        import cocoex
+    except ImportError:
+        raise ConfigError("problem 'bbob' needs COCO's cocoex: pip install 'metaswarm[coco]'") from None
     suite = cocoex.Suite("bbob", f"instances: {instance}", f"dimensions: {dim} function_indices: {function}")
-    return suite.get_problem(0)
+    return suite, suite.get_problem(0)
 
 
 def optimum(function: int, instance: int, dim: int) -> tuple[np.ndarray, float]:
@@ -76,7 +78,7 @@ def optimum(function: int, instance: int, dim: int) -> tuple[np.ndarray, float]:
     ``cocoex`` exposes ``x_opt`` only as a file written into the working directory, so it is
     written into a temporary one; ``f_opt`` is the value there.
     """
-    problem = coco_problem(function, instance, dim)
+    suite, problem = coco_problem(function, instance, dim)
     with _CWD_LOCK, tempfile.TemporaryDirectory(prefix="metaswarm-bbob-") as tmp:
         cwd = os.getcwd()
         os.chdir(tmp)
@@ -87,6 +89,7 @@ def optimum(function: int, instance: int, dim: int) -> tuple[np.ndarray, float]:
             os.chdir(cwd)
     f_opt = float(problem(x_opt))
     problem.free()
+    del suite
     return x_opt, f_opt
 
 
@@ -111,7 +114,7 @@ class BbobProblem(Problem):
         )
         self.bbob_params = params
         self.params = params.model_dump()
-        self.coco = coco_problem(f, i, d)
+        self._suite, self.coco = coco_problem(f, i, d)
         self.group = function_group(f)
 
     @property

@@ -1,0 +1,143 @@
+"""``metaswarm coco``: the bbob suite for one or more algorithms, through the experiment runner."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+from importlib import resources
+from pathlib import Path
+
+from metaswarm import Command, ConfigError
+
+from .bbob import BBOB_DIMENSIONS
+from .suite import CocoSuite, load_suite, parse_algorithms, parse_indices
+
+#: Suite files shipped with the plugin, run by name: ``metaswarm coco --suite bbob-paper``.
+BUNDLED = {"bbob-paper": "bbob-paper.toml"}
+
+
+def bundled_suite_path(name: str):
+    return resources.files(__package__).joinpath("experiments", BUNDLED[name])
+
+
+def _configure(p: argparse.ArgumentParser) -> None:
+    from metaswarm.cli import positive_int
+
+    p.add_argument("algorithms", nargs="*", metavar="ALGORITHM",
+                   help="registered algorithm(s), side by side in the report (or give --suite)")
+    p.add_argument("--suite", metavar="FILE.toml|NAME",
+                   help=f"a suite file (algorithms with labels and parameters, dims, functions...), or a bundled one: "
+                        f"{', '.join(BUNDLED)}; the options below override it")
+    p.add_argument("--dims", metavar="LIST", help=f"dimensions, from {','.join(map(str, BBOB_DIMENSIONS))} (default: 2,3,5,10,20)")
+    p.add_argument("--functions", metavar="LIST", help="bbob functions, e.g. 1-24 or 1,8,15 (default: 1-24)")
+    p.add_argument("--instances", metavar="LIST", help="instances, one run each (default: 1-15)")
+    p.add_argument("--budget-multiplier", type=float, metavar="B", help="budget B x d FEs per run (default: 1e4)")
+    p.add_argument("--seed", type=int, metavar="S", help="base seed (default: 2009)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default: results/coco-<algorithms>)")
+    p.add_argument("--workers", type=positive_int, metavar="N",
+                   help="worker processes (default: all cores); with --dask local, the LocalCluster's workers")
+    p.add_argument("--dask", metavar="ADDRESS|local", help="run on Dask: a scheduler address or 'local'")
+    p.add_argument("--resume", action="store_true", help="keep the sound records in --out and do only the missing runs")
+    p.add_argument("--no-cocopp", action="store_true", help="do not run cocopp's post-processing after the runs")
+
+
+def suite_from_args(args: argparse.Namespace) -> CocoSuite:
+    """The suite of a command line: a suite file (if any) with the command-line options over it."""
+    import dataclasses
+
+    if args.suite:
+        path = bundled_suite_path(args.suite) if args.suite in BUNDLED else Path(args.suite)
+        if not Path(str(path)).is_file():
+            raise ConfigError(f"--suite {args.suite}: no such file (bundled suites: {', '.join(BUNDLED)})")
+        suite = load_suite(Path(str(path)))
+        if args.algorithms:
+            suite = dataclasses.replace(suite, algorithms=parse_algorithms(args.algorithms, "command line"))
+    else:
+        if not args.algorithms:
+            raise ConfigError("give at least one ALGORITHM (e.g. metaswarm coco cmaes) or --suite FILE")
+        suite = CocoSuite(algorithms=parse_algorithms(args.algorithms, "command line"))
+    changes = {}
+    if args.dims is not None:
+        changes["dims"] = parse_indices(args.dims, "--dims", BBOB_DIMENSIONS)
+    if args.functions is not None:
+        changes["functions"] = parse_indices(args.functions, "--functions", high=24)
+    if args.instances is not None:
+        changes["instances"] = parse_indices(args.instances, "--instances", high=10_000)
+    if args.budget_multiplier is not None:
+        if not (args.budget_multiplier > 0 and args.budget_multiplier < 1e9):
+            raise ConfigError(f"--budget-multiplier {args.budget_multiplier:g} is invalid: must be > 0")
+        changes["budget_multiplier"] = args.budget_multiplier
+    if args.seed is not None:
+        if args.seed < 0:
+            raise ConfigError(f"--seed {args.seed} is invalid: must be >= 0")
+        changes["seed"] = args.seed
+    return dataclasses.replace(suite, **changes)
+
+
+def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=False, cocopp=True,
+              progress=None, command: str = "") -> Path:
+    """Run (what is missing of) a suite into ``out`` and write its report; returns REPORT.md."""
+    from metaswarm.experiments.command import prepare_out
+    from metaswarm.experiments.runner import make_executor, run_tasks, validate_buildable
+    from metaswarm.experiments.store import Store
+    from metaswarm.registry import get_registry
+
+    from .report import write_coco_report
+    from .suite import execute_coco_run, plan_suite
+
+    registry = get_registry()
+    for label, spec in suite.algorithms:
+        try:
+            spec.build(registry)
+        except ConfigError as exc:
+            raise ConfigError(f"algorithm '{label}': {exc}") from None
+    try:
+        registry.make_problem("bbob", function=1, instance=1, dim=2)
+    except ImportError:
+        raise ConfigError("metaswarm coco needs COCO: pip install 'metaswarm[coco]'") from None
+    if dask is not None and not dask.strip():
+        raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
+    tasks = plan_suite(suite)
+    prepare_out(out, resume)
+    store = Store(out)
+    summary = run_tasks(tasks, store, resume=resume, progress=progress, execute=execute_coco_run,
+                        executor_factory=lambda: make_executor(workers, dask))
+    invocation = {"command": command, "executed": summary.executed, "reused": summary.reused,
+                  "executor": summary.executor, "run_seconds": round(summary.seconds, 2)}
+    report = write_coco_report(suite, tasks, store, out, invocation=invocation, cocopp=cocopp)
+    print(f"{suite.title}: {len(tasks)} runs ({summary.executed} executed"
+          + (f", {summary.reused} reused" if summary.reused else "") + f") in {summary.seconds:.1f} s"
+          + (f" on {summary.executor}" if summary.executor else ""))
+    print(f"report: {report}")
+    return report
+
+
+def _run(args: argparse.Namespace) -> int:
+    from metaswarm.experiments.store import slug
+
+    suite = suite_from_args(args)
+    out = args.out if args.out is not None else Path("results") / ("coco-" + "-".join(slug(l) for l in suite.labels))
+    parts = ["metaswarm", "coco", *args.algorithms]
+    for flag in ("suite", "dims", "functions", "instances", "budget_multiplier", "seed", "out", "workers", "dask"):
+        value = getattr(args, flag)
+        if value is not None:
+            parts += [f"--{flag.replace('_', '-')}", f"{value:g}" if isinstance(value, float) else str(value)]
+    parts += [f for f, on in (("--resume", args.resume), ("--no-cocopp", args.no_cocopp)) if on]
+    run_suite(suite, out, workers=args.workers, dask=args.dask, resume=args.resume, cocopp=not args.no_cocopp,
+              command=shlex.join(parts))
+    return 0
+
+
+coco_command = Command(
+    "coco", "run COCO's bbob suite: runtime ECDFs, COCO's data format, cocopp",
+    _configure, _run,
+    "Run algorithms on COCO's bbob suite (functions x instances x dimensions, one run per instance,\n"
+    "budget B x d FEs, stop at f_opt + 1e-8) through the experiment runner: local processes or Dask,\n"
+    "one record per run, --resume after an interruption. Writes REPORT.md with runtime ECDFs per\n"
+    "dimension and function group, COCO's data folders (coco/<algorithm>/, read by cocopp) and, when\n"
+    "cocopp is installed, its output (cocopp/index.html).\n"
+    "Examples:\n"
+    "  metaswarm coco cmaes --dims 2,5 --budget-multiplier 1e3 --out results/coco-cmaes\n"
+    "  metaswarm coco cmaes jade pso --dims 2,5,10 --instances 1-5 --workers 2\n"
+    "  metaswarm coco --suite bbob-paper --out results/bbob-paper",
+)

@@ -1,0 +1,286 @@
+"""The bbob suite as an experiment: planning, observed runs, and COCO's data folders.
+
+A suite is algorithms × dimensions × functions × instances; each combination is one run (COCO
+uses instances, not repetitions, as its independent trials), with the budget
+``budget_multiplier × d`` FEs and the target ``f_opt + precision`` (COCO's final target, 1e-8).
+The runs go through the experiment runner (:func:`metaswarm.experiments.runner.run_tasks`:
+seeds, local workers or Dask, one atomic checksummed record per run, ``--resume``).
+
+Each run is observed by COCO's own ``bbob`` observer, in a private temporary folder; the files
+it writes travel back inside the run's record (``metrics.coco_data``). COCO's data folder of
+every algorithm (``coco/<algorithm>/``) is then assembled from the records, instance by
+instance, as the observer would have written a sequential run of the suite, so a killed run
+never leaves half a data set behind and ``cocopp`` reads the folder unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from metaswarm import ConfigError, MetaswarmError
+from metaswarm.config import AnyAlgorithmSpec, ProblemSpec, RunSpec, TerminationSpec, algorithm_spec
+from metaswarm.experiments.seeds import run_seed
+from metaswarm.experiments.store import Store, Task, plain, slug, task_key
+from metaswarm.io import read_mapping, write_text_atomic
+
+from .bbob import BBOB_DIMENSIONS, optimum
+
+SECTION = "coco"
+SUITE_KEYS = {"title", "description", "seed", "dims", "functions", "instances", "budget_multiplier", "precision",
+              "algorithms"}
+
+
+@dataclass(frozen=True)
+class CocoSuite:
+    """What to run: ``algorithms`` are ``(label, spec)`` pairs."""
+
+    algorithms: tuple[tuple[str, AnyAlgorithmSpec], ...]
+    dims: tuple[int, ...] = (2, 3, 5, 10, 20)
+    functions: tuple[int, ...] = tuple(range(1, 25))
+    instances: tuple[int, ...] = tuple(range(1, 16))
+    budget_multiplier: float = 1e4
+    precision: float = 1e-8
+    seed: int = 2009
+    title: str = "bbob"
+    description: str = ""
+    source: str = ""
+
+    def budget(self, dim: int) -> int:
+        return max(1, int(self.budget_multiplier * dim))
+
+    @property
+    def labels(self) -> list[str]:
+        return [label for label, _ in self.algorithms]
+
+
+def parse_indices(text: Any, what: str, allowed: Iterable[int] | None = None, low: int = 1, high: int | None = None) -> tuple[int, ...]:
+    """``"1-5,8"``, ``"2,3,5"``, ``[1, 2]`` or ``3`` → sorted unique indices; errors name ``what``."""
+    if isinstance(text, bool):
+        raise ConfigError(f"{what} = {text!r} is invalid: give numbers such as 1-5,8")
+    if isinstance(text, int):
+        items = [text]
+    elif isinstance(text, (list, tuple)):
+        items = []
+        for v in text:
+            items += list(parse_indices(v, what, allowed, low, high))
+    elif isinstance(text, str):
+        items = []
+        for part in (p.strip() for p in text.split(",")):
+            m = re.fullmatch(r"(\d+)(?:\s*-\s*(\d+))?", part)
+            if not m:
+                raise ConfigError(f"{what} = {text!r} is invalid: give numbers and ranges such as 1-5,8")
+            a, b = int(m.group(1)), int(m.group(2) or m.group(1))
+            if b < a:
+                raise ConfigError(f"{what} = {text!r} is invalid: the range {part} is empty")
+            items += range(a, b + 1)
+    else:
+        raise ConfigError(f"{what} = {text!r} is invalid: give numbers such as 1-5,8")
+    out = tuple(sorted(set(items)))
+    if not out:
+        raise ConfigError(f"{what} is empty")
+    allowed = tuple(allowed) if allowed is not None else None
+    for v in out:
+        if allowed is not None and v not in allowed:
+            raise ConfigError(f"{what}: {v} is not available; choose from {', '.join(map(str, allowed))}")
+        if v < low or (high is not None and v > high):
+            raise ConfigError(f"{what}: {v} is out of range {low}-{high}")
+    return out
+
+
+def parse_algorithms(items: Sequence[Any], where: str) -> tuple[tuple[str, AnyAlgorithmSpec], ...]:
+    """Algorithm names or tables (``{name = "pso", label = "PSO", population_size = 40}``)."""
+    out: list[tuple[str, AnyAlgorithmSpec]] = []
+    for i, item in enumerate(items):
+        data = {"name": item} if isinstance(item, str) else item
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where}: algorithms[{i}] must be a name or a table with 'name'")
+        data = dict(data)
+        label = data.pop("label", None)
+        try:
+            spec = algorithm_spec(data)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: algorithms[{i}]: {str(exc).removeprefix('algorithm: ')}") from None
+        label = label if label is not None else spec.label
+        if not isinstance(label, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]*", label):
+            raise ConfigError(f"{where}: algorithms[{i}]: label = {label!r} is invalid: use letters, digits, "
+                              f"'_', '-', '+' and '.' (it names COCO's data folder)")
+        out.append((label, spec))
+    if not out:
+        raise ConfigError(f"{where}: no algorithm given")
+    labels = [label for label, _ in out]
+    for label in labels:
+        if labels.count(label) > 1 or [l.lower() for l in labels].count(label.lower()) > 1:
+            raise ConfigError(f"{where}: algorithm label '{label}' appears twice; give each a distinct label")
+    return tuple(out)
+
+
+def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> CocoSuite:
+    """A suite file (TOML): the keys of :class:`CocoSuite`, ``[[algorithms]]`` as in experiment files."""
+    unknown = sorted(set(data) - SUITE_KEYS)
+    if unknown:
+        raise ConfigError(f"{where}: unknown field(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(SUITE_KEYS))}")
+    kwargs: dict[str, Any] = {"source": source}
+    if "algorithms" in data:
+        algs = data["algorithms"]
+        kwargs["algorithms"] = parse_algorithms(algs if isinstance(algs, list) else [algs], where)
+    else:
+        raise ConfigError(f"{where}: missing 'algorithms' (names or [[algorithms]] tables)")
+    if "dims" in data:
+        kwargs["dims"] = parse_indices(data["dims"], f"{where}: dims", BBOB_DIMENSIONS)
+    if "functions" in data:
+        kwargs["functions"] = parse_indices(data["functions"], f"{where}: functions", high=24)
+    if "instances" in data:
+        kwargs["instances"] = parse_indices(data["instances"], f"{where}: instances", high=10_000)
+    for key, kind in (("budget_multiplier", float), ("precision", float), ("seed", int)):
+        if key in data:
+            v = data[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or (kind is int and not isinstance(v, int)):
+                raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be a number")
+            if (key == "seed" and v < 0) or (key != "seed" and not (v > 0 and math.isfinite(v))):
+                raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be {'>= 0' if key == 'seed' else '> 0'}")
+            kwargs[key] = kind(v)
+    for key in ("title", "description"):
+        if key in data:
+            if not isinstance(data[key], str):
+                raise ConfigError(f"{where}: {key} must be a string")
+            kwargs[key] = data[key]
+    return CocoSuite(**kwargs)
+
+
+def load_suite(path: str | Path) -> CocoSuite:
+    return suite_from_mapping(read_mapping(path), str(path), source=str(path))
+
+
+# ------------------------------------------------------------------------------------- planning
+def problem_id(function: int, instance: int, dim: int) -> str:
+    """COCO's id of a bbob problem, ``bbob_f008_i03_d05``."""
+    return f"bbob_f{function:03d}_i{instance:02d}_d{dim:02d}"
+
+
+def plan_suite(suite: CocoSuite) -> list[Task]:
+    """One task per algorithm × dimension × function × instance, with the target ``f_opt + precision``."""
+    tasks = []
+    targets = {}
+    for d in suite.dims:
+        for f in suite.functions:
+            for i in suite.instances:
+                targets[(f, i, d)] = optimum(f, i, d)[1] + suite.precision
+    for label, spec in suite.algorithms:
+        for d in suite.dims:
+            for f in suite.functions:
+                for i in suite.instances:
+                    pid = problem_id(f, i, d)
+                    seed = run_seed(suite.seed, pid, label, 0)
+                    run = RunSpec(problem=ProblemSpec(name="bbob", params={"function": f, "instance": i, "dim": d}),
+                                  algorithm=spec,
+                                  termination=TerminationSpec(evaluations=suite.budget(d), target=targets[(f, i, d)]),
+                                  seed=seed)
+                    run_spec = run.model_dump(mode="json")
+                    path = f"records/{SECTION}/{slug(label)}/{pid}/run-0000.json"
+                    tasks.append(Task(SECTION, pid, label, 0, seed, run_spec, task_key(run_spec), path))
+    return tasks
+
+
+# ------------------------------------------------------------------------------------- one run
+def execute_coco_run(task: Task) -> dict[str, Any]:
+    """One observed run: the payload of :func:`metaswarm.experiments.runner.execute_run`, whose
+    ``metrics`` also hold COCO's evaluation count and the files its observer wrote.
+
+    The observer writes below the working directory, so the run changes into a temporary one
+    while it lasts. A difference between metaswarm's FE count and COCO's is an error.
+    """
+    import cocoex
+
+    from metaswarm.registry import get_registry
+
+    cocoex.log_level("warning")
+    cpu0 = time.process_time()
+    registry = get_registry()
+    spec = RunSpec.model_validate(task.run_spec)
+    problem = spec.problem.build(registry)
+    optimizer = spec.algorithm.build(registry)
+    info = f"metaswarm {task.algorithm_label} {spec.algorithm.model_dump_json()}".replace('"', "'")
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="metaswarm-coco-") as tmp:
+        os.chdir(tmp)
+        try:
+            observer = cocoex.Observer("bbob", f'result_folder: run algorithm_name: {task.algorithm_label} '
+                                               f'algorithm_info: "{info}"')
+            problem.observe(observer)
+            result = spec.execute(registry, problem=problem, optimizer=optimizer)
+            metrics = dict(registry.solution_metrics(problem, result.best_x) or {})
+            coco_evaluations = int(problem.coco.evaluations)
+            problem.free()
+        finally:
+            os.chdir(cwd)
+        root = Path(tmp) / "exdata" / "run"
+        files = {p.relative_to(root).as_posix(): p.read_text(encoding="utf-8")
+                 for p in sorted(root.rglob("*")) if p.is_file()}
+    if coco_evaluations != result.evaluations:
+        raise MetaswarmError(f"{task.problem_label}: metaswarm counted {result.evaluations} FEs, COCO counted "
+                             f"{coco_evaluations}")
+    metrics.update(coco_evaluations=coco_evaluations, coco_data=files)
+    return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics),
+            "cpu_s": time.process_time() - cpu0}
+
+
+# ------------------------------------------------------------------------------------- COCO's folders
+@dataclass
+class _Block:
+    header: str
+    comment: str
+    data_path: str
+    entries: list[str] = field(default_factory=list)
+
+
+def export_coco_data(tasks: Sequence[Task], store: Store, out: Path) -> dict[str, Path]:
+    """Write COCO's data folder of every algorithm into ``out/<label>/`` from the records.
+
+    Per function, one ``bbobexp_fF.info`` with a block per dimension; per function and
+    dimension, the ``.dat``/``.tdat``/``.rdat``/``.mdat`` files of the instances in order:
+    what the observer writes for a sequential run of the suite. Returns the folders.
+    """
+    by_alg: dict[str, list[Task]] = {}
+    for t in tasks:
+        by_alg.setdefault(t.algorithm_label, []).append(t)
+    folders = {}
+    for label, group in by_alg.items():
+        folder = out / slug(label)
+        if folder.exists():
+            shutil.rmtree(folder)
+        blocks: dict[tuple[int, int], _Block] = {}
+        data: dict[str, list[str]] = {}
+
+        def key(t: Task):
+            p = t.run_spec["problem"]["params"]
+            return (p["function"], p["dim"], p["instance"])
+
+        for task in sorted(group, key=key):
+            f, d, _ = key(task)
+            files = store.load(task)["metrics"]["coco_data"]
+            info_name = next(n for n in files if n.endswith(".info"))
+            lines = [line for line in files[info_name].splitlines() if line.strip()]
+            path, _, entries = lines[2].partition(", ")
+            block = blocks.setdefault((f, d), _Block(lines[0], lines[1], path))
+            block.entries.append(entries)
+            for name, text in files.items():
+                if not name.endswith(".info"):
+                    data.setdefault(name, []).append(text)
+        infos: dict[int, list[str]] = {}
+        for (f, d), b in sorted(blocks.items()):
+            infos.setdefault(f, []).extend([b.header, b.comment, f"{b.data_path}, {', '.join(b.entries)}"])
+        for f, lines in infos.items():
+            write_text_atomic(folder / f"bbobexp_f{f}.info", "\n".join(lines) + "\n")
+        for name, texts in data.items():
+            write_text_atomic(folder / name, "".join(t if t.endswith("\n") or not t else t + "\n" for t in texts))
+        folders[label] = folder
+    return folders
