@@ -1,0 +1,85 @@
+"""JADE (Zhang & Sanderson 2009): kernels, its parameter memory and archive as state, and the
+published behaviour on bbob: faster than DE/rand/1/bin on unimodal functions, CR adapted
+upward on non-separable ones."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from metaswarm import MaxIterations, termination
+from metaswarm_de.jade import adapt, cauchy_F, skip_taken, update_archive
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(3, 40), st.integers(0, 2**32 - 1))
+def test_skip_taken_draws_distinct_indices(m, seed):
+    rng = np.random.default_rng(seed)
+    n = m
+    i = np.arange(n)
+    r1 = skip_taken(rng.integers(0, m - 1, n), [i])
+    r2 = skip_taken(rng.integers(0, m - 2, n), [i, r1])
+    assert np.all((r1 != i) & (r2 != i) & (r2 != r1)) and r1.max() < m and r2.max() < m
+
+
+def test_cauchy_F_is_in_0_1():
+    F = cauchy_F(0.5, 10_000, np.random.default_rng(0))
+    assert np.all((F > 0) & (F <= 1))
+    assert 0.45 < np.median(F) < 0.55 and np.mean(F == 1.0) > 0.05  # heavy tail truncated at 1
+
+
+def test_adapt_uses_arithmetic_and_lehmer_means():
+    CR, F = np.array([0.2, 0.9, 0.4]), np.array([0.5, 1.0, 0.2])
+    success = np.array([True, True, False])
+    mu_cr, mu_f = adapt(0.5, 0.5, CR, F, success, 0.1)
+    assert mu_cr == pytest.approx(0.9 * 0.5 + 0.1 * 0.55)
+    assert mu_f == pytest.approx(0.9 * 0.5 + 0.1 * (0.25 + 1.0) / 1.5)
+    assert adapt(0.3, 0.7, CR, F, np.zeros(3, bool), 0.1) == (0.3, 0.7)
+
+
+def test_archive_keeps_its_capacity():
+    rng = np.random.default_rng(1)
+    archive, count = np.zeros((5, 2)), 0
+    seen = []
+    for _ in range(6):
+        replaced = rng.random((3, 2))
+        seen.append(replaced)
+        archive, count = update_archive(archive, count, replaced, rng.random(count + 3))
+        assert archive.shape == (5, 2) and count == min(5, 3 * len(seen))
+    rows = {tuple(r) for r in np.concatenate(seen)}
+    assert all(tuple(r) in rows for r in archive[:count])  # only former parents
+
+
+def _fes_to_target(registry, algorithm, function, instance, dim=10, budget=100_000):
+    p = registry.make_problem("bbob", function=function, instance=instance, dim=dim)
+    opt = registry.make_algorithm(algorithm, population_size=50)
+    r = opt.run(p, termination(evaluations=budget, target=p.optimum_cost + 1e-8), seed=instance)
+    return (r.evaluations if r.best_cost <= p.optimum_cost + 1e-8 else np.inf), opt.state
+
+
+@pytest.mark.parametrize("function", [1, 2])
+def test_jade_converges_faster_than_de(registry, function):
+    """The paper's main result on unimodal functions (Sec. V): fewer FEs than DE/rand/1/bin."""
+    for instance in (1, 2):
+        jade, _ = _fes_to_target(registry, "jade", function, instance)
+        de, _ = _fes_to_target(registry, "de", function, instance)
+        assert jade < 0.9 * de, (jade, de)
+
+
+def test_memory_adapts_cr_to_separability(registry):
+    """Separable functions keep CR moderate; rotated ones drive mu_CR toward 1."""
+    _, separable = _fes_to_target(registry, "jade", 2, 1)
+    _, rotated = _fes_to_target(registry, "jade", 10, 1)
+    assert rotated.jade_mu_cr > 0.8 > 0.65 > separable.jade_mu_cr
+    for state in (separable, rotated):
+        assert 0.3 < state.jade_mu_f < 0.9
+        assert state.jade_archive.shape == (50, 10) and 0 < state.jade_archive_count <= 50
+
+
+def test_jade_is_deterministic_and_counts_budget(registry):
+    from metaswarm_coco.bbob import BbobParams  # noqa: F401  (bbob is registered)
+
+    p = registry.make_problem("bbob", function=15, instance=1, dim=3)
+    a = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)
+    b = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)
+    assert a == b and a.evaluations == 100 * 31
