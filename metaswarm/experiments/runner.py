@@ -129,9 +129,9 @@ def execute_run(task: Task) -> dict[str, Any]:
             "cpu_s": time.process_time() - cpu0}
 
 
-def _safe_execute(task: Task, execute: Callable[[Task], dict[str, Any]] = execute_run) -> dict[str, Any]:
+def _safe_execute(task: Task, execute: Callable[[Task], dict[str, Any]] | None = None) -> dict[str, Any]:
     try:
-        return execute(task)
+        return (execute or execute_run)(task)
     except Exception as exc:  # carried back as data: every executor reports failures alike
         return {"key": task.key, "error": f"{type(exc).__name__}: {exc}"}
 

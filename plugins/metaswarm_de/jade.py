@@ -124,7 +124,6 @@ class JadeTrial(Operator):
     provides = ("X", "parent_X", "parent_cost", "jade_F", "jade_CR")
     setup_provides = ("jade_mu_cr", "jade_mu_f", "jade_archive", "jade_archive_count")
     per_individual = ("parent_X", "parent_cost", "jade_F", "jade_CR")
-    keeps_in_bounds = False
 
     def setup(self, state, ctx):
         if "jade_mu_cr" in state:

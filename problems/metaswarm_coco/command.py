@@ -91,10 +91,7 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
             spec.build(registry)
         except ConfigError as exc:
             raise ConfigError(f"algorithm '{label}': {exc}") from None
-    try:
-        registry.make_problem("bbob", function=1, instance=1, dim=2)
-    except ImportError:
-        raise ConfigError("metaswarm coco needs COCO: pip install 'metaswarm[coco]'") from None
+    registry.make_problem("bbob", function=1, instance=1, dim=2)  # a clear error without cocoex
     if dask is not None and not dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     tasks = plan_suite(suite)
