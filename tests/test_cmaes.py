@@ -51,10 +51,9 @@ def test_covariance_learns_the_inverse_hessian():
     opt = get_registry().make_algorithm("cmaes", restarts="none")
     opt.run(problem, MaxIterations(300), seed=3)
     C = opt.state.cma_C
-    scaled = np.diag(C) * h
-    assert scaled.max() / scaled.min() < 3  # 1000 without adaptation
-    off = C / np.sqrt(np.outer(np.diag(C), np.diag(C))) - np.eye(d)
-    assert np.abs(off).max() < 0.3
+    root = np.sqrt(h)
+    eigenvalues = np.linalg.eigvalsh(root[:, None] * C * root[None, :])  # spectrum of H^1/2 C H^1/2
+    assert eigenvalues.max() / eigenvalues.min() < 5  # 1000 with C = I
 
 
 def test_ipop_restarts_double_the_population(registry):

@@ -23,7 +23,7 @@ from metaswarm.params import Boundary, configured
 
 from .kernels import default_population_size, strategy
 from .operators import (
-    OPERATORS, CmaCovariance, CmaMean, CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize,
+    OPERATORS, CmaCovariance, CmaMean, CmaMeanParams, CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize,
 )
 
 __all__ = [
@@ -32,20 +32,22 @@ __all__ = [
 ]
 
 
-class CmaesParams(CmaRestartParams):
+class CmaesParams(CmaRestartParams, CmaMeanParams):
     """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``."""
 
     restarts: Literal["ipop", "none"] = Field(
         "ipop", description="ipop: restart with lambda x population_increase when a stopping criterion is met"
     )
-    boundary: Boundary = Field("clip", description="boundary handling of the offspring (A2); steps count from there")
+    boundary: Boundary = Field(
+        "reflect", description="how an offspring outside the box is brought into it for evaluation (A2)"
+    )
     planned_iterations: int = Field(200, ge=1, description="Nc, only used without an iteration or FE budget (A17)")
 
 
 def build_cmaes(p: CmaesParams) -> Optimizer:
     bound = boundary_operator(p.boundary)
     sample = CmaSample()
-    steps = [CmaMean(), CmaStepSize(), CmaCovariance()]
+    steps = [configured(CmaMean, p), CmaStepSize(), CmaCovariance()]
     if p.restarts == "ipop":
         steps.append(configured(CmaRestart, p))
     return Optimizer(

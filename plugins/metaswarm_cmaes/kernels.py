@@ -70,15 +70,33 @@ def sample(mean: np.ndarray, sigma: float, B: np.ndarray, D: np.ndarray, z: np.n
     return mean + sigma * (z * D) @ B.T
 
 
-def recombine(X: np.ndarray, costs: np.ndarray, mean: np.ndarray, sigma: float, s: Strategy):
+def injection_limit(d: int) -> float:
+    """The longest Mahalanobis step an injected solution may contribute: ``√d + 2d/(d+2)``
+    (Hansen 2011, "Injecting external solutions into CMA-ES", arXiv:1110.4181)."""
+    return math.sqrt(d) + 2 * d / (d + 2)
+
+
+def recombine(offspring: np.ndarray, X: np.ndarray | None, costs: np.ndarray, mean: np.ndarray, sigma: float,
+              B: np.ndarray, D: np.ndarray, s: Strategy):
     """Selection and recombination, Eqs. (41)–(42).
 
-    Returns the new mean ``m + σ y_w`` (``c_m = 1``), the steps ``y_k:λ = (x_k:λ − m)/σ``
-    sorted from best to worst, and ``y_w = Σ_{i≤μ} w_i y_i:λ``. The steps are taken from the
-    evaluated positions, so a position moved back into the box counts where it was evaluated.
+    Returns the new mean ``m + σ y_w`` (``c_m = 1``), the steps ``y_k:λ`` sorted from best to
+    worst by ``costs``, and ``y_w = Σ_{i≤μ} w_i y_i:λ``. A step is that of the sampled
+    offspring, ``(x − m)/σ``; where ``X`` (the evaluated positions) is given and an offspring
+    was moved into the box, the step is that of the evaluated position instead, as an injected
+    solution: shortened to the Mahalanobis length :func:`injection_limit`.
     """
     order = np.argsort(costs, kind="stable")
-    y = (X[order] - mean) / sigma
+    sampled = offspring[order]
+    y = (sampled - mean) / sigma
+    if X is not None:
+        evaluated = X[order]
+        moved = np.any(evaluated != sampled, axis=1)
+        if moved.any():
+            ym = (evaluated[moved] - mean) / sigma
+            z = inverse_sqrt_times(B, D, ym)
+            norm = np.sqrt(np.einsum("ij,ij->i", z, z))
+            y[moved] = ym * np.minimum(1.0, injection_limit(mean.shape[0]) / np.maximum(norm, 1e-300))[:, None]
     y_w = s.weights[: s.mu] @ y[: s.mu]
     return mean + sigma * y_w, y, y_w
 
@@ -120,16 +138,24 @@ def covariance(C, B, D, p_c, p_sigma, y, y_w, generation: int, s: Strategy):
     return C, B, D, p_c
 
 
+def is_flat(costs: np.ndarray) -> bool:
+    """The best cost equals the 75th-percentile one (pycma's flat-fitness test)."""
+    ranked = np.sort(costs)
+    return bool(ranked.size > 1 and ranked[0] >= ranked[int(0.75 * ranked.size)])
+
+
 def should_restart(
     costs: np.ndarray, recent_best: tuple[float, ...], mean, sigma: float, sigma0: float, C, B, D, p_c,
-    generation: int, *, tol_fun: float, tol_fun_hist: float, tol_x: float, max_condition: float,
+    generation: int, flat_generations: int, *, tol_fun: float, tol_fun_hist: float, tol_x: float,
+    max_condition: float, tol_flat: int,
 ) -> str | None:
     """The stopping criteria of a CMA-ES run that IPOP restarts on (Hansen 2009, "Benchmarking a
     BI-population CMA-ES on the BBOB-2009 function testbed"; pycma's defaults): the name of the
     first one met, or ``None``.
 
     ``tolfun``: the current and recent best costs within ``tol_fun``; ``tolfunhist``: the
-    recent best costs within ``tol_fun_hist``; ``tolflatfitness``: all current costs equal;
+    recent best costs within ``tol_fun_hist``; ``tolflatfitness``: more than ``tol_flat``
+    generations in a row with a flat ranking (:func:`is_flat`);
     ``tolx``: every step ``σ·max(√C_ii, |p_c,i|)`` below ``tol_x · σ₀``; ``conditioncov``:
     condition number of ``C`` above ``max_condition``; ``noeffectaxis``/``noeffectcoord``: a
     step of ``0.1 σ`` along a principal axis / ``0.2 σ`` along a coordinate leaves the mean
@@ -146,7 +172,7 @@ def should_restart(
             return "tolfun"
         if max(recent_best) - min(recent_best) < tol_fun_hist:
             return "tolfunhist"
-    if finite.size == costs.size and finite.max() == finite.min() and costs.size > 1:
+    if flat_generations > tol_flat:
         return "tolflatfitness"
     if np.all(sigma * np.maximum(np.sqrt(np.diag(C)), np.abs(p_c)) < tol_x * sigma0):
         return "tolx"

@@ -11,6 +11,7 @@ One generation, after :class:`CmaStart` and a first :class:`CmaSample` → EVALU
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -22,7 +23,7 @@ from . import kernels
 from .kernels import default_population_size, strategy
 
 DISTRIBUTION = ("cma_mean", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_p_sigma", "cma_p_c")
-COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_stop")
+COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_flat", "cma_stop")
 
 
 class CmaStartParams(Params):
@@ -45,7 +46,7 @@ def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int) -
     return {
         "cma_mean": mean, "cma_sigma": initial_sigma(ctx, params), "cma_C": np.eye(d), "cma_B": np.eye(d),
         "cma_D": np.ones(d), "cma_p_sigma": np.zeros(d), "cma_p_c": np.zeros(d), "cma_lambda": int(lam),
-        "cma_generation": 0, "cma_restarts": restarts, "cma_recent_best": (), "cma_stop": "",
+        "cma_generation": 0, "cma_restarts": restarts, "cma_recent_best": (), "cma_flat": 0, "cma_stop": "",
     }
 
 
@@ -54,58 +55,76 @@ def initial_sigma(ctx, params: CmaStartParams) -> float:
 
 
 class CmaStart(Operator):
-    """The first search distribution (put it in the initialisation, before ``cma_sample``)."""
+    """The first search distribution (put it in the initialisation, before ``cma_sample``).
+
+    ``cma_offspring`` starts as the current population (the samples ``cma_sample`` draws next
+    replace it).
+    """
 
     name = "cma_start"
     description = "CMA-ES: initial distribution, mean uniform in the inner box, sigma0 a share of its width"
     Params = CmaStartParams
-    provides = DISTRIBUTION + COUNTERS
+    provides = DISTRIBUTION + COUNTERS + ("cma_offspring",)
 
     def step(self, state, ctx):
         lam = self.params.population_size or default_population_size(ctx.dimension)
-        return initial_distribution(ctx, lam, self.params, 0)
+        return {**initial_distribution(ctx, lam, self.params, 0), "cma_offspring": state.X}
 
 
 class CmaSample(Operator):
     """``cma_lambda`` offspring ``m + σ B D z``, ``z ~ N(0, I)`` (tutorial Eqs. 38–40).
 
-    Replaces the population (its costs become ``inf`` until evaluated). Other per-individual
-    fields of a composed algorithm (velocities…) start at zero for the new offspring.
+    Replaces the population (its costs become ``inf`` until evaluated) and keeps the samples
+    in ``cma_offspring``, so that :class:`CmaMean` knows which ones the boundary step after it
+    moved into the box. Other per-individual fields of a composed algorithm (velocities…) start
+    at zero for the new offspring.
     """
 
     name = "cma_sample"
     description = "CMA-ES: sample lambda offspring from N(m, sigma^2 C)"
     requires = ("cma_mean", "cma_sigma", "cma_B", "cma_D", "cma_lambda")
-    provides = ("X", "costs")
+    provides = ("X", "costs", "cma_offspring")
+    per_individual = ("cma_offspring",)
     resizes_population = True
 
     def step(self, state, ctx):
         lam, d = state.cma_lambda, ctx.dimension
         z = ctx.rng.standard_normal((lam, d))
-        out = {"X": kernels.sample(state.cma_mean, state.cma_sigma, state.cma_B, state.cma_D, z),
-               "costs": np.full(lam, np.inf)}
-        for name in ctx.per_individual - {"X", "costs"}:
+        X = kernels.sample(state.cma_mean, state.cma_sigma, state.cma_B, state.cma_D, z)
+        out = {"X": X, "costs": np.full(lam, np.inf), "cma_offspring": X}
+        for name in ctx.per_individual - {"X", "costs", "cma_offspring"}:
             value = getattr(state, name, None)
             if isinstance(value, np.ndarray) and value.shape[:1] != (lam,):
                 out[name] = np.zeros((lam,) + value.shape[1:], dtype=value.dtype)
         return out
 
 
+class CmaMeanParams(Params):
+    learn_from: Literal["evaluated", "samples"] = Field(
+        "evaluated", description="steps of offspring moved into the box: from the evaluated point, length-limited "
+                                 "as an injected solution (Hansen 2011), or from the sample"
+    )
+
+
 class CmaMean(Operator):
     """Selection and weighted recombination of the evaluated offspring (Eqs. 41–42).
 
     Sets the new ``cma_mean`` and keeps the sorted steps ``cma_y`` and their weighted mean
-    ``cma_y_w`` for the step-size and covariance updates.
+    ``cma_y_w`` for the step-size and covariance updates. An offspring the boundary step moved
+    counts, by default, where it was evaluated (see :func:`~metaswarm_cmaes.kernels.recombine`).
     """
 
     name = "cma_mean"
     description = "CMA-ES: new mean by weighted recombination of the best mu offspring"
-    requires = ("cma_mean", "cma_sigma", "cma_generation")
+    Params = CmaMeanParams
+    requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_B", "cma_D", "cma_generation")
     provides = ("cma_mean", "cma_y", "cma_y_w", "cma_generation")
 
     def step(self, state, ctx):
         s = strategy(state.X.shape[0], ctx.dimension)
-        mean, y, y_w = kernels.recombine(state.X, state.costs, state.cma_mean, state.cma_sigma, s)
+        X = state.X if self.params.learn_from == "evaluated" else None
+        mean, y, y_w = kernels.recombine(state.cma_offspring, X, state.costs, state.cma_mean, state.cma_sigma,
+                                         state.cma_B, state.cma_D, s)
         return {"cma_mean": mean, "cma_y": y, "cma_y_w": y_w, "cma_generation": state.cma_generation + 1}
 
 
@@ -146,6 +165,7 @@ class CmaRestartParams(CmaStartParams):
     tol_fun_hist: float = Field(1e-12, gt=0, description="restart when the recent best costs lie within this range")
     tol_x: float = Field(1e-11, gt=0, description="restart when every step is below tol_x * sigma0")
     max_condition: float = Field(1e14, gt=1, description="restart when the condition number of C exceeds this")
+    tol_flat: int = Field(1, ge=0, description="restart after more than this many generations of flat ranking in a row")
 
 
 class CmaRestart(Operator):
@@ -154,8 +174,8 @@ class CmaRestart(Operator):
     :func:`~metaswarm_cmaes.kernels.should_restart` is met, start a fresh distribution (mean
     uniform in the inner box, ``σ₀``, ``C = I``) with ``λ`` multiplied by ``population_increase``.
 
-    Keeps the recent best costs (``cma_recent_best``, ``10 + ⌈30 d/λ⌉`` generations) the
-    criteria use, and names the criterion that ended the last run in ``cma_stop``.
+    Keeps the recent best costs (``cma_recent_best``, ``10 + ⌈30 d/λ⌉`` generations) and the
+    count of flat generations in a row (``cma_flat``) the criteria use, and names the criterion that ended the last run in ``cma_stop``.
     """
 
     name = "cma_restart"
@@ -171,13 +191,15 @@ class CmaRestart(Operator):
         keep = 10 + math.ceil(30 * d / max(1, costs.shape[0]))
         best = float(costs.min()) if costs.size else math.inf
         recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-keep:]
+        flat = state.cma_flat + 1 if kernels.is_flat(costs) else 0
         why = kernels.should_restart(
             costs, recent, state.cma_mean, state.cma_sigma, initial_sigma(ctx, p), state.cma_C, state.cma_B,
-            state.cma_D, state.cma_p_c, state.cma_generation,
+            state.cma_D, state.cma_p_c, state.cma_generation, flat,
             tol_fun=p.tol_fun, tol_fun_hist=p.tol_fun_hist, tol_x=p.tol_x, max_condition=p.max_condition,
+            tol_flat=p.tol_flat,
         )
         if why is None and np.all(np.isfinite(state.cma_C)) and state.cma_sigma > 0 and math.isfinite(state.cma_sigma):
-            return {"cma_recent_best": recent}
+            return {"cma_recent_best": recent, "cma_flat": flat}
         lam = math.ceil(state.cma_lambda * p.population_increase)
         fresh = initial_distribution(ctx, lam, p, state.cma_restarts + 1)
         fresh["cma_stop"] = why or "numerics"
