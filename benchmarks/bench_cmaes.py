@@ -81,7 +81,7 @@ def runtimes(args) -> None:
     registry = get_registry()
     d = args.dim
     budget = int(args.budget_multiplier * d)
-    print(f"| f | function | metaswarm cmaes: median FEs (solved) | pycma: median FEs (solved) | ratio | rank-sum p |")
+    print("| f | function | metaswarm cmaes: median FEs (solved) | pycma: median FEs (solved) | ratio | rank-sum p |")
     print("|---|---|---|---|---|---|")
     for f in parse_indices(args.functions, "--functions", high=24):
         ours, ref = [], []

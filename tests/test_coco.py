@@ -14,7 +14,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm.cli import main
-from metaswarm.experiments import Store
 from metaswarm_coco.bbob import FUNCTION_GROUPS, coco_problem, function_group
 from metaswarm_coco.command import run_suite
 from metaswarm_coco.ecdf import TARGETS, RunRuntimes, ecdf, runtimes
@@ -43,6 +42,16 @@ def test_bbob_problem_is_cocoex(registry):
     assert p.coco_id == "bbob_f008_i03_d05"
     assert p.optimum_cost == pytest.approx(raw(p.optimum_x), abs=1e-12)
     assert np.all(p.evaluate(X) > p.optimum_cost)
+
+
+def test_bbob_pickles_by_its_parameters(registry):
+    import pickle
+
+    p = registry.make_problem("bbob", function=21, instance=2, dim=3)
+    X = np.random.default_rng(2).uniform(-5, 5, (5, 3))
+    q = pickle.loads(pickle.dumps(p))
+    assert np.array_equal(q.evaluate(X), p.evaluate(X)) and q.optimum_cost == p.optimum_cost
+    assert q.coco.evaluations == 5  # a fresh cocoex problem, not the original's counter
 
 
 def test_bbob_rejects_bad_parameters(registry):
@@ -87,7 +96,7 @@ def test_coco_command_rejects_bad_input(argv, message, capsys, tmp_path):
 
 
 def test_coco_output_opens_in_cocopp(tmp_path):
-    cocopp = pytest.importorskip("cocopp")
+    pytest.importorskip("cocopp")
     suite = small_suite(algorithms=parse_algorithms(["cmaes", "jade"], "test"), instances=(1, 2, 3))
     report = run_suite(suite, tmp_path / "o", workers=1, cocopp=False, progress=False)
     text = report.read_text()

@@ -77,8 +77,6 @@ def test_memory_adapts_cr_to_separability(registry):
 
 
 def test_jade_is_deterministic_and_counts_budget(registry):
-    from metaswarm_coco.bbob import BbobParams  # noqa: F401  (bbob is registered)
-
     p = registry.make_problem("bbob", function=15, instance=1, dim=3)
     a = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)
     b = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)

@@ -13,7 +13,6 @@ archive (``jade_archive`` with ``jade_archive_count`` valid rows) are state fiel
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from pydantic import Field
