@@ -42,7 +42,7 @@ def pycma_runtime(problem, target: float, budget: int, seed: int, *, initial_sig
                 used += k
                 if f.min() <= target:
                     return used, True
-                if k < len(X):
+                if used >= budget:
                     return used, False
                 es.tell(list(X), f.tolist())
         lam = math.ceil(lam * population_increase)

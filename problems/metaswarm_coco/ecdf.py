@@ -21,6 +21,9 @@ from matplotlib.figure import Figure
 
 from metaswarm.plotting import color_for
 
+#: Line styles after the palette's first colours, so that six or more algorithms stay apart.
+STYLES = ("-", "-", "-", "-", "--", "--", "-.", "-.", ":")
+
 #: COCO's default targets: 51 precisions from 1e2 down to 1e-8.
 TARGETS = 10.0 ** np.linspace(2, -8, 51)
 
@@ -79,7 +82,8 @@ def plot_ecdfs(panels: Mapping[str, Mapping[str, Sequence[RunRuntimes]]], path: 
             runs = by_alg.get(alg, ())
             if not runs:
                 continue
-            ax.step(grid, ecdf(runs, grid), where="post", color=color_for(j), label=alg, lw=1.6)
+            ax.step(grid, ecdf(runs, grid), where="post", color=color_for(j if j < 4 else j + 2), label=alg, lw=1.6,
+                    linestyle=STYLES[j % len(STYLES)])
         ax.set_xscale("log")
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(panel, fontsize=10)
