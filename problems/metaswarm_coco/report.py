@@ -132,7 +132,7 @@ def write_coco_report(suite: CocoSuite, tasks: Sequence[Task], store: Store, out
               + "` (run in this folder).", ""]
     if cocopp:
         _, note = run_cocopp(list(folders.values()), out / "cocopp")
-        lines += [note[:1].upper() + note[1:] + ".", ""]
+        lines += [f"Post-processing: {note}.", ""]
     if invocation.get("command"):
         lines += ["## Reproduce", "", f"    {invocation['command']}", ""]
     write_text_atomic(out / "summary.json", json.dumps(plain(summary), indent=1, allow_nan=False))
