@@ -3,7 +3,8 @@
 Each loop is the whole algorithm in one function, with no framework: no state object, no
 operators, no engine. It makes the same numpy calls and the same random draws, in the same
 order, as the algorithm registered under the same name with its default hyperparameters
-and ``clip`` boundary handling, so a run with the same seed gives exactly the same best cost
+and the ``literal`` reading set (one ``rand`` per pigeon, ``clip`` boundary handling: the
+first readings, A2, A3), so a run with the same seed gives exactly the same best cost
 (``tests/test_alg_bare.py`` checks this). That makes the timing ratio a measure of framework
 overhead alone.
 

@@ -4,7 +4,7 @@
     python benchmarks/bench_algorithms.py --rounds 9 --mealpy-python .venv-mealpy/bin/python
 
 For every algorithm and problem (d = 30, Np = 50, 500 generations, bounds [−5.12, 5.12]) it
-runs the registered algorithm (default hyperparameters, ``clip``) and the loop of the same
+runs the registered algorithm (the ``literal`` reading set: scalar ``rand``, ``clip``) and the loop of the same
 name in ``benchmarks/bare.py``, which makes the same numpy calls and random draws, so both
 give the same best cost (checked every round). Runs are interleaved (bare first in even
 rounds, framework first in odd ones), one seed per round; the table shows the median time per
@@ -112,7 +112,8 @@ def main(argv=None) -> int:
         parser.error(f"no bare loop for {', '.join(unknown)}; choose from {', '.join(bare.LOOPS)}")
     problems = {p: registry.make_problem(p, dim=args.dim) for p in args.problems}
     cases = [(a, p) for a in args.algorithms for p in args.problems]
-    optimizers = {a: registry.make_algorithm(a, population_size=args.population) for a in args.algorithms}
+    optimizers = {a: registry.make_algorithm(a, population_size=args.population, readings="literal")
+                  for a in args.algorithms}
     times = {c: {"bare": [], "framework": [], "ratio": []} for c in cases}
     mealpy_times: dict[str, list[float]] = {}
 

@@ -130,13 +130,20 @@ def test_nan_and_inf_costs_do_not_spread(name):
 
 
 # ------------------------------------------------------------------------------ hyperparameters
+SWARM_DEFAULTS = {"readings": "default", "boundary": "random_reinit", "boundary_velocity": "keep"}  # A2 revised
+PIGEON_DEFAULTS = {"rand": "per_component", "decay": "iteration", "velocity_scale": 0.1}  # A3 revised, A5, A19
+PREDATOR_DEFAULTS = {"rho": 0.05, "rho_push": 0.05, "push_decay": False, "coordinates": "normalised",
+                     "distance": "per_dimension", "acceptance": "always", "worst_becomes_predator": True}  # A10-A14
 SPEC_DEFAULTS = {
-    "pio": {"population_size": 150, "planned_iterations": 200, "R": 0.2, "map_compass_share": 0.75, "boundary": "clip"},
-    "pppio": {"population_size": 150, "planned_iterations": 200, "R": 0.2, "c": 0.5, "s": 0.2, "rho": 0.05,
-              "coordinates": "normalised", "worst_becomes_predator": True, "boundary": "clip"},
-    "pso": {"population_size": 150, "w": 0.7298, "c1": 1.49618, "c2": 1.49618, "vmax": 0.2, "w_end": None, "boundary": "clip"},
-    "pp-pso": {"population_size": 150, "w": 0.7298, "c1": 1.49618, "c2": 1.49618, "vmax": 0.2, "rho": 0.05},
-    "de": {"population_size": 150, "F": 0.5, "CR": 0.9, "boundary": "clip"},
+    "pio": {"population_size": 150, "planned_iterations": 200, "R": 0.2, "map_compass_share": 0.75,
+            **SWARM_DEFAULTS, **PIGEON_DEFAULTS},
+    "pppio": {"population_size": 150, "planned_iterations": 200, "R": 0.2, "c": 0.5, "s": 0.2, "omega": "from_s",
+              **PREDATOR_DEFAULTS, **SWARM_DEFAULTS, **PIGEON_DEFAULTS},
+    "pso": {"population_size": 150, "w": 0.7298, "c1": 1.49618, "c2": 1.49618, "vmax": 0.2, "w_end": None,
+            "velocity_scale": 0.1, **SWARM_DEFAULTS},
+    "pp-pso": {"population_size": 150, "w": 0.7298, "c1": 1.49618, "c2": 1.49618, "vmax": 0.2, **PREDATOR_DEFAULTS,
+               **SWARM_DEFAULTS},
+    "de": {"population_size": 150, "F": 0.5, "CR": 0.9, **SWARM_DEFAULTS},
 }
 
 
@@ -152,7 +159,10 @@ def test_defaults_are_the_spec_values(name):
         ("pio", "R", 0.0), ("pio", "R", -1.0), ("pio", "population_size", 1), ("pio", "map_compass_share", 1.0),
         ("pio", "R", math.nan), ("pio", "R", math.inf),
         ("pppio", "c", 0.0), ("pppio", "c", 1.0), ("pppio", "s", 0.0), ("pppio", "s", 1.5), ("pppio", "rho", 0.0),
-        ("pppio", "coordinates", "polar"), ("pppio", "planned_iterations", 0),
+        ("pppio", "coordinates", "polar"), ("pppio", "planned_iterations", 0), ("pppio", "rand", "scalar"),
+        ("pppio", "decay", "linear"), ("pppio", "omega", "falling"), ("pppio", "rho_push", 0.0),
+        ("pppio", "distance", "manhattan"), ("pppio", "acceptance", "sometimes"), ("pppio", "velocity_scale", -0.1),
+        ("pio", "rand", "per_run"), ("pso", "boundary_velocity", "flip"), ("de", "readings", "original"),
         ("pso", "w", -0.1), ("pso", "vmax", 0.0), ("pso", "c1", -1.0), ("pso", "population_size", 1),
         ("pp-pso", "rho", -0.5),
         ("de", "population_size", 3), ("de", "F", 0.0), ("de", "F", 2.5), ("de", "CR", 1.5), ("de", "CR", -0.1),
@@ -207,10 +217,10 @@ def test_example_run_file_runs_from_the_command_line(capsys):
 @pytest.mark.parametrize(
     "name, phases",
     [
-        ("pppio", [{"steps": ["map_compass", "clip", "evaluate", "parallel_landmark", "clip", "evaluate",
-                              "predator_prey", "clip", "evaluate"]}]),
-        ("pio", [{"steps": ["map_compass", "clip", "evaluate"], "share": 0.75},
-                 {"steps": ["landmark_halving", "clip", "evaluate"]}]),
+        ("pppio", [{"steps": ["map_compass", "random_reinit", "evaluate", "parallel_landmark", "random_reinit",
+                              "evaluate", "predator_prey", "random_reinit", "evaluate"]}]),
+        ("pio", [{"steps": ["map_compass", "random_reinit", "evaluate"], "share": 0.75},
+                 {"steps": ["landmark_halving", "random_reinit", "evaluate"]}]),
         ("de", [{"steps": [{"operator": "de_trial", "F": 0.7}, "reflect", "evaluate", "de_selection"]}]),
     ],
 )

@@ -29,7 +29,7 @@ bare = _load("bare")
 def test_bare_loop_equals_the_framework_for_the_same_seed(name, problem):
     p = get_registry().make_problem(problem, dim=6)
     best, best_x = bare.LOOPS[name](p.function, p.lower, p.upper, 12, 40, 5)
-    r = get_registry().make_algorithm(name, population_size=12).run(p, MaxIterations(40), seed=5)
+    r = get_registry().make_algorithm(name, population_size=12, readings="literal").run(p, MaxIterations(40), seed=5)
     assert best == r.best_cost and np.array_equal(best_x, r.best_x)
 
 

@@ -1,7 +1,8 @@
 """Kernels of PIO, PPPIO, PSO and DE against values worked out by hand from the equations.
 
 Random draws are fixed by hand; the operator tests check that each operator draws them from
-``ctx.rng`` in the documented shape (A3: one ``rand`` per pigeon; A15: per component).
+``ctx.rng`` in the documented shape (A3: ``rand`` per component by default, per pigeon as an
+option; A15: per component).
 """
 
 import itertools
@@ -13,10 +14,10 @@ import pytest
 from metaswarm import RunContext, SwarmState
 from metaswarm_de import DeSelection, DeTrial
 from metaswarm_de.kernels import de_select, de_trial, donor_indices, donor_scales
-from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey
+from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey, PreySelection
 from metaswarm_pio.kernels import (
-    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
-    weighted_center,
+    EPS, fitness, greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
+    printed_landmark_weight, velocity_decay, weighted_center,
 )
 from metaswarm_pso import PersonalBest, PsoUpdate
 from metaswarm_pso.kernels import improved_bests, pso_velocity
@@ -34,7 +35,7 @@ def test_map_compass_eqs_16_17():
     V = np.array([[0.5, -0.5], [0.0, 1.0]])
     x_g = np.array([2.0, 2.0])
     r = np.array([[0.5], [0.25]])
-    X_new, V_new = map_compass(X, V, x_g, t=1, R=math.log(2.0), r=r)  # e^(-R t) = 1/2
+    X_new, V_new = map_compass(X, V, x_g, decay=velocity_decay(math.log(2.0), 1, 0.1, "iteration"), r=r)  # 1/2
     # V = V/2 + r (X_g - X)
     close(V_new, [[0.25 + 0.5, -0.25 + 0.0], [0.0 - 0.25, 0.5 - 0.5]])
     close(X_new, [[1.75, 1.75], [2.75, 4.0]])
@@ -42,7 +43,19 @@ def test_map_compass_eqs_16_17():
 
 def test_map_compass_velocity_memory_decays_with_t():
     X, V, g, r = np.zeros((1, 1)), np.ones((1, 1)), np.zeros(1), np.zeros((1, 1))
-    assert map_compass(X, V, g, t=3, R=0.2, r=r)[1][0, 0] == approx(math.exp(-0.6))
+    assert map_compass(X, V, g, velocity_decay(0.2, 3, 0.3, "iteration"), r)[1][0, 0] == approx(math.exp(-0.6))
+
+
+def test_velocity_decay_readings_a19():
+    assert velocity_decay(0.2, 3, 0.015, "iteration") == approx(math.exp(-0.6))   # as printed, e^(-R t)
+    assert velocity_decay(0.2, 3, 0.015, "step") == approx(math.exp(-0.2))        # e^(-R) at every step
+    assert velocity_decay(0.2, 3, 0.015, "progress") == approx(math.exp(-0.003))  # e^(-R t/Nc)
+
+
+def test_map_compass_per_component_rand_moves_each_component_by_its_own_draw():
+    X, V, g = np.zeros((1, 2)), np.zeros((1, 2)), np.array([1.0, 1.0])
+    X_new, _ = map_compass(X, V, g, 1.0, np.array([[0.25, 0.75]]))
+    close(X_new, [[0.25, 0.75]])  # off the line towards X_g, which one rand per pigeon cannot leave
 
 
 # ------------------------------------------------------------------------------ fitness, centre
@@ -96,13 +109,18 @@ def test_landmark_weight_eq_25_as_read_in_a9():
     assert landmark_weight(0.2, 1.0) == approx(1.0)
 
 
+def test_landmark_weight_eq_25_as_printed():
+    assert printed_landmark_weight(0.2, 1, 200) == approx(1.0 / 200)  # (0.2 + 0.8)/200: near 0 at the start
+    assert printed_landmark_weight(0.2, 200, 200) == approx((0.2 + 160.0) / 200)
+
+
 # ------------------------------------------------------------------------------ predator-prey
 def test_predator_prey_eqs_21_22_normalised():
     X = np.array([[1.0, 9.0], [5.0, 5.0], [8.0, 2.0]])
     costs = np.array([1.0, 3.0, 2.0])  # the worst is row 1
     span = np.array([10.0, 10.0])
     u = np.array([1.0, -0.5])
-    out = predator_prey(X, costs, span, rho=0.1, progress=0.5, u=u)
+    out = predator_prey(X, costs, span, u, rho=0.1, rho_push=0.1, offset_decay=0.5)
     # z = x/10; p = (0.5, 0.5) + 0.1 * (1 - 0.5) * (1, -0.5) = (0.55, 0.475)
     # row 0: delta = (-0.45, 0.425) -> z += (-0.1 e^-0.45, +0.1 e^-0.425)
     # row 2: delta = (0.25, -0.275) -> z += (+0.1 e^-0.25, -0.1 e^-0.275)
@@ -112,16 +130,33 @@ def test_predator_prey_eqs_21_22_normalised():
         [0.8 + 0.1 * math.exp(-0.25), 0.2 - 0.1 * math.exp(-0.275)],
     ])
     close(out, expected)
-    kept = predator_prey(X, costs, span, rho=0.1, progress=0.5, u=u, worst_becomes_predator=False)
+    kept = predator_prey(X, costs, span, u, rho=0.1, rho_push=0.1, offset_decay=0.5, worst_becomes_predator=False)
     assert kept[1].tolist() == [5.0, 5.0]
     close(kept[[0, 2]], expected[[0, 2]])
+    # a push rho of its own, decaying: rho' = 0.5 * 0.2 = 0.1 -> the same moves with rho = 0.1 for the predator
+    apart = predator_prey(X, costs, span, u, rho=0.1, rho_push=0.2, offset_decay=0.5, push_decay=0.5)
+    close(apart, expected)
 
 
 def test_predator_prey_raw_coordinates():
     X = np.array([[0.0], [1.0]])
-    out = predator_prey(X, np.array([0.0, 1.0]), np.ones(1), rho=0.5, progress=1.0, u=np.array([0.3]))
+    out = predator_prey(X, np.array([0.0, 1.0]), np.ones(1), np.array([0.3]), rho=0.5, rho_push=0.5, offset_decay=0.0)
     # p = x_worst = 1 (no offset at t = Nc); prey at 0: delta = -1 -> x = -0.5 e^-1
     close(out, [[-0.5 * math.exp(-1.0)], [1.0]])
+
+
+def test_predator_prey_euclidean_pushes_along_the_unit_direction():
+    X = np.array([[3.0, 4.0], [0.0, 0.0], [0.0, 0.0]])
+    costs = np.array([0.0, 2.0, 1.0])  # the worst (row 1) is the predator, at the origin (offset 0)
+    out = predator_prey(X, costs, np.ones(2), np.zeros(2), rho=0.1, rho_push=0.5, euclidean=True)
+    # row 0: distance 5, direction (0.6, 0.8): moves 0.5 e^-5 along it; row 2 sits on the predator and stays
+    close(out, [[3.0 + 0.6 * 0.5 * math.exp(-5.0), 4.0 + 0.8 * 0.5 * math.exp(-5.0)], [0.0, 0.0], [0.0, 0.0]])
+
+
+def test_greedy_acceptance_keeps_only_improving_moves():
+    X, parent = np.array([[1.0], [2.0]]), np.array([[0.0], [0.5]])
+    kept, costs = greedy_accept(X, np.array([1.0, 3.0]), parent, np.array([2.0, 3.0]))
+    assert kept.tolist() == [[1.0], [0.5]] and costs.tolist() == [1.0, 3.0]  # a tie is no improvement
 
 
 # ------------------------------------------------------------------------------ PSO
@@ -214,11 +249,13 @@ def _ctx(d=3, seed=5, planned=10):
     return RunContext(np.full(d, -5.0), np.full(d, 5.0), np.random.default_rng(seed), planned)
 
 
-def test_map_compass_operator_draws_one_rand_per_pigeon():
+@pytest.mark.parametrize("rand, shape", [("per_component", (4, 3)), ("per_individual", (4, 1))])
+@pytest.mark.parametrize("decay", ["iteration", "step", "progress"])
+def test_map_compass_operator_draws_rand_in_the_chosen_shape(rand, shape, decay):
     st = _state()
-    out = MapCompass(R=0.3).step(st, _ctx())
-    r = np.random.default_rng(5).random((4, 1))
-    X_new, V_new = map_compass(st.X, st.V, st.best_x, 4, 0.3, r)
+    out = MapCompass(R=0.3, rand=rand, decay=decay).step(st, _ctx(planned=10))
+    r = np.random.default_rng(5).random(shape)
+    X_new, V_new = map_compass(st.X, st.V, st.best_x, velocity_decay(0.3, 4, 0.4, decay), r)
     assert np.array_equal(out["X"], X_new) and np.array_equal(out["V"], V_new)
 
 
@@ -226,7 +263,7 @@ def test_landmark_halving_operator_keeps_best_half_with_their_fields():
     st = _state(n=5, costs=np.array([5.0, 1.0, 4.0, 2.0, 3.0]), pbest_cost=np.arange(5.0))
     ctx = _ctx()
     ctx.per_individual = frozenset({"X", "costs", "V", "pbest_cost"})  # as the engine derives it from the run's operators
-    out = LandmarkHalving().step(st, ctx)
+    out = LandmarkHalving(rand="per_individual").step(st, ctx)
     keep = [1, 3, 4]
     assert out["costs"].tolist() == [1.0, 2.0, 3.0]
     assert np.array_equal(out["V"], st.V[keep]) and out["pbest_cost"].tolist() == [1.0, 3.0, 4.0]
@@ -236,12 +273,12 @@ def test_landmark_halving_operator_keeps_best_half_with_their_fields():
     assert np.allclose(out["X"], st.X[keep] + r * (x_c - st.X[keep]), rtol=1e-10)
 
 
-def test_parallel_landmark_operator():
+@pytest.mark.parametrize("omega_reading, omega", [("from_s", 0.2 + 0.8 * 5 / 10), ("printed", (0.2 + 0.8 * 5) / 10)])
+def test_parallel_landmark_operator(omega_reading, omega):
     st = _state(n=4, costs=np.array([4.0, 1.0, 3.0, 2.0]), iteration=5)
-    out = ParallelLandmark(c=0.5, s=0.2).step(st, _ctx(planned=10))
+    out = ParallelLandmark(c=0.5, s=0.2, omega=omega_reading).step(st, _ctx(planned=10))
     x_c = (2 * st.X[1] + st.X[3]) / 3  # the best two, weights 1 and 1/2
-    omega = 0.2 + 0.8 * 5 / 10
-    r = np.random.default_rng(5).random((4, 1))
+    r = np.random.default_rng(5).random((4, 3))  # per component (A3)
     assert np.allclose(out["X"], st.X + r * omega * (x_c - st.X), rtol=1e-10)
     assert set(out) == {"X"}
 
@@ -251,7 +288,21 @@ def test_predator_prey_operator_draws_u_in_minus_one_one():
     ctx = _ctx(planned=8)
     out = PredatorPrey(rho=0.05).step(st, ctx)
     u = 2 * np.random.default_rng(5).random(3) - 1
-    assert np.array_equal(out["X"], predator_prey(st.X, st.costs, ctx.span, 0.05, 2 / 8, u))
+    assert np.array_equal(out["X"], predator_prey(st.X, st.costs, ctx.span, u, 0.05, 0.05, offset_decay=1 - 2 / 8))
+    assert set(out) == {"X"}
+
+
+def test_predator_prey_operator_readings_and_greedy_selection():
+    st = _state(iteration=2)
+    ctx = _ctx(planned=8)
+    out = PredatorPrey(rho=0.05, rho_push=0.1, push_decay=True, distance="euclidean", acceptance="greedy").step(st, ctx)
+    u = 2 * np.random.default_rng(5).random(3) - 1
+    expected = predator_prey(st.X, st.costs, ctx.span, u, 0.05, 0.1, 0.75, 0.75, euclidean=True)
+    assert np.array_equal(out["X"], expected)
+    assert out["parent_X"] is st.X and out["parent_cost"] is st.costs
+    moved = np.einsum("ij,ij->i", out["X"], out["X"])
+    sel = PreySelection().step(SwarmState(**{**st.fields(), **out, "costs": moved}), ctx)
+    assert np.array_equal(sel["costs"], np.where(moved < st.costs, moved, st.costs))
 
 
 def test_pso_operators_draw_per_component():

@@ -71,7 +71,7 @@ def test_predator_prey_moves_every_prey_away_from_the_predator_in_every_dimensio
     X = rng.random((n, d)) * span
     costs = rng.random(n)
     u = 2 * rng.random(d) - 1
-    out = predator_prey(X, costs, span, rho, tau, u, worst_becomes_predator=replace)
+    out = predator_prey(X, costs, span, u, rho, rho, offset_decay=1 - tau, worst_becomes_predator=replace)
     worst = int(costs.argmax())
     p = X[worst] + (1 - tau) * rho * span * u
     prey = np.arange(n) != worst

@@ -62,5 +62,5 @@ def test_boundary_operator_by_name_and_error():
     from metaswarm import ConfigError
 
     assert isinstance(boundary_operator("reflect"), Reflect)
-    with pytest.raises(ConfigError, match="boundary = 'wrap' is invalid: choose one of clip, reflect, random_reinit"):
+    with pytest.raises(ConfigError, match="boundary = 'wrap' is invalid: choose one of random_reinit, clip, reflect"):
         boundary_operator("wrap")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, boundary_operator, hookimpl
+from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, hookimpl
 from metaswarm.params import SwarmParams, configured
 
 from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams
@@ -21,15 +21,20 @@ __all__ = ["DeParams", "DeSelection", "DeTrial", "DeTrialParams", "build_de"]
 
 
 class DeParams(DeTrialParams, SwarmParams):
-    """DE/rand/1/bin (A16): ``F = 0.5``, ``CR = 0.9``; ``Np = 150`` (at least 4)."""
+    """DE/rand/1/bin (A16): ``F = 0.5``, ``CR = 0.9``; ``Np = 150`` (at least 4).
+
+    Boundary handling as for every algorithm (A2 revised: random re-initialisation, as scipy's
+    differential evolution does); ``readings = "literal"`` clips.
+    """
 
     population_size: int = Field(150, ge=4, description="population size Np (DE/rand/1 needs at least 4)")
 
 
 def build_de(p: DeParams) -> Optimizer:
     """DE/rand/1/bin with greedy one-to-one selection; ``Np`` FEs per iteration; no velocities."""
+    (trial,) = configured(p, DeTrial)
     return Optimizer(
-        Pipeline(configured(DeTrial, p), boundary_operator(p.boundary), EVALUATE, DeSelection()),
+        Pipeline(trial, p.bound(), EVALUATE, DeSelection()),
         init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
         population_size=p.population_size, planned_iterations=p.planned_iterations,
     )

@@ -5,33 +5,45 @@
     pio   = phase 1 (share 3/4 of Nc): map_compass → bound → EVALUATE
             phase 2 (the rest):        landmark_halving → bound → EVALUATE
     pppio = map_compass → bound → EVALUATE → parallel_landmark → bound → EVALUATE
-            → predator_prey → bound → EVALUATE
+            → predator_prey → bound → EVALUATE [→ prey_selection, with greedy acceptance]
 
-``bound`` is the boundary operator chosen by ``boundary`` (``clip`` by default, A2).
+``bound`` is the boundary operator chosen by ``boundary`` and ``boundary_velocity``
+(random re-initialisation, velocities kept, by default: A2 revised). ``readings = "literal"``
+selects the first readings: one ``rand`` per pigeon and clipping (A2, A3).
 """
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 from pydantic import Field
 
-from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule, boundary_operator
-from metaswarm.params import SwarmParams, configured
+from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule
+from metaswarm.params import VelocitySwarmParams, configured
 
 from .operators import (
-    LandmarkHalving, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams, PredatorPrey,
-    PredatorPreyParams,
+    LandmarkHalving, LandmarkHalvingParams, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams,
+    PredatorPrey, PredatorPreyParams, PreySelection,
 )
 
-class PioParams(MapCompassParams, SwarmParams):
+#: The first readings of the paper (spec A2, A3): scalar ``rand`` per pigeon, clipping.
+LITERAL = {"boundary": "clip", "rand": "per_individual"}
+
+
+class PioParams(MapCompassParams, LandmarkHalvingParams, VelocitySwarmParams):
     """Basic PIO: ``Np = 150``, ``R = 0.2``, ``Nc1 : Nc2 = 150 : 50`` of ``Nc = 200`` (A7, A18)."""
+
+    reading_sets: ClassVar[dict[str, dict[str, Any]]] = {"default": {}, "literal": LITERAL}
 
     map_compass_share: float = Field(
         0.75, gt=0, lt=1, description="share of the planned iterations Nc spent in the map and compass phase (A18)"
     )
 
 
-class PppioParams(MapCompassParams, ParallelLandmarkParams, PredatorPreyParams, SwarmParams):
+class PppioParams(MapCompassParams, ParallelLandmarkParams, PredatorPreyParams, VelocitySwarmParams):
     """PPPIO: ``Np = 150``, ``R = 0.2``, ``c = 0.5``, ``s = 0.2``, ``ρ = 0.05``, ``Nc = 200`` (A8, A14)."""
+
+    reading_sets: ClassVar[dict[str, dict[str, Any]]] = {"default": {}, "literal": LITERAL}
 
 
 def build_pio(p: PioParams) -> Optimizer:
@@ -39,28 +51,31 @@ def build_pio(p: PioParams) -> Optimizer:
 
     The planned length ``Nc`` is split ``map_compass_share : rest`` (A18; 150 : 50 of 200).
     The landmark phase halves the population at every iteration, so it spends ``ceil(Np/2)``,
-    ``ceil(Np/4)``, …, 1, 1, … FEs per iteration.
+    ``ceil(Np/4)``, …, 1, 1, … FEs per iteration. One ``rand`` reading serves Eqs. 16 and 20.
     """
-    bound = boundary_operator(p.boundary)
-    map_and_compass = Pipeline(configured(MapCompass, p), bound, EVALUATE)
-    landmark = Pipeline(LandmarkHalving(), bound, EVALUATE)
+    bound = p.bound()
+    map_compass, landmark = configured(p, MapCompass, LandmarkHalving, shared=("rand",))
     return Optimizer(
-        Schedule([Phase(map_and_compass, share=p.map_compass_share), Phase(landmark, share=1.0 - p.map_compass_share)]),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
+        Schedule([Phase(Pipeline(map_compass, bound, EVALUATE), share=p.map_compass_share),
+                  Phase(Pipeline(landmark, bound, EVALUATE), share=1.0 - p.map_compass_share)]),
+        init=p.initialization(), population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
 
 
 def build_pppio(p: PppioParams) -> Optimizer:
     """PPPIO (paper Section 4): map and compass, parallel landmark and predator-prey at every iteration.
 
-    Every iteration evaluates the whole population three times: ``3·Np`` FEs.
+    Every iteration evaluates the whole population three times: ``3·Np`` FEs. One ``rand``
+    reading serves Eqs. 16 and 26.
     """
-    bound = boundary_operator(p.boundary)
+    bound = p.bound()
+    map_compass, landmark, predator = configured(p, MapCompass, ParallelLandmark, PredatorPrey, shared=("rand",))
+    accept = (PreySelection(),) if p.acceptance == "greedy" else ()
     return Optimizer(
         Pipeline(
-            configured(MapCompass, p), bound, EVALUATE,
-            configured(ParallelLandmark, p), bound, EVALUATE,
-            configured(PredatorPrey, p), bound, EVALUATE,
+            map_compass, bound, EVALUATE,
+            landmark, bound, EVALUATE,
+            predator, bound, EVALUATE, *accept,
         ),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
+        init=p.initialization(), population_size=p.population_size, planned_iterations=p.planned_iterations,
     )

@@ -42,23 +42,41 @@ def weighted_center(X: np.ndarray, costs: np.ndarray) -> np.ndarray:
     return (w @ X) / w.sum()
 
 
-def map_compass(X: np.ndarray, V: np.ndarray, x_g: np.ndarray, t: int, R: float, r: np.ndarray):
+def map_compass(X: np.ndarray, V: np.ndarray, x_g: np.ndarray, decay: float, r: np.ndarray):
     """Map and compass operator (Eqs. 16–17). Returns ``(X_new, V_new)``.
 
-    ``V ← V·e^(−R·t) + r·(X_g − X)`` (Eq. 16), ``X ← X + V`` (Eq. 17).
+    ``V ← V·decay + r·(X_g − X)`` (Eq. 16), ``X ← X + V`` (Eq. 17).
 
-    Arguments: ``x_g`` is ``X_g``, the best position found so far (A1); ``t`` the iteration
-    (Eq. 16 uses ``t`` alone, A17); ``R`` the map and compass factor; ``r`` the random number
-    ``r_1``, one per pigeon, shape ``(n, 1)`` (A3).
+    Arguments: ``x_g`` is ``X_g``, the best position found so far (A1); ``decay`` the velocity
+    factor of this iteration, ``e^(−R·t)`` as printed (see :func:`velocity_decay` for the other
+    readings, A19); ``r`` the random numbers ``r_1``, shape ``(n, d)`` (one per component, A3)
+    or ``(n, 1)`` (one per pigeon, the first reading).
     """
-    V_new = V * math.exp(-R * t) + r * (x_g - X)
+    V_new = V * decay + r * (x_g - X)
     return X + V_new, V_new
+
+
+def velocity_decay(R: float, t: int, progress: float, reading: str) -> float:
+    """The velocity factor of Eq. 16 at iteration ``t`` under one of its readings (A19).
+
+    ``"iteration"``: ``e^(−R·t)`` as printed, ``t`` the iteration (A17); ``"step"``:
+    ``e^(−R)`` at every step, so that ``V`` compounds to ``e^(−R·t)``; ``"progress"``:
+    ``e^(−R·t/Nc)``, ``progress = t/Nc``.
+    """
+    if reading == "iteration":
+        return math.exp(-R * t)
+    if reading == "step":
+        return math.exp(-R)
+    if reading == "progress":
+        return math.exp(-R * progress)
+    raise ValueError(f"unknown velocity decay reading {reading!r}")
 
 
 def landmark_move(X: np.ndarray, x_c: np.ndarray, r: np.ndarray, omega: float = 1.0) -> np.ndarray:
     """Landmark move ``X ← X + r·ω·(X_c − X)``: Eq. 20 with ``ω = 1``, Eq. 26 of PPPIO.
 
-    ``r`` is ``r_2``, one per pigeon, shape ``(n, 1)`` (A3); ``x_c`` the centre ``X_c`` (d,).
+    ``r`` is ``r_2``, shape ``(n, d)`` (per component, A3) or ``(n, 1)`` (per pigeon); ``x_c``
+    the centre ``X_c`` (d,).
     For ``r·ω ∈ [0, 1]`` no pigeon ends farther from ``X_c`` than it started.
     """
     return X + (r * omega) * (x_c - X)
@@ -83,36 +101,61 @@ def landmark_weight(s: float, progress: float) -> float:
     return s + (1.0 - s) * progress
 
 
+def printed_landmark_weight(s: float, t: int, planned: int) -> float:
+    """``ω = (s + (1 − s)·t)/Nc``: Eq. 25 as printed (A9, A19), which starts ω near 0."""
+    return (s + (1.0 - s) * t) / planned
+
+
 def predator_prey(
     X: np.ndarray,
     costs: np.ndarray,
     scale: np.ndarray,
-    rho: float,
-    progress: float,
     u: np.ndarray,
+    rho: float,
+    rho_push: float,
+    offset_decay: float = 1.0,
+    push_decay: float = 1.0,
     worst_becomes_predator: bool = True,
+    euclidean: bool = False,
 ) -> np.ndarray:
     """Predator-prey move (Eqs. 21–22) in coordinates ``z = (x − lb)/scale``.
 
     With ``scale = ub − lb`` these are the coordinates normalised to [0, 1] per dimension of
     spec A10; with ``scale = 1`` the problem's own coordinates. The predator is
-    ``p = z_worst + ρ·(1 − t/Nc)·u`` (Eq. 21; A11: ``u ~ U(−1, 1)^d`` makes the scalar term a
-    vector); every other pigeon moves away from it in every dimension, ``δ = z − p``,
-    ``z ← z + sign(δ)·ρ·e^(−|δ|)`` (Eq. 22; A12: the second case's sign is read as ``+``).
-    The prey always move (A13): the elite is kept by ``X_g``, not by a selection here.
+    ``p = z_worst + offset_decay·ρ·u`` (Eq. 21 with ``offset_decay = 1 − t/Nc``; A11:
+    ``u ~ U(−1, 1)^d`` makes the scalar term a vector); every other pigeon moves away from it.
+    Per dimension (A12, the default): ``δ = z − p``, ``z ← z + sign(δ)·ρ'·e^(−|δ|)`` (Eq. 22,
+    the second case's sign read as ``+``); with ``euclidean``: ``z ← z + ρ'·e^(−‖δ‖)·δ/‖δ‖``,
+    along the unit direction away from the predator (a prey on the predator stays). The push
+    is ``ρ' = push_decay·rho_push`` (A19: its own ``ρ``, optionally decaying).
 
-    Arguments: ``costs`` pick the worst pigeon; ``scale`` (d,); ``rho`` is the hunting rate
-    ``ρ``; ``progress`` is ``t/Nc``; ``u`` has shape ``(d,)``. The worst pigeon is the
-    predator's origin: with ``worst_becomes_predator`` it takes the predator's position (Eq. 21
-    calls the predator "a possible solution", so it is evaluated like the others); otherwise it
-    stays where it is. Returns the new positions in the original coordinates, not yet bounded.
+    Arguments: ``costs`` pick the worst pigeon; ``scale`` (d,); ``u`` (d,); ``rho`` the
+    predator's offset of Eq. 21, ``rho_push`` the push of Eq. 22 (A14); ``offset_decay`` and
+    ``push_decay`` the factors of this iteration, computed by the caller. The worst pigeon is
+    the predator's origin: with ``worst_becomes_predator`` it takes the predator's position
+    (Eq. 21 calls the predator "a possible solution", so it is evaluated like the others);
+    otherwise it stays where it is. Returns the new positions in the original coordinates, not
+    yet bounded.
     """
     worst = int(costs.argmax())
-    rho_scale = rho * scale
-    p = X[worst] + (1.0 - progress) * rho_scale * u  # lb + scale·(z_worst + ρ(1 − t/Nc)·u)
+    p = X[worst] + offset_decay * (rho * scale) * u  # lb + scale·(z_worst + decay·ρ·u)
     D = X - p
-    step = np.exp(-np.abs(D) / scale)
-    step *= rho_scale
-    X_new = X + np.sign(D) * step
+    push = (push_decay * rho_push) * scale
+    if euclidean:
+        Z = D / scale
+        dist = np.sqrt(np.einsum("ij,ij->i", Z, Z))[:, None]
+        direction = np.divide(Z, dist, out=np.zeros_like(Z), where=dist > 0)
+        X_new = X + np.exp(-dist) * direction * push
+    else:
+        step = np.exp(-np.abs(D) / scale)
+        step *= push
+        X_new = X + np.sign(D) * step
     X_new[worst] = p if worst_becomes_predator else X[worst]
     return X_new
+
+
+def greedy_accept(X: np.ndarray, costs: np.ndarray, parent_X: np.ndarray, parent_cost: np.ndarray):
+    """Keep each move only if it improved its pigeon: ``(X, costs)`` row by row, the better of
+    the move and the position before it (A13, the greedy reading of "choose better solutions")."""
+    take = costs < parent_cost
+    return np.where(take[:, None], X, parent_X), np.where(take, costs, parent_cost)

@@ -2,7 +2,9 @@
 
 Each operator draws its random numbers from ``ctx.rng`` and returns new arrays; it never
 modifies the state. Registered names: ``map_compass``, ``landmark_halving``,
-``parallel_landmark``, ``predator_prey``.
+``parallel_landmark``, ``predator_prey``, ``prey_selection``. Every reading of spec A19 that
+belongs to an operator is one of its parameters, with the default in the first place of its
+``Literal``; the operator computes schedules (decays, ω) and passes them to the kernels.
 """
 
 from __future__ import annotations
@@ -17,30 +19,58 @@ from metaswarm.initialization import VelocityOperator
 from metaswarm.params import Params
 
 from .kernels import (
-    halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey, weighted_center,
+    greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
+    printed_landmark_weight, velocity_decay, weighted_center,
 )
 
+#: Shape of each ``rand`` of Eqs. 16, 20 and 26 (A3 revised, A19).
+RandShape = Literal["per_component", "per_individual"]
 
-class MapCompassParams(Params):
+
+def draw_rand(ctx, n: int, shape: str) -> np.ndarray:
+    """The ``rand`` of Eqs. 16, 20, 26: ``(n, d)`` per component (A3) or ``(n, 1)`` per pigeon."""
+    return ctx.rng.random((n, ctx.dimension) if shape == "per_component" else (n, 1))
+
+
+class RandParams(Params):
+    rand: RandShape = Field(
+        "per_component",
+        description="rand of Eqs. 16, 20, 26: one per component (A3) or one per pigeon (Duan & Qiao's code)",
+    )
+
+
+class MapCompassParams(RandParams):
     R: float = Field(0.2, gt=0, description="map and compass factor R of Eq. 16")
+    decay: Literal["iteration", "step", "progress"] = Field(
+        "iteration",
+        description="velocity factor of Eq. 16 (A19): exp(-R t) as printed, exp(-R) per step, or exp(-R t/Nc)",
+    )
 
 
 class MapCompass(VelocityOperator):
     """Map and compass operator of PIO (paper Eqs. 16–17), see :func:`~metaswarm_pio.kernels.map_compass`.
 
     ``V ← V·e^(−R·t) + rand·(X_g − X)``, ``X ← X + V`` with ``X_g = state.best_x`` (A1),
-    ``t = state.iteration`` and one ``rand`` per pigeon (A3). Sets ``X`` and ``V``; a run
-    whose initialisation made no velocities starts from ``V = 0``.
+    ``t = state.iteration``. ``rand`` is drawn per component (A3) or per pigeon
+    (``rand = "per_individual"``); the velocity factor follows ``decay`` (A19, see
+    :func:`~metaswarm_pio.kernels.velocity_decay`). Sets ``X`` and ``V``; a run whose
+    initialisation made no velocities starts from ``V = 0``.
     """
 
     name = "map_compass"
     description = "PIO map and compass: V = V*exp(-R t) + rand*(X_g - X), X = X + V (Eqs. 16-17)"
     Params = MapCompassParams
+
     def step(self, state, ctx):
-        X = state.X
-        r = ctx.rng.random((X.shape[0], 1))
-        X_new, V_new = map_compass(X, state.V, state.global_best(), state.iteration, self.params.R, r)
+        X, p, t = state.X, self.params, state.iteration
+        r = draw_rand(ctx, X.shape[0], p.rand)
+        decay = velocity_decay(p.R, t, ctx.progress(t), p.decay)
+        X_new, V_new = map_compass(X, state.V, state.global_best(), decay, r)
         return {"X": X_new, "V": V_new}
+
+
+class LandmarkHalvingParams(RandParams):
+    pass
 
 
 class LandmarkHalving(Operator):
@@ -49,12 +79,14 @@ class LandmarkHalving(Operator):
     Sort the pigeons by cost and keep the best ``ceil(n/2)`` (at least 1; Eq. 18), with their
     costs and their per-pigeon fields (``V``, personal bests) in the same order; move every
     kept pigeon towards the fitness-weighted centre of the kept ones,
-    ``X ← X + rand·(X_c − X)`` (Eqs. 19–20; A4 weights, A6 denominator, A3 one ``rand``
-    per pigeon). The population halves at every call: 150 → 75 → 38 → … → 1.
+    ``X ← X + rand·(X_c − X)`` (Eqs. 19–20; A4 weights, A6 denominator, A3 ``rand`` per
+    component or, with ``rand = "per_individual"``, per pigeon). The population halves at
+    every call: 150 → 75 → 38 → … → 1.
     """
 
     name = "landmark_halving"
     description = "basic PIO landmark: keep the better half, move towards their weighted centre (Eqs. 18-20)"
+    Params = LandmarkHalvingParams
     provides = ("X", "costs")
     resizes_population = True
 
@@ -63,7 +95,7 @@ class LandmarkHalving(Operator):
         keep = np.argsort(costs, kind="stable")[: halved(X.shape[0])]
         X_kept, costs_kept = X[keep], costs[keep]
         x_c = weighted_center(X_kept, costs_kept)
-        r = ctx.rng.random((keep.shape[0], 1))
+        r = draw_rand(ctx, keep.shape[0], self.params.rand)
         out = {"X": landmark_move(X_kept, x_c, r), "costs": costs_kept}
         for field in ctx.per_individual:
             if field not in out and field in state:
@@ -71,9 +103,12 @@ class LandmarkHalving(Operator):
         return out
 
 
-class ParallelLandmarkParams(Params):
+class ParallelLandmarkParams(RandParams):
     c: float = Field(0.5, gt=0, lt=1, description="share c of the pigeons that give the centre X_c (Eq. 23)")
     s: float = Field(0.2, gt=0, lt=1, description="start s of the landmark weight omega = s + (1 - s) t/Nc (Eq. 25)")
+    omega: Literal["from_s", "printed"] = Field(
+        "from_s", description="omega of Eq. 25: s + (1 - s) t/Nc (A9) or, as printed, (s + (1 - s) t)/Nc (A19)"
+    )
 
 
 class ParallelLandmark(Operator):
@@ -82,8 +117,9 @@ class ParallelLandmark(Operator):
     The best ``c·n`` pigeons (Eq. 23, rounded up, see
     :func:`~metaswarm_pio.kernels.landmark_count`) give the fitness-weighted centre ``X_c``
     (Eq. 24); every pigeon moves ``X ← X + rand·ω·(X_c − X)`` (Eq. 26) with
-    ``ω = s + (1 − s)·t/Nc`` (Eq. 25, A9), ``Nc = ctx.planned_iterations`` (A17). The
-    population size does not change.
+    ``ω = s + (1 − s)·t/Nc`` (Eq. 25, A9; ``omega = "printed"``: ``(s + (1 − s)·t)/Nc``,
+    A19), ``Nc = ctx.planned_iterations`` (A17); ``rand`` per component (A3) or per pigeon.
+    The population size does not change.
     """
 
     name = "parallel_landmark"
@@ -95,19 +131,34 @@ class ParallelLandmark(Operator):
         n = X.shape[0]
         best = np.argsort(costs)[: landmark_count(self.params.c, n)]
         x_c = weighted_center(X[best], costs[best])
-        omega = landmark_weight(self.params.s, ctx.progress(state.iteration))
-        r = ctx.rng.random((n, 1))
+        p, t = self.params, state.iteration
+        if p.omega == "from_s":
+            omega = landmark_weight(p.s, ctx.progress(t))
+        else:
+            omega = printed_landmark_weight(p.s, min(t, ctx.planned_iterations), ctx.planned_iterations)
+        r = draw_rand(ctx, n, p.rand)
         return {"X": landmark_move(X, x_c, r, omega)}
 
 
 class PredatorPreyParams(Params):
-    rho: float = Field(0.05, gt=0, description="hunting rate rho of Eqs. 21-22 (A14), in the units of 'coordinates'")
+    rho: float = Field(
+        0.05, gt=0, description="rho of Eq. 21: the predator's offset from the worst pigeon (A14), in 'coordinates' units"
+    )
+    rho_push: float = Field(0.05, gt=0, description="rho of Eq. 22: how far the prey are pushed (A14, A19)")
+    push_decay: bool = Field(False, description="the push of Eq. 22 shrinks with (1 - t/Nc), as the offset does (A19)")
     worst_becomes_predator: bool = Field(
         True, description="the worst pigeon takes the predator's position (else it stays where it is)"
     )
     coordinates: Literal["normalised", "raw"] = Field(
         "normalised",
         description="distances of Eq. 22 in the box normalised to [0, 1] per dimension (A10) or in the problem's units",
+    )
+    distance: Literal["per_dimension", "euclidean"] = Field(
+        "per_dimension", description="Eq. 22 per dimension (A12) or by Euclidean distance along a unit direction"
+    )
+    acceptance: Literal["always", "greedy"] = Field(
+        "always",
+        description="the prey always move (A13) or keep a move only if it improves (needs prey_selection after evaluate)",
     )
 
 
@@ -116,26 +167,53 @@ class PredatorPrey(Operator):
 
     In coordinates normalised to [0, 1] per dimension (A10): predator
     ``p = z_worst + ρ·(1 − t/Nc)·u``, ``u ~ U(−1, 1)^d`` (A11); every other pigeon moves
-    away from it per dimension, ``z ← z + sign(z − p)·ρ·e^(−|z − p|)`` (A12); the prey always
-    move (A13). ``ρ`` defaults to 0.05 (A14). Composes with any swarm: ``pp-pso`` puts it
-    after PSO's move.
+    away from it per dimension, ``z ← z + sign(z − p)·ρ'·e^(−|z − p|)`` (A12); the prey always
+    move (A13). ``ρ = ρ' = 0.05`` (A14). Composes with any swarm: ``pp-pso`` puts it after
+    PSO's move.
 
-    ``coordinates = "raw"`` reads Eq. 22 in the problem's own units instead: then
-    ``e^(−|δ|)`` makes the push local (only pigeons within a few units of the predator move
-    much), while in the normalised box every ``|δ| <= 1`` or so and every prey is pushed by
-    ``0.37·ρ`` to ``ρ`` of the box width in every dimension, at every iteration.
+    The readings of A19, each a parameter: ``rho`` (Eq. 21) and ``rho_push`` (``ρ'``, Eq. 22)
+    apart, ``push_decay`` (``ρ'·(1 − t/Nc)``), ``distance = "euclidean"``, ``acceptance =
+    "greedy"`` (the state keeps the positions before the move in ``parent_X``,
+    ``parent_cost``; put ``prey_selection`` after the evaluation), and ``coordinates =
+    "raw"``: Eq. 22 in the problem's own units. Then ``e^(−|δ|)`` makes the push local (only
+    pigeons within a few units of the predator move much), while in the normalised box every
+    ``|δ| <= 1`` or so and every prey is pushed by ``0.37·ρ'`` to ``ρ'`` of the box width in
+    every dimension, at every iteration.
     """
 
     name = "predator_prey"
     description = "PPPIO predator-prey: a predator near the worst pigeon chases the others away (Eqs. 21-22)"
     Params = PredatorPreyParams
+    provides = ("X", "parent_X", "parent_cost")
+    per_individual = ("parent_X", "parent_cost")
 
     def step(self, state, ctx):
         u = 2.0 * ctx.rng.random(ctx.lower.shape[0]) - 1.0
         p = self.params
         scale = ctx.span if p.coordinates == "normalised" else np.ones_like(ctx.span)
-        tau = ctx.progress(state.iteration)
-        return {"X": predator_prey(state.X, state.costs, scale, p.rho, tau, u, p.worst_becomes_predator)}
+        fading = 1.0 - ctx.progress(state.iteration)
+        X_new = predator_prey(
+            state.X, state.costs, scale, u, p.rho, p.rho_push, offset_decay=fading,
+            push_decay=fading if p.push_decay else 1.0, worst_becomes_predator=p.worst_becomes_predator,
+            euclidean=p.distance == "euclidean",
+        )
+        if p.acceptance == "greedy":
+            return {"X": X_new, "parent_X": state.X, "parent_cost": state.costs}
+        return {"X": X_new}
 
 
-OPERATORS = (MapCompass, LandmarkHalving, ParallelLandmark, PredatorPrey)
+class PreySelection(Operator):
+    """Greedy acceptance of the predator-prey move (A13, A19): after the evaluation, each
+    pigeon keeps its new position only if it costs less than the one before the move."""
+
+    name = "prey_selection"
+    description = "greedy acceptance after predator_prey: keep a move only if it improved the pigeon (A13)"
+    requires = ("parent_X", "parent_cost")
+    provides = ("X", "costs")
+
+    def step(self, state, ctx):
+        X, costs = greedy_accept(state.X, state.costs, state.parent_X, state.parent_cost)
+        return {"X": X, "costs": costs}
+
+
+OPERATORS = (MapCompass, LandmarkHalving, ParallelLandmark, PredatorPrey, PreySelection)

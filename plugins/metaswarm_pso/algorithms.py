@@ -13,42 +13,44 @@ assembles in a run file.
 
 from __future__ import annotations
 
-from metaswarm import EVALUATE, Optimizer, Pipeline, boundary_operator
-from metaswarm.params import SwarmParams, configured
-from metaswarm_pio import PredatorPrey, PredatorPreyParams
+from metaswarm import EVALUATE, Optimizer, Pipeline
+from metaswarm.params import VelocitySwarmParams, configured
+from metaswarm_pio import PredatorPrey, PredatorPreyParams, PreySelection
 
 from .operators import PersonalBest, PsoUpdate, PsoUpdateParams
 
 
-class PsoParams(PsoUpdateParams, SwarmParams):
-    """Global-best PSO (A15): ``w = 0.7298``, ``c1 = c2 = 1.49618``, clamp ``0.2·(ub − lb)``; ``Np = 150``."""
+class PsoParams(PsoUpdateParams, VelocitySwarmParams):
+    """Global-best PSO (A15): ``w = 0.7298``, ``c1 = c2 = 1.49618``, clamp ``0.2·(ub − lb)``; ``Np = 150``.
+
+    Boundary handling as for every algorithm (A2 revised: random re-initialisation);
+    ``readings = "literal"`` clips.
+    """
 
 
-class PpPsoParams(PsoUpdateParams, PredatorPreyParams, SwarmParams):
+class PpPsoParams(PsoUpdateParams, PredatorPreyParams, VelocitySwarmParams):
     """PSO with predator-prey: the PSO defaults and ``ρ = 0.05`` (A14)."""
-
-
-def _pso_steps(p: PsoUpdateParams, bound, best: PersonalBest) -> Pipeline:
-    return Pipeline(configured(PsoUpdate, p), bound, EVALUATE, best)
 
 
 def build_pso(p: PsoParams) -> Optimizer:
     """Global-best PSO, constriction form (A15); ``Np`` FEs per iteration."""
-    bound = boundary_operator(p.boundary)
+    (update,) = configured(p, PsoUpdate)
     return Optimizer(
-        _pso_steps(p, bound, PersonalBest()),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
+        Pipeline(update, p.bound(), EVALUATE, PersonalBest()),
+        init=p.initialization(), population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
 
 
 def build_pp_pso(p: PpPsoParams) -> Optimizer:
     """PSO followed by predator-prey at every iteration; ``2·Np`` FEs per iteration."""
-    bound = boundary_operator(p.boundary)
+    bound = p.bound()
     best = PersonalBest()
+    update, predator = configured(p, PsoUpdate, PredatorPrey)
+    accept = (PreySelection(),) if p.acceptance == "greedy" else ()
     return Optimizer(
         Pipeline(
-            _pso_steps(p, bound, best),
-            configured(PredatorPrey, p), bound, EVALUATE, best,
+            update, bound, EVALUATE, best,
+            predator, bound, EVALUATE, *accept, best,
         ),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
+        init=p.initialization(), population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
