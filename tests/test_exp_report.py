@@ -6,11 +6,15 @@ import textwrap
 
 import numpy as np
 import pytest
-from scipy.stats import ranksums
+from scipy.stats import mannwhitneyu
 
 from metaswarm.experiments import load_experiment, plan, run_experiment
+from metaswarm.experiments.critical_difference import cliques
+from metaswarm.experiments.progress import Progress
 from metaswarm.experiments.report import compare_orderings
-from metaswarm.experiments.stats import average_ranks, holm, rank_sum, ranks, summarize
+from metaswarm.experiments.stats import (
+    a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval,
+)
 
 
 def test_holm_matches_the_step_down_procedure():
@@ -24,13 +28,57 @@ def test_holm_matches_the_step_down_procedure():
 def test_rank_sum_summaries_and_ranks():
     rng = np.random.default_rng(0)
     a, b = rng.normal(0, 1, 12), rng.normal(1, 1, 9)
-    assert rank_sum(a, b) == pytest.approx(ranksums(a, b).pvalue)
+    assert rank_sum(a, b) == pytest.approx(mannwhitneyu(a, b, method="exact").pvalue)
+    assert rank_sum(np.arange(60.0), np.arange(60.0) + 20) == pytest.approx(
+        mannwhitneyu(np.arange(60.0), np.arange(60.0) + 20, method="asymptotic").pvalue)  # large samples
     assert math.isnan(rank_sum([1.0], [1.0, 2.0]))
-    assert rank_sum([1.0, math.inf, 2.0], [0.5, 0.6, 0.7]) < 0.1  # no valid solution ranks worst
+    assert rank_sum([1.0, math.inf, 2.0, 3.0], [0.5, 0.6, 0.7, 0.8]) == pytest.approx(2 / 70)  # inf ranks worst
     s = summarize([3.0, 1.0, 2.0, math.inf])
     assert s == {"n": 3, "n_invalid": 1, "mean": 2.0, "std": 1.0, "median": 2.0, "best": 1.0, "worst": 3.0}
     assert ranks({"a": 2.0, "b": 1.0, "c": 2.0, "d": math.nan}) == {"a": 2.5, "b": 1.0, "c": 2.5, "d": 4.0}
     assert average_ranks({"p": {"x": 1, "y": 2}, "q": {"x": 3, "y": 2, "z": 0}}) == {"x": 1.5, "y": 1.5}
+
+
+def test_small_samples_are_not_called_significant_by_the_normal_approximation():
+    # 3 runs against 3, completely separated: the normal approximation gives p = 0.0495, the exact p is 0.1
+    assert rank_sum([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]) == pytest.approx(0.1)
+    assert rank_sum([1.0, 1.0, 2.0], [1.0, 1.0, 2.0]) == pytest.approx(1.0)
+
+
+def test_vargha_delaney_a12():
+    assert a12([1.0, 2.0], [3.0, 4.0]) == 1.0 and a12([3.0, 4.0], [1.0, 2.0]) == 0.0
+    assert a12([1.0, 3.0], [2.0, 2.0]) == 0.5 and a12([1.0], [1.0]) == 0.5  # ties count half
+    assert a12([math.inf], [5.0]) == 0.0  # a run without a valid solution loses
+    assert [effect_words(x) for x in (0.52, 0.6, 0.68, 0.1)] == ["negligible", "small", "medium", "large"]
+
+
+def test_fisher_and_wilson_for_feasible_shares():
+    assert fisher_share(10, 10, 0, 10) == pytest.approx(2 / 184756, rel=1e-9)  # 2 / C(20, 10)
+    assert fisher_share(5, 10, 5, 10) == pytest.approx(1.0) and math.isnan(fisher_share(0, 0, 1, 2))
+    lo, hi = wilson_interval(9, 10)
+    assert lo == pytest.approx(0.5958, abs=1e-4) and hi == pytest.approx(0.9821, abs=1e-4)
+    assert wilson_interval(0, 20)[0] == 0.0 and wilson_interval(20, 20)[1] == 1.0
+
+
+def test_friedman_and_the_critical_difference():
+    tables = {"p1": {"a": 1, "b": 2, "c": 3, "d": 4}, "p2": {"a": 1, "b": 3, "c": 2, "d": 4},
+              "p3": {"a": 1, "b": 2, "c": 4, "d": 3}}
+    f = friedman(tables)
+    assert f["average_ranks"] == pytest.approx({"a": 1.0, "b": 7 / 3, "c": 3.0, "d": 11 / 3})
+    assert f["statistic"] == pytest.approx(7.0) and f["p"] == pytest.approx(0.0719, abs=1e-4)
+    assert f["cd"] == pytest.approx(2.569 * math.sqrt(20 / 18), abs=1e-3)  # Demšar's q_0.05 for k = 4
+    assert friedman({"p1": {"a": 1, "b": 2}, "p2": {"a": 1, "b": 2}}) is None  # fewer than 3 labels
+    assert cliques({"a": 1.0, "b": 1.5, "c": 3.5, "d": 4.0}, 1.0) == [["a", "b"], ["c", "d"]]
+
+
+def test_progress_writes_a_line_when_piped():
+    import io
+
+    stream = io.StringIO()
+    with Progress(3, "report", "table", stream=stream, every=0.0) as bar:
+        for _ in range(3):
+            bar.update()
+    assert stream.getvalue().splitlines() == ["report: 1/3 tables", "report: 2/3 tables", "report: 3/3 tables"]
 
 
 def test_orderings_in_plain_words():
@@ -43,6 +91,15 @@ def test_orderings_in_plain_words():
     assert "Table 1 finds C best; we find A best" in text and "Both find" not in text
     assert "0 of 3 pairs are ordered as in Table 1." in text
     assert "- C vs A: Table 1 has C lower (0.1 vs 0.3); we find A lower (1.1 vs 3.1" in text
+    # every p in the words is Holm-corrected over the pairs they test, and returned for a table
+    extra = {tuple(t["pair"]): t for t in facts["extra_tests"]}
+    assert set(extra) == {("A", "B"), ("A", "C"), ("B", "C")}
+    assert [t["p_holm"] for t in extra.values()] == pytest.approx(holm([t["p"] for t in extra.values()]))
+    assert f"Holm-corrected rank-sum p = {extra[('A', 'C')]['p_holm']:.3f}, not significant" in text
+    lines, facts = compare_orderings({"A": 0.3, "B": 0.2, "C": 0.1}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05,
+                                     "Table 1", tested={frozenset(("A", "C")): 0.04})
+    assert "Holm-corrected rank-sum p = 0.040, significant" in "\n".join(lines)
+    assert {tuple(t["pair"]) for t in facts["extra_tests"]} == {("A", "B"), ("B", "C")}
     lines, facts = compare_orderings({"A": 0.1, "B": 0.3, "C": 0.2}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05)
     assert "Both find A best." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
 
@@ -111,7 +168,7 @@ def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
     """))
     out = tmp_path / "out"
     report = run_experiment(load_experiment(path), out, workers=1, progress=False).read_text()
-    assert "| feasible |" in report
+    assert "| feasible (95% CI) | p feasible (Fisher vs best, Holm) |" in report and "A12 vs best" in report
     data = json.loads((out / "summary.json").read_text())
     rows = data["sections"][0]["groups"][0]["rows"]
     records = sorted((out / "records").rglob("run-*.json"))

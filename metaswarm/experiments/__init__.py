@@ -48,7 +48,7 @@ def run_experiment(
     from .runner import default_workers
 
     return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
-                        workers=1 if workers == 1 else (workers or default_workers()))
+                        workers=1 if workers == 1 else (workers or default_workers()), progress=progress)
 
 
 __all__ = [

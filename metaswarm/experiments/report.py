@@ -3,8 +3,11 @@
 Per group of cells (a problem of a comparison; a swept parameter of a sweep), for every
 algorithm (or value): runs, mean, std, median, best, worst of the final cost, mean FEs, mean
 time, the share of runs whose best solution is feasible (``feasible`` from the problem's
-``metaswarm_solution_metrics`` hook), and the two-sided Wilcoxon rank-sum test of each against
-the best one (lowest mean), Holm-corrected; average ranks across problems; convergence curves
+``metaswarm_solution_metrics`` hook) with its Wilson 95 % interval, and against the group's
+baseline (``[reports] baseline``, else the best one by mean) the two-sided rank-sum test of
+the final costs (exact, :mod:`.stats`) and Fisher's exact test of the feasible shares, both
+Holm-corrected over the group, with the Vargha–Delaney A12 beside them; average ranks across
+problems with the Friedman test and a critical-difference diagram; convergence curves
 (median and interquartile band over runs, against iterations and against FEs); box plots; the
 best solution of every algorithm through the problem's ``metaswarm_solution_report`` hook; and,
 where the section has ``[reference]`` values, our table beside the published one with the
@@ -29,7 +32,8 @@ import numpy as np
 
 from ..io import write_text_atomic
 from .spec import Cell, ExperimentSpec, SectionSpec
-from .stats import average_ranks, holm, rank_sum, ranks, summarize
+from .progress import Progress
+from .stats import EXACT_UP_TO, a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
 from .store import Store, Task, slug
 
 #: Fields of summary.json/summary.csv that depend on the machine, not on the seeds.
@@ -52,12 +56,17 @@ class RowStats:
     mean_cpu_s: float
     total_cpu_s: float
     feasible_share: float | None
+    feasible_runs: int | None
+    feasible_ci: tuple[float, float] | None
     best_x: np.ndarray | None
     best_seed: int | None
     best_record: str | None
     unspent_fes: float | None = None
     p_value: float = math.nan
     p_holm: float = math.nan
+    a12: float = math.nan
+    p_feasible: float = math.nan
+    p_feasible_holm: float = math.nan
     verdict: str = ""
 
 
@@ -67,6 +76,7 @@ class GroupReport:
     title: str
     rows: list[RowStats]
     best: str | None
+    baseline: str | None = None
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
@@ -177,6 +187,8 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             mean_time_s=float(np.mean(data.times)), total_time_s=float(np.sum(data.times)),
             mean_cpu_s=float(np.mean(data.cpu)), total_cpu_s=float(np.sum(data.cpu)),
             feasible_share=(float(np.mean(data.feasible)) if data.feasible else None),
+            feasible_runs=(int(np.sum(data.feasible)) if data.feasible else None),
+            feasible_ci=(wilson_interval(int(np.sum(data.feasible)), len(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
         ))
         if section.reports.convergence:
@@ -188,21 +200,10 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     finite = {k: v for k, v in means.items() if math.isfinite(v)}
     best = min(finite, key=finite.get) if finite else None
     group_title = name if not section.is_sweep else f"{name.split('.', 1)[1]} ({name.split('.', 1)[0]} parameter)"
-    report = GroupReport(name, group_title, rows, best)
-    if best is not None and section.reports.tests and len(rows) > 1:
-        best_costs = next(r.costs for r in rows if r.row == best)
-        others = [r for r in rows if r.row != best]
-        ps = [rank_sum(r.costs, best_costs) for r in others]
-        adj = holm(ps)
-        for r, p, q in zip(others, ps, adj):
-            r.p_value, r.p_holm = p, q
-            if math.isnan(q):
-                r.verdict = "too few runs to test"
-            elif q < section.reports.alpha:
-                r.verdict = "worse" if r.stats["median"] >= next(x.stats["median"] for x in rows if x.row == best) else "differs"
-            else:
-                r.verdict = "no significant difference"
-        next(r for r in rows if r.row == best).verdict = "best (lowest mean)"
+    baseline = section.reports.baseline if section.reports.baseline in means else best
+    report = GroupReport(name, group_title, rows, best, baseline if section.reports.tests else None)
+    if baseline is not None and section.reports.tests and len(rows) > 1:
+        test_against(rows, baseline, section.reports.alpha, best_is_baseline=baseline == best)
 
     fig_dir = out / "figures" / section.name / slug(name)
     rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
@@ -233,6 +234,28 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     return report
 
 
+def test_against(rows: list[RowStats], baseline: str, alpha: float, best_is_baseline: bool = True) -> None:
+    """Test every row against the ``baseline`` row: the rank-sum test of the final costs and
+    Fisher's exact test of the feasible shares, each Holm-corrected over the rows, with A12
+    (the probability that a run of the row ends lower than one of the baseline). The verdict
+    follows the Holm-corrected rank-sum p and the direction of A12."""
+    base = next(r for r in rows if r.row == baseline)
+    others = [r for r in rows if r.row != baseline]
+    ps = [rank_sum(r.costs, base.costs) for r in others]
+    fs = [fisher_share(r.feasible_runs, len(r.costs), base.feasible_runs, len(base.costs))
+          if r.feasible_runs is not None and base.feasible_runs is not None else math.nan for r in others]
+    for r, p, q, f, fq in zip(others, ps, holm(ps), fs, holm(fs)):
+        r.p_value, r.p_holm, r.p_feasible, r.p_feasible_holm = p, q, f, fq
+        r.a12 = a12(r.costs, base.costs)
+        if math.isnan(q):
+            r.verdict = "too few runs to test"
+        elif q < alpha:
+            r.verdict = "lower cost" if r.a12 > 0.5 else "higher cost"
+        else:
+            r.verdict = "no significant difference"
+    base.verdict = "best (lowest mean)" if best_is_baseline else "baseline"
+
+
 def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float | None) -> dict[str, Any]:
     def num(v):
         return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
@@ -243,7 +266,11 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
         "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
         "mean_cpu_s": r.mean_cpu_s, "total_cpu_s": r.total_cpu_s,
-        "feasible_share": r.feasible_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
+        "feasible_share": r.feasible_share,
+        "feasible_ci_low": None if r.feasible_ci is None else num(r.feasible_ci[0]),
+        "feasible_ci_high": None if r.feasible_ci is None else num(r.feasible_ci[1]),
+        "baseline": group.baseline, "p_value": num(r.p_value), "p_holm": num(r.p_holm), "a12": num(r.a12),
+        "p_feasible": num(r.p_feasible), "p_feasible_holm": num(r.p_feasible_holm),
         "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
     }
@@ -251,8 +278,16 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
 
 # ------------------------------------------------------------------------------------- reference
 def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs: dict[str, list[float]],
-                      alpha: float, ref_name: str = "the paper") -> tuple[list[str], dict[str, Any]]:
-    """Plain-words comparison of two orderings (lower is better) over their common labels."""
+                      alpha: float, ref_name: str = "the paper",
+                      tested: dict[frozenset, float] | None = None) -> tuple[list[str], dict[str, Any]]:
+    """Plain-words comparison of two orderings (lower is better) over their common labels.
+
+    Every p-value in the words is Holm-corrected and is the one a table shows: ``tested`` maps a
+    pair of labels to the p of the group's table (pairs with its baseline); the other pairs the
+    words need are tested here as one family, Holm-corrected over it, and returned in
+    ``facts["extra_tests"]`` for a table of their own.
+    """
+    tested = dict(tested or {})
     labels = [k for k in reference if k in ours and math.isfinite(ours[k])]
     ref_order = sorted(labels, key=lambda k: reference[k])
     our_order = sorted(labels, key=lambda k: ours[k])
@@ -264,29 +299,39 @@ def compare_orderings(reference: dict[str, float], ours: dict[str, float], costs
         our_lt = ours[a] < ours[b]
         (agree if ref_lt == our_lt else disagree).append((a, b) if ref_lt else (b, a))
     same_best = bool(labels) and ref_order[0] == our_order[0]
+    needed = [] if ref_order == our_order else disagree + ([] if same_best else [(ref_order[0], our_order[0])])
+    extra = [pair for pair in dict.fromkeys(tuple(sorted(p)) for p in needed) if frozenset(pair) not in tested]
+    raw = [rank_sum(costs[a], costs[b]) for a, b in extra]
+    extra_tests = []
+    for (a, b), p, q in zip(extra, raw, holm(raw)):
+        tested[frozenset((a, b))] = q
+        extra_tests.append({"pair": [a, b], "p": p, "p_holm": q, "a12": a12(costs[a], costs[b])})
+
+    def sig(a: str, b: str) -> str:
+        q = tested.get(frozenset((a, b)), math.nan)
+        word = "significant" if q < alpha else "not significant" if not math.isnan(q) else "untested"
+        return f"Holm-corrected rank-sum {_p_is(q)}, {word}"
+
     if ref_order == our_order:
         lines.append("The ordering agrees fully.")
     else:
         if same_best:
             lines.append(f"Both find {ref_order[0]} best.")
         else:
-            p = rank_sum(costs[our_order[0]], costs[ref_order[0]])
-            sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
             lines.append(f"{_upper_first(ref_name)} finds {ref_order[0]} best; we find {our_order[0]} best "
-                         f"(rank-sum {_p_is(p)}, {sig} at {alpha:g}).")
+                         f"({sig(our_order[0], ref_order[0])} at {alpha:g}).")
         if ref_order[-1] == our_order[-1]:
             lines.append(f"Both find {ref_order[-1]} worst.")
         else:
             lines.append(f"{_upper_first(ref_name)} finds {ref_order[-1]} worst; we find {our_order[-1]} worst.")
         lines.append(f"{len(agree)} of {len(pairs)} pairs are ordered as in {ref_name}.")
         for lo, hi in disagree:
-            p = rank_sum(costs[lo], costs[hi])
-            sig = "significant" if p < alpha else "not significant" if not math.isnan(p) else "untested"
             lines.append(f"- {lo} vs {hi}: {ref_name} has {lo} lower ({_fmt(reference[lo])} vs {_fmt(reference[hi])}); "
-                         f"we find {hi} lower ({_fmt(ours[hi])} vs {_fmt(ours[lo])}; rank-sum {_p_is(p)}, {sig}).")
+                         f"we find {hi} lower ({_fmt(ours[hi])} vs {_fmt(ours[lo])}; {sig(lo, hi)}).")
     return lines, {"reference_order": ref_order, "our_order": our_order, "same_best": same_best,
                    "same_worst": bool(labels) and ref_order[-1] == our_order[-1],
-                   "pairs_agreeing": len(agree), "pairs": len(pairs), "identical": ref_order == our_order}
+                   "pairs_agreeing": len(agree), "pairs": len(pairs), "identical": ref_order == our_order,
+                   "extra_tests": extra_tests}
 
 
 # ------------------------------------------------------------------------------------- markdown
@@ -313,13 +358,19 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     if show_unspent:
         head.append("unspent FEs")
     head += ["mean time (s)", "mean CPU (s)"]
+    tests = section.reports.tests and len(g.rows) > 1 and g.baseline is not None
+    against = "best" if g.baseline == g.best else "baseline"
     if show_feasible:
-        head.append("feasible")
-    if section.reports.tests and len(g.rows) > 1:
-        head += ["p (rank-sum vs best)", "p (Holm)", "verdict"]
+        head.append("feasible (95% CI)")
+        if tests:
+            head.append(f"p feasible (Fisher vs {against}, Holm)")
+    if tests:
+        head += [f"p (rank-sum vs {against})", "p (Holm)", f"A12 vs {against}", "verdict"]
     rows = []
     for r in g.rows:
         name = f"**{r.row}**" if r.row == g.best else r.row
+        if r.row == g.baseline and g.baseline != g.best:
+            name += " (baseline)"
         if section.is_sweep:
             name += "" if r.row != _base_row(section, g) else " (base)"
         cells = [name, str(r.stats["n"]) + (f" (+{r.stats['n_invalid']} invalid)" if r.stats["n_invalid"] else ""),
@@ -328,10 +379,15 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
         if show_unspent:
             cells.append(f"{r.unspent_fes:,.0f}" if r.unspent_fes is not None else "–")
         cells += [f"{r.mean_time_s:.3f}", f"{r.mean_cpu_s:.3f}"]
+        is_base = r.row == g.baseline
         if show_feasible:
-            cells.append("–" if r.feasible_share is None else f"{100 * r.feasible_share:.0f}%")
-        if section.reports.tests and len(g.rows) > 1:
-            cells += ["" if r.row == g.best else _fmt_p(r.p_value), "" if r.row == g.best else _fmt_p(r.p_holm), r.verdict]
+            cells.append(_share(r))
+            if tests:
+                cells.append("" if is_base else _fmt_p(r.p_feasible_holm))
+        if tests:
+            cells += ["" if is_base else _fmt_p(r.p_value), "" if is_base else _fmt_p(r.p_holm),
+                      "" if is_base else f"{r.a12:.2f} ({effect_words(r.a12)})" if not math.isnan(r.a12) else "–",
+                      r.verdict]
         rows.append(cells)
     md += [_table(head, rows), ""]
     for fig in g.figures:
@@ -342,6 +398,14 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     if g.notes:
         md.append("")
     return md
+
+
+def _share(r: RowStats) -> str:
+    """``90% (74–97%)``: the feasible share with its Wilson 95 % interval."""
+    if r.feasible_share is None:
+        return "–"
+    lo, hi = r.feasible_ci
+    return f"{100 * r.feasible_share:.0f}% ({100 * lo:.0f}–{100 * hi:.0f}%)"
 
 
 def _base_row(section: SectionSpec, g: GroupReport) -> str:
@@ -362,17 +426,19 @@ def write_report(
     invocation: dict[str, Any],
     workers: int = 1,
     warn: Callable[[str], None] = lambda m: print(m, file=sys.stderr),
+    progress: bool | None = None,
 ) -> Path:
     """Write REPORT.md, summary.csv, summary.json and the figures; returns the REPORT.md path.
 
     With ``workers > 1`` the groups (their records and figures) are done in that many local
-    processes; the text is the same either way.
+    processes; the text is the same either way. ``progress`` (default: on a terminal a bar,
+    else a line every few seconds on stderr; ``False``: silent) shows the tables as they are done.
     """
     out = Path(out)
     by_cell = _cell_tasks(tasks)
     jobs = [(section, name, cells, {k: v for k, v in by_cell.items() if k[0] == section.name}, out)
             for section in experiment.sections for name, cells in _groups(section).items()]
-    done = iter(_map_groups(jobs, workers, registry, warn))
+    done = iter(_map_groups(jobs, workers, registry, warn, progress))
     runs_per_section: dict[str, int] = {}
     for t in tasks:
         runs_per_section[t.section] = max(runs_per_section.get(t.section, 0), t.run + 1)
@@ -395,9 +461,7 @@ def write_report(
         cpu = sum(per_cell.values())  # a sweep's base cell is a row of every group: counted once
         md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}; "
                f"CPU time of the runs {cpu:.3g} s. "
-               f"Final cost = best cost found in a run. Tests: two-sided Wilcoxon rank-sum of each "
-               f"{'algorithm' if not section.is_sweep else 'value'} against the best (lowest mean), "
-               f"Holm-corrected over the group, significance level {section.reports.alpha:g}.", ""]
+               f"Final cost = best cost found in a run. " + _tests_sentence(section), ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
         show_unspent = any((r.unspent_fes or 0) > 0 for g in groups for r in g.rows)
         group_ranks: dict[str, dict[str, float]] = {}
@@ -411,6 +475,11 @@ def write_report(
             md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                           [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
                            for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
+        fried = None
+        if not section.is_sweep and len(groups) > 1:
+            fried = friedman({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups}, section.reports.alpha)
+        if fried is not None:
+            md += _friedman_markdown(section, fried, out)
         ref_json = None
         if section.reference is not None:
             ref_md, ref_json = _reference_markdown(section, groups)
@@ -418,7 +487,7 @@ def write_report(
         summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
-                    "groups": [], "average_ranks": avg, "reference": ref_json}
+                    "groups": [], "average_ranks": avg, "friedman": fried, "reference": ref_json}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
             sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
@@ -427,13 +496,44 @@ def write_report(
     if len(experiment.sections) > 1 or any(s.reference is not None for s in experiment.sections):
         md[head_at:head_at] = ["## Summary", "", *summary_lines, ""]
     md += _reproduce_markdown()
-    summary = {"experiment": experiment.name, "title": experiment.title, "sections": sections_json,
-               "invocation": invocation}
+    summary = _finite_or_none({"experiment": experiment.name, "title": experiment.title, "sections": sections_json,
+                               "invocation": invocation})
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False, default=str))
     write_text_atomic(out / "summary.csv", _csv(csv_rows))
     path = out / "REPORT.md"
     write_text_atomic(path, "\n".join(md).rstrip() + "\n")
     return path
+
+
+def _tests_sentence(section: SectionSpec) -> str:
+    if not section.reports.tests:
+        return ""
+    what = "algorithm" if not section.is_sweep else "value"
+    against = f"{section.reports.baseline} (the baseline)" if section.reports.baseline else "the best (lowest mean)"
+    return (f"Tests of each {what} against {against}: two-sided Wilcoxon rank-sum of the final costs (exact "
+            f"up to {EXACT_UP_TO} runs) and, for the feasible shares, Fisher's exact test, each Holm-corrected "
+            f"over the group, significance level {section.reports.alpha:g}; A12 is the probability that a run "
+            f"of the row ends with a lower cost than a run of {against.split(' (')[0]} (0.5: no difference). "
+            f"Feasible shares with Wilson 95% intervals.")
+
+
+def _friedman_markdown(section: SectionSpec, fried: dict[str, Any], out: Path) -> list[str]:
+    """The Friedman test over the section's problems and the critical-difference diagram."""
+    from .critical_difference import cliques, plot_critical_difference
+
+    path = plot_critical_difference(fried["average_ranks"], fried["cd"],
+                                    out / "figures" / section.name / "critical-difference.png",
+                                    title=f"{section.title}: average ranks over {fried['problems']} problems")
+    fig = str(path.relative_to(out))
+    fried["figure"] = fig
+    together = cliques(fried["average_ranks"], fried["cd"])
+    apart = "; ".join(", ".join(g) for g in together) if together else "none"
+    sig = "differ" if fried["p"] < section.reports.alpha else "do not differ significantly"
+    return [f"Friedman test over the {fried['problems']} problems (mean final cost ranked within each problem): "
+            f"χ² = {_fmt(fried['statistic'])}, {_p_is(fried['p'])}: the algorithms {sig} at {section.reports.alpha:g}. "
+            f"Nemenyi critical difference of the average ranks: CD = {fried['cd']:.2f}; groups the test cannot "
+            f"tell apart (joined by a bar): {apart}. With few problems the CD is wide: an honest limit of "
+            f"{fried['problems']} blocks.", "", f"![critical-difference]({fig})", ""]
 
 
 def _group_job(job) -> GroupReport:
@@ -444,15 +544,23 @@ def _group_job(job) -> GroupReport:
                          lambda m: print(m, file=sys.stderr))
 
 
-def _map_groups(jobs: list, workers: int, registry, warn) -> list[GroupReport]:
-    if workers <= 1 or len(jobs) <= 1:
-        return [_group_report(s, n, c, b, Store(o), o, registry, warn) for s, n, c, b, o in jobs]
-    from concurrent.futures import ProcessPoolExecutor
+def _map_groups(jobs: list, workers: int, registry, warn, progress: bool | None = None) -> list[GroupReport]:
+    out: list[GroupReport] = []
+    with Progress(len(jobs), "report", "table", show=progress) as bar:
+        if workers <= 1 or len(jobs) <= 1:
+            for s, n, c, b, o in jobs:
+                out.append(_group_report(s, n, c, b, Store(o), o, registry, warn))
+                bar.update()
+            return out
+        from concurrent.futures import ProcessPoolExecutor
 
-    from .runner import process_context
+        from .runner import process_context
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context()) as pool:
-        return list(pool.map(_group_job, jobs))
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context()) as pool:
+            for g in pool.map(_group_job, jobs):
+                out.append(g)
+                bar.update()
+    return out
 
 
 def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, avg: dict[str, float],
@@ -469,6 +577,17 @@ def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, 
         line += (f" Against {ref_json['title']}: same best algorithm on {s['same_best']} of {s['problems']} problem(s), "
                  f"{s['pairs_agreeing']} of {s['pairs']} pairwise orderings agree.")
     return line
+
+
+def _finite_or_none(value: Any) -> Any:
+    """``value`` with every NaN float replaced by ``None`` (JSON has no NaN)."""
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -505,13 +624,21 @@ def _reference_markdown(section: SectionSpec, groups: list[GroupReport]) -> tupl
             continue
         ours = {r.row: r.stats[stat] for r in g.rows}
         costs = {r.row: r.costs for r in g.rows}
-        lines, facts = compare_orderings(dict(row), ours, costs, section.reports.alpha, ref_name=ref.title)
+        tested = {frozenset((r.row, g.baseline)): r.p_holm for r in g.rows if g.baseline and r.row != g.baseline}
+        lines, facts = compare_orderings(dict(row), ours, costs, section.reports.alpha, ref_name=ref.title,
+                                         tested=tested)
         facts["reference"] = dict(row)
         facts["ours"] = {k: ours[k] for k in row if k in ours}
         out["problems"][p_label] = facts
         md += [f"**{p_label}.** " + lines[0], ""]
         md += lines[1:]
         md.append("")
+        if facts["extra_tests"]:
+            md += [f"Pairs the words above test that the table of {p_label} does not (rank-sum, Holm-corrected "
+                   f"over these pairs):", ""]
+            md += [_table(["pair", "p (rank-sum)", "p (Holm)", "A12 (first vs second)"],
+                          [[f"{t['pair'][0]} vs {t['pair'][1]}", _fmt_p(t["p"]), _fmt_p(t["p_holm"]),
+                            f"{t['a12']:.2f}"] for t in facts["extra_tests"]]), ""]
         n_problems += 1
         n_best += facts["same_best"]
         n_agree += facts["pairs_agreeing"]

@@ -31,8 +31,9 @@ A section::
     convergence = true
     boxes = true
     solutions = true               # figures of the best solutions, from the problem's plugin
-    tests = true                   # Wilcoxon rank-sum against the best, Holm-corrected
+    tests = true                   # rank-sum (exact) and Fisher against the best, Holm-corrected
     alpha = 0.05
+    baseline = "RS"                # test against this algorithm instead of each group's best
 
     [reference]                    # published values to compare the ordering with
     title = "paper, Table 1"
@@ -95,6 +96,8 @@ class ReportSpec(_Model):
     solutions: bool = True
     tests: bool = True
     alpha: float = Field(0.05, gt=0, lt=1)
+    #: the algorithm label every other row is tested against; default: the best (lowest mean) of each group
+    baseline: str | None = None
 
 
 class ReferenceSpec(_Model):
@@ -326,6 +329,9 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
             seen.add(item.label)
     sweep = _parse_sweep(data.get("sweep"), problems, algorithms, where)
     reports = _validate(ReportSpec, data.get("reports", {}), f"{where}: reports")
+    if reports.baseline is not None and (sweep or reports.baseline not in {a.label for a in algorithms}):
+        raise ConfigError(f"{where}: reports.baseline = {reports.baseline!r} must be the label of one of the "
+                          f"section's algorithms (in a comparison section, not a [sweep])")
     reference = None
     if data.get("reference") is not None:
         reference = _validate(ReferenceSpec, data["reference"], f"{where}: reference")

@@ -1,4 +1,11 @@
-"""Statistics of final costs: summaries, Wilcoxon rank-sum against the best, Holm, average ranks."""
+"""Statistics of final costs and feasible shares that do not overclaim.
+
+Summaries; the Wilcoxon rank-sum (Mann–Whitney U) test, exact for the sample sizes of an
+experiment (the normal approximation calls 3 runs against 3 significant at p = 0.0495 where the
+exact p is 0.10); Holm's correction; the Vargha–Delaney effect size A12 beside every p;
+Fisher's exact test and Wilson intervals for shares of feasible runs; the Friedman test over the
+problems of a section with the Nemenyi critical difference of its average ranks.
+"""
 
 from __future__ import annotations
 
@@ -27,23 +34,81 @@ def summarize(values: Sequence[float]) -> dict[str, float]:
     return out
 
 
-def rank_sum(a: Sequence[float], b: Sequence[float]) -> float:
-    """Two-sided Wilcoxon rank-sum p-value of samples ``a`` and ``b`` (NaN if either has < 2 runs).
+#: Largest sample for which the rank-sum test is computed exactly (scipy's ``method="exact"``);
+#: larger samples use the normal approximation with continuity correction.
+EXACT_UP_TO = 50
 
-    Non-finite costs (runs that found no valid solution) rank as worst.
-    """
-    from scipy.stats import ranksums
 
+def _comparable(a: Sequence[float], b: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """The samples with non-finite costs (runs that found no valid solution) set above every finite one."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    if a.size < 2 or b.size < 2:
-        return math.nan
     big = np.nanmax(np.abs(np.concatenate([a[np.isfinite(a)], b[np.isfinite(b)], [1.0]]))) * 10 + 1
-    a = np.where(np.isfinite(a), a, big)
-    b = np.where(np.isfinite(b), b, big)
+    return np.where(np.isfinite(a), a, big), np.where(np.isfinite(b), b, big)
+
+
+def rank_sum(a: Sequence[float], b: Sequence[float]) -> float:
+    """Two-sided Wilcoxon rank-sum (Mann–Whitney U) p-value of samples ``a`` and ``b``.
+
+    Exact (scipy ``mannwhitneyu(method="exact")``) while both samples have at most
+    :data:`EXACT_UP_TO` runs, else the normal approximation. NaN if either sample has fewer than
+    2 runs; 1.0 if every value is the same. Non-finite costs rank as worst.
+    """
+    from scipy.stats import mannwhitneyu
+
+    if len(a) < 2 or len(b) < 2:
+        return math.nan
+    a, b = _comparable(a, b)
     if np.all(a == a[0]) and np.all(b == a[0]):
         return 1.0
-    return float(ranksums(a, b).pvalue)
+    method = "exact" if max(a.size, b.size) <= EXACT_UP_TO else "asymptotic"
+    return float(mannwhitneyu(a, b, alternative="two-sided", method=method).pvalue)
+
+
+def a12(a: Sequence[float], b: Sequence[float]) -> float:
+    """Vargha–Delaney effect size: the probability that a run of ``a`` ends lower (better) than
+    a run of ``b``, ties counting half. 0.5: no effect; 1: every run of ``a`` beats every run of
+    ``b``. Non-finite costs rank as worst; NaN if either sample is empty.
+
+    Conventional thresholds (Vargha & Delaney 2000) for ``|A12 − 0.5|``: 0.06 small, 0.14
+    medium, 0.21 large.
+    """
+    if len(a) == 0 or len(b) == 0:
+        return math.nan
+    a, b = _comparable(a, b)
+    less = (a[:, None] < b[None, :]).sum()
+    ties = (a[:, None] == b[None, :]).sum()
+    return float((less + 0.5 * ties) / (a.size * b.size))
+
+
+def effect_words(a: float) -> str:
+    """``negligible``, ``small``, ``medium`` or ``large`` for an A12 (Vargha & Delaney's thresholds)."""
+    if math.isnan(a):
+        return "–"
+    d = abs(a - 0.5)
+    return "negligible" if d < 0.06 else "small" if d < 0.14 else "medium" if d < 0.21 else "large"
+
+
+def fisher_share(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-sided Fisher exact p-value of ``k1`` of ``n1`` against ``k2`` of ``n2`` (NaN if a sample is empty)."""
+    from scipy.stats import fisher_exact
+
+    if n1 == 0 or n2 == 0:
+        return math.nan
+    return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]]).pvalue)
+
+
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of the share ``k / n`` (NaNs if ``n = 0``)."""
+    from scipy.stats import norm
+
+    if n == 0:
+        return math.nan, math.nan
+    z = float(norm.ppf(0.5 + confidence / 2))
+    phat = k / n
+    centre = (phat + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
@@ -84,3 +149,32 @@ def average_ranks(tables: Mapping[str, Mapping[str, float]]) -> dict[str, float]
         for k in order:
             total[k] += r[k]
     return {k: total[k] / len(tables) for k in order}
+
+
+def friedman(tables: Mapping[str, Mapping[str, float]], alpha: float = 0.05) -> dict | None:
+    """Friedman test of the labels over the tables (problems as blocks, lower is better), with
+    the Nemenyi critical difference of the average ranks (Demšar 2006).
+
+    Returns ``{"labels", "average_ranks", "statistic", "p", "cd", "problems"}``, or ``None``
+    when it cannot be computed (fewer than 3 labels common to every table, or fewer than 2
+    tables). Two labels whose average ranks differ by more than ``cd`` differ at level ``alpha``.
+    """
+    from scipy.stats import friedmanchisquare, studentized_range
+
+    if len(tables) < 2:
+        return None
+    common = set.intersection(*(set(t) for t in tables.values()))
+    labels = [k for k in next(iter(tables.values())) if k in common]
+    k, n = len(labels), len(tables)
+    if k < 3:
+        return None
+    data = [[table[label] if math.isfinite(table[label]) else math.inf for table in tables.values()] for label in labels]
+    avg = average_ranks({name: {label: table[label] for label in labels} for name, table in tables.items()})
+    try:
+        stat, p = friedmanchisquare(*data)
+    except ValueError:
+        stat, p = math.nan, math.nan
+    q = float(studentized_range.ppf(1 - alpha, k, np.inf)) / math.sqrt(2)
+    cd = q * math.sqrt(k * (k + 1) / (6 * n))
+    return {"labels": labels, "average_ranks": avg, "statistic": float(stat), "p": float(p), "cd": cd, "problems": n,
+            "alpha": alpha}
