@@ -157,8 +157,22 @@ def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path
     assert len(plan(spec, quick=True)) == 2 * 3 * 5
     paper = load_experiment(registry.experiment("paper").path)
     validate_buildable(paper, registry)
-    assert [s.name for s in paper.sections] == ["a-paper-style", "b-equal-budget", "c-parameters", "d-ablation"]
-    assert {s.runs for s in paper.sections} == {30}
+    assert [s.name for s in paper.sections] == ["a-paper-style", "b-equal-budget", "c-parameters", "d-ablation",
+                                                "e-readings-pppio", "e-readings-pio"]
+    assert [s.runs for s in paper.sections] == [30, 30, 30, 30, 20, 20]  # the readings study: 20 runs per cell
+    e1, e2 = paper.sections[4:]
+    assert (e1.reports.baseline, e2.reports.baseline) == ("PPPIO", "PIO")
+    # each variant changes exactly one parameter of the default (or selects the literal set)
+    for section, base in ((e1, "PPPIO"), (e2, "PIO")):
+        default = next(a for a in section.algorithms if a.label == base).spec.params
+        for a in section.algorithms:
+            if a.label.startswith(base + " "):
+                assert set(a.spec.params) - set(default) and len(a.spec.params) == len(default) + 1, a.label
+    # the Table 1 algorithms of the readings study are the very cells of part (a): run once, shared
+    tasks = plan(paper, quick=True)
+    in_a = {t.key for t in tasks if t.section == "a-paper-style"}
+    in_e = {t.key for t in tasks if t.section.startswith("e-") and t.algorithm_label in ("PPPIO", "PIO", "PSO", "DE")}
+    assert in_e and in_e <= in_a
     table1 = paper.sections[0].reference.values
     assert table1["case 1"] == {"PPPIO": 0.1411, "PIO": 0.2866, "PSO": 0.1670, "DE": 0.3933}
     assert table1["case 2"]["DE"] == 0.2995 and table1["case 3"]["PSO"] == 0.1267

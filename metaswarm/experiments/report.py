@@ -36,6 +36,9 @@ from .progress import Progress
 from .stats import EXACT_UP_TO, a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
 from .store import Store, Task, slug
 
+#: Files of a solution report shown as figures (the others are listed as data).
+IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".gif")
+
 #: Fields of summary.json/summary.csv that depend on the machine, not on the seeds.
 TIMING_FIELDS = ("mean_time_s", "total_time_s", "mean_cpu_s", "total_cpu_s")
 
@@ -223,8 +226,12 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
                 problem = cells[0].problem.spec.build(registry)
                 solutions = {r.row: r.best_x for r in rows if r.best_x is not None and np.all(np.isfinite(r.best_x))}
                 written = registry.solution_report(problem, solutions, fig_dir)
-                report.figures += [rel(p) for p in written if Path(p).suffix.lower() in (".png", ".svg", ".jpg")]
-                data_files = [f"`{rel(p)}`" for p in written if Path(p).suffix.lower() not in (".png", ".svg", ".jpg")]
+                highlight = section.reports.highlight
+                if highlight in solutions:
+                    written += registry.solution_report(problem, {highlight: solutions[highlight]},
+                                                        fig_dir / slug(highlight))
+                report.figures += [rel(p) for p in written if Path(p).suffix.lower() in IMAGE_SUFFIXES]
+                data_files = [f"`{rel(p)}`" for p in written if Path(p).suffix.lower() not in IMAGE_SUFFIXES]
                 if data_files:
                     report.notes.append("best solutions, as data: " + ", ".join(data_files))
             except Exception as exc:  # a plugin's figure failing must not lose the report
@@ -475,6 +482,8 @@ def write_report(
             md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                           [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
                            for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
+        if section.reports.baseline is not None and section.reports.tests:
+            md += _baseline_markdown(section, groups)
         fried = None
         if not section.is_sweep and len(groups) > 1:
             fried = friedman({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups}, section.reports.alpha)
@@ -515,6 +524,53 @@ def _tests_sentence(section: SectionSpec) -> str:
             f"over the group, significance level {section.reports.alpha:g}; A12 is the probability that a run "
             f"of the row ends with a lower cost than a run of {against.split(' (')[0]} (0.5: no difference). "
             f"Feasible shares with Wilson 95% intervals.")
+
+
+def _baseline_markdown(section: SectionSpec, groups: list[GroupReport]) -> list[str]:
+    """Every row against the section's baseline on every problem, in one table and in words."""
+    base, alpha = section.reports.baseline, section.reports.alpha
+    labels = list(dict.fromkeys(r.row for g in groups for r in g.rows))
+    table = []
+    differs: dict[str, list[str]] = {}
+    for label in labels:
+        cells = [label]
+        for g in groups:
+            r = next((x for x in g.rows if x.row == label), None)
+            if r is None:
+                cells.append("–")
+                continue
+            share = "–" if r.feasible_share is None else f"{100 * r.feasible_share:.0f}%"
+            if label == base:
+                cells.append(f"{share}, {_fmt(r.stats['median'])}")
+                continue
+            cost_sig = r.p_holm < alpha
+            feas_sig = r.p_feasible_holm < alpha
+            mark = ("*" if cost_sig else "") + ("†" if feas_sig else "")
+            cells.append(f"{share}, {_fmt(r.stats['median'])}, A12 {_fmt(r.a12, 2)}{mark}")
+            if cost_sig or feas_sig:
+                what = []
+                if cost_sig:
+                    what.append(f"{'lower' if r.a12 > 0.5 else 'higher'} cost (A12 {r.a12:.2f}, Holm {_p_is(r.p_holm)})")
+                if feas_sig:
+                    b = next(x for x in g.rows if x.row == base)
+                    what.append(f"feasible {100 * r.feasible_share:.0f}% vs {100 * b.feasible_share:.0f}% "
+                                f"(Fisher, Holm {_p_is(r.p_feasible_holm)})")
+                differs.setdefault(label, []).append(f"{g.title}: {', '.join(what)}")
+        table.append(cells)
+    md = [f"#### Every row against {base}", "",
+          f"Feasible share, median final cost and A12 against {base} (the probability that a run of the row "
+          f"ends lower than a run of {base}); * marks a Holm-corrected rank-sum p < {alpha:g}, † a "
+          f"Holm-corrected Fisher p < {alpha:g} for the feasible share.", "",
+          _table(["row"] + [g.title for g in groups], table), ""]
+    if differs:
+        md.append(f"Rows that differ significantly from {base}:")
+        md += [f"- {label}: " + "; ".join(items) + "." for label, items in differs.items()]
+        same = [label for label in labels if label != base and label not in differs]
+        if same:
+            md.append(f"- No significant difference on any problem: {', '.join(same)}.")
+    else:
+        md.append(f"No row differs significantly from {base} on any problem (at these numbers of runs).")
+    return md + [""]
 
 
 def _friedman_markdown(section: SectionSpec, fried: dict[str, Any], out: Path) -> list[str]:
@@ -643,12 +699,53 @@ def _reference_markdown(section: SectionSpec, groups: list[GroupReport]) -> tupl
         n_best += facts["same_best"]
         n_agree += facts["pairs_agreeing"]
         n_pairs += facts["pairs"]
+    if ref.stand_in is not None and n_problems:
+        stand_md, out["stand_in"] = _stand_in_markdown(ref, by_name)
+        md += stand_md
     if n_problems:
         verdict = (f"In short: the best algorithm agrees with {ref.title} on {n_best} of {n_problems} problem(s); "
                    f"{n_agree} of {n_pairs} pairwise orderings agree (ours by {stat} final cost).")
         md += [verdict, ""]
         out["summary"] = {"same_best": n_best, "problems": n_problems, "pairs_agreeing": n_agree, "pairs": n_pairs}
     return md, out
+
+
+def ordering_agreement(reference: dict[str, float], ours: dict[str, float]) -> dict[str, Any]:
+    """Our ordering of the reference's labels, whether its best and worst are the reference's,
+    and how many pairs are ordered alike (lower is better)."""
+    labels = [k for k in reference if k in ours and math.isfinite(ours[k])]
+    ref_order = sorted(labels, key=lambda k: reference[k])
+    our_order = sorted(labels, key=lambda k: ours[k])
+    pairs = [(a, b) for i, a in enumerate(labels) for b in labels[i + 1:]]
+    agree = sum((reference[a] < reference[b]) == (ours[a] < ours[b]) for a, b in pairs)
+    return {"our_order": our_order, "same_best": bool(labels) and ref_order[0] == our_order[0],
+            "same_worst": bool(labels) and ref_order[-1] == our_order[-1], "pairs_agreeing": agree, "pairs": len(pairs)}
+
+
+def _stand_in_markdown(ref, by_name: dict[str, GroupReport]) -> tuple[list[str], dict[str, Any]]:
+    """The comparison with the reference repeated with each variant row in the stand-in's place."""
+    stat, label = ref.statistic, ref.stand_in
+    problems = [p for p in ref.values if p in by_name]
+    variants = [r.row for r in by_name[problems[0]].rows if r.row == label or all(r.row not in row for row in ref.values.values())]
+    table, data = [], {}
+    for variant in variants:
+        cells, data[variant] = [variant], {}
+        for p_label in problems:
+            ours = {r.row: r.stats[stat] for r in by_name[p_label].rows}
+            if variant not in ours:
+                cells.append("–")
+                continue
+            ours[label] = ours[variant]
+            facts = ordering_agreement(dict(ref.values[p_label]), ours)
+            data[variant][p_label] = facts
+            cells.append(f"{' < '.join(facts['our_order'])} ({facts['pairs_agreeing']}/{facts['pairs']} pairs)")
+        agree = sum(f["same_best"] for f in data[variant].values())
+        cells.append(f"{agree} of {len(data[variant])}")
+        table.append(cells)
+    md = [f"**Each variant in {label}'s place.** Our ordering by {stat} final cost with the row in {label}'s "
+          f"place, and the pairs ordered as in {ref.title}:", "",
+          _table([f"in place of {label}"] + problems + [f"same best as {ref.title}"], table), ""]
+    return md, data
 
 
 def _invocation_markdown(inv: dict[str, Any]) -> list[str]:

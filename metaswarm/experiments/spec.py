@@ -34,12 +34,14 @@ A section::
     tests = true                   # rank-sum (exact) and Fisher against the best, Holm-corrected
     alpha = 0.05
     baseline = "RS"                # test against this algorithm instead of each group's best
+    highlight = "RS"               # its best solution also gets figures of its own (UCAV: an animation)
 
     [reference]                    # published values to compare the ordering with
     title = "paper, Table 1"
     statistic = "mean"             # which of our statistics stands beside them
     [reference.values.sphere-10]
     RS = 12.5
+    # stand_in = "RS"              # repeat the comparison with each other row in RS's place
 
 A section with a ``[sweep]`` table varies one parameter at a time around its single problem
 and algorithm (the parameter analysis of a paper)::
@@ -98,6 +100,9 @@ class ReportSpec(_Model):
     alpha: float = Field(0.05, gt=0, lt=1)
     #: the algorithm label every other row is tested against; default: the best (lowest mean) of each group
     baseline: str | None = None
+    #: an algorithm label whose best solution per group also gets a solution report of its own
+    #: (for a UCAV case: the smoothing, terrain and the animation of its flight)
+    highlight: str | None = None
 
 
 class ReferenceSpec(_Model):
@@ -107,6 +112,9 @@ class ReferenceSpec(_Model):
     source: str = ""
     statistic: Literal["mean", "median", "best"] = "mean"
     values: dict[str, dict[str, float]] = Field(min_length=1)
+    #: a label of ``values`` whose variants are the section's other rows: the comparison of the
+    #: orderings is repeated with each of them in its place (a readings study)
+    stand_in: str | None = None
 
 
 @dataclass(frozen=True)
@@ -329,9 +337,11 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
             seen.add(item.label)
     sweep = _parse_sweep(data.get("sweep"), problems, algorithms, where)
     reports = _validate(ReportSpec, data.get("reports", {}), f"{where}: reports")
-    if reports.baseline is not None and (sweep or reports.baseline not in {a.label for a in algorithms}):
-        raise ConfigError(f"{where}: reports.baseline = {reports.baseline!r} must be the label of one of the "
-                          f"section's algorithms (in a comparison section, not a [sweep])")
+    for key in ("baseline", "highlight"):
+        label = getattr(reports, key)
+        if label is not None and (sweep or label not in {a.label for a in algorithms}):
+            raise ConfigError(f"{where}: reports.{key} = {label!r} must be the label of one of the "
+                              f"section's algorithms (in a comparison section, not a [sweep])")
     reference = None
     if data.get("reference") is not None:
         reference = _validate(ReferenceSpec, data["reference"], f"{where}: reference")
@@ -349,6 +359,8 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
                     raise ConfigError(f"{where}: reference.values.{p_label}.{a_label} = {value!r} must be finite")
         if sweep:
             raise ConfigError(f"{where}: a [reference] needs a comparison section, not a [sweep]")
+        if reference.stand_in is not None and not any(reference.stand_in in row for row in reference.values.values()):
+            raise ConfigError(f"{where}: reference.stand_in = {reference.stand_in!r} is not a label of reference.values")
     section = SectionSpec(
         name=name, title=_text(data, "title", where) or name, description=_text(data, "description", where),
         seed=seed, runs=runs, quick_runs=quick_runs, termination=termination, problems=problems,
