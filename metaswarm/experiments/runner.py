@@ -366,10 +366,9 @@ def run_tasks(
 
     executor = executor_factory()
     summary.executor = executor.description
-    from tqdm.auto import tqdm
+    from .progress import Progress
 
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=len(unique), unit="run", desc="runs", disable=not show, file=sys.stderr, smoothing=0.1)
+    bar = Progress(len(unique), "runs", "run", show=progress)
     try:
         for payload in executor.map_unordered(_safe_execute, unique):
             if "error" in payload:
