@@ -82,6 +82,26 @@ def test_predator_prey_moves_every_prey_away_from_the_predator_in_every_dimensio
 
 
 @SETTINGS
+@given(st.integers(2, 25), st.integers(1, 6), st.integers(0, 2**32 - 1), st.floats(1e-3, 1.0), st.floats(0.0, 1.0))
+def test_euclidean_predator_prey_moves_every_prey_farther_along_its_own_direction(n, d, seed, rho, tau):
+    rng = np.random.default_rng(seed)
+    span = 10.0 ** rng.uniform(-2, 2, d)
+    X = rng.random((n, d)) * span
+    costs = rng.random(n)
+    u = 2 * rng.random(d) - 1
+    out = predator_prey(X, costs, span, u, rho, rho, offset_decay=1 - tau, euclidean=True)
+    worst = int(costs.argmax())
+    p = X[worst] + (1 - tau) * rho * span * u
+    prey = np.arange(n) != worst
+    before, after = (X[prey] - p) / span, (out[prey] - p) / span
+    dist_before, dist_after = np.linalg.norm(before, axis=1), np.linalg.norm(after, axis=1)
+    moved = dist_before > 0
+    # pushed straight away: the normalised offset grows by rho*e^(-distance) along the same direction
+    assert np.allclose(dist_after[moved], dist_before[moved] + rho * np.exp(-dist_before[moved]), rtol=1e-9)
+    assert np.allclose(after[moved] / dist_after[moved, None], before[moved] / dist_before[moved, None], atol=1e-9)
+
+
+@SETTINGS
 @given(swarm_states(max_size=30), st.floats(0, 0.99), st.floats(0, 3), st.floats(0, 3), st.floats(0.01, 1.0))
 def test_pso_velocity_clamp_holds(sc, w, c1, c2, vmax):
     state, ctx = sc

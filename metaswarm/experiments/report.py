@@ -206,7 +206,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     baseline = section.reports.baseline if section.reports.baseline in means else best
     report = GroupReport(name, group_title, rows, best, baseline if section.reports.tests else None)
     if baseline is not None and section.reports.tests and len(rows) > 1:
-        test_against(rows, baseline, section.reports.alpha, best_is_baseline=baseline == best)
+        test_against(rows, baseline, section.reports.alpha, named=section.reports.baseline is not None)
 
     fig_dir = out / "figures" / section.name / slug(name)
     rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
@@ -241,11 +241,12 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     return report
 
 
-def test_against(rows: list[RowStats], baseline: str, alpha: float, best_is_baseline: bool = True) -> None:
+def test_against(rows: list[RowStats], baseline: str, alpha: float, named: bool = False) -> None:
     """Test every row against the ``baseline`` row: the rank-sum test of the final costs and
     Fisher's exact test of the feasible shares, each Holm-corrected over the rows, with A12
     (the probability that a run of the row ends lower than one of the baseline). The verdict
-    follows the Holm-corrected rank-sum p and the direction of A12."""
+    follows the Holm-corrected rank-sum p and the direction of A12. ``named``: the baseline is
+    the section's ``[reports] baseline``, not the group's best."""
     base = next(r for r in rows if r.row == baseline)
     others = [r for r in rows if r.row != baseline]
     ps = [rank_sum(r.costs, base.costs) for r in others]
@@ -260,7 +261,7 @@ def test_against(rows: list[RowStats], baseline: str, alpha: float, best_is_base
             r.verdict = "lower cost" if r.a12 > 0.5 else "higher cost"
         else:
             r.verdict = "no significant difference"
-    base.verdict = "best (lowest mean)" if best_is_baseline else "baseline"
+    base.verdict = "baseline" if named else "best (lowest mean)"
 
 
 def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float | None) -> dict[str, Any]:
@@ -366,7 +367,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
         head.append("unspent FEs")
     head += ["mean time (s)", "mean CPU (s)"]
     tests = section.reports.tests and len(g.rows) > 1 and g.baseline is not None
-    against = "best" if g.baseline == g.best else "baseline"
+    against = "baseline" if section.reports.baseline is not None else "best"
     if show_feasible:
         head.append("feasible (95% CI)")
         if tests:
@@ -376,7 +377,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     rows = []
     for r in g.rows:
         name = f"**{r.row}**" if r.row == g.best else r.row
-        if r.row == g.baseline and g.baseline != g.best:
+        if r.row == g.baseline and section.reports.baseline is not None:
             name += " (baseline)"
         if section.is_sweep:
             name += "" if r.row != _base_row(section, g) else " (base)"
@@ -546,7 +547,7 @@ def _baseline_markdown(section: SectionSpec, groups: list[GroupReport]) -> list[
             cost_sig = r.p_holm < alpha
             feas_sig = r.p_feasible_holm < alpha
             mark = ("*" if cost_sig else "") + ("†" if feas_sig else "")
-            cells.append(f"{share}, {_fmt(r.stats['median'])}, A12 {_fmt(r.a12, 2)}{mark}")
+            cells.append(f"{share}, {_fmt(r.stats['median'])}, A12 {r.a12:.2f}{mark}")
             if cost_sig or feas_sig:
                 what = []
                 if cost_sig:
