@@ -38,7 +38,7 @@ def format_validation_error(owner: str, error) -> str:
     for item in error.errors():
         field = ".".join(str(p) for p in item.get("loc", ())) or "(value)"
         value = item.get("input")
-        msg = item.get("msg", "invalid")
+        msg = item.get("msg", "invalid").removeprefix("Value error, ")
         if item.get("type") == "missing":
             parts.append(f"{owner}: missing required field '{field}'")
         elif item.get("type") == "extra_forbidden":

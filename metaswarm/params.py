@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .boundary import VelocityReset, boundary_operator
 from .errors import ConfigError
@@ -63,9 +63,16 @@ class SwarmParams(Params):
         if not isinstance(data, dict) or "readings" not in data:
             return data
         name = data["readings"]
-        if name not in cls.reading_sets:
-            raise ValueError(f"readings = {name!r} is unknown: choose one of {', '.join(cls.reading_sets)}")
+        if not isinstance(name, str) or name not in cls.reading_sets:
+            return data  # the field's own check names the choices
         return {**cls.reading_sets[name], **data}
+
+    @field_validator("readings")
+    @classmethod
+    def _known_reading_set(cls, name: str) -> str:
+        if name not in cls.reading_sets:
+            raise ValueError(f"choose one of {', '.join(cls.reading_sets)}")
+        return name
 
     def bound(self) -> Operator:
         """The boundary operator these parameters choose (``boundary``, ``boundary_velocity``)."""

@@ -35,7 +35,7 @@ def test_a_reading_set_fills_only_what_is_not_given_and_unknown_sets_are_refused
     p = REG.algorithm("pppio").validate({"readings": "literal", "boundary": "reflect"})
     assert (p.rand, p.boundary) == ("per_individual", "reflect")
     assert REG.algorithm("de").validate({"readings": "literal"}).boundary == "clip"  # DE has no rand
-    with pytest.raises(ConfigError, match="readings = 'first' is unknown: choose one of default, literal"):
+    with pytest.raises(ConfigError, match="readings = 'first' is invalid: choose one of default, literal"):
         REG.make_algorithm("pso", readings="first")
 
 
