@@ -10,14 +10,10 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
   interval of each segment × zone, and the union over zones (U10) is taken per segment by
   sorting the intervals.
-- ``L_under`` is sampled (U12): each segment of length ``L`` is split into ``ceil(L / step)``
-  equal pieces; the clearance ``g = z − z_terrain`` is evaluated at the piece ends, and a piece
-  contributes the part of its length where the linear interpolation of ``g`` between its ends is
-  negative (all of it when both ends are below, none when both are on or above, the crossing
-  point in between otherwise). ``g`` at S and T counts as ``>= 0`` (the endpoints are excluded).
-  The terrain is first evaluated in single precision; every sample whose clearance is within the
-  error bound of that evaluation, and both ends of every piece that crosses the terrain, are
-  recomputed in double precision, so the result is that of the double-precision terrain.
+- ``L_under`` comes from the scenario's terrain (:attr:`.Scenario.terrain_model`, a
+  :class:`~.terrain.Terrain`): one call of :meth:`~.terrain.Terrain.under_length` over all
+  segments of the chunk, S excluded from the first segment and T from the last. The cost model
+  knows nothing of the terrain's formula.
 """
 
 from __future__ import annotations
@@ -31,7 +27,6 @@ from metaswarm.errors import ConfigError
 
 from .scenario import Scenario
 from .smoothing import connections_possible
-from .terrain import fast_error_bound, height, height_f32
 
 DEFAULT_SAMPLE_STEP = 0.5
 RECHECK_SAMPLE_STEP = 0.01
@@ -100,14 +95,13 @@ class CostModel:
         self.max_length = scenario.max_length
         self.min_radius = scenario.ucav.min_turn_radius
         self.speed = scenario.ucav.speed
-        self.a, self.b = scenario.terrain.a, scenario.terrain.b
+        self.terrain = scenario.terrain_model
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
         self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
         self._zone_vx, self._zone_vy = zvx[:, None], zvy[:, None]
         self._zone_ux, self._zone_uy = (zvx / self.speed)[:, None], (zvy / self.speed)[:, None]
         self.diameter_sum = float(2 * zr.sum())
-        self._range = np.arange(0, dtype=np.float32)
 
     # ------------------------------------------------------------------ batch
     def terms(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> CostTerms:
@@ -196,7 +190,7 @@ class CostModel:
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
         return {"L_traj": L_traj, "A_traj": A_traj, "L_inside": self._inside(W, D, L),
-                "L_under": self._under(W, D, L, step), "N_impossible": n_impossible}
+                "L_under": self._under(W, step), "N_impossible": n_impossible}
 
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk.
@@ -261,82 +255,19 @@ class CostModel:
             per_segment[multi] = _union_length(lo_all.reshape(shape)[:, multi], hi_all.reshape(shape)[:, multi])
         return per_segment.reshape(n, m).sum(axis=1)
 
-    def _under(self, W, D, L, step) -> np.ndarray:
-        """Sampled ``L_under`` (U12) of every path of the chunk (see the module docstring).
-
-        Layout: per path, the samples of its ``m`` segments (``ceil(L/step)`` each, from the
-        segment start) and then ``T``, all paths one after the other; a piece joins a sample to
-        the next one. Samples are classified in single precision; the few that need it are
-        recomputed in double precision by :meth:`_clearance`.
-        """
+    def _under(self, W, step) -> np.ndarray:
+        """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
+        of all segments, S excluded from the first and T from the last (Eq. 11)."""
         n, p, _ = W.shape
         m = p - 1
-        counts = np.ones((n, p), dtype=np.int64)         # m segments, then T as one sample
-        counts[:, :m] = np.maximum(1, np.ceil(L / step))
-        flat = counts.ravel()
-        first = np.cumsum(flat) - flat                   # index of each segment's first sample
-        N = int(first[-1]) + 1
-        steps = np.zeros((n, p, 3))
-        steps[:, :m] = D / counts[:, :m, None]
-        starts, steps = W.reshape(-1, 3), steps.reshape(-1, 3)
-
-        rows = np.empty((7, n * p), dtype=np.float32)
-        rows[0:3] = starts.T
-        rows[3:6] = steps.T
-        rows[6] = first                                  # (exact in float32 below 2**24)
-        R = np.repeat(rows, flat, axis=1)
-        k = np.subtract(self._arange32(N), R[6], out=R[6])   # sample index within its segment
-        x, y, z = R[3], R[4], R[5]
-        for c in (x, y, z):
-            c *= k
-        x += R[0]
-        y += R[1]
-        z += R[2]
-        z -= height_f32(x, y, self.a, self.b)            # z is now the clearance g (float32)
-        g32 = z
-        g32[first.reshape(n, p)[:, [0, m]].ravel()] = np.inf   # S and T: excluded
-
-        tol = fast_error_bound(*np.abs(rows[0:3]).max(axis=1).tolist(), self.a, self.b)
-        neg = g32 < 0
-        near = np.flatnonzero(np.abs(g32) <= tol)
-        if near.size:
-            neg[near] = self._clearance(near, first, starts, steps, p) < 0
-
-        piece = np.zeros((n, p))
-        piece[:, :m] = L / counts[:, :m]                 # piece length per segment (0 for T)
-        both = np.zeros(N, dtype=np.int8)                # pieces below the terrain at both ends
-        np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
-        under = np.add.reduceat(both, first, dtype=np.int64).reshape(n, p) * piece
-        under = under.sum(axis=1)
-        cross = np.flatnonzero(neg[:-1] != neg[1:])      # pieces with exactly one end below
-        if cross.size:
-            ends = np.concatenate([cross, cross + 1])
-            g = self._clearance(ends, first, starts, steps, p)
-            g0, g1 = g[: cross.size], g[cross.size :]
-            share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-            seg = np.searchsorted(first, cross, side="right") - 1
-            under += np.bincount(seg // p, weights=share * piece.ravel()[seg], minlength=n)
-        return under
-
-    def _clearance(self, idx, first, starts, steps, p) -> np.ndarray:
-        """Double-precision clearance ``z − z_terrain`` at samples ``idx``; ``>= 0`` at S and T."""
-        seg = np.searchsorted(first, idx, side="right") - 1
-        k = (idx - first[seg]).astype(float)
-        pos = starts[seg] + k[:, None] * steps[seg]
-        g = pos[:, 2] - height(pos[:, 0], pos[:, 1], self.a, self.b)
-        at_end = ((seg % p == 0) & (k == 0)) | (seg % p == p - 1)
-        return np.where(at_end, np.maximum(g, 0.0), g)
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_range"] = np.arange(0, dtype=np.float32)   # scratch, not worth pickling
-        return state
-
-    def _arange32(self, N: int) -> np.ndarray:
-        """``0, 1, …, N−1`` as float32 (kept between calls)."""
-        if self._range.shape[0] < N:
-            self._range = np.arange(max(N, 2 * self._range.shape[0]), dtype=np.float32)
-        return self._range[:N]
+        exclude_start = np.zeros((n, m), dtype=bool)
+        exclude_start[:, 0] = True
+        exclude_end = np.zeros((n, m), dtype=bool)
+        exclude_end[:, -1] = True
+        under, _ = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+                                             exclude_start=exclude_start.ravel(), exclude_end=exclude_end.ravel(),
+                                             with_error=False)
+        return under.reshape(n, m).sum(axis=1)
 
 
 def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -19,7 +19,6 @@ from metaswarm.plotting import color_for
 
 from .scenario import Scenario
 from .smoothing import SmoothedPath, smooth_path
-from .terrain import height
 
 ZONE_COLOR = "#c0392b"
 TRACK_COLOR = "black"
@@ -71,7 +70,7 @@ def terrain_grid(scenario: Scenario, extent, resolution: int = 160):
     gx = np.linspace(x0, x1, resolution)
     gy = np.linspace(y0, y1, max(2, int(resolution * (y1 - y0) / max(x1 - x0, 1e-9))))
     X, Y = np.meshgrid(gx, gy)
-    return X, Y, height(X, Y, scenario.terrain.a, scenario.terrain.b)
+    return X, Y, scenario.terrain_model.height(X, Y)
 
 
 def _draw_terrain_contours(fig, ax, scenario, extent):

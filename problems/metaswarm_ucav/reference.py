@@ -15,13 +15,12 @@ import math
 import numpy as np
 
 from .scenario import Scenario
-from .terrain import height
 
 
 def path_cost(scenario: Scenario, waypoints, sample_step: float = 0.5) -> dict:
     """The terms of one polyline ``(p, 3)`` from S to T (S and T as raised by U2)."""
     W = np.asarray(waypoints, dtype=float)
-    a, b = scenario.terrain.a, scenario.terrain.b
+    terrain = scenario.terrain_model
     speed = scenario.ucav.speed
     P = scenario.penalty
     z_min, z_max = scenario.z_limits
@@ -35,7 +34,7 @@ def path_cost(scenario: Scenario, waypoints, sample_step: float = 0.5) -> dict:
         lengths.append(L)
         altitude_integral += L * (A[2] + B[2]) / 2
         L_inside += _inside_on_segment(scenario, A, B, L, t0)
-        L_under += _under_on_segment(A, B, L, sample_step, a, b,
+        L_under += _under_on_segment(A, B, L, sample_step, terrain,
                                      first=(j == 0), last=(j == W.shape[0] - 2))
         L_traj += L
 
@@ -100,13 +99,13 @@ def _inside_on_segment(scenario: Scenario, A, B, L, t0) -> float:
     return total
 
 
-def _under_on_segment(A, B, L, step, a, b, *, first: bool, last: bool) -> float:
+def _under_on_segment(A, B, L, step, terrain, *, first: bool, last: bool) -> float:
     """Sampled length below the terrain: ``ceil(L/step)`` pieces; on each, the share of its
     length where the clearance, linear between the two ends, is negative."""
     n = max(1, math.ceil(L / step))
     s = np.arange(n + 1) / n
     pts = A + s[:, None] * (B - A)
-    g = pts[:, 2] - height(pts[:, 0], pts[:, 1], a, b)
+    g = pts[:, 2] - terrain.height(pts[:, 0], pts[:, 1])
     if first:
         g[0] = max(g[0], 0.0)
     if last:

@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from metaswarm.errors import ConfigError, config_error
 from metaswarm.io import read_mapping
 
-from .terrain import altitude_limits, height
+from .terrain import SineTerrain, Terrain
 
 BUNDLED = ("case1", "case2", "case3")
 
@@ -129,10 +129,15 @@ class Scenario(BaseModel):
     @cached_property
     def _endpoints(self) -> tuple[Point3, Point3]:
         def raised(p: Point3) -> Point3:
-            ground = float(height(p[0], p[1], self.terrain.a, self.terrain.b))
+            ground = float(self.terrain_model.height(p[0], p[1]))
             return (float(p[0]), float(p[1]), max(float(p[2]), ground))
 
         return raised(self.start), raised(self.target)
+
+    @cached_property
+    def terrain_model(self) -> Terrain:
+        """The :class:`~.terrain.Terrain` the ``[terrain]`` table describes (Eq. 1, U1)."""
+        return SineTerrain(self.terrain.a, self.terrain.b)
 
     @cached_property
     def straight_length(self) -> float:
@@ -143,7 +148,8 @@ class Scenario(BaseModel):
     def z_limits(self) -> tuple[float, float]:
         """``(Z_min, Z_max)`` of U7."""
         t = self.terrain
-        return altitude_limits(t.a, t.b, t.x_range, t.y_range, t.grid_step, t.altitude_margin)
+        low, high = self.terrain_model.height_range(t.x_range, t.y_range, t.grid_step)
+        return low - t.altitude_margin, high + t.altitude_margin
 
     @cached_property
     def max_length(self) -> float:
