@@ -73,7 +73,9 @@ def metaswarm_solution_metrics(problem: "Problem", x: "np.ndarray") -> "Mapping[
     """Describe a solution of ``problem`` beyond its cost (e.g. ``{"feasible": True, ...}``).
 
     Return ``None`` for problems this plugin does not know. Reports use a ``feasible`` key,
-    where present, for the share of runs whose best solution is feasible.
+    where present, for the share of runs whose best solution is feasible, a ``feasible_recheck``
+    key (an independent check of it) for a second share, and ``feasible_note`` (one sentence on
+    how ``feasible`` is decided) as a line of text.
     """
 
 

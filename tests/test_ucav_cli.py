@@ -105,7 +105,8 @@ def test_evaluate_bad_options(tmp_path, capsys, args, message, good_x):
 
 def test_metrics_hook(case1, good_x):
     m = REGISTRY.solution_metrics(case1, good_x)
-    assert m["feasible"] is True and m["recheck_sample_step"] == 0.01 and m["sample_step"] == 0.5
+    assert m["feasible"] is True and m["feasible_recheck"] is True
+    assert m["recheck_sample_step"] == 0.01 and m["sample_step"] == 0.5
     assert m["total"] == pytest.approx(case1.evaluate(good_x[None])[0])
     assert {k for k in TERM_KEYS} <= set(m) | {"feasible"}
     sphere = REGISTRY.make_problem("sphere", dim=3)
@@ -113,10 +114,12 @@ def test_metrics_hook(case1, good_x):
     assert REGISTRY.solution_report(sphere, {"a": np.zeros(3)}, "unused") == []
 
 
-def test_metrics_report_the_fine_recheck(case1):
-    """A dip below the terrain shorter than the search step: feasible at 0.5, infeasible when
-    re-checked at 0.01 (U12). Built by flying waypoints 6 and 7 level, 1e-4 below the highest
-    point of the terrain between them, everything else at Z_max."""
+def test_a_dip_between_two_samples_is_caught_at_every_step(case1):
+    """A dip below the terrain shorter than the search step (U12): plain sampling at 0.5 misses
+    it, the certified verdict does not, at 0.5 as at 0.01, and the re-check agrees. Built by
+    flying waypoints 6 and 7 level, 1e-4 below the highest point of the terrain between them,
+    everything else at Z_max."""
+    from metaswarm_ucav.reference import path_cost
     from metaswarm_ucav.terrain import height
 
     x = np.concatenate([np.zeros(10), np.full(10, case1.scenario.z_limits[1])])
@@ -125,10 +128,16 @@ def test_metrics_report_the_fine_recheck(case1):
     A, B = W[6], W[7]
     ridge = height(A[0] + u * (B[0] - A[0]), A[1] + u * (B[1] - A[1])).max()
     x[15] = x[16] = ridge - 1e-4
+    assert path_cost(case1.scenario, case1.decode(x).waypoints, 0.5)["feasible"] is True   # sampling misses it
     m = REGISTRY.solution_metrics(case1, x)
-    assert m["feasible_at_search_step"] is True and m["L_under"] == 0 and m["collision"] == 0
-    assert m["feasible"] is False and m["L_under_recheck"] > 0
+    assert m["feasible"] is False and m["L_under"] > 0 and m["collision"] > case1.scenario.penalty
+    assert m["feasible_recheck"] is False and m["L_under_recheck"] > 0
     assert m["total_recheck"] > case1.scenario.penalty
+    assert 0 <= m["L_under_error"] < m["L_under"]
+    for step in (0.5, 0.1, 0.01):
+        assert case1.terms(x, step).row()["feasible"] is False
+    assert case1.evaluate(x[None])[0] == pytest.approx(m["total"])
+    assert "certified" in m["feasible_note"]
 
 
 def test_run_out_writes_path_and_figures(tmp_path, capsys):
@@ -143,7 +152,8 @@ def test_run_out_writes_path_and_figures(tmp_path, capsys):
     record = json.loads((out / "path.json").read_text())
     assert record["x"] == payload["best_x"]
     assert len(record["waypoints"]) == 12 and record["terms"]["sample_step"] == 0.5
-    assert record["terms_recheck"]["sample_step"] == 0.01 and set(TERM_KEYS) <= set(record["terms_recheck"])
+    assert record["terms_recheck"]["sample_step"] == 0.01
+    assert set(TERM_KEYS) - {"L_under_error"} <= set(record["terms_recheck"])
     assert len(record["smoothed"]["points"]) == len(record["smoothed"]["time"]) > 12
     assert len(record["smoothed"]["fillets"]) == 10
     gif = Image.open(out / "flight.gif")

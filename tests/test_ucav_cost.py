@@ -12,7 +12,7 @@ from metaswarm_ucav.cost import TERM_KEYS, CostModel, evaluate_polylines
 from metaswarm_ucav.problem import UcavProblem
 from metaswarm_ucav.reference import path_cost
 from metaswarm_ucav.scenario import Scenario, bundled_scenario
-from metaswarm_ucav.terrain import fast_error_bound, height, height_f32
+from metaswarm_ucav.terrain import SineTerrain, Terrain, fast_error_bound, height, height_f32
 
 HIGH = dict(start=(10, 16, 10), target=(55, 100, 10))   # above the terrain (|z| <= 4): no U2, no collision
 S_HIGH, T_HIGH = np.array([10.0, 16, 10]), np.array([55.0, 100, 10])
@@ -266,8 +266,14 @@ def test_batch_equals_the_per_path_reference(case, seed, k, step):
     for i in range(W.shape[0]):
         ref = path_cost(s, W[i], step)
         got = t.row(i)
+        if got["L_under"] != pytest.approx(ref["L_under"], rel=1e-9, abs=1e-9):
+            # certification found a dip between two samples that plain sampling misses (U12)
+            assert got["L_under"] > ref["L_under"] and not got["feasible"]
+            ref = {**ref, **{k: got[k] for k in ("L_under", "collision", "total", "feasible")}}
         for key in TERM_KEYS:
-            if isinstance(ref[key], (bool, int)):
+            if key == "L_under_error":
+                assert 0 <= got[key] <= got["L_traj"]
+            elif isinstance(ref[key], (bool, int)):
                 assert got[key] == ref[key], key
             else:
                 assert got[key] == pytest.approx(ref[key], rel=1e-9, abs=1e-9), key
@@ -275,18 +281,30 @@ def test_batch_equals_the_per_path_reference(case, seed, k, step):
 
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
-def test_paths_grazing_the_terrain_match_the_double_precision_reference(seed):
-    """Waypoints a hair above or below the ground: the single-precision pre-check must not
-    change which samples are under the terrain."""
+def test_paths_grazing_the_terrain_match_the_double_precision_terrain(seed):
+    """Waypoints a hair above or below the ground: the single-precision pre-check of Eq. (1)
+    must not change the result, which equals that of the same certified algorithm on the
+    double-precision terrain; plain sampling (the reference) never finds more below it."""
     s = bundled_scenario("case1")
     W = random_paths(s, 10, 8, seed)
     rng = np.random.default_rng(seed)
     ground = height(W[:, 1:-1, 0], W[:, 1:-1, 1])
     W[:, 1:-1, 2] = ground + rng.choice([-1e-7, -1e-9, 0.0, 1e-9, 1e-7, 1e-3], size=ground.shape)
     t = evaluate_polylines(s, W, 0.5)
+    exact = CostModel(s)
+    exact.terrain = _DoubleSineTerrain(s.terrain.a, s.terrain.b)
+    e = exact.terms(W, 0.5)
+    assert np.allclose(t.L_under, e.L_under, rtol=1e-9, atol=1e-12)
+    assert np.array_equal(t.feasible, e.feasible)
     ref = np.array([path_cost(s, w, 0.5)["L_under"] for w in W])
-    assert np.allclose(t.L_under, ref, rtol=1e-9, atol=1e-12)
-    assert np.array_equal(t.L_under > 0, ref > 0)
+    assert np.all(t.L_under >= ref - 1e-9 * (1 + ref))          # certified: sampled dips and more
+    assert np.all((ref > 0) <= (t.L_under > 0))
+
+
+class _DoubleSineTerrain(SineTerrain):
+    """Eq. (1) with the generic (double-precision) sampling of :class:`Terrain`."""
+
+    sample_clearance = Terrain.sample_clearance
 
 
 @settings(max_examples=20, deadline=None)

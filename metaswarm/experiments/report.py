@@ -3,7 +3,8 @@
 Per group of cells (a problem of a comparison; a swept parameter of a sweep), for every
 algorithm (or value): runs, mean, std, median, best, worst of the final cost, mean FEs, mean
 time, the share of runs whose best solution is feasible (``feasible`` from the problem's
-``metaswarm_solution_metrics`` hook), and the two-sided Wilcoxon rank-sum test of each against
+``metaswarm_solution_metrics`` hook; ``feasible_recheck``, where given, as a second "re-check"
+column, and ``feasible_note``, a sentence on how feasibility is decided, under the section), and the two-sided Wilcoxon rank-sum test of each against
 the best one (lowest mean), Holm-corrected; average ranks across problems; convergence curves
 (median and interquartile band over runs, against iterations and against FEs); box plots; the
 best solution of every algorithm through the problem's ``metaswarm_solution_report`` hook; and,
@@ -56,6 +57,8 @@ class RowStats:
     best_seed: int | None
     best_record: str | None
     unspent_fes: float | None = None
+    recheck_share: float | None = None
+    feasible_note: str | None = None
     p_value: float = math.nan
     p_holm: float = math.nan
     verdict: str = ""
@@ -113,6 +116,8 @@ class _CellData:
         self.times: list[float] = []
         self.cpu: list[float] = []
         self.feasible: list[bool] = []
+        self.recheck: list[bool] = []
+        self.feasible_note: str | None = None
         self.curves_it: list[tuple[np.ndarray, np.ndarray]] = []
         self.curves_fe: list[tuple[np.ndarray, np.ndarray]] = []
         self.best_cost = math.inf
@@ -128,9 +133,14 @@ class _CellData:
             self.iterations.append(int(r["iterations"]))
             self.times.append(float(r["elapsed_s"]))
             self.cpu.append(float(record["cpu_s"]))
-            feasible = (record.get("metrics") or {}).get("feasible")
+            metrics = record.get("metrics") or {}
+            feasible, recheck = metrics.get("feasible"), metrics.get("feasible_recheck")
             if isinstance(feasible, bool):
                 self.feasible.append(feasible)
+            if isinstance(recheck, bool):
+                self.recheck.append(recheck)
+            if isinstance(metrics.get("feasible_note"), str):
+                self.feasible_note = metrics["feasible_note"]
             best = np.asarray([_cost(v) for v in r["history_best"]], dtype=float)
             self.curves_it.append((np.asarray(r["history_iterations"]), best))
             self.curves_fe.append((np.asarray(r["history_evaluations"]), best))
@@ -178,6 +188,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             mean_cpu_s=float(np.mean(data.cpu)), total_cpu_s=float(np.sum(data.cpu)),
             feasible_share=(float(np.mean(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
+            recheck_share=(float(np.mean(data.recheck)) if data.recheck else None), feasible_note=data.feasible_note,
         ))
         if section.reports.convergence:
             bands_it[cell.row] = convergence_band(data.curves_it)
@@ -243,7 +254,7 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
         "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
         "mean_cpu_s": r.mean_cpu_s, "total_cpu_s": r.total_cpu_s,
-        "feasible_share": r.feasible_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
+        "feasible_share": r.feasible_share, "feasible_recheck_share": r.recheck_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
         "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
     }
@@ -313,8 +324,9 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     if show_unspent:
         head.append("unspent FEs")
     head += ["mean time (s)", "mean CPU (s)"]
+    show_recheck = show_feasible and any(r.recheck_share is not None for r in g.rows)
     if show_feasible:
-        head.append("feasible")
+        head += ["feasible"] + (["re-check"] if show_recheck else [])
     if section.reports.tests and len(g.rows) > 1:
         head += ["p (rank-sum vs best)", "p (Holm)", "verdict"]
     rows = []
@@ -329,7 +341,8 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
             cells.append(f"{r.unspent_fes:,.0f}" if r.unspent_fes is not None else "–")
         cells += [f"{r.mean_time_s:.3f}", f"{r.mean_cpu_s:.3f}"]
         if show_feasible:
-            cells.append("–" if r.feasible_share is None else f"{100 * r.feasible_share:.0f}%")
+            cells += ["–" if v is None else f"{100 * v:.0f}%"
+                      for v in [r.feasible_share] + ([r.recheck_share] if show_recheck else [])]
         if section.reports.tests and len(g.rows) > 1:
             cells += ["" if r.row == g.best else _fmt_p(r.p_value), "" if r.row == g.best else _fmt_p(r.p_holm), r.verdict]
         rows.append(cells)
@@ -399,6 +412,8 @@ def write_report(
                f"{'algorithm' if not section.is_sweep else 'value'} against the best (lowest mean), "
                f"Holm-corrected over the group, significance level {section.reports.alpha:g}.", ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
+        md += [f"{n}" for n in dict.fromkeys(r.feasible_note for g in groups for r in g.rows if r.feasible_note)]
+        md += [""] if md[-1] != "" else []
         show_unspent = any((r.unspent_fes or 0) > 0 for g in groups for r in g.rows)
         group_ranks: dict[str, dict[str, float]] = {}
         for g in groups:

@@ -99,7 +99,8 @@ def format_table(problem: UcavProblem, terms: dict, step: float, source: str, po
         ("L_ST", terms["L_ST"], ""),
         ("A_traj", terms["A_traj"], f"Z_min {z_min:.6g}, Z_max {z_max:.6g}"),
         ("L_inside", terms["L_inside"], ""),
-        ("L_under", terms["L_under"], f"sample step {step:g}"),
+        ("L_under", terms["L_under"], f"certified (U12); base sample step {step:g}"),
+        ("L_under_error", terms["L_under_error"], "bound of the error of L_under"),
         ("L_nf", terms["L_nf"], ""),
         ("N_impossible", terms["N_impossible"], f"of N_total {terms['N_total']}"),
     ]
@@ -110,8 +111,15 @@ def format_table(problem: UcavProblem, terms: dict, step: float, source: str, po
             continue
         shown = f"{value}" if isinstance(value, int) else f"{value:.6f}"
         lines.append(f"  {name:<13}{shown:>14}   {note}".rstrip())
-    lines += ["", f"  feasible     {'yes' if terms['feasible'] else 'no'}"]
+    tol = problem.scenario.terrain.clearance_tolerance
+    lines += ["", f"  feasible     {'yes' if terms['feasible'] else 'no'}   certified: the same at any sample step "
+                  f"(dips under {tol:g} count as touching, U12)"]
     return "\n".join(lines)
+
+
+def json_number(value):
+    """``value`` for JSON: a non-finite float becomes ``null`` (JSON has no NaN)."""
+    return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -127,7 +135,7 @@ def _run(args: argparse.Namespace) -> int:
     W = path_from_mapping(problem, read_mapping(args.path), str(args.path))
     terms = evaluate_polylines(problem.scenario, W, step).row(0)
     if args.json:
-        print(json.dumps({k: terms[k] for k in TERM_KEYS}))
+        print(json.dumps({k: json_number(terms[k]) for k in TERM_KEYS}, allow_nan=False))
     else:
         print(format_table(problem, terms, step, str(args.path), W.shape[0]))
     return 0

@@ -32,10 +32,13 @@ DEFAULT_SAMPLE_STEP = 0.5
 RECHECK_SAMPLE_STEP = 0.01
 #: Sample indices are exact in float32 below 2**24.
 MAX_SAMPLES_PER_PATH = 2**24 - 1
+#: Largest coordinate :func:`as_polylines` accepts: lengths, their products with altitudes and
+#: their sums stay finite far beyond it.
+MAX_COORDINATE = 1e100
 
 #: Keys of a cost breakdown, in the order of the CLI output.
 TERM_KEYS = ("length", "altitude", "danger", "power", "collision", "smoothing", "total",
-             "L_traj", "L_ST", "A_traj", "L_inside", "L_under", "L_nf", "N_impossible", "N_total", "feasible")
+             "L_traj", "L_ST", "A_traj", "L_inside", "L_under", "L_under_error", "L_nf", "N_impossible", "N_total", "feasible")
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,8 @@ class CostTerms:
     """Every term of Eq. (2) and the quantities behind them, one entry per path of a batch.
 
     ``length`` … ``smoothing`` are ``C_length`` … ``C_smoothing``; ``total`` is ``F``.
+    ``L_under_error`` bounds ``|L_under − ℓ|``, ``ℓ`` the exact length below the terrain (U12);
+    ``L_under = 0`` (and so ``feasible``) is certified whatever the error bound.
     """
 
     length: np.ndarray
@@ -57,6 +62,7 @@ class CostTerms:
     A_traj: np.ndarray
     L_inside: np.ndarray
     L_under: np.ndarray
+    L_under_error: np.ndarray
     L_nf: np.ndarray
     N_impossible: np.ndarray
     N_total: np.ndarray
@@ -96,6 +102,7 @@ class CostModel:
         self.min_radius = scenario.ucav.min_turn_radius
         self.speed = scenario.ucav.speed
         self.terrain = scenario.terrain_model
+        self.tolerance = scenario.terrain.clearance_tolerance
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
         self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
@@ -105,28 +112,60 @@ class CostModel:
 
     # ------------------------------------------------------------------ batch
     def terms(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> CostTerms:
-        """All cost terms of the batch ``W (n, p, 3)`` (unchecked; see :func:`evaluate_polylines`)."""
+        """All cost terms of the batch ``W (n, p, 3)``, ``L_under`` with its error bound
+        (unchecked; see :func:`evaluate_polylines`)."""
         n, p, _ = W.shape
         if n == 0:
             empty = np.zeros(0)
-            return self._assemble(empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
+            return self._assemble(empty, empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
         finite = np.isfinite(L).all(axis=1)
         if not finite.all():
             return self._with_invalid_rows(W, finite, sample_step)
-        out = {k: np.empty(n) for k in ("L_traj", "A_traj", "L_inside", "L_under")}
-        n_impossible = np.empty(n, dtype=np.int64)
-        for lo, hi in self._chunks(L, sample_step):
-            part = self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], sample_step)
-            for k in out:
-                out[k][lo:hi] = part[k]
-            n_impossible[lo:hi] = part["N_impossible"]
-        return self._assemble(out["L_traj"], out["A_traj"], out["L_inside"], out["L_under"], n_impossible, p - 2)
+        parts = self._evaluate(W, D, L, sample_step, True)
+        return self._assemble(*parts, p - 2)
 
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
-        """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked)."""
-        return self.terms(W, sample_step).total
+        """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked): the same value as
+        ``terms(W).total``, without the other terms and the error bound of ``L_under``."""
+        n, p, _ = W.shape
+        D = W[:, 1:] - W[:, :-1]
+        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+        if n == 0 or not np.isfinite(L).all():
+            return self.terms(W, sample_step).total
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
+        P = self.penalty
+        F = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
+        F += (A_traj - self.z_min) / (self.z_max - self.z_min)
+        if self.diameter_sum > 0:
+            F += np.minimum(1.0, L_inside / self.diameter_sum)
+        over = L_traj > self.max_length
+        if over.any():
+            F += np.where(over, P + (L_traj - self.max_length) / L_traj, 0.0)
+        under = L_under > 0
+        if under.any():
+            F += np.where(under, P + L_under / L_traj, 0.0)
+        bad = n_impossible > 0
+        if bad.any():
+            F += np.where(bad, P + n_impossible / max(p - 2, 1), 0.0)
+        return F
+
+    def _evaluate(self, W, D, L, step, with_error: bool):
+        """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
+        N_impossible`` of a batch, chunk by chunk."""
+        n = W.shape[0]
+        chunks = list(self._chunks(L, step))
+        if len(chunks) == 1:
+            return self._chunk(W, D, L, step, with_error)
+        out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
+        for lo, hi in chunks:
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error)):
+                if part is not None:
+                    out[k][lo:hi] = part
+        if not with_error:
+            out[4] = None
+        return tuple(out)
 
     def _with_invalid_rows(self, W, finite, sample_step) -> CostTerms:
         """Terms of the rows with finite coordinates; NaN costs (and not feasible) for the others."""
@@ -158,7 +197,7 @@ class CostModel:
             yield lo, hi
             lo = hi
 
-    def _assemble(self, L_traj, A_traj, L_inside, L_under, n_impossible, n_total) -> CostTerms:
+    def _assemble(self, L_traj, A_traj, L_inside, L_under, L_under_error, n_impossible, n_total) -> CostTerms:
         P = self.penalty
         c_length = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
         c_altitude = (A_traj - self.z_min) / (self.z_max - self.z_min)
@@ -175,12 +214,12 @@ class CostModel:
         return CostTerms(
             length=c_length, altitude=c_altitude, danger=c_danger, power=c_power, collision=c_collision,
             smoothing=c_smoothing, total=total, L_traj=L_traj, L_ST=np.full(n, self.L_ST), A_traj=A_traj,
-            L_inside=L_inside, L_under=L_under, L_nf=L_nf, N_impossible=n_impossible,
+            L_inside=L_inside, L_under=L_under, L_under_error=L_under_error, L_nf=L_nf, N_impossible=n_impossible,
             N_total=np.full(n, n_total, dtype=np.int64), feasible=(L_nf == 0) & (L_under == 0) & (n_impossible == 0),
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step) -> dict:
+    def _chunk(self, W, D, L, step, with_error: bool) -> tuple:
         L_traj = L.sum(axis=1)
         z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
@@ -189,8 +228,8 @@ class CostModel:
             n_impossible = possible.shape[1] - possible.sum(axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-        return {"L_traj": L_traj, "A_traj": A_traj, "L_inside": self._inside(W, D, L),
-                "L_under": self._under(W, step), "N_impossible": n_impossible}
+        L_under, L_under_error = self._under(W, step, with_error)
+        return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk.
@@ -255,7 +294,7 @@ class CostModel:
             per_segment[multi] = _union_length(lo_all.reshape(shape)[:, multi], hi_all.reshape(shape)[:, multi])
         return per_segment.reshape(n, m).sum(axis=1)
 
-    def _under(self, W, step) -> np.ndarray:
+    def _under(self, W, step, with_error: bool):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
         of all segments, S excluded from the first and T from the last (Eq. 11)."""
         n, p, _ = W.shape
@@ -264,10 +303,10 @@ class CostModel:
         exclude_start[:, 0] = True
         exclude_end = np.zeros((n, m), dtype=bool)
         exclude_end[:, -1] = True
-        under, _ = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
                                              exclude_start=exclude_start.ravel(), exclude_end=exclude_end.ravel(),
-                                             with_error=False)
-        return under.reshape(n, m).sum(axis=1)
+                                             tolerance=self.tolerance, with_error=with_error)
+        return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
 def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -306,6 +345,9 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
         raise ConfigError(f"waypoints: expected shape (p, 3) or (n, p, 3) with p >= 2 (S ... T), got {W.shape}")
     if not np.all(np.isfinite(W)):
         raise ConfigError("waypoints: every coordinate must be a finite number")
+    if np.abs(W).max() > MAX_COORDINATE:
+        raise ConfigError(f"waypoints: a coordinate is {np.abs(W).max():.3g} map units from the origin; "
+                          f"at most {MAX_COORDINATE:g} is supported")
     for label, idx, given, raised in (("first", 0, scenario.start, scenario.start_point),
                                       ("last", -1, scenario.target, scenario.target_point)):
         end = W[:, idx]

@@ -18,7 +18,9 @@ from .scenario import Scenario
 
 
 def path_cost(scenario: Scenario, waypoints, sample_step: float = 0.5) -> dict:
-    """The terms of one polyline ``(p, 3)`` from S to T (S and T as raised by U2)."""
+    """The terms of one polyline ``(p, 3)`` from S to T (S and T as raised by U2), with
+    ``L_under`` by plain sampling at ``sample_step`` (no certification: the independent re-check
+    of the certified cost, U12)."""
     W = np.asarray(waypoints, dtype=float)
     terrain = scenario.terrain_model
     speed = scenario.ucav.speed
@@ -34,7 +36,7 @@ def path_cost(scenario: Scenario, waypoints, sample_step: float = 0.5) -> dict:
         lengths.append(L)
         altitude_integral += L * (A[2] + B[2]) / 2
         L_inside += _inside_on_segment(scenario, A, B, L, t0)
-        L_under += _under_on_segment(A, B, L, sample_step, terrain,
+        L_under += _under_on_segment(A, B, L, sample_step, terrain, scenario.terrain.clearance_tolerance,
                                      first=(j == 0), last=(j == W.shape[0] - 2))
         L_traj += L
 
@@ -99,13 +101,15 @@ def _inside_on_segment(scenario: Scenario, A, B, L, t0) -> float:
     return total
 
 
-def _under_on_segment(A, B, L, step, terrain, *, first: bool, last: bool) -> float:
+def _under_on_segment(A, B, L, step, terrain, tolerance, *, first: bool, last: bool) -> float:
     """Sampled length below the terrain: ``ceil(L/step)`` pieces; on each, the share of its
-    length where the clearance, linear between the two ends, is negative."""
+    length where the clearance, linear between the two ends, is negative. A clearance in
+    ``[−tolerance, 0)`` counts as touching, 0 (U12)."""
     n = max(1, math.ceil(L / step))
     s = np.arange(n + 1) / n
     pts = A + s[:, None] * (B - A)
     g = pts[:, 2] - terrain.height(pts[:, 0], pts[:, 1])
+    g[(g < 0) & (g >= -tolerance)] = 0.0
     if first:
         g[0] = max(g[0], 0.0)
     if last:

@@ -1,8 +1,10 @@
 """Solution metrics and report files for ``metaswarm run --out`` and experiment reports.
 
-The final path of a run is re-checked at ``sample_step = 0.01`` (U12): a dip below the terrain
-shorter than the search step can be missed during the search, so ``feasible`` reports the
-re-check, and both sets of terms are written.
+``feasible`` is the certified verdict of the cost model (U12), the one the search used: the
+same at any sample step. As an independent cross-check, the final path is also evaluated by
+the per-path reference (:mod:`.reference`) with plain sampling at ``sample_step = 0.01``:
+``feasible_recheck``, ``total_recheck`` and ``L_under_recheck``. The two verdicts can differ
+only for a dip below the terrain too narrow for the re-check's samples to catch.
 """
 
 from __future__ import annotations
@@ -18,23 +20,32 @@ from metaswarm.io import write_text_atomic
 
 from .cost import RECHECK_SAMPLE_STEP, TERM_KEYS
 from .problem import UcavProblem
+from .reference import path_cost
+
+#: One sentence for reports on how ``feasible`` is decided.
+FEASIBLE_NOTE = ("UCAV feasibility is certified (spec U12): from the terrain's curvature bound, every piece of "
+                 "the path is proven clear of the terrain or a point below it is found, so the verdict is the "
+                 "same at any sample step; the 're-check' column is an independent plain sampling at step 0.01.")
+
+
+def _recheck(problem: UcavProblem, waypoints: np.ndarray) -> dict:
+    return path_cost(problem.scenario, waypoints, RECHECK_SAMPLE_STEP)
 
 
 def solution_metrics(problem: UcavProblem, x) -> dict:
-    """Feasibility re-checked at step 0.01, and every cost term at the search step.
+    """The certified terms at the search step and the independent re-check.
 
-    Keys: ``feasible`` (re-checked), the :data:`~.cost.TERM_KEYS` at the search step (``feasible``
-    there as ``feasible_at_search_step``), ``sample_step``, and ``total_recheck``,
-    ``L_under_recheck``, ``recheck_sample_step``.
+    Keys: the :data:`~.cost.TERM_KEYS` (``feasible`` certified), ``sample_step``,
+    ``feasible_recheck``, ``total_recheck``, ``L_under_recheck``, ``recheck_sample_step`` and
+    ``feasible_note`` (:data:`FEASIBLE_NOTE`).
     """
     x = np.asarray(x, dtype=float)
-    search = problem.terms(x).row(0)
-    fine = problem.terms(x, RECHECK_SAMPLE_STEP).row(0)
-    out = {"feasible": fine["feasible"]}
-    out.update({k: v for k, v in search.items() if k != "feasible"})
-    out.update({"feasible_at_search_step": search["feasible"], "sample_step": problem.sample_step,
+    terms = problem.terms(x).row(0)
+    fine = _recheck(problem, problem.decode(x).waypoints)
+    out = dict(terms)
+    out.update({"sample_step": problem.sample_step, "feasible_recheck": bool(fine["feasible"]),
                 "total_recheck": fine["total"], "L_under_recheck": fine["L_under"],
-                "recheck_sample_step": RECHECK_SAMPLE_STEP})
+                "recheck_sample_step": RECHECK_SAMPLE_STEP, "feasible_note": FEASIBLE_NOTE})
     return out
 
 
@@ -43,16 +54,17 @@ def path_record(problem: UcavProblem, x, label: str = "") -> dict:
     x = np.asarray(x, dtype=float)
     path = problem.decode(x)
     sm = path.smooth(problem.scenario, spacing=0.5)
-    search = problem.terms(x).row(0)
-    fine = problem.terms(x, RECHECK_SAMPLE_STEP).row(0)
+    terms = problem.terms(x).row(0)
+    fine = _recheck(problem, path.waypoints)
     return {
         "problem": problem.name,
         "scenario": problem.scenario.name,
         "label": label,
         "x": x.tolist(),
         "waypoints": path.waypoints.tolist(),
-        "terms": {"sample_step": problem.sample_step, **{k: search[k] for k in TERM_KEYS}},
-        "terms_recheck": {"sample_step": RECHECK_SAMPLE_STEP, **{k: fine[k] for k in TERM_KEYS}},
+        "terms": {"sample_step": problem.sample_step, **{k: terms[k] for k in TERM_KEYS}},
+        "terms_recheck": {"sample_step": RECHECK_SAMPLE_STEP, "method": "plain sampling (reference)",
+                          **{k: fine[k] for k in TERM_KEYS if k in fine}},
         "smoothed": {
             "length": sm.length,
             "points": sm.points.round(6).tolist(),
@@ -67,8 +79,7 @@ def _slug(label: str) -> str:
 
 
 def _cost_text(record: dict) -> str:
-    fine = record["terms_recheck"]
-    return f"F = {record['terms']['total']:.4f}" + ("" if fine["feasible"] else ", infeasible")
+    return f"F = {record['terms']['total']:.4f}" + ("" if record["terms"]["feasible"] else ", infeasible")
 
 
 def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_dir: Path, *,

@@ -55,11 +55,13 @@ class TerrainSettings(BaseModel):
 
     model_config = _STRICT
     a: float = Field(0.2, description="constant a of Eq. (1) (U1)")
-    b: float = Field(0.1, description="constant b of Eq. (1) (U1)")
+    b: float = Field(0.1, ge=0, description="constant b of Eq. (1) (U1); >= 0, so that the terrain's curvature is bounded (U12)")
     x_range: Point2 = Field((0.0, 100.0), description="map rectangle, x")
     y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
     grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
     altitude_margin: float = Field(0.5, ge=0, description="Z_min = grid min − margin, Z_max = grid max + margin (U7)")
+    clearance_tolerance: float = Field(1e-9, gt=0, le=1e-3,
+                                       description="a dip below the terrain shallower than this counts as touching (U12)")
 
     @field_validator("x_range", "y_range")
     @classmethod

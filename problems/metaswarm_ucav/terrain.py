@@ -156,57 +156,244 @@ class Terrain(ABC):
         clearance counts as ``>= 0``). ``tolerance`` is the depth below which a dip counts as
         touching (U12, U13).
 
-        Each segment of length ``L`` is split into ``ceil(L / step)`` equal pieces; a piece
-        contributes the part of its length where the linear interpolation of the clearance
-        between its ends is negative (U12, sampled reading; the error is not bounded: ``inf``).
+        Certified clearance (U12, proof in ``docs/ucav.md``). Each segment of length ``L`` is
+        split into ``ceil(L / step)`` equal pieces. On a piece of horizontal length ``h`` the
+        clearance ``g = z − height`` of the straight path has second derivative ``<= H·…`` so
+        that ``g(t) >= (1 − t)·g0 + t·g1 − c·t·(1 − t)`` for ``t ∈ [0, 1]``, ``c = H_j·h²/2``
+        (:meth:`segment_curvature_bounds`). A piece whose ends are on or above the terrain and
+        whose lower bound stays ``>= 0`` is certified clear; one whose lower bound dips below 0
+        is split in four and the parts are checked again, until each part is certified, has an
+        end below the terrain, or can dip by at most ``tolerance`` (``c/4 <= tolerance``: counts
+        as touching). A piece with an end below contributes, as in plain sampling, the part of
+        its length where the linear interpolation of ``g`` is negative. So ``L_under > 0`` if
+        and only if a point of the segment was found below the terrain, and ``L_under = 0``
+        certifies that no point dips deeper than ``tolerance``, whatever ``step``.
+
+        The error bound encloses the exact length of ``{g < 0}``: per piece with an end below,
+        the distance of the estimate to the lengths where the lower bound and the upper bound
+        (from ``H⁺_j``) are negative; per touching piece its length.
         """
         starts = np.asarray(starts, dtype=float)
         ends = np.asarray(ends, dtype=float)
         k = starts.shape[0]
         D = ends - starts
         L = np.sqrt(np.einsum("kc,kc->k", D, D))
-        counts = np.maximum(1, np.ceil(L / step)).astype(np.int64)
+        counts = np.maximum(1.0, np.ceil(L / step))
         steps = D / counts[:, None]
-        g, error = self.sample_clearance(starts, steps, counts)
-        reps = counts + 1
-        first = np.cumsum(reps) - reps
-        last = first + counts
-        neg = g < 0
-        near = np.flatnonzero(np.abs(g) <= error) if error > 0 else np.zeros(0, dtype=np.int64)
-        if exclude_start is not None:
-            neg[first[exclude_start]] = False
-        if exclude_end is not None:
-            neg[last[exclude_end]] = False
-        excluded = np.zeros(g.shape[0], dtype=bool)
-        if exclude_start is not None:
-            excluded[first[exclude_start]] = True
-        if exclude_end is not None:
-            excluded[last[exclude_end]] = True
-        if near.size:
-            neg[near] = (self._exact(near, first, starts, steps) < 0) & ~excluded[near]
-        piece = L / counts
-        both = neg[:-1] & neg[1:]
-        both[last[:-1]] = False                          # no piece joins two segments
-        both_i = np.zeros(g.shape[0], dtype=np.int8)
-        both_i[:-1] = both
-        under = np.add.reduceat(both_i, first, dtype=np.int64) * piece
-        cross = np.flatnonzero(neg[:-1] != neg[1:])
-        cross = cross[np.isin(cross, last, invert=True)] if cross.size else cross
-        if cross.size:
-            ends_idx = np.concatenate([cross, cross + 1])
-            ge = self._exact(ends_idx, first, starts, steps)
-            ge = np.where(excluded[ends_idx], np.maximum(ge, 0.0), ge)
-            g0, g1 = ge[: cross.size], ge[cross.size :]
-            share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-            seg = np.searchsorted(first, cross, side="right") - 1
-            under += np.bincount(seg, weights=share * piece[seg], minlength=k)
-        return under, (np.full(k, np.inf) if with_error else None)
+        h2 = np.einsum("kc,kc->k", steps[:, :2], steps[:, :2])
+        dip = (0.5 * float(self.curvature_bound)) * h2      # c of one base piece, per segment
+        n_pieces = counts.astype(np.int64)
+        g, error = self.sample_clearance(starts, steps, n_pieces)
+        first = np.cumsum(n_pieces + 1) - (n_pieces + 1)
+        last = first + n_pieces
+        layout = _Layout(self, starts, steps, first, last, exclude_start, exclude_end, tolerance)
 
-    def _exact(self, idx, first, starts, steps) -> np.ndarray:
-        """Double-precision clearance at samples ``idx`` of the layout of :meth:`sample_clearance`."""
-        seg = np.searchsorted(first, idx, side="right") - 1
-        i = (idx - first[seg]).astype(float)
-        return self.clearance(starts[seg] + i[:, None] * steps[seg])
+        # Excluded ends count as ``>= 0``: raised to ``error``, their lower bound ``g − error``
+        # becomes ``max(g − error, 0)``, a lower bound of the clamped clearance.
+        raised = g.dtype.type(error)
+        if float(raised) < error:                         # (rounded up in the precision of g)
+            raised = np.nextafter(raised, g.dtype.type(np.inf))
+        if exclude_start is not None:
+            idx = first[exclude_start]
+            g[idx] = np.maximum(g[idx], raised)
+        if exclude_end is not None:
+            idx = last[exclude_end]
+            g[idx] = np.maximum(g[idx], raised)
+        # Samples surely below; those whose sign is uncertain are recomputed exactly.
+        neg = g < -(error + tolerance)
+        if error > 0:
+            amb = np.flatnonzero(np.abs(g) <= error + tolerance)
+            if amb.size:
+                neg[amb] = layout.exact(amb, layout.segment(amb)) < 0
+
+        # Pieces with one end below: their share, as in plain sampling, from exact values.
+        piece = L / counts
+        both = np.zeros(g.shape[0], dtype=np.int8)
+        np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
+        both[last] = 0                                    # no piece joins two segments
+        under = np.add.reduceat(both, first, dtype=np.int64) * piece
+        cross = np.flatnonzero(neg[:-1] != neg[1:])
+        if cross.size:
+            cross_seg = layout.segment(cross)
+            keep = cross < last[cross_seg]
+            cross, cross_seg = cross[keep], cross_seg[keep]
+            m = cross.size
+            ge = layout.exact(np.concatenate([cross, cross + 1]), np.concatenate([cross_seg, cross_seg]))
+            c0, c1 = ge[:m], ge[m:]
+            share = (np.maximum(-c0, 0.0) + np.maximum(-c1, 0.0)) / (np.abs(c0) + np.abs(c1))
+            under += np.bincount(cross_seg, weights=share * piece[cross_seg], minlength=k)
+        dip_high = err = None
+        if with_error:
+            dip_high = 0.5 * self.segment_curvature_bounds(starts, ends)[1] * h2
+            err = self._sampled_error(layout, neg, last, piece, dip, dip_high)
+
+        # Pieces next to a sample near the surface (within the largest dip bound of a base
+        # piece), on or above at both ends: certified from lower bounds ``g − error`` of their
+        # end clearances; the others are refined from exact values.
+        high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
+        near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
+        if near.size:
+            seg = layout.segment(near)
+            left = np.concatenate([near - 1, near])       # pieces ending and starting at a near sample
+            seg = np.concatenate([seg, seg])
+            ok = (left >= first[seg]) & (left < last[seg])
+            left, seg = left[ok], seg[ok]
+            g0, g1 = g[left], g[left + 1]
+            ok = ~(neg[left] | neg[left + 1])             # (pieces with an end below are counted above)
+            doubt = _lower_bound_min(g0.astype(float) - error, g1.astype(float) - error, dip[seg]) < 0
+            doubt &= ok
+            if doubt.any():
+                left = np.unique(left[doubt])
+                seg = layout.segment(left)
+                q = left.size
+                ge = layout.exact(np.concatenate([left, left + 1]), np.concatenate([seg, seg]))
+                fine = (ge[:q] >= 0) & (ge[q:] >= 0)
+                left, seg = left[fine], seg[fine]
+                extra, extra_err = self._refine(layout, dip, dip_high, piece, seg,
+                                                (left - first[seg]).astype(float), ge[:q][fine], ge[q:][fine],
+                                                tolerance, with_error)
+                under += extra
+                if with_error:
+                    err += extra_err
+        return under, err
+
+    def _refine(self, layout, dip, dip_high, piece, seg, a, g0, g1, tolerance, with_error, parts: int = 4):
+        """Certify the pieces ``[a, a + w]`` (in units of their segment's base step) whose ends
+        have exact clearances ``g0, g1 >= 0``, splitting in ``parts`` the ones that cannot be
+        certified yet (U12). Returns the length found below and its error bound, per segment."""
+        k = piece.shape[0]
+        under = np.zeros(k)
+        err = np.zeros(k) if with_error else None
+        w = 1.0
+        q = np.arange(1, parts, dtype=float)
+        while seg.size:
+            c = dip[seg] * (w * w)
+            clear = _lower_bound_min(g0, g1, c) >= 0
+            touching = ~clear & (0.25 * c <= tolerance)
+            if with_error and touching.any():
+                err += np.bincount(seg[touching], weights=w * piece[seg[touching]], minlength=k)
+            split = ~(clear | touching)
+            if not split.any():
+                break
+            seg, a, g0, g1 = seg[split], a[split], g0[split], g1[split]
+            w /= parts
+            s = a[:, None] + w * q                          # new samples, (m, parts − 1)
+            inner = layout.exact_at(seg, s)
+            G = np.concatenate([g0[:, None], inner, g1[:, None]], axis=1)
+            lo, hi = G[:, :-1].ravel(), G[:, 1:].ravel()
+            seg = np.repeat(seg, parts)
+            a = (a[:, None] + w * np.arange(parts, dtype=float)).ravel()
+            below = (lo < 0) | (hi < 0)
+            if below.any():
+                b0, b1, bs = lo[below], hi[below], seg[below]
+                share = (np.maximum(-b0, 0.0) + np.maximum(-b1, 0.0)) / (np.abs(b0) + np.abs(b1))
+                length = w * piece[bs]
+                under += np.bincount(bs, weights=share * length, minlength=k)
+                if with_error:
+                    bound = _interpolation_error(b0, b1, b0, b1, dip[bs] * (w * w), dip_high[bs] * (w * w))
+                    err += np.bincount(bs, weights=bound * length, minlength=k)
+                keep = ~below
+                seg, a, g0, g1 = seg[keep], a[keep], lo[keep], hi[keep]
+            else:
+                g0, g1 = lo, hi
+        return under, err
+
+    def _sampled_error(self, layout, neg, last, piece, dip, dip_high):
+        """Error bound of the base pieces with an end below the terrain (see :meth:`under_length`),
+        from exact clearances at their ends."""
+        k = piece.shape[0]
+        idx = np.flatnonzero(neg[:-1] | neg[1:])
+        if idx.size:
+            idx = idx[idx < last[layout.segment(idx)]]
+        if not idx.size:
+            return np.zeros(k)
+        seg = layout.segment(idx)
+        m = idx.size
+        g = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
+        bound = _interpolation_error(g[:m], g[m:], g[:m], g[m:], dip[seg], dip_high[seg])
+        return np.bincount(seg, weights=bound * piece[seg], minlength=k)
+
+
+class _Layout:
+    """Samples ``starts[j] + i·steps[j]``, ``i = 0 … last[j] − first[j]``, of a batch of
+    segments, listed segment after segment from ``first[j]``; exact clearances at any of them,
+    excluded ends clamped to ``>= 0``."""
+
+    def __init__(self, terrain: Terrain, starts, steps, first, last, exclude_start, exclude_end, tolerance):
+        self.terrain, self.starts, self.steps, self.first, self.last = terrain, starts, steps, first, last
+        self.exclude_start, self.exclude_end, self.tolerance = exclude_start, exclude_end, tolerance
+
+    def segment(self, idx: np.ndarray) -> np.ndarray:
+        return np.searchsorted(self.first, idx, side="right") - 1
+
+    def exact(self, idx: np.ndarray, seg: np.ndarray) -> np.ndarray:
+        """Clearance at samples ``idx`` of segments ``seg``."""
+        g = self.exact_at(seg, (idx - self.first[seg]).astype(float))
+        clamp = None
+        if self.exclude_start is not None:
+            clamp = (idx == self.first[seg]) & self.exclude_start[seg]
+        if self.exclude_end is not None:
+            at_end = (idx == self.last[seg]) & self.exclude_end[seg]
+            clamp = at_end if clamp is None else clamp | at_end
+        if clamp is not None:
+            np.maximum(g, 0.0, out=g, where=clamp)
+        return g
+
+    def exact_at(self, seg: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Clearance at ``starts[seg] + s·steps[seg]`` (``s`` of shape ``(m,)`` or ``(m, q)``);
+        a clearance in ``[−tolerance, 0)`` counts as touching, 0 (U12, U13)."""
+        if s.ndim == 1:
+            g = self.terrain.clearance(self.starts[seg] + s[:, None] * self.steps[seg])
+        else:
+            pos = self.starts[seg][:, None, :] + s[..., None] * self.steps[seg][:, None, :]
+            g = self.terrain.clearance(pos.reshape(-1, 3)).reshape(s.shape)
+        np.maximum(g, 0.0, out=g, where=g >= -self.tolerance)
+        return g
+
+
+def _lower_bound_min(g0, g1, c):
+    """Minimum over ``t ∈ [0, 1]`` of ``(1 − t)·g0 + t·g1 − c·t·(1 − t)`` (``c >= 0``)."""
+    d = c - (g1 - g0)                                     # the minimum is inside when |g1 − g0| < c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = g0 - d * d / (4 * c)
+    return np.where(np.abs(g1 - g0) < c, inside, np.minimum(g0, g1))
+
+
+def _negative_fraction(g0, g1, kappa):
+    """Measure of ``{t ∈ [0, 1]: (1 − t)·g0 + t·g1 − kappa·t·(1 − t) < 0}``; ``kappa = −inf``
+    gives 0 (the bound is +inf inside the piece)."""
+    g0, g1, kappa = np.broadcast_arrays(np.asarray(g0, float), np.asarray(g1, float), np.asarray(kappa, float))
+    out = np.empty(g0.shape)
+    finite = np.isfinite(kappa)
+    out[~finite] = np.where(kappa[~finite] > 0, 1.0, 0.0)
+    a, g0f, g1f = kappa[finite], g0[finite], g1[finite]
+    b = g1f - g0f - a
+    c = g0f
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        linear = np.where(g0f == g1f, (g0f < 0).astype(float),
+                          np.clip(np.where(g0f < 0, g0f / (g0f - g1f), g1f / (g1f - g0f)), 0.0, 1.0))
+        linear = np.where((g0f >= 0) & (g1f >= 0), 0.0, np.where((g0f < 0) & (g1f < 0), 1.0, linear))
+        disc = b * b - 4 * a * c
+        root = np.sqrt(np.maximum(disc, 0.0))
+        qq = -0.5 * (b + np.copysign(root, b))
+        r1, r2 = qq / a, np.where(qq != 0, c / qq, qq / a)
+        lo, hi = np.minimum(r1, r2), np.maximum(r1, r2)
+        between = np.clip(np.minimum(hi, 1.0) - np.maximum(lo, 0.0), 0.0, 1.0)
+        between = np.where(np.isfinite(between), between, 0.0)
+        quad = np.where(a > 0, np.where(disc > 0, between, 0.0), np.where(disc > 0, 1.0 - between, 1.0))
+    out[finite] = np.where(a == 0, linear, quad)
+    return out
+
+
+def _interpolation_error(low0, low1, high0, high1, c_low, c_high):
+    """Per piece with an end below: how far the linear-interpolation share (from the exact
+    values, here between ``low`` and ``high``) can be from the true share of ``{g < 0}``, given
+    ``g >= lin(low) − c_low·t(1−t)`` and ``g <= lin(high) + c_high·t(1−t)``."""
+    upper = _negative_fraction(low0, low1, c_low)
+    lower = _negative_fraction(high0, high1, -np.asarray(c_high, float))
+    estimate_hi = _negative_fraction(low0, low1, 0.0)
+    estimate_lo = _negative_fraction(high0, high1, 0.0)
+    return np.maximum(upper - estimate_lo, estimate_hi - lower)
 
 
 class SineTerrain(Terrain):
