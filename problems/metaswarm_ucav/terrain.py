@@ -225,7 +225,7 @@ class Terrain(ABC):
         dip_high = err = None
         if with_error:
             dip_high = 0.5 * self.segment_curvature_bounds(starts, ends)[1] * h2
-            err = self._sampled_error(layout, neg, last, piece, dip, dip_high)
+            err = self._sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
 
         # Pieces next to a sample near the surface (within the largest dip bound of a base
         # piece), on or above at both ends: certified from lower bounds ``g − error`` of their
@@ -298,19 +298,22 @@ class Terrain(ABC):
                 g0, g1 = lo, hi
         return under, err
 
-    def _sampled_error(self, layout, neg, last, piece, dip, dip_high):
+    def _sampled_error(self, g, error, layout, neg, last, piece, dip, dip_high):
         """Error bound of the base pieces with an end below the terrain (see :meth:`under_length`),
-        from exact clearances at their ends."""
+        from exact clearances at their ends. A piece whose upper bound stays below 0 (both ends
+        deeper than ``error + c⁺/4``) is under all along: no error, skipped."""
         k = piece.shape[0]
         idx = np.flatnonzero(neg[:-1] | neg[1:])
         if idx.size:
-            idx = idx[idx < last[layout.segment(idx)]]
+            seg = layout.segment(idx)
+            margin = error + 0.25 * dip_high[seg]
+            keep = (idx < last[seg]) & ~((g[idx] < -margin) & (g[idx + 1] < -margin))
+            idx, seg = idx[keep], seg[keep]
         if not idx.size:
             return np.zeros(k)
-        seg = layout.segment(idx)
         m = idx.size
-        g = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
-        bound = _interpolation_error(g[:m], g[m:], g[:m], g[m:], dip[seg], dip_high[seg])
+        ge = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
+        bound = _interpolation_error(ge[:m], ge[m:], ge[:m], ge[m:], dip[seg], dip_high[seg])
         return np.bincount(seg, weights=bound * piece[seg], minlength=k)
 
 
