@@ -168,7 +168,7 @@ def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
     """))
     out = tmp_path / "out"
     report = run_experiment(load_experiment(path), out, workers=1, progress=False).read_text()
-    assert "| feasible (95% CI) | p feasible (Fisher vs best, Holm) |" in report and "A12 vs best" in report
+    assert "| feasible (95% CI) | re-check | p feasible (Fisher vs best, Holm) |" in report and "A12 vs best" in report
     data = json.loads((out / "summary.json").read_text())
     rows = data["sections"][0]["groups"][0]["rows"]
     records = sorted((out / "records").rglob("run-*.json"))

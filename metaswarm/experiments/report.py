@@ -3,11 +3,13 @@
 Per group of cells (a problem of a comparison; a swept parameter of a sweep), for every
 algorithm (or value): runs, mean, std, median, best, worst of the final cost, mean FEs, mean
 time, the share of runs whose best solution is feasible (``feasible`` from the problem's
-``metaswarm_solution_metrics`` hook) with its Wilson 95 % interval, and against the group's
-baseline (``[reports] baseline``, else the best one by mean) the two-sided rank-sum test of
-the final costs (exact, :mod:`.stats`) and Fisher's exact test of the feasible shares, both
-Holm-corrected over the group, with the Vargha–Delaney A12 beside them; average ranks across
-problems with the Friedman test and a critical-difference diagram; convergence curves
+``metaswarm_solution_metrics`` hook; ``feasible_recheck``, where given, as a second "re-check"
+column, and ``feasible_note``, a sentence on how feasibility is decided, under the section)
+with its Wilson 95 % interval, and against the group's baseline (``[reports] baseline``, else
+the best one by mean) the two-sided rank-sum test of the final costs (exact, :mod:`.stats`)
+and Fisher's exact test of the feasible shares, both Holm-corrected over the group, with the
+Vargha–Delaney A12 beside them; average ranks across problems with the Friedman test and a
+critical-difference diagram; convergence curves
 (median and interquartile band over runs, against iterations and against FEs); box plots; the
 best solution of every algorithm through the problem's ``metaswarm_solution_report`` hook; and,
 where the section has ``[reference]`` values, our table beside the published one with the
@@ -65,6 +67,8 @@ class RowStats:
     best_seed: int | None
     best_record: str | None
     unspent_fes: float | None = None
+    recheck_share: float | None = None
+    feasible_note: str | None = None
     p_value: float = math.nan
     p_holm: float = math.nan
     a12: float = math.nan
@@ -126,6 +130,8 @@ class _CellData:
         self.times: list[float] = []
         self.cpu: list[float] = []
         self.feasible: list[bool] = []
+        self.recheck: list[bool] = []
+        self.feasible_note: str | None = None
         self.curves_it: list[tuple[np.ndarray, np.ndarray]] = []
         self.curves_fe: list[tuple[np.ndarray, np.ndarray]] = []
         self.best_cost = math.inf
@@ -141,9 +147,14 @@ class _CellData:
             self.iterations.append(int(r["iterations"]))
             self.times.append(float(r["elapsed_s"]))
             self.cpu.append(float(record["cpu_s"]))
-            feasible = (record.get("metrics") or {}).get("feasible")
+            metrics = record.get("metrics") or {}
+            feasible, recheck = metrics.get("feasible"), metrics.get("feasible_recheck")
             if isinstance(feasible, bool):
                 self.feasible.append(feasible)
+            if isinstance(recheck, bool):
+                self.recheck.append(recheck)
+            if isinstance(metrics.get("feasible_note"), str):
+                self.feasible_note = metrics["feasible_note"]
             best = np.asarray([_cost(v) for v in r["history_best"]], dtype=float)
             self.curves_it.append((np.asarray(r["history_iterations"]), best))
             self.curves_fe.append((np.asarray(r["history_evaluations"]), best))
@@ -193,6 +204,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             feasible_runs=(int(np.sum(data.feasible)) if data.feasible else None),
             feasible_ci=(wilson_interval(int(np.sum(data.feasible)), len(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
+            recheck_share=(float(np.mean(data.recheck)) if data.recheck else None), feasible_note=data.feasible_note,
         ))
         if section.reports.convergence:
             bands_it[cell.row] = convergence_band(data.curves_it)
@@ -274,7 +286,7 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
         "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
         "mean_cpu_s": r.mean_cpu_s, "total_cpu_s": r.total_cpu_s,
-        "feasible_share": r.feasible_share,
+        "feasible_share": r.feasible_share, "feasible_recheck_share": r.recheck_share,
         "feasible_ci_low": None if r.feasible_ci is None else num(r.feasible_ci[0]),
         "feasible_ci_high": None if r.feasible_ci is None else num(r.feasible_ci[1]),
         "baseline": group.baseline, "p_value": num(r.p_value), "p_holm": num(r.p_holm), "a12": num(r.a12),
@@ -368,8 +380,11 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     head += ["mean time (s)", "mean CPU (s)"]
     tests = section.reports.tests and len(g.rows) > 1 and g.baseline is not None
     against = "baseline" if section.reports.baseline is not None else "best"
+    show_recheck = show_feasible and any(r.recheck_share is not None for r in g.rows)
     if show_feasible:
         head.append("feasible (95% CI)")
+        if show_recheck:
+            head.append("re-check")
         if tests:
             head.append(f"p feasible (Fisher vs {against}, Holm)")
     if tests:
@@ -390,6 +405,8 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
         is_base = r.row == g.baseline
         if show_feasible:
             cells.append(_share(r))
+            if show_recheck:
+                cells.append("–" if r.recheck_share is None else f"{100 * r.recheck_share:.0f}%")
             if tests:
                 cells.append("" if is_base else _fmt_p(r.p_feasible_holm))
         if tests:
@@ -471,6 +488,8 @@ def write_report(
                f"CPU time of the runs {cpu:.3g} s. "
                f"Final cost = best cost found in a run. " + _tests_sentence(section), ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
+        md += [f"{n}" for n in dict.fromkeys(r.feasible_note for g in groups for r in g.rows if r.feasible_note)]
+        md += [""] if md[-1] != "" else []
         show_unspent = any((r.unspent_fes or 0) > 0 for g in groups for r in g.rows)
         group_ranks: dict[str, dict[str, float]] = {}
         for g in groups:
