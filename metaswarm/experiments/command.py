@@ -111,7 +111,8 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", nargs="?", default="paper", metavar="NAME",
                    help="bundled experiment (default: paper); see --list")
     _add_execution_options(p, "results/NAME, or results/NAME-full with --full")
-    p.add_argument("--full", action="store_true", help="the full number of runs per cell (30 for the paper)")
+    p.add_argument("--full", action="store_true",
+                   help="each section's full number of runs per cell (the paper: 30, its readings study: 20)")
     p.add_argument("--list", action="store_true", help="list the bundled experiments and exit")
 
 
@@ -149,7 +150,8 @@ reproduce_command = Command(
     "reproduce", "run a bundled experiment (default: the paper's comparison)",
     _configure_reproduce, _run_reproduce,
     "Run a bundled experiment and write its report. 'metaswarm reproduce' runs the paper's\n"
-    "comparison with a reduced number of runs per cell; --full runs 30 per cell.\n"
+    "comparison with a reduced number of runs per cell; --full runs each section's full number\n"
+    "(30 per cell for the paper's parts (a)-(d), 20 for the readings study (e)).\n"
     "Examples:\n"
     "  metaswarm reproduce                      # results/paper/REPORT.md\n"
     "  metaswarm reproduce --full --workers 2   # results/paper-full/REPORT.md",

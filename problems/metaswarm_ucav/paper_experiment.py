@@ -1,7 +1,8 @@
 """The paper's comparison as a bundled experiment: ``metaswarm reproduce`` (name ``paper``).
 
 The experiment is data: the TOML spec files in ``experiments/`` next to this module
-(``paper.toml`` lists the parts (a)–(d) and holds the paper's Table 1 as reference values).
+(``paper.toml`` lists the parts (a)–(e); (a), (b) and (e) hold the paper's Table 1 as reference
+values).
 """
 
 from __future__ import annotations
@@ -20,6 +21,6 @@ def metaswarm_experiments():
             "paper",
             EXPERIMENTS / "paper.toml",
             "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
-            "equal FE budget, PPPIO parameter analysis, ablation",
+            "equal FE budget, PPPIO parameter analysis, ablation, readings study",
         )
     ]
