@@ -10,14 +10,10 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
   interval of each segment × zone, and the union over zones (U10) is taken per segment by
   sorting the intervals.
-- ``L_under`` is sampled (U12): each segment of length ``L`` is split into ``ceil(L / step)``
-  equal pieces; the clearance ``g = z − z_terrain`` is evaluated at the piece ends, and a piece
-  contributes the part of its length where the linear interpolation of ``g`` between its ends is
-  negative (all of it when both ends are below, none when both are on or above, the crossing
-  point in between otherwise). ``g`` at S and T counts as ``>= 0`` (the endpoints are excluded).
-  The terrain is first evaluated in single precision; every sample whose clearance is within the
-  error bound of that evaluation, and both ends of every piece that crosses the terrain, are
-  recomputed in double precision, so the result is that of the double-precision terrain.
+- ``L_under`` comes from the scenario's terrain (:attr:`.Scenario.terrain_model`, a
+  :class:`~.terrain.Terrain`): one call of :meth:`~.terrain.Terrain.under_length` over all
+  segments of the chunk, S excluded from the first segment and T from the last. The cost model
+  knows nothing of the terrain's formula.
 """
 
 from __future__ import annotations
@@ -31,16 +27,18 @@ from metaswarm.errors import ConfigError
 
 from .scenario import Scenario
 from .smoothing import connections_possible
-from .terrain import fast_error_bound, height, height_f32
 
 DEFAULT_SAMPLE_STEP = 0.5
 RECHECK_SAMPLE_STEP = 0.01
 #: Sample indices are exact in float32 below 2**24.
 MAX_SAMPLES_PER_PATH = 2**24 - 1
+#: Largest coordinate :func:`as_polylines` accepts: lengths, their products with altitudes and
+#: their sums stay finite far beyond it.
+MAX_COORDINATE = 1e100
 
 #: Keys of a cost breakdown, in the order of the CLI output.
 TERM_KEYS = ("length", "altitude", "danger", "power", "collision", "smoothing", "total",
-             "L_traj", "L_ST", "A_traj", "L_inside", "L_under", "L_nf", "N_impossible", "N_total", "feasible")
+             "L_traj", "L_ST", "A_traj", "L_inside", "L_under", "L_under_error", "L_nf", "N_impossible", "N_total", "feasible")
 
 
 @dataclass(frozen=True)
@@ -48,6 +46,8 @@ class CostTerms:
     """Every term of Eq. (2) and the quantities behind them, one entry per path of a batch.
 
     ``length`` … ``smoothing`` are ``C_length`` … ``C_smoothing``; ``total`` is ``F``.
+    ``L_under_error`` bounds ``|L_under − ℓ|``, ``ℓ`` the exact length below the terrain (U12);
+    ``L_under = 0`` (and so ``feasible``) is certified whatever the error bound.
     """
 
     length: np.ndarray
@@ -62,6 +62,7 @@ class CostTerms:
     A_traj: np.ndarray
     L_inside: np.ndarray
     L_under: np.ndarray
+    L_under_error: np.ndarray
     L_nf: np.ndarray
     N_impossible: np.ndarray
     N_total: np.ndarray
@@ -100,39 +101,71 @@ class CostModel:
         self.max_length = scenario.max_length
         self.min_radius = scenario.ucav.min_turn_radius
         self.speed = scenario.ucav.speed
-        self.a, self.b = scenario.terrain.a, scenario.terrain.b
+        self.terrain = scenario.terrain_model
+        self.tolerance = scenario.terrain.clearance_tolerance
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
         self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
         self._zone_vx, self._zone_vy = zvx[:, None], zvy[:, None]
         self._zone_ux, self._zone_uy = (zvx / self.speed)[:, None], (zvy / self.speed)[:, None]
         self.diameter_sum = float(2 * zr.sum())
-        self._range = np.arange(0, dtype=np.float32)
 
     # ------------------------------------------------------------------ batch
     def terms(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> CostTerms:
-        """All cost terms of the batch ``W (n, p, 3)`` (unchecked; see :func:`evaluate_polylines`)."""
+        """All cost terms of the batch ``W (n, p, 3)``, ``L_under`` with its error bound
+        (unchecked; see :func:`evaluate_polylines`)."""
         n, p, _ = W.shape
         if n == 0:
             empty = np.zeros(0)
-            return self._assemble(empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
+            return self._assemble(empty, empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
         finite = np.isfinite(L).all(axis=1)
         if not finite.all():
             return self._with_invalid_rows(W, finite, sample_step)
-        out = {k: np.empty(n) for k in ("L_traj", "A_traj", "L_inside", "L_under")}
-        n_impossible = np.empty(n, dtype=np.int64)
-        for lo, hi in self._chunks(L, sample_step):
-            part = self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], sample_step)
-            for k in out:
-                out[k][lo:hi] = part[k]
-            n_impossible[lo:hi] = part["N_impossible"]
-        return self._assemble(out["L_traj"], out["A_traj"], out["L_inside"], out["L_under"], n_impossible, p - 2)
+        parts = self._evaluate(W, D, L, sample_step, True)
+        return self._assemble(*parts, p - 2)
 
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
-        """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked)."""
-        return self.terms(W, sample_step).total
+        """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked): the same value as
+        ``terms(W).total``, without the other terms and the error bound of ``L_under``."""
+        n, p, _ = W.shape
+        D = W[:, 1:] - W[:, :-1]
+        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+        if n == 0 or not np.isfinite(L).all():
+            return self.terms(W, sample_step).total
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
+        P = self.penalty
+        F = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
+        F += (A_traj - self.z_min) / (self.z_max - self.z_min)
+        if self.diameter_sum > 0:
+            F += np.minimum(1.0, L_inside / self.diameter_sum)
+        over = L_traj > self.max_length
+        if over.any():
+            F += np.where(over, P + (L_traj - self.max_length) / L_traj, 0.0)
+        under = L_under > 0
+        if under.any():
+            F += np.where(under, P + L_under / L_traj, 0.0)
+        bad = n_impossible > 0
+        if bad.any():
+            F += np.where(bad, P + n_impossible / max(p - 2, 1), 0.0)
+        return F
+
+    def _evaluate(self, W, D, L, step, with_error: bool):
+        """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
+        N_impossible`` of a batch, chunk by chunk."""
+        n = W.shape[0]
+        chunks = list(self._chunks(L, step))
+        if len(chunks) == 1:
+            return self._chunk(W, D, L, step, with_error)
+        out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
+        for lo, hi in chunks:
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error)):
+                if part is not None:
+                    out[k][lo:hi] = part
+        if not with_error:
+            out[4] = None
+        return tuple(out)
 
     def _with_invalid_rows(self, W, finite, sample_step) -> CostTerms:
         """Terms of the rows with finite coordinates; NaN costs (and not feasible) for the others."""
@@ -164,7 +197,7 @@ class CostModel:
             yield lo, hi
             lo = hi
 
-    def _assemble(self, L_traj, A_traj, L_inside, L_under, n_impossible, n_total) -> CostTerms:
+    def _assemble(self, L_traj, A_traj, L_inside, L_under, L_under_error, n_impossible, n_total) -> CostTerms:
         P = self.penalty
         c_length = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
         c_altitude = (A_traj - self.z_min) / (self.z_max - self.z_min)
@@ -181,12 +214,12 @@ class CostModel:
         return CostTerms(
             length=c_length, altitude=c_altitude, danger=c_danger, power=c_power, collision=c_collision,
             smoothing=c_smoothing, total=total, L_traj=L_traj, L_ST=np.full(n, self.L_ST), A_traj=A_traj,
-            L_inside=L_inside, L_under=L_under, L_nf=L_nf, N_impossible=n_impossible,
+            L_inside=L_inside, L_under=L_under, L_under_error=L_under_error, L_nf=L_nf, N_impossible=n_impossible,
             N_total=np.full(n, n_total, dtype=np.int64), feasible=(L_nf == 0) & (L_under == 0) & (n_impossible == 0),
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step) -> dict:
+    def _chunk(self, W, D, L, step, with_error: bool) -> tuple:
         L_traj = L.sum(axis=1)
         z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
@@ -195,8 +228,8 @@ class CostModel:
             n_impossible = possible.shape[1] - possible.sum(axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-        return {"L_traj": L_traj, "A_traj": A_traj, "L_inside": self._inside(W, D, L),
-                "L_under": self._under(W, D, L, step), "N_impossible": n_impossible}
+        L_under, L_under_error = self._under(W, step, with_error)
+        return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk.
@@ -261,82 +294,19 @@ class CostModel:
             per_segment[multi] = _union_length(lo_all.reshape(shape)[:, multi], hi_all.reshape(shape)[:, multi])
         return per_segment.reshape(n, m).sum(axis=1)
 
-    def _under(self, W, D, L, step) -> np.ndarray:
-        """Sampled ``L_under`` (U12) of every path of the chunk (see the module docstring).
-
-        Layout: per path, the samples of its ``m`` segments (``ceil(L/step)`` each, from the
-        segment start) and then ``T``, all paths one after the other; a piece joins a sample to
-        the next one. Samples are classified in single precision; the few that need it are
-        recomputed in double precision by :meth:`_clearance`.
-        """
+    def _under(self, W, step, with_error: bool):
+        """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
+        of all segments, S excluded from the first and T from the last (Eq. 11)."""
         n, p, _ = W.shape
         m = p - 1
-        counts = np.ones((n, p), dtype=np.int64)         # m segments, then T as one sample
-        counts[:, :m] = np.maximum(1, np.ceil(L / step))
-        flat = counts.ravel()
-        first = np.cumsum(flat) - flat                   # index of each segment's first sample
-        N = int(first[-1]) + 1
-        steps = np.zeros((n, p, 3))
-        steps[:, :m] = D / counts[:, :m, None]
-        starts, steps = W.reshape(-1, 3), steps.reshape(-1, 3)
-
-        rows = np.empty((7, n * p), dtype=np.float32)
-        rows[0:3] = starts.T
-        rows[3:6] = steps.T
-        rows[6] = first                                  # (exact in float32 below 2**24)
-        R = np.repeat(rows, flat, axis=1)
-        k = np.subtract(self._arange32(N), R[6], out=R[6])   # sample index within its segment
-        x, y, z = R[3], R[4], R[5]
-        for c in (x, y, z):
-            c *= k
-        x += R[0]
-        y += R[1]
-        z += R[2]
-        z -= height_f32(x, y, self.a, self.b)            # z is now the clearance g (float32)
-        g32 = z
-        g32[first.reshape(n, p)[:, [0, m]].ravel()] = np.inf   # S and T: excluded
-
-        tol = fast_error_bound(*np.abs(rows[0:3]).max(axis=1).tolist(), self.a, self.b)
-        neg = g32 < 0
-        near = np.flatnonzero(np.abs(g32) <= tol)
-        if near.size:
-            neg[near] = self._clearance(near, first, starts, steps, p) < 0
-
-        piece = np.zeros((n, p))
-        piece[:, :m] = L / counts[:, :m]                 # piece length per segment (0 for T)
-        both = np.zeros(N, dtype=np.int8)                # pieces below the terrain at both ends
-        np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
-        under = np.add.reduceat(both, first, dtype=np.int64).reshape(n, p) * piece
-        under = under.sum(axis=1)
-        cross = np.flatnonzero(neg[:-1] != neg[1:])      # pieces with exactly one end below
-        if cross.size:
-            ends = np.concatenate([cross, cross + 1])
-            g = self._clearance(ends, first, starts, steps, p)
-            g0, g1 = g[: cross.size], g[cross.size :]
-            share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
-            seg = np.searchsorted(first, cross, side="right") - 1
-            under += np.bincount(seg // p, weights=share * piece.ravel()[seg], minlength=n)
-        return under
-
-    def _clearance(self, idx, first, starts, steps, p) -> np.ndarray:
-        """Double-precision clearance ``z − z_terrain`` at samples ``idx``; ``>= 0`` at S and T."""
-        seg = np.searchsorted(first, idx, side="right") - 1
-        k = (idx - first[seg]).astype(float)
-        pos = starts[seg] + k[:, None] * steps[seg]
-        g = pos[:, 2] - height(pos[:, 0], pos[:, 1], self.a, self.b)
-        at_end = ((seg % p == 0) & (k == 0)) | (seg % p == p - 1)
-        return np.where(at_end, np.maximum(g, 0.0), g)
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_range"] = np.arange(0, dtype=np.float32)   # scratch, not worth pickling
-        return state
-
-    def _arange32(self, N: int) -> np.ndarray:
-        """``0, 1, …, N−1`` as float32 (kept between calls)."""
-        if self._range.shape[0] < N:
-            self._range = np.arange(max(N, 2 * self._range.shape[0]), dtype=np.float32)
-        return self._range[:N]
+        exclude_start = np.zeros((n, m), dtype=bool)
+        exclude_start[:, 0] = True
+        exclude_end = np.zeros((n, m), dtype=bool)
+        exclude_end[:, -1] = True
+        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+                                             exclude_start=exclude_start.ravel(), exclude_end=exclude_end.ravel(),
+                                             tolerance=self.tolerance, with_error=with_error)
+        return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
 def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -375,6 +345,9 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
         raise ConfigError(f"waypoints: expected shape (p, 3) or (n, p, 3) with p >= 2 (S ... T), got {W.shape}")
     if not np.all(np.isfinite(W)):
         raise ConfigError("waypoints: every coordinate must be a finite number")
+    if np.abs(W).max() > MAX_COORDINATE:
+        raise ConfigError(f"waypoints: a coordinate is {np.abs(W).max():.3g} map units from the origin; "
+                          f"at most {MAX_COORDINATE:g} is supported")
     for label, idx, given, raised in (("first", 0, scenario.start, scenario.start_point),
                                       ("last", -1, scenario.target, scenario.target_point)):
         end = W[:, idx]

@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from metaswarm.errors import ConfigError, config_error
 from metaswarm.io import read_mapping
 
-from .terrain import altitude_limits, height
+from .terrain import SineTerrain, Terrain
 
 BUNDLED = ("case1", "case2", "case3")
 
@@ -55,11 +55,13 @@ class TerrainSettings(BaseModel):
 
     model_config = _STRICT
     a: float = Field(0.2, description="constant a of Eq. (1) (U1)")
-    b: float = Field(0.1, description="constant b of Eq. (1) (U1)")
+    b: float = Field(0.1, ge=0, description="constant b of Eq. (1) (U1); >= 0, so that the terrain's curvature is bounded (U12)")
     x_range: Point2 = Field((0.0, 100.0), description="map rectangle, x")
     y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
     grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
     altitude_margin: float = Field(0.5, ge=0, description="Z_min = grid min − margin, Z_max = grid max + margin (U7)")
+    clearance_tolerance: float = Field(1e-9, gt=0, le=1e-3,
+                                       description="a dip below the terrain shallower than this counts as touching (U12)")
 
     @field_validator("x_range", "y_range")
     @classmethod
@@ -129,10 +131,15 @@ class Scenario(BaseModel):
     @cached_property
     def _endpoints(self) -> tuple[Point3, Point3]:
         def raised(p: Point3) -> Point3:
-            ground = float(height(p[0], p[1], self.terrain.a, self.terrain.b))
+            ground = float(self.terrain_model.height(p[0], p[1]))
             return (float(p[0]), float(p[1]), max(float(p[2]), ground))
 
         return raised(self.start), raised(self.target)
+
+    @cached_property
+    def terrain_model(self) -> Terrain:
+        """The :class:`~.terrain.Terrain` the ``[terrain]`` table describes (Eq. 1, U1)."""
+        return SineTerrain(self.terrain.a, self.terrain.b)
 
     @cached_property
     def straight_length(self) -> float:
@@ -143,7 +150,8 @@ class Scenario(BaseModel):
     def z_limits(self) -> tuple[float, float]:
         """``(Z_min, Z_max)`` of U7."""
         t = self.terrain
-        return altitude_limits(t.a, t.b, t.x_range, t.y_range, t.grid_step, t.altitude_margin)
+        low, high = self.terrain_model.height_range(t.x_range, t.y_range, t.grid_step)
+        return low - t.altitude_margin, high + t.altitude_margin
 
     @cached_property
     def max_length(self) -> float:
