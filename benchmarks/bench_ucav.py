@@ -1,4 +1,5 @@
-"""Throughput of the UCAV cost: the vectorised batch evaluation against a per-path loop.
+"""Throughput of the UCAV cost: the vectorised batch evaluation against a per-path loop, and the
+certified collision check (U12) against the plain sampling it replaced.
 
     python benchmarks/bench_ucav.py            # 9 rounds, batches of 150, peak memory at 100,000 paths
     python benchmarks/bench_ucav.py --quick    # 5 rounds, smaller memory run
@@ -15,6 +16,13 @@ path per call) and ``reference`` (``metaswarm_ucav.reference.path_cost``, a stra
 per-path implementation with loops over segments and zones, in the same process). The table
 shows medians over the rounds: paths per second and the ratio of each to ``batch``; every round
 also checks that the three agree.
+
+``sampled`` is the cost model as it was before the certified clearance (plain sampling at the
+same step; ``ucav_sampled_baseline.py``, kept for this comparison), timed in the same rounds:
+the certified ``batch`` should cost at most 1.1× as much on both populations. Two more figures
+compare them: the per-path throughput at Np = 10 (PIO's landmark phase; at least 2× the
+sampled one) and the fixed cost of one ``evaluate`` call (the intercept of CPU time against the
+number of paths, fitted on batches of 1 to 150 converged paths; at most 100 µs).
 
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
@@ -38,9 +46,16 @@ import numpy as np  # noqa: E402
 import metaswarm as ms  # noqa: E402
 from metaswarm_ucav.reference import path_cost  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ucav_sampled_baseline import CostModel as SampledCostModel  # noqa: E402
+
 TARGET_RATIO = 30.0
 TARGET_RATE = 30_000.0
 TARGET_MEMORY_MB = 1024.0
+TARGET_VS_SAMPLED = 1.1
+TARGET_SMALL_SPEEDUP = 2.0
+TARGET_FIXED_US = 100.0
+FIT_SIZES = (1, 2, 5, 10, 20, 50, 100, 150)
 
 MEMORY_SCRIPT = r"""
 import resource, sys, tracemalloc
@@ -86,8 +101,10 @@ def run(rounds: int, size: int, memory_paths: int) -> int:
     print(f"ucav-case1, sample_step {step}, populations of {size}; converged around a path of cost "
           f"{good_terms['total']:.4f} ({'feasible' if good_terms['feasible'] else 'infeasible'})")
 
+    sampled = SampledCostModel(scenario)
     ways = {
         "batch": lambda X: problem.evaluate(X),
+        "sampled": lambda X: sampled.total(problem.polylines(X), step),
         "row by row": lambda X: np.array([problem.evaluate(X[i : i + 1])[0] for i in range(X.shape[0])]),
         "reference": lambda X: np.array([path_cost(scenario, w, step)["total"] for w in problem.polylines(X)]),
     }
@@ -104,7 +121,10 @@ def run(rounds: int, size: int, memory_paths: int) -> int:
                 elapsed[w] = time_once(lambda: out.append(ways[w](X)))
                 results[w] = out[0]
             for w in names:
-                if not np.allclose(results[w], results["batch"], rtol=1e-9, atol=1e-9):
+                same = np.isclose(results[w], results["batch"], rtol=1e-9, atol=1e-9)
+                if w in ("sampled", "reference"):      # plain sampling may miss a dip the certified check finds
+                    same |= (results["batch"] > scenario.penalty) & (results[w] <= results["batch"] + 1e-9)
+                if not same.all():
                     raise SystemExit(f"round {r}: '{w}' disagrees with 'batch' on the {pop} population")
                 times[pop, w].append(elapsed[w][0])
                 walls[pop, w].append(elapsed[w][1])
@@ -123,6 +143,21 @@ def run(rounds: int, size: int, memory_paths: int) -> int:
     print()
 
     failures = []
+    for pop in pops:
+        ratio = 1 / statistics.median(ratios[pop, "sampled"])
+        ok = ratio <= TARGET_VS_SAMPLED
+        failures += [] if ok else [f"{pop}: certified {ratio:.2f}× the sampled cost"]
+        print(f"target: certified batch <= {TARGET_VS_SAMPLED}× the sampled one ({pop}): {ratio:.2f}×  "
+              f"{'ok' if ok else 'MISSED'}")
+    small, fixed = small_batches(problem, sampled, pops["converged"], rounds)
+    ok = small >= TARGET_SMALL_SPEEDUP
+    failures += [] if ok else [f"Np = 10: {small:.2f}× the sampled throughput"]
+    print(f"target: throughput at Np = 10 >= {TARGET_SMALL_SPEEDUP:.0f}× the sampled one: {small:.2f}×  "
+          f"{'ok' if ok else 'MISSED'}")
+    ok = fixed["batch"] <= TARGET_FIXED_US
+    failures += [] if ok else [f"fixed cost {fixed['batch']:.0f} µs per call"]
+    print(f"target: fixed cost per evaluate call <= {TARGET_FIXED_US:.0f} µs: {fixed['batch']:.0f} µs "
+          f"(sampled: {fixed['sampled']:.0f} µs)  {'ok' if ok else 'MISSED'}")
     rate = size / statistics.median(times["converged", "batch"])
     for pop in pops:
         ratio = statistics.median(ratios[pop, "reference"])
@@ -145,6 +180,31 @@ def run(rounds: int, size: int, memory_paths: int) -> int:
               f"peak traced {traced:.0f} MB, peak resident {rss:.0f} MB (process before: {base:.0f} MB)  "
               f"{'ok' if ok else 'MISSED'}")
     return 1 if failures else 0
+
+
+def small_batches(problem, sampled, converged, rounds: int):
+    """Per-path throughput ratio (certified / sampled) at Np = 10, and the fixed cost per call
+    (µs) of each: the intercept of a least-squares line of CPU time against batch size."""
+    step = problem.sample_step
+    ways = {"batch": lambda W: problem.cost.total(W, step), "sampled": lambda W: sampled.total(W, step)}
+    batches = {n: problem.polylines(converged[:n]) for n in FIT_SIZES}
+    per = {(w, n): [] for w in ways for n in FIT_SIZES}
+    for r in range(rounds):
+        for n, W in batches.items():
+            reps = max(3, 600 // n)
+            for w in (list(ways) if r % 2 == 0 else list(ways)[::-1]):
+                t = time_once(lambda: [ways[w](W) for _ in range(reps)])[0] / reps
+                per[w, n].append(t)
+    med = {key: statistics.median(v) for key, v in per.items()}
+    sizes = np.array(FIT_SIZES, dtype=float)
+    fixed = {w: 1e6 * float(np.polyfit(sizes, [med[w, n] for n in FIT_SIZES], 1)[1]) for w in ways}
+    print(f"\nsmall batches (converged), median CPU µs per call over {rounds} rounds; fixed cost = intercept\n")
+    print(f"{'paths':>6} {'certified':>10} {'sampled':>10} {'ratio':>7}")
+    for n in FIT_SIZES:
+        print(f"{n:>6} {1e6 * med['batch', n]:>10.0f} {1e6 * med['sampled', n]:>10.0f} "
+              f"{med['batch', n] / med['sampled', n]:>6.2f}×")
+    print(f"{'fixed':>6} {fixed['batch']:>10.0f} {fixed['sampled']:>10.0f}\n")
+    return med["sampled", 10] / med["batch", 10], fixed
 
 
 def main(argv=None) -> int:

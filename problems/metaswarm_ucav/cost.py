@@ -103,6 +103,7 @@ class CostModel:
         self.speed = scenario.ucav.speed
         self.terrain = scenario.terrain_model
         self.tolerance = scenario.terrain.clearance_tolerance
+        self._masks: dict = {}
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
         self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
@@ -299,14 +300,25 @@ class CostModel:
         of all segments, S excluded from the first and T from the last (Eq. 11)."""
         n, p, _ = W.shape
         m = p - 1
-        exclude_start = np.zeros((n, m), dtype=bool)
-        exclude_start[:, 0] = True
-        exclude_end = np.zeros((n, m), dtype=bool)
-        exclude_end[:, -1] = True
+        exclude_start, exclude_end = self._excluded(n, m)
         under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
-                                             exclude_start=exclude_start.ravel(), exclude_end=exclude_end.ravel(),
-                                             tolerance=self.tolerance, with_error=with_error)
+                                                 exclude_start=exclude_start, exclude_end=exclude_end,
+                                                 tolerance=self.tolerance, with_error=with_error)
         return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
+
+
+    def _excluded(self, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """Masks of the first and of the last segment of each of ``n`` paths of ``m`` segments."""
+        key = (n, m)
+        if key not in self._masks:
+            if len(self._masks) > 64:
+                self._masks.clear()
+            start = np.zeros((n, m), dtype=bool)
+            start[:, 0] = True
+            end = np.zeros((n, m), dtype=bool)
+            end[:, -1] = True
+            self._masks[key] = (start.ravel(), end.ravel())
+        return self._masks[key]
 
 
 def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

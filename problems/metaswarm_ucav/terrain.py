@@ -188,16 +188,13 @@ class Terrain(ABC):
         last = first + n_pieces
         layout = _Layout(self, starts, steps, first, last, exclude_start, exclude_end, tolerance)
 
-        # Excluded ends count as ``>= 0``: raised to ``error``, their lower bound ``g − error``
-        # becomes ``max(g − error, 0)``, a lower bound of the clamped clearance.
-        raised = g.dtype.type(error)
-        if float(raised) < error:                         # (rounded up in the precision of g)
-            raised = np.nextafter(raised, g.dtype.type(np.inf))
-        if exclude_start is not None:
-            idx = first[exclude_start]
-            g[idx] = np.maximum(g[idx], raised)
-        if exclude_end is not None:
-            idx = last[exclude_end]
+        # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance`` (their sign
+        # is then settled; their lower bound ``g − error − tolerance`` is ``max(g − …, 0)``).
+        raised = np.nextafter(g.dtype.type(error + tolerance), g.dtype.type(np.inf))
+        excluded = [first[exclude_start]] if exclude_start is not None else []
+        excluded += [last[exclude_end]] if exclude_end is not None else []
+        if excluded:
+            idx = np.concatenate(excluded) if len(excluded) > 1 else excluded[0]
             g[idx] = np.maximum(g[idx], raised)
         # Samples surely below; those whose sign is uncertain are recomputed exactly.
         neg = g < -(error + tolerance)
@@ -228,33 +225,36 @@ class Terrain(ABC):
             err = self._sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
 
         # Pieces next to a sample near the surface (within the largest dip bound of a base
-        # piece), on or above at both ends: certified from lower bounds ``g − error`` of their
-        # end clearances; the others are refined from exact values.
+        # piece): certified when ``√g0 + √g1 >= √c`` holds for lower bounds ``g − error`` of
+        # their end clearances (docs/ucav.md); the others, if on or above at both ends, are
+        # refined from exact values. (Pieces with an end below were counted above.)
         high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
         near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
         if near.size:
             seg = layout.segment(near)
             left = np.concatenate([near - 1, near])       # pieces ending and starting at a near sample
             seg = np.concatenate([seg, seg])
-            ok = (left >= first[seg]) & (left < last[seg])
-            left, seg = left[ok], seg[ok]
-            g0, g1 = g[left], g[left + 1]
-            ok = ~(neg[left] | neg[left + 1])             # (pieces with an end below are counted above)
-            doubt = _lower_bound_min(g0.astype(float) - error, g1.astype(float) - error, dip[seg]) < 0
-            doubt &= ok
-            if doubt.any():
-                left = np.unique(left[doubt])
+            r = np.sqrt(np.maximum(np.concatenate([g.take(left, mode="clip"), g.take(left + 1, mode="clip")])
+                                   - (error + tolerance), 0.0))
+            n_left = left.size
+            doubt = np.flatnonzero(r[:n_left] + r[n_left:] < np.sqrt(dip[seg]))
+            if doubt.size:
+                left, seg = left[doubt], seg[doubt]
+                ok = (left >= first[seg]) & (left < last[seg])   # (not a "piece" joining two segments)
+                left = left[ok]
+                left = np.unique(left[~(neg[left] | neg[left + 1])])
                 seg = layout.segment(left)
                 q = left.size
                 ge = layout.exact(np.concatenate([left, left + 1]), np.concatenate([seg, seg]))
                 fine = (ge[:q] >= 0) & (ge[q:] >= 0)
-                left, seg = left[fine], seg[fine]
-                extra, extra_err = self._refine(layout, dip, dip_high, piece, seg,
-                                                (left - first[seg]).astype(float), ge[:q][fine], ge[q:][fine],
-                                                tolerance, with_error)
-                under += extra
-                if with_error:
-                    err += extra_err
+                if fine.any():
+                    left, seg = left[fine], seg[fine]
+                    extra, extra_err = self._refine(layout, dip, dip_high, piece, seg,
+                                                    (left - first[seg]).astype(float), ge[:q][fine], ge[q:][fine],
+                                                    tolerance, with_error)
+                    under += extra
+                    if with_error:
+                        err += extra_err
         return under, err
 
     def _refine(self, layout, dip, dip_high, piece, seg, a, g0, g1, tolerance, with_error, parts: int = 4):
