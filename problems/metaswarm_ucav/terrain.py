@@ -188,22 +188,25 @@ class Terrain(ABC):
         last = first + n_pieces
         layout = _Layout(self, starts, steps, first, last, exclude_start, exclude_end, tolerance)
 
-        # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance`` (their sign
-        # is then settled; their lower bound ``g − error − tolerance`` is ``max(g − …, 0)``).
+        # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance``, their
+        # lower bound ``g − error − tolerance`` is that of the clamped clearance.
         raised = np.nextafter(g.dtype.type(error + tolerance), g.dtype.type(np.inf))
         excluded = [first[exclude_start]] if exclude_start is not None else []
         excluded += [last[exclude_end]] if exclude_end is not None else []
         if excluded:
             idx = np.concatenate(excluded) if len(excluded) > 1 else excluded[0]
             g[idx] = np.maximum(g[idx], raised)
-        # Samples surely below; those whose sign is uncertain are recomputed exactly.
+            layout.excluded = np.zeros(g.shape[0], dtype=bool)
+            layout.excluded[idx] = True
+        # Samples below the terrain: surely so, or (uncertain sign) recomputed exactly, so that
+        # which pieces are below does not depend on ``error`` (nor on the rest of the batch).
         neg = g < -(error + tolerance)
         if error > 0:
             amb = np.flatnonzero(np.abs(g) <= error + tolerance)
             if amb.size:
                 neg[amb] = layout.exact(amb, layout.segment(amb)) < 0
 
-        # Pieces with one end below: their share, as in plain sampling, from exact values.
+        # Pieces with an end surely below: their share, as in plain sampling, from exact values.
         piece = L / counts
         both = np.zeros(g.shape[0], dtype=np.int8)
         np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
@@ -212,32 +215,27 @@ class Terrain(ABC):
         cross = np.flatnonzero(neg[:-1] != neg[1:])
         if cross.size:
             cross_seg = layout.segment(cross)
-            keep = cross < last[cross_seg]
-            cross, cross_seg = cross[keep], cross_seg[keep]
-            m = cross.size
-            ge = layout.exact(np.concatenate([cross, cross + 1]), np.concatenate([cross_seg, cross_seg]))
-            c0, c1 = ge[:m], ge[m:]
-            share = (np.maximum(-c0, 0.0) + np.maximum(-c1, 0.0)) / (np.abs(c0) + np.abs(c1))
-            under += np.bincount(cross_seg, weights=share * piece[cross_seg], minlength=k)
+            cross, cross_seg = cross[cross < last[cross_seg]], cross_seg[cross < last[cross_seg]]
+            under += self._shares(layout, cross, cross_seg, piece, k)
         dip_high = err = None
         if with_error:
             dip_high = 0.5 * self.segment_curvature_bounds(starts, ends)[1] * h2
             err = self._sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
 
         # Pieces next to a sample near the surface (within the largest dip bound of a base
-        # piece): certified when ``√g0 + √g1 >= √c`` holds for lower bounds ``g − error`` of
-        # their end clearances (docs/ucav.md); the others, if on or above at both ends, are
-        # refined from exact values. (Pieces with an end below were counted above.)
+        # piece), no end below: certified when ``√g0 + √g1 >= √c`` for lower bounds ``g − error
+        # − tolerance`` of their end clearances (docs/ucav.md); the others get exact end
+        # clearances and are certified or refined.
         high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
         near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
         if near.size:
             seg = layout.segment(near)
             left = np.concatenate([near - 1, near])       # pieces ending and starting at a near sample
             seg = np.concatenate([seg, seg])
-            r = np.sqrt(np.maximum(np.concatenate([g.take(left, mode="clip"), g.take(left + 1, mode="clip")])
-                                   - (error + tolerance), 0.0))
-            n_left = left.size
-            doubt = np.flatnonzero(r[:n_left] + r[n_left:] < np.sqrt(dip[seg]))
+            with np.errstate(invalid="ignore"):           # (a negative lower bound: NaN, not certified)
+                r = np.sqrt(np.concatenate([g.take(left, mode="clip"), g.take(left + 1, mode="clip")]) + low)
+                n_left = left.size
+                doubt = np.flatnonzero(~(r[:n_left] + r[n_left:] >= np.sqrt(dip[seg])))
             if doubt.size:
                 left, seg = left[doubt], seg[doubt]
                 ok = (left >= first[seg]) & (left < last[seg])   # (not a "piece" joining two segments)
@@ -246,16 +244,21 @@ class Terrain(ABC):
                 seg = layout.segment(left)
                 q = left.size
                 ge = layout.exact(np.concatenate([left, left + 1]), np.concatenate([seg, seg]))
-                fine = (ge[:q] >= 0) & (ge[q:] >= 0)
-                if fine.any():
-                    left, seg = left[fine], seg[fine]
+                g0, g1 = ge[:q], ge[q:]                   # (>= 0: no end below)
+                if left.size:
                     extra, extra_err = self._refine(layout, dip, dip_high, piece, seg,
-                                                    (left - first[seg]).astype(float), ge[:q][fine], ge[q:][fine],
-                                                    tolerance, with_error)
+                                                    (left - first[seg]).astype(float), g0, g1, tolerance, with_error)
                     under += extra
                     if with_error:
                         err += extra_err
         return under, err
+
+    @staticmethod
+    def _shares(layout, idx, seg, piece, k):
+        """Per segment, the length below of the base pieces starting at samples ``idx``."""
+        m = idx.size
+        ge = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
+        return _share_sum(ge[:m], ge[m:], seg, piece, k)
 
     def _refine(self, layout, dip, dip_high, piece, seg, a, g0, g1, tolerance, with_error, parts: int = 4):
         """Certify the pieces ``[a, a + w]`` (in units of their segment's base step) whose ends
@@ -324,7 +327,8 @@ class _Layout:
 
     def __init__(self, terrain: Terrain, starts, steps, first, last, exclude_start, exclude_end, tolerance):
         self.terrain, self.starts, self.steps, self.first, self.last = terrain, starts, steps, first, last
-        self.exclude_start, self.exclude_end, self.tolerance = exclude_start, exclude_end, tolerance
+        self.tolerance = tolerance
+        self.excluded: np.ndarray | None = None           # mask of the excluded samples
 
     def segment(self, idx: np.ndarray) -> np.ndarray:
         return np.searchsorted(self.first, idx, side="right") - 1
@@ -332,14 +336,8 @@ class _Layout:
     def exact(self, idx: np.ndarray, seg: np.ndarray) -> np.ndarray:
         """Clearance at samples ``idx`` of segments ``seg``."""
         g = self.exact_at(seg, (idx - self.first[seg]).astype(float))
-        clamp = None
-        if self.exclude_start is not None:
-            clamp = (idx == self.first[seg]) & self.exclude_start[seg]
-        if self.exclude_end is not None:
-            at_end = (idx == self.last[seg]) & self.exclude_end[seg]
-            clamp = at_end if clamp is None else clamp | at_end
-        if clamp is not None:
-            np.maximum(g, 0.0, out=g, where=clamp)
+        if self.excluded is not None:
+            np.maximum(g, 0.0, out=g, where=self.excluded[idx])
         return g
 
     def exact_at(self, seg: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -352,6 +350,13 @@ class _Layout:
             g = self.terrain.clearance(pos.reshape(-1, 3)).reshape(s.shape)
         np.maximum(g, 0.0, out=g, where=g >= -self.tolerance)
         return g
+
+
+def _share_sum(g0, g1, seg, piece, k):
+    """Per segment, the length where the chord between clearances ``g0`` and ``g1`` (at least
+    one negative) is negative, over base pieces of segments ``seg``."""
+    share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
+    return np.bincount(seg, weights=share * piece[seg], minlength=k)
 
 
 def _lower_bound_min(g0, g1, c):
