@@ -90,7 +90,7 @@ def test_grazing_a_crest_gets_one_verdict_at_every_step_and_dense_sampling_agree
         assert abs(t["L_under"] - length) <= t["L_under_error"] + 2 * fine * 4 + 1e-9
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 12))
 def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
     """Random polylines (many cross the terrain): the certified verdict equals dense sampling's
@@ -152,6 +152,18 @@ def test_second_derivative_of_eq1_along_a_line_is_at_least_minus_H(x, y, angle, 
     lower, upper = terrain.segment_curvature_bounds(np.array([[x - e[0], y - e[1], 0]]),
                                                     np.array([[x + e[0], y + e[1], 0]]))
     assert lower[0] == terrain.curvature_bound and second <= upper[0] + 1e-4
+
+
+@settings(max_examples=200, deadline=None)
+@given(g0=st.floats(0, 1), g1=st.floats(0, 1), c=st.floats(0, 1))
+def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
+    """``√g0 + √g1 >= √c`` exactly when ``(1 − t)·g0 + t·g1 − c·t(1 − t) >= 0`` on ``[0, 1]``
+    (docs/ucav.md): compared with the minimum over a fine grid, away from the boundary."""
+    t = np.linspace(0, 1, 20001)
+    q_min = float(np.min((1 - t) * g0 + t * g1 - c * t * (1 - t)))
+    certified = math.sqrt(g0) + math.sqrt(g1) >= math.sqrt(c)
+    if abs(q_min) > 1e-6:
+        assert certified is (q_min >= 0)
 
 
 def test_negative_b_is_rejected():

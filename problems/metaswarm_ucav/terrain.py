@@ -269,13 +269,15 @@ class Terrain(ABC):
         err = np.zeros(k) if with_error else None
         w = 1.0
         q = np.arange(1, parts, dtype=float)
+        root_dip = np.sqrt(dip)
         while seg.size:
-            c = dip[seg] * (w * w)
-            clear = _lower_bound_min(g0, g1, c) >= 0
-            touching = ~clear & (0.25 * c <= tolerance)
-            if with_error and touching.any():
-                err += np.bincount(seg[touching], weights=w * piece[seg[touching]], minlength=k)
-            split = ~(clear | touching)
+            rc = root_dip[seg] * w                          # √c of the pieces
+            split = np.sqrt(g0) + np.sqrt(g1) < rc          # not certified clear (docs/ucav.md) ...
+            touching = split & (rc * rc <= 4 * tolerance)   # ... but able to dip at most the tolerance
+            if touching.any():
+                split &= ~touching
+                if with_error:
+                    err += np.bincount(seg[touching], weights=w * piece[seg[touching]], minlength=k)
             if not split.any():
                 break
             seg, a, g0, g1 = seg[split], a[split], g0[split], g1[split]
@@ -359,14 +361,6 @@ def _share_sum(g0, g1, seg, piece, k):
     return np.bincount(seg, weights=share * piece[seg], minlength=k)
 
 
-def _lower_bound_min(g0, g1, c):
-    """Minimum over ``t ∈ [0, 1]`` of ``(1 − t)·g0 + t·g1 − c·t·(1 − t)`` (``c >= 0``)."""
-    d = c - (g1 - g0)                                     # the minimum is inside when |g1 − g0| < c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inside = g0 - d * d / (4 * c)
-    return np.where(np.abs(g1 - g0) < c, inside, np.minimum(g0, g1))
-
-
 def _negative_fraction(g0, g1, kappa):
     """Measure of ``{t ∈ [0, 1]: (1 − t)·g0 + t·g1 − kappa·t·(1 − t) < 0}``; ``kappa = −inf``
     gives 0 (the bound is +inf inside the piece)."""
@@ -434,6 +428,7 @@ class SineTerrain(Terrain):
 
     def __init__(self, a: float = 0.2, b: float = 0.1):
         self.a, self.b = float(a), float(b)
+        self._radial = np.array([self.a, self.b])
 
     def __repr__(self) -> str:
         return f"SineTerrain(a={self.a!r}, b={self.b!r})"
@@ -450,6 +445,19 @@ class SineTerrain(Terrain):
     @property
     def curvature_bound(self) -> float:
         return 1 / 25 + self.a * self.a + self.b * self.b
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """``z − height(x, y)`` in double precision, the four sines of Eq. (1) in one call
+        (``cos(a·r) = sin(a·r + π/2)``)."""
+        xy = points[:, :2]
+        args = np.empty((points.shape[0], 4))
+        np.multiply(xy, 0.2, out=args[:, :2])
+        args[:, 0] += 1.0
+        r = np.sqrt(np.einsum("ij,ij->i", xy, xy))
+        np.multiply(r[:, None], self._radial, out=args[:, 2:])
+        args[:, 2] += 0.5 * math.pi
+        np.sin(args, out=args)
+        return points[:, 2] - args.sum(axis=1)
 
     def segment_curvature_bounds(self, starts, ends) -> tuple[np.ndarray, np.ndarray]:
         k = starts.shape[0]
