@@ -8,7 +8,8 @@ and experiment reports). See ``docs/ucav.md``.
 Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
 :func:`~.scenario.bundled_scenario`, :func:`~.cost.evaluate_polylines` (any polyline from S to
 T), :class:`~.problem.UcavProblem` (the decision vector of Section 2.3),
-:func:`~.smoothing.smooth_path`.
+:func:`~.smoothing.smooth_path`, :class:`~.terrain.Terrain` (the terrain interface of the cost
+model) and :class:`~.terrain.SineTerrain` (Eq. 1).
 """
 
 from __future__ import annotations
@@ -24,11 +25,12 @@ from .cost import DEFAULT_SAMPLE_STEP, RECHECK_SAMPLE_STEP, TERM_KEYS, CostTerms
 from .problem import Polyline, UcavProblem
 from .scenario import BUNDLED, Scenario, Zone, bundled_scenario, load_scenario
 from .smoothing import SmoothedPath, smooth_path
+from .terrain import SineTerrain, Terrain
 
 __all__ = [
     "BUNDLED", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
-    "SmoothedPath", "TERM_KEYS", "UcavProblem", "Zone", "bundled_scenario", "evaluate_polylines",
-    "load_scenario", "smooth_path",
+    "SineTerrain", "SmoothedPath", "TERM_KEYS", "Terrain", "UcavProblem", "Zone", "bundled_scenario",
+    "evaluate_polylines", "load_scenario", "smooth_path",
 ]
 
 

@@ -113,8 +113,8 @@ class Terrain(ABC):
     def segment_curvature_bounds(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per segment ``(H_j, H⁺_j)``: along the horizontal line of segment ``j`` the terrain's
         second derivative lies in ``[−H_j, H⁺_j]``. The default is :attr:`curvature_bound` and
-        ``inf`` (no upper bound known); ``H_j`` decides the verdict, ``H⁺_j`` only tightens the
-        error bound of ``L_under``."""
+        ``inf`` (no upper bound known). The verdict uses :attr:`curvature_bound`; ``H⁺_j`` only
+        tightens the error bound of ``L_under``."""
         k = starts.shape[0]
         return np.full(k, float(self.curvature_bound)), np.full(k, np.inf)
 
@@ -157,17 +157,19 @@ class Terrain(ABC):
         touching (U12, U13).
 
         Certified clearance (U12, proof in ``docs/ucav.md``). Each segment of length ``L`` is
-        split into ``ceil(L / step)`` equal pieces. On a piece of horizontal length ``h`` the
-        clearance ``g = z − height`` of the straight path has second derivative ``<= H·…`` so
-        that ``g(t) >= (1 − t)·g0 + t·g1 − c·t·(1 − t)`` for ``t ∈ [0, 1]``, ``c = H_j·h²/2``
-        (:meth:`segment_curvature_bounds`). A piece whose ends are on or above the terrain and
-        whose lower bound stays ``>= 0`` is certified clear; one whose lower bound dips below 0
+        split into ``ceil(L / step)`` equal pieces. Along the straight path the clearance
+        ``g = z − height`` has second derivative ``<= H·|u_xy|²`` (``H`` the
+        :attr:`curvature_bound`, ``u_xy`` the horizontal part of the unit direction), so on a
+        piece of horizontal length ``h``, ``g(t) >= (1 − t)·g0 + t·g1 − c·t·(1 − t)`` for ``t ∈
+        [0, 1]`` with ``c = H·h²/2``. A piece whose ends are on or above the terrain and whose
+        lower bound stays ``>= 0`` (``√g0 + √g1 >= √c``) is certified clear; one whose lower bound dips below 0
         is split in four and the parts are checked again, until each part is certified, has an
         end below the terrain, or can dip by at most ``tolerance`` (``c/4 <= tolerance``: counts
         as touching). A piece with an end below contributes, as in plain sampling, the part of
-        its length where the linear interpolation of ``g`` is negative. So ``L_under > 0`` if
-        and only if a point of the segment was found below the terrain, and ``L_under = 0``
-        certifies that no point dips deeper than ``tolerance``, whatever ``step``.
+        its length where the linear interpolation of ``g`` is negative; a clearance in
+        ``[−tolerance, 0)`` counts as 0. So ``L_under > 0`` if and only if a point of the segment
+        was found more than ``tolerance`` below the terrain, and ``L_under = 0`` certifies that
+        no point dips deeper than ``tolerance``, whatever ``step``.
 
         The error bound encloses the exact length of ``{g < 0}``: per piece with an end below,
         the distance of the estimate to the lengths where the lower bound and the upper bound
@@ -200,9 +202,13 @@ class Terrain(ABC):
             layout.excluded[idx] = True
         # Samples below the terrain: surely so, or (uncertain sign) recomputed exactly, so that
         # which pieces are below does not depend on ``error`` (nor on the rest of the batch).
-        neg = g < -(error + tolerance)
-        if error > 0:
-            amb = np.flatnonzero(np.abs(g) <= error + tolerance)
+        # ``near``: samples within the largest dip bound of a base piece above the surface, or
+        # of uncertain sign (used again below).
+        high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
+        near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
+        neg = g < low
+        if error > 0 and near.size:
+            amb = near[np.abs(g[near]) <= error + tolerance]
             if amb.size:
                 neg[amb] = layout.exact(amb, layout.segment(amb)) < 0
 
@@ -226,8 +232,6 @@ class Terrain(ABC):
         # piece), no end below: certified when ``√g0 + √g1 >= √c`` for lower bounds ``g − error
         # − tolerance`` of their end clearances (docs/ucav.md); the others get exact end
         # clearances and are certified or refined.
-        high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
-        near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
         if near.size:
             seg = layout.segment(near)
             left = np.concatenate([near - 1, near])       # pieces ending and starting at a near sample
@@ -471,7 +475,11 @@ class SineTerrain(Terrain):
 
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
-        of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32."""
+        of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
+        double precision (error 0) for coordinates too large for that to help."""
+        reach = float(np.abs(starts).max(initial=0.0)) + float(np.abs(steps).max(initial=0.0)) * float(counts.max(initial=0))
+        if not reach < _FLOAT32_REACH:
+            return super().sample_clearance(starts, steps, counts)
         reps = counts + 1
         first = np.cumsum(reps) - reps
         N = int(reps.sum())
@@ -493,6 +501,8 @@ class SineTerrain(Terrain):
         return z, bound
 
 
+#: Beyond this many map units from the origin, samples are evaluated in double precision.
+_FLOAT32_REACH = 1e6
 _RANGE32 = [np.arange(0, dtype=np.float32)]
 
 
