@@ -432,7 +432,6 @@ class SineTerrain(Terrain):
 
     def __init__(self, a: float = 0.2, b: float = 0.1):
         self.a, self.b = float(a), float(b)
-        self._radial = np.array([self.a, self.b])
 
     def __repr__(self) -> str:
         return f"SineTerrain(a={self.a!r}, b={self.b!r})"
@@ -449,19 +448,6 @@ class SineTerrain(Terrain):
     @property
     def curvature_bound(self) -> float:
         return 1 / 25 + self.a * self.a + self.b * self.b
-
-    def clearance(self, points: np.ndarray) -> np.ndarray:
-        """``z − height(x, y)`` in double precision, the four sines of Eq. (1) in one call
-        (``cos(a·r) = sin(a·r + π/2)``)."""
-        xy = points[:, :2]
-        args = np.empty((points.shape[0], 4))
-        np.multiply(xy, 0.2, out=args[:, :2])
-        args[:, 0] += 1.0
-        r = np.sqrt(np.einsum("ij,ij->i", xy, xy))
-        np.multiply(r[:, None], self._radial, out=args[:, 2:])
-        args[:, 2] += 0.5 * math.pi
-        np.sin(args, out=args)
-        return points[:, 2] - args.sum(axis=1)
 
     def segment_curvature_bounds(self, starts, ends) -> tuple[np.ndarray, np.ndarray]:
         k = starts.shape[0]
