@@ -166,6 +166,18 @@ def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
         assert certified is (q_min >= 0)
 
 
+@settings(max_examples=200, deadline=None)
+@given(g0=st.floats(-1, 1), g1=st.floats(-1, 1), kappa=st.floats(-2, 2))
+def test_negative_fraction_of_a_quadratic(g0, g1, kappa):
+    """The share of ``[0, 1]`` where ``(1 − t)·g0 + t·g1 − kappa·t(1 − t) < 0`` (the error bound
+    of L_under) against a fine grid."""
+    from metaswarm_ucav.terrain import _negative_fraction
+
+    t = (np.arange(200000) + 0.5) / 200000
+    grid = float(np.mean((1 - t) * g0 + t * g1 - kappa * t * (1 - t) < 0))
+    assert _negative_fraction(np.array([g0]), np.array([g1]), np.array([kappa]))[0] == pytest.approx(grid, abs=2e-5)
+
+
 def test_negative_b_is_rejected():
     with pytest.raises(ConfigError, match="terrain.b"):
         from metaswarm_ucav.scenario import scenario_from_mapping

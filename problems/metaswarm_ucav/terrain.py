@@ -188,7 +188,7 @@ class Terrain(ABC):
         g, error = self.sample_clearance(starts, steps, n_pieces)
         first = np.cumsum(n_pieces + 1) - (n_pieces + 1)
         last = first + n_pieces
-        layout = _Layout(self, starts, steps, first, last, exclude_start, exclude_end, tolerance)
+        layout = _Layout(self, starts, steps, first, last, tolerance)
 
         # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance``, their
         # lower bound ``g − error − tolerance`` is that of the clamped clearance.
@@ -331,7 +331,7 @@ class _Layout:
     segments, listed segment after segment from ``first[j]``; exact clearances at any of them,
     excluded ends clamped to ``>= 0``."""
 
-    def __init__(self, terrain: Terrain, starts, steps, first, last, exclude_start, exclude_end, tolerance):
+    def __init__(self, terrain: Terrain, starts, steps, first, last, tolerance):
         self.terrain, self.starts, self.steps, self.first, self.last = terrain, starts, steps, first, last
         self.tolerance = tolerance
         self.excluded: np.ndarray | None = None           # mask of the excluded samples
@@ -373,6 +373,9 @@ def _negative_fraction(g0, g1, kappa):
     finite = np.isfinite(kappa)
     out[~finite] = np.where(kappa[~finite] > 0, 1.0, 0.0)
     a, g0f, g1f = kappa[finite], g0[finite], g1[finite]
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(g0f)), np.abs(g1f))   # (no under- or overflow)
+    scale[scale == 0] = 1.0
+    a, g0f, g1f = a / scale, g0f / scale, g1f / scale
     b = g1f - g0f - a
     c = g0f
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
