@@ -36,7 +36,15 @@ from metaswarm.errors import ConfigError
 
 from metaswarm_ucav.scenario import Scenario
 from metaswarm_ucav.smoothing import connections_possible
-from metaswarm_ucav.terrain import fast_error_bound, height, height_f32
+from metaswarm_ucav.terrain import fast_error_bound, height_f32
+
+
+def height(x, y, a: float = 0.2, b: float = 0.1) -> np.ndarray:
+    """Eq. (1) in double precision, as the baseline evaluated it."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    r = np.sqrt(x * x + y * y)
+    return np.sin(x / 5 + 1) + np.sin(y / 5) + np.cos(a * r) + np.sin(b * r)
 
 DEFAULT_SAMPLE_STEP = 0.5
 RECHECK_SAMPLE_STEP = 0.01

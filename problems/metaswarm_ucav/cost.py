@@ -186,7 +186,7 @@ class CostModel:
         if points.max(initial=0) > MAX_SAMPLES_PER_PATH:
             raise ConfigError(f"a path needs {points.max():,.0f} collision samples at sample_step {step:g}; "
                               f"at most {MAX_SAMPLES_PER_PATH:,} are supported: use a larger sample_step")
-        if n <= 1:
+        if n <= 1 or (n <= self.chunk_paths and points.sum() <= self.chunk_points):
             yield 0, n
             return
         cum = np.cumsum(points)

@@ -34,8 +34,12 @@ def height(x, y, a: float = 0.2, b: float = 0.1) -> np.ndarray:
     """Terrain altitude ``z(x, y)`` of Eq. (1) in double precision (U1: ``a = 0.2``, ``b = 0.1``)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    r = np.sqrt(x * x + y * y)
-    return np.sin(x / 5 + 1) + np.sin(y / 5) + np.cos(a * r) + np.sin(b * r)
+    r = np.hypot(x, y)
+    z = np.cos(a * r)                                    # (full broadcast shape first)
+    z += np.sin(x * 0.2 + 1)
+    z += np.sin(y * 0.2)
+    z += np.sin(b * r)
+    return z
 
 
 def height_f32(x: np.ndarray, y: np.ndarray, a: float, b: float) -> np.ndarray:
@@ -221,7 +225,8 @@ class Terrain(ABC):
         cross = np.flatnonzero(neg[:-1] != neg[1:])
         if cross.size:
             cross_seg = layout.segment(cross)
-            cross, cross_seg = cross[cross < last[cross_seg]], cross_seg[cross < last[cross_seg]]
+            inside = cross < last[cross_seg]                # (not a "piece" joining two segments)
+            cross, cross_seg = cross[inside], cross_seg[inside]
             under += self._shares(layout, cross, cross_seg, piece, k)
         dip_high = err = None
         if with_error:
@@ -341,7 +346,7 @@ class _Layout:
 
     def exact(self, idx: np.ndarray, seg: np.ndarray) -> np.ndarray:
         """Clearance at samples ``idx`` of segments ``seg``."""
-        g = self.exact_at(seg, (idx - self.first[seg]).astype(float))
+        g = self.exact_at(seg, idx - self.first[seg])
         if self.excluded is not None:
             np.maximum(g, 0.0, out=g, where=self.excluded[idx])
         return g
