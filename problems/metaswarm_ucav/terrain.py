@@ -471,15 +471,17 @@ class SineTerrain(Terrain):
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
         double precision (error 0) for coordinates too large for that to help."""
-        reach = float(np.abs(starts).max(initial=0.0)) + float(np.abs(steps).max(initial=0.0)) * float(counts.max(initial=0))
-        if not reach < _FLOAT32_REACH:
+        rows = np.empty((7, counts.size), dtype=np.float32)
+        with np.errstate(over="ignore", invalid="ignore"):
+            rows[0:3] = starts.T
+            rows[3:6] = steps.T
+            start = np.abs(rows[0:3])
+            reach = (start + np.abs(rows[3:6]) * counts.astype(np.float32)).max(axis=1, initial=0.0)
+        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
             return super().sample_clearance(starts, steps, counts)
         reps = counts + 1
         first = np.cumsum(reps) - reps
         N = int(reps.sum())
-        rows = np.empty((7, counts.size), dtype=np.float32)
-        rows[0:3] = starts.T
-        rows[3:6] = steps.T
         rows[6] = first                                  # (exact in float32 below 2**24)
         R = np.repeat(rows, reps, axis=1)
         i = np.subtract(_arange32(N), R[6], out=R[6])   # sample index within its segment
@@ -490,9 +492,7 @@ class SineTerrain(Terrain):
         y += R[1]
         z += R[2]
         z -= height_f32(x, y, self.a, self.b)
-        ends = np.abs(rows[0:3]) + np.abs(rows[3:6]) * counts.astype(np.float32)
-        bound = fast_error_bound(*np.maximum(np.abs(rows[0:3]), ends).max(axis=1).tolist(), self.a, self.b)
-        return z, bound
+        return z, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
