@@ -166,8 +166,11 @@ def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
         assert certified is (q_min >= 0)
 
 
+values = st.one_of(st.just(0.0), st.floats(1e-6, 1), st.floats(-1, -1e-6))    # (the grid resolves these)
+
+
 @settings(max_examples=200, deadline=None)
-@given(g0=st.floats(-1, 1), g1=st.floats(-1, 1), kappa=st.floats(-2, 2))
+@given(g0=values, g1=values, kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2), st.floats(-2, -1e-6)))
 def test_negative_fraction_of_a_quadratic(g0, g1, kappa):
     """The share of ``[0, 1]`` where ``(1 − t)·g0 + t·g1 − kappa·t(1 − t) < 0`` (the error bound
     of L_under) against a fine grid."""
