@@ -37,14 +37,17 @@ from typing import Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .errors import ConfigError, config_error
+from .errors import ConfigError, config_error, shorten
 from .io import read_mapping
+from .validation import check_plain_data, no_bool_numbers
 from .operator import EVALUATE, Phase, Pipeline, Schedule
 from .termination import Termination, termination as make_termination
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    _no_bool_numbers = field_validator("*", mode="before")(classmethod(no_bool_numbers))
 
 
 def _split_params(data: Any, fixed: set[str]) -> Any:
@@ -52,7 +55,10 @@ def _split_params(data: Any, fixed: set[str]) -> Any:
     if not isinstance(data, dict):
         return data
     out = {k: v for k, v in data.items() if k in fixed}
-    params = dict(data.get("params") or {})
+    given = data.get("params")
+    if given is not None and not isinstance(given, dict):
+        raise ValueError(f"params must be a table of parameters, not {type(given).__name__} {shorten(repr(given), 60)}")
+    params = dict(given or {})
     params.update({k: v for k, v in data.items() if k not in fixed and k != "params"})
     out["params"] = params
     return out
@@ -157,6 +163,10 @@ class ComposedAlgorithmSpec(_Model):
             Phase(Pipeline(*(s.build(registry) for s in ph.steps)), share=ph.share, iterations=ph.iterations)
             for ph in self.phases
         ]
+        for i, phase in enumerate(phases):
+            if phase.pipeline.evaluations_per_pass < 1:  # with an FE budget the run would never end
+                raise ConfigError(f"algorithm '{shorten(self.label, 80)}': phase {i + 1} never evaluates; add "
+                                  f"\"evaluate\" to its steps")
         schedule = Schedule(phases)
         schedule.phase_ends(self.planned_iterations)  # raises if a non-final phase has no length
         init = None
@@ -223,8 +233,11 @@ class RunSpec(_Model):
         ``problem`` and ``optimizer`` are objects already built from this spec, for callers
         that reuse a problem across runs or need the optimizer before the run.
         """
+        from .limits import check_run_memory
+
         problem = problem if problem is not None else self.problem.build(registry)
         optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)
+        check_run_memory(optimizer, problem)
         result = optimizer.run(problem, self.termination.build(), self.seed, callbacks)
         result.problem_params = dict(self.problem.params)
         return result
@@ -236,19 +249,23 @@ def load_run_spec(path: str | Path) -> RunSpec:
     try:
         return RunSpec.model_validate(data)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise ConfigError(f"{shorten(path)}: {exc}") from None
     except ValidationError as exc:
-        raise config_error(str(path), exc) from None
+        raise config_error(shorten(path), exc) from None
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
-    """``K=V`` from the command line; V is read as JSON when it parses (numbers, lists, true), else a string."""
+    """``K=V`` from the command line; V is read as JSON when it parses (numbers, lists, true), else a string.
+
+    ``NaN``/``Infinity`` (which JSON parsing accepts) are refused: numbers must be finite.
+    """
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key:
         raise ConfigError(f"expected KEY=VALUE, got {text!r}")
     try:
         value = json.loads(raw)
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, RecursionError):
         value = raw
+    check_plain_data(value, f"{shorten(key, 80)}={shorten(raw, 80)}")
     return key, value

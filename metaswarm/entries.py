@@ -28,10 +28,15 @@ class _BuiltEntry:
 
     def validate(self, values: dict[str, Any]) -> BaseModel:
         """The validated ``params`` model; a :class:`ConfigError` names field, value and range."""
+        from .validation import check_plain_data, reject_bools
+
+        reject_bools(self.params, values, f"{self.kind} '{self.name}'")
         try:
-            return self.params(**values)
+            model = self.params(**values)
         except ValidationError as exc:
             raise config_error(f"{self.kind} '{self.name}'", exc) from None
+        check_plain_data(model.model_dump(), f"{self.kind} '{self.name}'")  # e.g. "nan" read as a float
+        return model
 
     def create(self, **values: Any):
         """Validate ``values`` and build; the object carries ``name`` and its ``params`` as plain data."""

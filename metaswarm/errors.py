@@ -32,19 +32,44 @@ class PluginError(MetaswarmError):
     """Plugins conflict, e.g. two of them register the same name."""
 
 
+class OutputError(MetaswarmError):
+    """A result file or directory cannot be written (full disk, size limit, a directory in the way...)."""
+
+
+class LimitError(ConfigError):
+    """The input asks for more than a documented limit allows (memory, runs, file size); see :mod:`metaswarm.limits`."""
+
+
+#: Longest piece of user input a message repeats; the rest is elided (never echo a 1 MB input back).
+MAX_ECHO = 200
+
+
+def shorten(text: str, limit: int = MAX_ECHO) -> str:
+    """``text`` if it is at most ``limit`` characters, else its start, an ellipsis and its length."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[: max(1, limit - 30)]}… ({len(text):,} characters)"
+
+
 def format_validation_error(owner: str, error) -> str:
     """One line per problem of a pydantic ``ValidationError``: field, value given, what is allowed."""
     parts = []
     for item in error.errors():
-        field = ".".join(str(p) for p in item.get("loc", ())) or "(value)"
-        value = item.get("input")
-        msg = item.get("msg", "invalid")
-        if item.get("type") == "missing":
+        field = shorten(".".join(str(p) for p in item.get("loc", ())) or "(value)")
+        value = shorten(repr(item.get("input")))
+        msg = shorten(str(item.get("msg", "invalid")).removeprefix("Value error, "))
+        error = (item.get("ctx") or {}).get("error")
+        if isinstance(error, ConfigError):  # raised by a nested validator: already names field and value
+            parts.append(f"{owner}: {shorten(str(error), 4 * MAX_ECHO)}")
+        elif item.get("type") == "value_error" and not item.get("loc"):
+            parts.append(f"{owner}: {msg}")
+        elif item.get("type") == "missing":
             parts.append(f"{owner}: missing required field '{field}'")
         elif item.get("type") == "extra_forbidden":
             parts.append(f"{owner}: unknown field '{field}'")
         else:
-            parts.append(f"{owner}: {field} = {value!r} is invalid: {msg}")
+            parts.append(f"{owner}: {field} = {value} is invalid: {msg}")
     return "; ".join(parts)
 
 

@@ -1,4 +1,4 @@
-"""Small file helpers: atomic writes and reading TOML/JSON with clear errors."""
+"""File helpers: atomic writes, reading TOML/JSON with clear errors, output directories and their lock."""
 
 from __future__ import annotations
 
@@ -6,73 +6,164 @@ import json
 import os
 import tempfile
 import tomllib
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
+from .errors import ConfigError, LimitError, OutputError, shorten
+from .limits import MAX_DEPTH, format_bytes, max_input_bytes
+from .validation import check_plain_data
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a part."""
+def _write_atomic(path: Path, data: bytes, durable: bool) -> None:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp")
+    except OSError as exc:
+        raise OutputError(f"{shorten(path)}: cannot write ({exc.strerror or exc})") from None
     try:
         umask = os.umask(0)
         os.umask(umask)
         os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; give the file ordinary permissions
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+            if durable:
+                os.fsync(fh.fileno())
+        os.replace(tmp, path)  # replaces a symlink at ``path`` itself: never writes through it
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise OutputError(f"{shorten(path)}: cannot write ({exc.strerror or exc}); nothing was left there") from None
         raise
+
+
+def write_text_atomic(path: Path, text: str, *, durable: bool = True) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a part.
+
+    A temporary file in the same folder is written (and, if ``durable``, fsynced), then renamed
+    over ``path``. A failure (full disk, file-size limit, a directory in the way) removes the
+    temporary file and raises :class:`~metaswarm.errors.OutputError` naming ``path``.
+    """
+    _write_atomic(path, text.encode("utf-8"), durable)
+
+
+def write_bytes_atomic(path: Path, data: bytes, *, durable: bool = True) -> None:
+    """:func:`write_text_atomic` for bytes (figures, animations)."""
+    _write_atomic(path, bytes(data), durable)
+
+
+def read_limited(path: Path) -> bytes:
+    """The bytes of ``path``, refused (without reading on) past ``METASWARM_MAX_INPUT_MB``."""
+    cap = max_input_bytes()
+    with open(path, "rb") as fh:
+        raw = fh.read(cap + 1)
+    if len(raw) > cap:
+        raise LimitError(f"{shorten(path)}: larger than the {format_bytes(cap)} limit of input files; "
+                         f"set METASWARM_MAX_INPUT_MB to allow more")
+    return raw
 
 
 def read_mapping(path: str | Path) -> dict[str, Any]:
     """Read a TOML (``.toml``) or JSON file into a dict; a :class:`ConfigError` names what is wrong."""
     path = Path(path)
+    where = shorten(path)
     try:
-        raw = path.read_bytes()
+        raw = read_limited(path)
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
+        raise ConfigError(f"{where}: no such file") from None
     except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, not a file") from None
+        raise ConfigError(f"{where}: is a directory, not a file") from None
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise ConfigError(f"{where}: cannot read: {exc.strerror or exc}") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
-    if path.suffix.lower() == ".toml":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: invalid TOML: {exc}") from None
-    else:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"{path}: invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+        raise ConfigError(f"{where}: not a UTF-8 text file") from None
+    toml = path.suffix.lower() == ".toml"
+    try:
+        data = tomllib.loads(text) if toml else json.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: invalid TOML: {shorten(exc)}") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{where}: invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply (more than {MAX_DEPTH} levels are refused)") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a table/object at the top level, found {type(data).__name__}")
+        raise ConfigError(f"{where}: expected a table/object at the top level, found {type(data).__name__}")
+    check_plain_data(data, where)
     return data
 
 
-def prepare_out_dir(out: Path) -> None:
-    """Make ``out`` and check it takes files, before any work; a :class:`ConfigError` says why not."""
+def out_dir_argument(text: str) -> Path:
+    """``argparse`` type of ``--out``: a non-empty path (``--out ''`` would silently mean ``.``)."""
+    import argparse
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty: give a directory, e.g. --out results/run1")
+    return Path(text)
+
+
+def prepare_out_dir(out: Path, *, files: Iterable[str] = (), dirs: Iterable[str] = ()) -> None:
+    """Make ``out`` and check it takes files, before any work; a :class:`ConfigError` says why not.
+
+    ``files`` are the names the command will write there (each must not be a directory, nor a
+    name too long for the file system); ``dirs`` are folders it will write into (each must not be
+    a file).
+    """
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a directory")
+    where = f"--out {shorten(out)}"
     try:
+        if out.exists() and not out.is_dir():
+            raise ConfigError(f"{where}: exists and is not a directory")
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".metaswarm-write-test"
         probe.write_text("")
         probe.unlink()
+        for name in files:
+            if (out / name).is_dir():
+                raise ConfigError(f"{where}: {shorten(name)} is a directory; the command writes a file of that name")
+        for name in dirs:
+            if (out / name).exists() and not (out / name).is_dir():
+                raise ConfigError(f"{where}: {shorten(name)} is a file; the command writes a folder of that name")
     except OSError as exc:
-        raise ConfigError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+        raise ConfigError(f"{where}: cannot write there ({exc.strerror or exc})") from None
+
+
+LOCK_NAME = ".metaswarm.lock"
+
+
+@contextmanager
+def out_dir_lock(out: Path) -> Iterator[None]:
+    """Hold the lock of an output directory; a second process is refused at once, naming the first.
+
+    The lock (``flock`` on ``out/.metaswarm.lock``) is released when the process ends, however
+    it ends, so a killed run never leaves a stale lock behind.
+    """
+    import fcntl
+
+    out = Path(out)
+    path = out / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise ConfigError(f"--out {shorten(out)}: cannot create its lock file ({exc.strerror or exc})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "unknown"
+            raise ConfigError(f"--out {shorten(out)}: in use by another metaswarm process (pid {holder}); wait for "
+                              f"it to finish or choose another directory") from None
+        except OSError:
+            pass  # a file system without locks: go on unlocked, as before
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode("ascii"), 0)
+        yield
+    finally:
+        os.close(fd)

@@ -64,10 +64,14 @@ class Operator:
     setup_provides: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **params: Any):
+        from .validation import check_plain_data, reject_bools
+
+        reject_bools(self.Params, params, f"operator '{self.name or type(self).__name__}'")
         try:
             self.params = self.Params(**params)
         except ValidationError as exc:
             raise config_error(f"operator '{self.name or type(self).__name__}'", exc) from None
+        check_plain_data(self.params.model_dump(), f"operator '{self.name or type(self).__name__}'")
 
     def setup(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any] | None:
         """Fields to add once, after the initial population is evaluated (e.g. personal bests)."""

@@ -69,11 +69,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..config import AlgorithmSpec, AnyAlgorithmSpec, ComposedAlgorithmSpec, ProblemSpec, TerminationSpec, algorithm_spec
 from ..errors import ConfigError, config_error, format_validation_error
 from ..io import read_mapping
+from ..validation import no_bool_numbers
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 SECTION_KEYS = {
@@ -84,7 +85,9 @@ SUITE_KEYS = {"name", "title", "description", "seed", "runs", "quick_runs", "par
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    _no_bool_numbers = field_validator("*", mode="before")(classmethod(no_bool_numbers))
 
 
 class ReportSpec(_Model):
