@@ -18,7 +18,8 @@ from typing import Any
 from pydantic import ValidationError
 
 from .entries import Command
-from .errors import ConfigError, MetaswarmError, format_validation_error
+from .errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
+from .io import out_dir_argument
 
 PROG = "metaswarm"
 
@@ -71,13 +72,11 @@ def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
     """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
     from .io import prepare_out_dir
 
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
+    prepare_out_dir(out, files=protected)
     if not overwrite:
         for name in protected:
             if (out / name).exists():
                 raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
-    prepare_out_dir(out)
 
 
 # ---------------------------------------------------------------------------------------- list
@@ -115,7 +114,7 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     budget.add_argument("--evaluations", type=positive_int, metavar="N", help="stop after N function evaluations (never exceeded)")
     p.add_argument("--target", type=float, metavar="F", help="also stop once the best cost is <= F")
     p.add_argument("--seed", type=nonnegative_int, metavar="S", help="random seed (default: drawn at random and reported)")
-    p.add_argument("--out", type=Path, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
+    p.add_argument("--out", type=out_dir_argument, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
     p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
@@ -249,7 +248,9 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"metaswarm {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
-    for command in commands:
+    from .registry import configures_cleanly
+
+    for command in filter(configures_cleanly, commands):  # a plugin command whose configure() raises is skipped
         p = sub.add_parser(command.name, help=command.help, description=command.description or command.help,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         command.configure(p)
@@ -277,7 +278,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return int(args._command.run(args) or 0)
     except MetaswarmError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {shorten(str(exc), 4 * MAX_ECHO)}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{PROG}: error: out of memory; see METASWARM_MAX_MEMORY_MB in docs/experiments.md", file=sys.stderr)
         return 2
     except ValidationError as exc:
         print(f"{PROG}: error: {format_validation_error('input', exc)}", file=sys.stderr)

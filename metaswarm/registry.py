@@ -6,7 +6,9 @@ of them; the built-in ones are found the same way as a third party's.
 
 from __future__ import annotations
 
+import argparse
 import importlib.metadata as importlib_metadata
+import os
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -20,6 +22,11 @@ from .errors import PluginError, UnknownNameError
 from .operator import Operator
 
 ENTRY_POINT_GROUP = "metaswarm.plugins"
+#: Environment variable listing plugins (entry-point names) not to load, e.g. to settle a name conflict.
+SKIP_VARIABLE = "METASWARM_DISABLE_PLUGINS"
+#: What a plugin may raise and still be contained (a warning; everything else keeps working):
+#: also ``sys.exit()`` and a ``KeyboardInterrupt`` raised by its code at import.
+CONTAINED = (Exception, SystemExit, KeyboardInterrupt)
 
 
 class PluginLoadWarning(UserWarning):
@@ -43,9 +50,13 @@ class Registry:
     (explicit plugin objects, e.g. in tests).
     """
 
-    def __init__(self, pm: pluggy.PluginManager, distributions: dict[str, str] | None = None):
+    def __init__(self, pm: pluggy.PluginManager, distributions: dict[str, str] | None = None, *,
+                 strict: bool = True):
         self.pm = pm
         self.distributions = dict(distributions or {})
+        #: strict: a name registered twice raises PluginError; else both plugins are disabled, with a warning
+        self.strict = strict
+        self.disabled: dict[str, str] = {}  # plugin name -> why
         self.operators: dict[str, Registered] = {}
         self.algorithms: dict[str, Registered] = {}
         self.problems: dict[str, Registered] = {}
@@ -64,6 +75,8 @@ class Registry:
     def from_entry_points(cls, extra_plugins: Iterable[tuple[str, Any]] = ()) -> "Registry":
         pm = cls.new_plugin_manager()
         distributions: dict[str, str] = {}
+        for name in skipped_plugins():
+            pm.set_blocked(name)
         for ep in _entry_points():
             if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
                 continue
@@ -72,7 +85,7 @@ class Registry:
                 pm.register(plugin, name=ep.name)
                 if ep.dist is not None:
                     distributions[ep.name] = f"{ep.dist.name} {ep.dist.version}"
-            except Exception as exc:  # a broken plugin must not break the others
+            except CONTAINED as exc:  # a broken plugin must not break the others, even one that exits
                 warnings.warn(
                     f"metaswarm plugin '{ep.name}' ({ep.value}) failed to load and is skipped: "
                     f"{type(exc).__name__}: {exc}",
@@ -81,7 +94,7 @@ class Registry:
                 )
         for name, plugin in extra_plugins:
             pm.register(plugin, name=name)
-        return cls(pm, distributions)
+        return cls(pm, distributions, strict=False)
 
     @classmethod
     def from_plugins(cls, plugins: Iterable[tuple[str, Any]]) -> "Registry":
@@ -95,12 +108,31 @@ class Registry:
         """``"name version"`` of the distribution whose entry point provided a plugin, if any."""
         return self.distributions.get(plugin_name)
 
+    def _tables(self) -> tuple[dict[str, Registered], ...]:
+        return self.operators, self.algorithms, self.problems, self.commands, self.experiments
+
     def _collect(self) -> None:
+        self._conflicts: list[tuple[str, str, str, str]] = []  # (kind, name, first plugin, second plugin)
         self._gather("metaswarm_operators", self.operators, "operator", _operator_info)
         self._gather("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry))
         self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
         self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
         self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
+        for kind, name, first, second in self._conflicts:
+            for plugin_name, other in ((first, second), (second, first)):
+                self.disabled.setdefault(plugin_name, f"it and plugin '{other}' both register {kind} '{name}'")
+        for plugin_name, why in self.disabled.items():
+            warnings.warn(
+                f"metaswarm plugin '{plugin_name}' is disabled: {why}. To use one of the two, name the other in "
+                f"the environment variable {SKIP_VARIABLE} (comma-separated plugin names)",
+                PluginLoadWarning,
+                stacklevel=4,
+            )
+            for table in self._tables():
+                for key in [k for k, r in table.items() if r.provider == plugin_name]:
+                    del table[key]
+            if self.pm.get_plugin(plugin_name) is not None:
+                self.pm.unregister(name=plugin_name)
 
     def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
         hook = getattr(self.pm.hook, hook_name)
@@ -108,7 +140,7 @@ class Registry:
             try:
                 items = impl.function() or ()
                 described = [info(item) for item in items]
-            except Exception as exc:
+            except CONTAINED as exc:
                 warnings.warn(
                     f"metaswarm plugin '{impl.plugin_name}' failed in {hook_name}() and its {kind}s are "
                     f"skipped: {type(exc).__name__}: {exc}",
@@ -118,10 +150,13 @@ class Registry:
                 continue
             for name, obj, description in described:
                 if name in table:
-                    raise PluginError(
-                        f"{kind} '{name}' is registered twice: by plugin '{table[name].provider}' "
-                        f"and by plugin '{impl.plugin_name}'"
-                    )
+                    if self.strict:
+                        raise PluginError(
+                            f"{kind} '{name}' is registered twice: by plugin '{table[name].provider}' "
+                            f"and by plugin '{impl.plugin_name}'"
+                        )
+                    self._conflicts.append((kind, name, table[name].provider, impl.plugin_name))
+                    continue
                 table[name] = Registered(name, obj, impl.plugin_name, description)
 
     # ------------------------------------------------------------------ lookup
@@ -192,6 +227,22 @@ def _entry_info(kind):
 
 def _entry_points():
     return importlib_metadata.entry_points(group=ENTRY_POINT_GROUP)
+
+
+def skipped_plugins() -> list[str]:
+    """Plugin names listed in ``METASWARM_DISABLE_PLUGINS`` (comma-separated): never loaded."""
+    return [n.strip() for n in os.environ.get(SKIP_VARIABLE, "").split(",") if n.strip()]
+
+
+def configures_cleanly(command: Command) -> bool:
+    """Whether a command's ``configure(parser)`` works; if not, a warning names it (it is then left out)."""
+    try:
+        command.configure(argparse.ArgumentParser(prog=command.name))
+        return True
+    except CONTAINED as exc:
+        warnings.warn(f"metaswarm command '{command.name}' failed in configure() and is skipped: "
+                      f"{type(exc).__name__}: {exc}", PluginLoadWarning, stacklevel=2)
+        return False
 
 
 _REGISTRY: Registry | None = None
