@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
@@ -56,6 +57,47 @@ def write_text_atomic(path: Path, text: str, *, durable: bool = True) -> None:
 def write_bytes_atomic(path: Path, data: bytes, *, durable: bool = True) -> None:
     """:func:`write_text_atomic` for bytes (figures, animations)."""
     _write_atomic(path, bytes(data), durable)
+
+
+@functools.lru_cache(maxsize=1)
+def _syncfs():
+    """``syncfs(2)`` from the C library where there is one (Linux), else None."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.syncfs
+    except (OSError, AttributeError):
+        return None
+
+
+def sync_files(paths: Iterable[Path]) -> None:
+    """Make files written with ``durable=False`` (and their folders' entries) durable.
+
+    One ``syncfs`` of their file system where available (one flush for any number of files),
+    else an ``fsync`` of each file and folder.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        return
+    syncfs = _syncfs()
+    folders = {p.parent for p in paths}
+    if syncfs is not None:
+        fd = os.open(next(iter(folders)), os.O_RDONLY)
+        try:
+            if syncfs(fd) == 0:
+                return
+        finally:
+            os.close(fd)
+    for p in [*paths, *folders]:
+        try:
+            fd = os.open(p, os.O_RDONLY)
+        except FileNotFoundError:
+            continue
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def read_limited(path: Path) -> bytes:

@@ -1,11 +1,15 @@
 """Generic figures: convergence curves and box plots. Problem-specific figures come from plugins.
 
 Figures are built on :class:`matplotlib.figure.Figure` objects (no pyplot state, no GUI
-backend), so they are safe in worker processes and on machines without a display.
+backend), so they are safe in worker processes and on machines without a display. They are
+rendered in memory and written atomically (:func:`save_figure`), and the text drawn in them is
+cut to :data:`MAX_LABEL` / :data:`MAX_TITLE` characters (:func:`label_text`), however long the
+names in the input.
 """
 
 from __future__ import annotations
 
+import io
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -14,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from .io import write_bytes_atomic
 from .result import Result
 
 PALETTE = ("#1b6ca8", "#d1495b", "#2e933c", "#edae49", "#6a4c93", "#00798c", "#8f2d56", "#5c5c5c")
@@ -24,6 +29,26 @@ def color_for(index: int) -> str:
 
 
 MAX_POINTS = 400
+#: Longest legend/tick label and title drawn; longer names are cut (drawing 100 kB of text hangs).
+MAX_LABEL = 60
+MAX_TITLE = 120
+
+
+def label_text(text: str, limit: int = MAX_LABEL) -> str:
+    """``text`` cut to ``limit`` characters for drawing in a figure."""
+    text = str(text)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def save_figure(fig, path: str | Path, **savefig_kwargs) -> Path:
+    """Render ``fig`` in memory and write it atomically: a full disk or a size limit leaves no
+    truncated image behind (:class:`~metaswarm.errors.OutputError`), and a symlink planted at
+    ``path`` is replaced, never written through."""
+    path = Path(path)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip(".").lower() or "png", **savefig_kwargs)
+    write_bytes_atomic(path, buffer.getvalue())
+    return path
 
 
 @dataclass
@@ -68,6 +93,7 @@ def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, titl
     positive = True
     for i, (label, band) in enumerate(bands.items()):
         color = color_for(i)
+        label = label_text(label)
         ax.plot(band.x, band.median, color=color, lw=1.8,
                 label=f"{label} (median of {band.n})" if band.n > 1 else label)
         if band.n > 1:
@@ -79,13 +105,10 @@ def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, titl
     ax.set_xlabel(xlabel)
     ax.set_ylabel("best cost so far")
     if title:
-        ax.set_title(title)
+        ax.set_title(label_text(title, MAX_TITLE))
     ax.grid(True, alpha=0.3)
     ax.legend(frameon=False, fontsize="small")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_convergence(
@@ -114,15 +137,12 @@ def plot_boxes(values: Mapping[str, Sequence[float]], path: str | Path, *, title
     labels = list(values)
     data = [np.asarray(values[k], dtype=float) for k in labels]
     data = [v[np.isfinite(v)] for v in data]
-    ax.boxplot(data, tick_labels=labels, showfliers=False)
+    ax.boxplot(data, tick_labels=[label_text(k) for k in labels], showfliers=False)
     rng = np.random.default_rng(0)
     for i, v in enumerate(data, start=1):
         ax.scatter(i + rng.uniform(-0.12, 0.12, v.size), v, s=10, color=color_for(i - 1), alpha=0.7, zorder=3)
     ax.set_ylabel(ylabel)
     if title:
-        ax.set_title(title)
+        ax.set_title(label_text(title, MAX_TITLE))
     ax.grid(True, axis="y", alpha=0.3)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    return save_figure(fig, path, dpi=120)

@@ -29,6 +29,7 @@ def run_experiment(
     progress: bool | None = None,
 ) -> Path:
     """Run (what is missing of) an experiment into ``out`` and write its report; returns REPORT.md."""
+    from ..io import out_dir_lock, prepare_out_dir
     from ..registry import get_registry
     from .command import prepare_out
     from .report import write_report
@@ -38,17 +39,19 @@ def run_experiment(
     registry = get_registry()
     validate_buildable(experiment, registry)
     tasks = plan(experiment, quick=quick, runs=runs)
-    prepare_out(out, resume)
-    store = Store(out)
-    summary = run_tasks(tasks, store, resume=resume, progress=progress,
-                        executor_factory=lambda: make_executor(workers, dask))
-    invocation = {"executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
-                  "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
-                  "redone_corrupt": summary.redone_corrupt}
-    from .runner import default_workers
+    prepare_out_dir(out)
+    with out_dir_lock(out):
+        prepare_out(out, resume)
+        store = Store(out)
+        summary = run_tasks(tasks, store, resume=resume, progress=progress,
+                            executor_factory=lambda: make_executor(workers, dask))
+        invocation = {"executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
+                      "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
+                      "redone_corrupt": summary.redone_corrupt}
+        from .runner import default_workers
 
-    return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
-                        workers=1 if workers == 1 else (workers or default_workers()))
+        return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
+                            workers=1 if workers == 1 else (workers or default_workers()))
 
 
 __all__ = [

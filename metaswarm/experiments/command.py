@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..entries import Command
 from ..errors import ConfigError, MetaswarmError
-from ..io import prepare_out_dir
+from ..io import out_dir_argument, out_dir_lock, prepare_out_dir
 
 
 def _positive_int(text: str) -> int:
@@ -19,7 +19,7 @@ def _positive_int(text: str) -> int:
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
-    p.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default: {default_out})")
+    p.add_argument("--out", type=out_dir_argument, metavar="DIR", help=f"output directory (default: {default_out})")
     p.add_argument("--runs", type=_positive_int, metavar="N", help="runs per cell, overriding the experiment file")
     p.add_argument("--workers", type=_positive_int, metavar="N",
                    help="worker processes (default: all cores); with --dask local, the LocalCluster's workers")
@@ -33,16 +33,18 @@ class OutDirError(MetaswarmError):
     pass
 
 
+#: Files an experiment writes at the top of its output directory.
+REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
+
+
 def prepare_out(out: Path, resume: bool) -> None:
     """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
     from .store import Store
 
-    if out.exists() and not out.is_dir():
-        raise OutDirError(f"--out {out}: exists and is not a directory")
+    prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
     if not resume and Store(out).has_records():
         raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
                           f"or choose another directory")
-    prepare_out_dir(out)
 
 
 def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:
@@ -60,19 +62,21 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     tasks = plan(experiment, quick=quick, runs=args.runs)
     out = args.out if args.out is not None else default_out
-    prepare_out(out, args.resume)
-    store = Store(out)
-    summary = run_tasks(tasks, store, resume=args.resume,
-                        executor_factory=lambda: make_executor(args.workers, args.dask))
-    invocation = {
-        "command": command_line, "executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
-        "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
-        "redone_corrupt": summary.redone_corrupt,
-    }
-    from .runner import default_workers
+    prepare_out_dir(out)
+    with out_dir_lock(out):  # a second process on this --out is refused
+        prepare_out(out, args.resume)
+        store = Store(out)
+        summary = run_tasks(tasks, store, resume=args.resume,
+                            executor_factory=lambda: make_executor(args.workers, args.dask))
+        invocation = {
+            "command": command_line, "executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
+            "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
+            "redone_corrupt": summary.redone_corrupt,
+        }
+        from .runner import default_workers
 
-    report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
-                          workers=args.workers or default_workers())
+        report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
+                              workers=args.workers or default_workers())
     done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
         (f", {summary.shared} shared" if summary.shared else "")
     print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"

@@ -19,6 +19,7 @@ import csv
 import io
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -449,9 +450,10 @@ def _map_groups(jobs: list, workers: int, registry, warn) -> list[GroupReport]:
         return [_group_report(s, n, c, b, Store(o), o, registry, warn) for s, n, c, b, o in jobs]
     from concurrent.futures import ProcessPoolExecutor
 
-    from .runner import process_context
+    from .runner import init_worker, process_context
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context()) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context(),
+                             initializer=init_worker, initargs=(os.getpid(),)) as pool:  # ends with its parent
         return list(pool.map(_group_job, jobs))
 
 

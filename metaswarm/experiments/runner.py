@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..config import RunSpec
-from ..errors import ConfigError, MetaswarmError
+from ..errors import ConfigError, MetaswarmError, shorten
+from ..limits import check_run_memory, check_runs
 from .seeds import run_seed
 from .spec import ExperimentSpec, SectionSpec
-from .store import Store, Task, canonical, plain, slug, task_key
+from .store import Store, Task, canonical, plain, record_path, task_key
 
 
 class RunFailed(MetaswarmError):
@@ -40,8 +41,6 @@ class RunFailed(MetaswarmError):
 def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
     """The tasks of a section, in report order (cell by cell, run by run)."""
     tasks = []
-    p_slugs = _slugs([c.problem.label for c in section.cells()])
-    a_slugs = _slugs([c.algorithm.label for c in section.cells()])
     seen: set[tuple[str, str]] = set()
     for cell in section.cells():
         ident = (cell.problem.label, cell.algorithm.label)
@@ -53,25 +52,24 @@ def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
             spec = RunSpec(problem=cell.problem.spec, algorithm=cell.algorithm.spec,
                            termination=section.termination_for(cell), seed=seed)
             run_spec = spec.model_dump(mode="json")
-            path = f"records/{section.name}/{p_slugs[cell.problem.label]}/{a_slugs[cell.algorithm.label]}/run-{run:04d}.json"
+            path = record_path(section.name, cell.problem.label, cell.algorithm.label, run)
             tasks.append(Task(section.name, cell.problem.label, cell.algorithm.label, run, seed, run_spec,
                               task_key(run_spec), path))
     return tasks
 
 
-def _slugs(labels: Iterable[str]) -> dict[str, str]:
-    """Folder names for labels; labels whose names would collide (even ignoring case) get a hash suffix."""
-    from .seeds import label_key
-
-    unique = list(dict.fromkeys(labels))
-    out = {label: slug(label) for label in unique}
-    counts: dict[str, int] = {}
-    for s in out.values():
-        counts[s.lower()] = counts.get(s.lower(), 0) + 1
-    return {label: (f"{s}-{label_key(label):08x}" if counts[s.lower()] > 1 else s) for label, s in out.items()}
+def planned_runs(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = None) -> int:
+    """How many runs :func:`plan` would make (counted without making them)."""
+    total = 0
+    for section in experiment.sections:
+        cells = {(c.problem.label, c.algorithm.label) for c in section.cells()}
+        total += len(cells) * section.runs_for(quick=quick, override=runs)
+    return total
 
 
 def plan(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = None) -> list[Task]:
+    """The tasks of every section; more than ``METASWARM_MAX_RUNS`` (:mod:`metaswarm.limits`) are refused."""
+    check_runs(planned_runs(experiment, quick=quick, runs=runs), f"experiment '{experiment.name}'")
     tasks: list[Task] = []
     for section in experiment.sections:
         tasks += section_tasks(section, section.runs_for(quick=quick, override=runs))
@@ -81,20 +79,26 @@ def plan(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = 
 def validate_buildable(experiment: ExperimentSpec, registry) -> None:
     """Build every problem and algorithm once, in the parent, so bad names and values fail before
     any run (with the section and label in the message)."""
-    built: set[str] = set()
+    built: dict[str, Any] = {}
+    checked: set[tuple[str, str]] = set()
     for section in experiment.sections:
         for cell in section.cells():
+            objects = []
             for kind, item in (("problem", cell.problem), ("algorithm", cell.algorithm)):
                 key = kind + canonical(item.spec.model_dump(mode="json"))
-                if key in built:
-                    continue
-                built.add(key)
+                if key not in built:
+                    try:
+                        built[key] = item.spec.build(registry)
+                    except (MetaswarmError, ValueError, TypeError) as exc:
+                        raise ConfigError(f"section '{section.name}', {kind} '{shorten(item.label)}': {exc}") from None
+                objects.append(key)
+            if tuple(objects) not in checked:  # the swarm of this pair must fit in memory
+                checked.add(tuple(objects))
                 try:
-                    item.spec.build(registry)
-                except MetaswarmError as exc:
-                    raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
-                except (ValueError, TypeError) as exc:
-                    raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
+                    check_run_memory(built[objects[1]], built[objects[0]])
+                except ConfigError as exc:
+                    raise ConfigError(f"section '{section.name}', {shorten(cell.algorithm.label)} on "
+                                      f"{shorten(cell.problem.label)}: {exc}") from None
 
 
 # ------------------------------------------------------------------------------------- one run
@@ -136,7 +140,7 @@ def _safe_execute(task: Task) -> dict[str, Any]:
         return {"key": task.key, "error": f"{type(exc).__name__}: {exc}"}
 
 
-def _init_worker(parent_pid: int | None = None) -> None:
+def init_worker(parent_pid: int | None = None) -> None:
     """Build the registry once per worker; exit when the parent process is gone.
 
     A pool worker waits on its task queue forever once its parent is killed (SIGKILL runs no
@@ -204,7 +208,7 @@ class ProcessExecutor(_WindowedExecutor):
 
         self.workers = workers
         self.description = f"{workers} local worker processes"
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=process_context(), initializer=_init_worker,
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=process_context(), initializer=init_worker,
                                          initargs=(os.getpid(),))
 
     def map_unordered(self, fn: Callable, tasks: Iterable[Task]) -> Iterator[dict]:
@@ -236,6 +240,11 @@ class ProcessExecutor(_WindowedExecutor):
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: Variables the Dask nanny would set for its workers and that the LocalCluster we start leaves
+#: unset (the workers then run with glibc's default allocator settings, as pool workers do).
+DASK_UNSET_ENV = ("MALLOC_TRIM_THRESHOLD_",)
+
+
 class DaskExecutor(_WindowedExecutor):
     """Dask distributed: an existing scheduler (``tcp://host:8786``) or ``local`` (a LocalCluster)."""
 
@@ -248,8 +257,14 @@ class DaskExecutor(_WindowedExecutor):
             raise ConfigError("--dask needs the 'distributed' package: pip install 'metaswarm[dask]'") from None
         self._cluster = None
         if address == "local":
-            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=":0", silence_logs=logging.ERROR)
+            import dask
+
+            # The nanny sets MALLOC_TRIM_THRESHOLD_=65536 for its workers by default: glibc then
+            # returns freed memory to the system at once and takes it back at the next run, a
+            # page fault storm that costs PPPIO runs ~1.6x the CPU time of a process pool.
+            with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": None for k in DASK_UNSET_ENV}):
+                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=":0", silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
             self.description = f"Dask LocalCluster of {workers} worker processes"
         else:
@@ -385,6 +400,7 @@ def run_tasks(
             bar.update(1)
     finally:
         bar.close()
+        store.sync()
         executor.close()
     summary.seconds = time.perf_counter() - t0
     return summary

@@ -65,18 +65,21 @@ from __future__ import annotations
 
 import math
 import re
+import typing
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..config import AlgorithmSpec, AnyAlgorithmSpec, ComposedAlgorithmSpec, ProblemSpec, TerminationSpec, algorithm_spec
-from ..errors import ConfigError, config_error, format_validation_error
+from ..errors import ConfigError, config_error, format_validation_error, shorten
 from ..io import read_mapping
 from ..validation import no_bool_numbers
+from .store import slug
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+MAX_NAME = 100  # an experiment or section name is a folder name; file systems allow 255 bytes
 SECTION_KEYS = {
     "name", "title", "description", "seed", "runs", "quick_runs", "termination", "problems", "algorithms",
     "sweep", "reports", "reference",
@@ -226,7 +229,7 @@ def _validate(model, data: Any, where: str):
         raise config_error(where, exc) from None
 
 
-def _parse_problem(data: Any, where: str) -> ProblemItem:
+def _parse_problem(data: Any, where: str, base: Path | None = None, registry=None) -> ProblemItem:
     if isinstance(data, str):
         data = {"name": data}
     if not isinstance(data, dict):
@@ -234,7 +237,33 @@ def _parse_problem(data: Any, where: str) -> ProblemItem:
     data = dict(data)
     label = data.pop("label", None)
     spec = _validate(ProblemSpec, data, where)
-    return ProblemItem(_label(label, spec.label, where), spec)
+    # the label (and so the seeds) comes from the parameters as written, not from where the file lies
+    return ProblemItem(_label(label, spec.label, where), _resolve_paths(spec, base, registry))
+
+
+def _is_path(annotation: Any) -> bool:
+    if isinstance(annotation, type):
+        return issubclass(annotation, PurePath)
+    return any(_is_path(a) for a in typing.get_args(annotation))
+
+
+def _resolve_paths(spec: ProblemSpec, base: Path | None, registry=None) -> ProblemSpec:
+    """Relative values of the problem's path parameters (``Path`` in its params model) taken
+    against ``base``, the folder of the spec file, as ``parts`` are."""
+    if base is None:
+        return spec
+    from ..registry import get_registry
+
+    try:
+        entry = (registry or get_registry()).problem(spec.name)
+    except ConfigError:
+        return spec  # an unknown name is reported, with its section and label, before any run
+    params = dict(spec.params)
+    for key, info in getattr(entry.params, "model_fields", {}).items():
+        value = params.get(key)
+        if isinstance(value, str) and value.strip() and _is_path(info.annotation) and not Path(value).is_absolute():
+            params[key] = str(base / value)
+    return spec if params == spec.params else ProblemSpec(name=spec.name, params=params)
 
 
 def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
@@ -279,7 +308,7 @@ def _list(data: dict, key: str, where: str) -> list:
 
 def _int_field(data: dict, key: str, where: str, *, minimum: int, default: Any) -> Any:
     value = data.get(key, default)
-    if value is None:
+    if value is None and (key not in data or default is None):
         return None
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise ConfigError(f"{where}: {key} = {value!r} is invalid: must be a whole number >= {minimum}")
@@ -294,15 +323,20 @@ def _text(data: dict, key: str, where: str) -> str:
 
 
 def _name(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not re.match(NAME_PATTERN, value):
+    if not isinstance(value, str) or not re.match(NAME_PATTERN, value) or len(value) > MAX_NAME:
         raise ConfigError(
-            f"{where}: name = {value!r} is invalid: use letters, digits, '_', '-' and '.' (it names a folder)"
+            f"{where}: name = {shorten(repr(value))} is invalid: use at most {MAX_NAME} letters, digits, '_', '-' "
+            f"and '.' (it names a folder)"
         )
     return value
 
 
-def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict[str, Any] | None = None) -> SectionSpec:
-    """Validate one section (a mapping as read from TOML); errors start with ``where``."""
+def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict[str, Any] | None = None,
+                  base: Path | None = None, registry=None) -> SectionSpec:
+    """Validate one section (a mapping as read from TOML); errors start with ``where``.
+
+    ``base``: the folder relative problem paths (e.g. a UCAV ``scenario``) are taken against.
+    """
     defaults = defaults or {}
     unknown = sorted(set(data) - SECTION_KEYS)
     if unknown:
@@ -317,7 +351,8 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         termination.build()
     except ConfigError as exc:
         raise ConfigError(f"{where}: termination: {exc}") from None
-    problems = tuple(_parse_problem(p, f"{where}: problems[{i}]") for i, p in enumerate(_list(data, "problems", where)))
+    problems = tuple(_parse_problem(p, f"{where}: problems[{i}]", base, registry)
+                     for i, p in enumerate(_list(data, "problems", where)))
     algorithms = tuple(
         _parse_algorithm(a, f"{where}: algorithms[{i}]") for i, a in enumerate(_list(data, "algorithms", where))
     )
@@ -325,7 +360,7 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         seen: set[str] = set()
         for item in items:
             if item.label in seen:
-                raise ConfigError(f"{where}: two {kind}s have the label '{item.label}'; give each a distinct 'label'")
+                raise ConfigError(f"{where}: two {kind}s have the label '{shorten(item.label)}'; give each a distinct 'label'")
             seen.add(item.label)
     sweep = _parse_sweep(data.get("sweep"), problems, algorithms, where)
     reports = _validate(ReportSpec, data.get("reports", {}), f"{where}: reports")
@@ -395,15 +430,26 @@ def _check_cells(section: SectionSpec, where: str) -> None:
         if other is not None and (other.problem.spec != cell.problem.spec or other.algorithm.spec != cell.algorithm.spec):
             raise ConfigError(f"{where}: two different cells are both labelled {key[1]} on {key[0]}; rename one")
         identities[key] = cell
+    for kind, labels in (("problem", [c.problem.label for c in cells] + [c.group for c in cells]),
+                         ("algorithm", [c.algorithm.label for c in cells] + [c.row for c in cells])):
+        folders: dict[str, str] = {}
+        for label in dict.fromkeys(labels):
+            other = folders.setdefault(slug(label).lower(), label)
+            if other != label:
+                raise ConfigError(f"{where}: the {kind} labels '{shorten(other)}' and '{shorten(label)}' map to the same "
+                                  f"folder or file name '{slug(label)}'; rename one")
 
 
-def load_experiment(path: str | Path) -> ExperimentSpec:
-    """Read an experiment file (a section or a suite of section files); errors name file and field."""
+def load_experiment(path: str | Path, registry=None) -> ExperimentSpec:
+    """Read an experiment file (a section or a suite of section files); errors name file and field.
+
+    Relative paths in it (``parts``, and problem parameters that are paths) are relative to its folder.
+    """
     path = Path(path)
     data = read_mapping(path)
-    where = str(path)
+    where = shorten(path)
     if "parts" not in data:
-        section = parse_section(data, name=path.stem, where=where)
+        section = parse_section(data, name=path.stem, where=where, base=path.parent, registry=registry)
         return ExperimentSpec(section.name, section.title, section.description, (section,), str(path))
     unknown = sorted(set(data) - SUITE_KEYS)
     if unknown:
@@ -423,7 +469,8 @@ def load_experiment(path: str | Path) -> ExperimentSpec:
         part_data = read_mapping(part_path)
         if "parts" in part_data:
             raise ConfigError(f"{part_path}: a part cannot itself have parts")
-        sections.append(parse_section(part_data, name=part_path.stem, where=str(part_path), defaults=defaults))
+        sections.append(parse_section(part_data, name=part_path.stem, where=shorten(part_path), defaults=defaults,
+                                      base=part_path.parent, registry=registry))
     names = [s.name for s in sections]
     for n in names:
         if names.count(n) > 1:

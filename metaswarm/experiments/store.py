@@ -19,7 +19,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,9 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from ..io import write_text_atomic
+from ..errors import shorten
+from ..io import sync_files, write_text_atomic
 
 RECORD_FORMAT = "metaswarm-run-record/1"
+#: Seconds between flushes of new records to disk (see :meth:`Store.write`).
+SYNC_INTERVAL = 1.0
 RECORD_FIELDS = ("format", "key", "task", "run_spec", "command", "result", "metrics", "cpu_s", "checksum")
 
 
@@ -62,9 +67,16 @@ def plain(value: Any) -> Any:
     return str(value)
 
 
+#: Longest folder or file name made from a label; longer labels keep their start and a hash.
+MAX_SLUG = 80
+
+
 def slug(label: str) -> str:
-    s = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.")
-    return s or "x"
+    """The folder/file name of a label: runs of other characters become ``-``; at most ``MAX_SLUG`` long."""
+    s = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.") or "x"
+    if len(s) > MAX_SLUG:
+        s = s[: MAX_SLUG - 17].rstrip("-.") + "-" + hashlib.sha256(label.encode("utf-8")).hexdigest()[:16]
+    return s
 
 
 @dataclass
@@ -175,15 +187,34 @@ def read_record(path: Path) -> dict[str, Any]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise CorruptRecord(f"invalid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}): truncated?") from None
+    except RecursionError:
+        raise CorruptRecord("nested too deeply to be a record") from None
     return verify(data)
+
+
+def record_path(section: str, problem_label: str, algorithm_label: str, run: int) -> str:
+    """Where the record of a run lies, relative to the output directory (a function of its identity)."""
+    return f"records/{section}/{slug(problem_label)}/{slug(algorithm_label)}/run-{run:04d}.json"
+
+
+def _home(record: dict[str, Any]) -> str | None:
+    task = record.get("task")
+    try:
+        return record_path(task["section"], task["problem"], task["algorithm"], int(task["run"]))
+    except (TypeError, KeyError, ValueError):
+        return None
 
 
 class Store:
     """The records of one experiment output directory."""
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, *, sync_interval: float = SYNC_INTERVAL):
         self.out = Path(out)
         self.root = self.out / "records"
+        #: seconds between flushes of the records to disk (0: an fsync per record)
+        self.sync_interval = sync_interval
+        self._unsynced: list[Path] = []
+        self._last_sync = time.monotonic()
 
     def path(self, task: Task) -> Path:
         return self.out / task.path
@@ -206,6 +237,11 @@ class Store:
         except OSError as exc:
             return "corrupt", f"cannot read ({exc.strerror or exc})"
         if record["key"] != task.key or record["task"] != task.identity():
+            home = _home(record)
+            if home is not None and home != task.path:
+                t = record["task"]
+                return "corrupt", (f"misplaced: it is the record of run {t['run']} of {shorten(t['algorithm'], 80)} on "
+                                   f"{shorten(t['problem'], 80)} (section {t['section']}), whose place is {home}")
             return "other", "it holds a run of a different configuration"
         return "done", ""
 
@@ -221,24 +257,61 @@ class Store:
         return target
 
     def write(self, task: Task, payload: Mapping[str, Any]) -> Path:
+        """Write a task's record atomically (complete or absent, whenever the process is killed).
+
+        Records are made durable against a crash of the machine in batches, every
+        ``sync_interval`` seconds and at :meth:`sync`, not one fsync each.
+        """
         path = self.path(task)
-        write_text_atomic(path, json.dumps(make_record(task, payload), indent=1, allow_nan=False))
+        batched = self.sync_interval > 0
+        write_text_atomic(path, json.dumps(make_record(task, payload), indent=1, allow_nan=False), durable=not batched)
+        if batched:
+            self._unsynced.append(path)
+            if time.monotonic() - self._last_sync >= self.sync_interval:
+                self.sync()
         return path
+
+    def sync(self) -> None:
+        """Flush the records written since the last flush to disk."""
+        sync_files(self._unsynced)
+        self._unsynced.clear()
+        self._last_sync = time.monotonic()
 
     def load(self, task: Task) -> dict[str, Any]:
         record = read_record(self.path(task))
-        if record["key"] != task.key:
+        if record["key"] != task.key or record["task"] != task.identity():
             raise CorruptRecord("the record belongs to another run")
         return record
 
     def clean_temporary(self) -> int:
-        """Remove temporary files left by writes that a kill interrupted; returns how many."""
+        """Remove temporary files left by writes that a kill interrupted; returns how many.
+
+        A temporary file names the process writing it (``.run-0000.json.<pid>.<random>.tmp``);
+        one whose process is alive is never removed.
+        """
         n = 0
         if self.root.is_dir():
             for tmp in self.root.rglob(".run-*.tmp"):
+                if _writer_alive(tmp.name):
+                    continue
                 try:
                     tmp.unlink()
                     n += 1
                 except OSError:
                     pass
         return n
+
+
+def _writer_alive(name: str) -> bool:
+    """Whether the process named in a temporary file's name (``.<file>.<pid>.<random>.tmp``) is alive."""
+    parts = name.split(".")
+    pid = parts[-3] if len(parts) >= 4 else ""
+    if not pid.isdigit() or int(pid) == os.getpid():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # alive, another user's
+    return True

@@ -17,7 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from metaswarm.plotting import color_for
+from metaswarm.io import write_bytes_atomic
+from metaswarm.plotting import color_for, label_text
 
 from .plots import TERRAIN_CMAP, ZONE_COLOR, flight_time, plot_extent, smoothed, terrain_grid
 from .scenario import Scenario
@@ -57,8 +58,12 @@ class BlitGifWriter(AbstractMovieWriter):
             self._frames.append(rgb.quantize(palette=self._frames[0], dither=Image.Dither.NONE))
 
     def finish(self):
-        self._frames[0].save(self.outfile, save_all=True, append_images=self._frames[1:],
+        import io
+
+        buffer = io.BytesIO()  # written whole and atomically: never a truncated GIF
+        self._frames[0].save(buffer, format="GIF", save_all=True, append_images=self._frames[1:],
                              duration=int(1000 / self.fps), loop=0)
+        write_bytes_atomic(self.outfile, buffer.getvalue())
 
 
 def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 30, dpi: int = 60,
@@ -113,7 +118,7 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
                 patch.set_alpha(0.65 if hit else 0.3)
                 inside |= bool(hit)
             ucav.set_color(ZONE_COLOR if inside else color)
-            title.set_text(f"{label + ': ' if label else ''}{scenario.name}, t = {t:5.1f} / {t_end:.1f}"
+            title.set_text(f"{label_text(label) + ': ' if label else ''}{label_text(scenario.name)}, t = {t:5.1f} / {t_end:.1f}"
                            + ("  — inside a zone" if inside else ""))
             writer.grab_frame()
     return path

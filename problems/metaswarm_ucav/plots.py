@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
-from metaswarm.plotting import color_for
+from metaswarm.plotting import MAX_TITLE, color_for, label_text
 
 from .scenario import Scenario
 from .smoothing import SmoothedPath, smooth_path
@@ -120,7 +120,7 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     for j, (label, W) in enumerate(paths.items()):
         color = color_for(j)
         sm = smoothed(scenario, W)
-        text = label + (f" — {costs[label]}" if costs and label in costs else "")
+        text = label_text(label) + (f" — {costs[label]}" if costs and label in costs else "")
         ax.plot(sm.points[:, 0], sm.points[:, 1], color=color, lw=2.2, zorder=5, label=text)
         ax.plot(W[1:-1, 0], W[1:-1, 1], "o", color=color, ms=3.5, mec="white", mew=0.6, zorder=5)
         if len(paths) > 1:                       # name each path on the plot, not only in the legend
@@ -146,7 +146,7 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.set_title(title or f"{scenario.name}: {scenario.description}", fontsize=10)
+    ax.set_title(label_text(title or f"{scenario.name}: {scenario.description}", MAX_TITLE), fontsize=10)
     return fig
 
 
@@ -182,7 +182,7 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
         ax.text(zone.center[0], zone.center[1], top + 0.4, f"Z{i}", color="#5a0f0f", fontsize=8, weight="bold")
     for j, (label, W) in enumerate(paths.items()):
         sm = smoothed(scenario, W)
-        text = label + (f" — {costs[label]}" if costs and label in costs else "")
+        text = label_text(label) + (f" — {costs[label]}" if costs and label in costs else "")
         ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color=color_for(j), lw=2.4, label=text)
     for name, p in (("S", scenario.start_point), ("T", scenario.target_point)):
         ax.scatter([p[0]], [p[1]], [p[2]], color="white", edgecolor="black", s=50, depthshade=False)
@@ -199,7 +199,7 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
     handles += [Patch(fc=ZONE_COLOR, alpha=0.4, label="danger zone at t = 0 (cylinder)"),
                 Line2D([], [], color=TRACK_COLOR, lw=1.8, label="zone track")]
     ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=False)
-    ax.set_title(title or f"{scenario.name}: {scenario.description} (3D)", fontsize=10)
+    ax.set_title(label_text(title or f"{scenario.name}: {scenario.description}", MAX_TITLE - 5) + " (3D)", fontsize=10)
     return fig
 
 
@@ -284,7 +284,7 @@ def smoothing_figure(scenario: Scenario, waypoints, connection: int | None = Non
     right.set_ylabel("across, in the plane of the two segments")
     right.legend(loc="best", fontsize=8, frameon=False)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(label_text(title, MAX_TITLE))
     return fig
 
 

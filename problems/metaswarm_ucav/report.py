@@ -8,13 +8,13 @@ re-check, and both sets of terms are written.
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from metaswarm.io import write_text_atomic
+from metaswarm.plotting import save_figure
 
 from .cost import RECHECK_SAMPLE_STEP, TERM_KEYS
 from .problem import UcavProblem
@@ -63,7 +63,9 @@ def path_record(problem: UcavProblem, x, label: str = "") -> dict:
 
 
 def _slug(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-") or "path"
+    from metaswarm.experiments.store import slug  # the names experiment folders use: short, collisions refused
+
+    return slug(label)
 
 
 def _cost_text(record: dict) -> str:
@@ -100,7 +102,7 @@ def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_
         figures += [("smoothing.png", smoothing_figure(scenario, W, title=f"{label}: path smoothing, Section 5")),
                     ("terrain.png", terrain_figure(scenario))]
     for name, fig in figures:
-        fig.savefig(out_dir / name, dpi=100)
+        save_figure(fig, out_dir / name, dpi=100)
         written.append(out_dir / name)
     if animation if animation is not None else single:
         label, W = next(iter(paths.items()))

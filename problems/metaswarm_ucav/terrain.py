@@ -83,6 +83,10 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
 
 def altitude_limits(a: float, b: float, x_range, y_range, grid_step: float, margin: float) -> tuple[float, float]:
     """``(Z_min, Z_max)``: terrain minimum and maximum on the grid over the map, minus/plus ``margin`` (U7)."""
+    from metaswarm.limits import check_memory
+
+    nx, ny = ((float(r[1]) - float(r[0])) / grid_step + 2 for r in (x_range, y_range))
+    check_memory(3 * 8 * nx * ny, f"the terrain grid at grid_step = {grid_step:g} ({nx:,.0f} × {ny:,.0f} points)")
     gx = grid_axis(float(x_range[0]), float(x_range[1]), grid_step)
     gy = grid_axis(float(y_range[0]), float(y_range[1]), grid_step)
     z = height(gx[:, None], gy[None, :], a, b)
