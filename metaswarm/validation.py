@@ -21,10 +21,8 @@ from .limits import MAX_DEPTH
 
 
 def _key_path(parts: list) -> str:
-    out = ""
-    for p in parts:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return shorten(out or "(top level)", 120)
+    """``zones.0.radius``: the same spelling as pydantic's field locations in other messages."""
+    return shorten(".".join(str(p) for p in parts), 120)
 
 
 def check_plain_data(data: Any, where: str) -> None:

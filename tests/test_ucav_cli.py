@@ -76,7 +76,7 @@ def test_evaluate_scenario_file_problem(tmp_path, capsys):
     ({"x": [0.0] * 7}, "'x' has 7 numbers, expected 20"),
     ({"x": "abc"}, "'x' must be a list of 20 numbers"),
     ({"x": [0.0] * 19 + [1e9]}, "x[19] = 1e+09 is outside the bounds"),
-    ('{"x": [NaN' + ", 0" * 19 + "]}", "'x' must hold finite numbers"),
+    ('{"x": [NaN' + ", 0" * 19 + "]}", "x.0 = nan is invalid: numbers must be finite"),
     ({"waypoints": [[10, 16, 0]]}, "p >= 2"),
     ({"waypoints": [[10, 16, 0], [50, 100, 0]]}, "last point must be the target T"),
     ({"waypoints": [[10, 16, 0], ["a", 1, 2], [55, 100, 0]]}, "list of [x, y, z] points"),
