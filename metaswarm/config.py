@@ -265,7 +265,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
         raise ConfigError(f"expected KEY=VALUE, got {text!r}")
     try:
         value = json.loads(raw)
-    except (json.JSONDecodeError, RecursionError):
+    except (ValueError, RecursionError):  # not JSON, a 5000-digit integer, or nested too deeply: a string
         value = raw
-    check_plain_data(value, f"{shorten(key, 80)}={shorten(raw, 80)}")
+    check_plain_data({key: value}, "command line")
     return key, value
