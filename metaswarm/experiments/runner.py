@@ -243,6 +243,17 @@ class ProcessExecutor(_WindowedExecutor):
 #: Variables the Dask nanny would set for its workers and that the LocalCluster we start leaves
 #: unset (the workers then run with glibc's default allocator settings, as pool workers do).
 DASK_UNSET_ENV = ("MALLOC_TRIM_THRESHOLD_",)
+#: Dask settings of the LocalCluster we start. A worker's event loop wakes up for its
+#: statistical profiler (every 10 ms), its loop-health tick (20 ms), memory monitor (100 ms) and
+#: system monitor (500 ms); each wake-up takes the GIL from the run. Runs are long tasks that
+#: need none of these: the profiler is off and the monitors look once a second or less.
+DASK_LOCAL_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.system-monitor.gil.enabled": False,
+}
 
 
 class DaskExecutor(_WindowedExecutor):
@@ -262,7 +273,8 @@ class DaskExecutor(_WindowedExecutor):
             # The nanny sets MALLOC_TRIM_THRESHOLD_=65536 for its workers by default: glibc then
             # returns freed memory to the system at once and takes it back at the next run, a
             # page fault storm that costs PPPIO runs ~1.6x the CPU time of a process pool.
-            with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": None for k in DASK_UNSET_ENV}):
+            settings = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in DASK_UNSET_ENV}
+            with dask.config.set({**settings, **DASK_LOCAL_CONFIG}):
                 self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                              dashboard_address=":0", silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
