@@ -154,9 +154,9 @@ def out_dir_argument(text: str) -> Path:
 def prepare_out_dir(out: Path, *, files: Iterable[str] = (), dirs: Iterable[str] = ()) -> None:
     """Make ``out`` and check it takes files, before any work; a :class:`ConfigError` says why not.
 
-    ``files`` are the names the command will write there (each must not be a directory, nor a
-    name too long for the file system); ``dirs`` are folders it will write into (each must not be
-    a file).
+    ``files`` are the names the command will write there (each must not be a directory);
+    ``dirs`` are folders it will write into (each must be a real folder or absent: not a file,
+    not a symbolic link).
     """
     out = Path(out)
     where = f"--out {shorten(out)}"
@@ -171,6 +171,9 @@ def prepare_out_dir(out: Path, *, files: Iterable[str] = (), dirs: Iterable[str]
             if (out / name).is_dir():
                 raise ConfigError(f"{where}: {shorten(name)} is a directory; the command writes a file of that name")
         for name in dirs:
+            if (out / name).is_symlink():
+                raise ConfigError(f"{where}: {shorten(name)} is a symbolic link; the command writes a folder of that "
+                                  f"name and does not follow links")
             if (out / name).exists() and not (out / name).is_dir():
                 raise ConfigError(f"{where}: {shorten(name)} is a file; the command writes a folder of that name")
     except OSError as exc:

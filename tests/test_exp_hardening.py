@@ -114,12 +114,17 @@ def test_long_names(tmp_path, capsys):
     ("REPORT.md/", "REPORT.md is a directory"),
     ("summary.json/", "summary.json is a directory"),
     ("records", "records is a file"),
+    ("figures@", "figures is a symbolic link; the command writes a folder of that name and does not follow links"),
 ])
 def test_out_entries_in_the_way_are_refused_before_any_run(tmp_path, capsys, blocker, message):
     out = tmp_path / "o"
     out.mkdir()
     if blocker.endswith("/"):
         (out / blocker[:-1]).mkdir()
+    elif blocker.endswith("@"):
+        (tmp_path / "elsewhere").mkdir()
+        (out / blocker[:-1]).symlink_to(tmp_path / "elsewhere")
+        blocker = "../elsewhere/"
     else:
         (out / blocker).write_text("mine")
     fails(capsys, ["experiment", spec(tmp_path), "--out", str(out), "--workers", "1"], message)
