@@ -297,3 +297,47 @@ def test_records_are_readable_before_they_are_flushed(tmp_path):
     durable = Store(tmp_path / "p", sync_interval=0)
     durable.write(tasks[1], payload)
     assert durable.status(tasks[1]) == ("done", "") and not durable._unsynced
+
+
+# ------------------------------------------------------------------------------ properties
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(min_size=1, max_size=400), st.text(min_size=1, max_size=400))
+def test_slugs_are_short_safe_and_keep_long_labels_apart(a, b):
+    import re
+
+    from metaswarm.experiments.store import MAX_SLUG, slug
+
+    for label in (a, b):
+        s = slug(label)
+        assert 1 <= len(s) <= MAX_SLUG and re.fullmatch(r"[A-Za-z0-9._-]+", s) and s not in (".", "..")
+    long_a, long_b = "L" * 100 + a, "L" * 100 + b  # cut to the length limit: told apart by a hash
+    assert (slug(long_a) == slug(long_b)) == (long_a == long_b)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
+                    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner, max_size=3),
+                    max_leaves=20))
+def test_non_finite_numbers_are_found_wherever_they_are(data):
+    import math
+
+    from metaswarm.errors import ConfigError
+    from metaswarm.validation import check_plain_data
+
+    def has_non_finite(v):
+        if isinstance(v, float):
+            return not math.isfinite(v)
+        if isinstance(v, dict):
+            return any(has_non_finite(x) for x in v.values())
+        if isinstance(v, list):
+            return any(has_non_finite(x) for x in v)
+        return False
+
+    if has_non_finite(data):
+        with pytest.raises(ConfigError, match="numbers must be finite"):
+            check_plain_data(data, "f")
+    else:
+        check_plain_data(data, "f")
