@@ -341,3 +341,21 @@ def test_non_finite_numbers_are_found_wherever_they_are(data):
             check_plain_data(data, "f")
     else:
         check_plain_data(data, "f")
+
+
+def _worker_settings():
+    import dask
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
+    from metaswarm.experiments.runner import DaskExecutor
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    executor = DaskExecutor("local", 1)
+    try:
+        settings_ = executor._client.run(_worker_settings)
+    finally:
+        executor.close()
+    assert list(settings_.values()) == [(None, False)]
