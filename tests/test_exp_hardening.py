@@ -359,3 +359,17 @@ def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
     finally:
         executor.close()
     assert list(settings_.values()) == [(None, False)]
+
+
+def test_a_local_dask_cluster_leaves_this_process_environment_as_it_was(monkeypatch):
+    from metaswarm.experiments import runner
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    monkeypatch.setattr(runner, "DASK_UNSET_ENV", ())  # as Dask's defaults would have it
+    before = dict(os.environ)
+    executor = runner.DaskExecutor("local", 1)
+    try:
+        assert list(executor._client.run(_worker_settings).values())[0][0] == "65536"  # the nanny's setting ...
+        assert dict(os.environ) == before  # ... stays with its workers
+    finally:
+        executor.close()

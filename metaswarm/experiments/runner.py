@@ -274,9 +274,17 @@ class DaskExecutor(_WindowedExecutor):
             # returns freed memory to the system at once and takes it back at the next run, a
             # page fault storm that costs PPPIO runs ~1.6x the CPU time of a process pool.
             settings = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in DASK_UNSET_ENV}
-            with dask.config.set({**settings, **DASK_LOCAL_CONFIG}):
-                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=":0", silence_logs=logging.ERROR)
+            environ = dict(os.environ)
+            try:
+                with dask.config.set({**settings, **DASK_LOCAL_CONFIG}):
+                    self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                 dashboard_address=":0", silence_logs=logging.ERROR)
+            finally:
+                # the nanny writes its pre-spawn variables into this process's environment, where
+                # every process started later would inherit them: put it back as it was
+                for key in set(os.environ) - set(environ):
+                    del os.environ[key]
+                os.environ.update(environ)
             self._client = Client(self._cluster)
             self.description = f"Dask LocalCluster of {workers} worker processes"
         else:
