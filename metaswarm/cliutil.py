@@ -45,10 +45,8 @@ def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
     """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
     from .io import prepare_out_dir
 
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
+    prepare_out_dir(out, files=protected)
     if not overwrite:
         for name in protected:
             if (out / name).exists():
                 raise UsageError(f"--out {out}: already holds {name} from an earlier run; choose another directory or pass --overwrite")
-    prepare_out_dir(out)

@@ -24,6 +24,7 @@ import csv
 import io
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -631,9 +632,10 @@ def _map_groups(jobs: list, workers: int, registry, warn, progress: bool | None 
             return out
         from concurrent.futures import ProcessPoolExecutor
 
-        from .runner import process_context
+        from .runner import init_worker, process_context
 
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context()) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context(),
+                                 initializer=init_worker, initargs=(os.getpid(),)) as pool:  # ends with its parent
             for g in pool.map(_group_job, jobs):
                 out.append(g)
                 bar.update(len(out))

@@ -17,7 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from metaswarm.plotting import color_for
+from metaswarm.io import write_bytes_atomic
+from metaswarm.plotting import color_for, label_text
 
 from .plots import TERRAIN_CMAP, ZONE_COLOR, flight_time, plot_extent, smoothed, terrain_grid
 from .scenario import Scenario
@@ -73,7 +74,11 @@ class BlitGifWriter(AbstractMovieWriter):
             strip.paste(rgb, (0, (h // 2) * len(sample) + block * k, w // 2, (h // 2) * len(sample) + block * (k + 1)))
         palette = strip.quantize(colors=self.colors)
         frames = [frame.quantize(palette=palette, dither=Image.Dither.NONE) for frame in self._frames]
-        frames[0].save(self.outfile, save_all=True, append_images=frames[1:], duration=int(1000 / self.fps), loop=0)
+        import io
+
+        buffer = io.BytesIO()  # written whole and atomically: never a truncated GIF
+        frames[0].save(buffer, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / self.fps), loop=0)
+        write_bytes_atomic(self.outfile, buffer.getvalue())
 
 
 def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames: int = 30, dpi: int = 125,
@@ -131,7 +136,7 @@ def write_flight_gif(scenario: Scenario, waypoints, path: str | Path, *, frames:
                 patch.set_alpha(0.65 if hit else 0.3)
                 inside |= bool(hit)
             ucav.set_color(ZONE_COLOR if inside else color)
-            title.set_text(f"{label + ': ' if label else ''}{scenario.name}, t = {t:5.1f} / {t_end:.1f}"
+            title.set_text(f"{label_text(label) + ': ' if label else ''}{label_text(scenario.name)}, t = {t:5.1f} / {t_end:.1f}"
                            + ("  — inside a zone" if inside else ""))
             writer.grab_frame()
     return path

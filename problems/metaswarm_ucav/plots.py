@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
-from metaswarm.plotting import color_for
+from metaswarm.plotting import MAX_TITLE, color_for, label_text
 
 from .scenario import Scenario
 from .smoothing import SmoothedPath, smooth_path
@@ -102,7 +102,7 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     paths = {k: np.asarray(v, dtype=float) for k, v in paths.items()}
     t_end = max((flight_time(scenario, W) for W in paths.values()), default=scenario.max_length / scenario.ucav.speed)
     extent = plot_extent(scenario, paths, t_end)
-    texts = {label: textwrap.fill(label + (f" — {costs[label]}" if costs and label in costs else ""), 60)
+    texts = {label: textwrap.fill(label_text(label) + (f" — {costs[label]}" if costs and label in costs else ""), 60)
              for label in paths}
     if len(paths) >= 3:  # one column: a row per text line and three for the zone symbols
         legend_rows = sum(t.count("\n") + 1 for t in texts.values()) + 3
@@ -160,7 +160,7 @@ def plan_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Mapp
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.set_title(textwrap.fill(title or f"{scenario.name}: {scenario.description}", 80), fontsize=10)
+    ax.set_title(textwrap.fill(label_text(title or f"{scenario.name}: {scenario.description}", MAX_TITLE), 80), fontsize=10)
     return fig
 
 
@@ -200,7 +200,7 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
                 zorder=3)
     for j, (label, W) in enumerate(paths.items()):
         sm = smoothed(scenario, W)
-        text = label + (f" — {costs[label]}" if costs and label in costs else "")
+        text = label_text(label) + (f" — {costs[label]}" if costs and label in costs else "")
         ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color="white", lw=4.2, alpha=0.8, zorder=5)
         ax.plot(sm.points[:, 0], sm.points[:, 1], sm.points[:, 2], color=color_for(j), lw=2.4, zorder=6,
                 label=textwrap.fill(text, 60))
@@ -220,7 +220,7 @@ def view3d_figure(scenario: Scenario, paths: Mapping[str, np.ndarray], costs: Ma
                 Line2D([], [], color=TRACK_COLOR, lw=1.8, label="zone track")]
     fig.legend(handles=handles, loc="outside lower center", ncol=2 if len(paths) < 3 else 1, fontsize=8,
                frameon=False)
-    ax.set_title(textwrap.fill(title or f"{scenario.name}: {scenario.description} (3D)", 80), fontsize=10)
+    ax.set_title(textwrap.fill(label_text(title or f"{scenario.name}: {scenario.description}", MAX_TITLE - 5) + " (3D)", 80), fontsize=10)
     return fig
 
 
@@ -305,7 +305,7 @@ def smoothing_figure(scenario: Scenario, waypoints, connection: int | None = Non
     right.set_ylabel("across, in the plane of the two segments")
     right.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=8, frameon=False)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(label_text(title, MAX_TITLE))
     return fig
 
 
