@@ -61,15 +61,13 @@ class Checkpoint:
         return int(self.state["evaluations"])
 
     def save(self, path: str | Path) -> Path:
-        """Write the checkpoint atomically: a reader sees the previous checkpoint or this one."""
+        """Write the checkpoint atomically: a reader sees the previous checkpoint or this one; a file
+        that cannot be written raises :class:`~metaswarm.errors.OutputError` naming it."""
         from .io import write_bytes_atomic
 
         payload = {"format": FORMAT, "version": VERSION, **self.__dict__}
         path = Path(path)
-        try:
-            write_bytes_atomic(path, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
-        except OSError as exc:
-            raise ConfigError(f"checkpoint {path}: cannot write it ({exc.strerror or exc})") from None
+        write_bytes_atomic(path, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))  # OutputError names the file
         return path
 
     @classmethod

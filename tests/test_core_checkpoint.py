@@ -7,6 +7,8 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
+from metaswarm.errors import OutputError
+
 import metaswarm as ms
 from metaswarm.checkpoint import Checkpoint
 from metaswarm.errors import ConfigError
@@ -103,7 +105,7 @@ def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
 
     blocker = tmp_path / "file"
     blocker.write_text("")
-    with pytest.raises(ConfigError, match="cannot write it"):
+    with pytest.raises(OutputError, match=r"c\.ckpt: cannot write"):
         ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=blocker / "c.ckpt",
                     checkpoint_every=2, population_size=8)
     assert main(["run", "--problem", "sphere", "--algorithm", "pso", "--iterations", "2", "--quiet",

@@ -19,7 +19,7 @@ def test_describe_algorithm_has_every_parameter_with_type_default_range_and_spec
     assert set(rows) == set(model.model_fields)
     assert rows["rho"] == {"name": "rho", "type": "float", "default": 0.05, "range": "> 0",
                            "description": model.model_fields["rho"].description, "spec": ["A14"]}
-    assert rows["boundary"]["range"] == "one of 'clip', 'reflect', 'random_reinit'"
+    assert rows["boundary"]["range"] == "one of 'random_reinit', 'clip', 'reflect'"
     assert rows["c"]["range"] == "> 0, < 1"
     assert {"A8", "A14", "A17"} <= set(info["spec"])
 
@@ -52,7 +52,7 @@ def test_did_you_mean_for_names_and_fields():
     with pytest.raises(UnknownNameError, match=r"unknown algorithm 'ppio' \(did you mean 'pppio'"):
         ms.minimize("sphere", "ppio", iterations=1)
     with pytest.raises(ConfigError, match=r"unknown field 'populaton_size' \(did you mean 'population_size'\?\); "
-                                          r"valid fields: population_size, planned_iterations"):
+                                          r"valid fields: readings, population_size, planned_iterations"):
         ms.minimize("sphere", "pso", iterations=1, populaton_size=3)
     with pytest.raises(ConfigError, match=r"operator 'predator_prey': unknown field 'roh' \(did you mean 'rho'\?\)"):
         ms.get_registry().make_operator("predator_prey", roh=1)

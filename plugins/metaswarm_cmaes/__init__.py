@@ -47,12 +47,14 @@ class CmaesParams(CmaRestartParams, CmaMeanParams):
 def build_cmaes(p: CmaesParams) -> Optimizer:
     bound = boundary_operator(p.boundary)
     sample = CmaSample()
-    steps = [configured(CmaMean, p), CmaStepSize(), CmaCovariance()]
+    # a restart draws a fresh distribution as the start does: they share its parameters
+    start, mean, restart = configured(p, CmaStart, CmaMean, CmaRestart, shared=tuple(CmaStartParams.model_fields))
+    steps = [mean, CmaStepSize(), CmaCovariance()]
     if p.restarts == "ipop":
-        steps.append(configured(CmaRestart, p))
+        steps.append(restart)
     return Optimizer(
         Pipeline(*steps, sample, bound, EVALUATE),
-        init=Pipeline(configured(CmaStart, p), sample, bound, EVALUATE),
+        init=Pipeline(start, sample, bound, EVALUATE),
         planned_iterations=p.planned_iterations,
     )
 

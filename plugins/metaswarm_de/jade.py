@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit, boundary_operator
+from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
 from metaswarm.params import Params, SwarmParams, configured
 
 
@@ -182,8 +182,9 @@ class JadeParams(JadeTrialParams, JadeSelectionParams, SwarmParams):
 
 def build_jade(p: JadeParams) -> Optimizer:
     """JADE; ``Np`` FEs per iteration."""
+    trial, selection = configured(p, JadeTrial, JadeSelection)
     return Optimizer(
-        Pipeline(configured(JadeTrial, p), boundary_operator(p.boundary), EVALUATE, configured(JadeSelection, p)),
+        Pipeline(trial, p.bound(), EVALUATE, selection),
         init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
         population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
