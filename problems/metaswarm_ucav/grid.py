@@ -1,0 +1,356 @@
+"""Gridded terrain: a height grid with an origin and a cell size, read from a GeoTIFF, ``.npy`` or ``.npz``.
+
+Heights ``H[row, col]`` sit on the grid nodes ``(x, y) = (x_0 + col·c_x, y_0 + row·c_y)`` (rows
+are ``y``, columns ``x``, as in the SPSO benchmark's elevation model). Between the nodes the
+terrain is read in one of two ways (SPSO reading S1):
+
+- ``"bilinear"`` (default): inside the cell ``[i, i+1] × [j, j+1]`` (local coordinates
+  ``f_x, f_y ∈ [0, 1]``) ``h = h00 + (h10 − h00) f_x + (h01 − h00) f_y + (h00 − h10 − h01 + h11) f_x f_y``;
+- ``"nearest"``: the height of the nearest node (the SPSO authors' ``H(round(y), round(x))``);
+  ties (a coordinate exactly half-way) go up, as MATLAB's ``round`` does for positive values.
+
+Outside the grid the height is that of the nearest point of its edge (coordinates clamped).
+
+**Exact length under the terrain.** On a straight segment ``A + s·(B − A)``, ``s ∈ [0, 1]``, both
+local cell coordinates are linear in ``s`` and the altitude is linear in ``s``, so inside one
+cell the clearance ``g(s) = z(s) − h(s)`` is a polynomial of degree two (bilinear: the ``f_x f_y``
+term; nearest: degree one). :func:`segment_under_length` splits every segment where it crosses
+a grid line (bilinear: the node lines; nearest: the half-way lines), solves ``g = 0`` on every
+piece, and adds up the parts with ``g < 0``: the result is exact up to rounding, with no
+sampling. It is vectorised over all segments of all paths at once: the crossings of every
+segment are generated in one flat array and sorted per segment (no Python loop over segments,
+pieces or paths).
+
+A coarse pass first discards pieces that cannot be under the terrain: the grid is cut into
+blocks of :data:`BLOCK` × :data:`BLOCK` cells, each block's maximum height (the maximum of a
+bilinear or nearest surface over a cell is at a node) is a piecewise constant upper bound of
+the terrain, and a segment is refined only where its altitude is below that bound. The coarse
+pass is itself exact for the block-maximum surface, so it never discards a piece that is under
+the terrain.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from metaswarm.errors import ConfigError
+
+Interpolation = Literal["bilinear", "nearest"]
+
+#: Block size (in cells) of the coarse pass of :func:`segment_under_length`.
+BLOCK = 16
+
+
+class ElevationGrid:
+    """A height grid ``H[row = y, col = x]`` with ``origin = (x_0, y_0)`` (the node ``H[0, 0]``),
+    ``cell_size = (c_x, c_y)`` and an interpolation (module docstring).
+
+    Immutable; two grids are equal when their heights, geometry and interpolation are.
+    """
+
+    def __init__(self, heights, origin=(0.0, 0.0), cell_size=1.0, interpolation: Interpolation = "bilinear"):
+        H = np.array(heights, dtype=float)
+        if H.ndim != 2 or H.shape[0] < 2 or H.shape[1] < 2:
+            raise ConfigError(f"terrain grid: expected a 2-D array of at least 2 × 2 heights, got shape {H.shape}")
+        if not np.all(np.isfinite(H)):
+            raise ConfigError("terrain grid: every height must be a finite number (no NaN or no-data cells)")
+        cs = np.broadcast_to(np.asarray(cell_size, dtype=float), (2,))
+        if not (np.all(np.isfinite(cs)) and np.all(cs > 0)):
+            raise ConfigError(f"terrain grid: cell_size must be > 0, got {tuple(cs.tolist())}")
+        org = np.asarray(origin, dtype=float)
+        if org.shape != (2,) or not np.all(np.isfinite(org)):
+            raise ConfigError(f"terrain grid: origin must be a finite (x, y) pair, got {origin!r}")
+        if interpolation not in ("bilinear", "nearest"):
+            raise ConfigError(f"terrain grid: interpolation must be 'bilinear' or 'nearest', got {interpolation!r}")
+        H.flags.writeable = False
+        self.heights = H
+        self.origin = (float(org[0]), float(org[1]))
+        self.cell_size = (float(cs[0]), float(cs[1]))
+        self.interpolation: Interpolation = interpolation
+        ny, nx = H.shape
+        self.x_range = (self.origin[0], self.origin[0] + (nx - 1) * self.cell_size[0])
+        self.y_range = (self.origin[1], self.origin[1] + (ny - 1) * self.cell_size[1])
+        self.min_height = float(H.min())
+        self.max_height = float(H.max())
+        self._blocks = _block_max(H, BLOCK)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, columns)`` = ``(n_y, n_x)``."""
+        return self.heights.shape
+
+    def with_interpolation(self, interpolation: Interpolation) -> "ElevationGrid":
+        """The same heights read the other way (S1)."""
+        return ElevationGrid(self.heights, self.origin, self.cell_size, interpolation)
+
+    # ------------------------------------------------------------------ heights
+    def height(self, x, y) -> np.ndarray:
+        """Terrain height at ``(x, y)`` (any broadcastable shapes)."""
+        u, v = self._local(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        return grid_height(self.heights, u, v, self.interpolation)
+
+    def _local(self, x, y):
+        return (x - self.origin[0]) / self.cell_size[0], (y - self.origin[1]) / self.cell_size[1]
+
+    # ------------------------------------------------------------------ segments
+    def under_length(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """Exact length of each segment ``A[k] → B[k]`` (arrays ``(k, 3)``) that lies strictly below the terrain."""
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        return segment_under_length(self.heights, self.origin, self.cell_size, A, B, self.interpolation, self._blocks)
+
+    def path_under_length(self, W: np.ndarray) -> np.ndarray:
+        """Exact ``L_under`` of every polyline of a batch ``W (n, p, 3)``."""
+        W = np.asarray(W, dtype=float)
+        n, p, _ = W.shape
+        if p < 2 or n == 0:
+            return np.zeros(n)
+        per = self.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3))
+        return per.reshape(n, p - 1).sum(axis=1)
+
+    # ------------------------------------------------------------------ misc
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, ElevationGrid) and self.origin == other.origin and self.cell_size == other.cell_size
+                and self.interpolation == other.interpolation and np.array_equal(self.heights, other.heights))
+
+    def __hash__(self) -> int:
+        return hash((self.shape, self.origin, self.cell_size, self.interpolation, self.min_height, self.max_height))
+
+    def __repr__(self) -> str:
+        return (f"ElevationGrid({self.shape[0]}×{self.shape[1]}, origin={self.origin}, cell_size={self.cell_size}, "
+                f"{self.interpolation}, heights {self.min_height:g}–{self.max_height:g})")
+
+
+# ---------------------------------------------------------------------------------- loading
+def read_heights(path: str | Path) -> np.ndarray:
+    """The first band of a GeoTIFF (``.tif``/``.tiff``, via ``tifffile``), a ``.npy`` array, or the
+    only array (or the one named ``heights``) of a ``.npz`` archive, as float64 ``(rows, cols)``.
+
+    Raises :class:`ConfigError` naming the file and what is wrong.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if not path.is_file():
+        raise ConfigError(f"terrain grid {path}: no such file")
+    try:
+        if suffix in (".tif", ".tiff"):
+            import logging
+
+            import tifffile
+
+            log = logging.getLogger("tifffile")      # GDAL tags it cannot parse are no error here
+            level = log.level
+            log.setLevel(logging.ERROR)
+            try:
+                H = tifffile.imread(path)
+            finally:
+                log.setLevel(level)
+        elif suffix == ".npy":
+            H = np.load(path, allow_pickle=False)
+        elif suffix == ".npz":
+            with np.load(path, allow_pickle=False) as archive:
+                names = list(archive.files)
+                if "heights" in names:
+                    H = archive["heights"]
+                elif len(names) == 1:
+                    H = archive[names[0]]
+                else:
+                    raise ConfigError(f"terrain grid {path}: the archive holds {len(names)} arrays "
+                                      f"({', '.join(names)}); name the heights 'heights'")
+        else:
+            raise ConfigError(f"terrain grid {path}: unknown format '{suffix}'; use .tif, .tiff, .npy or .npz")
+    except ConfigError:
+        raise
+    except Exception as exc:  # unreadable or damaged file
+        raise ConfigError(f"terrain grid {path}: cannot be read ({type(exc).__name__}: {exc})") from None
+    H = np.asarray(H)
+    if H.ndim == 3 and H.shape[-1] in (1, 2, 3, 4) and H.shape[0] > 4:
+        H = H[..., 0]            # samples last: keep the first band
+    elif H.ndim == 3:
+        H = H[0]
+    if H.ndim != 2 or H.dtype.kind not in "iuf":
+        raise ConfigError(f"terrain grid {path}: expected a 2-D array of numbers, got {H.dtype} of shape {H.shape}")
+    return H.astype(float)
+
+
+def load_grid(path: str | Path, *, origin=(0.0, 0.0), cell_size=1.0, vertical_scale: float = 1.0,
+              floor: float | None = None, interpolation: Interpolation = "bilinear") -> ElevationGrid:
+    """An :class:`ElevationGrid` from a file (:func:`read_heights`): heights times ``vertical_scale``,
+    raised to ``floor`` where below it (the SPSO model sets negative heights to 0: ``floor = 0``)."""
+    H = read_heights(path)
+    if floor is not None:
+        H = np.maximum(H, floor)
+    if not (np.isfinite(vertical_scale) and vertical_scale > 0):
+        raise ConfigError(f"terrain grid {path}: vertical_scale must be > 0, got {vertical_scale!r}")
+    try:
+        return ElevationGrid(H * vertical_scale, origin, cell_size, interpolation)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc} (file {path})") from None
+
+
+# ---------------------------------------------------------------------------------- kernels
+def grid_height(H: np.ndarray, u, v, interpolation: Interpolation = "bilinear") -> np.ndarray:
+    """Height at grid coordinates ``(u, v)`` (column, row; node ``H[j, i]`` at ``(i, j)``), clamped to the grid."""
+    ny, nx = H.shape
+    u = np.clip(u, 0.0, nx - 1.0)
+    v = np.clip(v, 0.0, ny - 1.0)
+    if interpolation == "nearest":
+        return H[np.floor(v + 0.5).astype(np.intp), np.floor(u + 0.5).astype(np.intp)]
+    i = np.minimum(np.floor(u).astype(np.intp), nx - 2)
+    j = np.minimum(np.floor(v).astype(np.intp), ny - 2)
+    fx, fy = u - i, v - j
+    h00, h10, h01, h11 = H[j, i], H[j, i + 1], H[j + 1, i], H[j + 1, i + 1]
+    return h00 + (h10 - h00) * fx + (h01 - h00) * fy + (h00 - h10 - h01 + h11) * fx * fy
+
+
+def _block_max(H: np.ndarray, b: int) -> np.ndarray:
+    """``M[J, I]`` = max of ``H`` over nodes ``[J·b, (J+1)·b] × [I·b, (I+1)·b]`` (blocks share their edge nodes)."""
+    ny, nx = H.shape
+    by, bx = -(-(ny - 1) // b), -(-(nx - 1) // b)
+    P = np.full((by * b + 1, bx * b + 1), -np.inf)
+    P[:ny, :nx] = H
+    rows = np.maximum(P[:-1].reshape(by, b, -1).max(axis=1), P[b::b])        # (by, bx·b + 1)
+    return np.maximum(rows[:, :-1].reshape(by, bx, b).max(axis=2), rows[:, b::b])
+
+
+def _crossings(u0, u1, first_line: float, last_line: float, step: float):
+    """For every segment ``k`` with coordinate ``u0[k] → u1[k]``, the parameters ``s ∈ (0, 1)``
+    where it crosses the lines ``first_line, first_line + step, … ≤ last_line``.
+
+    Returns ``(segment index, s)`` flat arrays, the crossings of each segment in increasing ``s``.
+    """
+    du = u1 - u0
+    lo = np.minimum(u0, u1)
+    hi = np.maximum(u0, u1)
+    a = np.maximum(np.ceil((lo - first_line) / step), 0.0)
+    b = np.minimum(np.floor((hi - first_line) / step), np.floor((last_line - first_line) / step + 1e-9))
+    count = np.where(du != 0, np.maximum(b - a + 1, 0.0), 0.0).astype(np.intp)
+    total = int(count.sum())
+    seg = np.repeat(np.arange(u0.shape[0]), count)
+    if total == 0:
+        return seg, np.zeros(0)
+    offset = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+    # lines in the direction of travel, so that s increases along each segment
+    forward = du[seg] > 0
+    k = np.where(forward, a[seg] + offset, b[seg] - offset)
+    s = (first_line + k * step - u0[seg]) / du[seg]
+    return seg, s
+
+
+def _pieces(u0, v0, u1, v1, lines_u, lines_v):
+    """Split every segment at its crossings of the grid lines. ``lines_* = (first, last, step)``.
+
+    Returns ``(segment, s_start, s_end)`` of every piece (pieces of a segment in order).
+    """
+    k = u0.shape[0]
+    su, tu = _crossings(u0, u1, *lines_u)
+    sv, tv = _crossings(v0, v1, *lines_v)
+    seg = np.concatenate([np.arange(k), su, sv, np.arange(k)])
+    s = np.concatenate([np.zeros(k), tu, tv, np.ones(k)])
+    order = np.lexsort((s, seg))
+    seg, s = seg[order], s[order]
+    keep = seg[:-1] == seg[1:]
+    return seg[:-1][keep], s[:-1][keep], s[1:][keep]
+
+
+def _negative_measure(c2, c1, c0) -> np.ndarray:
+    """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` for arrays of coefficients."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        disc = c1 * c1 - 4.0 * c2 * c0
+        root = np.sqrt(np.maximum(disc, 0.0))
+        q = -0.5 * (c1 + np.copysign(root, c1))
+        r1 = np.where(c2 != 0, q / c2, np.where(c1 != 0, -c0 / c1, 0.0))
+        r2 = np.where(q != 0, c0 / q, r1)
+    r1 = np.where(np.isfinite(r1) & (disc >= 0), r1, 0.0)
+    r2 = np.where(np.isfinite(r2) & (disc >= 0), r2, 0.0)
+    pts = np.sort(np.stack([np.zeros_like(c0), np.clip(r1, 0.0, 1.0), np.clip(r2, 0.0, 1.0), np.ones_like(c0)]), axis=0)
+    width = np.diff(pts, axis=0)
+    mid = 0.5 * (pts[:-1] + pts[1:])
+    g = (c2 * mid + c1) * mid + c0
+    return (width * (g < 0)).sum(axis=0)
+
+
+def _under_on_pieces(H, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
+    """Parameter measure (share of ``s``) of every piece below the terrain ``H`` (grid coordinates)."""
+    ny, nx = H.shape
+    du, dv, dz = u1 - u0, v1 - v0, z1 - z0
+    ua = np.clip(u0[seg] + sa * du[seg], 0.0, nx - 1.0)
+    ub = np.clip(u0[seg] + sb * du[seg], 0.0, nx - 1.0)
+    va = np.clip(v0[seg] + sa * dv[seg], 0.0, ny - 1.0)
+    vb = np.clip(v0[seg] + sb * dv[seg], 0.0, ny - 1.0)
+    za = z0[seg] + sa * dz[seg]
+    zb = z0[seg] + sb * dz[seg]
+    if interpolation == "nearest":
+        h = H[np.floor(0.5 * (va + vb) + 0.5).astype(np.intp), np.floor(0.5 * (ua + ub) + 0.5).astype(np.intp)]
+        c2 = np.zeros_like(za)
+        c1 = zb - za
+        c0 = za - h
+    else:
+        i = np.minimum(np.floor(0.5 * (ua + ub)).astype(np.intp), nx - 2)
+        j = np.minimum(np.floor(0.5 * (va + vb)).astype(np.intp), ny - 2)
+        px, qx = ua - i, ub - ua          # f_x = px + qx·σ, σ ∈ [0, 1] along the piece
+        py, qy = va - j, vb - va
+        h00, h10, h01, h11 = H[j, i], H[j, i + 1], H[j + 1, i], H[j + 1, i + 1]
+        ex, ey, kk = h10 - h00, h01 - h00, h00 - h10 - h01 + h11
+        c2 = -kk * qx * qy
+        c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
+        c0 = za - (h00 + ex * px + ey * py + kk * px * py)
+    return _negative_measure(c2, c1, c0) * (sb - sa)
+
+
+def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolation = "bilinear",
+                         blocks: np.ndarray | None = None) -> np.ndarray:
+    """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``) strictly below the grid terrain ``H``
+    (module docstring). ``blocks``: the block maxima of :data:`BLOCK` cells, for the coarse pass."""
+    k = A.shape[0]
+    out = np.zeros(k)
+    if k == 0:
+        return out
+    L = np.linalg.norm(B - A, axis=1)
+    cx, cy = cell_size
+    u0, v0 = (A[:, 0] - origin[0]) / cx, (A[:, 1] - origin[1]) / cy
+    u1, v1 = (B[:, 0] - origin[0]) / cx, (B[:, 1] - origin[1]) / cy
+    z0, z1 = A[:, 2], B[:, 2]
+    ny, nx = H.shape
+    candidate = np.minimum(z0, z1) < H.max()
+    if blocks is not None and candidate.any():
+        # coarse pass: pieces of the candidate segments under the block-maximum surface
+        idx = np.flatnonzero(candidate)
+        cu0, cv0, cu1, cv1 = u0[idx] / BLOCK, v0[idx] / BLOCK, u1[idx] / BLOCK, v1[idx] / BLOCK
+        by, bx = blocks.shape
+        seg, sa, sb = _pieces(cu0, cv0, cu1, cv1, (1.0, bx - 1.0, 1.0), (1.0, by - 1.0, 1.0))
+        mu = np.clip(cu0[seg] + 0.5 * (sa + sb) * (cu1 - cu0)[seg], 0.0, bx - 1e-9)
+        mv = np.clip(cv0[seg] + 0.5 * (sa + sb) * (cv1 - cv0)[seg], 0.0, by - 1e-9)
+        top = blocks[mv.astype(np.intp), mu.astype(np.intp)]
+        za = z0[idx][seg] + sa * (z1 - z0)[idx][seg]
+        zb = z0[idx][seg] + sb * (z1 - z0)[idx][seg]
+        low = (np.minimum(za, zb) < top) & (sb > sa)
+        if not low.any():
+            return out
+        # refine only the low pieces: each becomes a sub-segment of its own
+        seg, sa, sb = idx[seg[low]], sa[low], sb[low]
+        du, dv, dz = u1 - u0, v1 - v0, z1 - z0
+        su0, sv0, sz0 = u0[seg] + sa * du[seg], v0[seg] + sa * dv[seg], z0[seg] + sa * dz[seg]
+        su1, sv1, sz1 = u0[seg] + sb * du[seg], v0[seg] + sb * dv[seg], z0[seg] + sb * dz[seg]
+        share = _fine(H, su0, sv0, sz0, su1, sv1, sz1, interpolation) * (sb - sa)
+        out += np.bincount(seg, weights=share * L[seg], minlength=k)
+        return out
+    idx = np.flatnonzero(candidate)
+    if idx.size:
+        share = _fine(H, u0[idx], v0[idx], z0[idx], u1[idx], v1[idx], z1[idx], interpolation)
+        out[idx] = share * L[idx]
+    return out
+
+
+def _fine(H, u0, v0, z0, u1, v1, z1, interpolation) -> np.ndarray:
+    """Share of each (sub-)segment's parameter range below the terrain, cell by cell."""
+    ny, nx = H.shape
+    off = 0.5 if interpolation == "nearest" else 0.0
+    lines_u = (off, nx - 1.0 - off, 1.0)
+    lines_v = (off, ny - 1.0 - off, 1.0)
+    seg, sa, sb = _pieces(u0, v0, u1, v1, lines_u, lines_v)
+    part = _under_on_pieces(H, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation)
+    return np.bincount(seg, weights=part, minlength=u0.shape[0])
