@@ -1,8 +1,9 @@
 """Particle swarm optimisation as a metaswarm plugin.
 
-Operators: ``pso_update``, ``personal_best``. Algorithms: ``pso`` (global best, constriction
-form, spec A15) and ``pp-pso`` (PSO with PPPIO's predator-prey step), compositions of
-registered operators.
+Operators: ``pso_update``, ``personal_best``, and SPSO's ``spso_update``, ``mirror_velocity``,
+``redraw_if_none_finite``. Algorithms: ``pso`` (global best, constriction form, spec A15),
+``pp-pso`` (PSO with PPPIO's predator-prey step) and ``spso`` (Phung & Ha 2021; PSO with their
+damping, clamp, velocity mirroring and initialisation), compositions of registered operators.
 """
 
 from __future__ import annotations
@@ -11,13 +12,15 @@ from metaswarm import AlgorithmEntry, hookimpl
 
 from .algorithms import PpPsoParams, PsoParams, build_pp_pso, build_pso
 from .operators import OPERATORS, PersonalBest, PsoUpdate, PsoUpdateParams
+from .spso import OPERATORS as SPSO_OPERATORS
+from .spso import SpsoParams, build_spso
 
 __all__ = ["PersonalBest", "PpPsoParams", "PsoParams", "PsoUpdate", "PsoUpdateParams", "build_pp_pso", "build_pso"]
 
 
 @hookimpl
 def metaswarm_operators():
-    return list(OPERATORS)
+    return [*OPERATORS, *SPSO_OPERATORS]
 
 
 @hookimpl
@@ -28,4 +31,6 @@ def metaswarm_algorithms():
             "pp-pso", build_pp_pso, PpPsoParams,
             "PSO with PPPIO's predator-prey step after every move (a composition of registered operators)",
         ),
+        AlgorithmEntry("spso", build_spso, SpsoParams,
+                       "SPSO (Phung & Ha 2021): PSO with damped inertia, velocity mirroring, redrawn initialisation"),
     ]
