@@ -3,7 +3,7 @@
 Facts and readings: ``docs/spso.md`` and the spec's items S1–S3.
 
 **Scenario** (:class:`SpsoScenario`, defaults = their scenario 1): the elevation model
-``data/ChrismasTerrain.tif`` (``H[row = y, col = x]``, node ``(1, 1)`` first, negative heights
+``metaswarm_ucav/data/ChrismasTerrain.tif`` (``H[row = y, col = x]``, node ``(1, 1)`` first, negative heights
 set to 0), six cylindrical threats ``(x, y, R)``, start ``(200, 100, 150)`` and end
 ``(800, 800, 150)``, altitudes **above the ground**, ``n = 10`` interior nodes, altitude band
 ``[z_min, z_max] = [100, 200]`` above ground.
@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from importlib import resources
 from pathlib import Path
 from typing import Literal
 
@@ -53,7 +52,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from metaswarm import ConfigError, Problem
 from metaswarm.errors import config_error
-from metaswarm_ucav.grid import ElevationGrid, Interpolation, load_grid
+from metaswarm_ucav.grid import ElevationGrid, Interpolation, bundled_elevation_path, load_grid
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -65,8 +64,9 @@ TERM_KEYS = ("total", "J1", "J2", "J3", "J4", "L_under", "cuts_terrain", "finite
 
 
 def bundled_terrain_path() -> Path:
-    """The SPSO elevation model shipped with the plugin (``data/ChrismasTerrain.tif``; licence beside it)."""
-    return Path(str(resources.files(__package__) / "data" / "ChrismasTerrain.tif"))
+    """The SPSO elevation model shipped with the project (``metaswarm_ucav/data/ChrismasTerrain.tif``,
+    its licence beside it)."""
+    return bundled_elevation_path()
 
 
 class SpsoScenario(BaseModel):

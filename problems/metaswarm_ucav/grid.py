@@ -31,12 +31,16 @@ the terrain.
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from metaswarm.errors import ConfigError
+
+from .terrain import Terrain
 
 Interpolation = Literal["bilinear", "nearest"]
 
@@ -76,6 +80,7 @@ class ElevationGrid:
         self.min_height = float(H.min())
         self.max_height = float(H.max())
         self._blocks = _block_max(H, BLOCK)
+        self._coefficients = cell_coefficients(H) if interpolation == "bilinear" else None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -100,7 +105,8 @@ class ElevationGrid:
         """Exact length of each segment ``A[k] → B[k]`` (arrays ``(k, 3)``) that lies strictly below the terrain."""
         A = np.asarray(A, dtype=float)
         B = np.asarray(B, dtype=float)
-        return segment_under_length(self.heights, self.origin, self.cell_size, A, B, self.interpolation, self._blocks)
+        return segment_under_length(self.heights, self.origin, self.cell_size, A, B, self.interpolation,
+                                    self._blocks, self._coefficients)
 
     def path_under_length(self, W: np.ndarray) -> np.ndarray:
         """Exact ``L_under`` of every polyline of a batch ``W (n, p, 3)``."""
@@ -122,6 +128,61 @@ class ElevationGrid:
     def __repr__(self) -> str:
         return (f"ElevationGrid({self.shape[0]}×{self.shape[1]}, origin={self.origin}, cell_size={self.cell_size}, "
                 f"{self.interpolation}, heights {self.min_height:g}–{self.max_height:g})")
+
+
+class GridTerrain(Terrain):
+    """An :class:`ElevationGrid` as the UCAV cost model's :class:`~.terrain.Terrain`.
+
+    :meth:`under_length` is exact (module docstring) with error 0, so the verdict ``L_under > 0``
+    is certified whatever the ``step``: the step is not used. A dip counts only where it is deeper
+    than ``tolerance`` (U12, U13), so a path that starts on the ground at S, raised there by U2,
+    is not "under" because of rounding. :attr:`curvature_bound` is ``inf``: a bilinear surface
+    has kinks along the cell edges (and a nearest-node one has steps), so no bound exists; the
+    exact computation does not need one. ``Z_min``/``Z_max`` (:meth:`height_range`) are the
+    extremes over the grid nodes in the map rectangle and along its edges: a bilinear (or
+    nearest) surface takes its extremes over a cell at its nodes.
+    """
+
+    def __init__(self, grid: ElevationGrid):
+        self.grid = grid
+
+    def __repr__(self) -> str:
+        return f"GridTerrain({self.grid!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, GridTerrain) and self.grid == other.grid
+
+    def __hash__(self) -> int:
+        return hash((GridTerrain, self.grid))
+
+    def height(self, x, y) -> np.ndarray:
+        return self.grid.height(x, y)
+
+    @property
+    def curvature_bound(self) -> float:
+        return math.inf
+
+    def height_range(self, x_range, y_range, grid_step: float) -> tuple[float, float]:
+        lo, hi = super().height_range(x_range, y_range, grid_step)      # the rectangle's grid (edges included)
+        g = self.grid
+        cols = (np.arange(g.shape[1]) * g.cell_size[0] + g.origin[0])
+        rows = (np.arange(g.shape[0]) * g.cell_size[1] + g.origin[1])
+        ci = np.flatnonzero((cols >= x_range[0]) & (cols <= x_range[1]))
+        ri = np.flatnonzero((rows >= y_range[0]) & (rows <= y_range[1]))
+        if ci.size and ri.size:
+            inside = g.heights[ri[0]:ri[-1] + 1, ci[0]:ci[-1] + 1]
+            lo, hi = min(lo, float(inside.min())), max(hi, float(inside.max()))
+        return lo, hi
+
+    def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
+                     tolerance: float = 1e-9, with_error: bool = True):
+        starts = np.asarray(starts, dtype=float)
+        ends = np.asarray(ends, dtype=float)
+        if tolerance:
+            starts = starts + [0.0, 0.0, tolerance]
+            ends = ends + [0.0, 0.0, tolerance]
+        under = self.grid.under_length(starts, ends)
+        return under, (np.zeros(under.shape[0]) if with_error else None)
 
 
 # ---------------------------------------------------------------------------------- loading
@@ -176,10 +237,29 @@ def read_heights(path: str | Path) -> np.ndarray:
     return H.astype(float)
 
 
+def bundled_elevation_path() -> Path:
+    """The SPSO benchmark's elevation model shipped with the project (``data/ChrismasTerrain.tif``,
+    its licence in ``data/LICENSE.txt`` beside it)."""
+    return Path(__file__).resolve().parent / "data" / "ChrismasTerrain.tif"
+
+
 def load_grid(path: str | Path, *, origin=(0.0, 0.0), cell_size=1.0, vertical_scale: float = 1.0,
               floor: float | None = None, interpolation: Interpolation = "bilinear") -> ElevationGrid:
     """An :class:`ElevationGrid` from a file (:func:`read_heights`): heights times ``vertical_scale``,
-    raised to ``floor`` where below it (the SPSO model sets negative heights to 0: ``floor = 0``)."""
+    raised to ``floor`` where below it (the SPSO model sets negative heights to 0: ``floor = 0``).
+    Grids are cached by file, modification time and arguments."""
+    path = Path(path)
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        stamp = None
+    cs = tuple(np.broadcast_to(np.asarray(cell_size, dtype=float), (2,)).tolist())
+    return _load_grid(str(path.resolve()), stamp, tuple(map(float, origin)), cs, float(vertical_scale),
+                      None if floor is None else float(floor), interpolation)
+
+
+@lru_cache(maxsize=8)
+def _load_grid(path, stamp, origin, cell_size, vertical_scale, floor, interpolation) -> ElevationGrid:
     H = read_heights(path)
     if floor is not None:
         H = np.maximum(H, floor)
@@ -216,11 +296,12 @@ def _block_max(H: np.ndarray, b: int) -> np.ndarray:
     return np.maximum(rows[:, :-1].reshape(by, bx, b).max(axis=2), rows[:, b::b])
 
 
-def _crossings(u0, u1, first_line: float, last_line: float, step: float):
-    """For every segment ``k`` with coordinate ``u0[k] → u1[k]``, the parameters ``s ∈ (0, 1)``
-    where it crosses the lines ``first_line, first_line + step, … ≤ last_line``.
+def _crossings(u0, u1, first_line: float, last_line: float, step: float, ends: bool = False):
+    """For every segment ``k`` with coordinate ``u0[k] → u1[k]``, the parameters ``s ∈ [0, 1]``
+    where it crosses the lines ``first_line, first_line + step, … ≤ last_line``; with ``ends``,
+    also ``s = 0`` and ``s = 1`` of every segment.
 
-    Returns ``(segment index, s)`` flat arrays, the crossings of each segment in increasing ``s``.
+    Returns ``(segment index, s)`` flat arrays, segment after segment, each in increasing ``s``.
     """
     du = u1 - u0
     lo = np.minimum(u0, u1)
@@ -228,73 +309,97 @@ def _crossings(u0, u1, first_line: float, last_line: float, step: float):
     a = np.maximum(np.ceil((lo - first_line) / step), 0.0)
     b = np.minimum(np.floor((hi - first_line) / step), np.floor((last_line - first_line) / step + 1e-9))
     count = np.where(du != 0, np.maximum(b - a + 1, 0.0), 0.0).astype(np.intp)
-    total = int(count.sum())
-    seg = np.repeat(np.arange(u0.shape[0]), count)
+    extra = 2 if ends else 0
+    reps = count + extra
+    total = int(reps.sum())
+    seg = np.repeat(np.arange(u0.shape[0]), reps)
     if total == 0:
         return seg, np.zeros(0)
-    offset = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+    offset = np.arange(total) - np.repeat(np.cumsum(reps) - reps, reps) - (1 if ends else 0)
     # lines in the direction of travel, so that s increases along each segment
-    forward = du[seg] > 0
-    k = np.where(forward, a[seg] + offset, b[seg] - offset)
-    s = (first_line + k * step - u0[seg]) / du[seg]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(du[seg] > 0, a[seg] + offset, b[seg] - offset)
+        s = (first_line + k * step - u0[seg]) / du[seg]
+    if ends:
+        s[offset < 0] = 0.0
+        s[offset >= count[seg]] = 1.0
     return seg, s
 
 
 def _pieces(u0, v0, u1, v1, lines_u, lines_v):
     """Split every segment at its crossings of the grid lines. ``lines_* = (first, last, step)``.
 
-    Returns ``(segment, s_start, s_end)`` of every piece (pieces of a segment in order).
+    Returns ``(segment, s_start, s_end)`` of every piece (pieces of a segment in order). The two
+    sorted lists of crossings (``u`` lines with the segment ends, ``v`` lines) are merged by
+    rank on the key ``segment + s/2``, without a sort.
     """
-    k = u0.shape[0]
-    su, tu = _crossings(u0, u1, *lines_u)
+    su, tu = _crossings(u0, u1, *lines_u, ends=True)
     sv, tv = _crossings(v0, v1, *lines_v)
-    seg = np.concatenate([np.arange(k), su, sv, np.arange(k)])
-    s = np.concatenate([np.zeros(k), tu, tv, np.ones(k)])
-    order = np.lexsort((s, seg))
-    seg, s = seg[order], s[order]
+    if sv.size:
+        ku, kv = su + 0.5 * tu, sv + 0.5 * tv
+        pos_u = np.arange(su.size) + np.searchsorted(kv, ku, side="left")
+        pos_v = np.arange(sv.size) + np.searchsorted(ku, kv, side="right")
+        seg = np.empty(su.size + sv.size, dtype=np.intp)
+        s = np.empty(seg.size)
+        seg[pos_u], seg[pos_v] = su, sv
+        s[pos_u], s[pos_v] = tu, tv
+    else:
+        seg, s = su, tu
     keep = seg[:-1] == seg[1:]
-    return seg[:-1][keep], s[:-1][keep], s[1:][keep]
+    sa, sb = s[:-1][keep], s[1:][keep]
+    return seg[:-1][keep], sa, np.maximum(sb, sa)
 
 
 def _negative_measure(c2, c1, c0) -> np.ndarray:
-    """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` for arrays of coefficients."""
+    """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` for arrays of coefficients: the roots in
+    ``[0, 1]`` cut it into at most three intervals, each of one sign, tested at its middle."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         disc = c1 * c1 - 4.0 * c2 * c0
-        root = np.sqrt(np.maximum(disc, 0.0))
+        real = disc >= 0
+        root = np.sqrt(np.where(real, disc, 0.0))
         q = -0.5 * (c1 + np.copysign(root, c1))
         r1 = np.where(c2 != 0, q / c2, np.where(c1 != 0, -c0 / c1, 0.0))
         r2 = np.where(q != 0, c0 / q, r1)
-    r1 = np.where(np.isfinite(r1) & (disc >= 0), r1, 0.0)
-    r2 = np.where(np.isfinite(r2) & (disc >= 0), r2, 0.0)
-    pts = np.sort(np.stack([np.zeros_like(c0), np.clip(r1, 0.0, 1.0), np.clip(r2, 0.0, 1.0), np.ones_like(c0)]), axis=0)
-    width = np.diff(pts, axis=0)
-    mid = 0.5 * (pts[:-1] + pts[1:])
-    g = (c2 * mid + c1) * mid + c0
-    return (width * (g < 0)).sum(axis=0)
+    r1 = np.where(real & np.isfinite(r1), np.clip(r1, 0.0, 1.0), 0.0)
+    r2 = np.where(real & np.isfinite(r2), np.clip(r2, 0.0, 1.0), 0.0)
+    lo, hi = np.minimum(r1, r2), np.maximum(r1, r2)
+    out = np.zeros_like(c0)
+    for a, b in ((0.0, lo), (lo, hi), (hi, 1.0)):
+        m = 0.5 * (a + b)
+        out += np.where((c2 * m + c1) * m + c0 < 0, b - a, 0.0)
+    return out
 
 
-def _under_on_pieces(H, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
-    """Parameter measure (share of ``s``) of every piece below the terrain ``H`` (grid coordinates)."""
+def cell_coefficients(H: np.ndarray) -> np.ndarray:
+    """Per cell ``(j, i)`` (flat index ``j·(n_x − 1) + i``) the bilinear form ``h00, h10 − h00,
+    h01 − h00, h00 − h10 − h01 + h11``, shape ``(cells, 4)``."""
+    h00, h10, h01, h11 = H[:-1, :-1], H[:-1, 1:], H[1:, :-1], H[1:, 1:]
+    return np.stack([h00, h10 - h00, h01 - h00, h00 - h10 - h01 + h11], axis=-1).reshape(-1, 4)
+
+
+def _under_on_pieces(H, C, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
+    """Parameter measure (share of ``s``) of every piece below the terrain ``H`` (grid coordinates);
+    ``C`` = :func:`cell_coefficients` of ``H``."""
     ny, nx = H.shape
-    du, dv, dz = u1 - u0, v1 - v0, z1 - z0
-    ua = np.clip(u0[seg] + sa * du[seg], 0.0, nx - 1.0)
-    ub = np.clip(u0[seg] + sb * du[seg], 0.0, nx - 1.0)
-    va = np.clip(v0[seg] + sa * dv[seg], 0.0, ny - 1.0)
-    vb = np.clip(v0[seg] + sb * dv[seg], 0.0, ny - 1.0)
-    za = z0[seg] + sa * dz[seg]
-    zb = z0[seg] + sb * dz[seg]
+    du, dv, dz = (u1 - u0)[seg], (v1 - v0)[seg], (z1 - z0)[seg]
+    bu, bv, bz = u0[seg], v0[seg], z0[seg]
+    ua = np.clip(bu + sa * du, 0.0, nx - 1.0)
+    ub = np.clip(bu + sb * du, 0.0, nx - 1.0)
+    va = np.clip(bv + sa * dv, 0.0, ny - 1.0)
+    vb = np.clip(bv + sb * dv, 0.0, ny - 1.0)
+    za = bz + sa * dz
+    zb = bz + sb * dz
     if interpolation == "nearest":
         h = H[np.floor(0.5 * (va + vb) + 0.5).astype(np.intp), np.floor(0.5 * (ua + ub) + 0.5).astype(np.intp)]
         c2 = np.zeros_like(za)
         c1 = zb - za
         c0 = za - h
     else:
-        i = np.minimum(np.floor(0.5 * (ua + ub)).astype(np.intp), nx - 2)
-        j = np.minimum(np.floor(0.5 * (va + vb)).astype(np.intp), ny - 2)
+        i = np.minimum((0.5 * (ua + ub)).astype(np.intp), nx - 2)
+        j = np.minimum((0.5 * (va + vb)).astype(np.intp), ny - 2)
+        h00, ex, ey, kk = C[j * (nx - 1) + i].T
         px, qx = ua - i, ub - ua          # f_x = px + qx·σ, σ ∈ [0, 1] along the piece
         py, qy = va - j, vb - va
-        h00, h10, h01, h11 = H[j, i], H[j, i + 1], H[j + 1, i], H[j + 1, i + 1]
-        ex, ey, kk = h10 - h00, h01 - h00, h00 - h10 - h01 + h11
         c2 = -kk * qx * qy
         c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
         c0 = za - (h00 + ex * px + ey * py + kk * px * py)
@@ -302,9 +407,12 @@ def _under_on_pieces(H, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
 
 
 def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolation = "bilinear",
-                         blocks: np.ndarray | None = None) -> np.ndarray:
+                         blocks: np.ndarray | None = None, coefficients: np.ndarray | None = None) -> np.ndarray:
     """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``) strictly below the grid terrain ``H``
-    (module docstring). ``blocks``: the block maxima of :data:`BLOCK` cells, for the coarse pass."""
+    (module docstring). ``blocks``: the block maxima of :data:`BLOCK` cells, for the coarse pass;
+    ``coefficients``: :func:`cell_coefficients` of ``H`` (computed when not given)."""
+    if coefficients is None and interpolation == "bilinear":
+        coefficients = cell_coefficients(H)
     k = A.shape[0]
     out = np.zeros(k)
     if k == 0:
@@ -335,22 +443,22 @@ def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolatio
         du, dv, dz = u1 - u0, v1 - v0, z1 - z0
         su0, sv0, sz0 = u0[seg] + sa * du[seg], v0[seg] + sa * dv[seg], z0[seg] + sa * dz[seg]
         su1, sv1, sz1 = u0[seg] + sb * du[seg], v0[seg] + sb * dv[seg], z0[seg] + sb * dz[seg]
-        share = _fine(H, su0, sv0, sz0, su1, sv1, sz1, interpolation) * (sb - sa)
+        share = _fine(H, coefficients, su0, sv0, sz0, su1, sv1, sz1, interpolation) * (sb - sa)
         out += np.bincount(seg, weights=share * L[seg], minlength=k)
         return out
     idx = np.flatnonzero(candidate)
     if idx.size:
-        share = _fine(H, u0[idx], v0[idx], z0[idx], u1[idx], v1[idx], z1[idx], interpolation)
+        share = _fine(H, coefficients, u0[idx], v0[idx], z0[idx], u1[idx], v1[idx], z1[idx], interpolation)
         out[idx] = share * L[idx]
     return out
 
 
-def _fine(H, u0, v0, z0, u1, v1, z1, interpolation) -> np.ndarray:
+def _fine(H, C, u0, v0, z0, u1, v1, z1, interpolation) -> np.ndarray:
     """Share of each (sub-)segment's parameter range below the terrain, cell by cell."""
     ny, nx = H.shape
     off = 0.5 if interpolation == "nearest" else 0.0
     lines_u = (off, nx - 1.0 - off, 1.0)
     lines_v = (off, ny - 1.0 - off, 1.0)
     seg, sa, sb = _pieces(u0, v0, u1, v1, lines_u, lines_v)
-    part = _under_on_pieces(H, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation)
+    part = _under_on_pieces(H, C, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation)
     return np.bincount(seg, weights=part, minlength=u0.shape[0])

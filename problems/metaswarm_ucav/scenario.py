@@ -15,7 +15,7 @@ import math
 from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -25,7 +25,7 @@ from metaswarm.io import read_mapping
 
 from .terrain import SineTerrain, Terrain
 
-BUNDLED = ("case1", "case2", "case3")
+BUNDLED = ("case1", "case2", "case3", "spso-terrain")
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -51,11 +51,16 @@ class Zone(BaseModel):
 
 
 class TerrainSettings(BaseModel):
-    """Terrain of Eq. (1), the map rectangle and the altitude limits (U1, U7)."""
+    """Terrain of Eq. (1), or a height grid (``grid``), the map rectangle and the altitude limits (U1, U7)."""
 
     model_config = _STRICT
     a: float = Field(0.2, description="constant a of Eq. (1) (U1)")
     b: float = Field(0.1, description="constant b of Eq. (1) (U1)")
+    grid: Path | None = Field(None, description="height grid (.tif, .npy, .npz) instead of Eq. (1); relative to the scenario file")
+    cell_size: float = Field(1.0, gt=0, description="grid: map units per cell")
+    origin: Point2 = Field((0.0, 0.0), description="grid: (x, y) of the node H[0, 0] (rows are y, columns x)")
+    vertical_scale: float = Field(1.0, gt=0, description="grid: heights are multiplied by it")
+    interpolation: Literal["bilinear", "nearest"] = Field("bilinear", description="grid: height between the nodes")
     x_range: Point2 = Field((0.0, 100.0), description="map rectangle, x")
     y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
     grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
@@ -136,8 +141,15 @@ class Scenario(BaseModel):
 
     @cached_property
     def terrain_model(self) -> Terrain:
-        """The :class:`~.terrain.Terrain` the ``[terrain]`` table describes (Eq. 1, U1)."""
-        return SineTerrain(self.terrain.a, self.terrain.b)
+        """The :class:`~.terrain.Terrain` the ``[terrain]`` table describes: Eq. (1) (U1), or the
+        height grid of ``grid`` (:class:`~.grid.GridTerrain`)."""
+        t = self.terrain
+        if t.grid is None:
+            return SineTerrain(t.a, t.b)
+        from .grid import GridTerrain, load_grid
+
+        return GridTerrain(load_grid(t.grid, origin=t.origin, cell_size=t.cell_size,
+                                     vertical_scale=t.vertical_scale, interpolation=t.interpolation))
 
     @cached_property
     def straight_length(self) -> float:
@@ -194,9 +206,14 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Sce
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario from a TOML (``.toml``) or JSON file."""
+    """Read a scenario from a TOML (``.toml``) or JSON file; a relative ``[terrain] grid`` is
+    taken relative to the file."""
     path = Path(path)
-    return scenario_from_mapping(read_mapping(path), f"scenario {path}")
+    data = read_mapping(path)
+    terrain = data.get("terrain") if isinstance(data, dict) else None
+    if isinstance(terrain, dict) and isinstance(terrain.get("grid"), str) and not Path(terrain["grid"]).is_absolute():
+        data = {**data, "terrain": {**terrain, "grid": str((path.parent / terrain["grid"]).resolve())}}
+    return scenario_from_mapping(data, f"scenario {path}")
 
 
 @lru_cache(maxsize=None)
