@@ -415,10 +415,14 @@ def write_report(
         if section.reference is not None:
             ref_md, ref_json = _reference_markdown(section, groups)
             md += ref_md
+        claim_json = None
+        if section.claim is not None:
+            claim_md, claim_json = claim_markdown(section, groups)
+            md += claim_md
         summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
-                    "groups": [], "average_ranks": avg, "reference": ref_json}
+                    "groups": [], "average_ranks": avg, "reference": ref_json, "claim": claim_json}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
             sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
@@ -521,6 +525,55 @@ def _reference_markdown(section: SectionSpec, groups: list[GroupReport]) -> tupl
                    f"{n_agree} of {n_pairs} pairwise orderings agree (ours by {stat} final cost).")
         md += [verdict, ""]
         out["summary"] = {"same_best": n_best, "problems": n_problems, "pairs_agreeing": n_agree, "pairs": n_pairs}
+    return md, out
+
+
+def claim_markdown(section: SectionSpec, groups: list[GroupReport]) -> tuple[list[str], dict[str, Any]]:
+    """Where a claim "``best`` has the lowest mean final cost" holds, in plain words: on each of
+    its problems, against every other cell of the section (all problems share one cost), by mean
+    final cost and the two-sided rank-sum test (not corrected; one line per comparison)."""
+    claim = section.claim
+    alpha = section.reports.alpha
+    rows = [(g.name, r) for g in groups for r in g.rows]
+    mine = [(p, r) for p, r in rows if r.row == claim.best and (claim.problem is None or p == claim.problem)]
+    md = [f"#### {_upper_first(claim.title)}", ""]
+    if claim.source:
+        md += [f"Source: {claim.source}.", ""]
+    out: dict[str, Any] = {"title": claim.title, "best": claim.best, "problems": {}}
+    for p_label, r in mine:
+        name = f"{claim.best} on {p_label}"
+        others = sorted(((q, o) for q, o in rows if (q, o.row) != (p_label, r.row)), key=lambda qo: qo[1].stats["mean"])
+        lower, worse, tied = [], [], []
+        for q, o in others:
+            p = rank_sum(r.costs, o.costs)
+            entry = (f"{o.row} on {q}", o.stats["mean"], p)
+            if not (p < alpha):
+                tied.append(entry)
+            elif o.stats["median"] < r.stats["median"]:
+                lower.append(entry)
+            else:
+                worse.append(entry)
+        rank = 1 + sum(1 for _, o in others if o.stats["mean"] < r.stats["mean"])
+        if not lower and not tied:
+            verdict = "holds"
+        elif not lower:
+            verdict = "holds in part"
+        else:
+            verdict = "does not hold"
+        md.append(f"**{name}** ranks {rank} of {len(others) + 1} cells by mean final cost ({_fmt(r.stats['mean'])}): "
+                  f"the claim {verdict}.")
+        md.append("")
+        if lower:
+            md.append("- significantly lower: " + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in lower))
+        if tied:
+            md.append(f"- no significant difference at {alpha:g}: "
+                      + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in tied))
+        if worse:
+            md.append(f"- significantly higher: " + "; ".join(f"{n} (mean {_fmt(m)})" for n, m, _ in worse))
+        md.append("")
+        out["problems"][p_label] = {"rank": rank, "cells": len(others) + 1, "verdict": verdict,
+                                    "lower": [n for n, _, _ in lower], "no_difference": [n for n, _, _ in tied],
+                                    "higher": [n for n, _, _ in worse]}
     return md, out
 
 

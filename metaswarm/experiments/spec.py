@@ -78,7 +78,7 @@ from ..io import read_mapping
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 SECTION_KEYS = {
     "name", "title", "description", "seed", "runs", "quick_runs", "termination", "problems", "algorithms",
-    "sweep", "reports", "reference",
+    "sweep", "reports", "reference", "claim",
 }
 SUITE_KEYS = {"name", "title", "description", "seed", "runs", "quick_runs", "parts"}
 
@@ -104,6 +104,16 @@ class ReferenceSpec(_Model):
     source: str = ""
     statistic: Literal["mean", "median", "best"] = "mean"
     values: dict[str, dict[str, float]] = Field(min_length=1)
+
+
+class ClaimSpec(_Model):
+    """A published claim to check: ``best`` (an algorithm label), run on ``problem`` (a problem
+    label; default: each problem), has the lowest mean final cost of all cells of the section."""
+
+    title: str = "the claim"
+    source: str = ""
+    best: str
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -144,6 +154,7 @@ class SectionSpec:
     sweep: tuple[tuple[str, str, tuple[Any, ...]], ...]  # (target, parameter, values)
     reports: ReportSpec
     reference: ReferenceSpec | None
+    claim: ClaimSpec | None = None
 
     @property
     def is_sweep(self) -> bool:
@@ -347,6 +358,7 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         name=name, title=_text(data, "title", where) or name, description=_text(data, "description", where),
         seed=seed, runs=runs, quick_runs=quick_runs, termination=termination, problems=problems,
         algorithms=algorithms, sweep=sweep, reports=reports, reference=reference,
+        claim=_parse_claim(data.get("claim"), problems, algorithms, where),
     )
     _check_cells(section, where)
     return section
@@ -434,3 +446,14 @@ __all__ = [
     "AlgorithmItem", "Cell", "ExperimentSpec", "ProblemItem", "ReferenceSpec", "ReportSpec", "SectionSpec",
     "load_experiment", "parse_section", "AlgorithmSpec",
 ]
+
+
+def _parse_claim(data, problems, algorithms, where: str) -> ClaimSpec | None:
+    if data is None:
+        return None
+    claim = _validate(ClaimSpec, data, f"{where}: claim")
+    for kind, label, items in (("algorithm", claim.best, algorithms), ("problem", claim.problem, problems)):
+        labels = {i.label for i in items}
+        if label is not None and label not in labels:
+            raise ConfigError(f"{where}: claim: unknown {kind} label '{label}'; {kind} labels: {', '.join(sorted(labels))}")
+    return claim

@@ -35,7 +35,10 @@ def _plain(v):
 def solution_metrics(problem: SpsoProblem, x) -> dict:
     """``feasible`` (certified, see the module docstring), ``finite`` (theirs), ``cuts_terrain``,
     ``L_under`` (S2) and ``total``, ``J1`` … ``J4``."""
-    t = problem.terms(np.asarray(x, dtype=float))
+    x = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(x)):          # a run that never found a finite cost has no best path
+        return {"feasible": False, "finite": False}
+    t = problem.terms(x)
     out = {k: _plain(v[0]) for k, v in t.items()}
     out["feasible"] = bool(t["finite"][0]) and not bool(t["cuts_terrain"][0])
     return out

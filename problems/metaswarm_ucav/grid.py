@@ -275,15 +275,18 @@ def _load_grid(path, stamp, origin, cell_size, vertical_scale, floor, interpolat
 def grid_height(H: np.ndarray, u, v, interpolation: Interpolation = "bilinear") -> np.ndarray:
     """Height at grid coordinates ``(u, v)`` (column, row; node ``H[j, i]`` at ``(i, j)``), clamped to the grid."""
     ny, nx = H.shape
-    u = np.clip(u, 0.0, nx - 1.0)
-    v = np.clip(v, 0.0, ny - 1.0)
+    bad = np.isnan(u) | np.isnan(v)
+    u = np.clip(np.where(bad, 0.0, u), 0.0, nx - 1.0)
+    v = np.clip(np.where(bad, 0.0, v), 0.0, ny - 1.0)
     if interpolation == "nearest":
-        return H[np.floor(v + 0.5).astype(np.intp), np.floor(u + 0.5).astype(np.intp)]
-    i = np.minimum(np.floor(u).astype(np.intp), nx - 2)
-    j = np.minimum(np.floor(v).astype(np.intp), ny - 2)
-    fx, fy = u - i, v - j
-    h00, h10, h01, h11 = H[j, i], H[j, i + 1], H[j + 1, i], H[j + 1, i + 1]
-    return h00 + (h10 - h00) * fx + (h01 - h00) * fy + (h00 - h10 - h01 + h11) * fx * fy
+        h = H[np.floor(v + 0.5).astype(np.intp), np.floor(u + 0.5).astype(np.intp)]
+    else:
+        i = np.minimum(np.floor(u).astype(np.intp), nx - 2)
+        j = np.minimum(np.floor(v).astype(np.intp), ny - 2)
+        fx, fy = u - i, v - j
+        h00, h10, h01, h11 = H[j, i], H[j, i + 1], H[j + 1, i], H[j + 1, i + 1]
+        h = h00 + (h10 - h00) * fx + (h01 - h00) * fy + (h00 - h10 - h01 + h11) * fx * fy
+    return np.where(bad, np.nan, h) if bad.any() else h
 
 
 def _block_max(H: np.ndarray, b: int) -> np.ndarray:
@@ -423,6 +426,11 @@ def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolatio
     u1, v1 = (B[:, 0] - origin[0]) / cx, (B[:, 1] - origin[1]) / cy
     z0, z1 = A[:, 2], B[:, 2]
     ny, nx = H.shape
+    finite = np.isfinite(A).all(axis=1) & np.isfinite(B).all(axis=1)
+    if not finite.all():                          # NaN or infinite coordinates: NaN length
+        out[finite] = segment_under_length(H, origin, cell_size, A[finite], B[finite], interpolation, blocks, coefficients)
+        out[~finite] = np.nan
+        return out
     candidate = np.minimum(z0, z1) < H.max()
     if blocks is not None and candidate.any():
         # coarse pass: pieces of the candidate segments under the block-maximum surface
