@@ -59,9 +59,12 @@ def _build(case: str | None, params: CaseParams) -> UcavProblem:
 
 @hookimpl
 def metaswarm_problems():
-    entries = [
+    from metaswarm.io import read_mapping
+
+    scenarios = Path(__file__).parent / "scenarios"
+    entries = [   # descriptions read from the files: no terrain is loaded to register the problems
         ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
-                     f"UCAV 3D path planning, bundled {case}: {bundled_scenario(case).description}",
+                     f"UCAV 3D path planning, bundled {case}: {read_mapping(scenarios / (case + '.toml')).get('description', '')}",
                      examples=({}, {"waypoints": 3, "sample_step": 1.0}))
         for case in BUNDLED
     ]

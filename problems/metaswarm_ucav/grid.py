@@ -163,16 +163,28 @@ class GridTerrain(Terrain):
         return math.inf
 
     def height_range(self, x_range, y_range, grid_step: float) -> tuple[float, float]:
-        lo, hi = super().height_range(x_range, y_range, grid_step)      # the rectangle's grid (edges included)
+        """Exact extremes over the rectangle: the nodes inside it and, along its edges, the
+        corners and the crossings with the grid lines (between those the surface is linear along
+        an edge, nearest: constant). ``grid_step`` is not needed."""
         g = self.grid
-        cols = (np.arange(g.shape[1]) * g.cell_size[0] + g.origin[0])
-        rows = (np.arange(g.shape[0]) * g.cell_size[1] + g.origin[1])
-        ci = np.flatnonzero((cols >= x_range[0]) & (cols <= x_range[1]))
-        ri = np.flatnonzero((rows >= y_range[0]) & (rows <= y_range[1]))
+        cols = np.arange(g.shape[1]) * g.cell_size[0] + g.origin[0]
+        rows = np.arange(g.shape[0]) * g.cell_size[1] + g.origin[1]
+        (x0, x1), (y0, y1) = (float(x_range[0]), float(x_range[1])), (float(y_range[0]), float(y_range[1]))
+        ci = np.flatnonzero((cols >= x0) & (cols <= x1))
+        ri = np.flatnonzero((rows >= y0) & (rows <= y1))
+        values = []
         if ci.size and ri.size:
-            inside = g.heights[ri[0]:ri[-1] + 1, ci[0]:ci[-1] + 1]
-            lo, hi = min(lo, float(inside.min())), max(hi, float(inside.max()))
-        return lo, hi
+            values.append(g.heights[ri[0]:ri[-1] + 1, ci[0]:ci[-1] + 1].ravel())
+        half_x = cols[:-1] + 0.5 * g.cell_size[0] if g.interpolation == "nearest" else cols
+        half_y = rows[:-1] + 0.5 * g.cell_size[1] if g.interpolation == "nearest" else rows
+        xs = np.concatenate([[x0, x1], half_x[(half_x > x0) & (half_x < x1)]])
+        ys = np.concatenate([[y0, y1], half_y[(half_y > y0) & (half_y < y1)]])
+        for y in (y0, y1):
+            values.append(g.height(xs, np.full_like(xs, y)))
+        for x in (x0, x1):
+            values.append(g.height(np.full_like(ys, x), ys))
+        allv = np.concatenate(values)
+        return float(allv.min()), float(allv.max())
 
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
                      tolerance: float = 1e-9, with_error: bool = True):
@@ -420,7 +432,10 @@ def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolatio
     out = np.zeros(k)
     if k == 0:
         return out
-    L = np.linalg.norm(B - A, axis=1)
+    D = B - A
+    scale = np.abs(D).max(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        L = scale * np.sqrt(np.square(np.where(scale[:, None] > 0, D / scale[:, None], 0.0)).sum(axis=1))  # no overflow
     cx, cy = cell_size
     u0, v0 = (A[:, 0] - origin[0]) / cx, (A[:, 1] - origin[1]) / cy
     u1, v1 = (B[:, 0] - origin[0]) / cx, (B[:, 1] - origin[1]) / cy
