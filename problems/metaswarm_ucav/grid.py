@@ -387,14 +387,18 @@ def _negative_measure(c2, c1, c0) -> np.ndarray:
 
 def cell_coefficients(H: np.ndarray) -> np.ndarray:
     """Per cell ``(j, i)`` (flat index ``j·(n_x − 1) + i``) the bilinear form ``h00, h10 − h00,
-    h01 − h00, h00 − h10 − h01 + h11``, shape ``(cells, 4)``."""
+    h01 − h00, h00 − h10 − h01 + h11`` and the cell's lowest and highest corner, shape ``(cells, 6)``."""
     h00, h10, h01, h11 = H[:-1, :-1], H[:-1, 1:], H[1:, :-1], H[1:, 1:]
-    return np.stack([h00, h10 - h00, h01 - h00, h00 - h10 - h01 + h11], axis=-1).reshape(-1, 4)
+    low = np.minimum(np.minimum(h00, h10), np.minimum(h01, h11))
+    high = np.maximum(np.maximum(h00, h10), np.maximum(h01, h11))
+    return np.stack([h00, h10 - h00, h01 - h00, h00 - h10 - h01 + h11, low, high], axis=-1).reshape(-1, 6)
 
 
 def _under_on_pieces(H, C, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
     """Parameter measure (share of ``s``) of every piece below the terrain ``H`` (grid coordinates);
-    ``C`` = :func:`cell_coefficients` of ``H``."""
+    ``C`` = :func:`cell_coefficients` of ``H``. Bilinear: a piece above its cell's highest corner
+    is clear and one below its lowest corner is under all along (a bilinear surface takes its
+    extremes over a cell at the corners); only the others need the roots."""
     ny, nx = H.shape
     du, dv, dz = (u1 - u0)[seg], (v1 - v0)[seg], (z1 - z0)[seg]
     bu, bv, bz = u0[seg], v0[seg], z0[seg]
@@ -404,21 +408,28 @@ def _under_on_pieces(H, C, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
     vb = np.clip(bv + sb * dv, 0.0, ny - 1.0)
     za = bz + sa * dz
     zb = bz + sb * dz
+    width = sb - sa
     if interpolation == "nearest":
         h = H[np.floor(0.5 * (va + vb) + 0.5).astype(np.intp), np.floor(0.5 * (ua + ub) + 0.5).astype(np.intp)]
-        c2 = np.zeros_like(za)
-        c1 = zb - za
-        c0 = za - h
-    else:
-        i = np.minimum((0.5 * (ua + ub)).astype(np.intp), nx - 2)
-        j = np.minimum((0.5 * (va + vb)).astype(np.intp), ny - 2)
-        h00, ex, ey, kk = C[j * (nx - 1) + i].T
-        px, qx = ua - i, ub - ua          # f_x = px + qx·σ, σ ∈ [0, 1] along the piece
-        py, qy = va - j, vb - va
+        return _negative_measure(np.zeros_like(za), zb - za, za - h) * width
+    i = np.minimum((0.5 * (ua + ub)).astype(np.intp), nx - 2)
+    j = np.minimum((0.5 * (va + vb)).astype(np.intp), ny - 2)
+    cell = j * (nx - 1) + i
+    low, high = C[cell, 4], C[cell, 5]
+    z_lo, z_hi = np.minimum(za, zb), np.maximum(za, zb)
+    out = np.where(z_hi < low, width, 0.0)                 # under all along
+    mixed = np.flatnonzero((z_lo < high) & (z_hi >= low))
+    if mixed.size:
+        h00, ex, ey, kk = C[cell[mixed], :4].T
+        i, j = i[mixed], j[mixed]
+        px, qx = ua[mixed] - i, ub[mixed] - ua[mixed]      # f_x = px + qx·σ, σ ∈ [0, 1] along the piece
+        py, qy = va[mixed] - j, vb[mixed] - va[mixed]
+        a_, b_ = za[mixed], zb[mixed]
         c2 = -kk * qx * qy
-        c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
-        c0 = za - (h00 + ex * px + ey * py + kk * px * py)
-    return _negative_measure(c2, c1, c0) * (sb - sa)
+        c1 = (b_ - a_) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
+        c0 = a_ - (h00 + ex * px + ey * py + kk * px * py)
+        out[mixed] = _negative_measure(c2, c1, c0) * width[mixed]
+    return out
 
 
 def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolation = "bilinear",
