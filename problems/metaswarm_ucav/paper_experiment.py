@@ -21,5 +21,10 @@ def metaswarm_experiments():
             EXPERIMENTS / "paper.toml",
             "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
             "equal FE budget, PPPIO parameter analysis, ablation",
-        )
+        ),
+        ExperimentEntry(
+            "spso-terrain",
+            EXPERIMENTS / "spso-terrain.toml",
+            "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
+        ),
     ]
