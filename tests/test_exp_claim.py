@@ -1,0 +1,76 @@
+"""An experiment's [claim]: parsed with clear errors, and stated in plain words in the report."""
+
+import textwrap
+
+import pytest
+
+from metaswarm.errors import ConfigError
+from metaswarm.experiments import load_experiment
+from metaswarm.experiments.report import GroupReport, RowStats, claim_markdown
+
+SPEC = """
+title = "claim"
+runs = 5
+[termination]
+evaluations = 200
+[[problems]]
+name = "sphere"
+label = "a"
+dim = 2
+[[problems]]
+name = "sphere"
+label = "b"
+dim = 3
+[[algorithms]]
+name = "random_search"
+label = "RS"
+[[algorithms]]
+name = "pso"
+label = "PSO"
+[claim]
+title = "their claim"
+best = "PSO"
+"""
+
+
+def write(tmp_path, text):
+    path = tmp_path / "exp.toml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_claims_parse_and_unknown_labels_are_one_line_errors(tmp_path):
+    spec = load_experiment(write(tmp_path, SPEC + 'problem = "a"\n'))
+    assert spec.sections[0].claim.best == "PSO" and spec.sections[0].claim.problem == "a"
+    with pytest.raises(ConfigError, match="claim: unknown algorithm label 'DE'"):
+        load_experiment(write(tmp_path, SPEC.replace('best = "PSO"', 'best = "DE"')))
+    with pytest.raises(ConfigError, match="claim: unknown problem label 'c'"):
+        load_experiment(write(tmp_path, SPEC + 'problem = "c"\n'))
+    with pytest.raises(ConfigError, match="claim"):
+        load_experiment(write(tmp_path, SPEC + "colour = 1\n"))
+
+
+def row(label, costs):
+    import numpy as np
+
+    c = list(map(float, costs))
+    return RowStats(label, "p", label, c, {"mean": float(np.mean(c)), "median": float(np.median(c))},
+                    0, 0, 0, 0, 0, 0, None, None, None, None)
+
+
+def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
+    section = load_experiment(write(tmp_path, SPEC + 'problem = "a"\n')).sections[0]
+    low, mid, high = [1, 2, 3, 4, 5], [1.5, 2.5, 3.5, 4.5, 5.5], [10, 11, 12, 13, 14]
+    groups = [GroupReport("a", "a", [row("RS", high), row("PSO", low)], "PSO"),
+              GroupReport("b", "b", [row("RS", mid), row("PSO", high)], "RS")]
+    md, facts = claim_markdown(section, groups)
+    assert facts["problems"]["a"]["verdict"] == "holds in part"          # RS on b does not differ
+    assert facts["problems"]["a"]["no_difference"] == ["RS on b"]
+    assert set(facts["problems"]["a"]["higher"]) == {"RS on a", "PSO on b"}
+    assert "**PSO on a** ranks 1 of 4 cells" in "\n".join(md)
+    groups[1].rows[0] = row("RS", [0.1, 0.2, 0.3, 0.4, 0.5])
+    _, facts = claim_markdown(section, groups)
+    assert facts["problems"]["a"]["verdict"] == "does not hold" and facts["problems"]["a"]["rank"] == 2
+    groups[1].rows[0] = row("RS", high)
+    _, facts = claim_markdown(section, groups)
+    assert facts["problems"]["a"]["verdict"] == "holds"
