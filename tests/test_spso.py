@@ -186,3 +186,17 @@ def test_the_bundled_experiment_parses_and_states_the_claim():
     section = spec.sections[0]
     assert section.claim.best == "SPSO" and section.claim.problem == "spherical"
     assert {a.label for a in section.algorithms} >= {"SPSO", "PSO", "DE", "PPPIO"}
+
+
+def test_the_report_hook_writes_paths_and_both_figures(tmp_path):
+    from metaswarm_spso.report import write_report
+
+    p = SpsoProblem(representation="spherical")
+    rng = np.random.default_rng(0)
+    sols = {"a": p.lower + rng.random(p.dimension) * (p.upper - p.lower), "b": 0.5 * (p.lower + p.upper)}
+    written = write_report(p, sols, tmp_path)
+    assert {w.name for w in written} == {"path-a.json", "path-b.json", "plan.png", "plan3d.png"}
+    import json
+
+    record = json.loads((tmp_path / "path-b.json").read_text())
+    assert record["terms"]["feasible"] in (True, False) and len(record["nodes_absolute"]) == p.scenario.nodes + 2

@@ -208,3 +208,11 @@ def test_the_bundled_spso_terrain_scenario():
     lo, hi = s.z_limits
     assert lo == pytest.approx(48.92 - 20, abs=0.01) and hi == pytest.approx(296.04 + 20, abs=0.01)
     assert len(s.zones) == 6 and any(z.velocity != (0.0, 0.0) for z in s.zones)
+
+
+@pytest.mark.parametrize("algorithm", ["pppio", "pio", "pso", "de", "spso"])
+def test_every_algorithm_plans_over_the_real_terrain(algorithm):
+    from metaswarm import minimize
+
+    r = minimize("ucav-spso-terrain", algorithm, iterations=3, seed=2, population_size=12)
+    assert math.isfinite(r.best_cost) and r.evaluations > 0
