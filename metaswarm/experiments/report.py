@@ -569,7 +569,7 @@ def claim_markdown(section: SectionSpec, groups: list[GroupReport]) -> tuple[lis
             md.append(f"- no significant difference at {alpha:g}: "
                       + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in tied))
         if worse:
-            md.append(f"- significantly higher: " + "; ".join(f"{n} (mean {_fmt(m)})" for n, m, _ in worse))
+            md.append("- significantly higher: " + "; ".join(f"{n} (mean {_fmt(m)})" for n, m, _ in worse))
         md.append("")
         out["problems"][p_label] = {"rank": rank, "cells": len(others) + 1, "verdict": verdict,
                                     "lower": [n for n, _, _ in lower], "no_difference": [n for n, _, _ in tied],

@@ -48,10 +48,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
 from metaswarm import ConfigError, Problem
-from metaswarm.errors import config_error
 from metaswarm_ucav.grid import ElevationGrid, Interpolation, bundled_elevation_path, load_grid
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
@@ -253,9 +252,3 @@ class SpsoProblem(Problem):
         """Every term of each row of ``X``, with the exact terrain check (S2)."""
         return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), with_terrain=True)
 
-
-def scenario_from_mapping(data: dict, source: str = "SPSO scenario") -> SpsoScenario:
-    try:
-        return SpsoScenario.model_validate(data)
-    except ValidationError as exc:
-        raise config_error(source, exc) from None

@@ -136,7 +136,8 @@ class GridTerrain(Terrain):
     :meth:`under_length` is exact (module docstring) with error 0, so the verdict ``L_under > 0``
     is certified whatever the ``step``: the step is not used. A dip counts only where it is deeper
     than ``tolerance`` (U12, U13), so a path that starts on the ground at S, raised there by U2,
-    is not "under" because of rounding. :attr:`curvature_bound` is ``inf``: a bilinear surface
+    is not "under" because of rounding; ``exclude_start``/``exclude_end`` change nothing (a single
+    point has no length). :attr:`curvature_bound` is ``inf``: a bilinear surface
     has kinks along the cell edges (and a nearest-node one has steps), so no bound exists; the
     exact computation does not need one. ``Z_min``/``Z_max`` (:meth:`height_range`) are the
     extremes over the grid nodes in the map rectangle and along its edges: a bilinear (or
