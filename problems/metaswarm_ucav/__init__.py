@@ -1,6 +1,6 @@
 """UCAV 3D path planning in a dynamic environment (Zhang & Duan, PPPIO paper) as a metaswarm plugin.
 
-Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios) and
+Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios), ``ucav-spso-terrain`` (real terrain) and
 ``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate``
 command, and the solution metrics and report hooks (path files and figures for ``run --out``
 and experiment reports). See ``docs/ucav.md``.
@@ -22,11 +22,11 @@ from metaswarm import ProblemEntry, hookimpl
 
 from .cost import DEFAULT_SAMPLE_STEP, RECHECK_SAMPLE_STEP, TERM_KEYS, CostTerms, evaluate_polylines
 from .problem import Polyline, UcavProblem
-from .scenario import BUNDLED, Scenario, Zone, bundled_scenario, load_scenario
+from .scenario import BUNDLED, BUNDLED_GRID, Scenario, Zone, bundled_scenario, load_scenario
 from .smoothing import SmoothedPath, smooth_path
 
 __all__ = [
-    "BUNDLED", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
+    "BUNDLED", "BUNDLED_GRID", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
     "SmoothedPath", "TERM_KEYS", "UcavProblem", "Zone", "bundled_scenario", "evaluate_polylines",
     "load_scenario", "smooth_path",
 ]
@@ -66,7 +66,7 @@ def metaswarm_problems():
         ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
                      f"UCAV 3D path planning, bundled {case}: {read_mapping(scenarios / (case + '.toml')).get('description', '')}",
                      examples=({}, {"waypoints": 3, "sample_step": 1.0}))
-        for case in BUNDLED
+        for case in BUNDLED + BUNDLED_GRID
     ]
     example_file = Path(__file__).parent / "scenarios" / "case2.toml"
     entries.append(ProblemEntry("ucav", partial(_build, None), ScenarioParams,

@@ -25,7 +25,9 @@ from metaswarm.io import read_mapping
 
 from .terrain import SineTerrain, Terrain
 
-BUNDLED = ("case1", "case2", "case3", "spso-terrain")
+BUNDLED = ("case1", "case2", "case3")
+#: Bundled scenarios over gridded terrain (real elevation data), beside the paper's cases.
+BUNDLED_GRID = ("spso-terrain",)
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -218,8 +220,9 @@ def load_scenario(path: str | Path) -> Scenario:
 
 @lru_cache(maxsize=None)
 def bundled_scenario(name: str) -> Scenario:
-    """One of the bundled scenarios: ``case1`` (every zone moves), ``case2`` (one fixed), ``case3`` (all fixed)."""
-    if name not in BUNDLED:
-        raise ConfigError(f"unknown bundled scenario '{name}'; known: {', '.join(BUNDLED)}")
+    """One of the bundled scenarios: ``case1`` (every zone moves), ``case2`` (one fixed), ``case3``
+    (all fixed), or ``spso-terrain`` (the SPSO elevation model, moving zones)."""
+    if name not in BUNDLED + BUNDLED_GRID:
+        raise ConfigError(f"unknown bundled scenario '{name}'; known: {', '.join(BUNDLED + BUNDLED_GRID)}")
     with resources.as_file(resources.files(__package__) / "scenarios" / f"{name}.toml") as path:
         return load_scenario(path)
