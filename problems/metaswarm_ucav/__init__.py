@@ -1,7 +1,8 @@
 """UCAV 3D path planning in a dynamic environment (Zhang & Duan, PPPIO paper) as a metaswarm plugin.
 
-Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios), ``ucav-spso-terrain`` (real terrain) and
-``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate``
+Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios),
+``ucav-spso-terrain`` (real terrain, a gridded elevation model) and ``ucav`` (any scenario file:
+``--problem-set scenario=FILE``), the ``metaswarm evaluate``
 command, and the solution metrics and report hooks (path files and figures for ``run --out``
 and experiment reports). See ``docs/ucav.md``.
 
