@@ -206,7 +206,7 @@ def test_grid_scenario_errors_are_one_line(tmp_path):
 def test_the_bundled_spso_terrain_scenario():
     s = bundled_scenario("spso-terrain")
     lo, hi = s.z_limits
-    assert lo == pytest.approx(48.92 - 20, abs=0.01) and hi == pytest.approx(296.04 + 20, abs=0.01)
+    assert lo == pytest.approx(48.92 - 100, abs=0.01) and hi == pytest.approx(296.04 + 100, abs=0.01)
     assert len(s.zones) == 6 and any(z.velocity != (0.0, 0.0) for z in s.zones)
 
 
