@@ -18,15 +18,18 @@ term; nearest: degree one). :func:`segment_under_length` splits every segment wh
 a grid line (bilinear: the node lines; nearest: the half-way lines), solves ``g = 0`` on every
 piece, and adds up the parts with ``g < 0``: the result is exact up to rounding, with no
 sampling. It is vectorised over all segments of all paths at once: the crossings of every
-segment are generated in one flat array and sorted per segment (no Python loop over segments,
+segment are generated in flat arrays, each list already in order along its segment, and the
+two lists (``x`` lines, ``y`` lines) merged by rank (no sort, no Python loop over segments,
 pieces or paths).
 
-A coarse pass first discards pieces that cannot be under the terrain: the grid is cut into
-blocks of :data:`BLOCK` × :data:`BLOCK` cells, each block's maximum height (the maximum of a
-bilinear or nearest surface over a cell is at a node) is a piecewise constant upper bound of
-the terrain, and a segment is refined only where its altitude is below that bound. The coarse
-pass is itself exact for the block-maximum surface, so it never discards a piece that is under
-the terrain.
+Two shortcuts, both exact, keep it fast. A coarse pass first discards pieces that cannot be
+under the terrain: the grid is cut into blocks of :data:`BLOCK` × :data:`BLOCK` cells, each
+block's maximum height (the maximum of a bilinear or nearest surface over a cell is at a node)
+is a piecewise constant upper bound of the terrain, and a segment is refined only where its
+altitude is below that bound (the coarse pass is the same computation on the block-maximum
+surface, so it never discards a piece that is under the terrain). Then, per piece, a piece above
+the highest corner of its cell is clear and one below the lowest corner is under all along;
+only the others need the roots.
 """
 
 from __future__ import annotations
@@ -458,7 +461,7 @@ def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolatio
         out[finite] = segment_under_length(H, origin, cell_size, A[finite], B[finite], interpolation, blocks, coefficients)
         out[~finite] = np.nan
         return out
-    candidate = np.minimum(z0, z1) < H.max()
+    candidate = np.minimum(z0, z1) < (blocks.max() if blocks is not None else H.max())
     if blocks is not None and candidate.any():
         # coarse pass: pieces of the candidate segments under the block-maximum surface
         idx = np.flatnonzero(candidate)
