@@ -57,7 +57,7 @@ class TerrainSettings(BaseModel):
 
     model_config = _STRICT
     a: float = Field(0.2, description="constant a of Eq. (1) (U1)")
-    b: float = Field(0.1, description="constant b of Eq. (1) (U1)")
+    b: float = Field(0.1, ge=0, description="constant b of Eq. (1) (U1); >= 0, so that the terrain's curvature is bounded (U12)")
     grid: Path | None = Field(None, description="height grid (.tif, .npy, .npz) instead of Eq. (1); relative to the scenario file")
     cell_size: float = Field(1.0, gt=0, description="grid: map units per cell")
     origin: Point2 = Field((0.0, 0.0), description="grid: (x, y) of the node H[0, 0] (rows are y, columns x)")
@@ -67,6 +67,8 @@ class TerrainSettings(BaseModel):
     y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
     grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
     altitude_margin: float = Field(0.5, ge=0, description="Z_min = grid min − margin, Z_max = grid max + margin (U7)")
+    clearance_tolerance: float = Field(1e-9, gt=0, le=1e-3,
+                                       description="a dip below the terrain shallower than this counts as touching (U12)")
 
     @field_validator("x_range", "y_range")
     @classmethod
