@@ -1,4 +1,4 @@
-"""An experiment's [claim]: parsed with clear errors, and stated in plain words in the report."""
+"""An experiment's [claim] (parsed with clear errors, stated in plain words) and [reports] shares columns."""
 
 import textwrap
 
@@ -6,7 +6,7 @@ import pytest
 
 from metaswarm.errors import ConfigError
 from metaswarm.experiments import load_experiment
-from metaswarm.experiments.report import GroupReport, RowStats, claim_markdown
+from metaswarm.experiments.report import GroupReport, RowStats, _group_markdown, claim_markdown
 
 SPEC = """
 title = "claim"
@@ -51,11 +51,10 @@ def test_claims_parse_and_unknown_labels_are_one_line_errors(tmp_path):
 
 
 def row(label, costs):
-    import numpy as np
+    from metaswarm.experiments.stats import summarize
 
     c = list(map(float, costs))
-    return RowStats(label, "p", label, c, {"mean": float(np.mean(c)), "median": float(np.median(c))},
-                    0, 0, 0, 0, 0, 0, None, None, None, None)
+    return RowStats(label, "p", label, c, summarize(c), 0, 0, 0, 0, 0, 0, None, None, None, None)
 
 
 def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
@@ -74,3 +73,13 @@ def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
     groups[1].rows[0] = row("RS", high)
     _, facts = claim_markdown(section, groups)
     assert facts["problems"]["a"]["verdict"] == "holds"
+
+
+def test_share_columns_show_boolean_metrics_as_percentages(tmp_path):
+    section = load_experiment(write(tmp_path, SPEC + '[reports]\nshares = ["cuts_terrain"]\n')).sections[0]
+    a, b = row("RS", [1, 2, 3]), row("PSO", [4, 5, 6])
+    a.shares, b.shares = {"cuts_terrain": 1 / 3}, {"cuts_terrain": None}
+    md = "\n".join(_group_markdown(section, GroupReport("a", "a", [a, b], "RS"), False, False))
+    assert "| cuts_terrain |" in md
+    lines = [line for line in md.splitlines() if line.startswith("| **RS**") or line.startswith("| PSO")]
+    assert "| 33% |" in lines[0] and "| – |" in lines[1]

@@ -116,12 +116,28 @@ def test_segments_that_cut_the_terrain_are_reported_and_optionally_infinite(tmp_
     on = SpsoProblem(s, representation="cartesian", terrain_check=True)
     m = solution_metrics(off, x)
     assert m["finite"] and m["cuts_terrain"] and not m["feasible"] and m["L_under"] > 0
+    assert not m["feasible_recheck"]                          # plain sampling sees the wall too
     assert np.isfinite(off.evaluate(x[None])[0]) and on.evaluate(x[None])[0] == math.inf
 
 
 def test_metrics_of_a_run_without_any_finite_cost():
     p = SpsoProblem(representation="cartesian")
-    assert solution_metrics(p, np.full(p.dimension, np.nan)) == {"feasible": False, "finite": False}
+    m = solution_metrics(p, np.full(p.dimension, np.nan))
+    assert not m["feasible"] and not m["finite"] and not m["feasible_recheck"]
+
+
+def test_the_exact_terrain_check_and_plain_sampling_agree_on_random_paths():
+    from metaswarm_spso.report import sampled_cut
+
+    # their map, but nodes only 0-20 above the ground, so that segments do cut the terrain
+    p = SpsoProblem(SpsoScenario(z_band=(0.0, 20.0), start=(200.0, 100.0, 10.0), end=(800.0, 800.0, 10.0)),
+                    representation="cartesian")
+    X = p.lower + np.random.default_rng(4).random((60, p.dimension)) * (p.upper - p.lower)
+    t = p.terms(X)
+    sampled = np.array([sampled_cut(p, W) for W in p.polylines(X)])
+    assert sampled.sum() >= 5                                 # long random segments do cut the terrain
+    assert np.all(t["cuts_terrain"][sampled])                 # what sampling sees, the exact check sees
+    assert np.all(sampled[t["L_under"] > 1.0])                # and every cut longer than 1 unit is sampled
 
 
 def test_bad_scenarios_are_clear_errors(flat):

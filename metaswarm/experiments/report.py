@@ -59,6 +59,7 @@ class RowStats:
     unspent_fes: float | None = None
     recheck_share: float | None = None
     feasible_note: str | None = None
+    shares: dict[str, float | None] = field(default_factory=dict)
     p_value: float = math.nan
     p_holm: float = math.nan
     verdict: str = ""
@@ -109,7 +110,8 @@ def _cost(v) -> float:
 class _CellData:
     """Final values and curves of one cell, read from its records."""
 
-    def __init__(self, tasks: Sequence[Task], store: Store):
+    def __init__(self, tasks: Sequence[Task], store: Store, shares: Sequence[str] = ()):
+        self.shares: dict[str, list[bool]] = {k: [] for k in shares}
         self.costs: list[float] = []
         self.fes: list[int] = []
         self.iterations: list[int] = []
@@ -141,6 +143,9 @@ class _CellData:
                 self.recheck.append(recheck)
             if isinstance(metrics.get("feasible_note"), str):
                 self.feasible_note = metrics["feasible_note"]
+            for k, values in self.shares.items():
+                if isinstance(metrics.get(k), bool):
+                    values.append(metrics[k])
             best = np.asarray([_cost(v) for v in r["history_best"]], dtype=float)
             self.curves_it.append((np.asarray(r["history_iterations"]), best))
             self.curves_fe.append((np.asarray(r["history_evaluations"]), best))
@@ -176,7 +181,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     budget_fe = section.termination.evaluations
     for cell in cells:
         tasks = by_cell[(section.name, cell.problem.label, cell.algorithm.label)]
-        data = _CellData(tasks, store)
+        data = _CellData(tasks, store, section.reports.shares)
         stats = summarize(data.costs)
         unspent = None
         if budget_fe is not None:
@@ -189,6 +194,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             feasible_share=(float(np.mean(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
             recheck_share=(float(np.mean(data.recheck)) if data.recheck else None), feasible_note=data.feasible_note,
+            shares={k: (float(np.mean(v)) if v else None) for k, v in data.shares.items()},
         ))
         if section.reports.convergence:
             bands_it[cell.row] = convergence_band(data.curves_it)
@@ -254,7 +260,8 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         "mean_fes": r.mean_fes, "mean_iterations": r.mean_iterations, "unspent_fes": num(r.unspent_fes),
         "mean_time_s": r.mean_time_s, "total_time_s": r.total_time_s,
         "mean_cpu_s": r.mean_cpu_s, "total_cpu_s": r.total_cpu_s,
-        "feasible_share": r.feasible_share, "feasible_recheck_share": r.recheck_share, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
+        "feasible_share": r.feasible_share, "feasible_recheck_share": r.recheck_share,
+        **{f"{k}_share": v for k, v in r.shares.items()}, "p_value": num(r.p_value), "p_holm": num(r.p_holm),
         "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
     }
@@ -327,6 +334,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     show_recheck = show_feasible and any(r.recheck_share is not None for r in g.rows)
     if show_feasible:
         head += ["feasible"] + (["re-check"] if show_recheck else [])
+    head += list(section.reports.shares)
     if section.reports.tests and len(g.rows) > 1:
         head += ["p (rank-sum vs best)", "p (Holm)", "verdict"]
     rows = []
@@ -343,6 +351,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
         if show_feasible:
             cells += ["–" if v is None else f"{100 * v:.0f}%"
                       for v in [r.feasible_share] + ([r.recheck_share] if show_recheck else [])]
+        cells += ["–" if r.shares.get(k) is None else f"{100 * r.shares[k]:.0f}%" for k in section.reports.shares]
         if section.reports.tests and len(g.rows) > 1:
             cells += ["" if r.row == g.best else _fmt_p(r.p_value), "" if r.row == g.best else _fmt_p(r.p_holm), r.verdict]
         rows.append(cells)

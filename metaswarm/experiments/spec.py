@@ -95,6 +95,8 @@ class ReportSpec(_Model):
     solutions: bool = True
     tests: bool = True
     alpha: float = Field(0.05, gt=0, lt=1)
+    #: Boolean solution metrics (``metaswarm_solution_metrics``) shown as a share of runs, one column each.
+    shares: tuple[str, ...] = ()
 
 
 class ReferenceSpec(_Model):

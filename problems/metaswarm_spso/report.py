@@ -32,15 +32,39 @@ def _plain(v):
     return v
 
 
+FEASIBLE_NOTE = ("SPSO benchmark: a path is feasible when its cost by their terms is finite (no threat collision, "
+                 "no node below ground) and no segment between nodes cuts the bilinear terrain (S2, exact by cell "
+                 "crossings and roots); the 're-check' column samples every segment every 0.1 map units instead.")
+
+#: Step of the independent re-check of S2 by plain sampling.
+RECHECK_STEP = 0.1
+
+
+def sampled_cut(problem: SpsoProblem, W: np.ndarray, step: float = RECHECK_STEP) -> bool:
+    """True if a sample every ``step`` (horizontal) along a segment of the path ``W`` (z above
+    ground, one path) lies below the bilinear terrain: plain sampling, independent of S2's roots."""
+    grid = problem.cost.bilinear
+    A = np.array(W, dtype=float)
+    A[:, 2] += grid.height(A[:, 0], A[:, 1])                  # absolute altitudes on the bilinear terrain
+    D = np.diff(A, axis=0)
+    counts = np.maximum(1, np.ceil(np.hypot(D[:, 0], D[:, 1]) / step)).astype(int)
+    seg = np.repeat(np.arange(D.shape[0]), counts + 1)
+    s = np.concatenate([np.linspace(0.0, 1.0, c + 1) for c in counts])
+    P = A[seg] + s[:, None] * D[seg]
+    return bool((P[:, 2] - grid.height(P[:, 0], P[:, 1]) < -1e-9).any())
+
+
 def solution_metrics(problem: SpsoProblem, x) -> dict:
     """``feasible`` (certified, see the module docstring), ``finite`` (theirs), ``cuts_terrain``,
-    ``L_under`` (S2) and ``total``, ``J1`` … ``J4``."""
+    ``L_under`` (S2), ``total``, ``J1`` … ``J4``; ``feasible_recheck`` by plain sampling."""
     x = np.asarray(x, dtype=float)
     if not np.all(np.isfinite(x)):          # a run that never found a finite cost has no best path
-        return {"feasible": False, "finite": False}
+        return {"feasible": False, "finite": False, "feasible_recheck": False, "feasible_note": FEASIBLE_NOTE}
     t = problem.terms(x)
     out = {k: _plain(v[0]) for k, v in t.items()}
     out["feasible"] = bool(t["finite"][0]) and not bool(t["cuts_terrain"][0])
+    out["feasible_recheck"] = bool(t["finite"][0]) and not sampled_cut(problem, problem.decode(x))
+    out["feasible_note"] = FEASIBLE_NOTE
     return out
 
 
