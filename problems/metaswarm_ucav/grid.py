@@ -22,14 +22,13 @@ segment are generated in flat arrays, each list already in order along its segme
 two lists (``x`` lines, ``y`` lines) merged by rank (no sort, no Python loop over segments,
 pieces or paths).
 
-Two shortcuts, both exact, keep it fast. A coarse pass first discards pieces that cannot be
-under the terrain: the grid is cut into blocks of :data:`BLOCK` × :data:`BLOCK` cells, each
-block's maximum height (the maximum of a bilinear or nearest surface over a cell is at a node)
-is a piecewise constant upper bound of the terrain, and a segment is refined only where its
-altitude is below that bound (the coarse pass is the same computation on the block-maximum
-surface, so it never discards a piece that is under the terrain). Then, per piece, a piece above
-the highest corner of its cell is clear and one below the lowest corner is under all along;
-only the others need the roots.
+Two shortcuts, both exact, keep it fast. Coarse passes first decide whole stretches: the grid
+is cut into blocks of ``b × b`` cells (``b`` in :data:`LEVELS`, coarsest first), and a segment is
+split at the block lines; a piece at or above its block's highest node is clear, one below its
+block's lowest node is under all along (a bilinear or nearest surface takes its extremes over a
+cell at its nodes), and only the others go on to the next, finer pass. Then, per cell piece, one
+above the highest corner of its cell is clear and one below the lowest corner is under all
+along; only the others need the roots.
 """
 
 from __future__ import annotations
@@ -47,8 +46,9 @@ from .terrain import Terrain
 
 Interpolation = Literal["bilinear", "nearest"]
 
-#: Block size (in cells) of the coarse pass of :func:`segment_under_length`.
-BLOCK = 16
+#: Block sizes (in cells) of the coarse passes of :func:`segment_under_length`, coarsest first.
+LEVELS = (16, 4)
+BLOCK = LEVELS[0]
 
 
 class ElevationGrid:
@@ -82,7 +82,7 @@ class ElevationGrid:
         self.y_range = (self.origin[1], self.origin[1] + (ny - 1) * self.cell_size[1])
         self.min_height = float(H.min())
         self.max_height = float(H.max())
-        self._blocks = _block_max(H, BLOCK)
+        self._blocks = block_bounds(H)
         self._coefficients = cell_coefficients(H) if interpolation == "bilinear" else None
 
     @property
@@ -436,11 +436,42 @@ def _under_on_pieces(H, C, u0, v0, z0, u1, v1, z1, seg, sa, sb, interpolation):
     return out
 
 
+def block_bounds(H: np.ndarray, levels=LEVELS) -> tuple[tuple[int, np.ndarray, np.ndarray], ...]:
+    """Per level ``b`` of :data:`LEVELS`: ``(b, block maxima, block minima)`` of ``H`` (:func:`_block_max`)."""
+    return tuple((b, _block_max(H, b), -_block_max(-H, b)) for b in levels)
+
+
+def _coarse(level, seg, u0, v0, z0, u1, v1, z1, length, out):
+    """One coarse pass: split the (sub-)segments at the block lines of ``level = (b, top, bottom)``;
+    a piece at or above its block's maximum is clear, one below its block's minimum is under all
+    along (added to ``out[seg]``); the others are returned as sub-segments for the next pass."""
+    b, top, bottom = level
+    by, bx = top.shape
+    cu0, cv0, cu1, cv1 = u0 / b, v0 / b, u1 / b, v1 / b
+    k, sa, sb = _pieces(cu0, cv0, cu1, cv1, (1.0, bx - 1.0, 1.0), (1.0, by - 1.0, 1.0))
+    mid = 0.5 * (sa + sb)
+    mu = np.clip(cu0[k] + mid * (cu1 - cu0)[k], 0.0, bx - 1e-9).astype(np.intp)
+    mv = np.clip(cv0[k] + mid * (cv1 - cv0)[k], 0.0, by - 1e-9).astype(np.intp)
+    dz = (z1 - z0)[k]
+    za = z0[k] + sa * dz
+    zb = z0[k] + sb * dz
+    z_lo, z_hi = np.minimum(za, zb), np.maximum(za, zb)
+    width = sb - sa
+    under = (z_hi < bottom[mv, mu]) & (width > 0)
+    if under.any():
+        out += np.bincount(seg[k[under]], weights=width[under] * length[k[under]], minlength=out.shape[0])
+    low = (z_lo < top[mv, mu]) & ~under & (width > 0)
+    k, sa, sb = k[low], sa[low], sb[low]
+    du, dv, dz = (u1 - u0)[k], (v1 - v0)[k], (z1 - z0)[k]
+    return (seg[k], u0[k] + sa * du, v0[k] + sa * dv, z0[k] + sa * dz, u0[k] + sb * du, v0[k] + sb * dv,
+            z0[k] + sb * dz, length[k] * (sb - sa))
+
+
 def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolation = "bilinear",
-                         blocks: np.ndarray | None = None, coefficients: np.ndarray | None = None) -> np.ndarray:
+                         blocks=None, coefficients: np.ndarray | None = None) -> np.ndarray:
     """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``) strictly below the grid terrain ``H``
-    (module docstring). ``blocks``: the block maxima of :data:`BLOCK` cells, for the coarse pass;
-    ``coefficients``: :func:`cell_coefficients` of ``H`` (computed when not given)."""
+    (module docstring). ``blocks``: :func:`block_bounds` of ``H``, for the coarse passes (none if
+    not given); ``coefficients``: :func:`cell_coefficients` of ``H`` (computed when not given)."""
     if coefficients is None and interpolation == "bilinear":
         coefficients = cell_coefficients(H)
     k = A.shape[0]
@@ -451,43 +482,25 @@ def segment_under_length(H, origin, cell_size, A, B, interpolation: Interpolatio
     scale = np.abs(D).max(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         L = scale * np.sqrt(np.square(np.where(scale[:, None] > 0, D / scale[:, None], 0.0)).sum(axis=1))  # no overflow
-    cx, cy = cell_size
-    u0, v0 = (A[:, 0] - origin[0]) / cx, (A[:, 1] - origin[1]) / cy
-    u1, v1 = (B[:, 0] - origin[0]) / cx, (B[:, 1] - origin[1]) / cy
-    z0, z1 = A[:, 2], B[:, 2]
-    ny, nx = H.shape
     finite = np.isfinite(A).all(axis=1) & np.isfinite(B).all(axis=1)
     if not finite.all():                          # NaN or infinite coordinates: NaN length
         out[finite] = segment_under_length(H, origin, cell_size, A[finite], B[finite], interpolation, blocks, coefficients)
         out[~finite] = np.nan
         return out
-    candidate = np.minimum(z0, z1) < (blocks.max() if blocks is not None else H.max())
-    if blocks is not None and candidate.any():
-        # coarse pass: pieces of the candidate segments under the block-maximum surface
-        idx = np.flatnonzero(candidate)
-        cu0, cv0, cu1, cv1 = u0[idx] / BLOCK, v0[idx] / BLOCK, u1[idx] / BLOCK, v1[idx] / BLOCK
-        by, bx = blocks.shape
-        seg, sa, sb = _pieces(cu0, cv0, cu1, cv1, (1.0, bx - 1.0, 1.0), (1.0, by - 1.0, 1.0))
-        mu = np.clip(cu0[seg] + 0.5 * (sa + sb) * (cu1 - cu0)[seg], 0.0, bx - 1e-9)
-        mv = np.clip(cv0[seg] + 0.5 * (sa + sb) * (cv1 - cv0)[seg], 0.0, by - 1e-9)
-        top = blocks[mv.astype(np.intp), mu.astype(np.intp)]
-        za = z0[idx][seg] + sa * (z1 - z0)[idx][seg]
-        zb = z0[idx][seg] + sb * (z1 - z0)[idx][seg]
-        low = (np.minimum(za, zb) < top) & (sb > sa)
-        if not low.any():
+    cx, cy = cell_size
+    u0, v0 = (A[:, 0] - origin[0]) / cx, (A[:, 1] - origin[1]) / cy
+    u1, v1 = (B[:, 0] - origin[0]) / cx, (B[:, 1] - origin[1]) / cy
+    z0, z1 = A[:, 2], B[:, 2]
+    idx = np.flatnonzero(np.minimum(z0, z1) < H.max())
+    sub = (idx, u0[idx], v0[idx], z0[idx], u1[idx], v1[idx], z1[idx], L[idx])
+    for level in blocks or ():
+        if sub[0].size == 0:
             return out
-        # refine only the low pieces: each becomes a sub-segment of its own
-        seg, sa, sb = idx[seg[low]], sa[low], sb[low]
-        du, dv, dz = u1 - u0, v1 - v0, z1 - z0
-        su0, sv0, sz0 = u0[seg] + sa * du[seg], v0[seg] + sa * dv[seg], z0[seg] + sa * dz[seg]
-        su1, sv1, sz1 = u0[seg] + sb * du[seg], v0[seg] + sb * dv[seg], z0[seg] + sb * dz[seg]
-        share = _fine(H, coefficients, su0, sv0, sz0, su1, sv1, sz1, interpolation) * (sb - sa)
-        out += np.bincount(seg, weights=share * L[seg], minlength=k)
-        return out
-    idx = np.flatnonzero(candidate)
-    if idx.size:
-        share = _fine(H, coefficients, u0[idx], v0[idx], z0[idx], u1[idx], v1[idx], z1[idx], interpolation)
-        out[idx] = share * L[idx]
+        sub = _coarse(level, *sub, out)
+    seg, su0, sv0, sz0, su1, sv1, sz1, length = sub
+    if seg.size:
+        share = _fine(H, coefficients, su0, sv0, sz0, su1, sv1, sz1, interpolation)
+        out += np.bincount(seg, weights=share * length, minlength=k)
     return out
 
 
