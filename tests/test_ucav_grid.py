@@ -95,15 +95,18 @@ def test_grid_under_length_equals_dense_sampling_and_the_verdict_never_disagrees
     assert np.all(dense[exact > 4 * crossings * L / (samples - 1)] > 0)
 
 
-def test_the_coarse_pass_changes_nothing():
+@pytest.mark.parametrize("low, interpolation", [(0.0, "bilinear"), (40.0, "bilinear"), (40.0, "nearest")])
+def test_the_coarse_passes_change_nothing(low, interpolation):
+    # low = 40: a plateau with small bumps, so that many pieces lie under a whole block
     rng = np.random.default_rng(3)
-    H = rng.uniform(0, 50, (3 * BLOCK + 5, 2 * BLOCK + 3))
-    g = ElevationGrid(H)
+    H = low + rng.uniform(0, 50 - low, (3 * BLOCK + 5, 2 * BLOCK + 3))
+    g = ElevationGrid(H, interpolation=interpolation)
     k = 200
-    A = np.column_stack([rng.uniform(-5, 40, k), rng.uniform(-5, 60, k), rng.uniform(0, 60, k)])
-    B = np.column_stack([rng.uniform(-5, 40, k), rng.uniform(-5, 60, k), rng.uniform(0, 60, k)])
+    top = 60 + 1.5 * low
+    A = np.column_stack([rng.uniform(-5, 40, k), rng.uniform(-5, 60, k), rng.uniform(0, top, k)])
+    B = np.column_stack([rng.uniform(-5, 40, k), rng.uniform(-5, 60, k), rng.uniform(0, top, k)])
     with_blocks = g.under_length(A, B)
-    without = segment_under_length(g.heights, g.origin, g.cell_size, A, B, "bilinear", None)
+    without = segment_under_length(g.heights, g.origin, g.cell_size, A, B, interpolation, None)
     np.testing.assert_allclose(with_blocks, without, rtol=1e-12, atol=1e-9)
     assert (with_blocks > 0).sum() > 20 and (with_blocks == 0).sum() > 20
 
