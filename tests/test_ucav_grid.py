@@ -219,3 +219,13 @@ def test_every_algorithm_plans_over_the_real_terrain(algorithm):
 
     r = minimize("ucav-spso-terrain", algorithm, iterations=3, seed=2, population_size=12)
     assert math.isfinite(r.best_cost) and r.evaluations > 0
+
+
+def test_reports_say_how_a_grid_verdict_is_decided():
+    from metaswarm.registry import get_registry
+    from metaswarm_ucav.report import FEASIBLE_NOTE_GRID, solution_metrics
+
+    p = get_registry().make_problem("ucav-spso-terrain")
+    m = solution_metrics(p, 0.5 * (p.lower + p.upper))
+    assert m["feasible_note"] == FEASIBLE_NOTE_GRID and m["L_under_error"] == 0.0
+    assert m["feasible"] == m["feasible_recheck"]

@@ -26,6 +26,11 @@ from .reference import path_cost
 FEASIBLE_NOTE = ("UCAV feasibility is certified (spec U12): from the terrain's curvature bound, every piece of "
                  "the path is proven clear of the terrain or a point below it is found, so the verdict is the "
                  "same at any sample step; the 're-check' column is an independent plain sampling at step 0.01.")
+#: The same for a gridded terrain (:mod:`.grid`): exact, not from a curvature bound.
+FEASIBLE_NOTE_GRID = ("UCAV feasibility on a gridded terrain is exact: the length below the bilinear (or nearest) "
+                      "terrain comes from the cell crossings and the roots of the clearance in each cell, so the "
+                      "verdict is the same at any sample step; the 're-check' column is an independent plain "
+                      "sampling at step 0.01.")
 
 
 def _recheck(problem: UcavProblem, waypoints: np.ndarray) -> dict:
@@ -37,7 +42,7 @@ def solution_metrics(problem: UcavProblem, x) -> dict:
 
     Keys: the :data:`~.cost.TERM_KEYS` (``feasible`` certified), ``sample_step``,
     ``feasible_recheck``, ``total_recheck``, ``L_under_recheck``, ``recheck_sample_step`` and
-    ``feasible_note`` (:data:`FEASIBLE_NOTE`).
+    ``feasible_note`` (:data:`FEASIBLE_NOTE`, or :data:`FEASIBLE_NOTE_GRID` on a gridded terrain).
     """
     x = np.asarray(x, dtype=float)
     terms = problem.terms(x).row(0)
@@ -45,7 +50,8 @@ def solution_metrics(problem: UcavProblem, x) -> dict:
     out = dict(terms)
     out.update({"sample_step": problem.sample_step, "feasible_recheck": bool(fine["feasible"]),
                 "total_recheck": fine["total"], "L_under_recheck": fine["L_under"],
-                "recheck_sample_step": RECHECK_SAMPLE_STEP, "feasible_note": FEASIBLE_NOTE})
+                "recheck_sample_step": RECHECK_SAMPLE_STEP,
+                "feasible_note": FEASIBLE_NOTE if problem.scenario.terrain.grid is None else FEASIBLE_NOTE_GRID})
     return out
 
 
