@@ -444,11 +444,6 @@ def load_experiment(path: str | Path) -> ExperimentSpec:
                           tuple(sections), str(path))
 
 
-__all__ = [
-    "AlgorithmItem", "Cell", "ExperimentSpec", "ProblemItem", "ReferenceSpec", "ReportSpec", "SectionSpec",
-    "load_experiment", "parse_section", "AlgorithmSpec",
-]
-
 
 def _parse_claim(data, problems, algorithms, where: str) -> ClaimSpec | None:
     if data is None:
@@ -459,3 +454,10 @@ def _parse_claim(data, problems, algorithms, where: str) -> ClaimSpec | None:
         if label is not None and label not in labels:
             raise ConfigError(f"{where}: claim: unknown {kind} label '{label}'; {kind} labels: {', '.join(sorted(labels))}")
     return claim
+
+
+__all__ = [
+    "AlgorithmItem", "Cell", "ExperimentSpec", "ProblemItem", "ReferenceSpec", "ReportSpec", "SectionSpec",
+    "load_experiment", "parse_section", "AlgorithmSpec",
+]
+
