@@ -444,7 +444,6 @@ def load_experiment(path: str | Path) -> ExperimentSpec:
                           tuple(sections), str(path))
 
 
-
 def _parse_claim(data, problems, algorithms, where: str) -> ClaimSpec | None:
     if data is None:
         return None
