@@ -34,8 +34,12 @@ def height(x, y, a: float = 0.2, b: float = 0.1) -> np.ndarray:
     """Terrain altitude ``z(x, y)`` of Eq. (1) in double precision (U1: ``a = 0.2``, ``b = 0.1``)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    r = np.sqrt(x * x + y * y)
-    return np.sin(x / 5 + 1) + np.sin(y / 5) + np.cos(a * r) + np.sin(b * r)
+    r = np.hypot(x, y)
+    z = np.cos(a * r)                                    # (full broadcast shape first)
+    z += np.sin(x * 0.2 + 1)
+    z += np.sin(y * 0.2)
+    z += np.sin(b * r)
+    return z
 
 
 def height_f32(x: np.ndarray, y: np.ndarray, a: float, b: float) -> np.ndarray:
@@ -113,8 +117,8 @@ class Terrain(ABC):
     def segment_curvature_bounds(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per segment ``(H_j, H⁺_j)``: along the horizontal line of segment ``j`` the terrain's
         second derivative lies in ``[−H_j, H⁺_j]``. The default is :attr:`curvature_bound` and
-        ``inf`` (no upper bound known); ``H_j`` decides the verdict, ``H⁺_j`` only tightens the
-        error bound of ``L_under``."""
+        ``inf`` (no upper bound known). The verdict uses :attr:`curvature_bound`; ``H⁺_j`` only
+        tightens the error bound of ``L_under``."""
         k = starts.shape[0]
         return np.full(k, float(self.curvature_bound)), np.full(k, np.inf)
 
@@ -157,17 +161,19 @@ class Terrain(ABC):
         touching (U12, U13).
 
         Certified clearance (U12, proof in ``docs/ucav.md``). Each segment of length ``L`` is
-        split into ``ceil(L / step)`` equal pieces. On a piece of horizontal length ``h`` the
-        clearance ``g = z − height`` of the straight path has second derivative ``<= H·…`` so
-        that ``g(t) >= (1 − t)·g0 + t·g1 − c·t·(1 − t)`` for ``t ∈ [0, 1]``, ``c = H_j·h²/2``
-        (:meth:`segment_curvature_bounds`). A piece whose ends are on or above the terrain and
-        whose lower bound stays ``>= 0`` is certified clear; one whose lower bound dips below 0
+        split into ``ceil(L / step)`` equal pieces. Along the straight path the clearance
+        ``g = z − height`` has second derivative ``<= H·|u_xy|²`` (``H`` the
+        :attr:`curvature_bound`, ``u_xy`` the horizontal part of the unit direction), so on a
+        piece of horizontal length ``h``, ``g(t) >= (1 − t)·g0 + t·g1 − c·t·(1 − t)`` for ``t ∈
+        [0, 1]`` with ``c = H·h²/2``. A piece whose ends are on or above the terrain and whose
+        lower bound stays ``>= 0`` (``√g0 + √g1 >= √c``) is certified clear; one whose lower bound dips below 0
         is split in four and the parts are checked again, until each part is certified, has an
         end below the terrain, or can dip by at most ``tolerance`` (``c/4 <= tolerance``: counts
         as touching). A piece with an end below contributes, as in plain sampling, the part of
-        its length where the linear interpolation of ``g`` is negative. So ``L_under > 0`` if
-        and only if a point of the segment was found below the terrain, and ``L_under = 0``
-        certifies that no point dips deeper than ``tolerance``, whatever ``step``.
+        its length where the linear interpolation of ``g`` is negative; a clearance in
+        ``[−tolerance, 0)`` counts as 0. So ``L_under > 0`` if and only if a point of the segment
+        was found more than ``tolerance`` below the terrain, and ``L_under = 0`` certifies that
+        no point dips deeper than ``tolerance``, whatever ``step``.
 
         The error bound encloses the exact length of ``{g < 0}``: per piece with an end below,
         the distance of the estimate to the lengths where the lower bound and the upper bound
@@ -186,24 +192,31 @@ class Terrain(ABC):
         g, error = self.sample_clearance(starts, steps, n_pieces)
         first = np.cumsum(n_pieces + 1) - (n_pieces + 1)
         last = first + n_pieces
-        layout = _Layout(self, starts, steps, first, last, exclude_start, exclude_end, tolerance)
+        layout = _Layout(self, starts, steps, first, last, tolerance)
 
-        # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance`` (their sign
-        # is then settled; their lower bound ``g − error − tolerance`` is ``max(g − …, 0)``).
+        # Excluded ends count as ``>= 0``: raised to just above ``error + tolerance``, their
+        # lower bound ``g − error − tolerance`` is that of the clamped clearance.
         raised = np.nextafter(g.dtype.type(error + tolerance), g.dtype.type(np.inf))
         excluded = [first[exclude_start]] if exclude_start is not None else []
         excluded += [last[exclude_end]] if exclude_end is not None else []
         if excluded:
             idx = np.concatenate(excluded) if len(excluded) > 1 else excluded[0]
             g[idx] = np.maximum(g[idx], raised)
-        # Samples surely below; those whose sign is uncertain are recomputed exactly.
-        neg = g < -(error + tolerance)
-        if error > 0:
-            amb = np.flatnonzero(np.abs(g) <= error + tolerance)
+            layout.excluded = np.zeros(g.shape[0], dtype=bool)
+            layout.excluded[idx] = True
+        # Samples below the terrain: surely so, or (uncertain sign) recomputed exactly, so that
+        # which pieces are below does not depend on ``error`` (nor on the rest of the batch).
+        # ``near``: samples within the largest dip bound of a base piece above the surface, or
+        # of uncertain sign (used again below).
+        high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
+        near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
+        neg = g < low
+        if error > 0 and near.size:
+            amb = near[np.abs(g[near]) <= error + tolerance]
             if amb.size:
                 neg[amb] = layout.exact(amb, layout.segment(amb)) < 0
 
-        # Pieces with one end below: their share, as in plain sampling, from exact values.
+        # Pieces with an end surely below: their share, as in plain sampling, from exact values.
         piece = L / counts
         both = np.zeros(g.shape[0], dtype=np.int8)
         np.logical_and(neg[:-1], neg[1:], out=both[:-1].view(bool))
@@ -212,32 +225,26 @@ class Terrain(ABC):
         cross = np.flatnonzero(neg[:-1] != neg[1:])
         if cross.size:
             cross_seg = layout.segment(cross)
-            keep = cross < last[cross_seg]
-            cross, cross_seg = cross[keep], cross_seg[keep]
-            m = cross.size
-            ge = layout.exact(np.concatenate([cross, cross + 1]), np.concatenate([cross_seg, cross_seg]))
-            c0, c1 = ge[:m], ge[m:]
-            share = (np.maximum(-c0, 0.0) + np.maximum(-c1, 0.0)) / (np.abs(c0) + np.abs(c1))
-            under += np.bincount(cross_seg, weights=share * piece[cross_seg], minlength=k)
+            inside = cross < last[cross_seg]                # (not a "piece" joining two segments)
+            cross, cross_seg = cross[inside], cross_seg[inside]
+            under += self._shares(layout, cross, cross_seg, piece, k)
         dip_high = err = None
         if with_error:
             dip_high = 0.5 * self.segment_curvature_bounds(starts, ends)[1] * h2
             err = self._sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
 
         # Pieces next to a sample near the surface (within the largest dip bound of a base
-        # piece): certified when ``√g0 + √g1 >= √c`` holds for lower bounds ``g − error`` of
-        # their end clearances (docs/ucav.md); the others, if on or above at both ends, are
-        # refined from exact values. (Pieces with an end below were counted above.)
-        high, low = 0.25 * float(dip.max(initial=0.0)) + error, -(error + tolerance)
-        near = np.flatnonzero(np.abs(g - 0.5 * (high + low)) <= 0.5 * (high - low))
+        # piece), no end below: certified when ``√g0 + √g1 >= √c`` for lower bounds ``g − error
+        # − tolerance`` of their end clearances (docs/ucav.md); the others get exact end
+        # clearances and are certified or refined.
         if near.size:
             seg = layout.segment(near)
             left = np.concatenate([near - 1, near])       # pieces ending and starting at a near sample
             seg = np.concatenate([seg, seg])
-            r = np.sqrt(np.maximum(np.concatenate([g.take(left, mode="clip"), g.take(left + 1, mode="clip")])
-                                   - (error + tolerance), 0.0))
-            n_left = left.size
-            doubt = np.flatnonzero(r[:n_left] + r[n_left:] < np.sqrt(dip[seg]))
+            with np.errstate(invalid="ignore"):           # (a negative lower bound: NaN, not certified)
+                r = np.sqrt(np.concatenate([g.take(left, mode="clip"), g.take(left + 1, mode="clip")]) + low)
+                n_left = left.size
+                doubt = np.flatnonzero(~(r[:n_left] + r[n_left:] >= np.sqrt(dip[seg])))
             if doubt.size:
                 left, seg = left[doubt], seg[doubt]
                 ok = (left >= first[seg]) & (left < last[seg])   # (not a "piece" joining two segments)
@@ -246,16 +253,21 @@ class Terrain(ABC):
                 seg = layout.segment(left)
                 q = left.size
                 ge = layout.exact(np.concatenate([left, left + 1]), np.concatenate([seg, seg]))
-                fine = (ge[:q] >= 0) & (ge[q:] >= 0)
-                if fine.any():
-                    left, seg = left[fine], seg[fine]
+                g0, g1 = ge[:q], ge[q:]                   # (>= 0: no end below)
+                if left.size:
                     extra, extra_err = self._refine(layout, dip, dip_high, piece, seg,
-                                                    (left - first[seg]).astype(float), ge[:q][fine], ge[q:][fine],
-                                                    tolerance, with_error)
+                                                    (left - first[seg]).astype(float), g0, g1, tolerance, with_error)
                     under += extra
                     if with_error:
                         err += extra_err
         return under, err
+
+    @staticmethod
+    def _shares(layout, idx, seg, piece, k):
+        """Per segment, the length below of the base pieces starting at samples ``idx``."""
+        m = idx.size
+        ge = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
+        return _share_sum(ge[:m], ge[m:], seg, piece, k)
 
     def _refine(self, layout, dip, dip_high, piece, seg, a, g0, g1, tolerance, with_error, parts: int = 4):
         """Certify the pieces ``[a, a + w]`` (in units of their segment's base step) whose ends
@@ -266,13 +278,15 @@ class Terrain(ABC):
         err = np.zeros(k) if with_error else None
         w = 1.0
         q = np.arange(1, parts, dtype=float)
+        root_dip = np.sqrt(dip)
         while seg.size:
-            c = dip[seg] * (w * w)
-            clear = _lower_bound_min(g0, g1, c) >= 0
-            touching = ~clear & (0.25 * c <= tolerance)
-            if with_error and touching.any():
-                err += np.bincount(seg[touching], weights=w * piece[seg[touching]], minlength=k)
-            split = ~(clear | touching)
+            rc = root_dip[seg] * w                          # √c of the pieces
+            split = np.sqrt(g0) + np.sqrt(g1) < rc          # not certified clear (docs/ucav.md) ...
+            touching = split & (rc * rc <= 4 * tolerance)   # ... but able to dip at most the tolerance
+            if touching.any():
+                split &= ~touching
+                if with_error:
+                    err += np.bincount(seg[touching], weights=w * piece[seg[touching]], minlength=k)
             if not split.any():
                 break
             seg, a, g0, g1 = seg[split], a[split], g0[split], g1[split]
@@ -322,24 +336,19 @@ class _Layout:
     segments, listed segment after segment from ``first[j]``; exact clearances at any of them,
     excluded ends clamped to ``>= 0``."""
 
-    def __init__(self, terrain: Terrain, starts, steps, first, last, exclude_start, exclude_end, tolerance):
+    def __init__(self, terrain: Terrain, starts, steps, first, last, tolerance):
         self.terrain, self.starts, self.steps, self.first, self.last = terrain, starts, steps, first, last
-        self.exclude_start, self.exclude_end, self.tolerance = exclude_start, exclude_end, tolerance
+        self.tolerance = tolerance
+        self.excluded: np.ndarray | None = None           # mask of the excluded samples
 
     def segment(self, idx: np.ndarray) -> np.ndarray:
         return np.searchsorted(self.first, idx, side="right") - 1
 
     def exact(self, idx: np.ndarray, seg: np.ndarray) -> np.ndarray:
         """Clearance at samples ``idx`` of segments ``seg``."""
-        g = self.exact_at(seg, (idx - self.first[seg]).astype(float))
-        clamp = None
-        if self.exclude_start is not None:
-            clamp = (idx == self.first[seg]) & self.exclude_start[seg]
-        if self.exclude_end is not None:
-            at_end = (idx == self.last[seg]) & self.exclude_end[seg]
-            clamp = at_end if clamp is None else clamp | at_end
-        if clamp is not None:
-            np.maximum(g, 0.0, out=g, where=clamp)
+        g = self.exact_at(seg, idx - self.first[seg])
+        if self.excluded is not None:
+            np.maximum(g, 0.0, out=g, where=self.excluded[idx])
         return g
 
     def exact_at(self, seg: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -354,12 +363,11 @@ class _Layout:
         return g
 
 
-def _lower_bound_min(g0, g1, c):
-    """Minimum over ``t ∈ [0, 1]`` of ``(1 − t)·g0 + t·g1 − c·t·(1 − t)`` (``c >= 0``)."""
-    d = c - (g1 - g0)                                     # the minimum is inside when |g1 − g0| < c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inside = g0 - d * d / (4 * c)
-    return np.where(np.abs(g1 - g0) < c, inside, np.minimum(g0, g1))
+def _share_sum(g0, g1, seg, piece, k):
+    """Per segment, the length where the chord between clearances ``g0`` and ``g1`` (at least
+    one negative) is negative, over base pieces of segments ``seg``."""
+    share = (np.maximum(-g0, 0.0) + np.maximum(-g1, 0.0)) / (np.abs(g0) + np.abs(g1))
+    return np.bincount(seg, weights=share * piece[seg], minlength=k)
 
 
 def _negative_fraction(g0, g1, kappa):
@@ -370,6 +378,9 @@ def _negative_fraction(g0, g1, kappa):
     finite = np.isfinite(kappa)
     out[~finite] = np.where(kappa[~finite] > 0, 1.0, 0.0)
     a, g0f, g1f = kappa[finite], g0[finite], g1[finite]
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(g0f)), np.abs(g1f))   # (no under- or overflow)
+    scale[scale == 0] = 1.0
+    a, g0f, g1f = a / scale, g0f / scale, g1f / scale
     b = g1f - g0f - a
     c = g0f
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -458,13 +469,19 @@ class SineTerrain(Terrain):
 
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
-        of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32."""
+        of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
+        double precision (error 0) for coordinates too large for that to help."""
+        rows = np.empty((7, counts.size), dtype=np.float32)
+        with np.errstate(over="ignore", invalid="ignore"):
+            rows[0:3] = starts.T
+            rows[3:6] = steps.T
+            start = np.abs(rows[0:3])
+            reach = (start + np.abs(rows[3:6]) * counts.astype(np.float32)).max(axis=1, initial=0.0)
+        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
+            return super().sample_clearance(starts, steps, counts)
         reps = counts + 1
         first = np.cumsum(reps) - reps
         N = int(reps.sum())
-        rows = np.empty((7, counts.size), dtype=np.float32)
-        rows[0:3] = starts.T
-        rows[3:6] = steps.T
         rows[6] = first                                  # (exact in float32 below 2**24)
         R = np.repeat(rows, reps, axis=1)
         i = np.subtract(_arange32(N), R[6], out=R[6])   # sample index within its segment
@@ -475,11 +492,11 @@ class SineTerrain(Terrain):
         y += R[1]
         z += R[2]
         z -= height_f32(x, y, self.a, self.b)
-        ends = np.abs(rows[0:3]) + np.abs(rows[3:6]) * counts.astype(np.float32)
-        bound = fast_error_bound(*np.maximum(np.abs(rows[0:3]), ends).max(axis=1).tolist(), self.a, self.b)
-        return z, bound
+        return z, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
+#: Beyond this many map units from the origin, samples are evaluated in double precision.
+_FLOAT32_REACH = 1e6
 _RANGE32 = [np.arange(0, dtype=np.float32)]
 
 
