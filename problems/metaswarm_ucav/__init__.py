@@ -10,7 +10,8 @@ Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
 :func:`~.scenario.bundled_scenario`, :func:`~.cost.evaluate_polylines` (any polyline from S to
 T), :class:`~.problem.UcavProblem` (the decision vector of Section 2.3),
 :func:`~.smoothing.smooth_path`, :class:`~.terrain.Terrain` (the terrain interface of the cost
-model) and :class:`~.terrain.SineTerrain` (Eq. 1).
+model), :class:`~.terrain.SineTerrain` (Eq. 1) and, in :mod:`.grid`, the gridded terrain
+(``ElevationGrid``, ``GridTerrain``, ``load_grid``).
 """
 
 from __future__ import annotations
