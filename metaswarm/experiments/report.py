@@ -69,6 +69,7 @@ class RowStats:
     unspent_fes: float | None = None
     recheck_share: float | None = None
     feasible_note: str | None = None
+    shares: dict[str, float | None] = field(default_factory=dict)
     p_value: float = math.nan
     p_holm: float = math.nan
     a12: float = math.nan
@@ -123,7 +124,8 @@ def _cost(v) -> float:
 class _CellData:
     """Final values and curves of one cell, read from its records."""
 
-    def __init__(self, tasks: Sequence[Task], store: Store):
+    def __init__(self, tasks: Sequence[Task], store: Store, shares: Sequence[str] = ()):
+        self.shares: dict[str, list[bool]] = {k: [] for k in shares}
         self.costs: list[float] = []
         self.fes: list[int] = []
         self.iterations: list[int] = []
@@ -155,6 +157,9 @@ class _CellData:
                 self.recheck.append(recheck)
             if isinstance(metrics.get("feasible_note"), str):
                 self.feasible_note = metrics["feasible_note"]
+            for k, values in self.shares.items():
+                if isinstance(metrics.get(k), bool):
+                    values.append(metrics[k])
             best = np.asarray([_cost(v) for v in r["history_best"]], dtype=float)
             self.curves_it.append((np.asarray(r["history_iterations"]), best))
             self.curves_fe.append((np.asarray(r["history_evaluations"]), best))
@@ -190,7 +195,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     budget_fe = section.termination.evaluations
     for cell in cells:
         tasks = by_cell[(section.name, cell.problem.label, cell.algorithm.label)]
-        data = _CellData(tasks, store)
+        data = _CellData(tasks, store, section.reports.shares)
         stats = summarize(data.costs)
         unspent = None
         if budget_fe is not None:
@@ -205,6 +210,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             feasible_ci=(wilson_interval(int(np.sum(data.feasible)), len(data.feasible)) if data.feasible else None),
             best_x=data.best_x, best_seed=data.best_seed, best_record=data.best_record, unspent_fes=unspent,
             recheck_share=(float(np.mean(data.recheck)) if data.recheck else None), feasible_note=data.feasible_note,
+            shares={k: (float(np.mean(v)) if v else None) for k, v in data.shares.items()},
         ))
         if section.reports.convergence:
             bands_it[cell.row] = convergence_band(data.curves_it)
@@ -291,6 +297,7 @@ def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float
         "feasible_ci_high": None if r.feasible_ci is None else num(r.feasible_ci[1]),
         "baseline": group.baseline, "p_value": num(r.p_value), "p_holm": num(r.p_holm), "a12": num(r.a12),
         "p_feasible": num(r.p_feasible), "p_feasible_holm": num(r.p_feasible_holm),
+        **{f"{k}_share": v for k, v in r.shares.items()},
         "verdict": r.verdict, "rank": rank, "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
     }
@@ -387,6 +394,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
             head.append("re-check")
         if tests:
             head.append(f"p feasible (Fisher vs {against}, Holm)")
+    head += list(section.reports.shares)
     if tests:
         head += [f"p (rank-sum vs {against})", "p (Holm)", f"A12 vs {against}", "verdict"]
     rows = []
@@ -409,6 +417,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
                 cells.append("–" if r.recheck_share is None else f"{100 * r.recheck_share:.0f}%")
             if tests:
                 cells.append("" if is_base else _fmt_p(r.p_feasible_holm))
+        cells += ["–" if r.shares.get(k) is None else f"{100 * r.shares[k]:.0f}%" for k in section.reports.shares]
         if tests:
             cells += ["" if is_base else _fmt_p(r.p_value), "" if is_base else _fmt_p(r.p_holm),
                       "" if is_base else f"{r.a12:.2f} ({effect_words(r.a12)})" if not math.isnan(r.a12) else "–",
@@ -513,10 +522,14 @@ def write_report(
         if section.reference is not None:
             ref_md, ref_json = _reference_markdown(section, groups)
             md += ref_md
+        claim_json = None
+        if section.claim is not None:
+            claim_md, claim_json = claim_markdown(section, groups)
+            md += claim_md
         summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
-                    "groups": [], "average_ranks": avg, "friedman": fried, "reference": ref_json}
+                    "groups": [], "average_ranks": avg, "friedman": fried, "reference": ref_json, "claim": claim_json}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
             sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
@@ -769,6 +782,55 @@ def _stand_in_markdown(ref, by_name: dict[str, GroupReport]) -> tuple[list[str],
           f"place, and the pairs ordered as in {ref.title}:", "",
           _table([f"in place of {label}"] + problems + [f"same best as {ref.title}"], table), ""]
     return md, data
+
+
+def claim_markdown(section: SectionSpec, groups: list[GroupReport]) -> tuple[list[str], dict[str, Any]]:
+    """Where a claim "``best`` has the lowest mean final cost" holds, in plain words: on each of
+    its problems, against every other cell of the section (all problems share one cost), by mean
+    final cost and the two-sided rank-sum test (not corrected; one line per comparison)."""
+    claim = section.claim
+    alpha = section.reports.alpha
+    rows = [(g.name, r) for g in groups for r in g.rows]
+    mine = [(p, r) for p, r in rows if r.row == claim.best and (claim.problem is None or p == claim.problem)]
+    md = [f"#### {_upper_first(claim.title)}", ""]
+    if claim.source:
+        md += [f"Source: {claim.source}.", ""]
+    out: dict[str, Any] = {"title": claim.title, "best": claim.best, "problems": {}}
+    for p_label, r in mine:
+        name = f"{claim.best} on {p_label}"
+        others = sorted(((q, o) for q, o in rows if (q, o.row) != (p_label, r.row)), key=lambda qo: qo[1].stats["mean"])
+        lower, worse, tied = [], [], []
+        for q, o in others:
+            p = rank_sum(r.costs, o.costs)
+            entry = (f"{o.row} on {q}", o.stats["mean"], p)
+            if not (p < alpha):
+                tied.append(entry)
+            elif o.stats["median"] < r.stats["median"]:
+                lower.append(entry)
+            else:
+                worse.append(entry)
+        rank = 1 + sum(1 for _, o in others if o.stats["mean"] < r.stats["mean"])
+        if not lower and not tied:
+            verdict = "holds"
+        elif not lower:
+            verdict = "holds in part"
+        else:
+            verdict = "does not hold"
+        md.append(f"**{name}** ranks {rank} of {len(others) + 1} cells by mean final cost ({_fmt(r.stats['mean'])}): "
+                  f"the claim {verdict}.")
+        md.append("")
+        if lower:
+            md.append("- significantly lower: " + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in lower))
+        if tied:
+            md.append(f"- no significant difference at {alpha:g}: "
+                      + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in tied))
+        if worse:
+            md.append("- significantly higher: " + "; ".join(f"{n} (mean {_fmt(m)})" for n, m, _ in worse))
+        md.append("")
+        out["problems"][p_label] = {"rank": rank, "cells": len(others) + 1, "verdict": verdict,
+                                    "lower": [n for n, _, _ in lower], "no_difference": [n for n, _, _ in tied],
+                                    "higher": [n for n, _, _ in worse]}
+    return md, out
 
 
 def _invocation_markdown(inv: dict[str, Any]) -> list[str]:

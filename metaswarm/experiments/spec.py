@@ -85,7 +85,7 @@ NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 MAX_NAME = 100  # an experiment or section name is a folder name; file systems allow 255 bytes
 SECTION_KEYS = {
     "name", "title", "description", "seed", "runs", "quick_runs", "termination", "problems", "algorithms",
-    "sweep", "reports", "reference",
+    "sweep", "reports", "reference", "claim",
 }
 SUITE_KEYS = {"name", "title", "description", "seed", "runs", "quick_runs", "parts"}
 
@@ -109,6 +109,8 @@ class ReportSpec(_Model):
     #: an algorithm label whose best solution per group also gets a solution report of its own
     #: (for a UCAV case: the smoothing, terrain and the animation of its flight)
     highlight: str | None = None
+    #: Boolean solution metrics (``metaswarm_solution_metrics``) shown as a share of runs, one column each.
+    shares: tuple[str, ...] = ()
 
 
 class ReferenceSpec(_Model):
@@ -121,6 +123,16 @@ class ReferenceSpec(_Model):
     #: a label of ``values`` whose variants are the section's other rows: the comparison of the
     #: orderings is repeated with each of them in its place (a readings study)
     stand_in: str | None = None
+
+
+class ClaimSpec(_Model):
+    """A published claim to check: ``best`` (an algorithm label), run on ``problem`` (a problem
+    label; default: each problem), has the lowest mean final cost of all cells of the section."""
+
+    title: str = "the claim"
+    source: str = ""
+    best: str
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -161,6 +173,7 @@ class SectionSpec:
     sweep: tuple[tuple[str, str, tuple[Any, ...]], ...]  # (target, parameter, values)
     reports: ReportSpec
     reference: ReferenceSpec | None
+    claim: ClaimSpec | None = None
 
     @property
     def is_sweep(self) -> bool:
@@ -403,6 +416,7 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         name=name, title=_text(data, "title", where) or name, description=_text(data, "description", where),
         seed=seed, runs=runs, quick_runs=quick_runs, termination=termination, problems=problems,
         algorithms=algorithms, sweep=sweep, reports=reports, reference=reference,
+        claim=_parse_claim(data.get("claim"), problems, algorithms, where),
     )
     _check_cells(section, where)
     return section
@@ -498,7 +512,19 @@ def load_experiment(path: str | Path, registry=None) -> ExperimentSpec:
                           tuple(sections), str(path))
 
 
+def _parse_claim(data, problems, algorithms, where: str) -> ClaimSpec | None:
+    if data is None:
+        return None
+    claim = _validate(ClaimSpec, data, f"{where}: claim")
+    for kind, label, items in (("algorithm", claim.best, algorithms), ("problem", claim.problem, problems)):
+        labels = {i.label for i in items}
+        if label is not None and label not in labels:
+            raise ConfigError(f"{where}: claim: unknown {kind} label '{label}'; {kind} labels: {', '.join(sorted(labels))}")
+    return claim
+
+
 __all__ = [
     "AlgorithmItem", "Cell", "ExperimentSpec", "ProblemItem", "ReferenceSpec", "ReportSpec", "SectionSpec",
     "load_experiment", "parse_section", "AlgorithmSpec",
 ]
+

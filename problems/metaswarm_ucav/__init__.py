@@ -1,7 +1,8 @@
 """UCAV 3D path planning in a dynamic environment (Zhang & Duan, PPPIO paper) as a metaswarm plugin.
 
-Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios) and
-``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate``
+Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios),
+``ucav-spso-terrain`` (real terrain, a gridded elevation model) and ``ucav`` (any scenario file:
+``--problem-set scenario=FILE``), the ``metaswarm evaluate``
 command, and the solution metrics and report hooks (path files and figures for ``run --out``
 and experiment reports). See ``docs/ucav.md``.
 
@@ -9,7 +10,8 @@ Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
 :func:`~.scenario.bundled_scenario`, :func:`~.cost.evaluate_polylines` (any polyline from S to
 T), :class:`~.problem.UcavProblem` (the decision vector of Section 2.3),
 :func:`~.smoothing.smooth_path`, :class:`~.terrain.Terrain` (the terrain interface of the cost
-model) and :class:`~.terrain.SineTerrain` (Eq. 1).
+model), :class:`~.terrain.SineTerrain` (Eq. 1) and, in :mod:`.grid`, the gridded terrain
+(``ElevationGrid``, ``GridTerrain``, ``load_grid``).
 """
 
 from __future__ import annotations
@@ -23,12 +25,12 @@ from metaswarm import ProblemEntry, hookimpl
 
 from .cost import DEFAULT_SAMPLE_STEP, RECHECK_SAMPLE_STEP, TERM_KEYS, CostTerms, evaluate_polylines
 from .problem import Polyline, UcavProblem
-from .scenario import BUNDLED, Scenario, Zone, bundled_scenario, load_scenario
+from .scenario import BUNDLED, BUNDLED_GRID, Scenario, Zone, bundled_scenario, load_scenario
 from .smoothing import SmoothedPath, smooth_path
 from .terrain import SineTerrain, Terrain
 
 __all__ = [
-    "BUNDLED", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
+    "BUNDLED", "BUNDLED_GRID", "CostTerms", "DEFAULT_SAMPLE_STEP", "Polyline", "RECHECK_SAMPLE_STEP", "Scenario",
     "SineTerrain", "SmoothedPath", "TERM_KEYS", "Terrain", "UcavProblem", "Zone", "bundled_scenario",
     "evaluate_polylines", "load_scenario", "smooth_path",
 ]
@@ -61,11 +63,14 @@ def _build(case: str | None, params: CaseParams) -> UcavProblem:
 
 @hookimpl
 def metaswarm_problems():
-    entries = [
+    from metaswarm.io import read_mapping
+
+    scenarios = Path(__file__).parent / "scenarios"
+    entries = [   # descriptions read from the files: no terrain is loaded to register the problems
         ProblemEntry(f"ucav-{case}", partial(_build, case), CaseParams,
-                     f"UCAV 3D path planning, bundled {case}: {bundled_scenario(case).description}",
+                     f"UCAV 3D path planning, bundled {case}: {read_mapping(scenarios / (case + '.toml')).get('description', '')}",
                      examples=({}, {"waypoints": 3, "sample_step": 1.0}))
-        for case in BUNDLED
+        for case in BUNDLED + BUNDLED_GRID
     ]
     example_file = Path(__file__).parent / "scenarios" / "case2.toml"
     entries.append(ProblemEntry("ucav", partial(_build, None), ScenarioParams,

@@ -22,5 +22,10 @@ def metaswarm_experiments():
             EXPERIMENTS / "paper.toml",
             "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
             "equal FE budget, PPPIO parameter analysis, ablation, readings study",
-        )
+        ),
+        ExperimentEntry(
+            "spso-terrain",
+            EXPERIMENTS / "spso-terrain.toml",
+            "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
+        ),
     ]
