@@ -54,7 +54,8 @@ def row(label, costs):
     from metaswarm.experiments.stats import summarize
 
     c = list(map(float, costs))
-    return RowStats(label, "p", label, c, summarize(c), 0, 0, 0, 0, 0, 0, None, None, None, None)
+    return RowStats(label, "p", label, c, summarize(c), 0, 0, 0, 0, 0, 0, feasible_share=None, feasible_runs=None,
+                    feasible_ci=None, best_x=None, best_seed=None, best_record=None)
 
 
 def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
