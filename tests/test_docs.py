@@ -45,3 +45,18 @@ def test_api_reference_builds_for_the_core_and_every_plugin(tmp_path):
         assert (tmp_path / f"{name}.html").is_file(), f"no API page for {name}"
     core = (tmp_path / "metaswarm.html").read_text(encoding="utf-8")
     assert "Optimizer" in core and "minimize" in core
+
+
+def test_no_page_or_docstring_points_outside_the_repository():
+    """The readings are written up in docs/readings.md; nothing cites the source material's own
+    files (spec/…, paper/…), which are not part of the project."""
+    import re as _re
+
+    pattern = _re.compile(r"(?<![\w/])(?:\.\./)*(?:shared/)?(?:spec/(?:algorithms|ucav-problem|spso-benchmark)\.md|paper/pppio-ucav-paper\.md)")
+    roots = [ROOT / d for d in ("metaswarm", "plugins", "problems", "docs", "benchmarks", "scripts", "examples")]
+    files = [ROOT / "README.md"] + [p for r in roots for p in r.rglob("*") if p.suffix in (".py", ".md", ".toml")]
+    offenders = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files for m in pattern.finditer(p.read_text(encoding="utf-8"))]
+    assert not offenders, offenders
+    readings = (ROOT / "docs" / "readings.md").read_text(encoding="utf-8")
+    for item in [f"U{i}" for i in range(1, 14)] + [f"A{i}" for i in range(1, 20)] + ["S1", "S2", "S3"]:
+        assert f"**{item} —" in readings, f"docs/readings.md does not write up {item}"

@@ -3,8 +3,8 @@
 Operators: ``map_compass`` (Eqs. 16–17), ``landmark_halving`` (Eqs. 18–20),
 ``parallel_landmark`` (Eqs. 23–26), ``predator_prey`` (Eqs. 21–22). Algorithms: ``pio``
 (basic PIO, two phases) and ``pppio`` (predator-prey PIO), compositions of these operators.
-Equations are those of the paper (``paper/pppio-ucav-paper.md``); the readings A1–A19 are
-those of ``spec/algorithms.md``; every reading of A19 is a parameter (``docs/algorithms.md``).
+Equations are those of the PPPIO paper (Zhang & Duan); the readings A1–A19 are those of
+``docs/readings.md``; every reading of A19 is a parameter (``docs/algorithms.md``).
 """
 
 from __future__ import annotations

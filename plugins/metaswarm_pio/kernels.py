@@ -4,7 +4,7 @@ Every function takes arrays and the random draws it needs and returns new arrays
 no generator, no per-individual Python loop. The operators in :mod:`metaswarm_pio.operators`
 draw the random numbers from the run's generator and call these. Notation: ``n`` pigeons in
 ``d`` dimensions; ``X`` (n, d) positions, ``V`` (n, d) velocities, ``costs`` (n,).
-Spec items (A1, A2, ...) are those of ``spec/algorithms.md``.
+Spec items (A1, A2, ...) are the readings of ``docs/readings.md``.
 """
 
 from __future__ import annotations
