@@ -50,12 +50,13 @@ def _is_dask_client(obj: Any) -> bool:
     return all(callable(getattr(obj, name, None)) for name in ("scatter", "submit", "gather"))
 
 
-def _process_context():
-    """A fork server where there is one (workers start without inheriting threads, and quickly:
-    forked from a server that imported metaswarm once), else spawn."""
+def process_context(preload: str = "metaswarm.parallel"):
+    """Start method of local worker processes: a fork server where there is one (workers start
+    without inheriting threads, and quickly: forked from a server that imported ``preload``
+    once), else spawn. The one place the project chooses how local processes start."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["metaswarm.parallel"])
+        ctx.set_forkserver_preload([preload])
         return ctx
     return multiprocessing.get_context("spawn")
 
@@ -85,7 +86,7 @@ class ParallelEvaluator:
             from concurrent.futures import ProcessPoolExecutor
 
             self.workers = int(workers)
-            self._owned = ProcessPoolExecutor(max_workers=self.workers, mp_context=_process_context(),
+            self._owned = ProcessPoolExecutor(max_workers=self.workers, mp_context=process_context(),
                                               initializer=_install, initargs=(blob,))
             self.description = f"{self.workers} local processes"
         elif _is_dask_client(workers):

@@ -17,7 +17,6 @@ Executors:
 from __future__ import annotations
 
 import functools
-import multiprocessing
 import os
 import sys
 import time
@@ -167,12 +166,11 @@ def init_worker(parent_pid: int | None = None) -> None:
 
 # ------------------------------------------------------------------------------------- executors
 def process_context():
-    """Start method of local worker processes: a fork server (no threads inherited) where there is one."""
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["metaswarm.experiments.runner"])
-        return ctx
-    return multiprocessing.get_context("spawn")
+    """How run and report workers start (:func:`metaswarm.parallel.process_context`), from a fork
+    server that imported this module once."""
+    from ..parallel import process_context as start_method
+
+    return start_method("metaswarm.experiments.runner")
 
 
 class InProcessExecutor:
