@@ -11,7 +11,7 @@ The core knows no algorithm and no problem by name: they come from plugins (entr
 """
 
 from .boundary import Clip, RandomReinit, Reflect, boundary_operator
-from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
+from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
 from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
 from .hookspecs import hookimpl
 from .initialization import UniformInit, VelocityOperator
@@ -31,7 +31,7 @@ __all__ = [
     "AlgorithmEntry", "AnyOf", "ExperimentEntry", "Clip", "Command", "ConfigError", "EVALUATE", "Evaluate",
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
-    "Registry", "Result", "RunContext", "Schedule", "Stagnation", "SwarmState", "TargetCost",
+    "Registry", "Result", "RunContext", "RunKind", "Schedule", "Stagnation", "SwarmState", "TargetCost",
     "Termination", "UniformInit", "UnknownNameError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
     "get_registry", "hookimpl", "minimize", "termination",
 ]

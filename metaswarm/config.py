@@ -35,7 +35,7 @@ import json
 from pathlib import Path
 from typing import Any, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_serializer, model_validator
 
 from .errors import ConfigError, config_error
 from .io import read_mapping
@@ -204,18 +204,52 @@ class TerminationSpec(_Model):
         return make_termination(**values)
 
 
+#: The kind of run of a :class:`RunSpec` unless it names another (a plugin's :class:`~metaswarm.entries.RunKind`).
+OPTIMIZE = "optimize"
+
+
 class RunSpec(_Model):
-    """One run: problem × algorithm × termination × seed."""
+    """One run: problem × algorithm × termination × seed.
+
+    ``kind`` names a :class:`~metaswarm.entries.RunKind` registered by a plugin and ``run`` holds
+    its parameters; the default kind, ``optimize``, is a plain optimisation run (and, so that
+    the keys of earlier records stay valid, is written without these two fields).
+    """
 
     problem: ProblemSpec
     algorithm: AnyAlgorithmSpec
     termination: TerminationSpec = Field(default_factory=TerminationSpec)
     seed: int | None = Field(None, ge=0)
+    kind: str = OPTIMIZE
+    run: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("algorithm", mode="before")
     @classmethod
     def _algorithm(cls, value):
         return algorithm_spec(value)
+
+    @model_serializer(mode="wrap")
+    def _without_default_kind(self, handler):
+        data = handler(self)
+        if self.kind == OPTIMIZE and not self.run:
+            data.pop("kind", None)
+            data.pop("run", None)
+        return data
+
+    def execute_kind(self, registry, problem=None) -> tuple[Any, dict[str, Any]]:
+        """Do the run of any kind: ``(result, metrics)``. Metrics of an optimisation run come from
+        the ``metaswarm_solution_metrics`` hook; another kind returns its own."""
+        from .registry import get_registry
+
+        registry = registry or get_registry()
+        problem = problem if problem is not None else self.problem.build(registry)
+        if self.kind == OPTIMIZE:
+            result = self.execute(registry, problem=problem)
+            return result, registry.solution_metrics(problem, result.best_x)
+        kind = registry.run_kind(self.kind)
+        result, metrics = kind.execute(self, kind.validate(self.run), problem, registry)
+        result.problem_params = dict(self.problem.params)
+        return result, dict(metrics)
 
     def execute(self, registry=None, callbacks=(), *, problem=None, optimizer=None):
         """Build everything (all validation happens here) and run; returns the Result.
@@ -223,6 +257,9 @@ class RunSpec(_Model):
         ``problem`` and ``optimizer`` are objects already built from this spec, for callers
         that reuse a problem across runs or need the optimizer before the run.
         """
+        if self.kind != OPTIMIZE:
+            raise ConfigError(f"a run of kind '{self.kind}' is done by execute_kind (e.g. in an experiment), "
+                              f"not as an optimisation run")
         problem = problem if problem is not None else self.problem.build(registry)
         optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)
         result = optimizer.run(problem, self.termination.build(), self.seed, callbacks)

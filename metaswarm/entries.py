@@ -78,6 +78,30 @@ class Command:
 
 
 @dataclass(frozen=True)
+class RunKind:
+    """A kind of run besides optimisation, for experiment specs (``[run] kind = NAME``).
+
+    ``execute(spec, params, problem, registry)`` does one run of the
+    :class:`~metaswarm.config.RunSpec` ``spec`` (problem, algorithm, seed) with the validated
+    ``params`` model, on the problem already built from ``spec.problem``, and returns ``(result,
+    metrics)``: a :class:`~metaswarm.result.Result` (its ``best_cost`` is what the report compares
+    unless the section names a metric) and a mapping of plain numbers. It must be deterministic
+    for a seed so that resumed and parallel experiments agree.
+    """
+
+    name: str
+    params: type[BaseModel]
+    execute: Callable[..., Any]
+    description: str = ""
+
+    def validate(self, values: dict[str, Any]) -> BaseModel:
+        try:
+            return self.params(**values)
+        except ValidationError as exc:
+            raise config_error(f"run kind '{self.name}'", exc) from None
+
+
+@dataclass(frozen=True)
 class ExperimentEntry:
     """A bundled experiment: ``path`` is its spec file (TOML), run by ``metaswarm reproduce NAME``."""
 

@@ -24,7 +24,7 @@ import pluggy
 if TYPE_CHECKING:
     import numpy as np
 
-    from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
+    from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
     from .operator import Operator
     from .problem import Problem
 
@@ -66,6 +66,12 @@ def metaswarm_commands() -> "Sequence[Command]":
 def metaswarm_experiments() -> "Sequence[ExperimentEntry]":
     """Return bundled experiments (:class:`~metaswarm.entries.ExperimentEntry`), run by name with
     ``metaswarm reproduce NAME``."""
+
+
+@hookspec
+def metaswarm_run_kinds() -> "Sequence[RunKind]":
+    """Return :class:`~metaswarm.entries.RunKind` objects: kinds of run other than optimisation
+    (e.g. flying a plan and replanning), used by experiment specs with ``[run] kind = NAME``."""
 
 
 @hookspec(firstresult=True)

@@ -15,7 +15,7 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
+from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
 from .errors import PluginError, UnknownNameError
 from .operator import Operator
 
@@ -51,6 +51,7 @@ class Registry:
         self.problems: dict[str, Registered] = {}
         self.commands: dict[str, Registered] = {}
         self.experiments: dict[str, Registered] = {}
+        self.run_kinds: dict[str, Registered] = {}
         self._collect()
 
     # ------------------------------------------------------------------ construction
@@ -101,6 +102,7 @@ class Registry:
         self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
         self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
         self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
+        self._gather("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind))
 
     def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
         hook = getattr(self.pm.hook, hook_name)
@@ -154,6 +156,9 @@ class Registry:
 
     def experiment(self, name: str) -> ExperimentEntry:
         return self._get(self.experiments, "experiment", name).obj
+
+    def run_kind(self, name: str) -> RunKind:
+        return self._get(self.run_kinds, "run kind", name).obj
 
     # ------------------------------------------------------------------ hooks with results
     def solution_metrics(self, problem, x) -> dict[str, Any]:

@@ -103,10 +103,19 @@ def _cost(v) -> float:
     return float(v)  # Result.to_dict writes non-finite floats as "inf"/"nan" strings
 
 
+def _metric(record: dict, measure: str, task: Task):
+    from ..errors import ConfigError
+
+    value = (record.get("metrics") or {}).get(measure)
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ConfigError(f"[reports] measure = '{measure}': run {task.path} has no numeric metric of that name")
+    return value
+
+
 class _CellData:
     """Final values and curves of one cell, read from its records."""
 
-    def __init__(self, tasks: Sequence[Task], store: Store):
+    def __init__(self, tasks: Sequence[Task], store: Store, measure: str | None = None):
         self.costs: list[float] = []
         self.fes: list[int] = []
         self.iterations: list[int] = []
@@ -122,7 +131,7 @@ class _CellData:
         for task in tasks:
             record = store.load(task)
             r = record["result"]
-            cost = _cost(r["best_cost"])
+            cost = _cost(r["best_cost"] if measure is None else _metric(record, measure, task))
             self.costs.append(cost)
             self.fes.append(int(r["evaluations"]))
             self.iterations.append(int(r["iterations"]))
@@ -166,7 +175,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     budget_fe = section.termination.evaluations
     for cell in cells:
         tasks = by_cell[(section.name, cell.problem.label, cell.algorithm.label)]
-        data = _CellData(tasks, store)
+        data = _CellData(tasks, store, section.reports.measure)
         stats = summarize(data.costs)
         unspent = None
         if budget_fe is not None:
@@ -214,7 +223,8 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     if section.reports.boxes:
         from ..plotting import plot_boxes
 
-        report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title)))
+        report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title,
+                                             ylabel=section.reports.measure_label)))
     if section.reports.solutions:
         problems = {json.dumps(c.problem.spec.model_dump(mode="json"), sort_keys=True) for c in cells}
         if len(problems) == 1:
@@ -395,7 +405,9 @@ def write_report(
         cpu = sum(per_cell.values())  # a sweep's base cell is a row of every group: counted once
         md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}; "
                f"CPU time of the runs {cpu:.3g} s. "
-               f"Final cost = best cost found in a run. Tests: two-sided Wilcoxon rank-sum of each "
+               + (f"Final cost = best cost found in a run. " if section.reports.measure is None else
+                  f"Compared: the metric {section.reports.measure} of each run. ")
+               + f"Tests: two-sided Wilcoxon rank-sum of each "
                f"{'algorithm' if not section.is_sweep else 'value'} against the best (lowest mean), "
                f"Holm-corrected over the group, significance level {section.reports.alpha:g}.", ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
@@ -407,7 +419,7 @@ def write_report(
         avg = {}
         if not section.is_sweep and len(groups) > 1:
             avg = average_ranks({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups})
-            md += ["#### Average rank across problems (1 = lowest mean final cost)", ""]
+            md += [f"#### Average rank across problems (1 = lowest mean {section.reports.measure_label})", ""]
             md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                           [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
                            for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
@@ -461,7 +473,7 @@ def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, 
         best = ", ".join(g.best for g in groups if g.best is not None)
     else:
         best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
-    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean final cost: {best}."
+    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean {section.reports.measure_label}: {best}."
     if avg:
         line += " Average ranks: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(avg.items(), key=lambda kv: kv[1])) + "."
     if ref_json and ref_json.get("summary"):

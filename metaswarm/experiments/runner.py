@@ -51,7 +51,7 @@ def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
         for run in range(runs):
             seed = run_seed(section.seed, cell.problem.label, cell.algorithm.label, run)
             spec = RunSpec(problem=cell.problem.spec, algorithm=cell.algorithm.spec,
-                           termination=section.termination_for(cell), seed=seed)
+                           termination=section.termination_for(cell), seed=seed, **section.run_for(cell))
             run_spec = spec.model_dump(mode="json")
             path = f"records/{section.name}/{p_slugs[cell.problem.label]}/{a_slugs[cell.algorithm.label]}/run-{run:04d}.json"
             tasks.append(Task(section.name, cell.problem.label, cell.algorithm.label, run, seed, run_spec,
@@ -95,6 +95,13 @@ def validate_buildable(experiment: ExperimentSpec, registry) -> None:
                     raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
                 except (ValueError, TypeError) as exc:
                     raise ConfigError(f"section '{section.name}', {kind} '{item.label}': {exc}") from None
+            run = section.run_for(cell)
+            if run:
+                try:
+                    registry.run_kind(run["kind"]).validate(run["run"])
+                except MetaswarmError as exc:
+                    raise ConfigError(f"section '{section.name}', cell {cell.algorithm.label} on "
+                                      f"{cell.problem.label}: {exc}") from None
 
 
 # ------------------------------------------------------------------------------------- one run
@@ -123,8 +130,7 @@ def execute_run(task: Task) -> dict[str, Any]:
     registry = get_registry()
     spec = RunSpec.model_validate(task.run_spec)
     problem = _problem(canonical(task.run_spec["problem"]))
-    result = spec.execute(registry, problem=problem)
-    metrics = registry.solution_metrics(problem, result.best_x)
+    result, metrics = spec.execute_kind(registry, problem)
     return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics or {}),
             "cpu_s": time.process_time() - cpu0}
 

@@ -78,7 +78,7 @@ from ..io import read_mapping
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 SECTION_KEYS = {
     "name", "title", "description", "seed", "runs", "quick_runs", "termination", "problems", "algorithms",
-    "sweep", "reports", "reference",
+    "sweep", "reports", "reference", "run",
 }
 SUITE_KEYS = {"name", "title", "description", "seed", "runs", "quick_runs", "parts"}
 
@@ -95,6 +95,12 @@ class ReportSpec(_Model):
     solutions: bool = True
     tests: bool = True
     alpha: float = Field(0.05, gt=0, lt=1)
+    #: a metric of every run (a key of its ``metrics``) to compare instead of the final cost
+    measure: str | None = Field(None, min_length=1)
+
+    @property
+    def measure_label(self) -> str:
+        return "final cost" if self.measure is None else self.measure
 
 
 class ReferenceSpec(_Model):
@@ -110,6 +116,8 @@ class ReferenceSpec(_Model):
 class ProblemItem:
     label: str
     spec: ProblemSpec
+    #: parameters of the section's run kind this problem replaces
+    run: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -118,6 +126,8 @@ class AlgorithmItem:
     spec: AnyAlgorithmSpec
     #: fields of the section's termination this algorithm replaces (e.g. an iteration cap)
     termination: dict[str, Any] = field(default_factory=dict)
+    #: parameters of the section's run kind this algorithm replaces
+    run: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -144,6 +154,16 @@ class SectionSpec:
     sweep: tuple[tuple[str, str, tuple[Any, ...]], ...]  # (target, parameter, values)
     reports: ReportSpec
     reference: ReferenceSpec | None
+    #: ``[run]``: ``kind`` (a plugin's run kind; default: optimisation) and its parameters
+    run: dict[str, Any] = field(default_factory=dict)
+
+    def run_for(self, cell: Cell) -> dict[str, Any]:
+        """``{"kind", "run"}`` of a cell's :class:`~metaswarm.config.RunSpec`; empty for optimisation runs."""
+        params = {**self.run, **cell.problem.run, **cell.algorithm.run}
+        kind = params.pop("kind", "optimize")
+        if kind == "optimize" and not params:
+            return {}
+        return {"kind": kind, "run": params}
 
     @property
     def is_sweep(self) -> bool:
@@ -161,10 +181,11 @@ class SectionSpec:
                 p, a = base_p, base_a
                 if not _same(value, _param_of(base_p.spec if target == "problem" else base_a.spec, param)):
                     if target == "problem":
-                        p = ProblemItem(f"{base_p.label} {param}={_fmt(value)}", _with_param(base_p.spec, param, value))
+                        p = ProblemItem(f"{base_p.label} {param}={_fmt(value)}", _with_param(base_p.spec, param, value),
+                                        base_p.run)
                     else:
                         a = AlgorithmItem(f"{base_a.label} {param}={_fmt(value)}", _with_param(base_a.spec, param, value),
-                                          base_a.termination)
+                                          base_a.termination, base_a.run)
                 cells.append(Cell(p, a, group, f"{param}={_fmt(value)}"))
         return cells
 
@@ -230,8 +251,22 @@ def _parse_problem(data: Any, where: str) -> ProblemItem:
         raise ConfigError(f"{where}: expected a table with 'name', got {type(data).__name__}")
     data = dict(data)
     label = data.pop("label", None)
+    run = _run_table(data.pop("run", None), where)
     spec = _validate(ProblemSpec, data, where)
-    return ProblemItem(_label(label, spec.label, where), spec)
+    return ProblemItem(_label(label, spec.label, where), spec, run)
+
+
+def _run_table(value: Any, where: str, *, section: bool = False) -> dict[str, Any]:
+    """A ``run`` table: parameters of the run kind (``kind`` itself only in a section's ``[run]``)."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: run must be a table, e.g. {{ replan_every = 10 }}")
+    if not section and "kind" in value:
+        raise ConfigError(f"{where}: run: 'kind' is set once, in the section's [run] table")
+    if section and "kind" in value and not isinstance(value["kind"], str):
+        raise ConfigError(f"{where}: run.kind = {value['kind']!r} is invalid: must be the name of a run kind")
+    return dict(value)
 
 
 def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
@@ -240,6 +275,7 @@ def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a table with 'name' (or 'steps'/'phases'), got {type(data).__name__}")
     data = dict(data)
+    run = _run_table(data.pop("run", None), where)
     termination = data.pop("termination", None) or {}
     if not isinstance(termination, dict):
         raise ConfigError(f"{where}: termination must be a table, e.g. {{ iterations = 600 }}")
@@ -252,7 +288,7 @@ def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
         spec = algorithm_spec(data)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {str(exc).removeprefix('algorithm: ')}") from None
-    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec, overrides)
+    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec, overrides, run)
 
 
 def _label(label: Any, default: str, where: str) -> str:
@@ -347,6 +383,7 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         name=name, title=_text(data, "title", where) or name, description=_text(data, "description", where),
         seed=seed, runs=runs, quick_runs=quick_runs, termination=termination, problems=problems,
         algorithms=algorithms, sweep=sweep, reports=reports, reference=reference,
+        run=_run_table(data.get("run"), f"{where}: [run]", section=True),
     )
     _check_cells(section, where)
     return section

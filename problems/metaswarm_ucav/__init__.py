@@ -1,8 +1,8 @@
 """UCAV 3D path planning in a dynamic environment (Zhang & Duan, PPPIO paper) as a metaswarm plugin.
 
 Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios) and
-``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate``
-command, and the solution metrics and report hooks (path files and figures for ``run --out``
+``ucav`` (any scenario file: ``--problem-set scenario=FILE``), the ``metaswarm evaluate`` and
+``metaswarm fly`` commands, the experiment run kind ``flight`` (closed-loop replanning, ``docs/flight.md``), and the solution metrics and report hooks (path files and figures for ``run --out``
 and experiment reports). See ``docs/ucav.md``.
 
 Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
@@ -75,8 +75,16 @@ def metaswarm_problems():
 @hookimpl
 def metaswarm_commands():
     from .cli import EVALUATE
+    from .flight.command import FLY
 
-    return [EVALUATE]
+    return [EVALUATE, FLY]
+
+
+@hookimpl
+def metaswarm_run_kinds():
+    from .flight.run_kind import FLIGHT
+
+    return [FLIGHT]
 
 
 @hookimpl

@@ -24,6 +24,7 @@ from metaswarm.errors import ConfigError, config_error
 from metaswarm.io import read_mapping
 
 from .terrain import altitude_limits, height
+from .truth import Truth
 
 BUNDLED = ("case1", "case2", "case3")
 
@@ -93,6 +94,7 @@ class Scenario(BaseModel):
     penalty: float = Field(5.0, gt=3, description="penalty constant P; must exceed 3, the worst feasible cost")
     waypoints: int = Field(10, ge=1, le=1000, description="D, interior waypoints of the decision vector")
     lateral_range: float = Field(30.0, gt=0, description="bounds of the lateral offsets y'_k (U9)")
+    truth: Truth | None = Field(None, description="how the zones really move in a flight (metaswarm fly); None: as modelled")
 
     @model_validator(mode="after")
     def _geometry(self) -> "Scenario":

@@ -1,0 +1,180 @@
+"""The files of a flight: ``flight.json``, ``trajectory.csv``, ``flight.gif`` (and ``flight.mp4``), ``plan-history.png``.
+
+- ``flight.json``: scenario, truth, algorithm, seed, parameters, the measured quantities
+  (:func:`~.measure.flight_metrics`), and every plan with its time, reason, start, waypoints,
+  decision vector, predicted cost, FEs, wall time and the zones it assumed;
+- ``trajectory.csv``: ``t, x, y, z, plan`` of the flown track;
+- ``flight.gif``: plan view over the terrain; the true zones (a pop-up from its appearance on;
+  a zone turns dark while the UCAV is inside it), the flown track and the rest of the current
+  plan (dashed); ``flight.mp4`` too when an MP4 encoder is found (``imageio-ffmpeg``, the extra
+  ``metaswarm[video]``), else it is skipped;
+- ``plan-history.png``: every plan from where it was made (light to dark in time), the flown
+  track, and the true zone tracks.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+
+from metaswarm.io import write_text_atomic
+
+from ..animation import BlitGifWriter
+from ..plots import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
+from .measure import flight_metrics
+from .simulate import Flight
+
+
+def flight_record(flight: Flight, metrics: dict | None = None) -> dict:
+    """Everything about a flight as plain JSON data (``flight.json``)."""
+    return {
+        "scenario": flight.scenario.model_dump(mode="json"),
+        "truth": flight.truth.model_dump(mode="json"),
+        "algorithm": flight.algorithm,
+        "seed": flight.seed,
+        "params": flight.params.model_dump(mode="json"),
+        "metrics": metrics if metrics is not None else flight_metrics(flight),
+        "plans": [p.to_dict() for p in flight.plans],
+    }
+
+
+def _extent(flight: Flight, margin: float = 3.0):
+    (x0, x1), (y0, y1) = flight.scenario.terrain.x_range, flight.scenario.terrain.y_range
+    return x0 - margin, x1 + margin, y0 - margin, y1 + margin
+
+
+def _base(flight: Flight, figsize, rect):
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes(rect)
+    extent = _extent(flight)
+    _, _, Z = terrain_grid(flight.scenario, extent, resolution=100)
+    ax.imshow(Z, extent=extent, origin="lower", cmap=TERRAIN_CMAP, alpha=0.55, interpolation="bilinear")
+    for name, p in (("S", flight.scenario.start_point), ("T", flight.scenario.target_point)):
+        ax.plot(p[0], p[1], "o", color="white", mec="black", ms=6, zorder=6)
+        ax.annotate(name, (p[0], p[1]), xytext=(5, 5), textcoords="offset points", fontsize=9, weight="bold")
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_aspect("equal")
+    return fig, ax
+
+
+def plan_history_figure(flight: Flight) -> Figure:
+    """Every plan (light to dark in time), the flown track and the true zone tracks."""
+    import matplotlib
+
+    fig, ax = _base(flight, (7.0, 7.6), (0.08, 0.12, 0.88, 0.8))
+    w = flight.world
+    t = flight.times
+    centers = w.centers(t)
+    alive = w.exists(t)
+    for i in range(w.zone_count):
+        c = centers[alive[:, i], i]
+        if c.size == 0:
+            continue
+        ax.plot(c[:, 0], c[:, 1], color=ZONE_COLOR, lw=1.0, alpha=0.8)
+        ax.add_patch(Circle(c[0], w.radius[i], fill=False, ec=ZONE_COLOR, ls=":", lw=1.0))
+        ax.add_patch(Circle(c[-1], w.radius[i], fc=ZONE_COLOR, ec=ZONE_COLOR, alpha=0.25, lw=1.2))
+        label = f"Z{i + 1}" if i < len(flight.scenario.zones) else f"pop-up {i + 1 - len(flight.scenario.zones)} (t={w.appears[i]:g})"
+        ax.annotate(label, c[0], fontsize=7, color="#5a0f0f", ha="center")
+    cmap = matplotlib.colormaps["viridis"]
+    n = len(flight.plans)
+    for k, plan in enumerate(flight.plans):
+        color = cmap(0.15 + 0.75 * k / max(n - 1, 1))
+        pts = plan.smoothed.points
+        ax.plot(pts[:, 0], pts[:, 1], color=color, lw=1.0, ls="--", alpha=0.9)
+        ax.plot(plan.start[0], plan.start[1], "o", color=color, ms=3.5)
+    ax.plot(flight.points[:, 0], flight.points[:, 1], color="black", lw=2.0)
+    m = flight_metrics(flight)
+    ax.set_title(f"{flight.scenario.name}, {flight.truth.name}: {flight.algorithm}, {n} plan{'s' if n > 1 else ''}\n"
+                 f"true time inside zones {m['time_inside']:.2f}, flown length {m['flown_length']:.1f}", fontsize=9)
+    handles = [Line2D([], [], color="black", lw=2, label="flown track"),
+               Line2D([], [], color=cmap(0.5), ls="--", label="plans (light → dark: later)"),
+               Line2D([], [], color=ZONE_COLOR, label="true zone tracks (filled: at arrival)")]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.04), ncol=3, fontsize=8, frameon=False)
+    return fig
+
+
+def _animate(flight: Flight, writer_for, path: Path, frames: int, dpi: int) -> Path:
+    fig, ax = _base(flight, (4.6, 5.0), (0.02, 0.02, 0.96, 0.9))
+    ax.set_xticks([])
+    ax.set_yticks([])
+    w = flight.world
+    patches = []
+    for i in range(w.zone_count):
+        patch = Circle((0, 0), w.radius[i], fc=ZONE_COLOR, ec=ZONE_COLOR, alpha=0.3, lw=1.2)
+        ax.add_patch(patch)
+        patches.append(patch)
+    trail, = ax.plot([], [], color="#1f4e99", lw=2.2)
+    plan_line, = ax.plot([], [], color="white", lw=1.0, ls="--")
+    ucav, = ax.plot([], [], marker="^", ms=9, color="#1f4e99", mec="black", ls="none")
+    title = ax.set_title("", fontsize=8)
+    writer = writer_for([trail, plan_line, ucav, title] + patches)
+    speed = flight.scenario.ucav.speed
+    with writer.saving(fig, str(path), dpi):
+        for t in np.linspace(0.0, flight.duration, frames):
+            j = int(np.searchsorted(flight.times, t, side="right") - 1)
+            pos = flight.points[j]
+            trail.set_data(flight.points[: j + 1, 0], flight.points[: j + 1, 1])
+            plan = flight.plans[int(flight.plan_of[j])]
+            ahead = plan.smoothed.points[plan.smoothed.distance >= speed * (t - plan.time)]
+            plan_line.set_data(ahead[:, 0], ahead[:, 1])
+            ucav.set_data([pos[0]], [pos[1]])
+            centers, alive = w.centers(t)[0], w.exists(t)[0]
+            inside = False
+            for i, patch in enumerate(patches):
+                patch.center = centers[i]
+                patch.set_visible(bool(alive[i]))
+                hit = alive[i] and np.hypot(*(pos[:2] - centers[i])) < w.radius[i]
+                patch.set_alpha(0.65 if hit else 0.3)
+                inside |= bool(hit)
+            ucav.set_color(ZONE_COLOR if inside else "#1f4e99")
+            title.set_text(f"{flight.algorithm}, {flight.scenario.name}: t = {t:5.1f}, plan {plan.index + 1} "
+                           f"of {len(flight.plans)}" + ("  — inside a zone" if inside else ""))
+            writer.grab_frame()
+    return path
+
+
+def mp4_writer(fps: int):
+    """A matplotlib FFMpeg writer using the encoder of ``imageio-ffmpeg``, or ``None`` if it is not installed."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    import matplotlib
+    from matplotlib.animation import FFMpegWriter
+
+    matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
+    return lambda artists: FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+
+
+def write_flight(flight: Flight, out_dir: str | Path, *, frames: int = 60, fps: int = 10, dpi: int = 60,
+                 video: bool = True) -> list[Path]:
+    """Write the files of the module docstring into ``out_dir``; returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = flight_metrics(flight)
+    written = []
+    p = out / "flight.json"
+    write_text_atomic(p, json.dumps(flight_record(flight, metrics), indent=1))
+    written.append(p)
+    rows = ["t,x,y,z,plan"] + [f"{t:.6g},{x:.6g},{y:.6g},{z:.6g},{k}" for t, (x, y, z), k in
+                                zip(flight.times, flight.points, flight.plan_of)]
+    p = out / "trajectory.csv"
+    write_text_atomic(p, "\n".join(rows) + "\n")
+    written.append(p)
+    p = out / "plan-history.png"
+    plan_history_figure(flight).savefig(p, dpi=110)
+    written.append(p)
+    written.append(_animate(flight, lambda artists: BlitGifWriter(artists, fps=fps), out / "flight.gif", frames, dpi))
+    if video:
+        mp4 = mp4_writer(fps)
+        if mp4 is not None:
+            written.append(_animate(flight, mp4, out / "flight.mp4", frames, 100))
+    return written

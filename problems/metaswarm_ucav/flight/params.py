@@ -1,0 +1,43 @@
+"""The parameters of a flight (:class:`FlightParams`): when to replan, the budget, the estimator."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class FlightParams(BaseModel):
+    """How a flight is flown and replanned. Every reading of the closed loop is a field here.
+
+    ``replan_every = None`` is the open loop: one plan at take-off, flown to the end.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    replan_every: float | None = Field(10.0, gt=0, description="time between periodic replans; None: plan once (open loop)")
+    budget: int | None = Field(5000, ge=1, description="function evaluations per plan")
+    initial_budget: int | None = Field(None, ge=1, description="function evaluations of the take-off plan; None: budget")
+    budget_ms: float | None = Field(None, gt=0, description="wall-clock milliseconds per plan (with budget: whichever ends first)")
+    check_every: float = Field(1.0, gt=0, description="time between observations of the zones (events are noticed then)")
+    estimator_window: float = Field(1.0, gt=0, description="velocity estimate = displacement observed over this time / this time")
+    on_popup: bool = Field(True, description="replan at once when a zone appears")
+    on_conflict: bool = Field(True, description="replan at once when the plan's predicted inside length grows")
+    conflict_tolerance: float = Field(0.5, ge=0, description="growth of the predicted L_inside (map units) that counts as a conflict")
+    lead_distance: float | None = Field(None, gt=0, description="ℓ: the UCAV keeps its heading this far into a new plan; None: 2·R_min (1 if R_min = 0)")
+    warm_share: float = Field(0.2, gt=0, le=1, description="share of a replan's population started at the previous plan")
+    warm_jitter: float = Field(0.02, ge=0, description="std of the warm-start copies, as a share of the box span")
+    sample_step: float = Field(0.5, gt=0, le=100, description="collision sampling step of the planner's cost (U12)")
+    measure_step: float = Field(0.05, gt=0, le=10, description="time step at which the flown track is measured against the true world")
+
+    @model_validator(mode="after")
+    def _budget(self) -> "FlightParams":
+        if self.budget is None and self.budget_ms is None:
+            raise ValueError("give a budget per plan: budget (evaluations) or budget_ms (milliseconds), or both")
+        return self
+
+    @property
+    def closed_loop(self) -> bool:
+        return self.replan_every is not None
+
+    def lead_for(self, min_turn_radius: float) -> float:
+        if self.lead_distance is not None:
+            return self.lead_distance
+        return 2.0 * min_turn_radius if min_turn_radius > 0 else 1.0

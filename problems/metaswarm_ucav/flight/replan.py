@@ -1,0 +1,158 @@
+"""The problem a replan solves, the re-encoding of the previous plan, and the warm-started swarm.
+
+A replan at time ``t`` from the UCAV's position ``Q`` with (3D, unit) heading ``h`` plans the
+rest of the route to T on a *belief* scenario: the zones as the planner sees them at ``t``
+(:func:`belief_scenario`), on a clock that starts at ``t``.
+
+**The heading.** The route is ``Q → H → w_1 … w_D' → T`` with the *lead point* ``H = Q + ℓ·h``
+(``ℓ = lead_distance``): the UCAV keeps its heading for ``ℓ`` while it turns onto the new plan.
+The connection at ``H`` is an ordinary interior connection of the polyline, so the smoothing
+term of Eq. (2) (``R_H >= R_min``, Eq. 32) is the turn-radius constraint *with the current
+heading*, and the smoothed path (Section 5) leaves ``Q`` tangent to ``h``: the flown track has
+no kink where the plan changes.
+
+**The decision vector** of :class:`ReplanProblem` is that of Section 2.3 on the segment
+``H → T``: ``D'`` waypoints on the planes ``x'_k = k·|H'T'|/(D'+1)`` with their lateral offsets
+and altitudes (U8, U9, U7), decoded by a :class:`~metaswarm_ucav.problem.UcavProblem` of the lead
+scenario (start ``H``). The cost is Eq. (2) of the whole polyline from ``Q``, by the cost model of
+the belief scenario (start ``Q``): ``CostModel.terms`` unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from metaswarm import EVALUATE, Operator, Pipeline, Problem
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..cost import cost_model
+from ..problem import Polyline, UcavProblem
+from ..scenario import Scenario, UcavSettings, Zone
+
+
+def belief_scenario(scenario: Scenario, start, zones: list[Zone], remaining_range: float, waypoints: int) -> Scenario:
+    """The scenario a replan sees: ``start`` (3D), the same T, terrain and vehicle, the believed
+    ``zones`` (centers now, estimated velocities) and the range left (U6).
+
+    It is built from a validated scenario without re-running the scenario's checks: the UCAV or
+    T may lie inside a zone at the moment of a replan (the cost then counts it, U10).
+    ``max_length_factor`` is the remaining range over the new ``L_ST`` (at least 1).
+    """
+    start = tuple(float(v) for v in start)
+    target = scenario.target_point
+    l_st = float(np.linalg.norm(target - np.asarray(start)))
+    factor = max(1.0, remaining_range / l_st) if l_st > 0 else 1.0
+    ucav = UcavSettings.model_construct(speed=scenario.ucav.speed, min_turn_radius=scenario.ucav.min_turn_radius,
+                                        max_length_factor=factor)
+    fields = {**dict(scenario), "start": start, "target": tuple(float(v) for v in target), "zones": tuple(zones),
+              "ucav": ucav, "waypoints": int(waypoints), "name": scenario.name, "truth": None}
+    return Scenario.model_construct(**fields)
+
+
+class ReplanProblem(Problem):
+    """The rest of the route from ``Q`` with heading ``h`` (see the module docstring).
+
+    ``lead`` decodes the decision vector (a :class:`UcavProblem` from ``H``); ``cost`` is the
+    cost model of the belief scenario from ``Q``.
+    """
+
+    def __init__(self, belief: Scenario, heading, lead_distance: float, sample_step: float, name: str = "ucav-replan"):
+        Q = np.asarray(belief.start, dtype=float)
+        h = np.asarray(heading, dtype=float)
+        h = h / np.linalg.norm(h)
+        H = Q + lead_distance * h
+        self.start = Q
+        self.lead_point = H
+        lead_scenario = Scenario.model_construct(**{**dict(belief), "start": tuple(float(v) for v in H)})
+        self.lead = UcavProblem(lead_scenario, sample_step, name=name)
+        super().__init__(self.lead.lower, self.lead.upper, name=name,
+                         description=f"rest of the route from {tuple(round(v, 2) for v in Q)} with its heading")
+        self.scenario = belief
+        self.sample_step = float(sample_step)
+        self.cost = cost_model(belief)
+
+    @property
+    def waypoint_count(self) -> int:
+        return self.lead.waypoint_count
+
+    def polylines(self, X: np.ndarray) -> np.ndarray:
+        """``(n, D'+3, 3)``: ``Q``, ``H``, the waypoints, ``T``."""
+        W = self.lead.polylines(X)
+        Q = np.broadcast_to(self.start, (W.shape[0], 1, 3))
+        return np.concatenate([Q, W], axis=1)
+
+    def decode(self, x) -> Polyline:
+        return Polyline(self.polylines(np.asarray(x, dtype=float).reshape(1, -1))[0])
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        return self.cost.total(self.polylines(X), self.sample_step)
+
+    def terms(self, X):
+        return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), self.sample_step)
+
+    def encode_route(self, points) -> np.ndarray:
+        """The decision vector nearest a route ``points (m, 3)`` that runs towards T: each waypoint
+        is where the route crosses its plane ``x'_k`` (linear between points; the route's progress
+        along ``H'T'`` is made monotone first), clipped to the bounds."""
+        lead = self.lead
+        P = np.asarray(points, dtype=float)
+        Hs = lead.cost.start
+        c, s = lead._cos, lead._sin
+        along = c * (P[:, 0] - Hs[0]) + s * (P[:, 1] - Hs[1])
+        lateral = -s * (P[:, 0] - Hs[0]) + c * (P[:, 1] - Hs[1])
+        progress = np.maximum.accumulate(along)
+        keep = np.concatenate([[True], np.diff(progress) > 1e-12])
+        planes = lead._along
+        lat = np.interp(planes, progress[keep], lateral[keep])
+        z = np.interp(planes, progress[keep], P[keep, 2])
+        return np.clip(np.concatenate([lat, z]), self.lower, self.upper)
+
+
+def waypoints_for(scenario: Scenario, remaining_horizontal: float) -> int:
+    """``D'``: the scenario's ``D`` scaled by the share of ``L'`` left, at least 1."""
+    share = remaining_horizontal / scenario.horizontal_length
+    return max(1, math.ceil(scenario.waypoints * share))
+
+
+class _SeedRowsParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    rows: tuple[tuple[float, ...], ...] = Field(description="the positions to start from")
+    jitter: float = Field(0.02, ge=0, description="std of the copies, as a share of the box span")
+    share: float = Field(0.2, gt=0, le=1, description="share of the population started near the rows")
+
+
+class SeedRows(Operator):
+    """Warm start: replaces the first ``ceil(share·Np)`` rows of ``X`` by ``rows`` (the previous
+    plan, re-encoded) and copies of them with Gaussian jitter; the other rows stay fresh.
+
+    Inserted into an algorithm's initialisation after the operator that creates ``X`` and
+    before its first :data:`~metaswarm.EVALUATE`, so velocities and every other per-individual
+    field of the algorithm are made as usual.
+    """
+
+    name = "seed_rows"
+    description = "start part of the population at given positions (warm start of a replan)"
+    Params = _SeedRowsParams
+    provides = ("X",)
+
+    def step(self, state, ctx):
+        rows = np.asarray(self.params.rows, dtype=float).reshape(-1, ctx.dimension)
+        n = state.X.shape[0]
+        k = min(n, max(rows.shape[0], math.ceil(self.params.share * n)))
+        seeded = rows[np.arange(k) % rows.shape[0]]
+        noise = ctx.rng.normal(0.0, 1.0, seeded.shape) * (self.params.jitter * ctx.span)
+        noise[: rows.shape[0]] = 0.0  # the rows themselves, unchanged
+        X = state.X.copy()
+        X[:k] = np.clip(seeded + noise, ctx.lower, ctx.upper)
+        return {"X": X}
+
+
+def warm_started(optimizer, rows: np.ndarray, *, share: float, jitter: float):
+    """``optimizer`` with :class:`SeedRows` before the first EVALUATE of its initialisation."""
+    steps = list(optimizer.init.steps)
+    first_eval = next(i for i, s in enumerate(steps) if s is EVALUATE)
+    seed = SeedRows(rows=tuple(tuple(float(v) for v in r) for r in np.atleast_2d(rows)), share=share, jitter=jitter)
+    optimizer.init = Pipeline(*steps[:first_eval], seed, *steps[first_eval:])
+    return optimizer

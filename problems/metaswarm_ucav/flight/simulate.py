@@ -1,0 +1,254 @@
+"""The closed loop: fly the smoothed plan, observe the zones, replan from where the UCAV is.
+
+:func:`fly` runs one flight. The UCAV flies the smoothed path (Section 5) of its current plan at
+its constant speed (U4). Every ``check_every`` time units it observes the zones that exist
+(:func:`observe`); it replans (closed loop only)
+
+- every ``replan_every`` time units (``"periodic"``),
+- at once when a zone has appeared since the last observation (``"pop-up"``),
+- at once when the rest of the plan, evaluated against the zones as now observed, enters them
+  for ``conflict_tolerance`` more map units than it does against the zones as the plan assumed
+  them (``"conflict"``),
+
+as long as T is more than ``2ℓ`` away horizontally (``ℓ`` the lead distance of
+:mod:`.replan`). Planning takes no simulated time; its wall time is measured per plan.
+
+**The estimator.** At ``t = 0`` the planner knows the scenario's model (the zones and velocities
+the paper plans with). Later it sees each existing zone's current center ``c(t)`` and estimates
+its velocity from the last observed displacement: ``(c(t) − c(t − w)) / w`` with ``w =
+estimator_window``, over a shorter window after a pop-up appears (zero at its first sight).
+
+Every plan is a fresh optimizer of the chosen algorithm (any registered one) with the budget per
+plan; a replan starts ``warm_share`` of its population at the rest of the previous plan
+re-encoded on the new planes (:func:`~.replan.warm_started`). The seed of plan ``k`` derives
+from the flight's seed and ``k``, so a flight is deterministic for a seed under an FE budget.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from metaswarm.config import TerminationSpec
+from metaswarm.errors import ConfigError
+
+from ..cost import cost_model
+from ..problem import UcavProblem
+from ..scenario import Scenario, Zone
+from ..smoothing import SmoothedPath, smooth_path
+from ..truth import Truth, World
+from .params import FlightParams
+from .replan import ReplanProblem, belief_scenario, waypoints_for, warm_started
+
+
+@dataclass
+class Plan:
+    """One plan: made at ``time`` from ``start`` for a reason, its polyline and smoothed path."""
+
+    index: int
+    time: float
+    reason: str
+    start: np.ndarray
+    waypoints: np.ndarray
+    x: np.ndarray
+    predicted_cost: float
+    predicted_inside: float
+    evaluations: int
+    wall_ms: float
+    zones: list[Zone]
+    smoothed: SmoothedPath = field(repr=False)
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "time": self.time, "reason": self.reason, "start": self.start.tolist(),
+                "waypoints": self.waypoints.tolist(), "x": self.x.tolist(), "predicted_cost": self.predicted_cost,
+                "predicted_inside": self.predicted_inside, "evaluations": self.evaluations, "wall_ms": self.wall_ms,
+                "zones": [z.model_dump(mode="json") for z in self.zones]}
+
+
+@dataclass
+class Flight:
+    """A flown flight: the plans, and the track ``times (N,)``, ``points (N, 3)``, ``plan_of (N,)``."""
+
+    scenario: Scenario
+    truth: Truth
+    world: World
+    params: FlightParams
+    algorithm: str
+    seed: int
+    plans: list[Plan]
+    times: np.ndarray
+    points: np.ndarray
+    plan_of: np.ndarray
+    flown_fillets: tuple[int, int]  # (impossible, total) connections of the plans actually flown
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+
+def plan_seed(seed: int, k: int) -> int:
+    """Seed of plan ``k`` of a flight with seed ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def observe(world: World, t: float, window: float, prior: Scenario | None = None) -> list[Zone]:
+    """The zones the planner sees at ``t``: existing zones at their true centers, velocities by
+    the estimator (see the module docstring); ``prior`` at ``t = 0``."""
+    c_now = world.centers(t)[0]
+    exists = world.exists(t)[0]
+    zones = []
+    for i in np.flatnonzero(exists):
+        if t == 0 and prior is not None and i < len(prior.zones):
+            v = prior.zones[i].velocity
+        else:
+            t0 = max(t - window, world.appears[i])
+            if t - t0 > 0:
+                v = tuple(((c_now[i] - world.centers(t0)[0, i]) / (t - t0)).tolist())
+            else:
+                v = (0.0, 0.0)
+        zones.append(Zone.model_construct(center=tuple(c_now[i].tolist()), radius=float(world.radius[i]),
+                                          velocity=tuple(float(c) for c in v)))
+    return zones
+
+
+def _propagated(zones: list[Zone], dt: float) -> list[Zone]:
+    """The zones as a plan assumed them ``dt`` after it was made."""
+    return [Zone.model_construct(center=tuple((np.asarray(z.center) + dt * np.asarray(z.velocity)).tolist()),
+                                 radius=z.radius, velocity=z.velocity) for z in zones]
+
+
+def _position(sm: SmoothedPath, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """Point at distance ``d`` along a smoothed path, and the unit direction of flight there."""
+    d = min(max(d, 0.0), sm.length)
+    pos = np.array([np.interp(d, sm.distance, sm.points[:, c]) for c in range(3)])
+    i = int(np.clip(np.searchsorted(sm.distance, d, side="right"), 1, sm.points.shape[0] - 1))
+    step = sm.points[i] - sm.points[i - 1]
+    norm = float(np.linalg.norm(step))
+    return pos, (step / norm if norm > 0 else step)
+
+
+def _ahead(sm: SmoothedPath, d: float, pos: np.ndarray) -> np.ndarray:
+    """The rest of a smoothed path from distance ``d`` (starting at ``pos``)."""
+    return np.concatenate([pos[None], sm.points[sm.distance > d]])
+
+
+def _inside_length(scenario: Scenario, start, zones, route: np.ndarray, sample_step: float) -> float:
+    """Predicted ``L_inside`` of ``route`` (from ``start``, clock from now) among ``zones``."""
+    if not zones or route.shape[0] < 2:
+        return 0.0
+    belief = belief_scenario(scenario, start, zones, scenario.max_length, 1)
+    return float(cost_model(belief).terms(route[None], sample_step).L_inside[0])
+
+
+def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None) -> Flight:
+    """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
+    with ``algorithm`` (an :class:`~metaswarm.config.AlgorithmSpec` or composed spec)."""
+    from metaswarm.registry import get_registry
+
+    registry = registry or get_registry()
+    truth = truth if truth is not None else Truth()
+    world = World(scenario, truth)
+    algorithm.build(registry)  # bad names and values fail before the flight
+    speed = scenario.ucav.speed
+    lead = params.lead_for(scenario.ucav.min_turn_radius)
+    seconds = None if params.budget_ms is None else params.budget_ms / 1000.0
+    termination = TerminationSpec(evaluations=params.budget, seconds=seconds).build()
+    take_off = TerminationSpec(evaluations=params.initial_budget or params.budget, seconds=seconds).build()
+    T = scenario.target_point
+
+    def make_plan(k: int, t: float, Q: np.ndarray, heading, previous: np.ndarray | None, reason: str, flown: float) -> Plan:
+        zones = observe(world, t, params.estimator_window, prior=scenario)
+        remaining_h = math.hypot(T[0] - Q[0], T[1] - Q[1])
+        D = waypoints_for(scenario, remaining_h) if heading is not None else scenario.waypoints
+        belief = belief_scenario(scenario, Q, zones, scenario.max_length - flown, D)
+        if heading is None:
+            problem = UcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
+        else:
+            problem = ReplanProblem(belief, heading, lead, params.sample_step, name=f"ucav-{scenario.name}-replan")
+        optimizer = algorithm.build(registry)
+        if previous is not None:
+            warm_started(optimizer, problem.encode_route(previous), share=params.warm_share, jitter=params.warm_jitter)
+        t0 = time.perf_counter()
+        result = optimizer.run(problem, termination if k else take_off, plan_seed(seed, k))
+        wall_ms = 1000.0 * (time.perf_counter() - t0)
+        W = problem.decode(result.best_x).waypoints
+        sm = smooth_path(W, min_turn_radius=scenario.ucav.min_turn_radius, speed=speed, spacing=0.25)
+        terms = problem.terms(result.best_x)
+        return Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), float(result.best_cost),
+                    float(terms.L_inside[0]), int(result.evaluations), wall_ms, zones, sm)
+
+    plans = [make_plan(0, 0.0, scenario.start_point, None, None, "take-off", 0.0)]
+    switch_times = [0.0]
+    flown_before = [0.0]     # distance flown when each plan started
+    t = 0.0
+    arrived = None
+    max_time = 4.0 * scenario.max_length / speed
+    while arrived is None:
+        plan = plans[-1]
+        t_next = t + params.check_every
+        d_next = speed * (t_next - plan.time)
+        if d_next >= plan.smoothed.length:
+            arrived = plan.time + plan.smoothed.length / speed
+            break
+        if t_next > max_time:
+            raise ConfigError(f"flight: the UCAV has not reached T after {max_time:g} time units")
+        popped = bool(((world.appears > t) & (world.appears <= t_next)).any())
+        t = t_next
+        if not params.closed_loop:
+            continue
+        Q, h = _position(plan.smoothed, d_next)
+        if math.hypot(T[0] - Q[0], T[1] - Q[1]) <= 2.0 * lead:
+            continue
+        reason = None
+        if popped and params.on_popup:
+            reason = "pop-up"
+        elif t - plan.time >= params.replan_every - 1e-9:
+            reason = "periodic"
+        elif params.on_conflict:
+            route = _ahead(plan.smoothed, d_next, Q)
+            now = _inside_length(scenario, Q, observe(world, t, params.estimator_window), route, params.sample_step)
+            assumed = _inside_length(scenario, Q, _propagated(plan.zones, t - plan.time), route, params.sample_step)
+            if now > assumed + params.conflict_tolerance:
+                reason = "conflict"
+        if reason is None:
+            continue
+        flown = flown_before[-1] + d_next
+        plans.append(make_plan(len(plans), t, Q, h, _ahead(plan.smoothed, d_next, Q), reason, flown))
+        switch_times.append(t)
+        flown_before.append(flown)
+
+    times, points, plan_of = _track(plans, switch_times, arrived, speed, params.measure_step)
+    return Flight(scenario, truth, world, params, getattr(algorithm, "label", str(algorithm)), int(seed), plans,
+                  times, points, plan_of, _flown_fillets(plans, switch_times, arrived, speed))
+
+
+def _track(plans: list[Plan], switch: list[float], arrived: float, speed: float, step: float):
+    """Track samples every ``step`` time units (and at every switch and the arrival)."""
+    n = int(math.floor(arrived / step))
+    times = np.unique(np.concatenate([np.arange(n + 1) * step, switch, [arrived]]))
+    times = times[times <= arrived]
+    plan_of = np.searchsorted(np.asarray(switch), times, side="right") - 1
+    points = np.empty((times.size, 3))
+    for k, plan in enumerate(plans):
+        sel = plan_of == k
+        d = np.clip(speed * (times[sel] - plan.time), 0.0, plan.smoothed.length)
+        points[sel] = np.stack([np.interp(d, plan.smoothed.distance, plan.smoothed.points[:, c]) for c in range(3)], axis=1)
+    points[-1] = plans[-1].smoothed.points[-1]
+    return times, points, plan_of
+
+
+def _flown_fillets(plans: list[Plan], switch: list[float], arrived: float, speed: float) -> tuple[int, int]:
+    """``(impossible, total)`` over the connections whose fillet the UCAV completed on its plan."""
+    ends = switch[1:] + [arrived]
+    bad = total = 0
+    for plan, end in zip(plans, ends):
+        reach = speed * (end - plan.time) + 1e-9
+        for f in plan.smoothed.fillets:
+            idx = int(np.argmin(np.linalg.norm(plan.smoothed.points - f.exit, axis=1)))
+            if plan.smoothed.distance[idx] <= reach:
+                total += 1
+                bad += not f.possible
+    return bad, total
