@@ -69,6 +69,7 @@ class GroupReport:
     best: str | None
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    pairs: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -213,6 +214,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
                 r.verdict = "no significant difference"
         next(r for r in rows if r.row == best).verdict = "best (lowest mean)"
 
+    report.pairs = _pairs(section, rows)
     fig_dir = out / "figures" / section.name / slug(name)
     rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
     title = f"{section.title}: {group_title}"
@@ -241,6 +243,38 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
                 warn(f"report: {msg}")
                 report.notes.append(msg)
     return report
+
+
+def _pairs(section: SectionSpec, rows: list[RowStats]) -> list[dict[str, Any]]:
+    """``[reports] pairs``: each pair's means, margin (difference of means and of medians), the
+    two-sided rank-sum p and its Holm correction over the pairs of the group."""
+    by_row = {r.row: r for r in rows}
+    out = []
+    for a, b in section.reports.pairs:
+        if a not in by_row or b not in by_row:
+            continue
+        ra, rb = by_row[a], by_row[b]
+        out.append({"a": a, "b": b, "mean_a": ra.stats["mean"], "mean_b": rb.stats["mean"],
+                    "margin_mean": ra.stats["mean"] - rb.stats["mean"],
+                    "margin_median": ra.stats["median"] - rb.stats["median"],
+                    "p": rank_sum(ra.costs, rb.costs)})
+    for pair, q in zip(out, holm([p["p"] for p in out])):
+        pair["p_holm"] = q
+        if math.isnan(q):
+            pair["verdict"] = "too few runs to test"
+        elif q < section.reports.alpha:
+            pair["verdict"] = f"{pair['b'] if pair['margin_median'] > 0 else pair['a']} lower"
+        else:
+            pair["verdict"] = "no significant difference"
+    return out
+
+
+def _pairs_markdown(section: SectionSpec, g: GroupReport) -> list[str]:
+    what = section.reports.measure_label
+    rows = [[p["a"], p["b"], _fmt(p["mean_a"]), _fmt(p["mean_b"]), _fmt(p["margin_mean"]), _fmt(p["margin_median"]),
+             _fmt_p(p["p"]), _fmt_p(p["p_holm"]), p["verdict"]] for p in g.pairs]
+    return [f"Pairs ({what}; margin = A − B; two-sided rank-sum, Holm-corrected over the pairs):", "",
+            _table(["A", "B", "mean A", "mean B", "margin (means)", "margin (medians)", "p", "p (Holm)", "verdict"], rows), ""]
 
 
 def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float | None) -> dict[str, Any]:
@@ -344,6 +378,8 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
             cells += ["" if r.row == g.best else _fmt_p(r.p_value), "" if r.row == g.best else _fmt_p(r.p_holm), r.verdict]
         rows.append(cells)
     md += [_table(head, rows), ""]
+    if g.pairs:
+        md += _pairs_markdown(section, g)
     for fig in g.figures:
         md.append(f"![{Path(fig).stem}]({fig})")
     if g.figures:
@@ -433,7 +469,9 @@ def write_report(
                     "groups": [], "average_ranks": avg, "reference": ref_json}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
-            sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
+            sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json,
+                                       "pairs": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                                  for k, v in p.items()} for p in g.pairs]})
             csv_rows += rows_json
         sections_json.append(sec_json)
     if len(experiment.sections) > 1 or any(s.reference is not None for s in experiment.sections):

@@ -97,6 +97,8 @@ class ReportSpec(_Model):
     alpha: float = Field(0.05, gt=0, lt=1)
     #: a metric of every run (a key of its ``metrics``) to compare instead of the final cost
     measure: str | None = Field(None, min_length=1)
+    #: rows (algorithm labels) compared two by two in every group: ``[["A", "B"], ...]``
+    pairs: tuple[tuple[str, str], ...] = ()
 
     @property
     def measure_label(self) -> str:
@@ -362,6 +364,16 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
             seen.add(item.label)
     sweep = _parse_sweep(data.get("sweep"), problems, algorithms, where)
     reports = _validate(ReportSpec, data.get("reports", {}), f"{where}: reports")
+    labels = {a.label for a in algorithms}
+    for a, b in reports.pairs:
+        for label in (a, b):
+            if label not in labels:
+                raise ConfigError(f"{where}: reports.pairs: unknown algorithm label '{label}'; "
+                                  f"algorithm labels: {', '.join(sorted(labels))}")
+        if a == b:
+            raise ConfigError(f"{where}: reports.pairs: '{a}' is compared with itself")
+    if reports.pairs and sweep:
+        raise ConfigError(f"{where}: reports.pairs compares algorithms of a comparison section, not a [sweep]")
     reference = None
     if data.get("reference") is not None:
         reference = _validate(ReferenceSpec, data["reference"], f"{where}: reference")

@@ -1,4 +1,5 @@
-"""The paper's comparison as a bundled experiment: ``metaswarm reproduce`` (name ``paper``).
+"""Bundled experiments: the paper's comparison (``metaswarm reproduce``, name ``paper``) and the
+closed-loop flights (``metaswarm reproduce flight``, ``docs/flight.md``).
 
 The experiment is data: the TOML spec files in ``experiments/`` next to this module
 (``paper.toml`` lists the parts (a)–(d) and holds the paper's Table 1 as reference values).
@@ -21,5 +22,11 @@ def metaswarm_experiments():
             EXPERIMENTS / "paper.toml",
             "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
             "equal FE budget, PPPIO parameter analysis, ablation",
-        )
+        ),
+        ExperimentEntry(
+            "flight",
+            EXPERIMENTS / "flight.toml",
+            "closed-loop replanning against the open loop on the three cases, each in a world where "
+            "zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)",
+        ),
     ]

@@ -38,6 +38,7 @@ def _configure(p: argparse.ArgumentParser) -> None:
                    help="another flight parameter, e.g. initial_budget=30000 or check_every=0.5 (docs/flight.md)")
     p.add_argument("--seed", type=nonnegative_int, default=0, metavar="S", help="seed of the flight (default 0)")
     p.add_argument("--out", type=Path, metavar="DIR", help="write flight.json, trajectory.csv, plan-history.png, flight.gif")
+    p.add_argument("--frames", type=positive_int, default=60, metavar="N", help="frames of flight.gif/mp4 (default 60)")
     p.add_argument("--no-video", action="store_true", help="skip flight.mp4 even if an MP4 encoder is installed")
     p.add_argument("--json", action="store_true", help="print the measured quantities as one JSON object")
 
@@ -91,7 +92,7 @@ def _run(args: argparse.Namespace) -> int:
             v = metrics[key]
             print(f"  {key:<17}{v:>14.6g}" if isinstance(v, float) else f"  {key:<17}{v!s:>14}")
     if args.out is not None:
-        for path in write_flight(flight, args.out, video=not args.no_video):
+        for path in write_flight(flight, args.out, frames=args.frames, video=not args.no_video):
             print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
     return 0
 

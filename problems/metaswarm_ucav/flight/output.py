@@ -23,6 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
+from metaswarm.errors import ConfigError
 from metaswarm.io import write_text_atomic
 
 from ..animation import BlitGifWriter
@@ -157,6 +158,8 @@ def mp4_writer(fps: int):
 def write_flight(flight: Flight, out_dir: str | Path, *, frames: int = 60, fps: int = 10, dpi: int = 60,
                  video: bool = True) -> list[Path]:
     """Write the files of the module docstring into ``out_dir``; returns the paths written."""
+    if not 2 <= frames <= 1000:
+        raise ConfigError(f"frames = {frames} is invalid: must be between 2 and 1000")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     metrics = flight_metrics(flight)
