@@ -338,6 +338,10 @@ def _budget(section: SectionSpec) -> str:
     def text(t: dict) -> str:
         return ", ".join(f"{k} = {v:,}" if isinstance(v, int) else f"{k} = {v}" for k, v in t.items() if v is not None)
 
+    if section.run.get("kind", "optimize") != "optimize":
+        params = {k: v for k, v in section.run.items() if k != "kind"}
+        return f"run kind {section.run['kind']}" + (f" ({text(params)})" if params else "") + \
+            " with the problems' and algorithms' own run parameters"
     out = text(section.termination.model_dump()) or "each algorithm's planned length"
     overrides = [f"{a.label}: {text(a.termination)}" for a in section.algorithms if a.termination]
     return out + (f" (except {'; '.join(overrides)})" if overrides else "")

@@ -60,12 +60,15 @@ class Plan:
     wall_ms: float
     zones: list[Zone]
     smoothed: SmoothedPath = field(repr=False)
+    heading: np.ndarray | None = None    # unit direction of flight at ``start`` (None at take-off)
+    flown: float = 0.0                   # distance flown before this plan
 
     def to_dict(self) -> dict:
         return {"index": self.index, "time": self.time, "reason": self.reason, "start": self.start.tolist(),
                 "waypoints": self.waypoints.tolist(), "x": self.x.tolist(), "predicted_cost": self.predicted_cost,
                 "predicted_inside": self.predicted_inside, "evaluations": self.evaluations, "wall_ms": self.wall_ms,
-                "zones": [z.model_dump(mode="json") for z in self.zones]}
+                "zones": [z.model_dump(mode="json") for z in self.zones],
+                "heading": None if self.heading is None else self.heading.tolist(), "flown": self.flown}
 
 
 @dataclass
@@ -143,6 +146,21 @@ def _inside_length(scenario: Scenario, start, zones, route: np.ndarray, sample_s
     return float(cost_model(belief).terms(route[None], sample_step).L_inside[0])
 
 
+def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: float, params: FlightParams):
+    """The problem of a plan from ``start``: the scenario's own encoding at take-off (``heading``
+    ``None``), else a :class:`~.replan.ReplanProblem` with ``D'`` waypoints; zones as believed,
+    the range left after ``flown``."""
+    start = np.asarray(start, dtype=float)
+    T = scenario.target_point
+    if heading is None:
+        belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, scenario.waypoints)
+        return UcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
+    D = waypoints_for(scenario, math.hypot(T[0] - start[0], T[1] - start[1]))
+    belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, D)
+    return ReplanProblem(belief, heading, params.lead_for(scenario.ucav.min_turn_radius), params.sample_step,
+                         name=f"ucav-{scenario.name}-replan")
+
+
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
     with ``algorithm`` (an :class:`~metaswarm.config.AlgorithmSpec` or composed spec)."""
@@ -161,13 +179,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
 
     def make_plan(k: int, t: float, Q: np.ndarray, heading, previous: np.ndarray | None, reason: str, flown: float) -> Plan:
         zones = observe(world, t, params.estimator_window, prior=scenario)
-        remaining_h = math.hypot(T[0] - Q[0], T[1] - Q[1])
-        D = waypoints_for(scenario, remaining_h) if heading is not None else scenario.waypoints
-        belief = belief_scenario(scenario, Q, zones, scenario.max_length - flown, D)
-        if heading is None:
-            problem = UcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
-        else:
-            problem = ReplanProblem(belief, heading, lead, params.sample_step, name=f"ucav-{scenario.name}-replan")
+        problem = plan_problem(scenario, zones, Q, heading, flown, params)
         optimizer = algorithm.build(registry)
         if previous is not None:
             warm_started(optimizer, problem.encode_route(previous), share=params.warm_share, jitter=params.warm_jitter)
@@ -178,7 +190,8 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         sm = smooth_path(W, min_turn_radius=scenario.ucav.min_turn_radius, speed=speed, spacing=0.25)
         terms = problem.terms(result.best_x)
         return Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), float(result.best_cost),
-                    float(terms.L_inside[0]), int(result.evaluations), wall_ms, zones, sm)
+                    float(terms.L_inside[0]), int(result.evaluations), wall_ms, zones, sm,
+                    None if heading is None else np.asarray(heading, dtype=float), float(flown))
 
     plans = [make_plan(0, 0.0, scenario.start_point, None, None, "take-off", 0.0)]
     switch_times = [0.0]
