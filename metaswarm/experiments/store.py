@@ -110,9 +110,9 @@ def make_record(task: Task, payload: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def run_command(run_spec: Mapping[str, Any]) -> str | None:
-    """The ``metaswarm run`` command line that repeats a run (named algorithms only)."""
+    """The ``metaswarm run`` command line that repeats a run (optimisation runs of named algorithms only)."""
     algorithm = run_spec["algorithm"]
-    if "name" not in algorithm or "phases" in algorithm:
+    if "name" not in algorithm or "phases" in algorithm or run_spec.get("kind", "optimize") != "optimize":
         return None
     import shlex
 

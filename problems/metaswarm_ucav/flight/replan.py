@@ -96,15 +96,14 @@ class ReplanProblem(Problem):
         """The decision vector nearest a route ``points (m, 3)`` that runs towards T: each waypoint
         is where the route crosses its plane ``x'_k`` (linear between points; the route's progress
         along ``H'T'`` is made monotone first), clipped to the bounds."""
-        lead = self.lead
+        lead = self.lead.scenario
         P = np.asarray(points, dtype=float)
-        Hs = lead.cost.start
-        c, s = lead._cos, lead._sin
-        along = c * (P[:, 0] - Hs[0]) + s * (P[:, 1] - Hs[1])
-        lateral = -s * (P[:, 0] - Hs[0]) + c * (P[:, 1] - Hs[1])
-        progress = np.maximum.accumulate(along)
+        c, s = math.cos(lead.heading), math.sin(lead.heading)
+        dx, dy = P[:, 0] - lead.start[0], P[:, 1] - lead.start[1]
+        progress = np.maximum.accumulate(c * dx + s * dy)
+        lateral = -s * dx + c * dy
         keep = np.concatenate([[True], np.diff(progress) > 1e-12])
-        planes = lead._along
+        planes = np.arange(1, lead.waypoints + 1) * (lead.horizontal_length / (lead.waypoints + 1))
         lat = np.interp(planes, progress[keep], lateral[keep])
         z = np.interp(planes, progress[keep], P[keep, 2])
         return np.clip(np.concatenate([lat, z]), self.lower, self.upper)
@@ -117,7 +116,7 @@ def waypoints_for(scenario: Scenario, remaining_horizontal: float) -> int:
 
 
 class _SeedRowsParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    model_config = ConfigDict(extra="forbid", frozen=True)
     rows: tuple[tuple[float, ...], ...] = Field(description="the positions to start from")
     jitter: float = Field(0.02, ge=0, description="std of the copies, as a share of the box span")
     share: float = Field(0.2, gt=0, le=1, description="share of the population started near the rows")
