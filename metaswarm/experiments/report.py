@@ -269,6 +269,32 @@ def _pairs(section: SectionSpec, rows: list[RowStats]) -> list[dict[str, Any]]:
     return out
 
 
+def _pairs_across(section: SectionSpec, groups: list[GroupReport]) -> list[dict[str, Any]]:
+    """``[reports] pairs`` over the runs of every problem together: pooled means and margins, the
+    rank-sum p (Holm over the pairs), and in how many problems B's mean is lower."""
+    out = []
+    for a, b in section.reports.pairs:
+        runs_a, runs_b, lower = [], [], 0
+        for g in groups:
+            by_row = {r.row: r for r in g.rows}
+            if a in by_row and b in by_row:
+                runs_a += by_row[a].costs
+                runs_b += by_row[b].costs
+                lower += by_row[b].stats["mean"] < by_row[a].stats["mean"]
+        if not runs_a:
+            continue
+        sa, sb = summarize(runs_a), summarize(runs_b)
+        out.append({"a": a, "b": b, "mean_a": sa["mean"], "mean_b": sb["mean"], "margin_mean": sa["mean"] - sb["mean"],
+                    "margin_median": sa["median"] - sb["median"], "p": rank_sum(runs_a, runs_b),
+                    "b_lower_in": lower, "problems": len(groups)})
+    for pair, q in zip(out, holm([p["p"] for p in out])):
+        pair["p_holm"] = q
+        pair["verdict"] = ("too few runs to test" if math.isnan(q) else
+                           f"{pair['b'] if pair['margin_median'] > 0 else pair['a']} lower" if q < section.reports.alpha
+                           else "no significant difference")
+    return out
+
+
 def _pairs_markdown(section: SectionSpec, g: GroupReport) -> list[str]:
     what = section.reports.measure_label
     rows = [[p["a"], p["b"], _fmt(p["mean_a"]), _fmt(p["mean_b"]), _fmt(p["margin_mean"]), _fmt(p["margin_median"]),
@@ -463,6 +489,14 @@ def write_report(
             md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                           [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
                            for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
+        across = _pairs_across(section, groups) if section.reports.pairs and len(groups) > 1 else []
+        if across:
+            md += [f"#### Pairs across problems ({section.reports.measure_label}, the runs of every problem pooled)", "",
+                   _table(["A", "B", "mean A", "mean B", "margin (means)", "margin (medians)", "p", "p (Holm)",
+                           "B lower in", "verdict"],
+                          [[p["a"], p["b"], _fmt(p["mean_a"]), _fmt(p["mean_b"]), _fmt(p["margin_mean"]),
+                            _fmt(p["margin_median"]), _fmt_p(p["p"]), _fmt_p(p["p_holm"]),
+                            f"{p['b_lower_in']} of {p['problems']}", p["verdict"]] for p in across]), ""]
         ref_json = None
         if section.reference is not None:
             ref_md, ref_json = _reference_markdown(section, groups)
@@ -470,7 +504,9 @@ def write_report(
         summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
-                    "groups": [], "average_ranks": avg, "reference": ref_json}
+                    "groups": [], "average_ranks": avg, "reference": ref_json,
+                    "pairs_across": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                      for k, v in p.items()} for p in across]}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
             sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json,
