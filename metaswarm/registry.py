@@ -17,7 +17,7 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
+from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
 from .errors import PluginError, UnknownNameError
 from .operator import Operator
 
@@ -62,6 +62,7 @@ class Registry:
         self.problems: dict[str, Registered] = {}
         self.commands: dict[str, Registered] = {}
         self.experiments: dict[str, Registered] = {}
+        self.run_kinds: dict[str, Registered] = {}
         self._collect()
 
     # ------------------------------------------------------------------ construction
@@ -109,7 +110,7 @@ class Registry:
         return self.distributions.get(plugin_name)
 
     def _tables(self) -> tuple[dict[str, Registered], ...]:
-        return self.operators, self.algorithms, self.problems, self.commands, self.experiments
+        return self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds
 
     def _collect(self) -> None:
         self._conflicts: list[tuple[str, str, str, str]] = []  # (kind, name, first plugin, second plugin)
@@ -118,6 +119,7 @@ class Registry:
         self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
         self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
         self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
+        self._gather("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind))
         for kind, name, first, second in self._conflicts:
             for plugin_name, other in ((first, second), (second, first)):
                 self.disabled.setdefault(plugin_name, f"it and plugin '{other}' both register {kind} '{name}'")
@@ -189,6 +191,9 @@ class Registry:
 
     def experiment(self, name: str) -> ExperimentEntry:
         return self._get(self.experiments, "experiment", name).obj
+
+    def run_kind(self, name: str) -> RunKind:
+        return self._get(self.run_kinds, "run kind", name).obj
 
     # ------------------------------------------------------------------ hooks with results
     def solution_metrics(self, problem, x) -> dict[str, Any]:

@@ -87,6 +87,7 @@ class GroupReport:
     baseline: str | None = None
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    pairs: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -121,10 +122,19 @@ def _cost(v) -> float:
     return float(v)  # Result.to_dict writes non-finite floats as "inf"/"nan" strings
 
 
+def _metric(record: dict, measure: str, task: Task):
+    from ..errors import ConfigError
+
+    value = (record.get("metrics") or {}).get(measure)
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ConfigError(f"[reports] measure = '{measure}': run {task.path} has no numeric metric of that name")
+    return value
+
+
 class _CellData:
     """Final values and curves of one cell, read from its records."""
 
-    def __init__(self, tasks: Sequence[Task], store: Store, shares: Sequence[str] = ()):
+    def __init__(self, tasks: Sequence[Task], store: Store, shares: Sequence[str] = (), measure: str | None = None):
         self.shares: dict[str, list[bool]] = {k: [] for k in shares}
         self.costs: list[float] = []
         self.fes: list[int] = []
@@ -143,7 +153,7 @@ class _CellData:
         for task in tasks:
             record = store.load(task)
             r = record["result"]
-            cost = _cost(r["best_cost"])
+            cost = _cost(r["best_cost"] if measure is None else _metric(record, measure, task))
             self.costs.append(cost)
             self.fes.append(int(r["evaluations"]))
             self.iterations.append(int(r["iterations"]))
@@ -195,7 +205,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     budget_fe = section.termination.evaluations
     for cell in cells:
         tasks = by_cell[(section.name, cell.problem.label, cell.algorithm.label)]
-        data = _CellData(tasks, store, section.reports.shares)
+        data = _CellData(tasks, store, section.reports.shares, section.reports.measure)
         stats = summarize(data.costs)
         unspent = None
         if budget_fe is not None:
@@ -226,6 +236,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     if baseline is not None and section.reports.tests and len(rows) > 1:
         test_against(rows, baseline, section.reports.alpha, named=section.reports.baseline is not None)
 
+    report.pairs = _pairs(section, rows)
     fig_dir = out / "figures" / section.name / slug(name)
     rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
     title = f"{section.title}: {group_title}"
@@ -236,7 +247,8 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
     if section.reports.boxes:
         from ..plotting import plot_boxes
 
-        report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title)))
+        report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title,
+                                             ylabel=section.reports.measure_label)))
     if section.reports.solutions:
         problems = {json.dumps(c.problem.spec.model_dump(mode="json"), sort_keys=True) for c in cells}
         if len(problems) == 1:
@@ -280,6 +292,64 @@ def test_against(rows: list[RowStats], baseline: str, alpha: float, named: bool 
         else:
             r.verdict = "no significant difference"
     base.verdict = "baseline" if named else "best (lowest mean)"
+
+
+def _pairs(section: SectionSpec, rows: list[RowStats]) -> list[dict[str, Any]]:
+    """``[reports] pairs``: each pair's means, margin (difference of means and of medians), the
+    two-sided rank-sum p and its Holm correction over the pairs of the group."""
+    by_row = {r.row: r for r in rows}
+    out = []
+    for a, b in section.reports.pairs:
+        if a not in by_row or b not in by_row:
+            continue
+        ra, rb = by_row[a], by_row[b]
+        out.append({"a": a, "b": b, "mean_a": ra.stats["mean"], "mean_b": rb.stats["mean"],
+                    "margin_mean": ra.stats["mean"] - rb.stats["mean"],
+                    "margin_median": ra.stats["median"] - rb.stats["median"],
+                    "p": rank_sum(ra.costs, rb.costs)})
+    for pair, q in zip(out, holm([p["p"] for p in out])):
+        pair["p_holm"] = q
+        if math.isnan(q):
+            pair["verdict"] = "too few runs to test"
+        elif q < section.reports.alpha:
+            pair["verdict"] = f"{pair['b'] if pair['margin_median'] > 0 else pair['a']} lower"
+        else:
+            pair["verdict"] = "no significant difference"
+    return out
+
+
+def _pairs_across(section: SectionSpec, groups: list[GroupReport]) -> list[dict[str, Any]]:
+    """``[reports] pairs`` over the runs of every problem together: pooled means and margins, the
+    rank-sum p (Holm over the pairs), and in how many problems B's mean is lower."""
+    out = []
+    for a, b in section.reports.pairs:
+        runs_a, runs_b, lower = [], [], 0
+        for g in groups:
+            by_row = {r.row: r for r in g.rows}
+            if a in by_row and b in by_row:
+                runs_a += by_row[a].costs
+                runs_b += by_row[b].costs
+                lower += by_row[b].stats["mean"] < by_row[a].stats["mean"]
+        if not runs_a:
+            continue
+        sa, sb = summarize(runs_a), summarize(runs_b)
+        out.append({"a": a, "b": b, "mean_a": sa["mean"], "mean_b": sb["mean"], "margin_mean": sa["mean"] - sb["mean"],
+                    "margin_median": sa["median"] - sb["median"], "p": rank_sum(runs_a, runs_b),
+                    "b_lower_in": lower, "problems": len(groups)})
+    for pair, q in zip(out, holm([p["p"] for p in out])):
+        pair["p_holm"] = q
+        pair["verdict"] = ("too few runs to test" if math.isnan(q) else
+                           f"{pair['b'] if pair['margin_median'] > 0 else pair['a']} lower" if q < section.reports.alpha
+                           else "no significant difference")
+    return out
+
+
+def _pairs_markdown(section: SectionSpec, g: GroupReport) -> list[str]:
+    what = section.reports.measure_label
+    rows = [[p["a"], p["b"], _fmt(p["mean_a"]), _fmt(p["mean_b"]), _fmt(p["margin_mean"]), _fmt(p["margin_median"]),
+             _fmt_p(p["p"]), _fmt_p(p["p_holm"]), p["verdict"]] for p in g.pairs]
+    return [f"Pairs ({what}; margin = A − B; two-sided rank-sum, Holm-corrected over the pairs):", "",
+            _table(["A", "B", "mean A", "mean B", "margin (means)", "margin (medians)", "p", "p (Holm)", "verdict"], rows), ""]
 
 
 def _row_json(section: SectionSpec, group: GroupReport, r: RowStats, rank: float | None) -> dict[str, Any]:
@@ -366,6 +436,10 @@ def _budget(section: SectionSpec) -> str:
     def text(t: dict) -> str:
         return ", ".join(f"{k} = {v:,}" if isinstance(v, int) else f"{k} = {v}" for k, v in t.items() if v is not None)
 
+    if section.run.get("kind", "optimize") != "optimize":
+        params = {k: v for k, v in section.run.items() if k != "kind"}
+        return f"run kind {section.run['kind']}" + (f" ({text(params)})" if params else "") + \
+            " with the problems' and algorithms' own run parameters"
     out = text(section.termination.model_dump()) or "each algorithm's planned length"
     overrides = [f"{a.label}: {text(a.termination)}" for a in section.algorithms if a.termination]
     return out + (f" (except {'; '.join(overrides)})" if overrides else "")
@@ -424,6 +498,8 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
                       r.verdict]
         rows.append(cells)
     md += [_table(head, rows), ""]
+    if g.pairs:
+        md += _pairs_markdown(section, g)
     for fig in g.figures:
         md.append(f"![{Path(fig).stem}]({fig})")
     if g.figures:
@@ -495,7 +571,8 @@ def write_report(
         cpu = sum(per_cell.values())  # a sweep's base cell is a row of every group: counted once
         md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}; "
                f"CPU time of the runs {cpu:.3g} s. "
-               f"Final cost = best cost found in a run. " + _tests_sentence(section), ""]
+               + (f"Final cost = best cost found in a run. " if section.reports.measure is None else
+                  f"Compared: the metric {section.reports.measure} of each run. ") + _tests_sentence(section), ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
         md += [f"{n}" for n in dict.fromkeys(r.feasible_note for g in groups for r in g.rows if r.feasible_note)]
         md += [""] if md[-1] != "" else []
@@ -507,10 +584,18 @@ def write_report(
         avg = {}
         if not section.is_sweep and len(groups) > 1:
             avg = average_ranks({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups})
-            md += ["#### Average rank across problems (1 = lowest mean final cost)", ""]
+            md += [f"#### Average rank across problems (1 = lowest mean {section.reports.measure_label})", ""]
             md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                           [[k, f"{v:.2f}"] + [f"{group_ranks[g.name][k]:g}" for g in groups]
                            for k, v in sorted(avg.items(), key=lambda kv: kv[1])]), ""]
+        across = _pairs_across(section, groups) if section.reports.pairs and len(groups) > 1 else []
+        if across:
+            md += [f"#### Pairs across problems ({section.reports.measure_label}, the runs of every problem pooled)", "",
+                   _table(["A", "B", "mean A", "mean B", "margin (means)", "margin (medians)", "p", "p (Holm)",
+                           "B lower in", "verdict"],
+                          [[p["a"], p["b"], _fmt(p["mean_a"]), _fmt(p["mean_b"]), _fmt(p["margin_mean"]),
+                            _fmt(p["margin_median"]), _fmt_p(p["p"]), _fmt_p(p["p_holm"]),
+                            f"{p['b_lower_in']} of {p['problems']}", p["verdict"]] for p in across]), ""]
         if section.reports.baseline is not None and section.reports.tests:
             md += _baseline_markdown(section, groups)
         fried = None
@@ -529,10 +614,14 @@ def write_report(
         summary_lines.append(_summary_line(section, groups, n_runs, avg, ref_json))
         sec_json = {"name": section.name, "title": section.title, "runs_per_cell": n_runs,
                     "budget": section.termination.model_dump(), "seed": section.seed,
-                    "groups": [], "average_ranks": avg, "friedman": fried, "reference": ref_json, "claim": claim_json}
+                    "groups": [], "average_ranks": avg, "friedman": fried, "reference": ref_json, "claim": claim_json,
+                    "pairs_across": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                      for k, v in p.items()} for p in across]}
         for g in groups:
             rows_json = [_row_json(section, g, r, group_ranks[g.name][r.row]) for r in g.rows]
-            sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json})
+            sec_json["groups"].append({"name": g.name, "best": g.best, "figures": g.figures, "rows": rows_json,
+                                       "pairs": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                                  for k, v in p.items()} for p in g.pairs]})
             csv_rows += rows_json
         sections_json.append(sec_json)
     if len(experiment.sections) > 1 or any(s.reference is not None for s in experiment.sections):
@@ -661,7 +750,7 @@ def _summary_line(section: SectionSpec, groups: list[GroupReport], n_runs: int, 
         best = ", ".join(g.best for g in groups if g.best is not None)
     else:
         best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
-    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean final cost: {best}."
+    line = f"- **{section.title}** ({n_runs} runs per cell). Lowest mean {section.reports.measure_label}: {best}."
     if avg:
         line += " Average ranks: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(avg.items(), key=lambda kv: kv[1])) + "."
     if ref_json and ref_json.get("summary"):

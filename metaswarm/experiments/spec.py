@@ -85,7 +85,7 @@ NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 MAX_NAME = 100  # an experiment or section name is a folder name; file systems allow 255 bytes
 SECTION_KEYS = {
     "name", "title", "description", "seed", "runs", "quick_runs", "termination", "problems", "algorithms",
-    "sweep", "reports", "reference", "claim",
+    "sweep", "reports", "reference", "claim", "run",
 }
 SUITE_KEYS = {"name", "title", "description", "seed", "runs", "quick_runs", "parts"}
 
@@ -111,6 +111,14 @@ class ReportSpec(_Model):
     highlight: str | None = None
     #: Boolean solution metrics (``metaswarm_solution_metrics``) shown as a share of runs, one column each.
     shares: tuple[str, ...] = ()
+    #: a metric of every run (a key of its ``metrics``) to compare instead of the final cost
+    measure: str | None = Field(None, min_length=1)
+    #: rows (algorithm labels) compared two by two in every group: ``[["A", "B"], ...]``
+    pairs: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def measure_label(self) -> str:
+        return "final cost" if self.measure is None else self.measure
 
 
 class ReferenceSpec(_Model):
@@ -139,6 +147,8 @@ class ClaimSpec(_Model):
 class ProblemItem:
     label: str
     spec: ProblemSpec
+    #: parameters of the section's run kind this problem replaces
+    run: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -147,6 +157,8 @@ class AlgorithmItem:
     spec: AnyAlgorithmSpec
     #: fields of the section's termination this algorithm replaces (e.g. an iteration cap)
     termination: dict[str, Any] = field(default_factory=dict)
+    #: parameters of the section's run kind this algorithm replaces
+    run: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -174,6 +186,16 @@ class SectionSpec:
     reports: ReportSpec
     reference: ReferenceSpec | None
     claim: ClaimSpec | None = None
+    #: ``[run]``: ``kind`` (a plugin's run kind; default: optimisation) and its parameters
+    run: dict[str, Any] = field(default_factory=dict)
+
+    def run_for(self, cell: Cell) -> dict[str, Any]:
+        """``{"kind", "run"}`` of a cell's :class:`~metaswarm.config.RunSpec`; empty for optimisation runs."""
+        params = {**self.run, **cell.problem.run, **cell.algorithm.run}
+        kind = params.pop("kind", "optimize")
+        if kind == "optimize" and not params:
+            return {}
+        return {"kind": kind, "run": params}
 
     @property
     def is_sweep(self) -> bool:
@@ -191,10 +213,11 @@ class SectionSpec:
                 p, a = base_p, base_a
                 if not _same(value, _param_of(base_p.spec if target == "problem" else base_a.spec, param)):
                     if target == "problem":
-                        p = ProblemItem(f"{base_p.label} {param}={_fmt(value)}", _with_param(base_p.spec, param, value))
+                        p = ProblemItem(f"{base_p.label} {param}={_fmt(value)}", _with_param(base_p.spec, param, value),
+                                        base_p.run)
                     else:
                         a = AlgorithmItem(f"{base_a.label} {param}={_fmt(value)}", _with_param(base_a.spec, param, value),
-                                          base_a.termination)
+                                          base_a.termination, base_a.run)
                 cells.append(Cell(p, a, group, f"{param}={_fmt(value)}"))
         return cells
 
@@ -260,9 +283,10 @@ def _parse_problem(data: Any, where: str, base: Path | None = None, registry=Non
         raise ConfigError(f"{where}: expected a table with 'name', got {type(data).__name__}")
     data = dict(data)
     label = data.pop("label", None)
+    run = _run_table(data.pop("run", None), where)
     spec = _validate(ProblemSpec, data, where)
     # the label (and so the seeds) comes from the parameters as written, not from where the file lies
-    return ProblemItem(_label(label, spec.label, where), _resolve_paths(spec, base, registry))
+    return ProblemItem(_label(label, spec.label, where), _resolve_paths(spec, base, registry), run)
 
 
 def _is_path(annotation: Any) -> bool:
@@ -290,12 +314,26 @@ def _resolve_paths(spec: ProblemSpec, base: Path | None, registry=None) -> Probl
     return spec if params == spec.params else ProblemSpec(name=spec.name, params=params)
 
 
+def _run_table(value: Any, where: str, *, section: bool = False) -> dict[str, Any]:
+    """A ``run`` table: parameters of the run kind (``kind`` itself only in a section's ``[run]``)."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: run must be a table, e.g. {{ replan_every = 10 }}")
+    if not section and "kind" in value:
+        raise ConfigError(f"{where}: run: 'kind' is set once, in the section's [run] table")
+    if section and "kind" in value and not isinstance(value["kind"], str):
+        raise ConfigError(f"{where}: run.kind = {value['kind']!r} is invalid: must be the name of a run kind")
+    return dict(value)
+
+
 def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
     if isinstance(data, str):
         data = {"name": data}
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a table with 'name' (or 'steps'/'phases'), got {type(data).__name__}")
     data = dict(data)
+    run = _run_table(data.pop("run", None), where)
     termination = data.pop("termination", None) or {}
     if not isinstance(termination, dict):
         raise ConfigError(f"{where}: termination must be a table, e.g. {{ iterations = 600 }}")
@@ -308,7 +346,7 @@ def _parse_algorithm(data: Any, where: str) -> AlgorithmItem:
         spec = algorithm_spec(data)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {str(exc).removeprefix('algorithm: ')}") from None
-    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec, overrides)
+    return AlgorithmItem(_label(label if not composed else spec.label, spec.label, where), spec, overrides, run)
 
 
 def _label(label: Any, default: str, where: str) -> str:
@@ -393,6 +431,16 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         if label is not None and (sweep or label not in {a.label for a in algorithms}):
             raise ConfigError(f"{where}: reports.{key} = {label!r} must be the label of one of the "
                               f"section's algorithms (in a comparison section, not a [sweep])")
+    labels = {a.label for a in algorithms}
+    for a, b in reports.pairs:
+        for label in (a, b):
+            if label not in labels:
+                raise ConfigError(f"{where}: reports.pairs: unknown algorithm label '{label}'; "
+                                  f"algorithm labels: {', '.join(sorted(labels))}")
+        if a == b:
+            raise ConfigError(f"{where}: reports.pairs: '{a}' is compared with itself")
+    if reports.pairs and sweep:
+        raise ConfigError(f"{where}: reports.pairs compares algorithms of a comparison section, not a [sweep]")
     reference = None
     if data.get("reference") is not None:
         reference = _validate(ReferenceSpec, data["reference"], f"{where}: reference")
@@ -417,6 +465,7 @@ def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict
         seed=seed, runs=runs, quick_runs=quick_runs, termination=termination, problems=problems,
         algorithms=algorithms, sweep=sweep, reports=reports, reference=reference,
         claim=_parse_claim(data.get("claim"), problems, algorithms, where),
+        run=_run_table(data.get("run"), f"{where}: [run]", section=True),
     )
     _check_cells(section, where)
     return section

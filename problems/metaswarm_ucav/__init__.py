@@ -2,8 +2,9 @@
 
 Registers the problems ``ucav-case1``, ``ucav-case2``, ``ucav-case3`` (the bundled scenarios),
 ``ucav-spso-terrain`` (real terrain, a gridded elevation model) and ``ucav`` (any scenario file:
-``--problem-set scenario=FILE``), the ``metaswarm evaluate``
-command, and the solution metrics and report hooks (path files and figures for ``run --out``
+``--problem-set scenario=FILE``), the ``metaswarm evaluate`` and ``metaswarm fly`` commands, the
+experiment run kind ``flight`` (closed-loop replanning, ``docs/flight.md``), and the solution
+metrics and report hooks (path files and figures for ``run --out``
 and experiment reports). See ``docs/ucav.md``.
 
 Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
@@ -82,8 +83,16 @@ def metaswarm_problems():
 @hookimpl
 def metaswarm_commands():
     from .cli import EVALUATE
+    from .flight.command import FLY
 
-    return [EVALUATE]
+    return [EVALUATE, FLY]
+
+
+@hookimpl
+def metaswarm_run_kinds():
+    from .flight.run_kind import FLIGHT
+
+    return [FLIGHT]
 
 
 @hookimpl

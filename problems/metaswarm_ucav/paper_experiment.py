@@ -1,4 +1,5 @@
-"""The paper's comparison as a bundled experiment: ``metaswarm reproduce`` (name ``paper``).
+"""Bundled experiments: the paper's comparison (``metaswarm reproduce``, name ``paper``) and the
+closed-loop flights (``metaswarm reproduce flight``, ``docs/flight.md``).
 
 The experiment is data: the TOML spec files in ``experiments/`` next to this module
 (``paper.toml`` lists the parts (a)–(e); (a), (b) and (e) hold the paper's Table 1 as reference
@@ -27,5 +28,11 @@ def metaswarm_experiments():
             "spso-terrain",
             EXPERIMENTS / "spso-terrain.toml",
             "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
+        ),
+        ExperimentEntry(
+            "flight",
+            EXPERIMENTS / "flight.toml",
+            "closed-loop replanning against the open loop on the three cases, each in a world where "
+            "zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)",
         ),
     ]
