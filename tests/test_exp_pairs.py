@@ -4,7 +4,7 @@ import json
 import textwrap
 
 import pytest
-from scipy.stats import ranksums
+from scipy.stats import mannwhitneyu
 
 from metaswarm.experiments import load_experiment, run_experiment
 from metaswarm.experiments.store import Store
@@ -54,12 +54,12 @@ def test_pairs_per_problem_and_across_problems(tmp_path):
         rs, pso = _costs(out, f"{p}-dim-3", "RS"), _costs(out, f"{p}-dim-3", "PSO")
         assert pair["mean_a"] == pytest.approx(sum(rs) / 6) and pair["mean_b"] == pytest.approx(sum(pso) / 6)
         assert pair["margin_mean"] == pytest.approx(pair["mean_a"] - pair["mean_b"])
-        assert pair["p"] == pytest.approx(ranksums(rs, pso).pvalue)
+        assert pair["p"] == pytest.approx(mannwhitneyu(rs, pso, alternative="two-sided", method="exact").pvalue)
         by_problem[p] = (rs, pso)
     (across,) = summary["pairs_across"]
     rs = by_problem["sphere"][0] + by_problem["rastrigin"][0]
     pso = by_problem["sphere"][1] + by_problem["rastrigin"][1]
-    assert across["p"] == pytest.approx(ranksums(rs, pso).pvalue)
+    assert across["p"] == pytest.approx(mannwhitneyu(rs, pso, alternative="two-sided", method="exact").pvalue)
     assert across["problems"] == 2 and 0 <= across["b_lower_in"] <= 2
     report = (out / "REPORT.md").read_text()
     assert "#### Pairs across problems (final cost" in report and "| RS | PSO |" in report
