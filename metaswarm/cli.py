@@ -187,8 +187,9 @@ def _run_run(args: argparse.Namespace) -> int:
         print(f"  stopped by  {result.stop_reason}")
         if result.invalid_evaluations:
             print(f"  invalid     {result.invalid_evaluations} NaN/inf costs (treated as worst)")
+        # numbers and flags on one wrapped block; texts (a plugin's explanations) stay in --json and --out
         scalars = [f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
-                   for k, v in (metrics or {}).items() if isinstance(v, (int, float, str, bool))]
+                   for k, v in (metrics or {}).items() if isinstance(v, (int, float, bool))]
         if scalars:
             text = textwrap.fill(", ".join(scalars), width=100, initial_indent="  solution    ", subsequent_indent=" " * 14)
             print(text)
