@@ -471,6 +471,29 @@ class SineTerrain(Terrain):
         upper = 1 / 25 + self.a * self.a + np.maximum(self.b * self.b, cone)
         return np.full(k, self.curvature_bound), upper
 
+    def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
+                     tolerance: float = 1e-9, with_error: bool = True):
+        """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
+        path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
+        the same lengths and verdicts."""
+        if with_error:
+            return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                        tolerance=tolerance, with_error=True)
+        from .sine_kernel import under_lengths
+
+        starts = np.ascontiguousarray(starts, dtype=float)
+        D = np.asarray(ends, dtype=float) - starts
+        L = np.sqrt(np.einsum("kc,kc->k", D, D))
+        counts = np.maximum(1.0, np.ceil(L / step))
+        steps = D / counts[:, None]
+        n_pieces = counts.astype(np.int64)
+        fast, error = self.sample_clearance(starts, steps, n_pieces)
+        no = np.zeros(starts.shape[0], dtype=bool)
+        under = under_lengths(starts, steps, n_pieces, L / counts, fast.astype(float, copy=False), float(error),
+                              no if exclude_start is None else exclude_start, no if exclude_end is None else exclude_end,
+                              float(tolerance), float(self.curvature_bound), self.a, self.b)
+        return under, None
+
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in

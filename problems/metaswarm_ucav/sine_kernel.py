@@ -1,0 +1,180 @@
+"""The certified ``L_under`` of Eq. (11) on the terrain of Eq. (1), compiled: one pass per segment.
+
+:meth:`.SineTerrain.under_length` calls :func:`under_lengths` when the error bound of ``L_under``
+is not asked for (the search's totals-only path, :meth:`.CostModel.total`). It computes what
+:meth:`.Terrain.under_length` computes (U12: samples every ``L/ceil(L/step)``, pieces with an
+end below the terrain counted by linear interpolation, the others certified by ``√g0 + √g1 >=
+√c`` or split in four until certified, below, or able to dip by at most the tolerance), from
+double-precision clearances only: the general numpy method classifies samples in single
+precision and recomputes the uncertain ones, which gives the same verdicts and lengths (see
+``docs/ucav.md``, Performance). One loop over the samples of each segment replaces some 150
+numpy calls per evaluation, which is what the fixed cost of a call was made of.
+
+Compiled with numba on first use and cached on disk (``cache=True``): the first call in a fresh
+environment compiles for a few seconds; later processes load the cached machine code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Parts a piece is split into when it cannot be certified (as in :meth:`.Terrain._refine`).
+_PARTS = 4
+#: Initial room for pending pieces of a refinement (each level adds at most ``_PARTS − 1``; grows).
+_STACK = 64
+
+
+@njit(cache=True, nogil=True)
+def _clearance(x, y, z, a, b, tolerance):
+    """``z − height(x, y)`` of Eq. (1), the same operations in the same order as
+    :func:`.terrain.height`; a clearance in ``[−tolerance, 0)`` counts as 0 (U12, U13)."""
+    r = math.hypot(x, y)
+    h = math.cos(a * r)
+    h += math.sin(x * 0.2 + 1)
+    h += math.sin(y * 0.2)
+    h += math.sin(b * r)
+    g = z - h
+    if g < 0.0 and g >= -tolerance:
+        g = 0.0
+    return g
+
+
+@njit(cache=True, nogil=True)
+def _share(g0, g1):
+    """Fraction of a piece where the chord between ``g0`` and ``g1`` (one negative) is negative."""
+    return (max(-g0, 0.0) + max(-g1, 0.0)) / (abs(g0) + abs(g1))
+
+
+@njit(cache=True, nogil=True)
+def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance, curvature, a, b):
+    """Certified length below the terrain of each segment ``j`` of a batch (U12, Eq. 11).
+
+    Segment ``j`` has samples ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, pieces of
+    length ``pieces[j]``; ``fast`` holds an approximate clearance of every sample, segment after
+    segment, within ``error`` of the exact one (:meth:`.SineTerrain.sample_clearance`);
+    ``exclude_start[j]`` / ``exclude_end[j]`` exclude that end (clearance counted ``>= 0``);
+    ``curvature`` is the bound ``H`` of U12, ``a`` and ``b`` those of Eq. (1).
+
+    ``fast`` only decides what it decides surely (a sample more than ``error + tolerance``
+    from the surface; a piece certified by the lower bounds ``fast − error − tolerance``); every
+    length and every other decision comes from exact clearances, so the result does not
+    depend on ``error``.
+    """
+    k = starts.shape[0]
+    out = np.zeros(k)
+    stack = np.empty((_STACK, 5))                     # pending pieces: start, width, g0, g1, level
+    children = np.empty((_PARTS, 3))
+    levels = np.zeros(64)                             # per refinement level, the length found below
+    margin = error + tolerance
+    first = 0
+    for j in range(k):
+        x0, y0, z0 = starts[j, 0], starts[j, 1], starts[j, 2]
+        sx, sy, sz = steps[j, 0], steps[j, 1], steps[j, 2]
+        n = counts[j]
+        piece = pieces[j]
+        root_dip = math.sqrt((0.5 * curvature) * (sx * sx + sy * sy))
+        n_both = 0                                    # pieces with both ends below
+        crossing = 0.0                                # shares of the pieces with one end below
+        n_levels = 1
+        levels[:] = 0.0
+        # sample i: fast value e1, exact value x1 (computed when needed: known1), sure sign
+        e1 = fast[first]
+        known1 = False
+        x1 = 0.0
+        excl1 = exclude_start[j]
+        for i in range(n):
+            e0, known0, x0v, excl0 = e1, known1, x1, excl1
+            e1 = fast[first + i + 1]
+            known1 = False
+            excl1 = (i == n - 1) and exclude_end[j]
+            # signs: sure from the fast value, else from the exact one
+            if excl0 or e0 > margin:
+                neg0 = False
+            elif e0 < -margin:
+                neg0 = True
+            else:
+                if not known0:
+                    x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
+                    known0 = True
+                neg0 = x0v < 0.0
+            if excl1 or e1 > margin:
+                neg1 = False
+            elif e1 < -margin:
+                neg1 = True
+            else:
+                s = i + 1.0
+                x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
+                if excl1:
+                    x1 = max(x1, 0.0)
+                known1 = True
+                neg1 = x1 < 0.0
+            if neg0 and neg1:
+                n_both += 1
+                continue
+            if not (neg0 or neg1):
+                lb0 = e0 - margin
+                lb1 = e1 - margin
+                if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
+                    continue                            # certified clear from the fast values
+            if not known0:
+                x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
+                if excl0:
+                    x0v = max(x0v, 0.0)
+            if not known1:
+                s = i + 1.0
+                x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
+                if excl1:
+                    x1 = max(x1, 0.0)
+                known1 = True
+            g0, g1 = x0v, x1
+            if neg0 or neg1:
+                crossing += _share(g0, g1) * piece
+                continue
+            if math.sqrt(g0) + math.sqrt(g1) >= root_dip:
+                continue                                # certified clear
+            # refine [i, i + 1] depth first, children left to right (so each level's shares are
+            # summed in the order of the level-by-level general method: the same floating-point sums)
+            stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3], stack[0, 4] = float(i), 1.0, g0, g1, 0.0
+            top = 1
+            while top:
+                top -= 1
+                pa, w, p0, p1, d = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], int(stack[top, 4])
+                rc = root_dip * w
+                if math.sqrt(p0) + math.sqrt(p1) >= rc or rc * rc <= 4 * tolerance:
+                    continue                            # certified, or touching at most
+                w /= _PARTS
+                d += 1
+                if d >= levels.shape[0]:
+                    levels = np.concatenate((levels, np.zeros(levels.shape[0])))
+                if top + _PARTS > stack.shape[0]:
+                    bigger = np.empty((2 * stack.shape[0], 5))
+                    bigger[:top] = stack[:top]
+                    stack = bigger
+                n_levels = max(n_levels, d + 1)
+                prev = p0
+                pushed = 0
+                for q in range(1, _PARTS + 1):
+                    if q < _PARTS:
+                        t = pa + w * q
+                        cur = _clearance(x0 + t * sx, y0 + t * sy, z0 + t * sz, a, b, tolerance)
+                    else:
+                        cur = p1
+                    if prev < 0.0 or cur < 0.0:
+                        levels[d] += _share(prev, cur) * (w * piece)
+                    else:
+                        children[pushed, 0], children[pushed, 1], children[pushed, 2] = pa + w * (q - 1), prev, cur
+                        pushed += 1
+                    prev = cur
+                for c in range(pushed - 1, -1, -1):
+                    stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], stack[top, 4] = (
+                        children[c, 0], w, children[c, 1], children[c, 2], float(d))
+                    top += 1
+        refined = 0.0
+        for d in range(1, n_levels):
+            refined += levels[d]
+        out[j] = (n_both * piece + crossing) + refined
+        first += n + 1
+    return out
