@@ -28,6 +28,28 @@ _STACK = 64
 
 
 @njit(cache=True, nogil=True)
+def sample_points32(starts, steps, counts, total):
+    """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
+    formed in single precision as :func:`.terrain.fast_error_bound` assumes (``start``, ``step``
+    and ``i`` rounded to float32, then one product and one sum, each rounded): ``x, y, z``
+    float32 arrays of ``total = Σ (counts[j] + 1)`` points."""
+    x = np.empty(total, dtype=np.float32)
+    y = np.empty(total, dtype=np.float32)
+    z = np.empty(total, dtype=np.float32)
+    o = 0
+    for j in range(starts.shape[0]):
+        x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
+        sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
+        for i in range(counts[j] + 1):
+            fi = np.float32(i)
+            x[o] = sx * fi + x0
+            y[o] = sy * fi + y0
+            z[o] = sz * fi + z0
+            o += 1
+    return x, y, z
+
+
+@njit(cache=True, nogil=True)
 def _clearance(x, y, z, a, b, tolerance):
     """``z − height(x, y)`` of Eq. (1), the same operations in the same order as
     :func:`.terrain.height`; a clearance in ``[−tolerance, 0)`` counts as 0 (U12, U13)."""

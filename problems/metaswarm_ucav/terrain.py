@@ -498,7 +498,7 @@ class SineTerrain(Terrain):
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
         double precision (error 0) for coordinates too large for that to help."""
-        rows = np.empty((7, counts.size), dtype=np.float32)
+        rows = np.empty((6, counts.size), dtype=np.float32)
         with np.errstate(over="ignore", invalid="ignore"):
             rows[0:3] = starts.T
             rows[3:6] = steps.T
@@ -506,29 +506,12 @@ class SineTerrain(Terrain):
             reach = (start + np.abs(rows[3:6]) * counts.astype(np.float32)).max(axis=1, initial=0.0)
         if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
             return super().sample_clearance(starts, steps, counts)
-        reps = counts + 1
-        first = np.cumsum(reps) - reps
-        N = int(reps.sum())
-        rows[6] = first                                  # (exact in float32 below 2**24)
-        R = np.repeat(rows, reps, axis=1)
-        i = np.subtract(_arange32(N), R[6], out=R[6])   # sample index within its segment
-        x, y, z = R[3], R[4], R[5]
-        for c in (x, y, z):
-            c *= i
-        x += R[0]
-        y += R[1]
-        z += R[2]
+        from .sine_kernel import sample_points32
+
+        x, y, z = sample_points32(starts, steps, counts, int(counts.sum()) + counts.size)
         z -= height_f32(x, y, self.a, self.b)
         return z, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6
-_RANGE32 = [np.arange(0, dtype=np.float32)]
-
-
-def _arange32(N: int) -> np.ndarray:
-    """``0, 1, …, N−1`` as float32 (kept between calls)."""
-    if _RANGE32[0].shape[0] < N:
-        _RANGE32[0] = np.arange(max(N, 2 * _RANGE32[0].shape[0]), dtype=np.float32)
-    return _RANGE32[0][:N]
