@@ -28,11 +28,33 @@ _STACK = 64
 
 
 @njit(cache=True, nogil=True)
-def sample_points32(starts, steps, counts, total):
+def segment_pieces(D, L, step):
+    """The base pieces of U12 of segments with vectors ``D (k, 3)`` and lengths ``L (k,)``:
+    ``(steps (k, 3), counts (k,), pieces (k,))``, ``counts[j] = max(1, ceil(L_j / step))``
+    pieces of length ``L_j / counts[j]`` each, as :meth:`.Terrain.under_length` forms them."""
+    k = D.shape[0]
+    steps = np.empty((k, 3))
+    counts = np.empty(k, dtype=np.int64)
+    pieces = np.empty(k)
+    for j in range(k):
+        c = max(1.0, math.ceil(L[j] / step))
+        steps[j, 0], steps[j, 1], steps[j, 2] = D[j, 0] / c, D[j, 1] / c, D[j, 2] / c
+        counts[j] = int(c)
+        pieces[j] = L[j] / c
+    return steps, counts, pieces
+
+
+@njit(cache=True, nogil=True)
+def sample_points32(starts, steps, counts):
     """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
     formed in single precision as :func:`.terrain.fast_error_bound` assumes (``start``, ``step``
     and ``i`` rounded to float32, then one product and one sum, each rounded): ``x, y, z``
-    float32 arrays of ``total = Σ (counts[j] + 1)`` points."""
+    float32 arrays, and the largest ``|start| + |step|·counts`` per coordinate (``inf`` if it
+    overflows float32)."""
+    total = 0
+    for j in range(counts.shape[0]):
+        total += counts[j] + 1
+    reach = np.zeros(3, dtype=np.float32)
     x = np.empty(total, dtype=np.float32)
     y = np.empty(total, dtype=np.float32)
     z = np.empty(total, dtype=np.float32)
@@ -40,13 +62,17 @@ def sample_points32(starts, steps, counts, total):
     for j in range(starts.shape[0]):
         x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
         sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
+        fc = np.float32(counts[j])
+        reach[0] = max(reach[0], abs(x0) + abs(sx) * fc)
+        reach[1] = max(reach[1], abs(y0) + abs(sy) * fc)
+        reach[2] = max(reach[2], abs(z0) + abs(sz) * fc)
         for i in range(counts[j] + 1):
             fi = np.float32(i)
             x[o] = sx * fi + x0
             y[o] = sy * fi + y0
             z[o] = sz * fi + z0
             o += 1
-    return x, y, z
+    return x, y, z, reach
 
 
 @njit(cache=True, nogil=True)

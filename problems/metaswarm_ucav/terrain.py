@@ -479,17 +479,14 @@ class SineTerrain(Terrain):
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        from .sine_kernel import under_lengths
+        from .sine_kernel import segment_pieces, under_lengths
 
         starts = np.ascontiguousarray(starts, dtype=float)
-        D = np.asarray(ends, dtype=float) - starts
-        L = np.sqrt(np.einsum("kc,kc->k", D, D))
-        counts = np.maximum(1.0, np.ceil(L / step))
-        steps = D / counts[:, None]
-        n_pieces = counts.astype(np.int64)
-        fast, error = self.sample_clearance(starts, steps, n_pieces)
-        no = np.zeros(starts.shape[0], dtype=bool)
-        under = under_lengths(starts, steps, n_pieces, L / counts, fast.astype(float, copy=False), float(error),
+        D = ends - starts
+        steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
+        fast, error = self.sample_clearance(starts, steps, counts)
+        no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
+        under = under_lengths(starts, steps, counts, pieces, fast, float(error),
                               no if exclude_start is None else exclude_start, no if exclude_end is None else exclude_end,
                               float(tolerance), float(self.curvature_bound), self.a, self.b)
         return under, None
@@ -498,17 +495,12 @@ class SineTerrain(Terrain):
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
         double precision (error 0) for coordinates too large for that to help."""
-        rows = np.empty((6, counts.size), dtype=np.float32)
-        with np.errstate(over="ignore", invalid="ignore"):
-            rows[0:3] = starts.T
-            rows[3:6] = steps.T
-            start = np.abs(rows[0:3])
-            reach = (start + np.abs(rows[3:6]) * counts.astype(np.float32)).max(axis=1, initial=0.0)
-        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
-            return super().sample_clearance(starts, steps, counts)
         from .sine_kernel import sample_points32
 
-        x, y, z = sample_points32(starts, steps, counts, int(counts.sum()) + counts.size)
+        with np.errstate(over="ignore", invalid="ignore"):
+            x, y, z, reach = sample_points32(starts, steps, counts)
+        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
+            return super().sample_clearance(starts, steps, counts)
         z -= height_f32(x, y, self.a, self.b)
         return z, fast_error_bound(*reach.tolist(), self.a, self.b)
 
