@@ -106,9 +106,8 @@ class CostModel:
         self._masks: dict = {}
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
-        self._zone_x, self._zone_y, self._zone_r2 = zx[:, None], zy[:, None], (zr * zr)[:, None]
-        self._zone_vx, self._zone_vy = zvx[:, None], zvy[:, None]
-        self._zone_ux, self._zone_uy = (zvx / self.speed)[:, None], (zvy / self.speed)[:, None]
+        self._zones = tuple(np.ascontiguousarray(v, dtype=float) for v in
+                            (zx, zy, zr * zr, zvx, zvy, zvx / self.speed, zvy / self.speed))
         self.diameter_sum = float(2 * zr.sum())
 
     # ------------------------------------------------------------------ batch
@@ -233,67 +232,13 @@ class CostModel:
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
-        """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk.
-
-        On segment ``j`` at arc length ``s`` (time ``t_j + s/speed``) the horizontal offset of
-        the UCAV from zone ``i`` is ``p + u·s`` with ``p = A_j − C_i − V_i t_j`` and ``u =
-        (B_j − A_j)_xy / L_j − V_i / speed``; it is inside while ``|u|² s² + 2(p·u) s + |p|² − r_i²
-        < 0``, between the two roots (clipped to ``[0, L_j]``). Arrays are laid out ``(zone,
-        segment)`` so that every operation runs over long rows.
-        """
-        n, m = L.shape
+        """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk
+        (:func:`.inside_kernel.inside_lengths`)."""
         if self.zone_count == 0:
-            return np.zeros(n)
-        Ls = L.ravel()
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_L = np.where(Ls > 0, 1.0 / Ls, 0.0)
-            t0 = ((np.cumsum(L, axis=1) - L) / self.speed).ravel()          # time at segment start
-            ux = D[..., 0].ravel() * inv_L - self._zone_ux                   # d(offset)/ds
-            uy = D[..., 1].ravel() * inv_L - self._zone_uy
-            px = W[:, :-1, 0].ravel() - self._zone_x - self._zone_vx * t0    # offset at s = 0
-            py = W[:, :-1, 1].ravel() - self._zone_y - self._zone_vy * t0
-            qa = ux * ux
-            qa += uy * uy
-            qb = px * ux
-            qb += py * uy
-            qc = px * px
-            qc += py * py
-            qc -= self._zone_r2
-            disc = qb * qb
-            disc -= qa * qc
-        hit = np.flatnonzero(disc > 0)               # pairs whose line of relative motion meets the circle
-        M = Ls.shape[0]
-        seg = hit % M
-        a, b, c = qa.ravel()[hit], qb.ravel()[hit], qc.ravel()[hit]
-        w = np.sqrt(disc.ravel()[hit])
-        np.copysign(w, b, out=w)
-        w += b
-        np.negative(w, out=w)                        # stable roots w/a and c/w (a > 0 where disc > 0)
-        r1 = w / a
-        r2 = c / w
-        lo = np.minimum(r1, r2)
-        np.maximum(lo, 0.0, out=lo)
-        length = np.maximum(r1, r2)
-        np.minimum(length, Ls[seg], out=length)
-        length -= lo
-        np.maximum(length, 0.0, out=length)
-        if not qa.all():                             # constant offset (u = 0): inside all along or never
-            zi, sj = np.nonzero(qa == 0)
-            inside = qc[zi, sj] < 0
-            hit = np.concatenate([hit, (zi * M + sj)[inside]])
-            seg = np.concatenate([seg, sj[inside]])
-            lo = np.concatenate([lo, np.zeros(inside.sum())])
-            length = np.concatenate([length, Ls[sj[inside]]])
-        per_segment = np.bincount(seg, weights=length, minlength=M)
-        multi = np.flatnonzero(np.bincount(seg[length > 0], minlength=M) > 1)
-        if multi.size:                               # segments inside two or more zones: union
-            lo_all = np.zeros(qa.size)
-            hi_all = np.zeros(qa.size)
-            lo_all[hit] = np.where(length > 0, lo, 0.0)
-            hi_all[hit] = np.where(length > 0, lo + length, 0.0)
-            shape = qa.shape
-            per_segment[multi] = _union_length(lo_all.reshape(shape)[:, multi], hi_all.reshape(shape)[:, multi])
-        return per_segment.reshape(n, m).sum(axis=1)
+            return np.zeros(L.shape[0])
+        from .inside_kernel import inside_lengths
+
+        return inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
 
     def _under(self, W, step, with_error: bool):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
@@ -319,19 +264,6 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
-
-
-def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Length of the union of the intervals ``[lo[i, j], hi[i, j]]`` over ``i``, for each column ``j``.
-
-    Empty intervals must be given as ``lo = hi = 0`` (all intervals lie in ``[0, ∞)``).
-    """
-    order = np.argsort(lo, axis=0)
-    lo = np.take_along_axis(lo, order, axis=0)
-    hi = np.take_along_axis(hi, order, axis=0)
-    reach = np.maximum.accumulate(hi, axis=0)        # furthest end among the intervals so far
-    reach = np.concatenate([np.zeros_like(reach[:1]), reach[:-1]], axis=0)
-    return np.maximum(0.0, hi - np.maximum(lo, reach)).sum(axis=0)
 
 
 @lru_cache(maxsize=16)
