@@ -9,11 +9,13 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
 - ``L_inside`` is exact (U12): on a segment the UCAV and every zone center move linearly in time,
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
   interval of each segment × zone, and the union over zones (U10) is taken per segment by
-  sorting the intervals.
+  sorting the intervals: one compiled pass, :func:`.inside_kernel.inside_lengths`.
 - ``L_under`` comes from the scenario's terrain (:attr:`.Scenario.terrain_model`, a
   :class:`~.terrain.Terrain`): one call of :meth:`~.terrain.Terrain.under_length` over all
-  segments of the chunk, S excluded from the first segment and T from the last. The cost model
-  knows nothing of the terrain's formula.
+  segments of the chunk, S excluded from the first segment and T from the last, with the error
+  bound for :meth:`CostModel.terms` and without it for :meth:`CostModel.total` (a terrain may
+  have a faster path for that case: :class:`~.terrain.SineTerrain` does). The cost model knows
+  nothing of the terrain's formula.
 """
 
 from __future__ import annotations

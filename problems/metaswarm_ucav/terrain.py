@@ -17,6 +17,9 @@ with ``r = sqrt(x² + y²)`` (U1). Two evaluations of it are provided:
   :meth:`SineTerrain.sample_clearance` uses it only to classify sample points whose clearance
   exceeds the bound; the others are recomputed with :func:`height`, so the cost is the one the
   double-precision terrain gives.
+
+Without the error bound (the search's totals), :meth:`SineTerrain.under_length` runs the same
+algorithm as one compiled pass per segment (:mod:`.sine_kernel`), with the same results.
 """
 
 from __future__ import annotations
