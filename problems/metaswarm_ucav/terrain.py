@@ -17,6 +17,9 @@ with ``r = sqrt(x² + y²)`` (U1). Two evaluations of it are provided:
   :meth:`SineTerrain.sample_clearance` uses it only to classify sample points whose clearance
   exceeds the bound; the others are recomputed with :func:`height`, so the cost is the one the
   double-precision terrain gives.
+
+Without the error bound (the search's totals), :meth:`SineTerrain.under_length` runs the same
+algorithm as one compiled pass per segment (:mod:`.sine_kernel`), with the same results.
 """
 
 from __future__ import annotations
@@ -471,41 +474,39 @@ class SineTerrain(Terrain):
         upper = 1 / 25 + self.a * self.a + np.maximum(self.b * self.b, cone)
         return np.full(k, self.curvature_bound), upper
 
+    def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
+                     tolerance: float = 1e-9, with_error: bool = True):
+        """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
+        path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
+        the same lengths and verdicts."""
+        if with_error:
+            return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                        tolerance=tolerance, with_error=True)
+        from .sine_kernel import segment_pieces, under_lengths
+
+        starts = np.ascontiguousarray(starts, dtype=float)
+        D = ends - starts
+        steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
+        fast, error = self.sample_clearance(starts, steps, counts)
+        no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
+        under = under_lengths(starts, steps, counts, pieces, fast, float(error),
+                              no if exclude_start is None else exclude_start, no if exclude_end is None else exclude_end,
+                              float(tolerance), float(self.curvature_bound), self.a, self.b)
+        return under, None
+
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
         double precision (error 0) for coordinates too large for that to help."""
-        rows = np.empty((7, counts.size), dtype=np.float32)
+        from .sine_kernel import sample_points32
+
         with np.errstate(over="ignore", invalid="ignore"):
-            rows[0:3] = starts.T
-            rows[3:6] = steps.T
-            start = np.abs(rows[0:3])
-            reach = (start + np.abs(rows[3:6]) * counts.astype(np.float32)).max(axis=1, initial=0.0)
+            x, y, z, reach = sample_points32(starts, steps, counts)
         if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
             return super().sample_clearance(starts, steps, counts)
-        reps = counts + 1
-        first = np.cumsum(reps) - reps
-        N = int(reps.sum())
-        rows[6] = first                                  # (exact in float32 below 2**24)
-        R = np.repeat(rows, reps, axis=1)
-        i = np.subtract(_arange32(N), R[6], out=R[6])   # sample index within its segment
-        x, y, z = R[3], R[4], R[5]
-        for c in (x, y, z):
-            c *= i
-        x += R[0]
-        y += R[1]
-        z += R[2]
         z -= height_f32(x, y, self.a, self.b)
         return z, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6
-_RANGE32 = [np.arange(0, dtype=np.float32)]
-
-
-def _arange32(N: int) -> np.ndarray:
-    """``0, 1, …, N−1`` as float32 (kept between calls)."""
-    if _RANGE32[0].shape[0] < N:
-        _RANGE32[0] = np.arange(max(N, 2 * _RANGE32[0].shape[0]), dtype=np.float32)
-    return _RANGE32[0][:N]
