@@ -12,7 +12,7 @@ The core knows no algorithm and no problem by name: they come from plugins (entr
 
 from .boundary import Clip, RandomReinit, Reflect, boundary_operator
 from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry
-from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
+from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError, UsageError
 from .hookspecs import hookimpl
 from .initialization import UniformInit, VelocityOperator
 from .operator import EVALUATE, Evaluate, Operator, Phase, Pipeline, Schedule, chain
@@ -32,6 +32,6 @@ __all__ = [
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
     "Registry", "Result", "RunContext", "Schedule", "Stagnation", "SwarmState", "TargetCost",
-    "Termination", "UniformInit", "UnknownNameError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
+    "Termination", "UniformInit", "UnknownNameError", "UsageError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
     "get_registry", "hookimpl", "minimize", "termination",
 ]

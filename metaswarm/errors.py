@@ -28,6 +28,11 @@ class UnknownNameError(ConfigError, KeyError):
         return str(self.args[0])
 
 
+class UsageError(MetaswarmError, RuntimeError):
+    """An object is used out of order or with the wrong arguments (``tell`` before ``ask``,
+    a run without a problem...). The message says what was expected."""
+
+
 class PluginError(MetaswarmError):
     """Plugins conflict, e.g. two of them register the same name."""
 

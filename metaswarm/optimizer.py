@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, UsageError
 from .initialization import UniformInit
 from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
-from .problem import Problem
+from .problem import Problem, box_bounds
 from .result import Result
 from .state import RunContext, SwarmState
 from .termination import MaxIterations, Progress, Termination, limits, termination as make_termination
@@ -43,6 +43,10 @@ class Optimizer:
         ``Nc`` used when the termination sets neither an iteration nor an FE budget (spec A17).
     name, params:
         Reported in the :class:`~metaswarm.result.Result`.
+    may_leave_box:
+        True if the algorithm may ask for positions outside the box (it has no boundary step
+        and relies on the problem to handle them). By default every position it asks lies in
+        the box, which :func:`metaswarm.testing.check_algorithm` checks.
 
     Ask/tell::
 
@@ -62,17 +66,25 @@ class Optimizer:
         planned_iterations: int = 200,
         name: str = "custom",
         params: dict[str, Any] | None = None,
+        may_leave_box: bool = False,
     ):
         self.schedule = Schedule.of(schedule)
         self.init = init if init is not None else Pipeline(UniformInit(population_size=population_size), EVALUATE)
         if self.init.evaluations_per_pass < 1:
             raise ConfigError("the initialisation pipeline must evaluate the first population (add EVALUATE)")
+        for number, phase in enumerate(self.schedule.phases, 1):
+            if phase.pipeline.evaluations_per_pass < 1:
+                raise ConfigError(
+                    f"the pipeline of phase {number} has no evaluation step: add EVALUATE ('evaluate') "
+                    f"after the steps that move positions, or the run never spends its budget"
+                )
         check_fields(self.init, self.schedule)
         if isinstance(planned_iterations, bool) or not isinstance(planned_iterations, int) or planned_iterations < 1:
             raise ConfigError(f"planned_iterations = {planned_iterations!r} is invalid: must be a whole number >= 1")
         self.planned_iterations = planned_iterations
         self.name = name
         self.params = dict(params or {})
+        self.may_leave_box = bool(may_leave_box)
         self._gen = None
         self._state: SwarmState | None = None
 
@@ -85,15 +97,21 @@ class Optimizer:
         callbacks: Iterable[Callback] = (),
     ) -> "Optimizer":
         """Begin a run over ``space`` (anything with ``lower``/``upper`` bounds)."""
+        if not (hasattr(space, "lower") and hasattr(space, "upper")):
+            raise UsageError(f"start() needs a problem (an object with lower and upper bounds), got {space!r}")
         if termination is None:
             termination = MaxIterations(self.planned_iterations)
+        elif not isinstance(termination, Termination):
+            raise ConfigError(
+                f"termination = {termination!r} is invalid: pass a Termination such as MaxIterations(100) "
+                f"or MaxEvaluations(10_000)"
+            )
         if seed is None:
             seed = secrets.randbits(63)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ConfigError(f"seed = {seed!r} is invalid: must be a whole number >= 0")
         self._seed = int(seed)
-        lower = np.asarray(space.lower, dtype=float)
-        upper = np.asarray(space.upper, dtype=float)
+        lower, upper = box_bounds(space.lower, space.upper)
         self._ctx = RunContext(
             lower, upper, np.random.default_rng(self._seed), self.planned_iterations,
             per_individual_fields(self.init, self.schedule),
@@ -119,9 +137,13 @@ class Optimizer:
         self._t0 = time.perf_counter()
         self._elapsed = 0.0
         self._pending: np.ndarray | None = None
+        self._asked = False
         self._gen = self._engine()
         self._advance(None)
         return self
+
+    _pending: np.ndarray | None = None  # positions handed out by the engine, awaiting their costs
+    _asked = False  # ask() was called since the last tell()
 
     @property
     def done(self) -> bool:
@@ -132,22 +154,30 @@ class Optimizer:
     def state(self) -> SwarmState:
         """The live state of the current run (read it, do not modify it)."""
         if self._state is None:
-            raise RuntimeError("no run started: call start() or run() first")
+            raise UsageError("no run started: call start() or run() first")
         return self._state
 
     def ask(self) -> np.ndarray:
-        """Positions to evaluate next, shape ``(k, d)``. Evaluate them and pass the costs to :meth:`tell`."""
+        """Positions to evaluate next, shape ``(k, d)``: a copy, so writing to it leaves the swarm
+        as it is. Evaluate them and pass the costs to :meth:`tell`."""
         if self._pending is None:
-            raise RuntimeError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
-        return self._pending
+            raise UsageError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
+        self._asked = True
+        return self._pending.copy()
 
     def tell(self, costs) -> None:
-        """Report the costs of the positions from the last :meth:`ask`."""
-        if self._pending is None:
-            raise RuntimeError("tell() without a pending ask()")
-        costs = np.asarray(costs, dtype=float)
+        """Report the costs of the positions from the last :meth:`ask`, one per row."""
+        if not self._asked:
+            if self._pending is None:
+                raise UsageError("tell() without a run: " + ("the run is over" if self.done else "call start() first"))
+            raise UsageError("tell() without ask(): call ask() for the positions, then tell() their costs once")
+        try:
+            costs = np.asarray(costs, dtype=float)
+        except (TypeError, ValueError):
+            raise UsageError(f"tell() expects {self._pending.shape[0]} numbers, got {type(costs).__name__}") from None
         if costs.shape != (self._pending.shape[0],):
-            raise ValueError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+            raise UsageError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+        self._asked = False
         self._advance(costs)
 
     def _advance(self, costs) -> None:
@@ -210,6 +240,11 @@ class Optimizer:
         if (yield from self._pass(self.init.steps)):
             return
         self._record()
+        progress = Progress(0, st.evaluations, st.best_cost, self._t0, self._last_improvement)
+        for criterion in self._other_criteria:  # e.g. a target cost the initial population meets
+            if criterion.met(progress):
+                self._stop_reason = criterion.reason
+                return
 
         phases = self.schedule.phases
         fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
@@ -301,9 +336,9 @@ class Optimizer:
     ) -> Result:
         """Minimise ``problem`` until ``termination``; the same seed gives the same result."""
         self.start(problem, termination, seed, callbacks)
-        evaluate = problem.evaluate
+        evaluate, ask, tell = problem.evaluate, self.ask, self.tell
         while self._pending is not None:
-            self.tell(evaluate(self._pending))
+            tell(evaluate(ask()))
         return self.result()
 
     # ------------------------------------------------------------------ misc

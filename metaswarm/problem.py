@@ -7,6 +7,34 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
+
+
+def box_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
+    """``lower``, ``upper`` as float arrays of shape ``(d,)``, or :class:`ConfigError`.
+
+    The bounds must be one-dimensional, non-empty, finite, with ``lower < upper`` and a finite
+    width ``upper − lower`` in every dimension (``±1.5e308`` are finite, their width is not).
+    """
+    try:
+        lower = np.atleast_1d(np.asarray(lower, dtype=float))
+        upper = np.atleast_1d(np.asarray(upper, dtype=float))
+        lower, upper = np.broadcast_arrays(lower, upper)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"bounds must be numbers of the same length: {exc}") from None
+    if lower.ndim != 1 or lower.size == 0:
+        raise ConfigError("bounds must be one-dimensional and non-empty")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower < upper)):
+        raise ConfigError("bounds must be finite with lower < upper in every dimension")
+    with np.errstate(over="ignore"):
+        width = upper - lower
+    if not np.all(np.isfinite(width)):
+        j = int(np.flatnonzero(~np.isfinite(width))[0])
+        raise ConfigError(
+            f"bounds of dimension {j} ({lower[j]!r}, {upper[j]!r}) are too far apart: their width overflows"
+        )
+    return lower, upper
+
 
 class Problem:
     """A minimisation problem over the box ``[lower, upper]`` of dimension ``d``.
@@ -39,13 +67,7 @@ class Problem:
         optimum_cost: float | None = None,
         optimum_x=None,
     ):
-        lower = np.atleast_1d(np.asarray(lower, dtype=float))
-        upper = np.atleast_1d(np.asarray(upper, dtype=float))
-        lower, upper = np.broadcast_arrays(lower, upper)
-        if lower.ndim != 1 or lower.size == 0:
-            raise ValueError("bounds must be one-dimensional and non-empty")
-        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower < upper)):
-            raise ValueError("bounds must be finite with lower < upper in every dimension")
+        lower, upper = box_bounds(lower, upper)
         self.lower = lower.copy()
         self.upper = upper.copy()
         self.lower.flags.writeable = False

@@ -15,6 +15,17 @@ def _json_float(v: float) -> float | str:
     return v if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
 
 
+def _json_value(v: Any) -> Any:
+    """``v`` with every non-finite float, however deeply nested, written as ``"inf"``, ``"-inf"`` or ``"nan"``."""
+    if isinstance(v, float):
+        return _json_float(v)
+    if isinstance(v, dict):
+        return {k: _json_value(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_value(x) for x in v]
+    return v
+
+
 def _from_json_float(v) -> float:
     return float(v)
 
@@ -45,8 +56,8 @@ class Result:
     problem_params: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["best_x"] = [float(v) for v in self.best_x]
+        d = _json_value(asdict(self))
+        d["best_x"] = [_json_float(float(v)) for v in self.best_x]
         d["best_cost"] = _json_float(float(self.best_cost))
         d["history_iterations"] = [int(v) for v in self.history_iterations]
         d["history_evaluations"] = [int(v) for v in self.history_evaluations]
@@ -54,13 +65,15 @@ class Result:
         return d
 
     def to_json(self, **kwargs) -> str:
-        return json.dumps(self.to_dict(), **kwargs)
+        """Standard JSON (RFC 8259): non-finite numbers are the strings ``"inf"``, ``"-inf"``, ``"nan"``."""
+        return json.dumps(self.to_dict(), allow_nan=False, **kwargs)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Result":
         d = dict(d)
-        d["best_x"] = np.asarray(d["best_x"], dtype=float)
+        d["best_x"] = np.asarray([_from_json_float(v) for v in d["best_x"]], dtype=float)
         d["best_cost"] = _from_json_float(d["best_cost"])
+        d["elapsed_s"] = _from_json_float(d["elapsed_s"])
         d["history_iterations"] = np.asarray(d["history_iterations"], dtype=np.int64)
         d["history_evaluations"] = np.asarray(d["history_evaluations"], dtype=np.int64)
         d["history_best"] = np.asarray([_from_json_float(v) for v in d["history_best"]], dtype=float)

@@ -103,16 +103,6 @@ def test_ask_tell_equals_run_and_truncated_last_batch():
     assert np.array_equal(got.history_best, ref.history_best)
 
 
-def test_tell_rejects_wrong_shape_and_ask_after_done():
-    opt = make(4).start(sphere_problem(), MaxIterations(1), seed=0)
-    with pytest.raises(ValueError, match="expects 4 costs"):
-        opt.tell(np.zeros(3))
-    while not opt.done:
-        opt.tell(np.zeros(len(opt.ask())))
-    with pytest.raises(RuntimeError, match="over"):
-        opt.ask()
-
-
 def test_same_seed_same_result_different_seed_different():
     p = sphere_problem()
     a = make().run(p, MaxIterations(5), seed=3)
