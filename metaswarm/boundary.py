@@ -44,6 +44,7 @@ class Clip(Operator):
     name = "clip"
     description = "clip positions to the bounds (A2, default boundary handling)"
     keeps_in_bounds = True
+    deterministic = True
 
     def step(self, state, ctx):
         return {"X": clip_kernel(state.X, ctx.lower, ctx.upper)}
@@ -55,6 +56,7 @@ class Reflect(Operator):
     name = "reflect"
     description = "mirror positions that left the box back into it"
     keeps_in_bounds = True
+    deterministic = True
 
     def step(self, state, ctx):
         return {"X": reflect_kernel(state.X, ctx.lower, ctx.upper)}

@@ -40,8 +40,10 @@ class Operator:
     The validated values are ``self.params``.
 
     Contract (checked by :func:`metaswarm.testing.check_operator`): ``step`` keeps shapes and
-    dtypes, never modifies the state or its arrays, draws randomness only from ``ctx.rng``,
-    works for ``n = 1`` and ``d = 1``, and uses no per-individual Python loop.
+    dtypes, modifies neither the state, its arrays nor the context, keeps no run state on the
+    operator object, draws its randomness from ``ctx.rng`` (its output changes with that seed
+    unless it declares ``deterministic``), and works for ``n = 1`` and ``d = 1``. Operators on
+    the hot path also use no per-individual Python loop (a review matter: no test can see it).
     """
 
     name: ClassVar[str] = ""
@@ -60,6 +62,9 @@ class Operator:
     resizes_population: ClassVar[bool] = False
     #: True if ``step`` always returns positions inside the box (boundary handling).
     keeps_in_bounds: ClassVar[bool] = False
+    #: True if ``step`` draws no random numbers: its output is a function of the state and the
+    #: context's bounds alone (clipping, greedy selection). Otherwise it must draw from ``ctx.rng``.
+    deterministic: ClassVar[bool] = False
     #: State fields ``setup`` returns (available from the first iteration on).
     setup_provides: ClassVar[tuple[str, ...]] = ()
 

@@ -279,3 +279,18 @@ def test_de_operators_keep_parents_and_select():
     trial_costs = np.einsum("ij,ij->i", out["X"], out["X"])
     sel = DeSelection().step(SwarmState(**{**st.fields(), **out, "costs": trial_costs}), _ctx())
     assert np.all(sel["costs"] == np.minimum(trial_costs, st.costs))
+
+
+@pytest.mark.parametrize("t, expected", [(0, 0.9), (2, 0.8), (8, 0.5), (10, 0.4), (15, 0.4)])
+def test_pso_inertia_falls_from_w_to_w_end(t, expected):
+    """A17: ``w(t) = w + (w_end − w)·t/Nc``, from ``w`` at t = 0 to ``w_end`` at t = Nc (and no
+    further past the plan). With c1 = c2 = 0 the velocity is the inertia term alone."""
+    st = _state(pbest_X=_state(seed=9).X, iteration=t)
+    out = PsoUpdate(w=0.9, w_end=0.4, c1=0.0, c2=0.0, vmax=10.0).step(st, _ctx(planned=10))
+    np.testing.assert_allclose(out["V"], expected * st.V, rtol=1e-12)
+
+
+def test_pso_inertia_can_rise_too():
+    st = _state(pbest_X=_state(seed=9).X, iteration=3)
+    out = PsoUpdate(w=0.2, w_end=0.6, c1=0.0, c2=0.0, vmax=10.0).step(st, _ctx(planned=4))
+    np.testing.assert_allclose(out["V"], 0.5 * st.V, rtol=1e-12)

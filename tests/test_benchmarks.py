@@ -73,3 +73,24 @@ def test_explicit_shift_and_errors(registry):
         registry.make_problem("sphere", dim=3, shift=[1.0, 2.0])
     with pytest.raises(ConfigError, match="not both"):
         registry.make_problem("sphere", dim=3, shift=1.0, shift_seed=2)
+
+
+@pytest.mark.parametrize(
+    "name, shift",
+    [("schwefel", -800.0), ("schwefel", 60.0), ("styblinski_tang", 6.0), ("rastrigin", -4.0), ("rosenbrock", 3.0)],
+)
+def test_shifted_functions_are_clipped_to_their_own_box(name, shift):
+    """Shifted, a function is evaluated at ``clip(x − s, lb, ub)``: no point of the box beats the
+    stated optimum, even where ``x − s`` leaves the function's box (Schwefel 2.26 falls below
+    its optimum outside it), and every value is one the unshifted function takes in its box."""
+    from metaswarm.registry import get_registry
+
+    reg = get_registry()
+    base = reg.make_problem(name, dim=2)
+    shifted = reg.make_problem(name, dim=2, shift=shift)
+    g = np.linspace(shifted.lower[0], shifted.upper[0], 401)
+    X = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    f = shifted.evaluate(X)
+    assert f.min() >= shifted.optimum_cost - 1e-6 * max(1.0, abs(shifted.optimum_cost))
+    np.testing.assert_array_equal(f, base.evaluate(np.clip(X - shift, base.lower, base.upper)))
+    assert np.any(((X - shift) < base.lower) | ((X - shift) > base.upper))  # the grid reaches past the function's box

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from metaswarm import Clip, RandomReinit, Reflect, boundary_operator
 from metaswarm.boundary import clip_kernel, reflect_kernel, reinit_kernel
-from metaswarm.state import SwarmState
+from metaswarm.state import RunContext, SwarmState
 from metaswarm.testing.strategies import boxes, swarm_states
 
 
@@ -64,3 +64,37 @@ def test_boundary_operator_by_name_and_error():
     assert isinstance(boundary_operator("reflect"), Reflect)
     with pytest.raises(ConfigError, match="boundary = 'wrap' is invalid: choose one of clip, reflect, random_reinit"):
         boundary_operator("wrap")
+
+
+def test_random_reinit_redraws_uniformly_over_the_whole_box():
+    """Every component outside the box is redrawn uniformly over its dimension's whole range.
+
+    20,000 redrawn components per dimension, box bounds that differ per dimension and sign.
+    Kolmogorov-Smirnov against U(lower, upper): with a fixed seed the test is deterministic;
+    the threshold p > 1e-4 fails a correct implementation once in 10,000 seeds, while a draw
+    over a wrong range (half the box, the bounds of another dimension) gives p-values below
+    1e-100 at this sample size."""
+    from scipy import stats
+
+    lower, upper = np.array([-3.0, 10.0, -400.0]), np.array([5.0, 30.0, -100.0])
+    ctx = RunContext(lower, upper, np.random.default_rng(2024))
+    side = np.random.default_rng(1).integers(0, 2, (20_000, 3)).astype(bool)
+    X = np.where(side, upper + 1.0 + ctx.span, lower - 1.0 - ctx.span)  # every component outside, on both sides
+    state = SwarmState(X=X, costs=np.zeros(len(X)), best_x=X[0], best_cost=0.0, iteration=1, evaluations=0)
+    Y = RandomReinit().step(state, ctx)["X"]
+    for j in range(3):
+        p = stats.kstest(Y[:, j], stats.uniform(loc=lower[j], scale=upper[j] - lower[j]).cdf).pvalue
+        assert p > 1e-4, f"dimension {j}: redrawn components are not uniform over [{lower[j]}, {upper[j]}] (p = {p:.3g})"
+        assert Y[:, j].min() >= lower[j] and Y[:, j].max() <= upper[j]
+    # the same, from either side of the box
+    assert stats.ks_2samp(Y[side[:, 0], 0], Y[~side[:, 0], 0]).pvalue > 1e-4
+
+
+def test_random_reinit_leaves_components_inside_the_box():
+    lower, upper = np.array([-3.0, 10.0]), np.array([5.0, 30.0])
+    ctx = RunContext(lower, upper, np.random.default_rng(0))
+    X = np.array([[-3.0, 30.0], [0.0, 40.0], [7.0, 12.5]])
+    state = SwarmState(X=X, costs=np.zeros(3), best_x=X[0], best_cost=0.0, iteration=1, evaluations=0)
+    Y = RandomReinit().step(state, ctx)["X"]
+    inside = (X >= lower) & (X <= upper)
+    assert np.array_equal(Y[inside], X[inside]) and not np.any(Y[~inside] == X[~inside])

@@ -248,3 +248,44 @@ def test_reflect_kernel_lands_inside_and_is_identity_inside():
     Y = reflect_kernel(X, lo, hi)
     assert np.all((Y >= lo) & (Y <= hi))
     assert np.allclose(Y[0], X[0]) and np.allclose(Y[1], [0.75, -0.5]) and np.allclose(Y[2], [0.25, -0.5])
+
+
+class Descent(Operator):
+    """Moves every point a tenth of the way to the origin: the best-so-far improves at every iteration."""
+
+    name = "test_descent"
+
+    def step(self, state, ctx):
+        return {"X": 0.9 * state.X}
+
+
+@pytest.mark.parametrize("patience", [1, 3])
+def test_stagnation_never_stops_a_run_that_keeps_improving(patience):
+    r = Optimizer(Pipeline(Descent(), EVALUATE), population_size=4).run(
+        sphere_problem(), Stagnation(patience) | MaxIterations(30), seed=0
+    )
+    assert np.all(np.diff(r.history_best) < 0)
+    assert r.stop_reason == "max_iterations" and r.iterations == 30
+
+
+def test_stagnation_counts_from_the_last_improvement():
+    """Improves for 5 iterations, then stands still: Stagnation(3) stops at iteration 5 + 3."""
+
+    class DescentThenStop(Operator):
+        name = "test_descent_then_stop"
+
+        def step(self, state, ctx):
+            return {"X": 0.5 * state.X if state.iteration <= 5 else state.X}
+
+    r = Optimizer(Pipeline(DescentThenStop(), EVALUATE), population_size=4).run(
+        sphere_problem(), Stagnation(3) | MaxIterations(100), seed=0
+    )
+    assert r.stop_reason == "stagnation" and r.iterations == 8
+    assert r.history_best[5] < r.history_best[4] and r.history_best[6] == r.history_best[5]
+
+
+def test_target_cost_is_met_at_equality():
+    p = FunctionProblem(lambda X: np.round(np.sum(X * X, axis=1)), [-5] * 2, [5] * 2)
+    first = make(6).run(p, MaxIterations(1), seed=4).history_best[0]
+    r = make(6).run(p, TargetCost(first) | MaxIterations(20), seed=4)
+    assert r.stop_reason == "target_cost" and r.iterations == 0

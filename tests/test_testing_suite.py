@@ -67,8 +67,85 @@ class LeakyBoundary(Clip):
         return {"X": np.clip(state.X, ctx.lower - 1, ctx.upper)}
 
 
+class FirstDimensionBoundary(Clip):
+    """Clips every dimension to the bounds of the first one."""
+
+    name = "first_dimension_clip"
+
+    def step(self, state, ctx):
+        return {"X": np.clip(state.X, ctx.lower[0], ctx.upper[0])}
+
+
+class SymmetricBoundary(Clip):
+    """Assumes lower = -upper."""
+
+    name = "symmetric_clip"
+
+    def step(self, state, ctx):
+        return {"X": np.clip(state.X, -ctx.upper, ctx.upper)}
+
+
+class IterationSeededOp(GoodOp):
+    """Draws its noise from a generator seeded by the iteration: the run seed is ignored."""
+
+    name = "iteration_seeded"
+
+    def step(self, state, ctx):
+        rng = np.random.default_rng(state.iteration)
+        return {"X": state.X + self.params.step * rng.standard_normal(state.X.shape)}
+
+
+class SpanShrinkingOp(GoodOp):
+    """Shrinks the search span in place (every later operator sees a smaller box)."""
+
+    name = "span_shrinking"
+
+    def step(self, state, ctx):
+        ctx.span *= 0.5
+        return {"X": state.X + ctx.span * ctx.rng.standard_normal(state.X.shape)}
+
+
+class LowerMovingOp(GoodOp):
+    name = "lower_moving"
+
+    def step(self, state, ctx):
+        ctx.lower = ctx.lower - 1.0
+        return super().step(state, ctx)
+
+
+class SelfAdaptingOp(GoodOp):
+    """Keeps its step size on the operator object: a second run starts where the first ended."""
+
+    name = "self_adapting"
+
+    def step(self, state, ctx):
+        self.sigma = getattr(self, "sigma", 1.0) * 0.7
+        return {"X": state.X + self.sigma * ctx.rng.standard_normal(state.X.shape) * ctx.span}
+
+
+class FalselyDeterministic(GoodOp):
+    name = "falsely_deterministic"
+    deterministic = True
+
+
+class UndeclaredDeterministic(GoodOp):
+    name = "undeclared_deterministic"
+
+    def step(self, state, ctx):
+        return {"X": 0.5 * (state.X + state.best_x)}
+
+
 def test_good_operator_passes():
     check_operator(GoodOp)
+
+
+class Halfway(UndeclaredDeterministic):
+    name = "halfway"
+    deterministic = True
+
+
+def test_a_declared_deterministic_operator_passes():
+    check_operator(Halfway)
 
 
 @pytest.mark.parametrize(
@@ -79,12 +156,30 @@ def test_good_operator_passes():
         (LaxOp, "unknown hyperparameter"),
         (DtypeOp, "changed dtype"),
         (UndeclaredOp, "not listed in 'provides'"),
-        (LeakyBoundary, "outside the box"),
+        (LeakyBoundary, "left positions outside the box"),
+        (FirstDimensionBoundary, r"left positions outside the box \(row \d+, dimension [1-9]"),
+        (SymmetricBoundary, "left positions outside the box"),
+        (IterationSeededOp, "its output does not depend on the seed of ctx.rng"),
+        (SpanShrinkingOp, r"modified the run context \(ctx.span"),
+        (LowerMovingOp, r"modified the run context \(ctx.lower"),
+        (SelfAdaptingOp, "same seed gave different output"),
+        (FalselyDeterministic, "declares deterministic = True but its output changes with the seed"),
+        (UndeclaredDeterministic, "declare deterministic = True if it draws none"),
     ],
 )
 def test_broken_operators_fail(cls, message):
     with pytest.raises(AssertionError, match=message):
         check_operator(cls)
+
+
+def test_example_state_box_differs_per_dimension_and_sign():
+    from metaswarm.testing import example_state
+
+    state, ctx = example_state(GoodOp(), n=5, d=4)
+    assert len(set(ctx.lower.tolist())) == 4 and len(set(ctx.span.tolist())) == 4
+    assert np.any(ctx.lower < 0) and np.any(ctx.lower > 0) and np.any(ctx.upper < 0)
+    assert not np.allclose(ctx.lower, -ctx.upper)
+    assert np.all((state.X >= ctx.lower) & (state.X <= ctx.upper))
 
 
 def walker(n=10):
@@ -114,6 +209,28 @@ def test_nondeterministic_algorithm_fails():
         check_algorithm(lambda: Optimizer(Pipeline(GlobalRandomOp(), Clip(), EVALUATE), population_size=10))
 
 
+def test_algorithm_keeping_state_on_its_operator_fails_when_run_twice():
+    with pytest.raises(AssertionError, match="the same optimizer object run twice with one seed gave different results"):
+        check_algorithm(lambda: Optimizer(Pipeline(SelfAdaptingOp(), Clip(), EVALUATE), population_size=10))
+
+
+def test_algorithm_without_a_boundary_step_fails():
+    with pytest.raises(AssertionError, match=r"asked for a point outside the box \(row \d+, dimension \d+: .* not in \["):
+        check_algorithm(lambda: Optimizer(Pipeline(GoodOp(step=1.0), EVALUATE), population_size=10))
+
+
+def test_algorithm_clipping_with_the_first_dimension_bounds_fails():
+    with pytest.raises(AssertionError, match="asked for a point outside the box"):
+        check_algorithm(lambda: Optimizer(Pipeline(GoodOp(), FirstDimensionBoundary(), EVALUATE), population_size=10))
+
+
+def test_algorithm_that_declares_it_may_leave_the_box_passes_that_check():
+    check_algorithm(
+        lambda: Optimizer(Pipeline(GoodOp(step=0.3), EVALUATE), population_size=10, may_leave_box=True),
+        convergence_evaluations=4000,
+    )
+
+
 class RowwiseBroken(Problem):
     def __init__(self):
         super().__init__([-1] * 3, [1] * 3)
@@ -139,10 +256,134 @@ class Mutates(Problem):
         return X[:, 0]
 
 
-@pytest.mark.parametrize("problem, message", [(RowwiseBroken(), "row-by-row"), (WrongOptimum(), "known optimum"), (Mutates(), "modified its input")])
+class SortsBigBatches(Problem):
+    """Correct row by row and for small batches; batches of more than 32 rows come back sorted."""
+
+    name = "sorts_big_batches"
+
+    def __init__(self):
+        super().__init__([-1] * 3, [1] * 3)
+
+    def evaluate(self, X):
+        f = np.sum(X * X, axis=1)
+        return np.sort(f) if len(f) > 32 else f
+
+
+class ChunkedWrongly(Problem):
+    """Evaluates in chunks of 64 rows and forgets the last, partial chunk."""
+
+    name = "chunked_wrongly"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        f = np.zeros(len(X))
+        full = len(X) // 64 * 64 if len(X) > 64 else len(X)
+        f[:full] = np.sum(X[:full] ** 2, axis=1)
+        return f
+
+
+class LocalOptimum(Problem):
+    """A double well whose stated optimum (x = 0.6, cost 0) is the shallower of its two minima
+    (the deeper one: x = −0.6, cost −0.01 per dimension)."""
+
+    name = "local_optimum"
+
+    def __init__(self, d=2):
+        super().__init__([-1] * d, [1] * d, optimum_cost=0.0, optimum_x=[0.6] * d)
+
+    def evaluate(self, X):
+        return np.sum(np.minimum((X - 0.6) ** 2, (X + 0.6) ** 2 - 0.01), axis=1)
+
+
+class WideBounds(Problem):
+    name = "wide"
+
+    def __init__(self):
+        Problem.__init__(self, [0.0], [1.0])
+        self.lower = np.array([-1.5e308])
+        self.upper = np.array([1.5e308])
+
+    def evaluate(self, X):
+        return X[:, 0]
+
+
+@pytest.mark.parametrize(
+    "problem, message",
+    [
+        (RowwiseBroken(), "row-by-row"),
+        (WrongOptimum(), "known optimum"),
+        (Mutates(), "modified its input"),
+        (SortsBigBatches(), r"batch evaluation differs from row-by-row \(batch of 301"),
+        (ChunkedWrongly(), "batch evaluation differs from row-by-row"),
+        (LocalOptimum(), r"the stated optimum 0.0 is not the minimum: sampling and a local search found -0.0"),
+        (LocalOptimum(5), "the stated optimum 0.0 is not the minimum"),
+        (WideBounds(), "width of the bounds overflows"),
+    ],
+)
 def test_broken_problems_fail(problem, message):
     with pytest.raises(AssertionError, match=message):
         check_problem(problem)
+
+
+class OrderDependent(Problem):
+    """Row by row right; in a batch, each cost is also nudged by its neighbour (a 'smoothing' bug)."""
+
+    name = "order_dependent"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        f = np.sum(X * X, axis=1)
+        if len(f) > 1:
+            f = f + 1e-3 * np.roll(f, 1)
+        return f
+
+
+def test_order_dependence_fails():
+    with pytest.raises(AssertionError, match="batch evaluation differs from row-by-row"):
+        check_problem(OrderDependent())
+
+
+class RemembersOrder(Problem):
+    """Right for every batch but a reordering of the first big one it saw (its costs reversed)."""
+
+    name = "remembers_order"
+    first = None
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        f = np.sum(X * X, axis=1)
+        if len(X) == 301:
+            if self.first is None:
+                self.first = X.copy()
+            elif not np.array_equal(X, self.first) and np.array_equal(np.sort(X, axis=0), np.sort(self.first, axis=0)):
+                f = f[::-1].copy()
+        return f
+
+
+def test_permutation_check_names_the_property():
+    """Row by row and prefixes agree, only the permuted batch does not."""
+    with pytest.raises(AssertionError, match=r"evaluate\(X\[perm\]\) != evaluate\(X\)\[perm\]"):
+        check_problem(RemembersOrder())
+
+
+def test_a_good_problem_with_a_stated_optimum_passes():
+    from metaswarm.testing.conformance import BoxSphere
+
+    check_problem(BoxSphere(4))
+    check_problem(LocalOptimumFixed())
+
+
+class LocalOptimumFixed(LocalOptimum):
+    """The same double well, stating its real optimum."""
+
+    def __init__(self, d=2):
+        Problem.__init__(self, [-1] * d, [1] * d, optimum_cost=-0.01 * d, optimum_x=[-0.6] * d)
 
 
 def test_uniform_init_builds_requested_population():

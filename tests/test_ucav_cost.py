@@ -374,3 +374,24 @@ def test_endpoints_may_be_given_raised_or_as_in_the_scenario():
     assert evaluate_polylines(s, raw).row() == evaluate_polylines(s, raised).row()
     with pytest.raises(ConfigError, match="sample_step"):
         evaluate_polylines(s, raised, 0)
+
+
+@pytest.mark.parametrize(
+    "zone_y, expected",
+    [(26.0, 20.0), (6.0, 0.0)],  # start on the circle heading in: a whole diameter; heading out: nothing
+)
+def test_segment_starting_exactly_on_a_zone_circle(zone_y, expected):
+    """S = (10, 16) lies exactly on the circle of radius 10 around (10, 26) (or (10, 6)); the path
+    runs straight up the y axis. Heading into the zone it is inside for the whole diameter
+    (the root at s = 0 counts as the entry); heading away, for no length at all."""
+    s = Scenario(start=(10, 16, 10), target=(10, 100, 10), zones=[{"center": [10.0, zone_y], "radius": 10.0}])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_segment_starting_on_the_circle_of_a_zone_moving_away():
+    """The zone moves with the UCAV's direction at half its speed: the UCAV enters at s = 0 from
+    the circle and leaves it after 2r / (1 − 1/2) = 4r."""
+    s = Scenario(start=(10, 16, 10), target=(10, 100, 10),
+                 zones=[{"center": [10.0, 21.0], "radius": 5.0, "velocity": [0.0, 0.5]}])
+    assert evaluate_polylines(s, straight(s)).row()["L_inside"] == pytest.approx(20.0, abs=1e-9)

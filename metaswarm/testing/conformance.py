@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pickle
 from collections.abc import Callable, Iterable
@@ -34,6 +35,34 @@ class ShiftedSphere(Problem):
         return np.einsum("ij,ij->i", Z, Z)
 
 
+#: Bounds of the example box, one ``(lower, upper)`` pair per dimension, cycled. They differ in
+#: width, offset and sign from one dimension to the next, so that an operator that uses one
+#: dimension's bounds for another, or takes ``lower = −upper``, leaves the box.
+EXAMPLE_BOUNDS = ((-2.0, 6.0), (10.0, 30.0), (-400.0, -100.0), (-0.5, 0.25))
+
+
+class BoxSphere(Problem):
+    """``Σ ((x − c)/w)²`` over a box whose bounds differ per dimension and sign (:data:`EXAMPLE_BOUNDS`).
+
+    ``w`` is the box width per dimension and ``c`` the point at ``shift`` of the way from the
+    lower to the upper bound (default ``0.7``: off the centre of the box).
+    """
+
+    name = "box_sphere"
+    description = "sphere over a box whose bounds differ per dimension and sign"
+
+    def __init__(self, dim: int = 3, shift: float = 0.7):
+        lower = np.array([EXAMPLE_BOUNDS[j % len(EXAMPLE_BOUNDS)][0] for j in range(dim)])
+        upper = np.array([EXAMPLE_BOUNDS[j % len(EXAMPLE_BOUNDS)][1] for j in range(dim)])
+        centre = lower + shift * (upper - lower)
+        super().__init__(lower, upper, optimum_cost=0.0, optimum_x=centre)
+        self.centre, self.width = centre, upper - lower
+
+    def evaluate(self, X):
+        Z = (X - self.centre) / self.width
+        return np.einsum("ij,ij->i", Z, Z)
+
+
 # ------------------------------------------------------------------------------------- operators
 def _standard_state(n: int, d: int, ctx: RunContext, problem: Problem) -> SwarmState:
     X = ctx.lower + ctx.rng.random((n, d)) * ctx.span
@@ -53,11 +82,12 @@ def example_state(
 ) -> tuple[SwarmState, RunContext]:
     """A realistic state on which ``operator`` can step, and its context.
 
-    The standard fields plus velocities come from a random evaluated swarm; then the
-    operator's own ``setup`` runs; fields it ``requires`` that are still missing are made by
-    running the ``providers`` (operator classes whose ``provides`` cover them) and evaluating.
+    The standard fields plus velocities come from a random evaluated swarm in the box of
+    :class:`BoxSphere` (bounds that differ per dimension and sign); then the operator's own
+    ``setup`` runs; fields it ``requires`` that are still missing are made by running the
+    ``providers`` (operator classes whose ``provides`` cover them) and evaluating.
     """
-    problem = problem or ShiftedSphere(d, shift=1.0)
+    problem = problem or BoxSphere(d)
     per_individual = {"X", "costs", "V"}.union(operator.per_individual, *(p.per_individual for p in providers))
     ctx = RunContext(problem.lower.copy(), problem.upper.copy(), np.random.default_rng(seed), planned_iterations=10,
                      per_individual=frozenset(per_individual))
@@ -92,6 +122,23 @@ def _snapshot(state: SwarmState) -> dict[str, Any]:
     return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.fields().items()}
 
 
+#: The fields of a :class:`RunContext` an operator reads but never changes (``rng`` advances).
+_CONTEXT_FIELDS = ("lower", "upper", "span", "planned_iterations", "per_individual")
+
+
+def _context_snapshot(ctx: RunContext) -> dict[str, Any]:
+    return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in ((k, getattr(ctx, k)) for k in _CONTEXT_FIELDS)}
+
+
+def _outside(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> str | None:
+    """Where the first row of ``X`` outside ``[lower, upper]`` is, in words; ``None`` if all are inside."""
+    bad = ~((X >= lower) & (X <= upper))
+    if not bad.any():
+        return None
+    i, j = (int(v) for v in np.argwhere(bad)[0])
+    return f"row {i}, dimension {j}: {X[i, j]!r} not in [{lower[j]!r}, {upper[j]!r}]"
+
+
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
@@ -121,8 +168,20 @@ def check_operator(
     params: dict[str, Any] | None = None,
     providers: Iterable[type[Operator]] = (),
 ) -> None:
-    """Check an operator class: hyperparameter validation, pickling, purity, shapes, determinism,
-    bounds (for boundary handlers), and that it works for ``n = 1`` and ``d = 1``.
+    """Check an operator class on example states (:func:`example_state`) of several sizes,
+    ``n = 1`` and ``d = 1`` included, in a box whose bounds differ per dimension and sign:
+
+    - unknown hyperparameters and values outside their declared ranges are refused;
+    - it survives pickling;
+    - ``step`` modifies neither the state nor the context (``lower``, ``upper``, ``span``,
+      ``planned_iterations``, ``per_individual``), and returns only fields it ``provides``,
+      with their shapes and dtypes;
+    - positions stay finite; a boundary handler (``keeps_in_bounds``) brings positions far
+      outside the box into it, in every dimension;
+    - the same state and seed give the same output, also when the same operator object steps
+      again (no run state kept on the operator);
+    - a stochastic operator's output changes with the seed of ``ctx.rng`` (its randomness comes
+      from there); one that declares ``deterministic = True`` gives the same output for any seed.
 
     ``providers`` are operator classes that can make the state fields it ``requires``
     (for the project's own suite: every registered operator).
@@ -151,15 +210,19 @@ def check_operator(
     clone = pickle.loads(pickle.dumps(op))
     assert clone == op, f"operator '{name}': does not survive pickling"
 
-    for n, d in ((6, 3), (1, 3), (5, 1), (1, 1)):
+    for n, d in ((6, 3), (1, 3), (5, 1), (1, 1), (7, 4)):
         state, ctx = example_state(op, n, d, seed=7, providers=providers)
-        before = _snapshot(state)
+        before, ctx_before = _snapshot(state), _context_snapshot(ctx)
         out = op.step(state, ctx)
         assert isinstance(out, dict) or hasattr(out, "items"), f"operator '{name}': step must return a mapping"
         after = _snapshot(state)
         for key in before:
             assert key in after and _same(before[key], after[key]), (
                 f"operator '{name}': modified its input state (field '{key}', n={n}, d={d}); return new values instead"
+            )
+        for key, value in ctx_before.items():
+            assert _same(value, getattr(ctx, key)), (
+                f"operator '{name}': modified the run context (ctx.{key}, n={n}, d={d}); the context is read-only"
             )
         allowed = set(operator_cls.provides) | set(operator_cls.setup_provides)
         if operator_cls.resizes_population:
@@ -185,26 +248,57 @@ def check_operator(
                 assert value.dtype == old.dtype, f"operator '{name}': field '{key}' changed dtype {old.dtype} -> {value.dtype}"
         assert np.all(np.isfinite(X_new)), f"operator '{name}': produced non-finite positions (n={n}, d={d})"
         if operator_cls.keeps_in_bounds:
-            wild = state.copy()
-            wild.update({"X": state.X + 3.0 * ctx.span * (ctx.rng.random(state.X.shape) - 0.5)})
-            Xb = op.step(wild, ctx)["X"]
-            assert np.all((Xb >= ctx.lower) & (Xb <= ctx.upper)), f"operator '{name}': left positions outside the box"
+            Xb = op.step(_wild(state, ctx), ctx)["X"]
+            where = _outside(Xb, ctx.lower, ctx.upper)
+            assert where is None, f"operator '{name}': left positions outside the box ({where}; n={n}, d={d})"
 
-        # determinism: same state, same seed -> same output
+        # determinism: same state, same seed -> same output, also from the same object stepping again
         s1, c1 = example_state(op, n, d, seed=11, providers=providers)
         s2, c2 = example_state(op, n, d, seed=11, providers=providers)
         o1, o2 = op.step(s1, c1), op.step(s2, c2)
         assert set(o1) == set(o2) and all(_same(o1[k_], o2[k_]) for k_ in o1), (
-            f"operator '{name}': the same seed gave different output"
+            f"operator '{name}': the same seed gave different output (n={n}, d={d}); draw random numbers only "
+            f"from ctx.rng and keep run state in the SwarmState, not on the operator"
+        )
+
+    # randomness from ctx.rng: the same state under two seeds
+    state, ctx = example_state(op, 6, 3, seed=13, providers=providers)
+    if operator_cls.keeps_in_bounds:
+        state = _wild(state, ctx)  # inside the box a boundary handler has nothing to draw
+    outs = [op.step(state, dataclasses.replace(ctx, rng=np.random.default_rng(seed))) for seed in (101, 202)]
+    same = set(outs[0]) == set(outs[1]) and all(_same(outs[0][k_], outs[1][k_]) for k_ in outs[0])
+    if operator_cls.deterministic:
+        assert same, f"operator '{name}': declares deterministic = True but its output changes with the seed of ctx.rng"
+    else:
+        assert not same, (
+            f"operator '{name}': its output does not depend on the seed of ctx.rng; draw every random number "
+            f"from ctx.rng, or declare deterministic = True if it draws none"
         )
 
 
+def _wild(state: SwarmState, ctx: RunContext) -> SwarmState:
+    """``state`` with positions up to a box width beyond the bounds, in every dimension."""
+    wild = state.copy()
+    rng = np.random.default_rng(99)
+    wild.update({"X": state.X + 3.0 * ctx.span * (rng.random(state.X.shape) - 0.5)})
+    return wild
+
+
 # ------------------------------------------------------------------------------------- algorithms
-def _drive_by_hand(optimizer: Optimizer, problem: Problem, termination, seed: int):
+def _drive_by_hand(optimizer: Optimizer, problem: Problem, termination, seed: int, name: str = ""):
+    """Run ``optimizer`` by ask/tell; unless it declares ``may_leave_box``, every asked point must lie in the box."""
     optimizer.start(problem, termination, seed)
+    check_box = not getattr(optimizer, "may_leave_box", False)
     while not optimizer.done:
         X = optimizer.ask()
-        optimizer.tell(problem.evaluate(X.copy()))
+        if check_box:
+            where = _outside(X, problem.lower, problem.upper)
+            assert where is None, (
+                f"algorithm '{name}': asked for a point outside the box ({where}; iteration "
+                f"{optimizer.state.iteration}); put a boundary operator (clip) after every step that moves "
+                f"positions, or build the Optimizer with may_leave_box=True"
+            )
+        optimizer.tell(problem.evaluate(X))
     return optimizer.result()
 
 
@@ -215,8 +309,15 @@ def check_algorithm(
     budgets: Iterable[int] = (157, 1000),
     convergence_evaluations: int = 10_000,
 ) -> None:
-    """Check an algorithm: exact FE budget, monotone best-so-far, determinism, ask/tell equals
-    run, and progress toward the optimum of a shifted sphere (not toward the box centre).
+    """Check an algorithm:
+
+    - it pickles; it spends exactly its FE budget (or stops at the planned end of its schedule
+      within it); the best-so-far never gets worse and is the cost of the reported best ``x``;
+    - every point it asks lies in the box (a box whose bounds differ per dimension and sign),
+      unless the optimizer declares ``may_leave_box``;
+    - one seed gives identical results (best-so-far, history and final swarm) from two new
+      optimizers, from the same optimizer object run twice, and driven by ask/tell by hand;
+    - it makes progress toward the optimum of a shifted sphere, not toward the box centre.
     """
     if isinstance(entry, AlgorithmEntry):
         name = entry.name
@@ -245,6 +346,9 @@ def check_algorithm(
         )
         assert np.all((r.best_x >= problem.lower) & (r.best_x <= problem.upper)), f"algorithm '{name}': best x outside the box"
 
+    box = BoxSphere(5)
+    _drive_by_hand(make(), box, MaxEvaluations(1000), seed=9, name=name)
+
     term = MaxIterations(7)
     runs = []
     for _ in range(2):
@@ -253,8 +357,14 @@ def check_algorithm(
     (a, a_X), (b, b_X) = runs
     # the final swarm too: the best-so-far alone can coincide when no step improves on the start
     assert a == b and np.array_equal(a_X, b_X), f"algorithm '{name}': the same seed gave different results"
+    again = opt.run(problem, term, seed=42)
+    assert again == a and np.array_equal(opt.state.X, a_X), (
+        f"algorithm '{name}': the same optimizer object run twice with one seed gave different results "
+        f"(best {a.best_cost:.6g}, then {again.best_cost:.6g}); keep run state in the SwarmState (an operator's "
+        f"setup), not on the operator or optimizer objects"
+    )
     by_hand = make()
-    c = _drive_by_hand(by_hand, problem, term, seed=42)
+    c = _drive_by_hand(by_hand, problem, term, seed=42, name=name)
     assert c == a and np.array_equal(by_hand.state.X, a_X), f"algorithm '{name}': ask/tell by hand differs from run()"
 
     r = make().run(problem, MaxEvaluations(convergence_evaluations), seed=5)
@@ -268,15 +378,26 @@ def check_algorithm(
 
 
 # ------------------------------------------------------------------------------------- problems
-def check_problem(problem: Problem, n: int = 16, seed: int = 0) -> None:
-    """Check a problem: valid bounds, batch evaluation equals row by row, purity, determinism,
-    output shape and dtype, and the known optimum has the known value.
+def check_problem(problem: Problem, n: int = 16, seed: int = 0, batch: int = 301) -> None:
+    """Check a problem:
+
+    - bounds of shape ``(d,)``, finite, ``lower < upper``, with a finite width;
+    - ``evaluate`` returns ``n`` floats for ``n`` rows, leaves its input as it is and gives the
+      same costs when called again;
+    - costs do not depend on the batch: a batch of ``batch`` rows (a few hundred, an odd number)
+      equals row-by-row evaluation, its prefixes of odd sizes, and its rows in another order
+      (``evaluate(X[perm]) == evaluate(X)[perm]``);
+    - where an optimum is stated: it lies in the box, has the stated cost, and neither uniform
+      samples nor a short local search from the best of them (a vectorised pattern search)
+      find a lower cost.
     """
     name = problem.name
     lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
     d = problem.dimension
     assert lo.shape == hi.shape == (d,), f"problem '{name}': bounds have shapes {lo.shape}, {hi.shape}, expected ({d},)"
     assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi), f"problem '{name}': invalid bounds"
+    with np.errstate(over="ignore"):
+        assert np.all(np.isfinite(hi - lo)), f"problem '{name}': the width of the bounds overflows"
     rng = np.random.default_rng(seed)
     X = lo + rng.random((n, d)) * (hi - lo)
     X_before = X.copy()
@@ -284,11 +405,33 @@ def check_problem(problem: Problem, n: int = 16, seed: int = 0) -> None:
     assert isinstance(f, np.ndarray) and f.shape == (n,), f"problem '{name}': evaluate returned shape {getattr(f, 'shape', None)}, expected ({n},)"
     assert np.issubdtype(f.dtype, np.floating), f"problem '{name}': costs must be floats, got {f.dtype}"
     assert np.array_equal(X, X_before), f"problem '{name}': evaluate modified its input"
-    rows = np.array([problem.evaluate(X[i : i + 1])[0] for i in range(n)])
-    assert np.allclose(f, rows, rtol=1e-10, atol=1e-12), f"problem '{name}': batch evaluation differs from row-by-row"
     assert np.array_equal(problem.evaluate(X), f), f"problem '{name}': evaluate is not deterministic"
     one = problem.evaluate(X[:1])
     assert one.shape == (1,), f"problem '{name}': a batch of one must give shape (1,)"
+
+    # batches of a few hundred rows and of odd sizes, rows in another order
+    close = dict(rtol=1e-10, atol=1e-12, equal_nan=True)
+    Xb = lo + rng.random((batch, d)) * (hi - lo)
+    fb = problem.evaluate(Xb)
+    assert isinstance(fb, np.ndarray) and fb.shape == (batch,), (
+        f"problem '{name}': evaluate of {batch} rows returned shape {getattr(fb, 'shape', None)}"
+    )
+    rows = np.array([problem.evaluate(Xb[i : i + 1])[0] for i in range(batch)])
+    bad = ~np.isclose(fb, rows, **close)
+    assert not bad.any(), (
+        f"problem '{name}': batch evaluation differs from row-by-row (batch of {batch}, first at row "
+        f"{int(np.argmax(bad))}: {fb[bad][0]!r} != {rows[bad][0]!r})"
+    )
+    for k in (3, 33, 99, batch - 2):
+        if 0 < k <= batch:
+            assert np.allclose(problem.evaluate(Xb[:k]), fb[:k], **close), (
+                f"problem '{name}': a batch of {k} rows gives other costs than the same rows in a batch of {batch}"
+            )
+    perm = rng.permutation(batch)
+    assert np.allclose(problem.evaluate(Xb[perm]), fb[perm], **close), (
+        f"problem '{name}': evaluate(X[perm]) != evaluate(X)[perm]: the cost of a row depends on its place in the batch"
+    )
+
     if problem.optimum_x is not None and problem.optimum_cost is not None:
         x_opt = np.asarray(problem.optimum_x, dtype=float)
         assert x_opt.shape == (d,), f"problem '{name}': optimum_x has shape {x_opt.shape}"
@@ -299,3 +442,39 @@ def check_problem(problem: Problem, n: int = 16, seed: int = 0) -> None:
             f"problem '{name}': cost at the known optimum is {value!r}, expected {problem.optimum_cost!r}"
         )
         assert np.all(f >= problem.optimum_cost - tol), f"problem '{name}': a random point beats the known optimum"
+        x_found, f_found = _sample_and_polish(problem, rng)
+        assert f_found >= problem.optimum_cost - tol, (
+            f"problem '{name}': the stated optimum {problem.optimum_cost!r} is not the minimum: sampling and a "
+            f"local search found {f_found!r} (at {np.array2string(x_found, precision=4, threshold=8)})"
+        )
+
+
+def _sample_and_polish(problem: Problem, rng: np.random.Generator, starts: int = 4, rounds: int = 60):
+    """The lowest cost found by uniform sampling and a short pattern search from the best samples.
+
+    The pattern search moves each start to the best of its ``2·d`` neighbours ``x ± h·e_j``
+    (clipped to the box) while that improves, halving ``h`` (from a tenth of the box width) when
+    none does; every round is one batch evaluation.
+    """
+    lo, hi = np.asarray(problem.lower, dtype=float), np.asarray(problem.upper, dtype=float)
+    d = lo.shape[0]
+    samples = min(4000, max(400, 100 * d))
+    S = lo + rng.random((samples, d)) * (hi - lo)
+    fs = problem.evaluate(S)
+    fs = np.where(np.isnan(fs), np.inf, fs)
+    best = np.argsort(fs, kind="stable")[:starts]
+    P, fp = S[best], fs[best]
+    h = np.broadcast_to(0.1 * (hi - lo), P.shape).copy()
+    steps = np.concatenate([np.eye(d), -np.eye(d)])  # (2d, d)
+    for _ in range(rounds):
+        trials = np.clip(P[:, None, :] + steps[None] * h[:, None, :], lo, hi)  # (k, 2d, d)
+        ft = problem.evaluate(trials.reshape(-1, d)).reshape(P.shape[0], 2 * d)
+        ft = np.where(np.isnan(ft), np.inf, ft)
+        j = ft.argmin(axis=1)
+        fj = ft[np.arange(P.shape[0]), j]
+        better = fj < fp
+        P = np.where(better[:, None], trials[np.arange(P.shape[0]), j], P)
+        fp = np.where(better, fj, fp)
+        h = np.where(better[:, None], h, 0.5 * h)
+    i = int(fp.argmin())
+    return P[i], float(fp[i])

@@ -53,6 +53,7 @@ class DeSelection(Operator):
     description = "DE greedy one-to-one selection: keep the trial if it costs no more than its parent (A16)"
     requires = ("parent_X", "parent_cost")
     provides = ("X", "costs")
+    deterministic = True
 
     def step(self, state, ctx):
         X, costs = de_select(state.X, state.costs, state.parent_X, state.parent_cost)

@@ -60,6 +60,7 @@ class PersonalBest(Operator):
     provides = ("pbest_X", "pbest_cost")
     setup_provides = ("pbest_X", "pbest_cost")
     per_individual = ("pbest_X", "pbest_cost")
+    deterministic = True
 
     def setup(self, state, ctx):
         return {"pbest_X": state.X.copy(), "pbest_cost": state.costs.copy()}

@@ -1,0 +1,127 @@
+"""Mutation testing of metaswarm with mutmut 3 (not part of CI: it takes a long time).
+
+mutmut mutates the modules it finds under the folder it runs in, so this script lays out a
+flat copy of the sources (``metaswarm/``, every plugin and problem package, ``tests/``) in a
+work folder, writes the mutmut configuration there and runs ``mutmut run``; the mutated
+copies then shadow the installed (editable) packages. Results stay in the work folder:
+``mutmut results`` / ``mutmut show NAME`` there, or ``--report`` here.
+
+    pip install -e ".[dev]"
+    python scripts/mutation_test.py                       # the default scope, see MUTATE
+    python scripts/mutation_test.py --only "metaswarm/termination.py" --max-children 1
+    python scripts/mutation_test.py --report              # score and surviving mutants
+
+See docs/mutation-testing.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Packages copied into the work folder (as top-level packages, the names the tests import).
+PACKAGES = {
+    "metaswarm": ROOT / "metaswarm",
+    **{p.name: p for p in sorted((ROOT / "plugins").glob("metaswarm_*")) if p.is_dir()},
+    **{p.name: p for p in sorted((ROOT / "problems").glob("metaswarm_*")) if p.is_dir()},
+}
+#: What is mutated: the core, the algorithm plugins and the UCAV cost (glob patterns, flat layout).
+MUTATE = [
+    "metaswarm/*.py",
+    "metaswarm/testing/*.py",
+    "metaswarm_standard/*.py",
+    "metaswarm_pso/*.py",
+    "metaswarm_pio/*.py",
+    "metaswarm_de/*.py",
+    "metaswarm_benchmarks/*.py",
+    "metaswarm_ucav/cost.py",
+]
+#: Modules of the core outside this scope: the command line, run files, plotting and experiments
+#: have their own (slower, end-to-end) tests.
+SKIP = ["metaswarm/cli.py", "metaswarm/config.py", "metaswarm/plotting.py", "metaswarm/experiments/*", "metaswarm/io.py"]
+#: The fast tests that pin the behaviour of that scope (each mutant runs those that reach it).
+TESTS = [
+    "tests/test_core_engine.py", "tests/test_core_misuse.py", "tests/test_core_boundary.py",
+    "tests/test_core_registry.py", "tests/test_alg_kernels.py", "tests/test_alg_algorithms.py",
+    "tests/test_alg_properties.py", "tests/test_testing_suite.py", "tests/test_conformance.py",
+    "tests/test_benchmarks.py", "tests/test_ucav_cost.py", "tests/test_behaviour_pins.py",
+]
+
+
+def _toml_list(items) -> str:
+    return "[" + ", ".join(f'"{i}"' for i in items) + "]"
+
+
+def prepare(work: Path, only: list[str] | None) -> None:
+    work.mkdir(parents=True, exist_ok=True)
+    for name, src in PACKAGES.items():
+        dst = work / name
+        if dst.exists():
+            shutil.rmtree(dst)
+        shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in ("tests", "examples", "docs"):
+        if (work / folder).exists():
+            shutil.rmtree(work / folder)
+        shutil.copytree(ROOT / folder, work / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    tests = [t for t in TESTS if (ROOT / t).exists()]
+    mutate = only or MUTATE
+    (work / "pyproject.toml").write_text(
+        "[tool.mutmut]\n"
+        f"source_paths = {_toml_list(sorted({m.split('/')[0] for m in mutate}))}\n"
+        f"only_mutate = {_toml_list(mutate)}\n"
+        f"do_not_mutate = {_toml_list(SKIP)}\n"
+        f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n"
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:randomly", "-q"]\n'
+        'also_copy = ["examples", "docs"]\n'
+        "use_git_change_detection = false\n"
+        "\n[tool.pytest.ini_options]\n"
+        'filterwarnings = ["error::metaswarm.registry.PluginLoadWarning"]\n'
+        'markers = ["slow: long-running tests (still part of the suite)"]\n',
+        encoding="utf-8",
+    )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--work", type=Path, default=ROOT / "build" / "mutation", help="work folder (default build/mutation)")
+    ap.add_argument("--only", action="append", help="mutate only these glob patterns (repeatable), e.g. metaswarm/termination.py")
+    ap.add_argument("--max-children", type=int, default=2, help="mutants tested in parallel (default 2)")
+    ap.add_argument("--report", action="store_true", help="print the score and the survivors of the last run, run nothing")
+    args = ap.parse_args(argv)
+    mutmut = [sys.executable, "-m", "mutmut"]
+    if not args.report:
+        prepare(args.work, args.only)
+        code = subprocess.call([*mutmut, "run", "--max-children", str(args.max_children)], cwd=args.work)
+        if code:
+            return code
+    return report(args.work, mutmut)
+
+
+def report(work: Path, mutmut: list[str]) -> int:
+    out = subprocess.run([*mutmut, "results", "--all", "true"], cwd=work, capture_output=True, text=True)
+    counts: dict[str, int] = {}
+    survivors = []
+    for line in out.stdout.splitlines():
+        if ":" not in line:
+            continue
+        name, status = (s.strip() for s in line.rsplit(":", 1))
+        counts[status] = counts.get(status, 0) + 1
+        if status not in ("killed", "timeout", "segfault"):
+            survivors.append((status, name))
+    done = sum(v for k, v in counts.items() if k != "not checked")
+    killed = sum(counts.get(k, 0) for k in ("killed", "timeout", "segfault"))
+    print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
+    if done:
+        print(f"score: {killed}/{done} checked mutants killed = {100 * killed / done:.1f} %")
+    for status, name in survivors:
+        if status != "not checked":
+            print(f"{status:>12}  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
