@@ -45,7 +45,8 @@ MUTATE = [
 SKIP = ["metaswarm/cli.py", "metaswarm/config.py", "metaswarm/plotting.py", "metaswarm/experiments/*", "metaswarm/io.py"]
 #: The fast tests that pin the behaviour of that scope (each mutant runs those that reach it).
 TESTS = [
-    "tests/test_core_engine.py", "tests/test_core_misuse.py", "tests/test_core_termination.py", "tests/test_core_boundary.py",
+    "tests/test_core_engine.py", "tests/test_core_misuse.py", "tests/test_core_termination.py",
+    "tests/test_core_api.py", "tests/test_core_boundary.py",
     "tests/test_core_registry.py", "tests/test_alg_kernels.py", "tests/test_alg_algorithms.py",
     "tests/test_alg_properties.py", "tests/test_testing_suite.py", "tests/test_conformance.py",
     "tests/test_benchmarks.py", "tests/test_ucav_cost.py",
