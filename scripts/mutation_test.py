@@ -92,34 +92,53 @@ def main(argv=None) -> int:
     ap.add_argument("--only", action="append", help="mutate only these glob patterns (repeatable), e.g. metaswarm/termination.py")
     ap.add_argument("--max-children", type=int, default=2, help="mutants tested in parallel (default 2)")
     ap.add_argument("--report", action="store_true", help="print the score and the survivors of the last run, run nothing")
+    ap.add_argument(
+        "--rerun", action="store_true",
+        help="test again, against the current sources and tests, every mutant of the last run that was not killed",
+    )
     args = ap.parse_args(argv)
     mutmut = [sys.executable, "-m", "mutmut"]
     if not args.report:
+        again = [name for status, name in _statuses(args.work, mutmut) if status not in KILLED] if args.rerun else []
+        if args.rerun and not again:
+            print("nothing to test again")
+            return report(args.work, mutmut)
         prepare(args.work, args.only)
-        code = subprocess.call([*mutmut, "run", "--max-children", str(args.max_children)], cwd=args.work)
+        code = subprocess.call([*mutmut, "run", "--max-children", str(args.max_children), *again], cwd=args.work)
         if code:
             return code
     return report(args.work, mutmut)
 
 
-def report(work: Path, mutmut: list[str]) -> int:
+KILLED = ("killed", "timeout", "segfault")
+
+
+def _statuses(work: Path, mutmut: list[str]) -> list[tuple[str, str]]:
+    """``(status, mutant name)`` of every mutant of the last run in ``work``."""
+    if not (work / "mutants").exists():
+        return []
     out = subprocess.run([*mutmut, "results", "--all", "true"], cwd=work, capture_output=True, text=True)
-    counts: dict[str, int] = {}
-    survivors = []
+    pairs = []
     for line in out.stdout.splitlines():
-        if ":" not in line:
-            continue
-        name, status = (s.strip() for s in line.rsplit(":", 1))
+        if ":" in line:
+            name, status = (s.strip() for s in line.rsplit(":", 1))
+            pairs.append((status, name))
+    return pairs
+
+
+def report(work: Path, mutmut: list[str]) -> int:
+    """Print the counts per status, the score over the checked mutants and every one not killed."""
+    pairs = _statuses(work, mutmut)
+    counts: dict[str, int] = {}
+    for status, _ in pairs:
         counts[status] = counts.get(status, 0) + 1
-        if status not in ("killed", "timeout", "segfault"):
-            survivors.append((status, name))
-    done = sum(v for k, v in counts.items() if k != "not checked")
-    killed = sum(counts.get(k, 0) for k in ("killed", "timeout", "segfault"))
+    checked = sum(v for k, v in counts.items() if k != "not checked")
+    killed = sum(counts.get(k, 0) for k in KILLED)
     print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
-    if done:
-        print(f"score: {killed}/{done} checked mutants killed = {100 * killed / done:.1f} %")
-    for status, name in survivors:
-        if status != "not checked":
+    if checked:
+        print(f"score: {killed}/{checked} checked mutants killed = {100 * killed / checked:.1f} %")
+    for status, name in pairs:
+        if status not in KILLED and status != "not checked":
             print(f"{status:>12}  {name}")
     return 0
 

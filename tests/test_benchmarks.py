@@ -1,5 +1,7 @@
 """Benchmark functions: known optima, batch equals row-by-row, shifts."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -94,3 +96,47 @@ def test_shifted_functions_are_clipped_to_their_own_box(name, shift):
     assert f.min() >= shifted.optimum_cost - 1e-6 * max(1.0, abs(shifted.optimum_cost))
     np.testing.assert_array_equal(f, base.evaluate(np.clip(X - shift, base.lower, base.upper)))
     assert np.any(((X - shift) < base.lower) | ((X - shift) > base.upper))  # the grid reaches past the function's box
+
+
+def _reference(name, x):
+    """The textbook definition of each function, one point at a time (Jamil & Yang 2013; SFU library)."""
+    d = len(x)
+    if name == "sphere":
+        return sum(v * v for v in x)
+    if name == "ellipsoid":
+        return sum((i + 1) * v * v for i, v in enumerate(x))
+    if name == "rosenbrock":
+        if d == 1:
+            return (1 - x[0]) ** 2
+        return sum(100 * (x[i + 1] - x[i] ** 2) ** 2 + (1 - x[i]) ** 2 for i in range(d - 1))
+    if name == "rastrigin":
+        return 10 * d + sum(v * v - 10 * math.cos(2 * math.pi * v) for v in x)
+    if name == "ackley":
+        return (-20 * math.exp(-0.2 * math.sqrt(sum(v * v for v in x) / d))
+                - math.exp(sum(math.cos(2 * math.pi * v) for v in x) / d) + 20 + math.e)
+    if name == "griewank":
+        return 1 + sum(v * v for v in x) / 4000 - math.prod(math.cos(v / math.sqrt(i + 1)) for i, v in enumerate(x))
+    if name == "schwefel":
+        return 418.9828872724337 * d - sum(v * math.sin(math.sqrt(abs(v))) for v in x)
+    if name == "levy":
+        w = [1 + (v - 1) / 4 for v in x]
+        return (math.sin(math.pi * w[0]) ** 2
+                + sum((wi - 1) ** 2 * (1 + 10 * math.sin(math.pi * wi + 1) ** 2) for wi in w[:-1])
+                + (w[-1] - 1) ** 2 * (1 + math.sin(2 * math.pi * w[-1]) ** 2))
+    if name == "zakharov":
+        s = sum(0.5 * (i + 1) * v for i, v in enumerate(x))
+        return sum(v * v for v in x) + s**2 + s**4
+    if name == "styblinski_tang":
+        return 0.5 * sum(v**4 - 16 * v * v + 5 * v for v in x)
+    raise KeyError(name)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("dim", [1, 2, 5])
+def test_functions_match_their_textbook_definitions(name, dim):
+    from metaswarm.registry import get_registry
+
+    p = get_registry().make_problem(name, dim=dim)
+    X = p.lower + np.random.default_rng(dim).random((6, dim)) * (p.upper - p.lower)
+    expected = [_reference(name, [float(v) for v in x]) for x in X]
+    np.testing.assert_allclose(p.evaluate(X), expected, rtol=1e-12, atol=1e-9)

@@ -166,3 +166,26 @@ def test_benchmark_problem_strategy_keeps_to_the_names_given():
 
     draw()
     assert seen == {"levy", "sphere"}
+
+
+def test_unknown_name_error_lists_the_known_names_sorted():
+    e = UnknownNameError("operator", "clamp", ["reflect", "clip"])
+    assert str(e) == "unknown operator 'clamp'; known operators: clip, reflect"
+    assert (e.kind, e.name, e.known) == ("operator", "clamp", ["clip", "reflect"])
+    assert str(UnknownNameError("command", "go", [])) == "unknown command 'go'; known commands: (none)"
+    assert isinstance(e, KeyError) and isinstance(e, ConfigError)
+
+
+def test_random_search_draws_its_population_anew_each_iteration_without_velocities():
+    from metaswarm.registry import get_registry
+
+    opt = get_registry().make_algorithm("random_search", population_size=7)
+    p = FunctionProblem(lambda X: np.sum(X * X, axis=1), [-1] * 2, [1] * 2)
+    opt.start(p, MaxIterations(3), seed=0)
+    batches = []
+    while not opt.done:
+        X = opt.ask()
+        batches.append(X)
+        opt.tell(p.evaluate(X))
+    assert [len(b) for b in batches] == [7, 7, 7, 7] and "V" not in opt.state
+    assert not np.any(np.isin(batches[1], batches[0]))

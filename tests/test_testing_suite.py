@@ -1,5 +1,7 @@
 """The conformance suite itself catches broken plugins (so passing it means something)."""
 
+import math
+
 import numpy as np
 import pytest
 from pydantic import BaseModel, ConfigDict, Field
@@ -394,3 +396,60 @@ def test_uniform_init_builds_requested_population():
     out = op.step(state, ctx)
     assert out["X"].shape == (7, 2) and out["V"].shape == (7, 2)
     assert np.all(np.abs(out["V"]) <= 0.1 * ctx.span)
+
+
+# ------------------------------------------------------------------------------ the suite's own helpers
+def test_violating_values_lie_just_outside_each_declared_range():
+    from metaswarm.testing.conformance import _violating_values
+
+    class Ranges(BaseModel):
+        count: int = Field(3, ge=1, le=10)
+        rate: float = Field(0.5, ge=0.0, le=1.0)
+        share: float = Field(0.5, gt=0.0, lt=1.0)
+        free: float = 1.0
+
+    fields = Ranges.model_fields
+    assert _violating_values(fields["count"]) == [0, 11]
+    assert _violating_values(fields["rate"]) == [-1e-3, 1.0 + 1e-3]
+    assert _violating_values(fields["share"]) == [0.0, 1.0]
+    assert _violating_values(fields["free"]) == []
+
+
+def test_same_compares_arrays_exactly_and_nan_equal():
+    from metaswarm.testing.conformance import _same
+
+    a = np.array([1.0, np.nan])
+    assert _same(a, a.copy()) and not _same(a, np.array([1.0, 2.0])) and not _same(a, a[:1])
+    assert not _same(a, [1.0, np.nan]) and not _same([1.0], np.array([1.0]))
+    assert _same(math.nan, math.nan) and _same(2, 2) and not _same(2, 3) and not _same(math.nan, 1.0)
+    assert _same("x", "x") and not _same(None, 0.0)
+
+
+def test_wild_positions_reach_past_both_bounds_of_every_dimension():
+    from metaswarm.testing import example_state
+    from metaswarm.testing.conformance import _wild
+
+    state, ctx = example_state(GoodOp(), n=200, d=3)
+    X = _wild(state, ctx).X
+    assert np.all((X < ctx.lower).any(axis=0)) and np.all((X > ctx.upper).any(axis=0))
+    moved = X - state.X
+    assert np.all(np.abs(moved) <= 1.5 * ctx.span) and np.all((np.abs(moved) > 1.2 * ctx.span).any(axis=0))
+    assert np.array_equal(state.X, example_state(GoodOp(), n=200, d=3)[0].X)  # the state itself is left alone
+
+
+def test_box_sphere_bounds_and_optimum():
+    from metaswarm.testing.conformance import EXAMPLE_BOUNDS, BoxSphere
+
+    p = BoxSphere(6, shift=0.25)
+    assert np.array_equal(p.lower, [EXAMPLE_BOUNDS[j % 4][0] for j in range(6)])
+    assert np.array_equal(p.upper, [EXAMPLE_BOUNDS[j % 4][1] for j in range(6)])
+    assert np.allclose(p.optimum_x, p.lower + 0.25 * (p.upper - p.lower)) and p.evaluate(p.optimum_x[None])[0] == 0.0
+    assert p.evaluate(p.upper[None])[0] == pytest.approx(6 * 0.75**2)
+
+
+def test_shifted_sphere_optimum():
+    from metaswarm.testing import ShiftedSphere
+
+    p = ShiftedSphere(4, shift=2.0)
+    assert np.array_equal(p.optimum_x, [2.0] * 4) and np.array_equal(p.lower, [-5.0] * 4) and np.array_equal(p.upper, [5.0] * 4)
+    assert p.evaluate(np.zeros((1, 4)))[0] == 16.0 and p.optimum_cost == 0.0

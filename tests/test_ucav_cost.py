@@ -395,3 +395,32 @@ def test_segment_starting_on_the_circle_of_a_zone_moving_away():
     s = Scenario(start=(10, 16, 10), target=(10, 100, 10),
                  zones=[{"center": [10.0, 21.0], "radius": 5.0, "velocity": [0.0, 0.5]}])
     assert evaluate_polylines(s, straight(s)).row()["L_inside"] == pytest.approx(20.0, abs=1e-9)
+
+
+def test_rows_with_non_finite_coordinates_keep_counts_at_zero_and_the_rest_nan():
+    """The terms of an invalid row: NaN for every real-valued term, 0 for the counts, not feasible."""
+    p = UcavProblem(bundled_scenario("case1"))
+    X = np.random.default_rng(1).uniform(p.lower, p.upper, (3, 20))
+    X[1, 0] = np.nan
+    t = p.terms(X)
+    good = p.terms(X[[0, 2]])
+    for key in ("length", "altitude", "danger", "total", "L_traj", "L_inside", "L_under", "L_nf"):
+        values = getattr(t, key)
+        assert np.isnan(values[1]) and np.array_equal(values[[0, 2]], getattr(good, key)), key
+    assert t.N_impossible[1] == 0 and t.N_impossible.dtype.kind == "i"
+    assert t.N_total[1] == 0 and np.array_equal(t.N_total[[0, 2]], good.N_total)
+    assert t.feasible.dtype == bool and not t.feasible[1] and len(t) == 3
+
+
+def test_cost_model_pickles_without_its_scratch_buffer():
+    import pickle
+
+    from metaswarm_ucav.cost import cost_model
+
+    s = bundled_scenario("case1")
+    model = cost_model(s)
+    W = straight(s)[None]
+    model.total(W, 0.5)
+    clone = pickle.loads(pickle.dumps(model))
+    assert clone._range.shape == (0,) and clone._range.dtype == np.float32
+    assert np.array_equal(clone.total(W, 0.5), model.total(W, 0.5))

@@ -277,7 +277,8 @@ def check_operator(
 
 
 def _wild(state: SwarmState, ctx: RunContext) -> SwarmState:
-    """``state`` with positions up to a box width beyond the bounds, in every dimension."""
+    """``state`` with its positions moved by up to 1.5 box widths, in every dimension: many of
+    them land beyond one bound or the other."""
     wild = state.copy()
     rng = np.random.default_rng(99)
     wild.update({"X": state.X + 3.0 * ctx.span * (rng.random(state.X.shape) - 0.5)})
