@@ -40,9 +40,11 @@ class Problem:
     """A minimisation problem over the box ``[lower, upper]`` of dimension ``d``.
 
     Subclasses implement :meth:`evaluate`, which takes a whole population ``X`` of shape
-    ``(n, d)`` and returns the ``n`` costs: no per-individual Python loop on the hot path.
-    The engine never validates inside the optimisation loop; the conformance suite
-    (:mod:`metaswarm.testing`) checks that an implementation keeps this contract.
+    ``(n, d)`` and returns the ``n`` costs, each depending on its own row only (not on the
+    batch size or the order of the rows), without modifying ``X``; write it with numpy, not a
+    Python loop over rows. The engine never validates inside the optimisation loop; the
+    conformance suite (:func:`metaswarm.testing.check_problem`) checks this contract, apart
+    from the loop (a matter for review and ``benchmarks/``).
 
     Attributes
     ----------
