@@ -21,10 +21,18 @@ DEFAULT_BENCHMARKS = {
 
 # ------------------------------------------------------------------------------ minimize
 def test_minimize_by_names_spends_the_budget_and_reports_them():
-    r = minimize("sphere", "random_search", evaluations=120, seed=1, problem_params={"dim": 3}, population_size=40)
-    assert r.evaluations == 120 and r.iterations == 2 and r.stop_reason == "max_evaluations"
+    r = minimize("sphere", "random_search", evaluations=100, seed=1, problem_params={"dim": 3}, population_size=20)
+    assert r.evaluations == 100 and r.iterations == 4 and r.stop_reason == "max_evaluations"
     assert r.algorithm == "random_search" and r.problem == "sphere" and r.best_x.shape == (3,)
-    assert r == minimize("sphere", "random_search", evaluations=120, seed=1, problem_params={"dim": 3}, population_size=40)
+    assert r.params == {"population_size": 20}
+    assert r == minimize("sphere", "random_search", evaluations=100, seed=1, problem_params={"dim": 3}, population_size=20)
+
+
+def test_minimize_passes_callbacks_on():
+    seen = []
+    r = minimize("sphere", "random_search", iterations=5, seed=1, callbacks=[lambda s, c: seen.append(s.iteration)],
+                 problem_params={"dim": 2})
+    assert seen == [1, 2, 3, 4, 5] and r.iterations == 5
 
 
 def test_minimize_with_objects_and_keyword_limits():
@@ -106,7 +114,8 @@ def test_swarm_state_copy_fields_best_and_repr():
 
 def test_run_context_for_bounds_and_progress():
     ctx = RunContext.for_bounds([0, -2], [1, 2], seed=3, planned_iterations=10)
-    assert ctx.lower.dtype == float and np.array_equal(ctx.span, [1.0, 4.0]) and ctx.dimension == 2
+    assert ctx.lower.dtype == float and ctx.upper.dtype == float and ctx.span.dtype == float
+    assert np.array_equal(ctx.span, [1.0, 4.0]) and ctx.dimension == 2
     assert ctx.planned_iterations == 10 and ctx.rng.random() == np.random.default_rng(3).random()
     assert ctx.progress(5) == 0.5 and ctx.progress(10) == 1.0 and ctx.progress(25) == 1.0
 
@@ -139,6 +148,17 @@ def test_result_saves_and_loads(tmp_path):
     assert back == r and back.history_iterations.dtype == np.int64 and back.history_best.dtype == float
     assert back.best_x.dtype == float and back.elapsed_s == r.elapsed_s and back.seed == 5
     assert Result.from_dict({**r.to_dict(), "unknown_field": 1}) == r
+    assert (tmp_path / "r.json").read_text().startswith('{\n  "best_x": [\n    ')  # indented by two
+
+
+def test_result_from_hand_written_json_has_the_documented_types():
+    """Integers where floats are expected and empty histories still give float and int64 arrays."""
+    d = {"best_x": [1, 2], "best_cost": 3, "evaluations": 0, "iterations": 0, "stop_reason": "running", "seed": 1,
+         "elapsed_s": "inf", "history_iterations": [], "history_evaluations": [], "history_best": []}
+    r = Result.from_dict(d)
+    assert r.best_x.dtype == float and r.history_best.dtype == float and r.elapsed_s == math.inf
+    assert r.history_iterations.dtype == np.int64 and r.history_evaluations.dtype == np.int64
+    assert r.best_cost == 3.0 and isinstance(r.best_cost, float)
     assert r != "result" and (r == "result") is False
 
 
@@ -189,3 +209,35 @@ def test_random_search_draws_its_population_anew_each_iteration_without_velociti
         opt.tell(p.evaluate(X))
     assert [len(b) for b in batches] == [7, 7, 7, 7] and "V" not in opt.state
     assert not np.any(np.isin(batches[1], batches[0]))
+
+
+def test_validation_errors_become_one_line_per_problem():
+    from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+    from metaswarm.errors import config_error, format_validation_error
+
+    class Model(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        size: int = Field(ge=1)
+        rate: float = Field(0.5, gt=0)
+
+    with pytest.raises(ValidationError) as exc:
+        Model(rate=-1.0, colour="red")
+    text = format_validation_error("algorithm 'x'", exc.value)
+    assert text == (
+        "algorithm 'x': missing required field 'size'; "
+        "algorithm 'x': rate = -1.0 is invalid: Input should be greater than 0; "
+        "algorithm 'x': unknown field 'colour'"
+    )
+    err = config_error("operator 'y'", exc.value)
+    assert isinstance(err, ConfigError) and str(err).startswith("operator 'y': missing required field 'size'")
+
+    class Nested(BaseModel):
+        inner: Model
+
+    with pytest.raises(ValidationError) as exc:
+        Nested(inner={"size": 0})
+    assert format_validation_error("run", exc.value) == "run: inner.size = 0 is invalid: Input should be greater than or equal to 1"
+    with pytest.raises(ValidationError) as exc:
+        Model.model_validate("not a table")
+    assert format_validation_error("run", exc.value).startswith("run: (value) = 'not a table' is invalid: ")

@@ -453,3 +453,34 @@ def test_shifted_sphere_optimum():
     p = ShiftedSphere(4, shift=2.0)
     assert np.array_equal(p.optimum_x, [2.0] * 4) and np.array_equal(p.lower, [-5.0] * 4) and np.array_equal(p.upper, [5.0] * 4)
     assert p.evaluate(np.zeros((1, 4)))[0] == 16.0 and p.optimum_cost == 0.0
+
+
+def test_example_state_is_a_consistent_evaluated_swarm():
+    from metaswarm.testing import example_state
+    from metaswarm.testing.conformance import BoxSphere
+    from metaswarm_pso import PersonalBest, PsoUpdate
+
+    state, ctx = example_state(PsoUpdate(), providers=[PersonalBest])
+    assert state.X.shape == (6, 3) and state.V.shape == (6, 3) and ctx.planned_iterations == 10
+    assert np.all(np.abs(state.V) <= 0.1 * ctx.span) and (state.V < 0).any() and (state.V > 0).any()
+    assert np.array_equal(state.costs, BoxSphere(3).evaluate(state.X))
+    assert state.best_cost == state.costs.min() and np.array_equal(state.best_x, state.X[state.costs.argmin()])
+    assert state.iteration == 3 and state.evaluations == 30
+    assert {"X", "costs", "V", "pbest_X", "pbest_cost"} <= ctx.per_individual
+    assert np.array_equal(state.pbest_X, state.X)  # made by the provider's setup
+    again, _ = example_state(PsoUpdate(), providers=[PersonalBest])
+    assert np.array_equal(again.X, state.X)
+    other, _ = example_state(PsoUpdate(), providers=[PersonalBest], seed=1)
+    assert not np.array_equal(other.X, state.X)
+
+
+def test_example_state_runs_a_provider_step_for_fields_setup_does_not_make():
+    from metaswarm.testing import example_state
+    from metaswarm_de import DeSelection, DeTrial
+
+    state, ctx = example_state(DeSelection(), n=5, d=2, providers=[DeTrial])
+    assert state.parent_X.shape == (5, 2) and state.parent_cost.shape == (5,)
+    assert np.all((state.X >= ctx.lower) & (state.X <= ctx.upper))  # the trials, clipped and evaluated
+    assert {"parent_X", "parent_cost"} <= ctx.per_individual
+    with pytest.raises(AssertionError, match=r"operator 'de_selection': no provider makes the state field\(s\)"):
+        example_state(DeSelection(), providers=[])
