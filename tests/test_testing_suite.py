@@ -484,3 +484,116 @@ def test_example_state_runs_a_provider_step_for_fields_setup_does_not_make():
     assert {"parent_X", "parent_cost"} <= ctx.per_individual
     with pytest.raises(AssertionError, match=r"operator 'de_selection': no provider makes the state field\(s\)"):
         example_state(DeSelection(), providers=[])
+
+
+# ------------------------------------------------------------------------------ more broken operators
+class ListReturningOp(GoodOp):
+    name = "list_returning"
+
+    def step(self, state, ctx):
+        return [state.X]
+
+
+class WrongWidthInit(UniformInit):
+    """Resizes the population but gives every individual one coordinate too many."""
+
+    name = "wrong_width_init"
+
+    def step(self, state, ctx):
+        out = super().step(state, ctx)
+        return {**out, "X": np.hstack([out["X"], out["X"][:, :1]])}
+
+
+class EmptyInit(UniformInit):
+    name = "empty_init"
+
+    def step(self, state, ctx):
+        return {k: v[:0] for k, v in super().step(state, ctx).items()}
+
+
+class StaleHalving(Operator):
+    """Halves the population but keeps the velocities of all individuals."""
+
+    name = "stale_halving"
+    provides = ("X", "costs")
+    resizes_population = True
+
+    def step(self, state, ctx):
+        keep = np.argsort(state.costs)[: max(1, (len(state.X) + 1) // 2)]
+        return {"X": state.X[keep] + 0.01 * ctx.rng.random((len(keep), state.X.shape[1])), "costs": state.costs[keep]}
+
+
+class RowDroppingOp(GoodOp):
+    """Changes the number of rows without declaring resizes_population."""
+
+    name = "row_dropping"
+
+    def step(self, state, ctx):
+        return {"X": super().step(state, ctx)["X"][:-1] if len(state.X) > 1 else np.vstack([state.X, state.X])}
+
+
+class NanOp(GoodOp):
+    name = "nan_op"
+
+    def step(self, state, ctx):
+        X = super().step(state, ctx)["X"]
+        X[0, 0] = np.nan
+        return {"X": X}
+
+
+class ClampingParamsOp(GoodOp):
+    """Quietly replaces an out-of-range step by a valid one instead of refusing it."""
+
+    name = "clamping_params"
+
+    def __init__(self, **params):
+        if "step" in params:
+            params["step"] = max(params["step"], 1e-3)
+        super().__init__(**params)
+
+
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (ListReturningOp, "operator 'list_returning': step must return a mapping"),
+        (WrongWidthInit, r"operator 'wrong_width_init': X has shape \(\d+, 4\), expected \(k >= 1, 3\)"),
+        (EmptyInit, r"operator 'empty_init': X has shape \(0, 3\), expected \(k >= 1, 3\)"),
+        (StaleHalving, r"operator 'stale_halving': resized the population but left per-individual field\(s\) \['V'\] at 6 rows"),
+        (RowDroppingOp, r"operator 'row_dropping': field 'X' changed shape \(6, 3\) -> \(5, 3\)"),
+        (NanOp, r"operator 'nan_op': produced non-finite positions \(n=6, d=3\)"),
+        (ClampingParamsOp, "operator 'clamping_params': accepted step = 0, outside its declared range"),
+    ],
+)
+def test_more_broken_operators_fail(cls, message):
+    with pytest.raises(AssertionError, match=message):
+        check_operator(cls)
+
+
+class Unnamed(MutatingOp):
+    name = ""
+
+
+class Unpicklable(GoodOp):
+    name = "unpicklable"
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        self.callback = lambda x: x
+
+
+def test_an_unpicklable_operator_fails_with_the_reason():
+    with pytest.raises(AssertionError, match=r"operator 'unpicklable': does not survive pickling \(.*lambda"):
+        check_operator(Unpicklable)
+
+
+def test_an_unnamed_operator_is_reported_by_its_class_name():
+    with pytest.raises(AssertionError, match="operator 'Unnamed': modified its input state"):
+        check_operator(Unnamed)
+
+
+def test_an_unpicklable_algorithm_fails_with_the_reason():
+    def unpicklable():
+        return Optimizer(Pipeline(Unpicklable(), Clip(), EVALUATE), population_size=5)
+
+    with pytest.raises(AssertionError, match=r"algorithm 'unpicklable': does not survive pickling \(.*lambda"):
+        check_algorithm(unpicklable)

@@ -207,8 +207,11 @@ def check_operator(
             raise AssertionError(f"operator '{name}': accepted {field} = {value!r}, outside its declared range")
 
     # pickles
-    clone = pickle.loads(pickle.dumps(op))
-    assert clone == op, f"operator '{name}': does not survive pickling"
+    try:
+        clone = pickle.loads(pickle.dumps(op))
+    except Exception as exc:
+        raise AssertionError(f"operator '{name}': does not survive pickling ({type(exc).__name__}: {exc})") from None
+    assert clone == op, f"operator '{name}': does not survive pickling (the copy differs)"
 
     for n, d in ((6, 3), (1, 3), (5, 1), (1, 1), (7, 4)):
         state, ctx = example_state(op, n, d, seed=7, providers=providers)
@@ -328,7 +331,10 @@ def check_algorithm(
         make = entry
     problem = ShiftedSphere(5, shift=3.0)
     opt = make()
-    clone = pickle.loads(pickle.dumps(opt))
+    try:
+        clone = pickle.loads(pickle.dumps(opt))
+    except Exception as exc:
+        raise AssertionError(f"algorithm '{name}': does not survive pickling ({type(exc).__name__}: {exc})") from None
     assert isinstance(clone, Optimizer), f"algorithm '{name}': does not survive pickling"
 
     for budget in budgets:
