@@ -96,10 +96,18 @@ def main(argv=None) -> int:
         "--rerun", action="store_true",
         help="test again, against the current sources and tests, every mutant of the last run that was not killed",
     )
+    ap.add_argument(
+        "--survivors", action="store_true",
+        help="with --rerun: only the mutants that survived or had no tests (not those never checked)",
+    )
+    ap.add_argument("--match", help="with --rerun: only mutants whose name contains this text")
     args = ap.parse_args(argv)
     mutmut = [sys.executable, "-m", "mutmut"]
     if not args.report:
-        again = [name for status, name in _statuses(args.work, mutmut) if status not in KILLED] if args.rerun else []
+        skip = KILLED + (("not checked",) if args.survivors else ())
+        again = [name for status, name in _statuses(args.work, mutmut) if status not in skip] if args.rerun else []
+        if args.match:
+            again = [name for name in again if args.match in name]
         if args.rerun and not again:
             print("nothing to test again")
             return report(args.work, mutmut)

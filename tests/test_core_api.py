@@ -166,14 +166,16 @@ def test_result_from_hand_written_json_has_the_documented_types():
 def test_benchmark_problem_strategy_draws_every_default_function():
     seen = set()
 
+    dims = set()
+
     @settings(max_examples=300, database=None, derandomize=True)
     @given(benchmark_problems(max_dim=3))
     def draw(problem):
-        assert 1 <= problem.dimension <= 3
         seen.add(problem.name)
+        dims.add(problem.dimension)
 
     draw()
-    assert seen == DEFAULT_BENCHMARKS
+    assert seen == DEFAULT_BENCHMARKS and dims == {1, 2, 3}
 
 
 def test_benchmark_problem_strategy_keeps_to_the_names_given():
@@ -241,3 +243,29 @@ def test_validation_errors_become_one_line_per_problem():
     with pytest.raises(ValidationError) as exc:
         Model.model_validate("not a table")
     assert format_validation_error("run", exc.value).startswith("run: (value) = 'not a table' is invalid: ")
+
+
+def test_schedule_total_length_counts_every_phase():
+    p = Pipeline(EVALUATE)
+    three = Schedule([Phase(p, iterations=2), Phase(p, iterations=3), Phase(p, iterations=4)])
+    assert three.phase_ends(100) == [2, 5] and three.total_length(100) == 9
+    assert Schedule([Phase(p, iterations=2), Phase(p, share=0.1), Phase(p)]).total_length(100) is None
+    assert Schedule([Phase(p, share=0.25), Phase(p, iterations=4), Phase(p, share=0.5)]).total_length(100) == 79
+    assert Schedule([Phase(p, share=0.5)]).total_length(10) == 5 and Schedule([Phase(p, share=0.01)]).total_length(10) == 1
+
+
+def test_a_pickled_optimizer_carries_its_configuration_but_not_its_run():
+    import pickle
+
+    from metaswarm import UsageError
+
+    opt = Optimizer(Pipeline(Clip(), EVALUATE), population_size=3, name="mine", may_leave_box=True)
+    p = FunctionProblem(lambda X: X[:, 0], [0], [1])
+    opt.run(p, MaxIterations(2), seed=0)
+    clone = pickle.loads(pickle.dumps(opt))
+    assert clone.name == "mine" and clone.may_leave_box and clone.schedule == opt.schedule
+    assert not clone.done
+    with pytest.raises(UsageError, match="no run started"):
+        clone.state  # noqa: B018
+    with pytest.raises(UsageError, match=r"call start\(\) first"):
+        clone.ask()

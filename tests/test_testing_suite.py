@@ -444,6 +444,7 @@ def test_box_sphere_bounds_and_optimum():
     assert np.array_equal(p.lower, [EXAMPLE_BOUNDS[j % 4][0] for j in range(6)])
     assert np.array_equal(p.upper, [EXAMPLE_BOUNDS[j % 4][1] for j in range(6)])
     assert np.allclose(p.optimum_x, p.lower + 0.25 * (p.upper - p.lower)) and p.evaluate(p.optimum_x[None])[0] == 0.0
+    assert p.optimum_cost == 0.0
     assert p.evaluate(p.upper[None])[0] == pytest.approx(6 * 0.75**2)
 
 
@@ -597,3 +598,13 @@ def test_an_unpicklable_algorithm_fails_with_the_reason():
 
     with pytest.raises(AssertionError, match=r"algorithm 'unpicklable': does not survive pickling \(.*lambda"):
         check_algorithm(unpicklable)
+
+
+def test_example_state_velocities_span_a_tenth_of_the_box_and_fields_follow_the_operator():
+    from metaswarm.testing import example_state
+    from metaswarm_pso import PersonalBest
+
+    state, ctx = example_state(GoodOp(), n=400, d=3)
+    assert np.all(np.abs(state.V).max(axis=0) > 0.09 * ctx.span) and np.all(np.abs(state.V) <= 0.1 * ctx.span)
+    _, ctx = example_state(PersonalBest())  # no providers: the operator's own per-individual fields count
+    assert {"X", "costs", "V", "pbest_X", "pbest_cost"} <= ctx.per_individual
