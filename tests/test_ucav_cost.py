@@ -424,3 +424,36 @@ def test_cost_model_pickles_without_its_scratch_buffer():
     clone = pickle.loads(pickle.dumps(model))
     assert clone._range.shape == (0,) and clone._range.dtype == np.float32
     assert np.array_equal(clone.total(W, 0.5), model.total(W, 0.5))
+
+
+@pytest.mark.parametrize("speed", [1.0, 2.0, 0.5])
+def test_zone_moving_towards_a_faster_or_slower_ucav_on_a_two_segment_path(speed):
+    """The UCAV flies at ``speed``; the zone comes towards it along S–T at 0.5. They meet while
+    |(speed + 0.5)·t − c0| < r, i.e. for a time 2r/(speed + 0.5) and a length speed·2r/(speed + 0.5).
+    The meeting is on the second segment of S → M → T (M on the line), so the time at which that
+    segment starts, L_1/speed, matters too."""
+    c0, r, v = 60.0, 5.0, 0.5
+    s = Scenario(**HIGH, zones=[zone_at(c0, r, velocity=(-v * U_HIGH[0], -v * U_HIGH[1]))], ucav={"speed": speed})
+    W = np.array([S_HIGH, along(20.0), T_HIGH])
+    expected = speed * 2 * r / (speed + v)
+    assert evaluate_polylines(s, W).row()["L_inside"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_small_zones_still_count_danger():
+    """Zones whose diameters add up to less than 1 still give c_danger = L_inside / Σ 2r."""
+    s = Scenario(**HIGH, zones=[zone_at(40.0, 0.2)])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(0.4, abs=1e-9) and t["danger"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("offset, expected", [(5.0, 0.0), (math.sqrt(25.5), 0.0), (4.9, 6.0)])
+def test_vertical_climb_next_to_a_fixed_zone(offset, expected):
+    """A climb on the spot at horizontal distance ``offset`` from the center of a zone of radius 5:
+    inside all along if the distance is below the radius, never if it is on the circle or beyond."""
+    far = zone_at(40.0, 5.0)
+    far["center"] = [far["center"][0] + offset * U_HIGH[1], far["center"][1] - offset * U_HIGH[0]]  # sideways
+    s = Scenario(**HIGH, zones=[far])
+    c = along(10.0)
+    c[:2] = np.array(far["center"]) - offset * np.array([U_HIGH[1], -U_HIGH[0]])
+    climb = CostModel(s).terms(np.array([[c, c + [0, 0, 6.0]]])).L_inside[0]  # the cost model takes any polyline
+    assert climb == pytest.approx(expected, abs=1e-9)
