@@ -299,6 +299,19 @@ class LocalOptimum(Problem):
         return np.sum(np.minimum((X - 0.6) ** 2, (X + 0.6) ** 2 - 0.01), axis=1)
 
 
+class SlightlyOffOptimum(Problem):
+    """States x = 0.52 (cost 0.0004 per dimension) as the optimum of a bowl centred at 0.5: uniform
+    samples rarely come that close, the pattern search from the best of them does."""
+
+    name = "slightly_off_optimum"
+
+    def __init__(self, d=2):
+        super().__init__([-1] * d, [1] * d, optimum_cost=0.0004 * d, optimum_x=[0.52] * d)
+
+    def evaluate(self, X):
+        return np.sum((X - 0.5) ** 2, axis=1)
+
+
 class WideBounds(Problem):
     name = "wide"
 
@@ -321,6 +334,8 @@ class WideBounds(Problem):
         (ChunkedWrongly(), "batch evaluation differs from row-by-row"),
         (LocalOptimum(), r"the stated optimum 0.0 is not the minimum: sampling and a local search found -0.0"),
         (LocalOptimum(5), "the stated optimum 0.0 is not the minimum"),
+        (SlightlyOffOptimum(), r"the stated optimum 0.0008 is not the minimum: sampling and a local search found \d"),
+        (SlightlyOffOptimum(6), r"the stated optimum 0.0024\d* is not the minimum"),
         (WideBounds(), "width of the bounds overflows"),
     ],
 )
@@ -608,3 +623,14 @@ def test_example_state_velocities_span_a_tenth_of_the_box_and_fields_follow_the_
     assert np.all(np.abs(state.V).max(axis=0) > 0.09 * ctx.span) and np.all(np.abs(state.V) <= 0.1 * ctx.span)
     _, ctx = example_state(PersonalBest())  # no providers: the operator's own per-individual fields count
     assert {"X", "costs", "V", "pbest_X", "pbest_cost"} <= ctx.per_individual
+
+
+def test_the_pattern_search_is_what_finds_a_slightly_misplaced_optimum():
+    """Uniform sampling alone does not beat the stated optimum of SlightlyOffOptimum(6); the search does."""
+    p = SlightlyOffOptimum(6)
+    S = p.lower + np.random.default_rng(0).random((4000, 6)) * (p.upper - p.lower)
+    assert p.evaluate(S).min() > p.optimum_cost
+    from metaswarm.testing.conformance import _sample_and_polish
+
+    x, f = _sample_and_polish(p, np.random.default_rng(0))
+    assert f < 1e-8 and np.allclose(x, 0.5, atol=1e-4) and f == p.evaluate(x[None])[0]
