@@ -100,14 +100,14 @@ def main(argv=None) -> int:
         "--survivors", action="store_true",
         help="with --rerun: only the mutants that survived or had no tests (not those never checked)",
     )
-    ap.add_argument("--match", help="with --rerun: only mutants whose name contains this text")
+    ap.add_argument("--match", action="append", help="with --rerun: only mutants whose name contains this text (repeatable)")
     args = ap.parse_args(argv)
     mutmut = [sys.executable, "-m", "mutmut"]
     if not args.report:
         skip = KILLED + (("not checked",) if args.survivors else ())
         again = [name for status, name in _statuses(args.work, mutmut) if status not in skip] if args.rerun else []
         if args.match:
-            again = [name for name in again if args.match in name]
+            again = [name for name in again if any(m in name for m in args.match)]
         if args.rerun and not again:
             print("nothing to test again")
             return report(args.work, mutmut)
