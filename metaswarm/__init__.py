@@ -13,7 +13,7 @@ The core knows no algorithm and no problem by name: they come from plugins (entr
 from .boundary import Clip, RandomReinit, Reflect, boundary_operator
 from .checkpoint import Checkpoint
 from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
-from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError
+from .errors import ConfigError, MetaswarmError, PluginError, UnknownNameError, UsageError
 from .hookspecs import hookimpl
 from .initialization import UniformInit, VelocityOperator
 from .operator import EVALUATE, Evaluate, Operator, Phase, Pipeline, Schedule, chain
@@ -33,6 +33,6 @@ __all__ = [
     "FunctionProblem", "MaxEvaluations", "MaxIterations", "MetaswarmError", "Operator", "Optimizer",
     "Phase", "Pipeline", "PluginError", "Problem", "ProblemEntry", "RandomReinit", "Reflect",
     "Registry", "Result", "RunContext", "RunKind", "Schedule", "Stagnation", "SwarmState", "TargetCost",
-    "Termination", "UniformInit", "UnknownNameError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
+    "Termination", "UniformInit", "UnknownNameError", "UsageError", "VelocityOperator", "WallTime", "boundary_operator", "chain",
     "get_registry", "hookimpl", "minimize", "termination",
 ]

@@ -88,6 +88,7 @@ class Clip(_Boundary):
 
     name = "clip"
     description = "clip positions to the bounds (A2)"
+    deterministic = True
 
     def bounded(self, X, ctx):
         return clip_kernel(X, ctx.lower, ctx.upper)
@@ -98,6 +99,7 @@ class Reflect(_Boundary):
 
     name = "reflect"
     description = "mirror positions that left the box back into it"
+    deterministic = True
 
     def bounded(self, X, ctx):
         return reflect_kernel(X, ctx.lower, ctx.upper)

@@ -10,12 +10,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import MetaswarmError
+from .errors import UsageError  # also the CLI's: an inconsistent command line (neither --config nor --problem)
 
-
-class UsageError(MetaswarmError):
-    """The command line is inconsistent (e.g. neither --config nor --problem)."""
-
+__all__ = ["UsageError", "assignments", "check_out_dir", "nonnegative_int", "positive_int"]
 
 def _whole_number_at_least(minimum: int):
     def parse(text: str) -> int:

@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from .checkpoint import Checkpoint
-from .errors import ConfigError
+from .errors import ConfigError, UsageError
 from .initialization import UniformInit
 from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
-from .problem import FunctionProblem, Problem, function_bounds, start_points
+from .problem import FunctionProblem, Problem, box_bounds, function_bounds, start_points
 from .result import Result
 from .state import RunContext, SwarmState
 from .termination import MaxIterations, Progress, Termination, limits, termination as make_termination
@@ -45,6 +45,10 @@ class Optimizer:
         ``Nc`` used when the termination sets neither an iteration nor an FE budget (spec A17).
     name, params:
         Reported in the :class:`~metaswarm.result.Result`.
+    may_leave_box:
+        True if the algorithm may ask for positions outside the box (it has no boundary step
+        and relies on the problem to handle them). By default every position it asks lies in
+        the box, which :func:`metaswarm.testing.check_algorithm` checks.
 
     Ask/tell::
 
@@ -64,17 +68,25 @@ class Optimizer:
         planned_iterations: int = 200,
         name: str = "custom",
         params: dict[str, Any] | None = None,
+        may_leave_box: bool = False,
     ):
         self.schedule = Schedule.of(schedule)
         self.init = init if init is not None else Pipeline(UniformInit(population_size=population_size), EVALUATE)
         if self.init.evaluations_per_pass < 1:
             raise ConfigError("the initialisation pipeline must evaluate the first population (add EVALUATE)")
+        for number, phase in enumerate(self.schedule.phases, 1):
+            if phase.pipeline.evaluations_per_pass < 1:
+                raise ConfigError(
+                    f"the pipeline of phase {number} has no evaluation step: add EVALUATE ('evaluate') "
+                    f"after the steps that move positions, or the run never spends its budget"
+                )
         check_fields(self.init, self.schedule)
         if isinstance(planned_iterations, bool) or not isinstance(planned_iterations, int) or planned_iterations < 1:
             raise ConfigError(f"planned_iterations = {planned_iterations!r} is invalid: must be a whole number >= 1")
         self.planned_iterations = planned_iterations
         self.name = name
         self.params = dict(params or {})
+        self.may_leave_box = bool(may_leave_box)
         self._gen = None
         self._state: SwarmState | None = None
         self._at_boundary = False
@@ -99,10 +111,16 @@ class Optimizer:
         every ``checkpoint_every`` iterations; ``resume``: a :class:`~metaswarm.checkpoint.Checkpoint`
         (or its file) to continue from, which gives the result of the uninterrupted run.
         """
+        if not (hasattr(space, "lower") and hasattr(space, "upper")):
+            raise UsageError(f"start() needs a problem (an object with lower and upper bounds), got {space!r}")
         if termination is None:
             termination = MaxIterations(self.planned_iterations)
-        lower = np.asarray(space.lower, dtype=float)
-        upper = np.asarray(space.upper, dtype=float)
+        elif not isinstance(termination, Termination):
+            raise ConfigError(
+                f"termination = {termination!r} is invalid: pass a Termination such as MaxIterations(100) "
+                f"or MaxEvaluations(10_000)"
+            )
+        lower, upper = box_bounds(space.lower, space.upper)
         if resume is not None:
             if not isinstance(resume, Checkpoint):
                 resume = Checkpoint.load(resume)
@@ -148,6 +166,7 @@ class Optimizer:
         self._t0 = time.perf_counter()
         self._elapsed = 0.0
         self._pending: np.ndarray | None = None
+        self._asked = False
         if resume is not None:
             self._restore(resume)
         self._gen = self._engine(resumed=resume is not None)
@@ -173,7 +192,7 @@ class Optimizer:
         one every few iterations without any callback.
         """
         if not self._at_boundary:
-            raise RuntimeError("a checkpoint is taken between iterations: call checkpoint() from a callback, "
+            raise UsageError("a checkpoint is taken between iterations: call checkpoint() from a callback, "
                                "or pass checkpoint=FILE to start() or run()")
         st = self._state
         return Checkpoint(
@@ -186,6 +205,9 @@ class Optimizer:
             history_best=list(self._hist_best),
         )
 
+    _pending: np.ndarray | None = None  # positions handed out by the engine, awaiting their costs
+    _asked = False  # ask() was called since the last tell()
+
     @property
     def done(self) -> bool:
         """True once the run has terminated."""
@@ -195,22 +217,30 @@ class Optimizer:
     def state(self) -> SwarmState:
         """The live state of the current run (read it, do not modify it)."""
         if self._state is None:
-            raise RuntimeError("no run started: call start() or run() first")
+            raise UsageError("no run started: call start() or run() first")
         return self._state
 
     def ask(self) -> np.ndarray:
-        """Positions to evaluate next, shape ``(k, d)``. Evaluate them and pass the costs to :meth:`tell`."""
+        """Positions to evaluate next, shape ``(k, d)``: a copy, so writing to it leaves the swarm
+        as it is. Evaluate them and pass the costs to :meth:`tell`."""
         if self._pending is None:
-            raise RuntimeError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
-        return self._pending
+            raise UsageError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
+        self._asked = True
+        return self._pending.copy()
 
     def tell(self, costs) -> None:
-        """Report the costs of the positions from the last :meth:`ask`."""
-        if self._pending is None:
-            raise RuntimeError("tell() without a pending ask()")
-        costs = np.asarray(costs, dtype=float)
+        """Report the costs of the positions from the last :meth:`ask`, one per row."""
+        if not self._asked:
+            if self._pending is None:
+                raise UsageError("tell() without a run: " + ("the run is over" if self.done else "call start() first"))
+            raise UsageError("tell() without ask(): call ask() for the positions, then tell() their costs once")
+        try:
+            costs = np.asarray(costs, dtype=float)
+        except (TypeError, ValueError):
+            raise UsageError(f"tell() expects {self._pending.shape[0]} numbers, got {type(costs).__name__}") from None
         if costs.shape != (self._pending.shape[0],):
-            raise ValueError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+            raise UsageError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+        self._asked = False
         self._advance(costs)
 
     def _advance(self, costs) -> None:
@@ -290,6 +320,11 @@ class Optimizer:
             if (yield from self._pass(self.init.steps)):
                 return
             self._record()
+            progress = Progress(0, st.evaluations, st.best_cost, self._t0, self._last_improvement)
+            for criterion in self._other_criteria:  # e.g. a target cost the initial population meets
+                if criterion.met(progress):
+                    self._stop_reason = criterion.reason
+                    return
             fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
             if self._max_iterations is not None:
                 ctx.planned_iterations = self._max_iterations
@@ -415,7 +450,7 @@ class Optimizer:
                        checkpoint_every=checkpoint_every, resume=resume)
             evaluate = evaluator if evaluator is not None else problem.evaluate
             while self._pending is not None:
-                self.tell(evaluate(self._pending))
+                self.tell(evaluate(self.ask()))
         finally:
             if evaluator is not None:
                 evaluator.close()

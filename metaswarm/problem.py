@@ -10,13 +10,41 @@ import numpy as np
 from .errors import ConfigError
 
 
+def box_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
+    """``lower``, ``upper`` as float arrays of shape ``(d,)``, or :class:`ConfigError`.
+
+    The bounds must be one-dimensional, non-empty, finite, with ``lower < upper`` and a finite
+    width ``upper − lower`` in every dimension (``±1.5e308`` are finite, their width is not).
+    """
+    try:
+        lower = np.atleast_1d(np.asarray(lower, dtype=float))
+        upper = np.atleast_1d(np.asarray(upper, dtype=float))
+        lower, upper = np.broadcast_arrays(lower, upper)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"bounds must be numbers of the same length: {exc}") from None
+    if lower.ndim != 1 or lower.size == 0:
+        raise ConfigError("bounds must be one-dimensional and non-empty")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower < upper)):
+        raise ConfigError("bounds must be finite with lower < upper in every dimension")
+    with np.errstate(over="ignore"):
+        width = upper - lower
+    if not np.all(np.isfinite(width)):
+        j = int(np.flatnonzero(~np.isfinite(width))[0])
+        raise ConfigError(
+            f"bounds of dimension {j} ({lower[j]!r}, {upper[j]!r}) are too far apart: their width overflows"
+        )
+    return lower, upper
+
+
 class Problem:
     """A minimisation problem over the box ``[lower, upper]`` of dimension ``d``.
 
     Subclasses implement :meth:`evaluate`, which takes a whole population ``X`` of shape
-    ``(n, d)`` and returns the ``n`` costs: no per-individual Python loop on the hot path.
-    The engine never validates inside the optimisation loop; the conformance suite
-    (:mod:`metaswarm.testing`) checks that an implementation keeps this contract.
+    ``(n, d)`` and returns the ``n`` costs, each depending on its own row only (not on the
+    batch size or the order of the rows), without modifying ``X``; write it with numpy, not a
+    Python loop over rows. The engine never validates inside the optimisation loop; the
+    conformance suite (:func:`metaswarm.testing.check_problem`) checks this contract, apart
+    from the loop (a matter for review and ``benchmarks/``).
 
     Attributes
     ----------
@@ -41,13 +69,7 @@ class Problem:
         optimum_cost: float | None = None,
         optimum_x=None,
     ):
-        lower = np.atleast_1d(np.asarray(lower, dtype=float))
-        upper = np.atleast_1d(np.asarray(upper, dtype=float))
-        lower, upper = np.broadcast_arrays(lower, upper)
-        if lower.ndim != 1 or lower.size == 0:
-            raise ValueError("bounds must be one-dimensional and non-empty")
-        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower < upper)):
-            raise ValueError("bounds must be finite with lower < upper in every dimension")
+        lower, upper = box_bounds(lower, upper)
         self.lower = lower.copy()
         self.upper = upper.copy()
         self.lower.flags.writeable = False

@@ -393,3 +393,86 @@ def test_endpoints_may_be_given_raised_or_as_in_the_scenario():
     assert evaluate_polylines(s, raw).row() == evaluate_polylines(s, raised).row()
     with pytest.raises(ConfigError, match="sample_step"):
         evaluate_polylines(s, raised, 0)
+
+
+@pytest.mark.parametrize(
+    "zone_y, expected",
+    [(26.0, 20.0), (6.0, 0.0)],  # start on the circle heading in: a whole diameter; heading out: nothing
+)
+def test_segment_starting_exactly_on_a_zone_circle(zone_y, expected):
+    """S = (10, 16) lies exactly on the circle of radius 10 around (10, 26) (or (10, 6)); the path
+    runs straight up the y axis. Heading into the zone it is inside for the whole diameter
+    (the root at s = 0 counts as the entry); heading away, for no length at all."""
+    s = Scenario(start=(10, 16, 10), target=(10, 100, 10), zones=[{"center": [10.0, zone_y], "radius": 10.0}])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_segment_starting_on_the_circle_of_a_zone_moving_away():
+    """The zone moves with the UCAV's direction at half its speed: the UCAV enters at s = 0 from
+    the circle and leaves it after 2r / (1 − 1/2) = 4r."""
+    s = Scenario(start=(10, 16, 10), target=(10, 100, 10),
+                 zones=[{"center": [10.0, 21.0], "radius": 5.0, "velocity": [0.0, 0.5]}])
+    assert evaluate_polylines(s, straight(s)).row()["L_inside"] == pytest.approx(20.0, abs=1e-9)
+
+
+def test_rows_with_non_finite_coordinates_keep_counts_at_zero_and_the_rest_nan():
+    """The terms of an invalid row: NaN for every real-valued term, 0 for the counts, not feasible."""
+    p = UcavProblem(bundled_scenario("case1"))
+    X = np.random.default_rng(1).uniform(p.lower, p.upper, (3, 20))
+    X[1, 0] = np.nan
+    t = p.terms(X)
+    good = p.terms(X[[0, 2]])
+    for key in ("length", "altitude", "danger", "total", "L_traj", "L_inside", "L_under", "L_nf"):
+        values = getattr(t, key)
+        assert np.isnan(values[1]) and np.array_equal(values[[0, 2]], getattr(good, key)), key
+    assert t.N_impossible[1] == 0 and t.N_impossible.dtype.kind == "i"
+    assert t.N_total[1] == 0 and np.array_equal(t.N_total[[0, 2]], good.N_total)
+    assert t.feasible.dtype == bool and not t.feasible[1] and len(t) == 3
+
+
+def test_cost_model_pickles_without_its_scratch_buffer():
+    import pickle
+
+    from metaswarm_ucav.cost import cost_model
+
+    s = bundled_scenario("case1")
+    model = cost_model(s)
+    W = straight(s)[None]
+    model.total(W, 0.5)
+    clone = pickle.loads(pickle.dumps(model))
+    assert clone._range.shape == (0,) and clone._range.dtype == np.float32
+    assert np.array_equal(clone.total(W, 0.5), model.total(W, 0.5))
+
+
+@pytest.mark.parametrize("speed", [1.0, 2.0, 0.5])
+def test_zone_moving_towards_a_faster_or_slower_ucav_on_a_two_segment_path(speed):
+    """The UCAV flies at ``speed``; the zone comes towards it along S–T at 0.5. They meet while
+    |(speed + 0.5)·t − c0| < r, i.e. for a time 2r/(speed + 0.5) and a length speed·2r/(speed + 0.5).
+    The meeting is on the second segment of S → M → T (M on the line), so the time at which that
+    segment starts, L_1/speed, matters too."""
+    c0, r, v = 60.0, 5.0, 0.5
+    s = Scenario(**HIGH, zones=[zone_at(c0, r, velocity=(-v * U_HIGH[0], -v * U_HIGH[1]))], ucav={"speed": speed})
+    W = np.array([S_HIGH, along(20.0), T_HIGH])
+    expected = speed * 2 * r / (speed + v)
+    assert evaluate_polylines(s, W).row()["L_inside"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_small_zones_still_count_danger():
+    """Zones whose diameters add up to less than 1 still give c_danger = L_inside / Σ 2r."""
+    s = Scenario(**HIGH, zones=[zone_at(40.0, 0.2)])
+    t = evaluate_polylines(s, straight(s)).row()
+    assert t["L_inside"] == pytest.approx(0.4, abs=1e-9) and t["danger"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("offset, expected", [(5.0, 0.0), (math.sqrt(25.5), 0.0), (4.9, 6.0)])
+def test_vertical_climb_next_to_a_fixed_zone(offset, expected):
+    """A climb on the spot at horizontal distance ``offset`` from the center of a zone of radius 5:
+    inside all along if the distance is below the radius, never if it is on the circle or beyond."""
+    far = zone_at(40.0, 5.0)
+    far["center"] = [far["center"][0] + offset * U_HIGH[1], far["center"][1] - offset * U_HIGH[0]]  # sideways
+    s = Scenario(**HIGH, zones=[far])
+    c = along(10.0)
+    c[:2] = np.array(far["center"]) - offset * np.array([U_HIGH[1], -U_HIGH[0]])
+    climb = CostModel(s).terms(np.array([[c, c + [0, 0, 6.0]]])).L_inside[0]  # the cost model takes any polyline
+    assert climb == pytest.approx(expected, abs=1e-9)
