@@ -268,14 +268,22 @@ def check_operator(
     state, ctx = example_state(op, 6, 3, seed=13, providers=providers)
     if operator_cls.keeps_in_bounds:
         state = _wild(state, ctx)  # inside the box a boundary handler has nothing to draw
-    outs = [op.step(state, dataclasses.replace(ctx, rng=np.random.default_rng(seed))) for seed in (101, 202)]
+    rngs = [np.random.default_rng(seed) for seed in (101, 202)]
+    untouched = rngs[0].bit_generator.state
+    outs = [op.step(state, dataclasses.replace(ctx, rng=rng)) for rng in rngs]
     same = set(outs[0]) == set(outs[1]) and all(_same(outs[0][k_], outs[1][k_]) for k_ in outs[0])
+    drew = rngs[0].bit_generator.state != untouched  # it draws from ctx.rng (used or not in this state)
     if operator_cls.deterministic:
-        assert same, f"operator '{name}': declares deterministic = True but its output changes with the seed of ctx.rng"
+        assert same and not drew, (
+            f"operator '{name}': declares deterministic = True but its output changes with the seed of ctx.rng"
+            if not same else f"operator '{name}': declares deterministic = True but draws from ctx.rng"
+        )
     else:
-        assert not same, (
-            f"operator '{name}': its output does not depend on the seed of ctx.rng; draw every random number "
-            f"from ctx.rng, or declare deterministic = True if it draws none"
+        # output independent of the seed is fine only where the operator drew from ctx.rng and its
+        # randomness is conditional on the state (a restart that is not due, a redraw not needed)
+        assert not same or drew, (
+            f"operator '{name}': its output does not depend on the seed of ctx.rng and it draws nothing from it; "
+            f"draw every random number from ctx.rng, or declare deterministic = True if it draws none"
         )
 
 

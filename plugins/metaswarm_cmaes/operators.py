@@ -38,11 +38,13 @@ class CmaStartParams(Params):
     )
 
 
-def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int) -> dict:
-    """A fresh distribution: mean uniform in the inner box, ``σ = σ₀``, ``C = I``, zero paths."""
+def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int, u: np.ndarray | None = None) -> dict:
+    """A fresh distribution: mean uniform in the inner box (``u ~ U(0, 1)^d``, drawn from ``ctx.rng``
+    if not given), ``σ = σ₀``, ``C = I``, zero paths."""
     d = ctx.dimension
     low = ctx.lower + params.init_margin * ctx.span
-    mean = low + ctx.rng.random(d) * (1 - 2 * params.init_margin) * ctx.span
+    u = ctx.rng.random(d) if u is None else u
+    mean = low + u * (1 - 2 * params.init_margin) * ctx.span
     return {
         "cma_mean": mean, "cma_sigma": initial_sigma(ctx, params), "cma_C": np.eye(d), "cma_B": np.eye(d),
         "cma_D": np.ones(d), "cma_p_sigma": np.zeros(d), "cma_p_c": np.zeros(d), "cma_lambda": int(lam),
@@ -115,6 +117,7 @@ class CmaMean(Operator):
     """
 
     name = "cma_mean"
+    deterministic = True
     description = "CMA-ES: new mean by weighted recombination of the best mu offspring"
     Params = CmaMeanParams
     requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_B", "cma_D", "cma_generation")
@@ -132,6 +135,7 @@ class CmaStepSize(Operator):
     """Cumulative step-size adaptation of ``σ`` through the path ``p_σ`` (Eqs. 43–44)."""
 
     name = "cma_step_size"
+    deterministic = True
     description = "CMA-ES: cumulative step-size adaptation (CSA) of sigma"
     requires = ("cma_p_sigma", "cma_sigma", "cma_B", "cma_D", "cma_y_w")
     provides = ("cma_p_sigma", "cma_sigma")
@@ -146,6 +150,7 @@ class CmaCovariance(Operator):
     """Rank-one and (active) rank-μ update of ``C`` and its eigendecomposition (Eqs. 45–47)."""
 
     name = "cma_covariance"
+    deterministic = True
     description = "CMA-ES: rank-one and active rank-mu covariance matrix update"
     requires = ("cma_C", "cma_B", "cma_D", "cma_p_c", "cma_p_sigma", "cma_y", "cma_y_w", "cma_generation")
     provides = ("cma_C", "cma_B", "cma_D", "cma_p_c")
@@ -188,6 +193,7 @@ class CmaRestart(Operator):
         p = self.params
         costs = state.costs
         d = ctx.dimension
+        u = ctx.rng.random(d)  # a restart's new mean, drawn every call: the stream does not depend on when restarts come
         keep = 10 + math.ceil(30 * d / max(1, costs.shape[0]))
         best = float(costs.min()) if costs.size else math.inf
         recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-keep:]
@@ -201,7 +207,7 @@ class CmaRestart(Operator):
         if why is None and np.all(np.isfinite(state.cma_C)) and state.cma_sigma > 0 and math.isfinite(state.cma_sigma):
             return {"cma_recent_best": recent, "cma_flat": flat}
         lam = math.ceil(state.cma_lambda * p.population_increase)
-        fresh = initial_distribution(ctx, lam, p, state.cma_restarts + 1)
+        fresh = initial_distribution(ctx, lam, p, state.cma_restarts + 1, u)
         fresh["cma_stop"] = why or "numerics"
         return fresh
 

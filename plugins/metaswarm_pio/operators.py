@@ -207,6 +207,7 @@ class PreySelection(Operator):
     pigeon keeps its new position only if it costs less than the one before the move."""
 
     name = "prey_selection"
+    deterministic = True
     description = "greedy acceptance after predator_prey: keep a move only if it improved the pigeon (A13)"
     requires = ("parent_X", "parent_cost")
     provides = ("X", "costs")

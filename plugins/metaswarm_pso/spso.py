@@ -65,6 +65,7 @@ class MirrorVelocity(Operator):
     """Boundary handling of SPSO (:func:`mirror_velocity_kernel`); put it after a velocity move."""
 
     name = "mirror_velocity"
+    deterministic = True
     description = "reverse the velocity of components that left the box, then clip them (SPSO)"
     requires = ("V",)
     provides = ("X", "V")
