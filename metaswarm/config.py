@@ -169,20 +169,19 @@ class ComposedAlgorithmSpec(_Model):
             Phase(Pipeline(*(s.build(registry) for s in ph.steps)), share=ph.share, iterations=ph.iterations)
             for ph in self.phases
         ]
-        for i, phase in enumerate(phases):
-            if phase.pipeline.evaluations_per_pass < 1:  # with an FE budget the run would never end
-                raise ConfigError(f"algorithm '{shorten(self.label, 80)}': phase {i + 1} never evaluates; add "
-                                  f"\"evaluate\" to its steps")
         schedule = Schedule(phases)
         schedule.phase_ends(self.planned_iterations)  # raises if a non-final phase has no length
         init = None
         if self.init is not None:
             init = Pipeline(*(s.build(registry) for s in self.init))
-        return Optimizer(
-            schedule, init=init, population_size=self.population_size,
-            planned_iterations=self.planned_iterations, name=self.label,
-            params=self.model_dump(mode="json", exclude={"label"}),
-        )
+        try:  # the engine refuses what cannot run (e.g. a phase that never evaluates)
+            return Optimizer(
+                schedule, init=init, population_size=self.population_size,
+                planned_iterations=self.planned_iterations, name=self.label,
+                params=self.model_dump(mode="json", exclude={"label"}),
+            )
+        except ConfigError as exc:
+            raise ConfigError(f"algorithm '{shorten(self.label, 80)}': {exc}") from None
 
 
 AnyAlgorithmSpec = Union[AlgorithmSpec, ComposedAlgorithmSpec]

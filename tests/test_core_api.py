@@ -64,7 +64,7 @@ def test_pipelines_flatten_concatenate_compare_and_print():
     assert p != Pipeline(b, a, EVALUATE) and p != (a, b, EVALUATE)
     assert list(p) == [a, b, EVALUATE] and len(p) == 3 and p.operators == (a, b)
     assert (Pipeline(a) + EVALUATE).evaluations_per_pass == 1
-    assert repr(p) == "Pipeline(Clip(), Reflect(), EVALUATE)"
+    assert repr(p) == "Pipeline(Clip(velocity='keep'), Reflect(velocity='keep'), EVALUATE)"
     with pytest.raises(TypeError, match="a pipeline step must be an Operator or EVALUATE, not str"):
         Pipeline(a, "evaluate")
 
@@ -82,7 +82,7 @@ def test_schedules_compare_and_print():
     assert s == Schedule([Phase(Pipeline(Clip(), EVALUATE), share=0.5), Phase(Pipeline(EVALUATE))])
     assert s != Schedule([Phase(Pipeline(EVALUATE))]) and s != "schedule"
     assert Schedule.of(s) is s and Schedule.of([Clip(), EVALUATE]) == Schedule([Phase(Pipeline(Clip(), EVALUATE))])
-    assert repr(s).startswith("Schedule([Phase(pipeline=Pipeline(Clip(), EVALUATE), share=0.5")
+    assert repr(s).startswith("Schedule([Phase(pipeline=Pipeline(Clip(velocity='keep'), EVALUATE), share=0.5")
     assert s.operators == (Clip(),)
 
 
@@ -192,7 +192,7 @@ def test_benchmark_problem_strategy_keeps_to_the_names_given():
 
 def test_unknown_name_error_lists_the_known_names_sorted():
     e = UnknownNameError("operator", "clamp", ["reflect", "clip"])
-    assert str(e) == "unknown operator 'clamp'; known operators: clip, reflect"
+    assert str(e) == "unknown operator 'clamp' (did you mean 'clip'?); known operators: clip, reflect"
     assert (e.kind, e.name, e.known) == ("operator", "clamp", ["clip", "reflect"])
     assert str(UnknownNameError("command", "go", [])) == "unknown command 'go'; known commands: (none)"
     assert isinstance(e, KeyError) and isinstance(e, ConfigError)

@@ -169,7 +169,7 @@ def test_a_pipeline_that_never_evaluates_is_refused(tmp_path, capsys):
         [termination]
         evaluations = 1000
     """)
-    fails(capsys, ["run", "--config", cfg], "phase 1 never evaluates", '"evaluate"')
+    fails(capsys, ["run", "--config", cfg], "phase 1 has no evaluation step", "'evaluate'")
 
 
 # ------------------------------------------------------------------------------ faults

@@ -161,7 +161,7 @@ def test_a_billion_runs_are_refused_at_once(tmp_path, capsys):
 def test_a_composed_algorithm_that_never_evaluates_is_refused(tmp_path, capsys):
     text = BASE + '[[algorithms]]\nlabel = "idle"\nsteps = ["uniform_sample", "clip"]\n'
     fails(capsys, ["experiment", spec(tmp_path, text), "--out", str(tmp_path / "o")],
-          "algorithm 'idle': phase 1 never evaluates")
+          "algorithm 'idle': the pipeline of phase 1 has no evaluation step")
 
 
 @pytest.mark.filterwarnings("ignore:constrained_layout not applied")

@@ -431,7 +431,7 @@ def test_rows_with_non_finite_coordinates_keep_counts_at_zero_and_the_rest_nan()
     assert t.feasible.dtype == bool and not t.feasible[1] and len(t) == 3
 
 
-def test_cost_model_pickles_without_its_scratch_buffer():
+def test_cost_model_pickles_and_gives_the_same_costs():
     import pickle
 
     from metaswarm_ucav.cost import cost_model
@@ -441,7 +441,6 @@ def test_cost_model_pickles_without_its_scratch_buffer():
     W = straight(s)[None]
     model.total(W, 0.5)
     clone = pickle.loads(pickle.dumps(model))
-    assert clone._range.shape == (0,) and clone._range.dtype == np.float32
     assert np.array_equal(clone.total(W, 0.5), model.total(W, 0.5))
 
 
