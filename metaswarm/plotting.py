@@ -184,17 +184,34 @@ def plot_convergence(
 
 
 def plot_boxes(values: Mapping[str, Sequence[float]], path: str | Path, *, title: str = "", ylabel: str = "final cost") -> Path:
-    """Box plot of final costs (one box per label) with the individual runs as dots."""
-    fig = Figure(figsize=(1.4 + 1.2 * max(1, len(values)), 4.0), layout="constrained")
-    ax = fig.add_subplot()
+    """:func:`boxes_figure` saved to ``path``."""
+    return save_figure(boxes_figure(values, title=title, ylabel=ylabel), path, dpi=120)
+
+
+def boxes_figure(values: Mapping[str, Sequence[float]], *, title: str = "", ylabel: str = "final cost") -> Figure:
+    """Box plot of final costs (one box per label) with the individual runs as dots.
+
+    Labels that would not fit side by side (many boxes, or long names) are drawn slanted, so
+    they never overlap."""
     labels = list(values)
+    names = [label_text(k) for k in labels]
+    slanted = len(labels) > 6 or max((len(n) for n in names), default=0) > 12
+    width = 1.4 + (0.55 if slanted else 1.2) * max(1, len(values))
+    fig = Figure(figsize=(min(max(width, 4.0), 24.0), 4.0 + (0.07 * max(len(n) for n in names) if slanted else 0.0)),
+                 layout="constrained")
+    ax = fig.add_subplot()
     data = [np.asarray(values[k], dtype=float) for k in labels]
     data = [v[np.isfinite(v)] for v in data]
-    ax.boxplot(data, tick_labels=[label_text(k) for k in labels], showfliers=False)
+    ax.boxplot(data, tick_labels=names, showfliers=False)
+    if slanted:
+        ax.tick_params(axis="x", labelrotation=40)
+        for tick in ax.get_xticklabels():
+            tick.set_horizontalalignment("right")
+            tick.set_rotation_mode("anchor")
     rng = np.random.default_rng(0)
     for i, v in enumerate(data, start=1):
         ax.scatter(i + rng.uniform(-0.12, 0.12, v.size), v, s=10, color=color_for(i - 1), alpha=0.7, zorder=3)
     ax.set_ylabel(ylabel)
     _wrapped_title(fig, ax, label_text(title, MAX_TITLE), width=max(30, int(12 * fig.get_figwidth())))
     ax.grid(True, axis="y", alpha=0.3)
-    return save_figure(fig, path, dpi=120)
+    return fig

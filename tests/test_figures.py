@@ -110,3 +110,22 @@ def test_legend_says_why_an_infeasible_path_has_a_lower_f():
     assert costs["a"] == "F = 1.0" and costs["d"] == "F = 3.0"
     assert "misses a dip below the terrain that the 0.01 re-check finds" in costs["b"]
     assert "penalties" in costs["c"]
+
+
+def test_box_plot_labels_never_overlap():
+    """Many boxes or long names: the tick labels are slanted and anchored at their box (their
+    right ends at the tick, so neighbours run parallel instead of over each other); a few short
+    names stay level."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from metaswarm.plotting import boxes_figure
+
+    names = [f"PPPIO reading number {i}" for i in range(12)]
+    fig = boxes_figure({n: [1.0, 2.0, 3.0] for n in names})
+    FigureCanvasAgg(fig).draw()
+    ticks = fig.axes[0].get_xticklabels()
+    assert all(t.get_rotation() == 40 and t.get_horizontalalignment() == "right" for t in ticks)
+    right_ends = [t.get_window_extent().x1 for t in ticks]
+    assert all(b - a > 0 for a, b in zip(right_ends, right_ends[1:]))  # one label per box, in order
+    level = boxes_figure({"PSO": [1.0], "DE": [2.0]})
+    assert all(t.get_rotation() == 0 for t in level.axes[0].get_xticklabels())
