@@ -145,10 +145,9 @@ class Result:
                                  xlabel="iteration" if axis == "iterations" else "function evaluations", title=title)
         if path is None:
             return fig
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
-        return path
+        from .plotting import save_figure
+
+        return save_figure(fig, path, dpi=110)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict[str, Any]:

@@ -92,6 +92,6 @@ def plot_ecdfs(panels: Mapping[str, Mapping[str, Sequence[RunRuntimes]]], path: 
         ax.grid(True, alpha=0.3)
     fig.axes[0].legend(fontsize=8, loc="upper left")
     fig.suptitle(title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    return path
+    from metaswarm.plotting import save_figure
+
+    return save_figure(fig, path, dpi=110)

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from metaswarm.io import write_text_atomic
-from metaswarm.plotting import color_for
+from metaswarm.plotting import color_for, save_figure
 
 from .benchmark import SpsoProblem
 
@@ -161,6 +161,5 @@ def write_report(problem: SpsoProblem, solutions: Mapping[str, np.ndarray], out_
     paths = {label: np.asarray(r["nodes_above_ground"]) for label, r in records.items()}
     labels = {label: _label(r) for label, r in records.items()}
     for name, fig in (("plan.png", plan_figure(problem, paths, labels)), ("plan3d.png", view3d_figure(problem, paths, labels))):
-        fig.savefig(out_dir / name, dpi=100)
-        written.append(out_dir / name)
+        written.append(save_figure(fig, out_dir / name, dpi=100))
     return written

@@ -25,6 +25,7 @@ from matplotlib.patches import Circle
 
 from metaswarm.errors import ConfigError
 from metaswarm.io import write_text_atomic
+from metaswarm.plotting import save_figure
 
 from ..animation import BlitGifWriter
 from ..plots import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
@@ -173,8 +174,7 @@ def write_flight(flight: Flight, out_dir: str | Path, *, frames: int = 60, fps: 
     write_text_atomic(p, "\n".join(rows) + "\n")
     written.append(p)
     p = out / "plan-history.png"
-    plan_history_figure(flight).savefig(p, dpi=110)
-    written.append(p)
+    written.append(save_figure(plan_history_figure(flight), p, dpi=110))
     written.append(_animate(flight, lambda artists: BlitGifWriter(artists, fps=fps), out / "flight.gif", frames, dpi))
     if video:
         mp4 = mp4_writer(fps)
