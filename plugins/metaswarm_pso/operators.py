@@ -37,10 +37,15 @@ class PsoUpdate(VelocityOperator):
     Params = PsoUpdateParams
     requires = ("V", "pbest_X")
 
+    def inertia(self, t: int, ctx) -> float:
+        """The inertia weight at iteration ``t``: ``w``, or linear from ``w`` to ``w_end`` (A17)."""
+        p = self.params
+        return p.w if p.w_end is None else p.w + (p.w_end - p.w) * ctx.progress(t)
+
     def step(self, state, ctx):
         p = self.params
         X = state.X
-        w = p.w if p.w_end is None else p.w + (p.w_end - p.w) * ctx.progress(state.iteration)
+        w = self.inertia(state.iteration, ctx)
         r1 = ctx.rng.random(X.shape)
         r2 = ctx.rng.random(X.shape)
         V = pso_velocity(X, state.V, state.pbest_X, state.global_best(), w, p.c1, p.c2, r1, r2, p.vmax * ctx.span)

@@ -19,11 +19,10 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline
-from metaswarm.initialization import UniformInit, VelocityOperator
+from metaswarm.initialization import UniformInit
 from metaswarm.params import Params, configured
 
-from .kernels import pso_velocity
-from .operators import PersonalBest
+from .operators import PersonalBest, PsoUpdate
 
 
 class SpsoUpdateParams(Params):
@@ -34,24 +33,17 @@ class SpsoUpdateParams(Params):
     vmax: float = Field(0.5, gt=0, description="velocity clamp as a share of the box width (theirs: 0.5)")
 
 
-class SpsoUpdate(VelocityOperator):
+class SpsoUpdate(PsoUpdate):
     """PSO move with geometrically damped inertia (SPSO): ``w_t = w·w_damp^(t−1)`` at iteration ``t``,
-    ``V ← clamp(w_t·V + c1·r1∘(P_i − X) + c2·r2∘(X_g − X), ±vmax·(ub − lb))``, ``X ← X + V``
-    (kernel :func:`~metaswarm_pso.kernels.pso_velocity`)."""
+    ``V ← clamp(w_t·V + c1·r1∘(P_i − X) + c2·r2∘(X_g − X), ±vmax·(ub − lb))``, ``X ← X + V``:
+    :class:`~metaswarm_pso.operators.PsoUpdate` with SPSO's inertia schedule."""
 
     name = "spso_update"
     description = "PSO velocity and position update with damped inertia w·w_damp^(t-1) (SPSO)"
     Params = SpsoUpdateParams
-    requires = ("V", "pbest_X")
 
-    def step(self, state, ctx):
-        p = self.params
-        X = state.X
-        w = p.w * p.w_damp ** max(state.iteration - 1, 0)
-        r1 = ctx.rng.random(X.shape)
-        r2 = ctx.rng.random(X.shape)
-        V = pso_velocity(X, state.V, state.pbest_X, state.global_best(), w, p.c1, p.c2, r1, r2, p.vmax * ctx.span)
-        return {"X": X + V, "V": V}
+    def inertia(self, t: int, ctx) -> float:
+        return self.params.w * self.params.w_damp ** max(t - 1, 0)
 
 
 def mirror_velocity_kernel(X, V, lower, upper):
