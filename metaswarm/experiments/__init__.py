@@ -46,19 +46,27 @@ def run_experiment(
     progress: bool | None = None,
 ) -> Path:
     """Run (what is missing of) an experiment into ``out`` and write its report; returns REPORT.md."""
+    return run_and_report(experiment, out, workers=workers, dask=dask, runs=runs, quick=quick, resume=resume,
+                          progress=progress)[0]
+
+
+def run_and_report(experiment: "ExperimentSpec", out: str | Path, *, workers: int | None = None,
+                   dask: str | None = None, runs: int | None = None, quick: bool = False, resume: bool = False,
+                   progress: bool | None = None, command: str | None = None):
+    """:func:`run_experiment`, returning ``(REPORT.md path, run summary, tasks)``; ``command`` is the
+    command line the report names. The one sequence behind ``metaswarm experiment``/``reproduce``."""
     from ..io import out_dir_lock, prepare_out_dir
     from ..registry import get_registry
-    from .command import prepare_out
     from .report import write_report
-    from .runner import make_executor, plan, run_tasks, validate_buildable
-    from .store import Store
+    from .runner import default_workers, make_executor, plan, run_tasks, validate_buildable
+    from .store import Store, prepare_out
 
     out = Path(out)
     registry = get_registry()
     validate_buildable(experiment, registry)
     tasks = plan(experiment, quick=quick, runs=runs)
     prepare_out_dir(out)
-    with out_dir_lock(out):
+    with out_dir_lock(out):  # a second process on this --out is refused
         prepare_out(out, resume)
         store = Store(out)
         summary = run_tasks(tasks, store, resume=resume, progress=progress,
@@ -66,14 +74,15 @@ def run_experiment(
         invocation = {"executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
                       "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
                       "redone_corrupt": summary.redone_corrupt}
-        from .runner import default_workers
-
-        return write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
-                            workers=1 if workers == 1 else (workers or default_workers()), progress=progress)
+        if command:
+            invocation = {"command": command, **invocation}
+        report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
+                              workers=1 if workers == 1 else (workers or default_workers()), progress=progress)
+    return report, summary, tasks
 
 
 __all__ = [
     "CorruptRecord", "DaskExecutor", "ExperimentSpec", "InProcessExecutor", "ProcessExecutor", "RunFailed",
     "SectionSpec", "Store", "Task", "execute_run", "load_experiment", "make_executor", "parse_section", "plan",
-    "read_record", "run_experiment", "run_seed",
+    "read_record", "run_and_report", "run_experiment", "run_seed",
 ]

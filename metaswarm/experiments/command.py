@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 from pathlib import Path
 
 from ..cliutil import positive_int as _positive_int
 from ..entries import Command
-from ..errors import ConfigError, MetaswarmError
-from ..io import out_dir_argument, out_dir_lock, prepare_out_dir
+from ..errors import ConfigError
+from ..io import out_dir_argument
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -24,54 +23,17 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
                    help="keep the sound records already in --out and do only the missing or corrupt runs")
 
 
-class OutDirError(MetaswarmError):
-    pass
-
-
-#: Files an experiment writes at the top of its output directory.
-REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
-
-
-def prepare_out(out: Path, resume: bool) -> None:
-    """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
-    from .store import Store
-
-    prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
-    if not resume and Store(out).has_records():
-        raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
-                          f"or choose another directory")
-
-
 def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:
     """Load, validate, run (what is missing), and report. Shared by both commands."""
-    from ..registry import get_registry
-    from .report import write_report
-    from .runner import make_executor, plan, run_tasks, validate_buildable
+    from . import run_and_report
     from .spec import load_experiment
-    from .store import Store
 
     experiment = load_experiment(spec_path)
-    registry = get_registry()
-    validate_buildable(experiment, registry)
     if args.dask is not None and not args.dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
-    tasks = plan(experiment, quick=quick, runs=args.runs)
     out = args.out if args.out is not None else default_out
-    prepare_out_dir(out)
-    with out_dir_lock(out):  # a second process on this --out is refused
-        prepare_out(out, args.resume)
-        store = Store(out)
-        summary = run_tasks(tasks, store, resume=args.resume,
-                            executor_factory=lambda: make_executor(args.workers, args.dask))
-        invocation = {
-            "command": command_line, "executed": summary.executed, "reused": summary.reused, "shared": summary.shared,
-            "executor": summary.executor, "run_seconds": round(summary.seconds, 2),
-            "redone_corrupt": summary.redone_corrupt,
-        }
-        from .runner import default_workers
-
-        report = write_report(experiment, tasks, store, out, registry=registry, invocation=invocation,
-                              workers=args.workers or default_workers())
+    report, summary, tasks = run_and_report(experiment, out, workers=args.workers, dask=args.dask, runs=args.runs,
+                                            quick=quick, resume=args.resume, command=command_line)
     done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
         (f", {summary.shared} shared" if summary.shared else "")
     print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"

@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import shorten
-from ..io import sync_files, write_text_atomic
+from ..errors import MetaswarmError, shorten
+from ..io import prepare_out_dir, sync_files, write_text_atomic
 
 RECORD_FORMAT = "metaswarm-run-record/1"
 #: Seconds between flushes of new records to disk (see :meth:`Store.write`).
@@ -315,3 +315,19 @@ def _writer_alive(name: str) -> bool:
     except PermissionError:
         return True  # alive, another user's
     return True
+
+
+class OutDirError(MetaswarmError):
+    """An output directory cannot take an experiment's records, or already holds another's."""
+
+
+#: Files an experiment writes at the top of its output directory.
+REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
+
+
+def prepare_out(out: Path, resume: bool) -> None:
+    """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
+    prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
+    if not resume and Store(out).has_records():
+        raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
+                          f"or choose another directory")

@@ -77,7 +77,7 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
 def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=False, cocopp=True,
               progress=None, command: str = "") -> Path:
     """Run (what is missing of) a suite into ``out`` and write its report; returns REPORT.md."""
-    from metaswarm.experiments.command import prepare_out
+    from metaswarm.experiments.store import prepare_out
     from metaswarm.experiments.runner import make_executor, run_tasks
     from metaswarm.experiments.store import Store
     from metaswarm.registry import get_registry
