@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
+import re
 import tempfile
 import tomllib
 from collections.abc import Iterable, Iterator
@@ -57,6 +59,31 @@ def write_text_atomic(path: Path, text: str, *, durable: bool = True) -> None:
 def write_bytes_atomic(path: Path, data: bytes, *, durable: bool = True) -> None:
     """:func:`write_text_atomic` for bytes (figures, animations)."""
     _write_atomic(path, bytes(data), durable)
+
+
+#: Longest folder or file name made from a label; longer labels keep their start and a hash.
+MAX_SLUG = 80
+
+
+def slug(label: str) -> str:
+    """The folder/file name of a label: runs of other characters become ``-``; at most ``MAX_SLUG`` long."""
+    s = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.") or "x"
+    if len(s) > MAX_SLUG:
+        s = s[: MAX_SLUG - 17].rstrip("-.") + "-" + hashlib.sha256(label.encode("utf-8")).hexdigest()[:16]
+    return s
+
+
+def write_labelled_json(out_dir: Path, records: dict[str, Any], stem: str) -> list[Path]:
+    """Write one JSON file per labelled record, atomically: ``<stem>.json`` for a single record,
+    ``<stem>-<slug of label>.json`` for several (the files a plugin's solution report writes)."""
+    out_dir = Path(out_dir)
+    single = len(records) == 1
+    written = []
+    for label, record in records.items():
+        target = out_dir / (f"{stem}.json" if single else f"{stem}-{slug(label)}.json")
+        write_text_atomic(target, json.dumps(record, indent=1))
+        written.append(target)
+    return written
 
 
 @functools.lru_cache(maxsize=1)

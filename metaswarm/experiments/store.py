@@ -20,7 +20,6 @@ import hashlib
 import json
 import math
 import os
-import re
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import MetaswarmError, shorten
-from ..io import prepare_out_dir, sync_files, write_text_atomic
+from ..io import MAX_SLUG, prepare_out_dir, slug, sync_files, write_text_atomic  # noqa: F401 (slug, MAX_SLUG: re-exported)
 
 RECORD_FORMAT = "metaswarm-run-record/1"
 #: Seconds between flushes of new records to disk (see :meth:`Store.write`).
@@ -65,18 +64,6 @@ def plain(value: Any) -> Any:
     if value is None or isinstance(value, str):
         return value
     return str(value)
-
-
-#: Longest folder or file name made from a label; longer labels keep their start and a hash.
-MAX_SLUG = 80
-
-
-def slug(label: str) -> str:
-    """The folder/file name of a label: runs of other characters become ``-``; at most ``MAX_SLUG`` long."""
-    s = re.sub(r"[^A-Za-z0-9._-]+", "-", label).strip("-.") or "x"
-    if len(s) > MAX_SLUG:
-        s = s[: MAX_SLUG - 17].rstrip("-.") + "-" + hashlib.sha256(label.encode("utf-8")).hexdigest()[:16]
-    return s
 
 
 @dataclass

@@ -7,8 +7,6 @@ verdict, a finite cost, is ``finite``; ``cuts_terrain`` and ``L_under`` report S
 
 from __future__ import annotations
 
-import json
-import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -16,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from metaswarm.io import write_text_atomic
+from metaswarm.io import write_labelled_json
 from metaswarm.plotting import color_for, save_figure
 
 from .benchmark import SpsoProblem
@@ -73,10 +71,6 @@ def path_record(problem: SpsoProblem, x, label: str = "") -> dict:
     return {"problem": problem.name, "representation": problem.representation, "label": label,
             "x": np.asarray(x, dtype=float).tolist(), "nodes_above_ground": W.tolist(),
             "nodes_absolute": problem.cost.absolute(W[None])[0].tolist(), "terms": solution_metrics(problem, x)}
-
-
-def _slug(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-") or "path"
 
 
 def _label(record: dict) -> str:
@@ -148,14 +142,10 @@ def view3d_figure(problem: SpsoProblem, paths: Mapping[str, np.ndarray], labels:
 
 def write_report(problem: SpsoProblem, solutions: Mapping[str, np.ndarray], out_dir: Path) -> list[Path]:
     """``path.json`` (one solution) or ``path-<label>.json``, ``plan.png`` and ``plan3d.png``."""
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    single = len(solutions) == 1
     records = {label: path_record(problem, x, label) for label, x in solutions.items()}
-    written: list[Path] = []
-    for label, record in records.items():
-        target = out_dir / ("path.json" if single else f"path-{_slug(label)}.json")
-        write_text_atomic(target, json.dumps(record, indent=1))
-        written.append(target)
+    written = write_labelled_json(out_dir, records, "path")
     if not records:
         return written
     paths = {label: np.asarray(r["nodes_above_ground"]) for label, r in records.items()}

@@ -9,13 +9,12 @@ only for a dip below the terrain too narrow for the re-check's samples to catch.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from metaswarm.io import write_text_atomic
+from metaswarm.io import write_labelled_json
 from metaswarm.plotting import save_figure
 
 from .cost import RECHECK_SAMPLE_STEP, TERM_KEYS
@@ -80,12 +79,6 @@ def path_record(problem: UcavProblem, x, label: str = "") -> dict:
     }
 
 
-def _slug(label: str) -> str:
-    from metaswarm.experiments.store import slug  # the names experiment folders use: short, collisions refused
-
-    return slug(label)
-
-
 def _cost_text(record: dict) -> str:
     return f"F = {record['terms']['total']:.4f}" + ("" if record["terms"]["feasible"] else ", infeasible")
 
@@ -120,11 +113,7 @@ def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_
     out_dir.mkdir(parents=True, exist_ok=True)
     single = len(solutions) == 1
     records = {label: path_record(problem, x, label) for label, x in solutions.items()}
-    written: list[Path] = []
-    for label, record in records.items():
-        target = out_dir / ("path.json" if single else f"path-{_slug(label)}.json")
-        write_text_atomic(target, json.dumps(record, indent=1))
-        written.append(target)
+    written = write_labelled_json(out_dir, records, "path")
     if not records:
         return written
 
