@@ -571,7 +571,7 @@ def write_report(
         cpu = sum(per_cell.values())  # a sweep's base cell is a row of every group: counted once
         md += [f"{n_runs} runs per cell; budget: {_budget(section)}; base seed {section.seed}; "
                f"CPU time of the runs {cpu:.3g} s. "
-               + (f"Final cost = best cost found in a run. " if section.reports.measure is None else
+               + ("Final cost = best cost found in a run. " if section.reports.measure is None else
                   f"Compared: the metric {section.reports.measure} of each run. ") + _tests_sentence(section), ""]
         show_feasible = any(r.feasible_share is not None for g in groups for r in g.rows)
         md += [f"{n}" for n in dict.fromkeys(r.feasible_note for g in groups for r in g.rows if r.feasible_note)]

@@ -24,7 +24,6 @@ algorithm as one compiled pass per segment (:mod:`.sine_kernel`), with the same 
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 
 import numpy as np
