@@ -178,3 +178,26 @@ def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path
     assert table1["case 2"]["DE"] == 0.2995 and table1["case 3"]["PSO"] == 0.1267
     a = paper.sections[0]
     assert a.termination.iterations == 200 and {x.spec.params["population_size"] for x in a.algorithms} == {150}
+
+
+def test_the_bundled_feasibility_experiment_varies_one_reading_of_the_paper_setting(registry, capsys):
+    from metaswarm.experiments.runner import validate_buildable
+
+    spec = load_experiment(registry.experiment("pppio-feasibility").path)
+    validate_buildable(spec, registry)
+    (section,) = spec.sections
+    assert (section.runs, section.quick_runs, section.termination.iterations) == (100, 5, 200)
+    assert [p.label for p in section.problems] == ["case 1", "case 2", "case 3"]
+    default = next(a for a in section.algorithms if a.label == "PPPIO").spec.params
+    assert default == {"population_size": 150}
+    changed = {a.label: {k: v for k, v in a.spec.params.items() if k not in default}
+               for a in section.algorithms if a.label != "PPPIO"}
+    assert changed == {"PPPIO predator rho 0.01": {"rho": 0.01}, "PPPIO push decays": {"push_decay": True},
+                       "PPPIO decay e^-R per step": {"decay": "step"}, "PPPIO omega as printed": {"omega": "printed"},
+                       "PPPIO velocity zeroed at bounds": {"boundary_velocity": "zero"}}
+    assert len(plan(spec, quick=True)) == 3 * 6 * 5 and len(plan(spec)) == 3 * 6 * 100
+    # `reproduce --list` names it, every description starting in one column
+    assert main(["reproduce", "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("pppio-feasibility ") for line in lines)
+    assert len({line.index("[") for line in lines}) == 1

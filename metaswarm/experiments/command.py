@@ -82,8 +82,9 @@ def _run_reproduce(args: argparse.Namespace) -> int:
 
     registry = get_registry()
     if args.list:
+        width = max((len(name) for name in registry.experiments), default=0)
         for r in sorted(registry.experiments.values(), key=lambda r: r.name):
-            print(f"{r.name:<12} [{r.provider}]  {r.description}")
+            print(f"{r.name:<{width}}  [{r.provider}]  {r.description}")
         if not registry.experiments:
             print("no bundled experiments installed")
         return 0

@@ -1,5 +1,7 @@
 """Bundled experiments: the paper's comparison (``metaswarm reproduce``, name ``paper``) and the
-closed-loop flights (``metaswarm reproduce flight``, ``docs/flight.md``).
+closed-loop flights (``metaswarm reproduce flight``, ``docs/flight.md``), and a close measurement
+of PPPIO's feasible share (``metaswarm reproduce pppio-feasibility --full``,
+``docs/readings-study.md``).
 
 The experiment is data: the TOML spec files in ``experiments/`` next to this module
 (``paper.toml`` lists the parts (a)–(e); (a), (b) and (e) hold the paper's Table 1 as reference
@@ -23,6 +25,12 @@ def metaswarm_experiments():
             EXPERIMENTS / "paper.toml",
             "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), "
             "equal FE budget, PPPIO parameter analysis, ablation, readings study",
+        ),
+        ExperimentEntry(
+            "pppio-feasibility",
+            EXPERIMENTS / "pppio-feasibility.toml",
+            "PPPIO's feasible share on the three cases at the paper's setting, with 100 runs per cell "
+            "(--full): the default readings and the readings that raised it in the readings study",
         ),
         ExperimentEntry(
             "spso-terrain",
