@@ -95,6 +95,17 @@ def test_bad_checkpoint_files_are_named(tmp_path):
                         (other, "not a metaswarm checkpoint")]:
         with pytest.raises(ConfigError, match=words):
             Checkpoint.load(path)
+    from metaswarm.checkpoint import FORMAT, VERSION
+
+    newer = tmp_path / "newer.ckpt"
+    newer.write_bytes(pickle.dumps({"format": FORMAT, "version": VERSION + 1}))
+    with pytest.raises(ConfigError, match=rf"newer\.ckpt: checkpoint format version {VERSION + 1}; "
+                                          rf"this metaswarm reads version {VERSION}$"):
+        Checkpoint.load(newer)
+    partial = tmp_path / "partial.ckpt"
+    partial.write_bytes(pickle.dumps({"format": FORMAT, "version": VERSION, "iteration": 3}))
+    with pytest.raises(ConfigError, match=r"partial\.ckpt: incomplete metaswarm checkpoint$"):
+        Checkpoint.load(partial)
     with pytest.raises(ConfigError, match="checkpoint_every"):
         ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=tmp_path / "x",
                     checkpoint_every=0)

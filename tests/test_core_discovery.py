@@ -79,3 +79,12 @@ def test_unknown_field_in_a_run_file_lists_the_valid_ones(tmp_path, capsys):
 def test_describe_marks_required_parameters(capsys):
     assert main(["describe", "ucav"]) == 0
     assert "    scenario: Path (required)" in capsys.readouterr().out
+
+
+def test_did_you_mean_joins_several_close_names_with_or():
+    from metaswarm.errors import did_you_mean
+
+    assert did_you_mean("pioo", ["pio", "pppio", "pso"]) == " (did you mean 'pio' or 'pppio'?)"
+    # at most three, the closest first (equally close: difflib's order)
+    assert did_you_mean("ab", ["abc", "abd", "abe", "abf"]) == " (did you mean 'abf', 'abe' or 'abd'?)"
+    assert did_you_mean("rho", ["rho"]) == " (did you mean 'rho'?)"

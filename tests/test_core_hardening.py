@@ -110,6 +110,7 @@ def test_out_names_too_long_or_in_the_way(tmp_path, capsys):
     assert not [p for p in (tmp_path / "e").iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.processes
 def test_a_file_size_limit_leaves_no_partial_file(tmp_path):
     out = tmp_path / "out"
     code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000)); "
@@ -243,6 +244,18 @@ def test_a_duplicate_name_disables_only_the_two_plugins(monkeypatch):
     monkeypatch.setenv("METASWARM_DISABLE_PLUGINS", "two")  # the way to choose
     reg = Registry.from_entry_points()
     assert set(reg.operators) == {"same", "mine", "fine"} and reg.operators["same"].provider == "one"
+
+
+def test_every_name_a_plugin_shares_with_another_is_found(monkeypatch):
+    # 'three' collides with 'one' on its first name and with 'two' on its second: all three go
+    eps = [FakeEntryPoint("one", lambda: plugin("a")), FakeEntryPoint("two", lambda: plugin("b")),
+           FakeEntryPoint("three", lambda: plugin("a", "b", "c")), FakeEntryPoint("other", lambda: plugin("d"))]
+    monkeypatch.setattr(registry_module, "_entry_points", lambda: eps)
+    with pytest.warns(PluginLoadWarning) as caught:
+        reg = Registry.from_entry_points()
+    text = " ".join(str(w.message) for w in caught)
+    assert "plugin 'two' is disabled: it and plugin 'three' both register operator 'b'" in text
+    assert set(reg.operators) == {"d"}
 
 
 def test_a_command_whose_configure_raises_is_skipped(monkeypatch, capsys):

@@ -19,6 +19,25 @@ def sphere_batch(X):
     return np.sum((X - 1.0) ** 2, axis=1)
 
 
+def cube_problem(dim=2):
+    """A factory returning a Problem: referenced without 'bounds'."""
+    return FunctionProblem(sphere_batch, np.full(dim, -3.0), np.full(dim, 3.0), vectorized=True, name="cube")
+
+
+def not_a_problem():
+    return 42
+
+
+CUBE = cube_problem(3)
+
+
+class Box(FunctionProblem):
+    """A Problem class: referenced with its own parameters."""
+
+    def __init__(self, dim=2):
+        super().__init__(sphere_batch, np.full(dim, -1.0), np.full(dim, 1.0), vectorized=True, name="box")
+
+
 class ScipyLikeBounds:
     def __init__(self, lb, ub):
         self.lb, self.ub = lb, ub
@@ -133,6 +152,10 @@ def test_result_views_repr_csv_and_plot(tmp_path):
     assert r.success and r.message == "Iteration budget reached (6 iterations)."
     text = repr(r)
     assert len(text) < 400 and "history" not in text and "(d=12)" in text and "best_cost=" in text
+    shown = ", ".join(f"{v:.6g}" for v in r.best_x[:6])
+    assert text == (f"Result(algorithm='pso', problem='sphere_batch', best_cost={r.best_cost:.6g}, "
+                    f"best_x=[{shown}, ...] (d=12), evaluations={r.evaluations}, iterations=6, "
+                    f"stop_reason='max_iterations', seed=1, elapsed_s={r.elapsed_s:.3g})")
     csv = r.to_csv(tmp_path / "h.csv").read_text().splitlines()
     assert csv[0] == "iteration,evaluations,best_cost" and len(csv) == 1 + r.history_best.size
     last = csv[-1].split(",")
@@ -160,9 +183,21 @@ def test_problem_reference_builds_a_function_problem():
         ("tests.test_core_minimize:sphere_point", {}, "needs 'bounds'"),
         ("tests.test_core_minimize:sphere_point", {"bounds": [[0, 1]], "dim": 3}, "unknown parameter"),
         ("justaname:", {}, "module:function"),
+        ("tests.test_core_minimize:not_a_problem", {}, "needs the parameter 'bounds'"),
+        ("tests.test_core_minimize:CUBE", {"dim": 2}, "is a Problem object and takes no parameters, got dim"),
+        ("tests.test_core_minimize:math", {}, "is a module, not a problem or a function"),
     ]:
         with pytest.raises(ConfigError, match=words):
             problem_from_reference(ref, params)
+
+
+def test_problem_references_to_factories_classes_and_objects():
+    made = problem_from_reference("tests.test_core_minimize:cube_problem", {"dim": 4})
+    assert isinstance(made, FunctionProblem) and made.dimension == 4 and made.name == "cube"
+    same = problem_from_reference("tests.test_core_minimize:CUBE", {})  # the object itself, as it is
+    assert type(same).__name__ == "FunctionProblem" and (same.name, same.dimension) == ("cube", 3)
+    box = problem_from_reference("tests.test_core_minimize:Box", {"dim": 5})
+    assert (box.name, box.dimension) == ("box", 5) and box.evaluate(np.ones((1, 5))).tolist() == [0.0]
 
 
 def test_a_function_reference_in_run_and_experiment_files(tmp_path, capsys):

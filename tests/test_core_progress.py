@@ -78,6 +78,7 @@ def test_run_verbose_logs_every_iteration():
     assert cli(*RUN, "--verbose", "--quiet")[0] == 2
 
 
+@pytest.mark.processes
 def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
     code, out, _ = cli(*RUN, "--quiet")
     whole = json.loads(out)
@@ -93,6 +94,7 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
         assert resumed[key] == whole[key], key
 
 
+@pytest.mark.processes
 def test_python_m_metaswarm_and_light_start_up():
     code, out, _ = cli("--help")
     assert code == 0 and "describe" in out and "list" in out
@@ -115,3 +117,14 @@ def test_minimize_progress_reaches_the_end_of_an_fe_budget(monkeypatch, capsys):
     assert r.evaluations == 1000 and len(lines) >= 2
     assert lines[0].startswith("pso on function: 60/1000 FE (6%)")  # after iteration 1: 30 + 30 FEs
     assert lines[-1].startswith("pso on function: 1000/1000 FE (100%)") and f"best {r.best_cost:.6g}" in lines[-1]
+
+
+def test_the_eta_appears_from_the_first_item_done_and_not_before():
+    clock = Clock()
+    report = ProgressReport(10, "runs", "runs", mode="off", clock=clock)
+    clock.now += 4
+    assert report.line() == "runs: 0/10 runs (0%), 0 runs/s"
+    report.update(1)
+    assert report.line() == "runs: 1/10 runs (10%), 0.25 runs/s, ETA 36 s"
+    report.update(10)
+    assert report.line() == "runs: 10/10 runs (100%), 2.5 runs/s, done in 4 s"

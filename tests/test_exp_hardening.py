@@ -223,6 +223,7 @@ def test_a_second_process_on_one_out_is_refused(tmp_path, capsys):
     run(tmp_path, capsys, spec(tmp_path), out)  # the lock went with its holder
 
 
+@pytest.mark.processes
 def test_resume_never_removes_a_live_writers_temporary_file(tmp_path, capsys):
     out = tmp_path / "o"
     run(tmp_path, capsys, spec(tmp_path), out)
@@ -274,6 +275,7 @@ def test_the_report_pool_ends_with_its_parent(monkeypatch):
     assert seen == {"initializer": runner.init_worker, "initargs": (os.getpid(),)}
 
 
+@pytest.mark.processes
 def test_the_watchdog_ends_a_worker_whose_parent_is_gone():
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
                           text=True).stdout.strip()
@@ -349,6 +351,7 @@ def _worker_settings():
     return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")
 
 
+@pytest.mark.processes
 def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
     from metaswarm.experiments.runner import DaskExecutor
 
@@ -361,6 +364,7 @@ def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
     assert list(settings_.values()) == [(None, False)]
 
 
+@pytest.mark.processes
 def test_a_local_dask_cluster_leaves_this_process_environment_as_it_was(monkeypatch):
     from metaswarm.experiments import runner
 

@@ -104,6 +104,15 @@ def test_orderings_in_plain_words():
     assert {tuple(t["pair"]) for t in facts["extra_tests"]} == {("A", "B"), ("B", "C")}
     lines, facts = compare_orderings({"A": 0.1, "B": 0.3, "C": 0.2}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05)
     assert "Both find A best." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
+    # our order sorted by our values, whatever the order of the labels
+    lines, facts = compare_orderings({"A": 0.3, "B": 0.1, "C": 0.2}, {"A": 3.1, "B": 1.1, "C": 2.1}, costs, 0.05)
+    assert lines == ["The paper: B < C < A; ours: B < C < A.", "The ordering agrees fully."]
+    assert facts["our_order"] == facts["reference_order"] == ["B", "C", "A"] and facts["same_worst"]
+    # a different best: the pair (their best, our best) is tested even where it is not a disagreeing pair
+    lines, facts = compare_orderings({"A": 0.1, "B": 0.2, "C": 0.3}, {"A": 2.1, "B": 1.1, "C": 3.1}, costs, 0.05)
+    assert facts["our_order"] == ["B", "A", "C"] and facts["same_worst"] and not facts["same_best"]
+    assert {tuple(t["pair"]) for t in facts["extra_tests"]} == {("A", "B")}
+    assert "Both find C worst." in lines
 
 
 SWEEP = """
@@ -181,3 +190,11 @@ def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
     assert any("convergence" in f for f in figures) and len(figures) > 3  # plus the plugin's path figures
     for f in figures:
         assert (out / f).exists() and f in report
+
+
+def test_p_values_in_tables_and_in_sentences():
+    from metaswarm.experiments.report import _fmt_p, _p_is
+
+    assert [_fmt_p(p) for p in (0.5, 0.0495, 0.00731, 1e-4, 9.9e-5, math.nan, None)] == [
+        "0.500", "0.050", "0.0073", "0.0001", "<1e-4", "–", "–"]
+    assert [_p_is(p) for p in (0.0495, 3e-7)] == ["p = 0.050", "p < 1e-4"]

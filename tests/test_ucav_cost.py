@@ -337,6 +337,17 @@ def test_chunks_bound_the_samples_per_chunk():
     assert all(a[1] == b[0] for a, b in zip(chunks, chunks[1:]))
     assert all(points[lo:hi].sum() <= 5000 or hi - lo == 1 for lo, hi in chunks)
     assert len(chunks) > 5
+    # each chunk as large as it may be: one more path would break the bound on samples
+    assert all(points[lo:hi + 1].sum() > 5000 for lo, hi in chunks[:-1])
+    # and the bound on paths: 500 paths of few samples, at most 64 a chunk, all but the last full
+    cm.chunk_points, cm.chunk_paths = 1 << 30, 64
+    by_paths = list(cm._chunks(L, 0.5))
+    assert [hi - lo for lo, hi in by_paths] == [64] * 7 + [52]
+    # one path, or a batch within both bounds, is one chunk
+    assert list(cm._chunks(L[:1], 0.5)) == [(0, 1)]
+    assert list(cm._chunks(L[:64], 0.5)) == [(0, 64)]
+    with pytest.raises(ConfigError, match="collision samples at sample_step 1e-06; at most 16,777,215"):
+        list(cm._chunks(L, 1e-6))
 
 
 @settings(max_examples=40, deadline=None)
@@ -393,6 +404,29 @@ def test_endpoints_may_be_given_raised_or_as_in_the_scenario():
     assert evaluate_polylines(s, raw).row() == evaluate_polylines(s, raised).row()
     with pytest.raises(ConfigError, match="sample_step"):
         evaluate_polylines(s, raised, 0)
+
+
+def test_endpoints_within_the_tolerance_are_snapped_to_the_raised_ones():
+    from metaswarm_ucav.cost import as_polylines
+
+    s = bundled_scenario("case1")
+    S, T = s.start_point, s.target_point
+    near = np.array([S + [4e-7, -4e-7, 0.0], [30.0, 50.0, 5.0], T + [-4e-7, 0.0, 4e-7]])
+    W = as_polylines(s, near)
+    assert W.shape == (1, 3, 3) and np.array_equal(W[0, 0], S) and np.array_equal(W[0, -1], T)
+    assert np.array_equal(W[0, 1], [30.0, 50.0, 5.0])
+    assert np.array_equal(as_polylines(s, [[10, 16, 4e-7], [55, 100, -4e-7]])[0], [S, T])  # the scenario's z
+    batch = as_polylines(s, np.stack([near, near]))  # a batch: every path checked and snapped
+    assert batch.shape == (2, 3, 3) and np.array_equal(batch[1, 0], S)
+    for point, which in ((S + [2e-6, 0, 0], "first"), (S + [0, 2e-6, 0], "first"), (S + [0, 0, 0.1], "first")):
+        with pytest.raises(ConfigError, match=f"the {which} point must be the start S"):
+            as_polylines(s, [point, T])
+    with pytest.raises(ConfigError, match="the last point must be the target T"):
+        as_polylines(s, [S, T + [0, 2e-6, 0]])
+    assert np.array_equal(as_polylines(s, [S + [2e-6, 0, 0], T], tolerance=1e-5)[0, 0], S)
+    with pytest.raises(ConfigError, match="a coordinate is 2e\\+100 map units from the origin; at most 1e\\+100"):
+        as_polylines(s, [S, [2e100, 0, 0], T])
+    assert as_polylines(s, [S, [1e100, 0, 0], T]).shape == (1, 3, 3)
 
 
 @pytest.mark.parametrize(
