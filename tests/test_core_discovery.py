@@ -88,3 +88,37 @@ def test_did_you_mean_joins_several_close_names_with_or():
     # at most three, the closest first (equally close: difflib's order)
     assert did_you_mean("ab", ["abc", "abd", "abe", "abf"]) == " (did you mean 'abf', 'abe' or 'abd'?)"
     assert did_you_mean("rho", ["rho"]) == " (did you mean 'rho'?)"
+
+
+def test_the_describe_text_of_an_entry_line_by_line():
+    from metaswarm.describe import format_description
+
+    info = {"kind": "operator", "name": "nudge", "plugin": "mine", "distribution": "metaswarm-mine 1.2",
+            "description": "moves every point a little", "spec": ["A3", "A19"],
+            "parameters": [
+                {"name": "mode", "type": "str", "default": "up", "range": "one of 'up', 'down'", "description": "which way"},
+                {"name": "scale", "type": "float", "default": 0.5, "range": "", "description": ""},
+                {"name": "path", "type": "Path", "default": "(required)", "range": "", "description": "a file"},
+            ]}
+    assert format_description(info).splitlines() == [
+        "operator nudge  [plugin mine, metaswarm-mine 1.2]",
+        "  moves every point a little",
+        "  spec items: A3, A19",
+        "  parameters:",
+        "    mode: str = 'up'  (one of 'up', 'down')",
+        "        which way",
+        "    scale: float = 0.5",
+        "        -",
+        "    path: Path (required)",
+        "        a file",
+    ]
+    bare = dict(info, distribution=None, description="", spec=[], parameters=[])
+    assert format_description(bare).splitlines() == ["operator nudge  [plugin mine]", "  parameters: none"]
+
+
+def test_type_names_of_annotations():
+    import typing
+
+    assert [type_name(a) for a in (typing.Literal["a", "b"], typing.Literal[1], typing.List, typing.Optional[float],
+                                   dict[str, list[int]], type(None), "MyType")] == [
+        "str", "int", "List", "float | None", "dict[str, list[int]]", "None", "MyType"]

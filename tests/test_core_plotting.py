@@ -31,3 +31,19 @@ def test_convergence_and_box_plots_write_pngs(tmp_path):
         plot_convergence({"rs": results}, tmp_path / "x.png", axis="time")
     box = plot_boxes({"rs": [r.best_cost for r in results]}, tmp_path / "box.png")
     assert box.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_convergence_is_drawn_against_the_chosen_axis(monkeypatch):
+    import metaswarm.plotting as plotting
+    from metaswarm import MaxEvaluations, get_registry
+
+    drawn = {}
+    monkeypatch.setattr(plotting, "plot_bands", lambda bands, path, *, xlabel, title="": drawn.update(
+        bands=bands, xlabel=xlabel, title=title) or path)
+    opt = get_registry().make_algorithm("random_search", population_size=10)
+    results = [opt.run(ShiftedSphere(3), MaxEvaluations(95), seed=s) for s in range(2)]
+    plot_convergence({"rs": results, "none": []}, "x.png", axis="evaluations", title="t")
+    assert drawn["xlabel"] == "function evaluations" and drawn["title"] == "t" and list(drawn["bands"]) == ["rs"]
+    assert drawn["bands"]["rs"].x.tolist() == sorted(set(results[0].history_evaluations.tolist()))
+    plot_convergence({"rs": results}, "x.png")
+    assert drawn["xlabel"] == "iteration" and drawn["bands"]["rs"].x.tolist() == results[0].history_iterations.tolist()

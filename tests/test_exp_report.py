@@ -198,3 +198,50 @@ def test_p_values_in_tables_and_in_sentences():
     assert [_fmt_p(p) for p in (0.5, 0.0495, 0.00731, 1e-4, 9.9e-5, math.nan, None)] == [
         "0.500", "0.050", "0.0073", "0.0001", "<1e-4", "–", "–"]
     assert [_p_is(p) for p in (0.0495, 3e-7)] == ["p = 0.050", "p < 1e-4"]
+
+
+TINY = """
+title = "tiny"
+seed = 3
+runs = 2
+[termination]
+iterations = 3
+[[problems]]
+name = "sphere"
+label = "sphere"
+dim = 2
+[[algorithms]]
+name = "random_search"
+label = "RS"
+population_size = 4
+"""
+
+
+def test_the_report_names_the_command_that_made_it(tmp_path, capsys):
+    import shlex
+
+    from metaswarm.cli import main
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY)
+    out = tmp_path / "out"
+    assert main(["experiment", str(spec), "--out", str(out), "--workers", "1", "--runs", "1"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("tiny: 1 runs (1 executed) in ") and printed[0].endswith(" s on 1 worker (this process)")
+    assert printed[1] == f"report: {out / 'REPORT.md'}"
+    made = shlex.join(["metaswarm", "experiment", str(spec), "--out", str(out), "--runs", "1", "--workers", "1"])
+    assert f"Made by `{made}`." in (out / "REPORT.md").read_text()
+    assert main(["experiment", str(spec), "--out", str(out), "--workers", "1", "--runs", "1", "--resume"]) == 0
+    assert capsys.readouterr().out.startswith("tiny: 1 runs (0 executed, 1 reused) in ")
+    assert f"Made by `{made} --resume`." in (out / "REPORT.md").read_text()
+
+
+def test_the_command_line_a_report_quotes():
+    import argparse
+
+    from metaswarm.experiments.command import _command_line
+
+    args = argparse.Namespace(out=None, runs=2, workers=None, dask="local", resume=False)
+    assert _command_line("reproduce", "flight", args, ["--full"]) == "metaswarm reproduce flight --full --runs 2 --dask local"
+    args = argparse.Namespace(out="my out", runs=None, workers=3, dask=None, resume=True)
+    assert _command_line("reproduce", None, args, []) == "metaswarm reproduce --out 'my out' --workers 3 --resume"
