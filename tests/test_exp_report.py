@@ -245,3 +245,83 @@ def test_the_command_line_a_report_quotes():
     assert _command_line("reproduce", "flight", args, ["--full"]) == "metaswarm reproduce flight --full --runs 2 --dask local"
     args = argparse.Namespace(out="my out", runs=None, workers=3, dask=None, resume=True)
     assert _command_line("reproduce", None, args, []) == "metaswarm reproduce --out 'my out' --workers 3 --resume"
+
+
+FULL = """
+title = "full"
+seed = 4
+runs = 4
+[termination]
+iterations = 6
+[reports]
+baseline = "RS"
+[[problems]]
+name = "sphere"
+label = "sphere"
+dim = 2
+[[problems]]
+name = "rastrigin"
+label = "rastrigin"
+dim = 2
+[[problems]]
+name = "ackley"
+label = "ackley"
+dim = 2
+[[algorithms]]
+name = "random_search"
+label = "RS"
+population_size = 6
+[[algorithms]]
+name = "pso"
+label = "PSO"
+population_size = 6
+[[algorithms]]
+name = "pso"
+label = "PSO small"
+population_size = 3
+[reference]
+title = "the table"
+source = "a made-up table"
+statistic = "mean"
+stand_in = "RS"
+[reference.values.sphere]
+RS = 0.1
+PSO = 0.2
+[reference.values.rastrigin]
+RS = 0.3
+PSO = 0.1
+[reference.values.ackley]
+RS = 0.2
+PSO = 0.1
+"""
+
+
+def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_path):
+    import json
+
+    spec = tmp_path / "full.toml"
+    spec.write_text(FULL)
+    out = tmp_path / "out"
+    text = run_experiment(load_experiment(spec), out, workers=1, progress=False).read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    (section,) = summary["sections"]
+    # the baseline table: every other row tested against RS, with A12 and a verdict
+    assert "Tests of each algorithm against RS (the baseline)" in text
+    # against the reference: both orderings in words, per problem, as the JSON has them
+    ref = section["reference"]
+    assert ref["title"] == "the table" and set(ref["problems"]) == {"sphere", "rastrigin", "ackley"}
+    for facts in ref["problems"].values():
+        ours = {k: v for k, v in facts["ours"].items()}
+        assert facts["our_order"] == sorted(ours, key=ours.get)
+        assert f"The table: {' < '.join(facts['reference_order'])}; ours: {' < '.join(facts['our_order'])}." in text
+    same = sum(f["same_best"] for f in ref["problems"].values())
+    assert ref["summary"] == {"same_best": same, "problems": 3,
+                              "pairs_agreeing": sum(f["pairs_agreeing"] for f in ref["problems"].values()), "pairs": 3}
+    # the stand-in table: each row that is not in the table in RS's place (RS itself first)
+    assert "in RS's place" in text and list(ref["stand_in"]) == ["RS", "PSO small"]
+    # Friedman over the three problems, with its critical-difference figure on disk
+    fried = section["friedman"]
+    ranks = fried["average_ranks"]
+    assert fried["problems"] == 3 and set(ranks) == {"RS", "PSO", "PSO small"} and sum(ranks.values()) == pytest.approx(6.0)
+    assert "Friedman test over the 3 problems" in text and f"CD = {fried['cd']:.2f}" in text
+    assert (out / fried["figure"]).read_bytes()[:4] == b"\x89PNG" and f"]({fried['figure']})" in text
