@@ -81,3 +81,75 @@ def test_jade_is_deterministic_and_counts_budget(registry):
     a = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)
     b = registry.make_algorithm("jade").run(p, MaxIterations(30), seed=9)
     assert a == b and a.evaluations == 100 * 31
+
+
+def _textbook_trial(X, costs, pool, F, CR, p, u_pbest, u_r1, u_r2, u_cross, j_rand, lower, upper):
+    """DE/current-to-pbest/1/bin of Zhang & Sanderson (2009), Eq. 6, one individual at a time."""
+    n, d = X.shape
+    ranked = sorted(range(n), key=lambda k: (costs[k], k))
+    top = ranked[: max(1, round(p * n))]
+    V = X.copy()
+    for i in range(n):
+        pbest = top[min(int(u_pbest[i] * len(top)), len(top) - 1)]
+        others = [k for k in range(n) if k != i]
+        r1 = others[min(int(u_r1[i] * len(others)), len(others) - 1)]
+        rest = [k for k in range(pool.shape[0]) if k not in (i, r1)]
+        r2 = rest[min(int(u_r2[i] * len(rest)), len(rest) - 1)]
+        for j in range(d):
+            if u_cross[i, j] < CR[i] or j == j_rand[i]:
+                v = X[i, j] + F[i] * (X[pbest, j] - X[i, j]) + F[i] * (X[r1, j] - pool[r2, j])
+                if v < lower[j]:
+                    v = (lower[j] + X[i, j]) / 2
+                elif v > upper[j]:
+                    v = (upper[j] + X[i, j]) / 2
+                V[i, j] = v
+    return V
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(4, 12), d=st.integers(1, 5), n_archive=st.integers(0, 6), seed=st.integers(0, 2**32 - 1))
+def test_the_trial_vectors_are_the_textbook_ones(n, d, n_archive, seed):
+    from metaswarm_de.jade import jade_trial
+
+    rng = np.random.default_rng(seed)
+    lower, upper = -np.arange(1, d + 1, dtype=float), np.arange(1, d + 1, dtype=float) * 2
+    X = lower + rng.random((n, d)) * (upper - lower)
+    costs = rng.integers(0, 4, n).astype(float)  # ties: the first of equal costs ranks first
+    archive = np.full((8, d), np.nan)
+    archive[:n_archive] = lower + rng.random((n_archive, d)) * (upper - lower)
+    F, CR = rng.uniform(0.3, 1.0, n), rng.random(n)
+    u_pbest, u_r1, u_r2, u_cross = rng.random(n), rng.random(n), rng.random(n), rng.random((n, d))
+    j_rand = rng.integers(0, d, n)
+    V = jade_trial(X, costs, archive, n_archive, F, CR, 0.3, u_pbest, u_r1, u_r2, u_cross, j_rand, lower, upper, True)
+    pool = np.concatenate([X, archive[:n_archive]])
+    expected = _textbook_trial(X, costs, pool, F, CR, 0.3, u_pbest, u_r1, u_r2, u_cross, j_rand, lower, upper)
+    np.testing.assert_allclose(V, expected, rtol=0, atol=1e-12)
+    assert np.all((V >= lower) & (V <= upper))
+
+
+def test_cauchy_F_draws_the_location_scale_formula_and_redraws_the_rejected():
+    u = np.random.default_rng(3).random(64)
+    F = cauchy_F(0.2, 64, np.random.default_rng(3))
+    raw = 0.2 + 0.1 * np.tan(np.pi * (u - 0.5))
+    kept = raw > 0
+    assert 0 < (~kept).sum() < 64  # some are redrawn at this location
+    np.testing.assert_array_equal(F[kept], np.minimum(raw[kept], 1.0))
+    # the redraws come next from the same generator, in order, with the same formula
+    rng = np.random.default_rng(3)
+    rng.random(64)
+    again = 0.2 + 0.1 * np.tan(np.pi * (rng.random(int((~kept).sum())) - 0.5))
+    first = again > 0
+    np.testing.assert_array_equal(F[~kept][first], np.minimum(again[first], 1.0))
+
+
+def test_the_trial_step_draws_cr_in_0_1_around_its_memory():
+    from metaswarm.testing import example_state
+    from metaswarm_de.jade import JadeTrial
+
+    op = JadeTrial()
+    state, ctx = example_state(op, n=200, d=3, seed=1)
+    state.update({"jade_mu_cr": 0.05})
+    out = op.step(state, ctx)
+    CR = out["jade_CR"]
+    assert np.all((CR >= 0) & (CR <= 1)) and np.mean(CR == 0.0) > 0.2  # clipped at 0, not below
+    assert abs(np.median(CR) - 0.05) < 0.03
