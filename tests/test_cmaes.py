@@ -114,3 +114,43 @@ def test_runtime_matches_pycma_on_bbob_d10(registry, function):
     ratio = np.median(ours) / np.median(ref)
     assert 0.8 < ratio < 1.25, (ours, ref)
     assert rank_sum(ours, ref) > 0.005, (ours, ref)
+
+
+def _restart_reason(**changes):
+    from metaswarm_cmaes.kernels import should_restart
+
+    d = 3
+    base = dict(costs=np.array([1.0, 2.0, 3.0, 4.0]), recent_best=(1.0, 5.0), mean=np.full(d, 1.0), sigma=0.5,
+                sigma0=0.5, C=np.eye(d), B=np.eye(d), D=np.ones(d), p_c=np.zeros(d), generation=0,
+                flat_generations=0, tol_fun=1e-11, tol_fun_hist=1e-12, tol_x=1e-11, max_condition=1e14, tol_flat=10)
+    base.update(changes)
+    costs, recent = base.pop("costs"), base.pop("recent_best")
+    return should_restart(costs, recent, *(base.pop(k) for k in ("mean", "sigma", "sigma0", "C", "B", "D", "p_c",
+                                                                  "generation", "flat_generations")), **base)
+
+
+def test_each_restart_criterion_fires_on_its_own_condition():
+    d = 3
+    assert _restart_reason() is None
+    assert _restart_reason(costs=np.full(4, np.nan)) is None
+    full = (1.0,) * 11 + (1.0 + 1e-12,)  # 10 + ceil(30·3/4) = 33 generations needed: not yet
+    assert _restart_reason(costs=np.ones(4), recent_best=full) is None
+    assert _restart_reason(costs=np.ones(4), recent_best=(1.0,) * 33) == "tolfun"
+    assert _restart_reason(costs=np.array([1.0, 9.0, 9.0, 9.0]), recent_best=(1.0,) * 33) == "tolfunhist"
+    assert _restart_reason(flat_generations=11) == "tolflatfitness" and _restart_reason(flat_generations=10) is None
+    # tolx: sigma times the larger of sqrt(C_ii) and |p_c,i|, in every coordinate
+    assert _restart_reason(sigma=1e-12, sigma0=0.5) == "tolx"
+    assert _restart_reason(sigma=1e-12, sigma0=0.5, p_c=np.array([0.0, 0.0, 1e3])) is None
+    assert _restart_reason(sigma=1e-12, sigma0=0.5, C=np.diag([1.0, 1.0, 1e6]), D=np.array([1.0, 1.0, 1e3])) is None
+    assert _restart_reason(D=np.array([1.0, 1.0, 1e8])) == "conditioncov"
+    # a step of 0.1 sigma along the principal axis of this generation leaves the mean unchanged
+    tiny = 1e-18
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny) == "noeffectaxis"
+    axis_only = np.array([1e-8, 1.0, 1.0])  # only axis 0 is short: it matters in generation 0, not 1
+    C = np.diag(axis_only**2)
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only) in ("noeffectaxis", "conditioncov")
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only, max_condition=1e20) == "noeffectaxis"
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only, max_condition=1e20,
+                           generation=1) == "noeffectcoord"
+    # noeffectcoord: one coordinate whose step of 0.2 sigma sqrt(C_ii) is lost in the mean
+    assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1) == "noeffectcoord"
