@@ -261,3 +261,19 @@ def test_search_reaches_the_stated_accuracy_for_most_seeds(name, budget, on_sphe
         final.append(r.best_cost)
     assert sum(f <= accuracy for f in final) >= 4, f"{name}: {final}"
     assert np.median(initial) > 5 * accuracy  # far beyond what the initial population reaches
+
+
+@pytest.mark.parametrize("name", ["pio", "pppio", "pso", "pp-pso"])
+@pytest.mark.parametrize("scale", [0.0, 0.1, 1.0])
+def test_the_initial_velocity_scale_reaches_the_first_swarm(name, scale):
+    """A5: initial velocities uniform in ±scale·span (all zero for 0), whatever the algorithm."""
+    problem = sphere()
+    opt = REG.make_algorithm(name, population_size=400, velocity_scale=scale)
+    opt.start(problem, MaxIterations(3), seed=2)
+    opt.ask()  # the initial population, not evaluated yet
+    V = opt.state.V
+    span = problem.upper - problem.lower
+    assert V.shape == (400, problem.dimension)
+    assert np.all(np.abs(V) <= scale * span)
+    if scale:
+        assert np.all(np.abs(V).max(axis=0) > 0.9 * scale * span)

@@ -273,3 +273,19 @@ def test_a_command_whose_configure_raises_is_skipped(monkeypatch, capsys):
     assert args._command.run(args) == 7
     with pytest.raises(SystemExit):
         parser.parse_args(["broken"])
+
+
+def test_true_and_false_are_refused_for_number_fields_of_every_shape():
+    import typing
+
+    from metaswarm.validation import bool_problem
+
+    Positive = typing.Annotated[float, "gt 0"]
+    for annotation in (int, float, float | None, typing.Optional[int], Positive, Positive | None):
+        assert bool_problem(annotation, True) == "must be a number, not true/false", annotation
+        assert bool_problem(annotation, 1.5) is None
+    for annotation in (list[float], list[Positive], tuple[int, ...], list[float] | None):
+        assert bool_problem(annotation, [1.0, False]) == "must be numbers, not true/false", annotation
+        assert bool_problem(annotation, [1.0, 2.0]) is None
+    for annotation in (bool, bool | None, int | bool, str, list[str], list[bool]):
+        assert bool_problem(annotation, True) is None and bool_problem(annotation, [True]) is None, annotation

@@ -19,6 +19,10 @@ def sphere_batch(X):
     return np.sum((X - 1.0) ** 2, axis=1)
 
 
+def sphere_pairs(X):
+    return np.zeros((X.shape[0], 2))
+
+
 def cube_problem(dim=2):
     """A factory returning a Problem: referenced without 'bounds'."""
     return FunctionProblem(sphere_batch, np.full(dim, -3.0), np.full(dim, 3.0), vectorized=True, name="cube")
@@ -76,6 +80,18 @@ def test_x0_is_in_the_first_population():
     r = ms.minimize(f, [(-5, 5)] * 2, algorithm="random_search", evaluations=200, seed=2, vectorized=True, x0=x0)
     assert np.array_equal(seen[0][:2], x0)
     assert r.best_cost == 0.0 and np.array_equal(r.best_x, [1.0, 1.0])
+    # as many start points as the population: all of it (and ints are taken as floats)
+    seen.clear()
+    full = np.arange(20, dtype=int).reshape(10, 2) % 5
+    ms.minimize(f, [(-5, 5)] * 2, algorithm="random_search", evaluations=20, seed=2, vectorized=True, x0=full,
+                population_size=10)
+    assert seen[0].dtype == float and np.array_equal(seen[0], full)
+
+
+def test_a_bad_batch_shape_is_named():
+    with pytest.raises(ConfigError, match=r"sphere_pairs\(X\) returned an array of shape \(2, 2\) for a batch X of shape "
+                                          r"\(2, 3\): expected one cost per row, shape \(2,\)"):
+        FunctionProblem(sphere_pairs, [-1] * 3, [1] * 3, vectorized=True).evaluate(np.zeros((2, 3)))
 
 
 @pytest.mark.parametrize("x0, words", [
