@@ -312,6 +312,18 @@ class SlightlyOffOptimum(Problem):
         return np.sum((X - 0.5) ** 2, axis=1)
 
 
+class SingleRowsDiffer(Problem):
+    """Right for batches, wrong for a batch of one row (a special case that forgot a term)."""
+
+    name = "single_rows_differ"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        return np.full(len(X), 7.0) if len(X) == 1 else np.zeros(len(X))
+
+
 class WideBounds(Problem):
     name = "wide"
 
@@ -337,6 +349,8 @@ class WideBounds(Problem):
         (SlightlyOffOptimum(), r"the stated optimum 0.0008 is not the minimum: sampling and a local search found \d"),
         (SlightlyOffOptimum(6), r"the stated optimum 0.0024\d* is not the minimum"),
         (WideBounds(), "width of the bounds overflows"),
+        (SingleRowsDiffer(), r"batch evaluation differs from row-by-row \(batch of 301, first at row 0: "
+                             r"(np\.float64\()?0\.0\)? != (np\.float64\()?7\.0\)?\)$"),
     ],
 )
 def test_broken_problems_fail(problem, message):
