@@ -201,3 +201,28 @@ def test_the_bundled_feasibility_experiment_varies_one_reading_of_the_paper_sett
     lines = capsys.readouterr().out.splitlines()
     assert any(line.startswith("pppio-feasibility ") for line in lines)
     assert len({line.index("[") for line in lines}) == 1
+
+
+def test_a_sweep_over_a_composed_algorithm_keeps_the_base_cell_for_the_base_value(tmp_path):
+    spec = load_experiment(write(tmp_path, """
+title = "sweep"
+seed = 3
+runs = 1
+[termination]
+evaluations = 100
+[[problems]]
+name = "sphere"
+dim = 2
+[[algorithms]]
+label = "composed"
+population_size = 5
+steps = ["uniform_sample", "evaluate"]
+[sweep]
+"algorithm.population_size" = [5, 8]
+"""))
+    cells = spec.sections[0].cells()
+    assert [(c.group, c.row, c.algorithm.label) for c in cells] == [
+        ("algorithm.population_size", "population_size=5", "composed"),
+        ("algorithm.population_size", "population_size=8", "composed population_size=8"),
+    ]
+    assert cells[0].algorithm.spec.population_size == 5 and cells[1].algorithm.spec.population_size == 8
