@@ -140,3 +140,16 @@ def test_functions_match_their_textbook_definitions(name, dim):
     X = p.lower + np.random.default_rng(dim).random((6, dim)) * (p.upper - p.lower)
     expected = [_reference(name, [float(v) for v in x]) for x in X]
     np.testing.assert_allclose(p.evaluate(X), expected, rtol=1e-12, atol=1e-9)
+
+
+def test_a_shift_seed_always_moves_the_optimum_to_the_same_place(registry):
+    """The shift is part of the problem's definition: the same seed gives the same optimum in any
+    process, another seed another one, and it is not the first draw of a run seeded alike."""
+    a = registry.make_problem("rastrigin", dim=4, shift_seed=7).optimum_x
+    assert np.array_equal(a, registry.make_problem("rastrigin", dim=4, shift_seed=7).optimum_x)
+    assert not np.allclose(a, registry.make_problem("rastrigin", dim=4, shift_seed=8).optimum_x)
+    p = registry.make_problem("rastrigin", dim=4)
+    first = p.lower + np.random.default_rng(7).random(4) * (p.upper - p.lower)
+    inner = p.lower + 0.1 * (p.upper - p.lower) + np.random.default_rng(7).random(4) * 0.8 * (p.upper - p.lower)
+    assert not np.allclose(a, first) and not np.allclose(a, inner)
+    assert np.all(np.abs(a - p.optimum_x) <= 0.4 * (p.upper - p.lower) + 1e-12)  # the inner 80 % of the box

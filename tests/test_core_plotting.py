@@ -47,3 +47,19 @@ def test_convergence_is_drawn_against_the_chosen_axis(monkeypatch):
     assert drawn["bands"]["rs"].x.tolist() == sorted(set(results[0].history_evaluations.tolist()))
     plot_convergence({"rs": results}, "x.png")
     assert drawn["xlabel"] == "iteration" and drawn["bands"]["rs"].x.tolist() == results[0].history_iterations.tolist()
+
+
+def test_a_long_band_is_thinned_to_an_even_grid_that_keeps_both_ends():
+    from metaswarm.plotting import MAX_POINTS
+
+    x = np.arange(0, 5000, 3)  # 1667 points, last at 4998
+    y = 100.0 / (1 + x)
+    late = (np.arange(10, 5001, 10), np.full(500, 0.5))  # starts later, ends later
+    band = convergence_band([(x, y), late])
+    assert band.x[0] == 0 and band.x[-1] == 5000 and band.x.size == MAX_POINTS
+    assert np.allclose(np.diff(band.x), 5000 / (MAX_POINTS - 1))
+    # before its first entry a curve has no value: the median is the other curve's alone
+    assert band.median[0] == band.q1[0] == band.q3[0] == y[0]
+    k = int(np.searchsorted(band.x, 10))
+    at = band.x[k]
+    assert band.median[k] == np.median([y[np.searchsorted(x, at, side="right") - 1], 0.5])
