@@ -98,3 +98,15 @@ def test_random_reinit_leaves_components_inside_the_box():
     Y = RandomReinit().step(state, ctx)["X"]
     inside = (X >= lower) & (X <= upper)
     assert np.array_equal(Y[inside], X[inside]) and not np.any(Y[~inside] == X[~inside])
+
+
+def test_points_exactly_on_a_bound_are_left_exactly_as_they_are():
+    """Inside includes the bounds: no boundary handling moves a point on one, not even by the
+    rounding of its own formula (reflection's lb + span is 4e-16 off 1.1 here)."""
+    from metaswarm.boundary import clip_kernel, reflect_kernel, reinit_kernel
+
+    lower, upper = np.array([-0.1, 0.1, -3.3]), np.array([0.7, 0.3, 1.1])
+    X = np.stack([lower, upper, (lower + upper) / 2])
+    for moved in (clip_kernel(X, lower, upper), reflect_kernel(X, lower, upper),
+                  reinit_kernel(X, lower, upper, np.full(X.shape, 0.25))):
+        assert np.array_equal(moved, X)

@@ -325,3 +325,26 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     assert fried["problems"] == 3 and set(ranks) == {"RS", "PSO", "PSO small"} and sum(ranks.values()) == pytest.approx(6.0)
     assert "Friedman test over the 3 problems" in text and f"CD = {fried['cd']:.2f}" in text
     assert (out / fried["figure"]).read_bytes()[:4] == b"\x89PNG" and f"]({fried['figure']})" in text
+    # every row of summary.csv is a row of its group's table, the same numbers and p-values
+    import csv
+
+    from metaswarm.experiments.report import _fmt, _fmt_p
+
+    head = ("| algorithm | runs | mean | std | median | best | worst | mean FEs | mean time (s) | mean CPU (s) | "
+            "p (rank-sum vs baseline) | p (Holm) | A12 vs baseline | verdict |")
+    assert text.count(head) == 3 and text.count("|---|" + "---:|" * 13) >= 3
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert len(rows) == 9 and {r["baseline"] for r in rows} == {"RS"}
+    for r in rows:
+        best = r["rank"] == "1.0"
+        name = (f"**{r['row']}**" if best else r["row"]) + (" (baseline)" if r["row"] == "RS" else "")
+        stats = " | ".join(_fmt(float(r[k]), 3 if k == "std" else 4) for k in ("mean", "std", "median", "best", "worst"))
+        line = f"| {name} | {r['n']} | {stats} | {float(r['mean_fes']):,.0f} |"
+        assert line in text, line
+        if r["row"] != "RS":
+            a12 = float(r["a12"])
+            tail = f" | {_fmt_p(float(r['p_value']))} | {_fmt_p(float(r['p_holm']))} | {a12:.2f} ("
+            assert any(l.startswith(line) and tail in l and l.endswith(f" | {r['verdict']} |")
+                       for l in text.splitlines()), (line, tail)
+        else:
+            assert any(l.startswith(line) and l.endswith(" |  |  |  | baseline |") for l in text.splitlines())
