@@ -226,3 +226,35 @@ steps = ["uniform_sample", "evaluate"]
         ("algorithm.population_size", "population_size=8", "composed population_size=8"),
     ]
     assert cells[0].algorithm.spec.population_size == 5 and cells[1].algorithm.spec.population_size == 8
+
+
+def _top(extra):
+    return BASE.replace("[termination]", extra + "[termination]")
+
+
+EXACT = [
+    (_top("colour = 1\n"), "unknown field 'colour'; allowed: algorithms, claim, description, name, problems, "
+                           "quick_runs, reference, reports, run, runs, seed, sweep, termination, title"),
+    (_top("colour = 1\nshade = 2\n"), "unknown fields 'colour', 'shade'; allowed: algorithms, claim, description, "
+                                      "name, problems, quick_runs, reference, reports, run, runs, seed, sweep, "
+                                      "termination, title"),
+    (_top("description = [1]\n"), "description = [1] is invalid: must be a string"),
+    (_top("quick_runs = 0\n"), "quick_runs = 0 is invalid: must be a whole number >= 1"),
+    (BASE.replace("runs = 2", "runs = 0"), "runs = 0 is invalid: must be a whole number >= 1"),
+    (BASE + '[[problems]]\nname = "rastrigin"\nlabel = "sphere(dim=3)"\ndim = 3\n',
+     "two problems have the label 'sphere(dim=3)'; give each a distinct 'label'"),
+    (BASE + '[sweep]\n"algorithm.population_size" = [10, 10]\n', "sweep.algorithm.population_size lists a value twice"),
+]
+
+
+@pytest.mark.parametrize("text, message", EXACT, ids=[m[:30] for _, m in EXACT])
+def test_errors_in_a_section_file_name_the_file_and_the_field(tmp_path, capsys, text, message):
+    path = write(tmp_path, text)
+    assert main(["experiment", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 2
+    assert capsys.readouterr().err == f"metaswarm: error: {path}: {message}\n"
+
+
+def test_a_title_defaults_to_the_file_name_and_a_runs_of_1_is_allowed(tmp_path):
+    (section,) = load_experiment(write(tmp_path, BASE.replace('title = "tiny"\n', "").replace("runs = 2", "runs = 1"),
+                                       "named.toml")).sections
+    assert (section.title, section.runs, section.description) == ("named", 1, "")
