@@ -324,6 +324,41 @@ class SingleRowsDiffer(Problem):
         return np.full(len(X), 7.0) if len(X) == 1 else np.zeros(len(X))
 
 
+class ColumnCosts(Problem):
+    """Costs as a column, shape (n, 1)."""
+
+    name = "column_costs"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        return np.sum(X * X, axis=1, keepdims=True)
+
+
+class IntegerCosts(Problem):
+    name = "integer_costs"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        return np.round(10 * X[:, 0]).astype(np.int64)
+
+
+class ShortBigBatches(Problem):
+    """Right for small batches; a batch of more than 100 rows loses its last row."""
+
+    name = "short_big_batches"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        f = np.sum(X * X, axis=1)
+        return f[:-1] if len(f) > 100 else f
+
+
 class WideBounds(Problem):
     name = "wide"
 
@@ -349,6 +384,9 @@ class WideBounds(Problem):
         (SlightlyOffOptimum(), r"the stated optimum 0.0008 is not the minimum: sampling and a local search found \d"),
         (SlightlyOffOptimum(6), r"the stated optimum 0.0024\d* is not the minimum"),
         (WideBounds(), "width of the bounds overflows"),
+        (ColumnCosts(), r"problem 'column_costs': evaluate returned shape \(16, 1\), expected \(16,\)$"),
+        (IntegerCosts(), r"problem 'integer_costs': costs must be floats, got int64$"),
+        (ShortBigBatches(), r"problem 'short_big_batches': evaluate of 301 rows returned shape \(300,\)$"),
         (SingleRowsDiffer(), r"batch evaluation differs from row-by-row \(batch of 301, first at row 0: "
                              r"(np\.float64\()?0\.0\)? != (np\.float64\()?7\.0\)?\)$"),
     ],
