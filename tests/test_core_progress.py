@@ -6,7 +6,9 @@ import json
 import os
 import subprocess
 import sys
+import types
 
+import numpy as np
 import pytest
 
 from metaswarm.progress import ProgressReport, format_seconds
@@ -128,3 +130,15 @@ def test_the_eta_appears_from_the_first_item_done_and_not_before():
     assert report.line() == "runs: 1/10 runs (10%), 0.25 runs/s, ETA 36 s"
     report.update(10)
     assert report.line() == "runs: 10/10 runs (100%), 2.5 runs/s, done in 4 s"
+
+
+def test_seconds_at_the_unit_boundaries_and_the_iteration_log():
+    from metaswarm.progress import iteration_log
+
+    assert [format_seconds(s) for s in (-3, 0, 59.4, 60, 61, 3599, 3600, 3661, 90061)] == [
+        "0 s", "0 s", "59 s", "1 min 00 s", "1 min 01 s", "59 min 59 s", "1 h 00 min", "1 h 01 min", "25 h 01 min"]
+    stream = io.StringIO()
+    log = iteration_log(stream)
+    state = types.SimpleNamespace(iteration=7, evaluations=1234, best_cost=0.123456789012, X=np.zeros((15, 2)))
+    log(state, None)
+    assert stream.getvalue() == "iteration     7  evaluations     1234  best 0.123456789  population 15\n"
