@@ -121,3 +121,38 @@ def test_help_explains_commands():
     assert code == 0 and "list" in out and "run" in out
     code, out, _ = cli("run", "--help")
     assert code == 0 and "--evaluations" in out and "never exceeded" in out
+
+
+def test_the_readable_run_output_shows_what_the_json_has(capsys):
+    import textwrap
+
+    args = ["run", "--problem", "ucav-case1", "--algorithm", "pso", "--iterations", "2", "--set",
+            "population_size=5", "--seed", "3"]
+    assert main(args + ["--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["success"] is True and data["message"].startswith("Iteration budget reached")
+    assert main(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    shown = ", ".join(f"{v:.6g}" for v in data["best_x"][:8]) + ", …"
+    assert lines[:3] == [f"pso on ucav-case1, seed 3", f"  best cost   {data['best_cost']:.10g}", f"  best x      [{shown}]"]
+    assert lines[3].startswith(f"  spent       {data['evaluations']} evaluations, 2 iterations in ")
+    assert lines[4] == "  stopped by  max_iterations"
+    scalars = [f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in data["solution"].items()
+               if isinstance(v, (int, float, bool))]
+    block = lines[5:]
+    assert block == textwrap.fill(", ".join(scalars), width=100, initial_indent="  solution    ",
+                                  subsequent_indent=" " * 14).splitlines()
+    assert len(block) > 1 and all(len(line) <= 100 for line in block)
+
+
+def test_invalid_costs_are_counted_in_the_readable_output(tmp_path, capsys, monkeypatch):
+    module = tmp_path / "nan_module.py"
+    module.write_text("import numpy as np\n\ndef half_nan(X):\n    return np.where(X[:, 0] > 0, np.nan, 1.0)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert main(["run", "--problem", "nan_module:half_nan", "--problem-set", "bounds=[[-1,1],[-1,1]]",
+                 "--problem-set", "vectorized=true", "--algorithm", "random_search", "--evaluations", "40",
+                 "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    invalid = [line for line in out.splitlines() if line.startswith("  invalid     ")]
+    assert len(invalid) == 1 and invalid[0].endswith(" NaN/inf costs (treated as worst)")
+    assert 5 < int(invalid[0].split()[1]) < 35
