@@ -7,9 +7,14 @@ copies then shadow the installed (editable) packages. Results stay in the work f
 ``mutmut results`` / ``mutmut show NAME`` there, or ``--report`` here.
 
     pip install -e ".[dev]"
-    python scripts/mutation_test.py                       # the default scope, see MUTATE
+    python scripts/mutation_test.py --sample 1500 --seed 1  # a random sample of the scope (MUTATE)
+    python scripts/mutation_test.py                         # every mutant (hours on two cores)
     python scripts/mutation_test.py --only "metaswarm/termination.py" --max-children 1
-    python scripts/mutation_test.py --report              # score and surviving mutants
+    python scripts/mutation_test.py --rerun --survivors     # after adding tests
+    python scripts/mutation_test.py --report --diffs build/mutation/not-killed.md
+
+Tests marked ``dask`` (a Dask cluster or client) are left out: in mutmut's forked workers they
+can hang until the wall-clock timeout, which would count a hang as a kill.
 
 See docs/mutation-testing.md.
 """
@@ -17,6 +22,8 @@ See docs/mutation-testing.md.
 from __future__ import annotations
 
 import argparse
+import math
+import random
 import shutil
 import subprocess
 import sys
@@ -29,28 +36,45 @@ PACKAGES = {
     **{p.name: p for p in sorted((ROOT / "plugins").glob("metaswarm_*")) if p.is_dir()},
     **{p.name: p for p in sorted((ROOT / "problems").glob("metaswarm_*")) if p.is_dir()},
 }
-#: What is mutated: the core, the algorithm plugins and the UCAV cost (glob patterns, flat layout).
+#: What is mutated (glob patterns in the flat layout; ``*`` also matches ``/``): all of the core
+#: ``metaswarm/`` (with the command line, the experiment runner and the conformance suite), every
+#: algorithm plugin of ``plugins/``, the benchmark functions and the UCAV cost.
 MUTATE = [
     "metaswarm/*.py",
-    "metaswarm/testing/*.py",
     "metaswarm_standard/*.py",
     "metaswarm_pso/*.py",
     "metaswarm_pio/*.py",
     "metaswarm_de/*.py",
+    "metaswarm_cmaes/*.py",
     "metaswarm_benchmarks/*.py",
     "metaswarm_ucav/cost.py",
 ]
-#: Modules of the core outside this scope: the command line, run files, plotting and experiments
-#: have their own (slower, end-to-end) tests.
-SKIP = ["metaswarm/cli.py", "metaswarm/config.py", "metaswarm/plotting.py", "metaswarm/experiments/*", "metaswarm/io.py"]
-#: The fast tests that pin the behaviour of that scope (each mutant runs those that reach it).
-TESTS = [
-    "tests/test_core_engine.py", "tests/test_core_misuse.py", "tests/test_core_termination.py",
-    "tests/test_core_api.py", "tests/test_core_boundary.py",
-    "tests/test_core_registry.py", "tests/test_alg_kernels.py", "tests/test_alg_algorithms.py",
-    "tests/test_alg_properties.py", "tests/test_testing_suite.py", "tests/test_conformance.py",
-    "tests/test_benchmarks.py", "tests/test_ucav_cost.py",
-]
+#: ``python -m metaswarm``'s two lines, and the hook specifications (signatures without bodies).
+SKIP = ["metaswarm/__main__.py", "metaswarm/hookspecs.py"]
+#: Every test file: mutmut runs, for each mutant, only the tests that reach the function it
+#: changed (found by running them once), fastest first, stopping at the first failure.
+TESTS = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_*.py"))
+#: Folders the tests read besides the packages (copied next to them; the tests themselves first).
+COPIED = ("tests", "examples", "docs", "benchmarks", "scripts", ".ci")
+#: Top-level names of the scopes the report counts separately.
+SCOPES = {
+    "metaswarm/ core": ("metaswarm.",),
+    "metaswarm/testing/": ("metaswarm.testing.",),
+    "metaswarm/experiments/": ("metaswarm.experiments.",),
+    "algorithm plugins": tuple(f"{n}." for n in ("metaswarm_standard", "metaswarm_pso", "metaswarm_pio", "metaswarm_de", "metaswarm_cmaes")),
+    "benchmark problems": ("metaswarm_benchmarks.",),
+    "metaswarm_ucav/cost.py": ("metaswarm_ucav.cost.",),
+}
+
+
+def scope_of(name: str) -> str:
+    """The report's scope of a mutant name (the most specific prefix that matches)."""
+    best = ""
+    for scope, prefixes in SCOPES.items():
+        for prefix in prefixes:
+            if name.startswith(prefix) and len(prefix) > len(best):
+                best, found = prefix, scope
+    return found if best else "other"
 
 
 def _toml_list(items) -> str:
@@ -64,10 +88,11 @@ def prepare(work: Path, only: list[str] | None) -> None:
         if dst.exists():
             shutil.rmtree(dst)
         shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
-    for folder in ("tests", "examples", "docs"):
+    for folder in COPIED:
         if (work / folder).exists():
             shutil.rmtree(work / folder)
         shutil.copytree(ROOT / folder, work / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy2(ROOT / "README.md", work / "README.md")
     tests = [t for t in TESTS if (ROOT / t).exists()]
     mutate = only or MUTATE
     (work / "pyproject.toml").write_text(
@@ -76,12 +101,12 @@ def prepare(work: Path, only: list[str] | None) -> None:
         f"only_mutate = {_toml_list(mutate)}\n"
         f"do_not_mutate = {_toml_list(SKIP)}\n"
         f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n"
-        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:randomly", "-q"]\n'
-        'also_copy = ["examples", "docs"]\n'
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:randomly", "-q", "-m", "not dask"]\n'
+        f"also_copy = {_toml_list([*COPIED[1:], 'README.md'])}\n"
         "use_git_change_detection = false\n"
         "\n[tool.pytest.ini_options]\n"
         'filterwarnings = ["error::metaswarm.registry.PluginLoadWarning"]\n'
-        'markers = ["slow: long-running tests (still part of the suite)"]\n',
+        'markers = ["slow: long-running tests", "dask: starts a Dask cluster"]\n',
         encoding="utf-8",
     )
 
@@ -91,6 +116,11 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=ROOT / "build" / "mutation", help="work folder (default build/mutation)")
     ap.add_argument("--only", action="append", help="mutate only these glob patterns (repeatable), e.g. metaswarm/termination.py")
     ap.add_argument("--max-children", type=int, default=2, help="mutants tested in parallel (default 2)")
+    ap.add_argument(
+        "--sample", type=int, metavar="N",
+        help="test a simple random sample of N of the generated mutants (drawn with --seed) instead of all of them",
+    )
+    ap.add_argument("--seed", type=int, default=0, help="seed of --sample's draw (default 0)")
     ap.add_argument("--report", action="store_true", help="print the score and the survivors of the last run, run nothing")
     ap.add_argument(
         "--rerun", action="store_true",
@@ -101,28 +131,52 @@ def main(argv=None) -> int:
         help="with --rerun: only the mutants that survived or had no tests (not those never checked)",
     )
     ap.add_argument("--match", action="append", help="with --rerun: only mutants whose name contains this text (repeatable)")
+    ap.add_argument("--diffs", type=Path, metavar="FILE", help="with --report: write every mutant not killed, with its change, to FILE")
     args = ap.parse_args(argv)
     mutmut = [sys.executable, "-m", "mutmut"]
-    if not args.report:
+    if args.report:
+        return report(args.work, mutmut, args.diffs)
+    if args.rerun:
         skip = KILLED + (("not checked",) if args.survivors else ())
-        again = [name for status, name in _statuses(args.work, mutmut) if status not in skip] if args.rerun else []
+        again = [name for status, name in _statuses(args.work, mutmut) if status not in skip]
         if args.match:
             again = [name for name in again if any(m in name for m in args.match)]
-        if args.rerun and not again:
+        if not again:
             print("nothing to test again")
-            return report(args.work, mutmut)
+            return report(args.work, mutmut, args.diffs)
         prepare(args.work, args.only)
-        code = subprocess.call([*mutmut, "run", "--max-children", str(args.max_children), *again], cwd=args.work)
-        if code:
-            return code
-    return report(args.work, mutmut)
+    else:
+        prepare(args.work, args.only)
+        again = []
+        if args.sample:
+            again = draw_sample(args.work, mutmut, args.sample, args.seed)
+    code = subprocess.call([*mutmut, "run", "--max-children", str(args.max_children), *again], cwd=args.work)
+    if code:
+        return code
+    return report(args.work, mutmut, args.diffs)
+
+
+def draw_sample(work: Path, mutmut: list[str], n: int, seed: int) -> list[str]:
+    """Generate the mutants and collect which tests reach what, then draw ``n`` names at random.
+
+    ``mutmut run`` with a name that matches nothing generates the mutants and runs the tests once
+    (the stats it keeps for the real run), then stops; the sample is drawn from the names it made.
+    """
+    subprocess.run([*mutmut, "run", "--max-children", "1", "__draw_sample_first__"], cwd=work, capture_output=True)
+    names = sorted(name for _, name in _statuses(work, mutmut))
+    if not names:
+        raise SystemExit("mutmut generated no mutants: see `python -m mutmut run` in " + str(work))
+    sample = sorted(random.Random(seed).sample(names, min(n, len(names))))
+    (work / "sample.txt").write_text("\n".join(sample) + "\n", encoding="utf-8")
+    print(f"testing a random sample of {len(sample)} of {len(names)} mutants (seed {seed}; names in {work / 'sample.txt'})")
+    return sample
 
 
 KILLED = ("killed", "timeout", "segfault")
 
 
 def _statuses(work: Path, mutmut: list[str]) -> list[tuple[str, str]]:
-    """``(status, mutant name)`` of every mutant of the last run in ``work``."""
+    """``(status, mutant name)`` of every mutant of the last run in ``work`` (of its sample, if drawn)."""
     if not (work / "mutants").exists():
         return []
     out = subprocess.run([*mutmut, "results", "--all", "true"], cwd=work, capture_output=True, text=True)
@@ -131,23 +185,53 @@ def _statuses(work: Path, mutmut: list[str]) -> list[tuple[str, str]]:
         if ":" in line:
             name, status = (s.strip() for s in line.rsplit(":", 1))
             pairs.append((status, name))
+    sample = work / "sample.txt"
+    if sample.exists():
+        drawn = set(sample.read_text(encoding="utf-8").split())
+        pairs = [(status, name) for status, name in pairs if name in drawn]
     return pairs
 
 
-def report(work: Path, mutmut: list[str]) -> int:
-    """Print the counts per status, the score over the checked mutants and every one not killed."""
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    centre = (k + z * z / 2) / (n + z * z)
+    half = z * math.sqrt(k * (n - k) / n + z * z / 4) / (n + z * z)
+    return centre - half, centre + half
+
+
+def report(work: Path, mutmut: list[str], diffs: Path | None = None) -> int:
+    """Print the counts per status and per scope, the score over the checked mutants (with a 95 %
+    Wilson interval when a sample was tested) and every mutant not killed."""
     pairs = _statuses(work, mutmut)
     counts: dict[str, int] = {}
-    for status, _ in pairs:
+    by_scope: dict[str, list[int]] = {}
+    for status, name in pairs:
         counts[status] = counts.get(status, 0) + 1
+        if status != "not checked":
+            row = by_scope.setdefault(scope_of(name), [0, 0])
+            row[0] += 1
+            row[1] += status in KILLED
     checked = sum(v for k, v in counts.items() if k != "not checked")
     killed = sum(counts.get(k, 0) for k in KILLED)
     print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
+    sampled = (work / "sample.txt").exists()
+    for scope, (n, k) in sorted(by_scope.items()):
+        print(f"  {scope:<24} {k:>5}/{n:<5} killed = {100 * k / n:5.1f} %")
     if checked:
-        print(f"score: {killed}/{checked} checked mutants killed = {100 * killed / checked:.1f} %")
-    for status, name in pairs:
-        if status not in KILLED and status != "not checked":
-            print(f"{status:>12}  {name}")
+        line = f"score: {killed}/{checked} checked mutants killed = {100 * killed / checked:.1f} %"
+        if sampled:
+            lo, hi = _wilson(killed, checked)
+            line += f" (95 % interval over all mutants {100 * lo:.1f}-{100 * hi:.1f} %)"
+        print(line)
+    rest = [(status, name) for status, name in pairs if status not in KILLED and status != "not checked"]
+    for status, name in rest:
+        print(f"{status:>12}  {name}")
+    if diffs is not None:
+        with diffs.open("w", encoding="utf-8") as out:
+            for status, name in rest:
+                shown = subprocess.run([*mutmut, "show", name], cwd=work, capture_output=True, text=True).stdout
+                change = [ln for ln in shown.splitlines() if ln[:1] in "+-" and not ln.startswith(("+++", "---"))]
+                out.write(f"## {name} ({status})\n" + "\n".join(change) + "\n\n")
+        print(f"changes of the {len(rest)} mutants not killed: {diffs}")
     return 0
 
 

@@ -19,7 +19,6 @@ def ucav():
     return ms.get_registry().make_problem("ucav-case1")
 
 
-@pytest.mark.processes
 def test_processes_give_the_serial_result():
     serial = ms.minimize(shifted_sphere, [(-3, 3)] * 5, algorithm="pppio", vectorized=True, iterations=8, seed=4,
                          population_size=21)
@@ -36,7 +35,7 @@ def test_an_executor_gives_the_serial_result_on_ucav(ucav):
     assert threaded == serial
 
 
-@pytest.mark.processes
+@pytest.mark.dask
 def test_dask_client_gives_the_serial_result():
     distributed = pytest.importorskip("distributed")
     serial = ms.minimize(shifted_sphere, [(-3, 3)] * 3, algorithm="de", vectorized=True, iterations=4, seed=9,
@@ -56,7 +55,6 @@ def test_evaluator_keeps_row_order_for_any_batch_size():
             assert np.array_equal(evaluator(X[:n]), problem.evaluate(X[:n]))
 
 
-@pytest.mark.processes
 def test_unpicklable_function_and_bad_workers_are_named():
     with pytest.raises(ConfigError, match="cannot be sent to worker processes.*module level"):
         ms.minimize(lambda X: X.sum(axis=1), [(-1, 1)], vectorized=True, iterations=2, workers=2)
@@ -66,7 +64,7 @@ def test_unpicklable_function_and_bad_workers_are_named():
         ms.minimize(shifted_sphere, [(-1, 1)], vectorized=True, iterations=2, workers=0)
 
 
-@pytest.mark.processes
+@pytest.mark.dask
 def test_eval_dask_local_on_the_command_line_gives_the_serial_result(capsys):
     pytest.importorskip("distributed")
     import json

@@ -80,7 +80,6 @@ def test_run_verbose_logs_every_iteration():
     assert cli(*RUN, "--verbose", "--quiet")[0] == 2
 
 
-@pytest.mark.processes
 def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
     code, out, _ = cli(*RUN, "--quiet")
     whole = json.loads(out)
@@ -96,7 +95,6 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
         assert resumed[key] == whole[key], key
 
 
-@pytest.mark.processes
 def test_python_m_metaswarm_and_light_start_up():
     code, out, _ = cli("--help")
     assert code == 0 and "describe" in out and "list" in out

@@ -101,7 +101,6 @@ def test_builtins_come_through_entry_points_with_distribution(registry):
     assert names["clip"]["distribution"].startswith("metaswarm ")
 
 
-@pytest.mark.processes
 def test_core_imports_no_plugin():
     import subprocess
     import sys

@@ -223,7 +223,6 @@ def test_a_second_process_on_one_out_is_refused(tmp_path, capsys):
     run(tmp_path, capsys, spec(tmp_path), out)  # the lock went with its holder
 
 
-@pytest.mark.processes
 def test_resume_never_removes_a_live_writers_temporary_file(tmp_path, capsys):
     out = tmp_path / "o"
     run(tmp_path, capsys, spec(tmp_path), out)
@@ -275,7 +274,6 @@ def test_the_report_pool_ends_with_its_parent(monkeypatch):
     assert seen == {"initializer": runner.init_worker, "initargs": (os.getpid(),)}
 
 
-@pytest.mark.processes
 def test_the_watchdog_ends_a_worker_whose_parent_is_gone():
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
                           text=True).stdout.strip()
@@ -319,6 +317,15 @@ def test_slugs_are_short_safe_and_keep_long_labels_apart(a, b):
     assert (slug(long_a) == slug(long_b)) == (long_a == long_b)
 
 
+def test_slugs_of_ordinary_and_empty_labels():
+    from metaswarm.io import MAX_SLUG, slug
+
+    assert [slug(x) for x in ("PPPIO", "case 1", "PPPIO decay e^-R per step", "..a/b..", "---", "é")] == [
+        "PPPIO", "case-1", "PPPIO-decay-e--R-per-step", "a-b", "x", "x"]
+    s = slug("y" * 200)
+    assert len(s) == MAX_SLUG and s.startswith("y" * (MAX_SLUG - 17) + "-")
+
+
 @settings(max_examples=100, deadline=None)
 @given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner, max_size=3),
@@ -351,7 +358,7 @@ def _worker_settings():
     return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")
 
 
-@pytest.mark.processes
+@pytest.mark.dask
 def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
     from metaswarm.experiments.runner import DaskExecutor
 
@@ -364,7 +371,7 @@ def test_the_local_dask_workers_run_without_the_nannys_malloc_trim(monkeypatch):
     assert list(settings_.values()) == [(None, False)]
 
 
-@pytest.mark.processes
+@pytest.mark.dask
 def test_a_local_dask_cluster_leaves_this_process_environment_as_it_was(monkeypatch):
     from metaswarm.experiments import runner
 

@@ -79,7 +79,7 @@ def reference_run(tmp_path_factory):
     return path, tmp / "w1"
 
 
-@pytest.mark.processes
+@pytest.mark.dask
 def test_workers_2_and_dask_local_give_the_numbers_of_workers_1(reference_run, tmp_path):
     path, w1 = reference_run
     expected = numbers(w1)
@@ -176,7 +176,6 @@ population_size = 50
 """
 
 
-@pytest.mark.processes
 def test_resume_after_sigkill_gives_the_uninterrupted_report(tmp_path):
     path = spec_file(tmp_path, KILL_SPEC, "long.toml")
     out = tmp_path / "killed"

@@ -76,7 +76,6 @@ def test_guide_operator_composes_in_a_run_file(installed, tmp_path):
     assert json.loads(proc.stdout)["evaluations"] == 10 + 10 * 50
 
 
-@pytest.mark.processes
 def test_guide_conformance_snippet_passes(installed):
     code = ("from metaswarm.registry import get_registry\n"
             "from metaswarm.testing import check_algorithm, check_operator, check_problem\n"

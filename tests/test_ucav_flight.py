@@ -277,7 +277,6 @@ def _numbers(out):
     return rows
 
 
-@pytest.mark.processes
 def test_flights_in_an_experiment_agree_across_workers_and_resume(tmp_path):
     spec = tmp_path / "flights.toml"
     spec.write_text(textwrap.dedent(FLIGHT_SPEC))
