@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from metaswarm_ucav.reference import _connection_possible
@@ -48,8 +48,28 @@ def test_straight_and_degenerate_connections_U11():
     assert fillet_radii(back) == [0.0]
 
 
+@pytest.mark.parametrize("radius", [1.0, 1e-100, 1e-200, 5e-324])
+def test_a_path_that_turns_back_needs_no_radius_but_zero(radius):
+    """Going back along the same line (beta = 0) leaves no room for a fillet: impossible for
+    every radius > 0, however small (the squared test underflowed below 1e-154), possible for 0."""
+    w = np.array([[0.0, 19.0, 0.0], [0.0, -0.9383823739715282, 12.0], [0.0, 19.0, 0.0]])
+    d = np.diff(w, axis=0)
+    L = np.linalg.norm(d, axis=1)
+    assert fillet_radii(w).tolist() == [0.0]
+    assert not connections_possible(d[0], L[0], d[1], L[1], radius)
+    assert connections_possible(d[0], L[0], d[1], L[1], 0.0)
+
+
+def test_the_radius_of_a_near_reversal_keeps_its_digits():
+    """A turn by 1e-9 rad short of going back: R = m/2 · tan(beta/2) with beta = 1e-9."""
+    beta = 1e-9
+    w = np.array([[10.0, 0, 0], [0, 0, 0], [10 * math.cos(beta), 10 * math.sin(beta), 0]])
+    assert fillet_radii(w)[0] == pytest.approx(5 * math.tan(beta / 2), rel=1e-6)
+
+
 @settings(max_examples=200, deadline=None)
 @given(pts=st.lists(st.floats(-20, 20, allow_nan=False), min_size=9, max_size=9), r=st.floats(0, 10))
+@example(pts=[0.0, 19.0, 0.0, 0.0, -0.9383823739715282, 12.0, 0.0, 19.0, 0.0], r=7.827537007069564e-224)
 def test_division_free_test_agrees_with_eq32(pts, r):
     w0, w1, w2 = np.array(pts).reshape(3, 3)
     d1, d2 = w1 - w0, w2 - w1

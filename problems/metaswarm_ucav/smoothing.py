@@ -31,14 +31,17 @@ def connections_possible(d_in: np.ndarray, L_in: np.ndarray, d_out: np.ndarray, 
     ``d_in``, ``d_out`` are the segment vectors before and after the waypoint (shape ``(..., 3)``),
     ``L_in``, ``L_out`` their lengths. With ``c = cos β = −d_in·d_out / (L_in L_out)`` and
     ``tan²(β/2) = (1 − c)/(1 + c)``, the test ``0.5·m·tan(β/2) >= R_min`` (``m = min(L_in, L_out)``)
-    is evaluated without division as ``m²/4 · (L_in L_out + d_in·d_out) >= R_min² · (L_in L_out −
-    d_in·d_out)``. A straight connection (``β = π``) passes for every ``m > 0``; a connection
-    next to a zero-length segment is impossible (U11).
+    is evaluated without division as ``m/2 · √(L_in L_out + d_in·d_out) >= R_min · √(L_in L_out −
+    d_in·d_out)`` (square roots rather than squares, which underflow for radii below 1e-154 and
+    would let a path that turns back on itself pass). A straight connection (``β = π``) passes
+    for every ``m > 0``; a connection next to a zero-length segment is impossible (U11).
     """
     dot = np.einsum("...c,...c->...", d_in, d_out)
     LL = L_in * L_out
     m = np.minimum(L_in, L_out)
-    return (m > 0) & (0.25 * m * m * (LL + dot) >= min_radius * min_radius * (LL - dot))
+    sin_half = np.sqrt(np.maximum(LL + dot, 0.0))  # √(2 LL)·sin(β/2): 0 where the path turns back
+    cos_half = np.sqrt(np.maximum(LL - dot, 0.0))  # √(2 LL)·cos(β/2): 0 where it goes straight on
+    return (m > 0) & (0.5 * m * sin_half >= min_radius * cos_half)
 
 
 def fillet_radii(waypoints: np.ndarray) -> np.ndarray:
@@ -60,8 +63,8 @@ def _fillet_geometry(w, d_in, L_in, d_out, L_out):
     if L_in == 0 or L_out == 0:
         return 0.0, float("nan"), None, w, w
     q_in, q_out = d_in / L_in, d_out / L_out
-    cos_beta = float(np.clip(-q_in @ q_out, -1.0, 1.0))
-    beta = math.acos(cos_beta)
+    # from sine and cosine: acos alone loses half the digits where the path nearly turns back
+    beta = math.atan2(float(np.linalg.norm(np.cross(q_in, q_out))), float(-q_in @ q_out))
     bis = q_out - q_in
     nb = float(np.linalg.norm(bis))
     if nb < 1e-12:  # straight on: beta = pi, any radius fits, no arc to draw
