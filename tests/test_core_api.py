@@ -269,3 +269,32 @@ def test_a_pickled_optimizer_carries_its_configuration_but_not_its_run():
         clone.state  # noqa: B018
     with pytest.raises(UsageError, match=r"call start\(\) first"):
         clone.ask()
+
+
+def test_result_repr_plot_and_json_round_trip_details():
+    from metaswarm import Result, minimize
+
+    r = minimize(lambda X: np.sum(X * X, axis=1), [(-1, 1)] * 2, algorithm="random_search", vectorized=True,
+                    iterations=3, seed=1, population_size=4)
+    assert "..." not in repr(r) and f"best_x=[{r.best_x[0]:.6g}, {r.best_x[1]:.6g}] (d=2)" in repr(r)
+    fig = r.plot(axis="iterations")
+    assert fig.axes[0].get_lines()[0].get_xdata().tolist() == r.history_iterations.tolist()
+    fig = r.plot(axis="evaluations")
+    assert fig.axes[0].get_lines()[0].get_xdata().tolist() == r.history_evaluations.tolist()
+    d = r.to_dict()
+    d["best_x"] = [1, 0]  # whole numbers, as a hand-written file may have them
+    back = Result.from_dict(d)
+    assert back.best_x.dtype == float and back.best_x.tolist() == [1.0, 0.0]
+
+
+def test_checkpoint_outside_a_callback_is_a_usage_error():
+    from metaswarm import MaxIterations, get_registry
+    from metaswarm.errors import UsageError
+    from metaswarm.testing import ShiftedSphere
+
+    opt = get_registry().make_algorithm("pso", population_size=4)
+    opt.start(ShiftedSphere(2), MaxIterations(3), seed=0)
+    opt.ask()
+    with pytest.raises(UsageError, match=r"^a checkpoint is taken between iterations: call checkpoint\(\) from a "
+                                         r"callback, or pass checkpoint=FILE to start\(\) or run\(\)$"):
+        opt.checkpoint()

@@ -156,3 +156,13 @@ def test_invalid_costs_are_counted_in_the_readable_output(tmp_path, capsys, monk
     invalid = [line for line in out.splitlines() if line.startswith("  invalid     ")]
     assert len(invalid) == 1 and invalid[0].endswith(" NaN/inf costs (treated as worst)")
     assert 5 < int(invalid[0].split()[1]) < 35
+
+
+def test_a_composed_algorithm_reports_its_parameters_without_its_label(tmp_path, capsys):
+    f = tmp_path / "run.toml"
+    f.write_text('seed = 4\n[problem]\nname = "sphere"\ndim = 2\n[algorithm]\nlabel = "mine"\npopulation_size = 6\n'
+                 'steps = ["uniform_sample", "evaluate"]\n[termination]\niterations = 2\n')
+    assert main(["run", "--config", str(f), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["algorithm"] == "mine" and data["params"]["population_size"] == 6 and "label" not in data["params"]
+    assert [s["operator"] for s in data["params"]["phases"][0]["steps"]] == ["uniform_sample", "evaluate"]

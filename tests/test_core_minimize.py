@@ -1,6 +1,7 @@
 """minimize() as a scipy user calls it: functions and bounds, scalar or batch, x0; the Result's views."""
 
 import math
+import types
 
 import numpy as np
 import pytest
@@ -33,6 +34,7 @@ def not_a_problem():
 
 
 CUBE = cube_problem(3)
+FACTORIES = types.SimpleNamespace(cube=cube_problem)
 
 
 class Box(FunctionProblem):
@@ -210,6 +212,11 @@ def test_problem_reference_builds_a_function_problem():
 def test_problem_references_to_factories_classes_and_objects():
     made = problem_from_reference("tests.test_core_minimize:cube_problem", {"dim": 4})
     assert isinstance(made, FunctionProblem) and made.dimension == 4 and made.name == "cube"
+    nested = problem_from_reference("tests.test_core_minimize:FACTORIES.cube", {"dim": 2})  # attribute of an attribute
+    assert (nested.name, nested.dimension) == ("cube", 2)
+    with pytest.raises(ConfigError, match=r"^problem 'tests.test_core_minimize:FACTORIES.nope': module "
+                                          r"'tests.test_core_minimize' has no attribute 'FACTORIES.nope'$"):
+        problem_from_reference("tests.test_core_minimize:FACTORIES.nope", {})
     same = problem_from_reference("tests.test_core_minimize:CUBE", {})  # the object itself, as it is
     assert type(same).__name__ == "FunctionProblem" and (same.name, same.dimension) == ("cube", 3)
     box = problem_from_reference("tests.test_core_minimize:Box", {"dim": 5})

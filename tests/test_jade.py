@@ -153,3 +153,27 @@ def test_the_trial_step_draws_cr_in_0_1_around_its_memory():
     CR = out["jade_CR"]
     assert np.all((CR >= 0) & (CR <= 1)) and np.mean(CR == 0.0) > 0.2  # clipped at 0, not below
     assert abs(np.median(CR) - 0.05) < 0.03
+
+
+def test_jade_has_no_velocities_and_its_trial_step_draws_in_a_fixed_order(registry):
+    """JADE starts from a plain uniform population (no velocities); a trial step draws F, CR,
+    four uniform rows (pbest, r1, r2, the forced component) and the crossover matrix, in order."""
+    from metaswarm.testing import ShiftedSphere, example_state
+    from metaswarm_de.jade import JadeTrial, jade_trial
+
+    opt = registry.make_algorithm("jade", population_size=12)
+    opt.start(ShiftedSphere(3), MaxIterations(2), seed=4)
+    opt.ask()
+    assert "V" not in opt.state
+    op = JadeTrial()
+    state, ctx = example_state(op, n=12, d=3, seed=5)
+    state.update({"jade_mu_cr": 0.4, "jade_mu_f": 0.6})
+    out = op.step(state, ctx)
+    rng = example_state(op, n=12, d=3, seed=5)[1].rng  # where ctx's generator stood before the step
+    F = cauchy_F(0.6, 12, rng)
+    CR = np.clip(0.4 + 0.1 * rng.standard_normal(12), 0.0, 1.0)
+    u = rng.random((4, 12))
+    j_rand = np.minimum((u[3] * 3).astype(np.intp), 2)
+    V = jade_trial(state.X, state.costs, state.jade_archive, state.jade_archive_count, F, CR, 0.05, u[0], u[1], u[2],
+                   rng.random((12, 3)), j_rand, ctx.lower, ctx.upper, True)
+    assert np.array_equal(out["jade_F"], F) and np.array_equal(out["jade_CR"], CR) and np.array_equal(out["X"], V)

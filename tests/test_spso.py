@@ -215,3 +215,18 @@ def test_the_report_hook_writes_paths_and_both_figures(tmp_path):
 
     record = json.loads((tmp_path / "path-b.json").read_text())
     assert record["terms"]["feasible"] in (True, False) and len(record["nodes_absolute"]) == p.scenario.nodes + 2
+
+
+def test_the_redraw_replaces_a_wholly_infinite_population_with_resting_pigeons():
+    from metaswarm.testing import example_state
+    from metaswarm_pso.spso import RedrawIfNoneFinite
+
+    op = RedrawIfNoneFinite()
+    state, ctx = example_state(op, n=7, d=3, seed=2)
+    kept = op.step(state, ctx)
+    assert set(kept) == {"X"} and kept["X"] is state.X
+    state.update({"costs": np.full(7, np.inf)})
+    out = op.step(state, ctx)
+    assert out["V"].shape == state.X.shape and not out["V"].any()
+    assert out["X"].shape == (7, 3) and np.all((out["X"] >= ctx.lower) & (out["X"] <= ctx.upper))
+    assert not np.array_equal(out["X"], state.X)

@@ -509,3 +509,13 @@ def test_vertical_climb_next_to_a_fixed_zone(offset, expected):
     c[:2] = np.array(far["center"]) - offset * np.array([U_HIGH[1], -U_HIGH[0]])
     climb = CostModel(s).terms(np.array([[c, c + [0, 0, 6.0]]])).L_inside[0]  # the cost model takes any polyline
     assert climb == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_row_of_terms_is_plain_python_numbers_of_the_right_kind():
+    from metaswarm_ucav.cost import TERM_KEYS
+
+    s = bundled_scenario("case1")
+    row = evaluate_polylines(s, np.stack([straight(s), straight(s)])).row(1)
+    assert list(row) == list(TERM_KEYS)
+    assert type(row["feasible"]) is bool and type(row["N_total"]) is int and type(row["N_impossible"]) is int
+    assert all(type(row[k]) is float for k in ("total", "length", "L_traj", "L_under", "L_under_error"))
