@@ -166,3 +166,40 @@ def test_a_composed_algorithm_reports_its_parameters_without_its_label(tmp_path,
     data = json.loads(capsys.readouterr().out)
     assert data["algorithm"] == "mine" and data["params"]["population_size"] == 6 and "label" not in data["params"]
     assert [s["operator"] for s in data["params"]["phases"][0]["steps"]] == ["uniform_sample", "evaluate"]
+
+
+def _parser():
+    from metaswarm.cli import BUILTIN_COMMANDS, _optional_core_commands, build_parser
+    from metaswarm.registry import get_registry
+
+    commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
+    names = {c.name for c in commands}
+    return build_parser(commands + [r.obj for r in get_registry().commands.values() if r.name not in names])
+
+
+def test_every_option_of_every_command_explains_itself():
+    import argparse
+
+    parser = _parser()
+    assert parser.prog == "metaswarm"
+    assert parser.description == "metaswarm: swarm and evolutionary optimisation from composable operators."
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert {"list", "run", "describe", "experiment", "reproduce"} <= set(sub.choices)
+    for name, command in sub.choices.items():
+        assert command.prog == f"metaswarm {name}" and command.description, name
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help, f"{name} {action.option_strings or action.dest}: no help"
+            if action.option_strings and action.nargs != 0:
+                assert action.metavar, f"{name} {action.option_strings}: no metavar"
+
+
+def test_run_options_and_their_defaults():
+    import argparse
+
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    run = {o: a for a in sub.choices["run"]._actions for o in a.option_strings}
+    assert run["--checkpoint-every"].default == 10 and "(default: 10)" in run["--checkpoint-every"].help
+    assert run["--checkpoint-every"].metavar == "K" and run["--iterations"].metavar == "N"
+    assert run["--json"].default is False and run["--eval-workers"].metavar == "N"

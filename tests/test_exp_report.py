@@ -348,3 +348,42 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
                        for l in text.splitlines()), (line, tail)
         else:
             assert any(l.startswith(line) and l.endswith(" |  |  |  | baseline |") for l in text.splitlines())
+
+
+def test_reproduce_hands_the_bundled_file_its_default_out_and_command_line(monkeypatch):
+    import metaswarm.experiments.command as command
+    from metaswarm.cli import main
+    from metaswarm.registry import get_registry
+
+    calls = []
+    monkeypatch.setattr(command, "execute", lambda path, args, **kw: calls.append((path, kw)) or 0)
+    assert main(["reproduce", "flight"]) == 0
+    assert main(["reproduce", "flight", "--full", "--workers", "2"]) == 0
+    (quick_path, quick), (full_path, full) = calls
+    assert quick_path == full_path == get_registry().experiment("flight").path
+    assert quick["quick"] is True and str(quick["default_out"]) == "results/flight"
+    assert quick["command_line"] == "metaswarm reproduce flight"
+    assert full["quick"] is False and str(full["default_out"]) == "results/flight-full"
+    assert full["command_line"] == "metaswarm reproduce flight --full --workers 2"
+
+
+def test_quick_runs_each_cell_its_quick_number_of_times(tmp_path, capsys):
+    from metaswarm.cli import main
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY.replace("runs = 2", "runs = 3\nquick_runs = 1"))
+    assert main(["experiment", str(spec), "--out", str(tmp_path / "q"), "--workers", "1", "--quick"]) == 0
+    assert capsys.readouterr().out.startswith("tiny: 1 runs (1 executed)")
+    assert main(["experiment", str(spec), "--out", str(tmp_path / "f"), "--workers", "1"]) == 0
+    assert capsys.readouterr().out.startswith("tiny: 3 runs (3 executed)")
+
+
+def test_friedman_needs_two_problems_and_three_common_labels():
+    from metaswarm.experiments.stats import friedman
+
+    two = {"p1": {"A": 1.0, "B": 2.0, "C": 3.0}, "p2": {"A": 1.5, "B": 2.5, "C": 0.5, "D": 9.0}}
+    result = friedman(two)
+    assert result is not None and result["problems"] == 2 and set(result["labels"]) == {"A", "B", "C"}
+    assert result["average_ranks"] == {"A": 1.5, "B": 2.5, "C": 2.0}
+    assert friedman({"p1": two["p1"]}) is None
+    assert friedman({"p1": {"A": 1.0, "B": 2.0}, "p2": {"A": 2.0, "B": 1.0}}) is None

@@ -258,3 +258,14 @@ def test_a_title_defaults_to_the_file_name_and_a_runs_of_1_is_allowed(tmp_path):
     (section,) = load_experiment(write(tmp_path, BASE.replace('title = "tiny"\n', "").replace("runs = 2", "runs = 1"),
                                        "named.toml")).sections
     assert (section.title, section.runs, section.description) == ("named", 1, "")
+
+
+def test_sweep_labels_quote_strings_and_format_numbers(tmp_path):
+    spec = load_experiment(write(tmp_path, BASE.replace('name = "random_search"', 'name = "pso"')
+                                 .replace("population_size = 10", 'population_size = 10\nboundary = "clip"\nw = 0.5') + """
+[sweep]
+"algorithm.boundary" = ["clip", "reflect"]
+"algorithm.w" = [0.5, 0.7298]
+"""))
+    rows = [c.row for c in spec.sections[0].cells()]
+    assert rows == ["boundary='clip'", "boundary='reflect'", "w=0.5", "w=0.7298"]
