@@ -387,3 +387,29 @@ def test_friedman_needs_two_problems_and_three_common_labels():
     assert result["average_ranks"] == {"A": 1.5, "B": 2.5, "C": 2.0}
     assert friedman({"p1": two["p1"]}) is None
     assert friedman({"p1": {"A": 1.0, "B": 2.0}, "p2": {"A": 2.0, "B": 1.0}}) is None
+
+
+def test_the_critical_difference_diagram_draws_the_axis_the_cd_bar_the_labels_and_the_cliques(monkeypatch):
+    import metaswarm.plotting as plotting
+    from matplotlib.colors import to_hex
+
+    from metaswarm.experiments.critical_difference import plot_critical_difference
+
+    drawn = {}
+    monkeypatch.setattr(plotting, "save_figure", lambda fig, path, **kw: drawn.update(fig=fig, kw=kw) or path)
+    ranks = {"A": 1.2, "B": 1.9, "C": 3.4, "D": 3.5}
+    plot_critical_difference(ranks, 1.0, "cd.png", title="t")
+    ax = drawn["fig"].axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    assert texts[:4] == ["1", "2", "3", "4"] and "CD = 1.00" in texts
+    assert {"A (1.20)", "B (1.90)", "C (3.40)", "D (3.50)"} <= set(texts) and len(texts) == 4 + 1 + 4
+    assert all(t.get_va() == "bottom" for t in ax.texts[:5]) and ax.get_title() == "t"
+    lines = [(l.get_xdata().tolist(), l.get_ydata().tolist(), to_hex(l.get_color()), l.get_linewidth()) for l in ax.lines]
+    assert ([1, 2.0], [1.1, 1.1], "#d1495b", 2.0) in lines  # the CD bar, from rank 1
+    leaders = [l for l in lines if l[2] == "#1b6ca8"]
+    assert len(leaders) == 4 and all(l[3] == 0.8 for l in leaders)
+    bars = sorted((l[0] for l in lines if l[2] == "#000000" and l[3] == 3.0), key=lambda x: x[0])
+    assert bars == [[1.2 - 0.03, 1.9 + 0.03], [3.4 - 0.03, 3.5 + 0.03]]  # the groups the test cannot tell apart
+    axis = ax.collections[0].get_segments()[0]
+    assert axis[0].tolist() == [1.0, 0.0] and axis[1].tolist() == [4.0, 0.0]
+    assert drawn["kw"]["bbox_inches"] == "tight"
