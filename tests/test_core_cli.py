@@ -203,3 +203,27 @@ def test_run_options_and_their_defaults():
     assert run["--checkpoint-every"].default == 10 and "(default: 10)" in run["--checkpoint-every"].help
     assert run["--checkpoint-every"].metavar == "K" and run["--iterations"].metavar == "N"
     assert run["--json"].default is False and run["--eval-workers"].metavar == "N"
+
+
+def test_the_run_and_experiment_options_read_as_documented(capsys):
+    import argparse
+
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+
+    def options(name):
+        return {o: a for a in sub.choices[name]._actions for o in a.option_strings}
+
+    run = options("run")
+    assert run["--problem"].help.startswith("registered problem (see 'metaswarm list'), or your function as module:function")
+    assert run["--algorithm"].help == "registered algorithm (see 'metaswarm list')"
+    assert run["--seed"].help == "random seed (default: drawn at random and reported)" and run["--seed"].metavar == "S"
+    assert run["--checkpoint"].help.startswith("save the run to FILE every --checkpoint-every iterations")
+    assert run["--quiet"].help == "no progress report on stderr"
+    for name in ("experiment", "reproduce"):
+        opts = options(name)
+        assert opts["--workers"].metavar == "N" and opts["--dask"].metavar == "ADDRESS|local", name
+    assert "--full" in options("reproduce") and options("reproduce")["--full"].dest == "full"
+    describe = {a.dest: a for a in sub.choices["describe"]._actions}
+    assert describe["name"].metavar == "NAME"
+    assert main(["run"]) == 2
+    assert capsys.readouterr().err == "metaswarm: error: run: give --problem NAME (or --config FILE)\n"

@@ -140,3 +140,20 @@ def test_seconds_at_the_unit_boundaries_and_the_iteration_log():
     state = types.SimpleNamespace(iteration=7, evaluations=1234, best_cost=0.123456789012, X=np.zeros((15, 2)))
     log(state, None)
     assert stream.getvalue() == "iteration     7  evaluations     1234  best 0.123456789  population 15\n"
+
+
+def test_a_run_progress_is_counted_in_iterations_or_fes_and_notes_the_best(capsys):
+    from metaswarm import MaxEvaluations, MaxIterations, get_registry
+    from metaswarm.progress import run_progress
+    from metaswarm.testing import ShiftedSphere
+
+    opt = get_registry().make_algorithm("pso", population_size=4)
+    report, callback = run_progress(opt, ShiftedSphere(2), MaxIterations(7), mode="off")
+    assert (report.total, report.unit, report.description, report.mode) == (7, "it", "pso on shifted_sphere", "off")
+    callback(types.SimpleNamespace(iteration=3, evaluations=16, best_cost=0.5), None)
+    assert report.line(now=report._start + 2) == "pso on shifted_sphere: 3/7 it (43%), 1.5 it/s, ETA 3 s, best 0.5"
+    report, _ = run_progress(opt, ShiftedSphere(2), MaxEvaluations(90), mode="off")
+    assert (report.total, report.unit) == (90, "FE")
+    report, _ = run_progress(opt, ShiftedSphere(2), None, mode="off")
+    assert (report.total, report.unit) == (opt.planned_iterations, "it")
+    assert capsys.readouterr().err == ""

@@ -102,6 +102,12 @@ def test_orderings_in_plain_words():
                                      "Table 1", tested={frozenset(("A", "C")): 0.04})
     assert "Holm-corrected rank-sum p = 0.040, significant" in "\n".join(lines)
     assert {tuple(t["pair"]) for t in facts["extra_tests"]} == {("A", "B"), ("B", "C")}
+    lines, _ = compare_orderings({"A": 0.3, "B": 0.2, "C": 0.1}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05,
+                                 "Table 1", tested={frozenset(("A", "C")): math.nan, frozenset(("A", "B")): 0.5,
+                                                    frozenset(("B", "C")): 0.01})
+    text = "\n".join(lines)
+    assert "Holm-corrected rank-sum p = –, untested" in text and "p = 0.500, not significant" in text
+    assert "p = 0.010, significant" in text
     lines, facts = compare_orderings({"A": 0.1, "B": 0.3, "C": 0.2}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05)
     assert "Both find A best." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
     # our order sorted by our values, whatever the order of the labels
@@ -323,6 +329,7 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     fried = section["friedman"]
     ranks = fried["average_ranks"]
     assert fried["problems"] == 3 and set(ranks) == {"RS", "PSO", "PSO small"} and sum(ranks.values()) == pytest.approx(6.0)
+    assert fried["alpha"] == 0.05 and fried["labels"] == ["RS", "PSO", "PSO small"]
     assert "Friedman test over the 3 problems" in text and f"CD = {fried['cd']:.2f}" in text
     assert (out / fried["figure"]).read_bytes()[:4] == b"\x89PNG" and f"]({fried['figure']})" in text
     # every row of summary.csv is a row of its group's table, the same numbers and p-values
