@@ -154,3 +154,24 @@ def test_each_restart_criterion_fires_on_its_own_condition():
                            generation=1) == "noeffectcoord"
     # noeffectcoord: one coordinate whose step of 0.2 sigma sqrt(C_ii) is lost in the mean
     assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1) == "noeffectcoord"
+
+
+def test_the_start_mean_is_uniform_per_coordinate_and_bounded_steps_learn_from_the_evaluated_points(registry):
+    from metaswarm import MaxIterations, RunContext
+    from metaswarm.testing import ShiftedSphere
+    from metaswarm_cmaes.operators import CmaStartParams, initial_distribution
+
+    lower, upper = np.array([0.0, -10.0, 100.0]), np.array([1.0, 10.0, 400.0])
+    ctx = RunContext(lower, upper, np.random.default_rng(3), planned_iterations=10)
+    params = CmaStartParams()
+    means = np.array([initial_distribution(ctx, 6, params, 0)["cma_mean"] for _ in range(400)])
+    inner_lo, inner_hi = lower + params.init_margin * (upper - lower), upper - params.init_margin * (upper - lower)
+    assert np.all((means >= inner_lo) & (means <= inner_hi))
+    u = (means - inner_lo) / (inner_hi - inner_lo)  # uniform per coordinate, independent across coordinates
+    assert np.all(np.abs(u.mean(axis=0) - 0.5) < 0.05) and abs(np.corrcoef(u.T)[0, 1]) < 0.15
+    # on a problem whose optimum sits on the bound, offspring get moved back into the box: learning from
+    # the evaluated (moved) points and from the raw samples are two different runs
+    edge = ShiftedSphere(3, shift=5.0)
+    a = registry.make_algorithm("cmaes", learn_from="evaluated").run(edge, MaxIterations(15), seed=2)
+    b = registry.make_algorithm("cmaes", learn_from="samples").run(edge, MaxIterations(15), seed=2)
+    assert a.best_cost != b.best_cost

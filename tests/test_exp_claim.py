@@ -68,9 +68,15 @@ def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
     assert facts["problems"]["a"]["no_difference"] == ["RS on b"]
     assert set(facts["problems"]["a"]["higher"]) == {"RS on a", "PSO on b"}
     assert "**PSO on a** ranks 1 of 4 cells" in "\n".join(md)
+    text = "\n".join(md)
+    assert "- no significant difference at 0.05: RS on b (mean 3.5, rank-sum p = 0.690)" in text
+    assert "- significantly higher: " in text and "RS on a (mean 12)" in text and "PSO on b (mean 12)" in text
+    assert facts["problems"]["a"]["lower"] == [] and facts["problems"]["a"]["cells"] == 4
     groups[1].rows[0] = row("RS", [0.1, 0.2, 0.3, 0.4, 0.5])
-    _, facts = claim_markdown(section, groups)
+    md, facts = claim_markdown(section, groups)
     assert facts["problems"]["a"]["verdict"] == "does not hold" and facts["problems"]["a"]["rank"] == 2
+    assert facts["problems"]["a"]["lower"] == ["RS on b"]
+    assert "- significantly lower: RS on b (mean 0.3, rank-sum p = " in "\n".join(md)
     groups[1].rows[0] = row("RS", high)
     _, facts = claim_markdown(section, groups)
     assert facts["problems"]["a"]["verdict"] == "holds"

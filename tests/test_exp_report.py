@@ -293,6 +293,7 @@ stand_in = "RS"
 [reference.values.sphere]
 RS = 0.1
 PSO = 0.2
+"PSO small" = 0.15
 [reference.values.rastrigin]
 RS = 0.3
 PSO = 0.1
@@ -304,6 +305,8 @@ PSO = 0.1
 
 def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_path):
     import json
+
+    from metaswarm.experiments.report import _fmt, _fmt_p
 
     spec = tmp_path / "full.toml"
     spec.write_text(FULL)
@@ -320,11 +323,22 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
         ours = {k: v for k, v in facts["ours"].items()}
         assert facts["our_order"] == sorted(ours, key=ours.get)
         assert f"The table: {' < '.join(facts['reference_order'])}; ours: {' < '.join(facts['our_order'])}." in text
-    same = sum(f["same_best"] for f in ref["problems"].values())
-    assert ref["summary"] == {"same_best": same, "problems": 3,
-                              "pairs_agreeing": sum(f["pairs_agreeing"] for f in ref["problems"].values()), "pairs": 3}
-    # the stand-in table: each row that is not in the table in RS's place (RS itself first)
-    assert "in RS's place" in text and list(ref["stand_in"]) == ["RS", "PSO small"]
+    problems = ref["problems"].values()
+    assert ref["summary"] == {"same_best": sum(f["same_best"] for f in problems), "problems": 3,
+                              "pairs_agreeing": sum(f["pairs_agreeing"] for f in problems),
+                              "pairs": sum(f["pairs"] for f in problems)}
+    # the pair the words need and no table tests (PSO vs PSO small on sphere) gets a table of its own
+    (extra,) = ref["problems"]["sphere"]["extra_tests"]
+    assert extra["pair"] == ["PSO", "PSO small"]
+    assert "| pair | p (rank-sum) | p (Holm) | A12 (first vs second) |" in text
+    assert f"| PSO vs PSO small | {_fmt_p(extra['p'])} | {_fmt_p(extra['p_holm'])} | {extra['a12']:.2f} |" in text
+    # the stand-in table: every row not in the table (here RS alone) in RS's place
+    assert "in RS's place" in text and list(ref["stand_in"]) == ["RS"]
+    for p_label, facts in ref["stand_in"]["RS"].items():
+        own = ref["problems"][p_label]
+        assert facts["our_order"] == own["our_order"]
+        assert (facts["same_best"], facts["same_worst"], facts["pairs_agreeing"], facts["pairs"]) == (
+            own["same_best"], own["same_worst"], own["pairs_agreeing"], own["pairs"])
     # Friedman over the three problems, with its critical-difference figure on disk
     fried = section["friedman"]
     ranks = fried["average_ranks"]
@@ -335,13 +349,14 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     # every row of summary.csv is a row of its group's table, the same numbers and p-values
     import csv
 
-    from metaswarm.experiments.report import _fmt, _fmt_p
-
     head = ("| algorithm | runs | mean | std | median | best | worst | mean FEs | mean time (s) | mean CPU (s) | "
             "p (rank-sum vs baseline) | p (Holm) | A12 vs baseline | verdict |")
     assert text.count(head) == 3 and text.count("|---|" + "---:|" * 13) >= 3
     rows = list(csv.DictReader((out / "summary.csv").open()))
     assert len(rows) == 9 and {r["baseline"] for r in rows} == {"RS"}
+    for p_label in ("sphere", "rastrigin", "ackley"):  # "ours" beside the table, in its columns
+        mean = {r["row"]: float(r["mean"]) for r in rows if r["group"] == p_label}
+        assert f"|  | ours (mean of 4 runs) | {' | '.join(_fmt(mean[a]) for a in ('RS', 'PSO', 'PSO small'))} |" in text
     for r in rows:
         best = r["rank"] == "1.0"
         name = (f"**{r['row']}**" if best else r["row"]) + (" (baseline)" if r["row"] == "RS" else "")
