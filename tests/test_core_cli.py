@@ -227,3 +227,17 @@ def test_the_run_and_experiment_options_read_as_documented(capsys):
     assert describe["name"].metavar == "NAME"
     assert main(["run"]) == 2
     assert capsys.readouterr().err == "metaswarm: error: run: give --problem NAME (or --config FILE)\n"
+
+
+def test_run_writes_its_checkpoint_and_resumes_from_it(tmp_path, capsys):
+    ckpt = tmp_path / "run.ckpt"
+    args = ["run", "--problem", "sphere", "--problem-set", "dim=2", "--algorithm", "pso", "--iterations", "6",
+            "--seed", "2", "--checkpoint", str(ckpt), "--checkpoint-every", "2", "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert ckpt.exists()
+    from metaswarm.checkpoint import Checkpoint
+
+    assert Checkpoint.load(ckpt).iteration == 4  # every 2 iterations, the last one before the end
+    assert main(args) == 0  # resumed from iteration 4: the same result as the run in one go
+    assert json.loads(capsys.readouterr().out)["best_x"] == first["best_x"]

@@ -359,6 +359,44 @@ class ShortBigBatches(Problem):
         return f[:-1] if len(f) > 100 else f
 
 
+class OptimumOffBy(Problem):
+    """A bowl whose cost at its stated optimum (0.5, 0.5) is ``off`` above the stated cost 0."""
+
+    def __init__(self, off):
+        super().__init__([-1] * 2, [1] * 2, optimum_cost=0.0, optimum_x=[0.5, 0.5])
+        self.name, self.off = f"off_by_{off:g}", off
+
+    def evaluate(self, X):
+        return np.sum((X - 0.5) ** 2, axis=1) + self.off
+
+
+class BatchIndexCosts(Problem):
+    """A batch's costs are the row numbers; one row alone costs 7 plus its first coordinate."""
+
+    name = "batch_index_costs"
+
+    def __init__(self):
+        super().__init__([-1] * 2, [1] * 2)
+
+    def evaluate(self, X):
+        return np.array([7.0 + X[0, 0]]) if len(X) == 1 else np.arange(len(X), dtype=float)
+
+
+def test_the_optimum_tolerance_is_one_millionth_of_the_cost_scale():
+    check_problem(OptimumOffBy(1e-6))  # exactly at the tolerance: passes
+    with pytest.raises(AssertionError, match=r"problem 'off_by_1.5e-06': cost at the known optimum is 1.5e-06, expected 0.0"):
+        check_problem(OptimumOffBy(1.5e-6))
+
+
+def test_a_batch_mismatch_names_the_first_row_and_both_of_its_costs():
+    rng = np.random.default_rng(0)
+    rng.random((16, 2))  # check_problem's first sample, then its batch of 301
+    first = -1 + 2 * rng.random((301, 2))[0]
+    with pytest.raises(AssertionError) as info:
+        check_problem(BatchIndexCosts())
+    assert str(info.value).endswith(f"(batch of 301, first at row 0: {np.float64(0.0)!r} != {np.float64(7.0 + first[0])!r})")
+
+
 class WideBounds(Problem):
     name = "wide"
 
