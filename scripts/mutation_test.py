@@ -144,6 +144,10 @@ def main(argv=None) -> int:
         if not again:
             print("nothing to test again")
             return report(args.work, mutmut, args.diffs)
+        # a changed configuration (tests, pytest options) makes mutmut forget its verdicts: keep
+        # them, so that a mutant killed before and not tested again still counts as killed
+        previous = _statuses(args.work, mutmut)
+        (args.work / "previous.txt").write_text("".join(f"{st}:{name}\n" for st, name in previous), encoding="utf-8")
         prepare(args.work, args.only)
     else:
         prepare(args.work, args.only)
@@ -185,6 +189,10 @@ def _statuses(work: Path, mutmut: list[str]) -> list[tuple[str, str]]:
         if ":" in line:
             name, status = (s.strip() for s in line.rsplit(":", 1))
             pairs.append((status, name))
+    previous = work / "previous.txt"
+    if previous.exists():
+        before = dict(line.split(":", 1)[::-1] for line in previous.read_text(encoding="utf-8").splitlines() if line)
+        pairs = [(before.get(name, status) if status == "not checked" else status, name) for status, name in pairs]
     sample = work / "sample.txt"
     if sample.exists():
         drawn = set(sample.read_text(encoding="utf-8").split())
