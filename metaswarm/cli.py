@@ -221,6 +221,14 @@ def _optional_core_commands() -> list[Command]:
     return commands
 
 
+def all_commands(registry) -> list[Command]:
+    """The built-in commands, then those plugins register (a plugin's command never replaces a
+    built-in one of the same name)."""
+    commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
+    names = {c.name for c in commands}
+    return commands + [r.obj for r in registry.commands.values() if r.name not in names]
+
+
 def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
@@ -247,11 +255,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from .registry import get_registry
 
-        registry = get_registry()
-        commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
-        names = {c.name for c in commands}
-        commands += [r.obj for r in registry.commands.values() if r.name not in names]
-        parser = build_parser(commands)
+        parser = build_parser(all_commands(get_registry()))
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:

@@ -22,7 +22,6 @@ See docs/mutation-testing.md.
 from __future__ import annotations
 
 import argparse
-import math
 import random
 import shutil
 import subprocess
@@ -137,8 +136,9 @@ def main(argv=None) -> int:
     if args.report:
         return report(args.work, mutmut, args.diffs)
     if args.rerun:
+        previous = _statuses(args.work, mutmut)
         skip = KILLED + (("not checked",) if args.survivors else ())
-        again = [name for status, name in _statuses(args.work, mutmut) if status not in skip]
+        again = [name for status, name in previous if status not in skip]
         if args.match:
             again = [name for name in again if any(m in name for m in args.match)]
         if not again:
@@ -146,7 +146,6 @@ def main(argv=None) -> int:
             return report(args.work, mutmut, args.diffs)
         # a changed configuration (tests, pytest options) makes mutmut forget its verdicts: keep
         # them, so that a mutant killed before and not tested again still counts as killed
-        previous = _statuses(args.work, mutmut)
         (args.work / "previous.txt").write_text("".join(f"{st}:{name}\n" for st, name in previous), encoding="utf-8")
         prepare(args.work, args.only)
     else:
@@ -200,12 +199,6 @@ def _statuses(work: Path, mutmut: list[str]) -> list[tuple[str, str]]:
     return pairs
 
 
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    centre = (k + z * z / 2) / (n + z * z)
-    half = z * math.sqrt(k * (n - k) / n + z * z / 4) / (n + z * z)
-    return centre - half, centre + half
-
-
 def report(work: Path, mutmut: list[str], diffs: Path | None = None) -> int:
     """Print the counts per status and per scope, the score over the checked mutants (with a 95 %
     Wilson interval when a sample was tested) and every mutant not killed."""
@@ -227,7 +220,9 @@ def report(work: Path, mutmut: list[str], diffs: Path | None = None) -> int:
     if checked:
         line = f"score: {killed}/{checked} checked mutants killed = {100 * killed / checked:.1f} %"
         if sampled:
-            lo, hi = _wilson(killed, checked)
+            from metaswarm.experiments.stats import wilson_interval
+
+            lo, hi = wilson_interval(killed, checked)
             line += f" (95 % interval over all mutants {100 * lo:.1f}-{100 * hi:.1f} %)"
         print(line)
     rest = [(status, name) for status, name in pairs if status not in KILLED and status != "not checked"]

@@ -169,12 +169,10 @@ def test_a_composed_algorithm_reports_its_parameters_without_its_label(tmp_path,
 
 
 def _parser():
-    from metaswarm.cli import BUILTIN_COMMANDS, _optional_core_commands, build_parser
+    from metaswarm.cli import all_commands, build_parser
     from metaswarm.registry import get_registry
 
-    commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
-    names = {c.name for c in commands}
-    return build_parser(commands + [r.obj for r in get_registry().commands.values() if r.name not in names])
+    return build_parser(all_commands(get_registry()))
 
 
 def test_every_option_of_every_command_explains_itself():
