@@ -28,8 +28,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
-from metaswarm.config import TerminationSpec, algorithm_spec  # noqa: E402
-from metaswarm.registry import get_registry  # noqa: E402
+from metaswarm.tools.config import TerminationSpec, algorithm_spec  # noqa: E402
+from metaswarm.registry.manager import get_registry  # noqa: E402
 from metaswarm_ucav import bundled_scenario  # noqa: E402
 from metaswarm_ucav.flight import FlightParams, fly  # noqa: E402
 from metaswarm_ucav.flight.replan import warm_started  # noqa: E402

@@ -33,7 +33,7 @@ COMMANDS = {
 
 PROBE = """
 import contextlib, io, json, sys
-from metaswarm.cli import main
+from metaswarm.cli.main import main
 with contextlib.redirect_stdout(io.StringIO()):
     main(sys.argv[1:])
 print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & set(%r))))

@@ -1,6 +1,6 @@
 """``python -m metaswarm``: the same command line as the ``metaswarm`` script."""
 
-from .cli import console_main
+from metaswarm.cli.main import console_main
 
 if __name__ == "__main__":
     console_main()

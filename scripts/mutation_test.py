@@ -104,7 +104,7 @@ def prepare(work: Path, only: list[str] | None) -> None:
         f"also_copy = {_toml_list([*COPIED[1:], 'README.md'])}\n"
         "use_git_change_detection = false\n"
         "\n[tool.pytest.ini_options]\n"
-        'filterwarnings = ["error::metaswarm.registry.PluginLoadWarning"]\n'
+        'filterwarnings = ["error::metaswarm.registry.manager.PluginLoadWarning"]\n'
         'markers = ["slow: long-running tests", "dask: starts a Dask cluster"]\n',
         encoding="utf-8",
     )

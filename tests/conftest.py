@@ -7,6 +7,6 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 @pytest.fixture(scope="session")
 def registry():
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     return get_registry()

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm import ConfigError, FunctionProblem, MaxEvaluations, MaxIterations, get_registry, termination
-from metaswarm.boundary import BOUNDARY_HANDLERS
-from metaswarm.config import algorithm_spec, load_run_spec
+from metaswarm.blocks.boundary import BOUNDARY_HANDLERS
+from metaswarm.tools.config import algorithm_spec, load_run_spec
 from metaswarm_de import DeTrial
 from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey
 from metaswarm_pso import PsoUpdate
@@ -207,7 +207,7 @@ def test_example_run_file_is_the_registered_pp_pso():
 
 
 def test_example_run_file_runs_from_the_command_line(capsys):
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     assert main(["run", "--config", str(EXAMPLE), "--evaluations", "2000", "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from metaswarm import ConfigError, MaxIterations, Operator, RunContext, SwarmState, get_registry
-from metaswarm.boundary import BOUNDARY_HANDLERS, reset_velocity
-from metaswarm.cli import main
-from metaswarm.params import Params, SwarmParams, configured
+from metaswarm.blocks.boundary import BOUNDARY_HANDLERS, reset_velocity
+from metaswarm.cli.main import main
+from metaswarm.core.params import Params
+from metaswarm.blocks.swarm import SwarmParams, configured
 from metaswarm_pio import PreySelection
 from test_alg_bare import bare
 

@@ -56,7 +56,7 @@ def test_batch_equals_row_by_row(problem, n, seed):
 @settings(max_examples=25, deadline=None)
 @given(st.sampled_from(NAMES), st.integers(1, 8), st.integers(0, 10_000))
 def test_shift_moves_the_optimum(name, dim, shift_seed):
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     reg = get_registry()
     base = reg.make_problem(name, dim=dim)
@@ -85,7 +85,7 @@ def test_shifted_functions_are_clipped_to_their_own_box(name, shift):
     """Shifted, a function is evaluated at ``clip(x − s, lb, ub)``: no point of the box beats the
     stated optimum, even where ``x − s`` leaves the function's box (Schwefel 2.26 falls below
     its optimum outside it), and every value is one the unshifted function takes in its box."""
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     reg = get_registry()
     base = reg.make_problem(name, dim=2)
@@ -134,7 +134,7 @@ def _reference(name, x):
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("dim", [1, 2, 5])
 def test_functions_match_their_textbook_definitions(name, dim):
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     p = get_registry().make_problem(name, dim=dim)
     X = p.lower + np.random.default_rng(dim).random((6, dim)) * (p.upper - p.lower)

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.cli import main
+from metaswarm.cli.main import main
 from metaswarm_coco.bbob import FUNCTION_GROUPS, coco_problem, function_group
 from metaswarm_coco.command import run_suite
 from metaswarm_coco.ecdf import TARGETS, RunRuntimes, ecdf, runtimes
@@ -117,7 +117,7 @@ def test_coco_output_opens_in_cocopp(tmp_path):
 
 def test_coco_resumes_after_a_kill_with_the_uninterrupted_data(tmp_path):
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "metaswarm.cli", "coco", "cmaes", "pso", "--dims", "2,5", "--functions", "1-4",
+    cmd = [sys.executable, "-m", "metaswarm.cli.main", "coco", "cmaes", "pso", "--dims", "2,5", "--functions", "1-4",
            "--instances", "1-3", "--budget-multiplier", "200", "--out", str(out), "--workers", "1", "--no-cocopp"]
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from metaswarm.registry import get_registry
+from metaswarm.registry.manager import get_registry
 from metaswarm.testing import check_algorithm, check_operator, check_problem
 
 REGISTRY = get_registry()

@@ -10,7 +10,7 @@ from metaswarm import (
     EVALUATE, ConfigError, FunctionProblem, MaxEvaluations, MaxIterations, Operator, Optimizer, Phase, Pipeline,
     Problem, Result, RunContext, Schedule, SwarmState, UniformInit, UnknownNameError, chain, minimize,
 )
-from metaswarm.boundary import Clip, Reflect
+from metaswarm.blocks.boundary import Clip, Reflect
 from metaswarm.testing.strategies import benchmark_problems
 
 DEFAULT_BENCHMARKS = {
@@ -199,7 +199,7 @@ def test_unknown_name_error_lists_the_known_names_sorted():
 
 
 def test_random_search_draws_its_population_anew_each_iteration_without_velocities():
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     opt = get_registry().make_algorithm("random_search", population_size=7)
     p = FunctionProblem(lambda X: np.sum(X * X, axis=1), [-1] * 2, [1] * 2)
@@ -216,7 +216,7 @@ def test_random_search_draws_its_population_anew_each_iteration_without_velociti
 def test_validation_errors_become_one_line_per_problem():
     from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-    from metaswarm.errors import config_error, format_validation_error
+    from metaswarm.base.errors import config_error, format_validation_error
 
     class Model(BaseModel):
         model_config = ConfigDict(extra="forbid")
@@ -289,7 +289,7 @@ def test_result_repr_plot_and_json_round_trip_details():
 
 def test_checkpoint_outside_a_callback_is_a_usage_error():
     from metaswarm import MaxIterations, get_registry
-    from metaswarm.errors import UsageError
+    from metaswarm.base.errors import UsageError
     from metaswarm.testing import ShiftedSphere
 
     opt = get_registry().make_algorithm("pso", population_size=4)

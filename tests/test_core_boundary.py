@@ -5,8 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm import Clip, RandomReinit, Reflect, boundary_operator
-from metaswarm.boundary import clip_kernel, reflect_kernel, reinit_kernel
-from metaswarm.state import RunContext, SwarmState
+from metaswarm.blocks.boundary import clip_kernel, reflect_kernel, reinit_kernel
+from metaswarm.core.state import RunContext, SwarmState
 from metaswarm.testing.strategies import boxes, swarm_states
 
 
@@ -103,7 +103,7 @@ def test_random_reinit_leaves_components_inside_the_box():
 def test_points_exactly_on_a_bound_are_left_exactly_as_they_are():
     """Inside includes the bounds: no boundary handling moves a point on one, not even by the
     rounding of its own formula (reflection's lb + span is 4e-16 off 1.1 here)."""
-    from metaswarm.boundary import clip_kernel, reflect_kernel, reinit_kernel
+    from metaswarm.blocks.boundary import clip_kernel, reflect_kernel, reinit_kernel
 
     lower, upper = np.array([-0.1, 0.1, -3.3]), np.array([0.7, 0.3, 1.1])
     X = np.stack([lower, upper, (lower + upper) / 2])

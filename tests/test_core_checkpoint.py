@@ -7,11 +7,11 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from metaswarm.errors import OutputError
+from metaswarm.base.errors import OutputError
 
 import metaswarm as ms
-from metaswarm.checkpoint import Checkpoint
-from metaswarm.errors import ConfigError
+from metaswarm.core.checkpoint import Checkpoint
+from metaswarm.base.errors import ConfigError
 
 
 def stop_at(iteration):
@@ -95,7 +95,7 @@ def test_bad_checkpoint_files_are_named(tmp_path):
                         (other, "not a metaswarm checkpoint")]:
         with pytest.raises(ConfigError, match=words):
             Checkpoint.load(path)
-    from metaswarm.checkpoint import FORMAT, VERSION
+    from metaswarm.core.checkpoint import FORMAT, VERSION
 
     newer = tmp_path / "newer.ckpt"
     newer.write_bytes(pickle.dumps({"format": FORMAT, "version": VERSION + 1}))
@@ -112,7 +112,7 @@ def test_bad_checkpoint_files_are_named(tmp_path):
 
 
 def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     blocker = tmp_path / "file"
     blocker.write_text("")

@@ -6,14 +6,14 @@ import sys
 
 import pytest
 
-from metaswarm.cli import main
+from metaswarm.cli.main import main
 
 RUN = ["run", "--problem", "sphere", "--problem-set", "dim=10", "--algorithm", "random_search", "--evaluations", "2000", "--seed", "1", "--json"]
 
 
 def cli(*args):
     """Run the real console entry point in a subprocess: exit code, stdout, stderr."""
-    p = subprocess.run([sys.executable, "-m", "metaswarm.cli", *args], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([sys.executable, "-m", "metaswarm.cli.main", *args], capture_output=True, text=True, timeout=120)
     return p.returncode, p.stdout, p.stderr
 
 
@@ -169,8 +169,8 @@ def test_a_composed_algorithm_reports_its_parameters_without_its_label(tmp_path,
 
 
 def _parser():
-    from metaswarm.cli import all_commands, build_parser
-    from metaswarm.registry import get_registry
+    from metaswarm.cli.main import all_commands, build_parser
+    from metaswarm.registry.manager import get_registry
 
     return build_parser(all_commands(get_registry()))
 
@@ -234,7 +234,7 @@ def test_run_writes_its_checkpoint_and_resumes_from_it(tmp_path, capsys):
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)
     assert ckpt.exists()
-    from metaswarm.checkpoint import Checkpoint
+    from metaswarm.core.checkpoint import Checkpoint
 
     assert Checkpoint.load(ckpt).iteration == 4  # every 2 iterations, the last one before the end
     assert main(args) == 0  # resumed from iteration 4: the same result as the run in one go

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from metaswarm import ConfigError
-from metaswarm.config import ComposedAlgorithmSpec, RunSpec, algorithm_spec, load_run_spec, parse_assignment
+from metaswarm.tools.config import ComposedAlgorithmSpec, RunSpec, algorithm_spec, load_run_spec, parse_assignment
 
 RUN_TOML = """
 seed = 7

@@ -5,9 +5,9 @@ import json
 import pytest
 
 import metaswarm as ms
-from metaswarm.cli import main
-from metaswarm.describe import describe, spec_items, type_name
-from metaswarm.errors import ConfigError, UnknownNameError
+from metaswarm.cli.main import main
+from metaswarm.tools.describe import describe, spec_items, type_name
+from metaswarm.base.errors import ConfigError, UnknownNameError
 
 
 def test_describe_algorithm_has_every_parameter_with_type_default_range_and_spec(capsys):
@@ -82,7 +82,7 @@ def test_describe_marks_required_parameters(capsys):
 
 
 def test_did_you_mean_joins_several_close_names_with_or():
-    from metaswarm.errors import did_you_mean
+    from metaswarm.base.errors import did_you_mean
 
     assert did_you_mean("pioo", ["pio", "pppio", "pso"]) == " (did you mean 'pio' or 'pppio'?)"
     # at most three, the closest first (equally close: difflib's order)
@@ -91,7 +91,7 @@ def test_did_you_mean_joins_several_close_names_with_or():
 
 
 def test_the_describe_text_of_an_entry_line_by_line():
-    from metaswarm.describe import format_description
+    from metaswarm.tools.describe import format_description
 
     info = {"kind": "operator", "name": "nudge", "plugin": "mine", "distribution": "metaswarm-mine 1.2",
             "description": "moves every point a little", "spec": ["A3", "A19"],

@@ -10,7 +10,7 @@ from metaswarm import (
     EVALUATE, ConfigError, FunctionProblem, MaxEvaluations, MaxIterations, Operator, Optimizer, Phase,
     Pipeline, Schedule, Stagnation, TargetCost, UniformInit, WallTime, termination,
 )
-from metaswarm.boundary import Clip, reflect_kernel
+from metaswarm.blocks.boundary import Clip, reflect_kernel
 from metaswarm.testing import ShiftedSphere
 
 

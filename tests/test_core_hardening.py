@@ -9,11 +9,11 @@ import textwrap
 
 import pytest
 
-import metaswarm.registry as registry_module
+import metaswarm.registry.manager as registry_module
 from metaswarm import hookimpl
-from metaswarm.cli import main
-from metaswarm.io import write_text_atomic
-from metaswarm.registry import PluginLoadWarning, Registry
+from metaswarm.cli.main import main
+from metaswarm.base.io import write_text_atomic
+from metaswarm.registry.manager import PluginLoadWarning, Registry
 
 RUN = ["run", "--problem", "sphere", "--problem-set", "dim=2", "--algorithm", "random_search", "--iterations", "2",
        "--seed", "1"]
@@ -113,7 +113,7 @@ def test_out_names_too_long_or_in_the_way(tmp_path, capsys):
 def test_a_file_size_limit_leaves_no_partial_file(tmp_path):
     out = tmp_path / "out"
     code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000)); "
-            "from metaswarm.cli import main; sys.exit(main(sys.argv[1:]))")
+            "from metaswarm.cli.main import main; sys.exit(main(sys.argv[1:]))")
     proc = subprocess.run([sys.executable, "-c", code, *RUN, "--out", str(out)], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 2, proc.stderr
@@ -186,7 +186,7 @@ def test_figures_never_follow_a_planted_symlink(tmp_path, capsys):
 
 
 def test_atomic_write_failure_names_the_file_and_leaves_nothing(tmp_path):
-    from metaswarm.errors import OutputError
+    from metaswarm.base.errors import OutputError
 
     (tmp_path / "taken").mkdir()
     with pytest.raises(OutputError, match=r"taken: cannot write \(Is a directory\); nothing was left there"):
@@ -258,8 +258,8 @@ def test_every_name_a_plugin_shares_with_another_is_found(monkeypatch):
 
 
 def test_a_command_whose_configure_raises_is_skipped(monkeypatch, capsys):
-    from metaswarm.cli import build_parser
-    from metaswarm.entries import Command
+    from metaswarm.cli.main import build_parser
+    from metaswarm.registry.entries import Command
 
     def configure(parser):
         raise ValueError("cannot configure")
@@ -277,7 +277,7 @@ def test_a_command_whose_configure_raises_is_skipped(monkeypatch, capsys):
 def test_true_and_false_are_refused_for_number_fields_of_every_shape():
     import typing
 
-    from metaswarm.validation import bool_problem
+    from metaswarm.base.validation import bool_problem
 
     Positive = typing.Annotated[float, "gt 0"]
     for annotation in (int, float, float | None, typing.Optional[int], Positive, Positive | None):

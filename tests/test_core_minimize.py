@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import metaswarm as ms
-from metaswarm.errors import ConfigError
-from metaswarm.problem import FunctionProblem, function_bounds, problem_from_reference
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.problem import FunctionProblem, function_bounds, problem_from_reference
 
 
 def sphere_point(x):
@@ -226,7 +226,7 @@ def test_problem_references_to_factories_classes_and_objects():
 def test_a_function_reference_in_run_and_experiment_files(tmp_path, capsys):
     import json
 
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
     from metaswarm.experiments import load_experiment, run_experiment
 
     assert main(["run", "--problem", "tests.test_core_minimize:sphere_point", "--problem-set", "bounds=[[-2,2],[-2,2]]",

@@ -10,8 +10,8 @@ from metaswarm import (
     EVALUATE, ConfigError, FunctionProblem, MaxEvaluations, MaxIterations, MetaswarmError, Operator, Optimizer,
     Pipeline, Problem, TargetCost, UsageError,
 )
-from metaswarm.boundary import Clip
-from metaswarm.config import algorithm_spec
+from metaswarm.blocks.boundary import Clip
+from metaswarm.tools.config import algorithm_spec
 from metaswarm.testing import ShiftedSphere
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import metaswarm as ms
-from metaswarm.errors import ConfigError
-from metaswarm.parallel import ParallelEvaluator
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.parallel import ParallelEvaluator
 
 
 def shifted_sphere(X):
@@ -69,7 +69,7 @@ def test_eval_dask_local_on_the_command_line_gives_the_serial_result(capsys):
     pytest.importorskip("distributed")
     import json
 
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     args = ["run", "--problem", "rastrigin", "--problem-set", "dim=3", "--algorithm", "pso", "--set",
             "population_size=8", "--iterations", "4", "--seed", "2", "--json", "--quiet"]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from metaswarm.plotting import convergence_band, plot_boxes, plot_convergence
+from metaswarm.base.plotting import convergence_band, plot_boxes, plot_convergence
 from metaswarm.testing import ShiftedSphere
 
 
@@ -34,7 +34,7 @@ def test_convergence_and_box_plots_write_pngs(tmp_path):
 
 
 def test_convergence_is_drawn_against_the_chosen_axis(monkeypatch):
-    import metaswarm.plotting as plotting
+    import metaswarm.base.plotting as plotting
     from metaswarm import MaxEvaluations, get_registry
 
     drawn = {}
@@ -50,7 +50,7 @@ def test_convergence_is_drawn_against_the_chosen_axis(monkeypatch):
 
 
 def test_a_long_band_is_thinned_to_an_even_grid_that_keeps_both_ends():
-    from metaswarm.plotting import MAX_POINTS
+    from metaswarm.base.plotting import MAX_POINTS
 
     x = np.arange(0, 5000, 3)  # 1667 points, last at 4998
     y = 100.0 / (1 + x)

@@ -11,7 +11,7 @@ import types
 import numpy as np
 import pytest
 
-from metaswarm.progress import ProgressReport, format_seconds
+from metaswarm.tools.progress import ProgressReport, format_seconds
 
 
 class Clock:
@@ -98,7 +98,7 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
 def test_python_m_metaswarm_and_light_start_up():
     code, out, _ = cli("--help")
     assert code == 0 and "describe" in out and "list" in out
-    probe = ("import sys, io, contextlib\nfrom metaswarm.cli import main\n"
+    probe = ("import sys, io, contextlib\nfrom metaswarm.cli.main import main\n"
              "with contextlib.redirect_stdout(io.StringIO()):\n    main(sys.argv[1:])\n"
              "print(sorted({m.split('.')[0] for m in sys.modules} & "
              "{'scipy', 'matplotlib', 'tqdm', 'distributed', 'dask', 'PIL'}))")
@@ -131,7 +131,7 @@ def test_the_eta_appears_from_the_first_item_done_and_not_before():
 
 
 def test_seconds_at_the_unit_boundaries_and_the_iteration_log():
-    from metaswarm.progress import iteration_log
+    from metaswarm.tools.progress import iteration_log
 
     assert [format_seconds(s) for s in (-3, 0, 59.4, 60, 61, 3599, 3600, 3661, 90061)] == [
         "0 s", "0 s", "59 s", "1 min 00 s", "1 min 01 s", "59 min 59 s", "1 h 00 min", "1 h 01 min", "25 h 01 min"]
@@ -144,7 +144,7 @@ def test_seconds_at_the_unit_boundaries_and_the_iteration_log():
 
 def test_a_run_progress_is_counted_in_iterations_or_fes_and_notes_the_best(capsys):
     from metaswarm import MaxEvaluations, MaxIterations, get_registry
-    from metaswarm.progress import run_progress
+    from metaswarm.tools.progress import run_progress
     from metaswarm.testing import ShiftedSphere
 
     opt = get_registry().make_algorithm("pso", population_size=4)

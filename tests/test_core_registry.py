@@ -6,12 +6,12 @@ from pathlib import Path
 
 import pytest
 
-import metaswarm.registry as registry_module
+import metaswarm.registry.manager as registry_module
 from metaswarm import (
     EVALUATE, AlgorithmEntry, Command, ConfigError, ExperimentEntry, Operator, Optimizer, Pipeline, PluginError,
     ProblemEntry, UnknownNameError, hookimpl,
 )
-from metaswarm.registry import PluginLoadWarning, Registered, Registry
+from metaswarm.registry.manager import PluginLoadWarning, Registered, Registry
 
 
 class Nudge(Operator):
@@ -105,7 +105,7 @@ def test_core_imports_no_plugin():
     import subprocess
     import sys
 
-    code = "import sys, metaswarm, metaswarm.cli, metaswarm.testing; print(sorted(m for m in sys.modules if m.startswith('metaswarm_')))"
+    code = "import sys, metaswarm, metaswarm.cli.main, metaswarm.testing; print(sorted(m for m in sys.modules if m.startswith('metaswarm_')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 

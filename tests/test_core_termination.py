@@ -6,7 +6,7 @@ import time
 import pytest
 
 from metaswarm import AnyOf, ConfigError, MaxEvaluations, MaxIterations, Stagnation, TargetCost, WallTime, termination
-from metaswarm.termination import Progress, limits
+from metaswarm.core.termination import Progress, limits
 
 
 def progress(iteration=0, evaluations=0, best_cost=1.0, started=None, last_improvement=0):

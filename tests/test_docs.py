@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from metaswarm import hookspecs
+from metaswarm.registry import hookspecs
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from metaswarm.cli import main
+from metaswarm.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -4,7 +4,7 @@ import textwrap
 
 import pytest
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm.experiments import load_experiment
 from metaswarm.experiments.report import GroupReport, RowStats, _group_markdown, claim_markdown
 

@@ -11,9 +11,9 @@ import time
 
 import pytest
 
-from metaswarm.cli import main
+from metaswarm.cli.main import main
 from metaswarm.experiments import Store, load_experiment, plan, read_record
-from metaswarm.io import out_dir_lock
+from metaswarm.base.io import out_dir_lock
 
 BASE = """
 name = "h"
@@ -138,9 +138,9 @@ def test_a_report_that_cannot_be_written_keeps_the_records(tmp_path, capsys):
     before = records(out)
     (out / "REPORT.md").unlink()
     (out / "REPORT.md").mkdir()  # appears after the check at the start
-    from metaswarm.errors import OutputError
+    from metaswarm.base.errors import OutputError
     from metaswarm.experiments.report import write_report
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     experiment = load_experiment(spec(tmp_path))
     with pytest.raises(OutputError, match=r"REPORT.md: cannot write \(Is a directory\); nothing was left there"):
@@ -166,7 +166,7 @@ def test_a_composed_algorithm_that_never_evaluates_is_refused(tmp_path, capsys):
 
 @pytest.mark.filterwarnings("ignore:constrained_layout not applied")
 def test_huge_names_are_cut_in_figures(tmp_path):
-    from metaswarm.plotting import Band, plot_bands, plot_boxes
+    from metaswarm.base.plotting import Band, plot_bands, plot_boxes
     import numpy as np
 
     name = "z" * 100_000
@@ -198,7 +198,7 @@ def test_nan_in_a_spec_is_refused(tmp_path, capsys):
 
 
 def test_scenario_paths_are_relative_to_the_spec(tmp_path, capsys, monkeypatch):
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     folder = tmp_path / "study"
     folder.mkdir()
@@ -318,7 +318,7 @@ def test_slugs_are_short_safe_and_keep_long_labels_apart(a, b):
 
 
 def test_slugs_of_ordinary_and_empty_labels():
-    from metaswarm.io import MAX_SLUG, slug
+    from metaswarm.base.io import MAX_SLUG, slug
 
     assert [slug(x) for x in ("PPPIO", "case 1", "PPPIO decay e^-R per step", "..a/b..", "---", "é")] == [
         "PPPIO", "case-1", "PPPIO-decay-e--R-per-step", "a-b", "x", "x"]
@@ -333,8 +333,8 @@ def test_slugs_of_ordinary_and_empty_labels():
 def test_non_finite_numbers_are_found_wherever_they_are(data):
     import math
 
-    from metaswarm.errors import ConfigError
-    from metaswarm.validation import check_plain_data
+    from metaswarm.base.errors import ConfigError
+    from metaswarm.base.validation import check_plain_data
 
     def has_non_finite(v):
         if isinstance(v, float):

@@ -66,7 +66,7 @@ def test_pairs_per_problem_and_across_problems(tmp_path):
 
 
 def test_a_missing_measure_is_a_one_line_error(tmp_path, capsys):
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     spec = tmp_path / "m.toml"
     spec.write_text(textwrap.dedent(SPEC).replace("[reports]\n", '[reports]\nmeasure = "no_such_metric"\n')

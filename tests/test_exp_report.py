@@ -10,7 +10,7 @@ from scipy.stats import mannwhitneyu
 
 from metaswarm.experiments import load_experiment, plan, run_experiment
 from metaswarm.experiments.critical_difference import cliques
-from metaswarm.progress import ProgressReport
+from metaswarm.tools.progress import ProgressReport
 from metaswarm.experiments.report import compare_orderings
 from metaswarm.experiments.stats import (
     a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval,
@@ -226,7 +226,7 @@ population_size = 4
 def test_the_report_names_the_command_that_made_it(tmp_path, capsys):
     import shlex
 
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY)
@@ -374,8 +374,8 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
 
 def test_reproduce_hands_the_bundled_file_its_default_out_and_command_line(monkeypatch):
     import metaswarm.experiments.command as command
-    from metaswarm.cli import main
-    from metaswarm.registry import get_registry
+    from metaswarm.cli.main import main
+    from metaswarm.registry.manager import get_registry
 
     calls = []
     monkeypatch.setattr(command, "execute", lambda path, args, **kw: calls.append((path, kw)) or 0)
@@ -390,7 +390,7 @@ def test_reproduce_hands_the_bundled_file_its_default_out_and_command_line(monke
 
 
 def test_quick_runs_each_cell_its_quick_number_of_times(tmp_path, capsys):
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY.replace("runs = 2", "runs = 3\nquick_runs = 1"))
@@ -412,7 +412,7 @@ def test_friedman_needs_two_problems_and_three_common_labels():
 
 
 def test_the_critical_difference_diagram_draws_the_axis_the_cd_bar_the_labels_and_the_cliques(monkeypatch):
-    import metaswarm.plotting as plotting
+    import metaswarm.base.plotting as plotting
     from matplotlib.colors import to_hex
 
     from metaswarm.experiments.critical_difference import plot_critical_difference

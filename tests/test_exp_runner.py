@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from metaswarm.cli import main
-from metaswarm.config import RunSpec
+from metaswarm.cli.main import main
+from metaswarm.tools.config import RunSpec
 from metaswarm.experiments import CorruptRecord, Store, load_experiment, plan, read_record, run_experiment
 
 SPEC = """
@@ -179,7 +179,7 @@ population_size = 50
 def test_resume_after_sigkill_gives_the_uninterrupted_report(tmp_path):
     path = spec_file(tmp_path, KILL_SPEC, "long.toml")
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "metaswarm.cli", "experiment", str(path), "--out", str(out), "--workers", "1"]
+    cmd = [sys.executable, "-m", "metaswarm.cli.main", "experiment", str(path), "--out", str(out), "--workers", "1"]
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     records = out / "records"

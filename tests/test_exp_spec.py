@@ -4,8 +4,8 @@ import textwrap
 
 import pytest
 
-from metaswarm.cli import main
-from metaswarm.errors import ConfigError
+from metaswarm.cli.main import main
+from metaswarm.base.errors import ConfigError
 from metaswarm.experiments import load_experiment, plan, run_seed
 from metaswarm.experiments.seeds import label_key
 

@@ -8,7 +8,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.patches import Circle
 
 import metaswarm as ms
-from metaswarm.plotting import Band, convergence_figure
+from metaswarm.base.plotting import Band, convergence_figure
 
 
 def drawn(fig):
@@ -118,7 +118,7 @@ def test_box_plot_labels_never_overlap():
     names stay level."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from metaswarm.plotting import boxes_figure
+    from metaswarm.base.plotting import boxes_figure
 
     names = [f"PPPIO reading number {i}" for i in range(12)]
     fig = boxes_figure({n: [1.0, 2.0, 3.0] for n in names})

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm.experiments.spec import load_experiment
-from metaswarm.registry import get_registry
-from metaswarm.state import RunContext, SwarmState
+from metaswarm.registry.manager import get_registry
+from metaswarm.core.state import RunContext, SwarmState
 from metaswarm_pso.spso import RedrawIfNoneFinite, SpsoUpdate, mirror_velocity_kernel
 from metaswarm_spso import SpsoProblem, SpsoScenario
 from metaswarm_spso.report import solution_metrics

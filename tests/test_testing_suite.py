@@ -7,7 +7,7 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, Problem, UniformInit
-from metaswarm.boundary import Clip
+from metaswarm.blocks.boundary import Clip
 from metaswarm.testing import check_algorithm, check_operator, check_problem
 
 

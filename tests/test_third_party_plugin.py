@@ -42,7 +42,7 @@ def installed(tmp_path_factory):
 
 
 def metaswarm(env, *args):
-    return subprocess.run([sys.executable, "-m", "metaswarm.cli", *args], capture_output=True, text=True, env=env, timeout=120)
+    return subprocess.run([sys.executable, "-m", "metaswarm.cli.main", *args], capture_output=True, text=True, env=env, timeout=120)
 
 
 def test_guide_package_appears_in_list(installed):
@@ -77,7 +77,7 @@ def test_guide_operator_composes_in_a_run_file(installed, tmp_path):
 
 
 def test_guide_conformance_snippet_passes(installed):
-    code = ("from metaswarm.registry import get_registry\n"
+    code = ("from metaswarm.registry.manager import get_registry\n"
             "from metaswarm.testing import check_algorithm, check_operator, check_problem\n"
             "from metaswarm_gauss import GaussianWalk, TiltedBowl\n"
             "check_operator(GaussianWalk)\ncheck_algorithm(get_registry().algorithm('gauss'))\ncheck_problem(TiltedBowl(3))\nprint('ok')\n")

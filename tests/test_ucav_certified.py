@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm_ucav.cost import RECHECK_SAMPLE_STEP, evaluate_polylines
 from metaswarm_ucav.reference import path_cost
 from metaswarm_ucav.scenario import Scenario, bundled_scenario
@@ -118,7 +118,7 @@ def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
 def test_stored_reproduce_paths_get_one_verdict_everywhere():
     """The best paths of ``metaswarm reproduce`` (tests/data): the verdict recorded by the run (the
     search), that of evaluate at 0.5, 0.1, 0.01, the figures' and the re-check all agree."""
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
     from metaswarm_ucav.report import path_record, solution_metrics
 
     data = json.loads(FIXTURE.read_text())
@@ -220,7 +220,7 @@ def test_coordinates_far_but_supported_give_finite_terms():
 
 
 def test_evaluate_json_never_prints_nan(tmp_path, capsys):
-    from metaswarm.cli import main
+    from metaswarm.cli.main import main
 
     path = tmp_path / "p.json"
     s = CASE1

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from metaswarm.cli import main
-from metaswarm.registry import get_registry
+from metaswarm.cli.main import main
+from metaswarm.registry.manager import get_registry
 from metaswarm_ucav import TERM_KEYS, evaluate_polylines
 from metaswarm_ucav.report import write_report
 

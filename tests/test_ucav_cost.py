@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm_ucav.cost import TERM_KEYS, CostModel, evaluate_polylines
 from metaswarm_ucav.problem import UcavProblem
 from metaswarm_ucav.reference import path_cost

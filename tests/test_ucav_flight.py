@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm import ConfigError
-from metaswarm.cli import main
-from metaswarm.config import RunSpec, algorithm_spec
+from metaswarm.cli.main import main
+from metaswarm.tools.config import RunSpec, algorithm_spec
 from metaswarm.experiments import load_experiment, read_record, run_experiment
 from metaswarm_ucav import bundled_scenario
 from metaswarm_ucav.flight import FlightParams, flight_metrics, fly, observe

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm_ucav.cost import evaluate_polylines
 from metaswarm_ucav.grid import (BLOCK, ElevationGrid, GridTerrain, bundled_elevation_path, load_grid,
                                  read_heights, segment_under_length)
@@ -222,7 +222,7 @@ def test_every_algorithm_plans_over_the_real_terrain(algorithm):
 
 
 def test_reports_say_how_a_grid_verdict_is_decided():
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
     from metaswarm_ucav.report import FEASIBLE_NOTE_GRID, solution_metrics
 
     p = get_registry().make_problem("ucav-spso-terrain")

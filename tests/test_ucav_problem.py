@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm.errors import ConfigError
-from metaswarm.registry import get_registry
+from metaswarm.base.errors import ConfigError
+from metaswarm.registry.manager import get_registry
 from metaswarm.testing import check_problem
 from metaswarm_ucav import UcavProblem, bundled_scenario, evaluate_polylines
 from metaswarm_ucav.scenario import BUNDLED

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 from metaswarm_ucav.scenario import BUNDLED, Scenario, bundled_scenario, load_scenario, scenario_from_mapping
 from metaswarm_ucav.terrain import grid_axis, height
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from .spec import ExperimentSpec
+    from metaswarm.experiments.spec import ExperimentSpec
 
 # loaded on first use, so that importing the commands (every ``metaswarm`` start) stays light
 _LAZY = {
@@ -55,11 +55,11 @@ def run_and_report(experiment: "ExperimentSpec", out: str | Path, *, workers: in
                    progress: bool | None = None, command: str | None = None):
     """:func:`run_experiment`, returning ``(REPORT.md path, run summary, tasks)``; ``command`` is the
     command line the report names. The one sequence behind ``metaswarm experiment``/``reproduce``."""
-    from ..io import out_dir_lock, prepare_out_dir
-    from ..registry import get_registry
-    from .report import write_report
-    from .runner import default_workers, make_executor, plan, run_tasks, validate_buildable
-    from .store import Store, prepare_out
+    from metaswarm.base.io import out_dir_lock, prepare_out_dir
+    from metaswarm.registry.manager import get_registry
+    from metaswarm.experiments.report import write_report
+    from metaswarm.experiments.runner import default_workers, make_executor, plan, run_tasks, validate_buildable
+    from metaswarm.experiments.store import Store, prepare_out
 
     out = Path(out)
     registry = get_registry()

@@ -6,10 +6,10 @@ import argparse
 import shlex
 from pathlib import Path
 
-from ..cliutil import positive_int as _positive_int
-from ..entries import Command
-from ..errors import ConfigError
-from ..io import out_dir_argument
+from metaswarm.tools.cliargs import positive_int as _positive_int
+from metaswarm.registry.entries import Command
+from metaswarm.base.errors import ConfigError
+from metaswarm.base.io import out_dir_argument
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -25,8 +25,8 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
 
 def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:
     """Load, validate, run (what is missing), and report. Shared by both commands."""
-    from . import run_and_report
-    from .spec import load_experiment
+    from metaswarm.experiments import run_and_report
+    from metaswarm.experiments.spec import load_experiment
 
     experiment = load_experiment(spec_path)
     if args.dask is not None and not args.dask.strip():
@@ -78,7 +78,7 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
 
 
 def _run_reproduce(args: argparse.Namespace) -> int:
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     registry = get_registry()
     if args.list:

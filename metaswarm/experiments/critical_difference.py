@@ -53,6 +53,6 @@ def plot_critical_difference(ranks: Mapping[str, float], cd: float, path: Path, 
         ax.plot([ranks[group[0]] - 0.03, ranks[group[-1]] + 0.03], [y, y], color="black", lw=3)
     if title:
         ax.set_title(title, fontsize=9)
-    from ..plotting import save_figure
+    from metaswarm.base.plotting import save_figure
 
     return save_figure(fig, path, dpi=110, bbox_inches="tight")

@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from ..io import write_text_atomic
-from .spec import Cell, ExperimentSpec, SectionSpec
-from .stats import EXACT_UP_TO, a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
-from .store import Store, Task, slug
+from metaswarm.base.io import write_text_atomic
+from metaswarm.experiments.spec import Cell, ExperimentSpec, SectionSpec
+from metaswarm.experiments.stats import EXACT_UP_TO, a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
+from metaswarm.experiments.store import Store, Task, slug
 
 #: Files of a solution report shown as figures (the others are listed as data).
 IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".gif")
@@ -123,7 +123,7 @@ def _cost(v) -> float:
 
 
 def _metric(record: dict, measure: str, task: Task):
-    from ..errors import ConfigError
+    from metaswarm.base.errors import ConfigError
 
     value = (record.get("metrics") or {}).get(measure)
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
@@ -198,7 +198,7 @@ def _groups(section: SectionSpec) -> dict[str, list[Cell]]:
 
 def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, store: Store, out: Path,
                   registry, warn: Callable[[str], None]) -> GroupReport:
-    from ..plotting import convergence_band, plot_bands
+    from metaswarm.base.plotting import convergence_band, plot_bands
 
     rows: list[RowStats] = []
     bands_it, bands_fe = {}, {}
@@ -245,7 +245,7 @@ def _group_report(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
         report.figures.append(rel(plot_bands(bands_fe, fig_dir / "convergence-evaluations.png",
                                              xlabel="function evaluations", title=title)))
     if section.reports.boxes:
-        from ..plotting import plot_boxes
+        from metaswarm.base.plotting import plot_boxes
 
         report.figures.append(rel(plot_boxes({r.row: r.costs for r in rows}, fig_dir / "final-costs.png", title=title,
                                              ylabel=section.reports.measure_label)))
@@ -521,7 +521,7 @@ def _share(r: RowStats) -> str:
 def _base_row(section: SectionSpec, g: GroupReport) -> str:
     target, param = g.name.split(".", 1)
     spec = section.problems[0].spec if target == "problem" else section.algorithms[0].spec
-    from .spec import _fmt as fmt_value, _param_of
+    from metaswarm.experiments.spec import _fmt as fmt_value, _param_of
 
     return f"{param}={fmt_value(_param_of(spec, param))}"
 
@@ -697,7 +697,7 @@ def _baseline_markdown(section: SectionSpec, groups: list[GroupReport]) -> list[
 
 def _friedman_markdown(section: SectionSpec, fried: dict[str, Any], out: Path) -> list[str]:
     """The Friedman test over the section's problems and the critical-difference diagram."""
-    from .critical_difference import cliques, plot_critical_difference
+    from metaswarm.experiments.critical_difference import cliques, plot_critical_difference
 
     path = plot_critical_difference(fried["average_ranks"], fried["cd"],
                                     out / "figures" / section.name / "critical-difference.png",
@@ -715,7 +715,7 @@ def _friedman_markdown(section: SectionSpec, fried: dict[str, Any], out: Path) -
 
 
 def _group_job(job) -> GroupReport:
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     section, name, cells, by_cell, out = job
     return _group_report(section, name, cells, by_cell, Store(out), out, get_registry(),
@@ -723,7 +723,7 @@ def _group_job(job) -> GroupReport:
 
 
 def _map_groups(jobs: list, workers: int, registry, warn, progress: bool | None = None) -> list[GroupReport]:
-    from ..progress import ProgressReport
+    from metaswarm.tools.progress import ProgressReport
 
     out: list[GroupReport] = []
     with ProgressReport(len(jobs), "tables", "report", mode="off" if progress is False else "auto") as bar:
@@ -734,7 +734,7 @@ def _map_groups(jobs: list, workers: int, registry, warn, progress: bool | None 
             return out
         from concurrent.futures import ProcessPoolExecutor
 
-        from .runner import init_worker, process_context
+        from metaswarm.experiments.runner import init_worker, process_context
 
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=process_context(),
                                  initializer=init_worker, initargs=(os.getpid(),)) as pool:  # ends with its parent

@@ -24,12 +24,12 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..config import RunSpec
-from ..errors import ConfigError, MetaswarmError, shorten
-from ..limits import check_run_memory, check_runs
-from .seeds import run_seed
-from .spec import ExperimentSpec, SectionSpec
-from .store import Store, Task, canonical, plain, record_path, task_key
+from metaswarm.tools.config import RunSpec
+from metaswarm.base.errors import ConfigError, MetaswarmError, shorten
+from metaswarm.base.limits import check_run_memory, check_runs
+from metaswarm.experiments.seeds import run_seed
+from metaswarm.experiments.spec import ExperimentSpec, SectionSpec
+from metaswarm.experiments.store import Store, Task, canonical, plain, record_path, task_key
 
 
 class RunFailed(MetaswarmError):
@@ -67,7 +67,7 @@ def planned_runs(experiment: ExperimentSpec, *, quick: bool = False, runs: int |
 
 
 def plan(experiment: ExperimentSpec, *, quick: bool = False, runs: int | None = None) -> list[Task]:
-    """The tasks of every section; more than ``METASWARM_MAX_RUNS`` (:mod:`metaswarm.limits`) are refused."""
+    """The tasks of every section; more than ``METASWARM_MAX_RUNS`` (:mod:`metaswarm.base.limits`) are refused."""
     check_runs(planned_runs(experiment, quick=quick, runs=runs), f"experiment '{experiment.name}'")
     tasks: list[Task] = []
     for section in experiment.sections:
@@ -110,8 +110,8 @@ def validate_buildable(experiment: ExperimentSpec, registry) -> None:
 # ------------------------------------------------------------------------------------- one run
 @functools.lru_cache(maxsize=16)
 def _problem(problem_json: str):
-    from ..config import ProblemSpec
-    from ..registry import get_registry
+    from metaswarm.tools.config import ProblemSpec
+    from metaswarm.registry.manager import get_registry
 
     import json
 
@@ -127,7 +127,7 @@ def execute_run(task: Task) -> dict[str, Any]:
     The same function in every executor. The problem is built once per worker process and
     reused (problems are immutable); the optimizer is built anew for each run.
     """
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     cpu0 = time.process_time()
     registry = get_registry()
@@ -151,7 +151,7 @@ def init_worker(parent_pid: int | None = None) -> None:
     A pool worker waits on its task queue forever once its parent is killed (SIGKILL runs no
     clean-up), so a watchdog thread ends it, and with it the last user of the fork server.
     """
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     get_registry()
     if parent_pid is not None:
@@ -172,9 +172,9 @@ def init_worker(parent_pid: int | None = None) -> None:
 
 # ------------------------------------------------------------------------------------- executors
 def process_context():
-    """How run and report workers start (:func:`metaswarm.parallel.process_context`), from a fork
+    """How run and report workers start (:func:`metaswarm.core.parallel.process_context`), from a fork
     server that imported this module once."""
-    from ..parallel import process_context as start_method
+    from metaswarm.core.parallel import process_context as start_method
 
     return start_method("metaswarm.experiments.runner")
 
@@ -410,7 +410,7 @@ def run_tasks(
 
     executor = executor_factory()
     summary.executor = executor.description
-    from ..progress import ProgressReport
+    from metaswarm.tools.progress import ProgressReport
 
     # a bar on a terminal, a line every few seconds when stderr is piped (CI, tee)
     bar = ProgressReport(len(unique), "runs", "runs", mode="off" if progress is False else "auto")

@@ -9,20 +9,20 @@ A section::
     runs = 30                      # runs per cell
     quick_runs = 5                 # runs per cell for `metaswarm reproduce` without --full
 
-    [termination]                  # the budget of every run (metaswarm.config.TerminationSpec)
+    [termination]                  # the budget of every run (metaswarm.tools.config.TerminationSpec)
     evaluations = 20000
 
-    [[problems]]                   # metaswarm.config.ProblemSpec, plus an optional label
+    [[problems]]                   # metaswarm.tools.config.ProblemSpec, plus an optional label
     name = "sphere"
     label = "sphere-10"
     dim = 10
 
-    [[algorithms]]                 # a named algorithm (metaswarm.config.AlgorithmSpec) ...
+    [[algorithms]]                 # a named algorithm (metaswarm.tools.config.AlgorithmSpec) ...
     name = "random_search"
     label = "RS"
     population_size = 50
 
-    [[algorithms]]                 # ... or a composed one (metaswarm.config.ComposedAlgorithmSpec)
+    [[algorithms]]                 # ... or a composed one (metaswarm.tools.config.ComposedAlgorithmSpec)
     label = "my-pipeline"
     steps = ["uniform_sample", "evaluate"]
     termination = { iterations = 300 }   # replaces these fields of [termination] for this one
@@ -75,11 +75,11 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from ..config import AlgorithmSpec, AnyAlgorithmSpec, ComposedAlgorithmSpec, ProblemSpec, TerminationSpec, algorithm_spec
-from ..errors import ConfigError, config_error, format_validation_error, shorten
-from ..io import read_mapping
-from ..validation import no_bool_numbers
-from .store import slug
+from metaswarm.tools.config import AlgorithmSpec, AnyAlgorithmSpec, ComposedAlgorithmSpec, ProblemSpec, TerminationSpec, algorithm_spec
+from metaswarm.base.errors import ConfigError, config_error, format_validation_error, shorten
+from metaswarm.base.io import read_mapping
+from metaswarm.base.validation import no_bool_numbers
+from metaswarm.experiments.store import slug
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 MAX_NAME = 100  # an experiment or section name is a folder name; file systems allow 255 bytes
@@ -190,7 +190,7 @@ class SectionSpec:
     run: dict[str, Any] = field(default_factory=dict)
 
     def run_for(self, cell: Cell) -> dict[str, Any]:
-        """``{"kind", "run"}`` of a cell's :class:`~metaswarm.config.RunSpec`; empty for optimisation runs."""
+        """``{"kind", "run"}`` of a cell's :class:`~metaswarm.tools.config.RunSpec`; empty for optimisation runs."""
         params = {**self.run, **cell.problem.run, **cell.algorithm.run}
         kind = params.pop("kind", "optimize")
         if kind == "optimize" and not params:
@@ -300,7 +300,7 @@ def _resolve_paths(spec: ProblemSpec, base: Path | None, registry=None) -> Probl
     against ``base``, the folder of the spec file, as ``parts`` are."""
     if base is None:
         return spec
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     try:
         entry = (registry or get_registry()).problem(spec.name)

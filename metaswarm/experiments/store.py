@@ -6,9 +6,9 @@ Layout under the output directory::
 
 A record holds ``format``, ``key`` (hash of what determines the run's numbers: problem,
 algorithm, termination, seed), ``task`` (section, labels, run index, seed), ``run_spec`` (a
-complete :class:`~metaswarm.config.RunSpec`: ``metaswarm run --config`` repeats the run
+complete :class:`~metaswarm.tools.config.RunSpec`: ``metaswarm run --config`` repeats the run
 alone), ``command`` (the same as a ``metaswarm run`` command line, for named algorithms),
-``result`` (:meth:`Result.to_dict <metaswarm.result.Result.to_dict>`), ``metrics`` (from the
+``result`` (:meth:`Result.to_dict <metaswarm.core.result.Result.to_dict>`), ``metrics`` (from the
 ``metaswarm_solution_metrics`` hook), ``cpu_s`` (CPU time of the run in its worker) and ``checksum`` (SHA-256 of the canonical JSON of all
 the rest). A record that does not parse, lacks a field or fails its checksum is *corrupt*: it
 is never used; ``--resume`` moves it aside (``*.corrupt``) and redoes the run.
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MetaswarmError, shorten
-from ..io import MAX_SLUG, prepare_out_dir, slug, sync_files, write_text_atomic  # noqa: F401 (slug, MAX_SLUG: re-exported)
+from metaswarm.base.errors import MetaswarmError, shorten
+from metaswarm.base.io import MAX_SLUG, prepare_out_dir, slug, sync_files, write_text_atomic  # noqa: F401 (slug, MAX_SLUG: re-exported)
 
 RECORD_FORMAT = "metaswarm-run-record/1"
 #: Seconds between flushes of new records to disk (see :meth:`Store.write`).

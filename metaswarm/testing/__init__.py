@@ -11,7 +11,7 @@ Each ``check_*`` raises :class:`AssertionError` naming the property that failed.
 See :mod:`metaswarm.testing.strategies` for hypothesis strategies of bounds, swarms and problems.
 """
 
-from .conformance import (
+from metaswarm.testing.conformance import (
     check_algorithm,
     check_operator,
     check_problem,

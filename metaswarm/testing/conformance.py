@@ -11,13 +11,13 @@ from typing import Any
 import annotated_types
 import numpy as np
 
-from ..entries import AlgorithmEntry
-from ..errors import ConfigError
-from ..operator import Operator
-from ..optimizer import Optimizer
-from ..problem import Problem
-from ..state import RunContext, SwarmState
-from ..termination import MaxEvaluations, MaxIterations
+from metaswarm.registry.entries import AlgorithmEntry
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.operator import Operator
+from metaswarm.core.optimizer import Optimizer
+from metaswarm.core.problem import Problem
+from metaswarm.core.state import RunContext, SwarmState
+from metaswarm.core.termination import MaxEvaluations, MaxIterations
 
 
 class ShiftedSphere(Problem):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from ..state import RunContext, SwarmState
+from metaswarm.core.state import RunContext, SwarmState
 
 finite = dict(allow_nan=False, allow_infinity=False)
 
@@ -57,7 +57,7 @@ def swarm_states(draw, min_size: int = 1, max_size: int = 20, max_dim: int = 8, 
 
 def benchmark_problems(names=None, max_dim: int = 10):
     """Registered benchmark problems (from the installed plugins) with random dimensions."""
-    from ..registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     registry = get_registry()
     default = ["sphere", "ellipsoid", "rosenbrock", "rastrigin", "ackley", "griewank", "schwefel", "levy", "zakharov", "styblinski_tang"]

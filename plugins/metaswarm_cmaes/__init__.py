@@ -19,7 +19,7 @@ from typing import Literal
 from pydantic import Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, boundary_operator, hookimpl
-from metaswarm.params import Boundary, configured
+from metaswarm.blocks.swarm import Boundary, configured
 
 from .kernels import default_population_size, strategy
 from .operators import (

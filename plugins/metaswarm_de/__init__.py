@@ -14,7 +14,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, hookimpl
-from metaswarm.params import SwarmParams, configured
+from metaswarm.blocks.swarm import SwarmParams, configured
 
 from .jade import JADE_OPERATORS, JadeParams, build_jade
 from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams

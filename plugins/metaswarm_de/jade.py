@@ -18,7 +18,8 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
-from metaswarm.params import Params, SwarmParams, configured
+from metaswarm.core.params import Params
+from metaswarm.blocks.swarm import SwarmParams, configured
 
 
 # ------------------------------------------------------------------------------------- kernels

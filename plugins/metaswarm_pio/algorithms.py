@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 from pydantic import Field
 
 from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule
-from metaswarm.params import VelocitySwarmParams, configured
+from metaswarm.blocks.swarm import VelocitySwarmParams, configured
 
 from .operators import (
     LandmarkHalving, LandmarkHalvingParams, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams,

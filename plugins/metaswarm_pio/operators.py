@@ -15,8 +15,8 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm.initialization import VelocityOperator
-from metaswarm.params import Params
+from metaswarm.core.initialization import VelocityOperator
+from metaswarm.core.params import Params
 
 from .kernels import (
     greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,

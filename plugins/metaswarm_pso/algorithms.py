@@ -14,7 +14,7 @@ assembles in a run file.
 from __future__ import annotations
 
 from metaswarm import EVALUATE, Optimizer, Pipeline
-from metaswarm.params import VelocitySwarmParams, configured
+from metaswarm.blocks.swarm import VelocitySwarmParams, configured
 from metaswarm_pio import PredatorPrey, PredatorPreyParams, PreySelection
 
 from .operators import PersonalBest, PsoUpdate, PsoUpdateParams

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm.initialization import VelocityOperator
-from metaswarm.params import Params
+from metaswarm.core.initialization import VelocityOperator
+from metaswarm.core.params import Params
 
 from .kernels import improved_bests, pso_velocity
 

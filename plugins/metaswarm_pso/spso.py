@@ -19,8 +19,9 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline
-from metaswarm.initialization import UniformInit
-from metaswarm.params import Params, configured
+from metaswarm.core.initialization import UniformInit
+from metaswarm.core.params import Params
+from metaswarm.blocks.swarm import configured
 
 from .operators import PersonalBest, PsoUpdate
 

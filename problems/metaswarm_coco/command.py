@@ -21,7 +21,7 @@ def bundled_suite_path(name: str):
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    from metaswarm.cli import positive_int
+    from metaswarm.cli.main import positive_int
 
     p.add_argument("algorithms", nargs="*", metavar="ALGORITHM",
                    help="registered algorithm(s), side by side in the report (or give --suite)")
@@ -80,7 +80,7 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
     from metaswarm.experiments.store import prepare_out
     from metaswarm.experiments.runner import make_executor, run_tasks
     from metaswarm.experiments.store import Store
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     from .report import write_coco_report
     from .suite import execute_coco_run, plan_suite

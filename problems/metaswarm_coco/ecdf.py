@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from metaswarm.plotting import color_for
+from metaswarm.base.plotting import color_for
 
 #: Line styles after the palette's first colours, so that six or more algorithms stay apart.
 STYLES = ("-", "-", "-", "-", "--", "--", "-.", "-.", ":")
@@ -92,6 +92,6 @@ def plot_ecdfs(panels: Mapping[str, Mapping[str, Sequence[RunRuntimes]]], path: 
         ax.grid(True, alpha=0.3)
     fig.axes[0].legend(fontsize=8, loc="upper left")
     fig.suptitle(title)
-    from metaswarm.plotting import save_figure
+    from metaswarm.base.plotting import save_figure
 
     return save_figure(fig, path, dpi=110)

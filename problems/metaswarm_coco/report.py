@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.experiments.store import Store, Task, plain
-from metaswarm.io import write_text_atomic
+from metaswarm.base.io import write_text_atomic
 
 from .bbob import FUNCTION_GROUPS, function_group
 from .ecdf import RunRuntimes, TARGETS, plot_ecdfs, runtimes, solved_share

@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from metaswarm import ConfigError, MetaswarmError
-from metaswarm.config import AnyAlgorithmSpec, ProblemSpec, RunSpec, TerminationSpec, algorithm_spec
+from metaswarm.tools.config import AnyAlgorithmSpec, ProblemSpec, RunSpec, TerminationSpec, algorithm_spec
 from metaswarm.experiments.seeds import run_seed
 from metaswarm.experiments.store import Store, Task, plain, slug, task_key
-from metaswarm.io import read_mapping, write_text_atomic
+from metaswarm.base.io import read_mapping, write_text_atomic
 
 from .bbob import BBOB_DIMENSIONS, optimum
 
@@ -200,7 +200,7 @@ def execute_coco_run(task: Task) -> dict[str, Any]:
     """
     import cocoex
 
-    from metaswarm.registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     cocoex.log_level("warning")
     cpu0 = time.process_time()

@@ -14,8 +14,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from metaswarm.io import write_labelled_json
-from metaswarm.plotting import color_for, save_figure
+from metaswarm.base.io import write_labelled_json
+from metaswarm.base.plotting import color_for, save_figure
 
 from .benchmark import SpsoProblem
 

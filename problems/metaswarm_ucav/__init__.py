@@ -52,7 +52,7 @@ class ScenarioParams(CaseParams):
 
 
 def _build(case: str | None, params: CaseParams) -> UcavProblem:
-    from metaswarm.errors import ConfigError
+    from metaswarm.base.errors import ConfigError
 
     try:
         scenario = bundled_scenario(case) if case is not None else load_scenario(params.scenario)
@@ -64,7 +64,7 @@ def _build(case: str | None, params: CaseParams) -> UcavProblem:
 
 @hookimpl
 def metaswarm_problems():
-    from metaswarm.io import read_mapping
+    from metaswarm.base.io import read_mapping
 
     scenarios = Path(__file__).parent / "scenarios"
     entries = [   # descriptions read from the files: no terrain is loaded to register the problems

@@ -17,8 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from metaswarm.io import write_bytes_atomic
-from metaswarm.plotting import color_for, label_text
+from metaswarm.base.io import write_bytes_atomic
+from metaswarm.base.plotting import color_for, label_text
 
 from .plots import TERRAIN_CMAP, ZONE_COLOR, flight_time, plot_extent, smoothed, terrain_grid
 from .scenario import Scenario

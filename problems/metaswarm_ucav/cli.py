@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from metaswarm.entries import Command
-from metaswarm.errors import ConfigError
+from metaswarm.registry.entries import Command
+from metaswarm.base.errors import ConfigError
 
 from .cost import TERM_KEYS, as_polylines, evaluate_polylines
 from .problem import UcavProblem
@@ -123,9 +123,9 @@ def json_number(value):
 
 
 def _run(args: argparse.Namespace) -> int:
-    from metaswarm.config import parse_assignment
-    from metaswarm.io import read_mapping
-    from metaswarm.registry import get_registry
+    from metaswarm.tools.config import parse_assignment
+    from metaswarm.base.io import read_mapping
+    from metaswarm.registry.manager import get_registry
 
     params = dict(parse_assignment(item) for item in args.problem_set or ())
     problem = get_registry().make_problem(args.problem, **params)

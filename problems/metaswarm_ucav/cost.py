@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 from .scenario import Scenario
 from .smoothing import connections_possible
@@ -279,7 +279,7 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
 
     The first point must be S and the last T: horizontally within ``tolerance``, with the
     altitude given in the scenario or the one raised by U2 (the raised one is used).
-    Raises :class:`~metaswarm.errors.ConfigError` naming what is wrong.
+    Raises :class:`~metaswarm.base.errors.ConfigError` naming what is wrong.
     """
     try:
         W = np.array(waypoints, dtype=float)

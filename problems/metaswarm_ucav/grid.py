@@ -40,7 +40,7 @@ from typing import Literal
 
 import numpy as np
 
-from metaswarm.errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 from .terrain import Terrain
 

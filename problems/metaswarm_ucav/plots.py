@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
-from metaswarm.plotting import MAX_TITLE, color_for, label_text
+from metaswarm.base.plotting import MAX_TITLE, color_for, label_text
 
 from .scenario import Scenario
 from .smoothing import SmoothedPath, smooth_path

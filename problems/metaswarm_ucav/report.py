@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from metaswarm.io import write_labelled_json
-from metaswarm.plotting import save_figure
+from metaswarm.base.io import write_labelled_json
+from metaswarm.base.plotting import save_figure
 
 from .cost import RECHECK_SAMPLE_STEP, TERM_KEYS
 from .problem import UcavProblem

@@ -20,8 +20,8 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from metaswarm.errors import ConfigError, config_error
-from metaswarm.io import read_mapping
+from metaswarm.base.errors import ConfigError, config_error
+from metaswarm.base.io import read_mapping
 
 from .terrain import SineTerrain, Terrain
 from .truth import Truth

@@ -127,7 +127,7 @@ class Terrain(ABC):
     def height_range(self, x_range, y_range, grid_step: float) -> tuple[float, float]:
         """``(min, max)`` of the terrain over the map rectangle, on the grid of U7 (both ends
         of each range included, U13)."""
-        from metaswarm.limits import check_memory
+        from metaswarm.base.limits import check_memory
 
         nx, ny = ((float(r[1]) - float(r[0])) / grid_step + 2 for r in (x_range, y_range))
         check_memory(3 * 8 * nx * ny, f"the terrain grid at grid_step = {grid_step:g} ({nx:,.0f} × {ny:,.0f} points)")

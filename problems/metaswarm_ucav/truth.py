@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from metaswarm.errors import ConfigError, config_error
-from metaswarm.io import read_mapping
+from metaswarm.base.errors import ConfigError, config_error
+from metaswarm.base.io import read_mapping
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 

@@ -23,9 +23,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
-from metaswarm.errors import ConfigError
-from metaswarm.io import write_text_atomic
-from metaswarm.plotting import save_figure
+from metaswarm.base.errors import ConfigError
+from metaswarm.base.io import write_text_atomic
+from metaswarm.base.plotting import save_figure
 
 from ..animation import BlitGifWriter
 from ..plots import TERRAIN_CMAP, ZONE_COLOR, terrain_grid

@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from metaswarm.config import TerminationSpec
-from metaswarm.errors import ConfigError
+from metaswarm.tools.config import TerminationSpec
+from metaswarm.base.errors import ConfigError
 
 from ..cost import cost_model
 from ..problem import UcavProblem
@@ -163,8 +163,8 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
 
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
-    with ``algorithm`` (an :class:`~metaswarm.config.AlgorithmSpec` or composed spec)."""
-    from metaswarm.registry import get_registry
+    with ``algorithm`` (an :class:`~metaswarm.tools.config.AlgorithmSpec` or composed spec)."""
+    from metaswarm.registry.manager import get_registry
 
     registry = registry or get_registry()
     truth = truth if truth is not None else Truth()

@@ -16,10 +16,10 @@ from typing import Any
 
 import pluggy
 
-from . import hookspecs
-from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
-from .errors import PluginError, UnknownNameError
-from .operator import Operator
+from metaswarm.registry import hookspecs
+from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
+from metaswarm.base.errors import PluginError, UnknownNameError
+from metaswarm.core.operator import Operator
 
 ENTRY_POINT_GROUP = "metaswarm.plugins"
 #: Environment variable listing plugins (entry-point names) not to load, e.g. to settle a name conflict.

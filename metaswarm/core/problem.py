@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 
 def box_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
@@ -106,7 +106,7 @@ class FunctionProblem(Problem):
     ``(n, d)`` and returns the ``n`` costs. ``vectorized=False``: ``function(x)`` takes one
     point of shape ``(d,)`` and returns one number; the problem calls it row by row (a Python
     loop: write the function for batches where speed matters). A function that returns the
-    wrong shape for its mode gets a :class:`~metaswarm.errors.ConfigError` saying which mode fits.
+    wrong shape for its mode gets a :class:`~metaswarm.base.errors.ConfigError` saying which mode fits.
 
     >>> import numpy as np
     >>> p = FunctionProblem(lambda X: (X**2).sum(axis=1), lower=[-5] * 3, upper=[5] * 3)

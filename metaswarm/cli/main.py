@@ -16,12 +16,12 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from .entries import Command
-from .describe import describe_command
-from .cliutil import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
-from .progress import end_run, iteration_log, run_progress
-from .errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
-from .io import out_dir_argument
+from metaswarm.registry.entries import Command
+from metaswarm.tools.describe import describe_command
+from metaswarm.tools.cliargs import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
+from metaswarm.tools.progress import end_run, iteration_log, run_progress
+from metaswarm.base.errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
+from metaswarm.base.io import out_dir_argument
 
 PROG = "metaswarm"
 
@@ -32,11 +32,11 @@ def _configure_list(p: argparse.ArgumentParser) -> None:
 
 
 def _run_list(args: argparse.Namespace) -> int:
-    from .registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     registry = get_registry()
     if args.json:
-        from .describe import listing as full_listing
+        from metaswarm.tools.describe import listing as full_listing
 
         listing = full_listing(registry)
         print(json.dumps(listing, indent=2, default=str))
@@ -83,8 +83,8 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
 
 
 def run_spec_from_args(args: argparse.Namespace):
-    """The :class:`~metaswarm.config.RunSpec` a ``run`` command line describes (all validation here)."""
-    from .config import RunSpec, algorithm_spec, load_run_spec
+    """The :class:`~metaswarm.tools.config.RunSpec` a ``run`` command line describes (all validation here)."""
+    from metaswarm.tools.config import RunSpec, algorithm_spec, load_run_spec
 
     if args.config is not None:
         base = load_run_spec(args.config).model_dump(mode="python")
@@ -123,8 +123,8 @@ def run_spec_from_args(args: argparse.Namespace):
 
 
 def _run_run(args: argparse.Namespace) -> int:
-    from .plotting import plot_convergence
-    from .registry import get_registry
+    from metaswarm.base.plotting import plot_convergence
+    from metaswarm.registry.manager import get_registry
 
     registry = get_registry()
     spec = run_spec_from_args(args)
@@ -140,7 +140,7 @@ def _run_run(args: argparse.Namespace) -> int:
     if args.checkpoint is not None and args.checkpoint.is_dir():
         raise UsageError(f"--checkpoint {args.checkpoint}: is a directory; give a file name")
     if args.checkpoint is not None and args.checkpoint.exists():
-        from .checkpoint import Checkpoint
+        from metaswarm.core.checkpoint import Checkpoint
 
         resume = Checkpoint.load(args.checkpoint)
         if not args.quiet:
@@ -148,7 +148,7 @@ def _run_run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
     from contextlib import nullcontext
 
-    from .parallel import dask_client
+    from metaswarm.core.parallel import dask_client
 
     try:
         with dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
@@ -166,7 +166,7 @@ def _run_run(args: argparse.Namespace) -> int:
         payload["solution"] = metrics
 
     if args.out is not None:
-        from .io import write_text_atomic
+        from metaswarm.base.io import write_text_atomic
 
         written = [args.out / "result.json"]
         write_text_atomic(written[0], json.dumps(payload, indent=2))
@@ -214,7 +214,7 @@ BUILTIN_COMMANDS = (
 def _optional_core_commands() -> list[Command]:
     commands = []
     try:
-        from .experiments.command import COMMANDS
+        from metaswarm.experiments.command import COMMANDS
     except ImportError:
         COMMANDS = ()
     commands.extend(COMMANDS)
@@ -235,11 +235,13 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
         description="metaswarm: swarm and evolutionary optimisation from composable operators.",
         epilog="Run 'metaswarm COMMAND --help' for a command's options.",
     )
-    from . import __version__
+    from importlib.metadata import version
+
+    __version__ = version("metaswarm")
 
     parser.add_argument("--version", action="version", version=f"metaswarm {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
-    from .registry import configures_cleanly
+    from metaswarm.registry.manager import configures_cleanly
 
     for command in filter(configures_cleanly, commands):  # a plugin command whose configure() raises is skipped
         p = sub.add_parser(command.name, help=command.help, description=command.description or command.help,
@@ -253,7 +255,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``metaswarm`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        from .registry import get_registry
+        from metaswarm.registry.manager import get_registry
 
         parser = build_parser(all_commands(get_registry()))
         try:

@@ -37,11 +37,11 @@ from typing import Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_serializer, model_validator
 
-from .errors import ConfigError, config_error, shorten
-from .io import read_mapping
-from .validation import check_plain_data, no_bool_numbers
-from .operator import EVALUATE, Phase, Pipeline, Schedule
-from .termination import Termination, termination as make_termination
+from metaswarm.base.errors import ConfigError, config_error, shorten
+from metaswarm.base.io import read_mapping
+from metaswarm.base.validation import check_plain_data, no_bool_numbers
+from metaswarm.core.pipeline import EVALUATE, Phase, Pipeline, Schedule
+from metaswarm.core.termination import Termination, termination as make_termination
 
 
 class _Model(BaseModel):
@@ -81,12 +81,12 @@ class ProblemSpec(_NamedSpec):
 
     def build(self, registry=None):
         """The registered problem, or for a ``"module:function"`` name your own (see
-        :func:`~metaswarm.problem.problem_from_reference`)."""
+        :func:`~metaswarm.core.problem.problem_from_reference`)."""
         if ":" in self.name:
-            from .problem import problem_from_reference
+            from metaswarm.core.problem import problem_from_reference
 
             return problem_from_reference(self.name, self.params)
-        from .registry import get_registry
+        from metaswarm.registry.manager import get_registry
 
         return (registry or get_registry()).make_problem(self.name, **self.params)
 
@@ -105,7 +105,7 @@ class AlgorithmSpec(_NamedSpec):
         return self.name
 
     def build(self, registry=None):
-        from .registry import get_registry
+        from metaswarm.registry.manager import get_registry
 
         return (registry or get_registry()).make_algorithm(self.name, **self.params)
 
@@ -161,8 +161,8 @@ class ComposedAlgorithmSpec(_Model):
         return self.label
 
     def build(self, registry=None):
-        from .optimizer import Optimizer
-        from .registry import get_registry
+        from metaswarm.core.optimizer import Optimizer
+        from metaswarm.registry.manager import get_registry
 
         registry = registry or get_registry()
         phases = [
@@ -219,14 +219,14 @@ class TerminationSpec(_Model):
         return make_termination(**values)
 
 
-#: The kind of run of a :class:`RunSpec` unless it names another (a plugin's :class:`~metaswarm.entries.RunKind`).
+#: The kind of run of a :class:`RunSpec` unless it names another (a plugin's :class:`~metaswarm.registry.entries.RunKind`).
 OPTIMIZE = "optimize"
 
 
 class RunSpec(_Model):
     """One run: problem × algorithm × termination × seed.
 
-    ``kind`` names a :class:`~metaswarm.entries.RunKind` registered by a plugin and ``run`` holds
+    ``kind`` names a :class:`~metaswarm.registry.entries.RunKind` registered by a plugin and ``run`` holds
     its parameters; the default kind, ``optimize``, is a plain optimisation run (and, so that
     the keys of earlier records stay valid, is written without these two fields).
     """
@@ -254,7 +254,7 @@ class RunSpec(_Model):
     def execute_kind(self, registry, problem=None) -> tuple[Any, dict[str, Any]]:
         """Do the run of any kind: ``(result, metrics)``. Metrics of an optimisation run come from
         the ``metaswarm_solution_metrics`` hook; another kind returns its own."""
-        from .registry import get_registry
+        from metaswarm.registry.manager import get_registry
 
         registry = registry or get_registry()
         problem = problem if problem is not None else self.problem.build(registry)
@@ -271,12 +271,12 @@ class RunSpec(_Model):
 
         ``problem`` and ``optimizer`` are objects already built from this spec, for callers
         that reuse a problem across runs or need the optimizer before the run. ``run_options``
-        go to :meth:`Optimizer.run <metaswarm.optimizer.Optimizer.run>` (``workers``, ``checkpoint``...).
+        go to :meth:`Optimizer.run <metaswarm.core.optimizer.Optimizer.run>` (``workers``, ``checkpoint``...).
         """
         if self.kind != OPTIMIZE:
             raise ConfigError(f"a run of kind '{self.kind}' is done by execute_kind (e.g. in an experiment), "
                               f"not as an optimisation run")
-        from .limits import check_run_memory
+        from metaswarm.base.limits import check_run_memory
 
         problem = problem if problem is not None else self.problem.build(registry)
         optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)

@@ -1,104 +1,21 @@
-"""Operators, pipelines and schedules: how algorithms are composed.
+"""Pipelines and schedules: how operators compose into an algorithm.
 
-An :class:`Operator` is one small step (one paper equation group) on the explicit
-:class:`~metaswarm.state.SwarmState`. A :class:`Pipeline` is a sequence of operators and
-:data:`EVALUATE` markers; one pass through it is one iteration. A :class:`Schedule` runs
-pipelines in phases (basic PIO runs map and compass, then landmark).
-
-The engine (:class:`~metaswarm.optimizer.Optimizer`) interprets the pipeline: it applies each
+A :class:`Pipeline` is a sequence of operators and :data:`EVALUATE` markers; one pass through it
+is one iteration. A :class:`Schedule` runs pipelines in phases (basic PIO runs map and compass,
+then landmark). The engine (:mod:`metaswarm.core.engine`) interprets a pipeline: it applies each
 operator's returned fields to the state and, at each :data:`EVALUATE`, hands the positions out
 for evaluation, so it alone counts FEs, keeps the best-so-far and can suspend for ask/tell.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any, ClassVar, Union
+from typing import Union
 
-from pydantic import BaseModel, ConfigDict, ValidationError
-
-from .errors import ConfigError, config_error
-from .state import RunContext, SwarmState
-
-
-class NoParams(BaseModel):
-    """Hyperparameters of an operator that has none."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Operator:
-    """Base class of operators.
-
-    Subclasses set ``name`` (registry name), ``description`` (one line) and ``Params`` (a
-    pydantic model of the hyperparameters with their defaults and allowed ranges), and
-    implement :meth:`step`; :meth:`setup` is optional.
-
-    ``Operator(**hyperparameters)`` validates the hyperparameters once, here, and raises
-    :class:`~metaswarm.errors.ConfigError` naming the field, the value and what is allowed.
-    The validated values are ``self.params``.
-
-    Contract (checked by :func:`metaswarm.testing.check_operator`): ``step`` keeps shapes and
-    dtypes, modifies neither the state, its arrays nor the context, keeps no run state on the
-    operator object, draws its randomness from ``ctx.rng`` (its output changes with that seed
-    unless it declares ``deterministic``), and works for ``n = 1`` and ``d = 1``. Operators on
-    the hot path also use no per-individual Python loop (a review matter: no test can see it).
-    """
-
-    name: ClassVar[str] = ""
-    description: ClassVar[str] = ""
-    Params: ClassVar[type[BaseModel]] = NoParams
-    #: State fields this operator reads beyond the standard ones (``X``, ``costs``, ``best_x``,
-    #: ``best_cost``, ``iteration``, ``evaluations``). A pipeline in which no earlier step (or
-    #: any operator's ``setup``) provides them is rejected when it is built.
-    requires: ClassVar[tuple[str, ...]] = ()
-    #: State fields ``step`` or ``setup`` may return.
-    provides: ClassVar[tuple[str, ...]] = ("X",)
-    #: Fields it provides that hold one row per individual (they follow their individual when a
-    #: population is sorted or shrunk).
-    per_individual: ClassVar[tuple[str, ...]] = ()
-    #: True if ``step`` may change the number of individuals (initialisation; landmark halving, Eq. 18).
-    resizes_population: ClassVar[bool] = False
-    #: True if ``step`` always returns positions inside the box (boundary handling).
-    keeps_in_bounds: ClassVar[bool] = False
-    #: True if ``step`` draws no random numbers: its output is a function of the state and the
-    #: context's bounds alone (clipping, greedy selection). Otherwise it must draw from ``ctx.rng``.
-    deterministic: ClassVar[bool] = False
-    #: State fields ``setup`` returns (available from the first iteration on).
-    setup_provides: ClassVar[tuple[str, ...]] = ()
-
-    def __init__(self, **params: Any):
-        from .validation import check_plain_data, reject_bools
-
-        reject_bools(self.Params, params, f"operator '{self.name or type(self).__name__}'")
-        try:
-            self.params = self.Params(**params)
-        except ValidationError as exc:
-            raise config_error(f"operator '{self.name or type(self).__name__}'", exc, self.Params.model_fields) from None
-        check_plain_data(self.params.model_dump(), f"operator '{self.name or type(self).__name__}'")
-
-    def setup(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any] | None:
-        """Fields to add once, after the initial population is evaluated (e.g. personal bests)."""
-        return None
-
-    def step(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any]:
-        """Return the new values of the fields this step changes (e.g. ``{"X": ..., "V": ...}``)."""
-        raise NotImplementedError
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
-        return f"{type(self).__name__}({args})"
-
-    def __eq__(self, other: object) -> bool:
-        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
-
-    def __hash__(self) -> int:
-        return hash((type(self), tuple(self.params.model_dump().items())))
-
-
-STANDARD_FIELDS = frozenset({"X", "costs", "best_x", "best_cost", "iteration", "evaluations"})
-
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.operator import Operator
+from metaswarm.core.state import STANDARD_FIELDS
 
 def check_fields(init: "Pipeline", schedule: "Schedule") -> None:
     """Raise :class:`ConfigError` if an operator reads a field no earlier step provides."""
@@ -238,7 +155,7 @@ class Phase:
 class Schedule:
     """Phases run one after the other; the last phase continues until termination.
 
-    >>> from metaswarm.operator import Schedule, Phase, Pipeline
+    >>> from metaswarm.core.operator import Schedule, Phase, Pipeline
     >>> Schedule([Phase(Pipeline(), share=0.75), Phase(Pipeline())]).phase_ends(200)
     [150]
     """

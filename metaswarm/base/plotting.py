@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from .io import write_bytes_atomic
-from .result import Result
+from metaswarm.base.io import write_bytes_atomic
+from metaswarm.core.result import Result
 
 PALETTE = ("#1b6ca8", "#d1495b", "#2e933c", "#edae49", "#6a4c93", "#00798c", "#8f2d56", "#5c5c5c")
 
@@ -43,7 +43,7 @@ def label_text(text: str, limit: int = MAX_LABEL) -> str:
 
 def save_figure(fig, path: str | Path, **savefig_kwargs) -> Path:
     """Render ``fig`` in memory and write it atomically: a full disk or a size limit leaves no
-    truncated image behind (:class:`~metaswarm.errors.OutputError`), and a symlink planted at
+    truncated image behind (:class:`~metaswarm.base.errors.OutputError`), and a symlink planted at
     ``path`` is replaced, never written through."""
     path = Path(path)
     buffer = io.BytesIO()

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import UsageError  # also the CLI's: an inconsistent command line (neither --config nor --problem)
+from metaswarm.base.errors import UsageError  # also the CLI's: an inconsistent command line (neither --config nor --problem)
 
 __all__ = ["UsageError", "assignments", "check_out_dir", "nonnegative_int", "positive_int"]
 
@@ -33,14 +33,14 @@ nonnegative_int = _whole_number_at_least(0)
 
 def assignments(items: Sequence[str] | None) -> dict[str, Any]:
     """``K=V`` options (``--set``, ``--problem-set``) as a mapping."""
-    from .config import parse_assignment
+    from metaswarm.tools.config import parse_assignment
 
     return dict(parse_assignment(item) for item in items or ())
 
 
 def check_out_dir(out: Path, protected: Sequence[str], overwrite: bool) -> None:
     """Fail early, before any work, if ``out`` cannot take the results or would lose earlier ones."""
-    from .io import prepare_out_dir
+    from metaswarm.base.io import prepare_out_dir
 
     prepare_out_dir(out, files=protected)
     if not overwrite:

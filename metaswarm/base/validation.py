@@ -1,6 +1,6 @@
 """Checks on input data that parsers and pydantic's lax mode let through.
 
-* :func:`check_plain_data`: nesting deeper than :data:`~metaswarm.limits.MAX_DEPTH` and
+* :func:`check_plain_data`: nesting deeper than :data:`~metaswarm.base.limits.MAX_DEPTH` and
   non-finite numbers (``nan``, ``inf``) anywhere in data read from a file or a command line;
   a NaN would otherwise become ``null`` when a run spec is saved, so the report and the runs
   would disagree.
@@ -16,8 +16,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from .errors import ConfigError, shorten
-from .limits import MAX_DEPTH
+from metaswarm.base.errors import ConfigError, shorten
+from metaswarm.base.limits import MAX_DEPTH
 
 
 def _key_path(parts: list) -> str:

@@ -7,6 +7,9 @@ from typing import Any
 
 import numpy as np
 
+#: The fields every run's state has, kept up to date by the engine.
+STANDARD_FIELDS = frozenset({"X", "costs", "best_x", "best_cost", "iteration", "evaluations"})
+
 
 class SwarmState:
     """The state of one run: a namespace of arrays and counters.

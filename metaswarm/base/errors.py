@@ -44,7 +44,7 @@ class OutputError(MetaswarmError):
 
 
 class LimitError(ConfigError):
-    """The input asks for more than a documented limit allows (memory, runs, file size); see :mod:`metaswarm.limits`."""
+    """The input asks for more than a documented limit allows (memory, runs, file size); see :mod:`metaswarm.base.limits`."""
 
 
 #: Longest piece of user input a message repeats; the rest is elided (never echo a 1 MB input back).

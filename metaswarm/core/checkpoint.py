@@ -9,7 +9,7 @@ rebuilds its loop from these values and the resumed run draws exactly the number
 uninterrupted run would have drawn.
 
 >>> import metaswarm as ms
->>> from metaswarm.checkpoint import Checkpoint
+>>> from metaswarm.core.checkpoint import Checkpoint
 >>> # opt.run(problem, termination, seed=1, checkpoint="run.ckpt", checkpoint_every=10)
 >>> # opt.run(problem, termination, resume="run.ckpt")   # same Result as without interruption
 
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 FORMAT = "metaswarm-checkpoint"
 VERSION = 1
@@ -62,8 +62,8 @@ class Checkpoint:
 
     def save(self, path: str | Path) -> Path:
         """Write the checkpoint atomically: a reader sees the previous checkpoint or this one; a file
-        that cannot be written raises :class:`~metaswarm.errors.OutputError` naming it."""
-        from .io import write_bytes_atomic
+        that cannot be written raises :class:`~metaswarm.base.errors.OutputError` naming it."""
+        from metaswarm.base.io import write_bytes_atomic
 
         payload = {"format": FORMAT, "version": VERSION, **self.__dict__}
         path = Path(path)

@@ -24,9 +24,9 @@ import pluggy
 if TYPE_CHECKING:
     import numpy as np
 
-    from .entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
-    from .operator import Operator
-    from .problem import Problem
+    from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
+    from metaswarm.core.operator import Operator
+    from metaswarm.core.problem import Problem
 
 PROJECT = "metaswarm"
 hookspec = pluggy.HookspecMarker(PROJECT)
@@ -45,32 +45,32 @@ def metaswarm_operators() -> "Sequence[type[Operator]]":
 
 @hookspec
 def metaswarm_algorithms() -> "Sequence[AlgorithmEntry]":
-    """Return :class:`~metaswarm.entries.AlgorithmEntry` objects: named, parameterised algorithms.
+    """Return :class:`~metaswarm.registry.entries.AlgorithmEntry` objects: named, parameterised algorithms.
 
     An entry's ``build(params)`` receives its validated ``params`` model and returns an
-    :class:`~metaswarm.optimizer.Optimizer`.
+    :class:`~metaswarm.core.optimizer.Optimizer`.
     """
 
 
 @hookspec
 def metaswarm_problems() -> "Sequence[ProblemEntry]":
-    """Return :class:`~metaswarm.entries.ProblemEntry` objects: named, parameterised problems."""
+    """Return :class:`~metaswarm.registry.entries.ProblemEntry` objects: named, parameterised problems."""
 
 
 @hookspec
 def metaswarm_commands() -> "Sequence[Command]":
-    """Return extra :class:`~metaswarm.entries.Command` objects for the ``metaswarm`` CLI."""
+    """Return extra :class:`~metaswarm.registry.entries.Command` objects for the ``metaswarm`` CLI."""
 
 
 @hookspec
 def metaswarm_experiments() -> "Sequence[ExperimentEntry]":
-    """Return bundled experiments (:class:`~metaswarm.entries.ExperimentEntry`), run by name with
+    """Return bundled experiments (:class:`~metaswarm.registry.entries.ExperimentEntry`), run by name with
     ``metaswarm reproduce NAME``."""
 
 
 @hookspec
 def metaswarm_run_kinds() -> "Sequence[RunKind]":
-    """Return :class:`~metaswarm.entries.RunKind` objects: kinds of run other than optimisation
+    """Return :class:`~metaswarm.registry.entries.RunKind` objects: kinds of run other than optimisation
     (e.g. flying a plan and replanning), used by experiment specs with ``[run] kind = NAME``."""
 
 

@@ -1,6 +1,6 @@
 """Termination criteria. Combine them with ``|``: the run stops at the first one met.
 
->>> from metaswarm.termination import MaxIterations, MaxEvaluations
+>>> from metaswarm.core.termination import MaxIterations, MaxEvaluations
 >>> t = MaxIterations(200) | MaxEvaluations(90_000)
 >>> [c.reason for c in t.criteria]
 ['max_iterations', 'max_evaluations']
@@ -12,7 +12,7 @@ import math
 import time
 from dataclasses import dataclass
 
-from .errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ for into as many contiguous row blocks as there are workers, evaluates the block
 time and joins the costs in row order. The engine sees the same costs as from
 ``problem.evaluate(X)``, so a seeded run gives the same result as a serial one, provided the
 problem's cost of a row does not depend on the other rows of its batch (the
-:class:`~metaswarm.problem.Problem` contract).
+:class:`~metaswarm.core.problem.Problem` contract).
 
 ``workers`` is one of
 
@@ -13,7 +13,7 @@ problem's cost of a row does not depend on the other rows of its batch (the
 - a Dask ``distributed.Client``: the problem is sent to every worker once (``scatter``);
 - any :class:`concurrent.futures.Executor`: the problem travels with every block.
 
-The problem (for :func:`~metaswarm.optimizer.minimize`, your function) must be picklable:
+The problem (for :func:`~metaswarm.core.optimizer.minimize`, your function) must be picklable:
 defined at module level, not a lambda or a local function.
 
 >>> # ms.minimize(expensive, bounds, algorithm="pso", evaluations=20_000, workers=4)
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from metaswarm.base.errors import ConfigError
 
 _PROBLEM = None  # the problem of this worker process (ParallelEvaluator with N processes)
 
@@ -50,7 +50,7 @@ def _is_dask_client(obj: Any) -> bool:
     return all(callable(getattr(obj, name, None)) for name in ("scatter", "submit", "gather"))
 
 
-def process_context(preload: str = "metaswarm.parallel"):
+def process_context(preload: str = "metaswarm.core.parallel"):
     """Start method of local worker processes: a fork server where there is one (workers start
     without inheriting threads, and quickly: forked from a server that imported ``preload``
     once), else spawn. The one place the project chooses how local processes start."""

@@ -15,21 +15,17 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 
-from .boundary import VelocityReset, boundary_operator
-from .errors import ConfigError
-from .initialization import UniformInit
-from .operator import EVALUATE, Operator, Pipeline
+from metaswarm.blocks.boundary import VelocityReset, boundary_operator
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.initialization import UniformInit
+from metaswarm.core.pipeline import EVALUATE, Pipeline
+from metaswarm.core.operator import Operator
+from metaswarm.core.params import Params
 
-#: Names of the boundary handlers (spec A2); see :mod:`metaswarm.boundary`.
+#: Names of the boundary handlers (spec A2); see :mod:`metaswarm.blocks.boundary`.
 Boundary = Literal["random_reinit", "clip", "reflect"]
-
-
-class Params(BaseModel):
-    """Base of hyperparameter models: unknown fields, NaN and inf are rejected; values are frozen."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class SwarmParams(Params):

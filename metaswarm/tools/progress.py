@@ -182,7 +182,7 @@ def iteration_log(stream=None):
 def run_progress(optimizer, problem, termination, mode: str = "auto"):
     """:func:`progress_callback` for one run: counted in FEs when the budget is FEs only, else in
     iterations (the termination's, or the optimizer's planned length)."""
-    from .termination import limits
+    from metaswarm.core.termination import limits
 
     max_it, max_fe = limits(termination) if termination is not None else (optimizer.planned_iterations, None)
     unit, total = ("FE", max_fe) if max_fe is not None and max_it is None else ("it", max_it)

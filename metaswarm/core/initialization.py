@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .operator import Operator
+from metaswarm.core.operator import Operator
 
 
 class UniformInitParams(BaseModel):

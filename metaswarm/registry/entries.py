@@ -7,13 +7,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel
 
-from .errors import config_error
-
-
-class NoParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+from metaswarm.core.params import NoParams, validate_params
 
 
 @dataclass(frozen=True)
@@ -28,15 +24,7 @@ class _BuiltEntry:
 
     def validate(self, values: dict[str, Any]) -> BaseModel:
         """The validated ``params`` model; a :class:`ConfigError` names field, value and range."""
-        from .validation import check_plain_data, reject_bools
-
-        reject_bools(self.params, values, f"{self.kind} '{self.name}'")
-        try:
-            model = self.params(**values)
-        except ValidationError as exc:
-            raise config_error(f"{self.kind} '{self.name}'", exc, self.params.model_fields) from None
-        check_plain_data(model.model_dump(), f"{self.kind} '{self.name}'")  # e.g. "nan" read as a float
-        return model
+        return validate_params(self.params, values, f"{self.kind} '{self.name}'")
 
     def create(self, **values: Any):
         """Validate ``values`` and build; the object carries ``name`` and its ``params`` as plain data."""
@@ -49,7 +37,7 @@ class _BuiltEntry:
 
 @dataclass(frozen=True)
 class AlgorithmEntry(_BuiltEntry):
-    """A named algorithm: ``build(params)`` returns an :class:`~metaswarm.optimizer.Optimizer`.
+    """A named algorithm: ``build(params)`` returns an :class:`~metaswarm.core.optimizer.Optimizer`.
 
     ``params`` is a pydantic model of the hyperparameters with defaults and allowed ranges.
     """
@@ -59,7 +47,7 @@ class AlgorithmEntry(_BuiltEntry):
 
 @dataclass(frozen=True)
 class ProblemEntry(_BuiltEntry):
-    """A named problem: ``build(params)`` returns a :class:`~metaswarm.problem.Problem`."""
+    """A named problem: ``build(params)`` returns a :class:`~metaswarm.core.problem.Problem`."""
 
     #: Parameter sets the conformance suite builds and checks (the defaults, unless a parameter is required).
     examples: tuple[dict[str, Any], ...] = ({},)
@@ -71,7 +59,7 @@ class Command:
     """A ``metaswarm`` subcommand.
 
     ``configure(parser)`` adds the arguments; ``run(args)`` does the work and returns the exit
-    code. Raise :class:`~metaswarm.errors.MetaswarmError` for bad input: the CLI prints its
+    code. Raise :class:`~metaswarm.base.errors.MetaswarmError` for bad input: the CLI prints its
     message on one line and exits with code 2.
     """
 
@@ -87,9 +75,9 @@ class RunKind:
     """A kind of run besides optimisation, for experiment specs (``[run] kind = NAME``).
 
     ``execute(spec, params, problem, registry)`` does one run of the
-    :class:`~metaswarm.config.RunSpec` ``spec`` (problem, algorithm, seed) with the validated
+    :class:`~metaswarm.tools.config.RunSpec` ``spec`` (problem, algorithm, seed) with the validated
     ``params`` model, on the problem already built from ``spec.problem``, and returns ``(result,
-    metrics)``: a :class:`~metaswarm.result.Result` (its ``best_cost`` is what the report compares
+    metrics)``: a :class:`~metaswarm.core.result.Result` (its ``best_cost`` is what the report compares
     unless the section names a metric) and a mapping of plain numbers. It must be deterministic
     for a seed so that resumed and parallel experiments agree.
     """
@@ -100,10 +88,8 @@ class RunKind:
     description: str = ""
 
     def validate(self, values: dict[str, Any]) -> BaseModel:
-        try:
-            return self.params(**values)
-        except ValidationError as exc:
-            raise config_error(f"run kind '{self.name}'", exc) from None
+        """The validated ``params`` model, by the same rules as every other parameter model."""
+        return validate_params(self.params, values, f"run kind '{self.name}'")
 
 
 @dataclass(frozen=True)

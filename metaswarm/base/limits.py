@@ -2,7 +2,7 @@
 
 Bad input must not take the machine down or hang a command, so every file size, memory
 estimate and number of runs is checked against a documented limit first; a value over it is
-refused with a :class:`~metaswarm.errors.LimitError` that gives the estimate, the limit and the
+refused with a :class:`~metaswarm.base.errors.LimitError` that gives the estimate, the limit and the
 environment variable that changes it:
 
 =============================  ===========================================  ==========================
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import os
 
-from .errors import ConfigError, LimitError
+from metaswarm.base.errors import ConfigError, LimitError
 
 #: Deepest nesting of tables/lists accepted in an input file.
 MAX_DEPTH = 64

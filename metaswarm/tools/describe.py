@@ -13,7 +13,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from .errors import UnknownNameError
+from metaswarm.base.errors import UnknownNameError
 
 SPEC_ITEM = re.compile(r"\b[AU]\d{1,2}\b")
 KINDS = (("algorithm", "algorithms"), ("operator", "operators"), ("problem", "problems"))
@@ -101,7 +101,7 @@ def describe_entry(registry, kind: str, registered) -> dict[str, Any]:
 def describe(registry, name: str) -> list[dict[str, Any]]:
     """The descriptions of every algorithm, operator and problem called ``name`` (usually one).
 
-    An unknown name raises :class:`~metaswarm.errors.UnknownNameError` with the closest names.
+    An unknown name raises :class:`~metaswarm.base.errors.UnknownNameError` with the closest names.
     """
     found = []
     for kind, attr in KINDS:
@@ -167,7 +167,7 @@ def _configure(p) -> None:
 def _run(args) -> int:
     import json
 
-    from .registry import get_registry
+    from metaswarm.registry.manager import get_registry
 
     found = describe(get_registry(), args.name)
     if args.json:
@@ -178,7 +178,7 @@ def _run(args) -> int:
 
 
 def _command():
-    from .entries import Command
+    from metaswarm.registry.entries import Command
 
     return Command(
         "describe", "show the parameters of an algorithm, operator or problem", _configure, _run,

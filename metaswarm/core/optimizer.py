@@ -9,20 +9,20 @@ from __future__ import annotations
 import math
 import secrets
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .checkpoint import Checkpoint
-from .errors import ConfigError, UsageError
-from .initialization import UniformInit
-from .operator import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
-from .problem import FunctionProblem, Problem, box_bounds, function_bounds, start_points
-from .result import Result
-from .state import RunContext, SwarmState
-from .termination import MaxIterations, Progress, Termination, limits, termination as make_termination
+from metaswarm.core.checkpoint import Checkpoint
+from metaswarm.base.errors import ConfigError, UsageError
+from metaswarm.core.initialization import UniformInit
+from metaswarm.core.pipeline import EVALUATE, Evaluate, Pipeline, Schedule, check_fields, per_individual_fields
+from metaswarm.core.problem import Problem, box_bounds, start_points
+from metaswarm.core.result import Result
+from metaswarm.core.state import RunContext, SwarmState
+from metaswarm.core.termination import MaxIterations, Progress, Termination, limits
 
 #: ``callback(state, ctx)`` is called after every iteration; returning ``True`` stops the run.
 Callback = Callable[[SwarmState, RunContext], "bool | None"]
@@ -34,7 +34,7 @@ class Optimizer:
     Parameters
     ----------
     schedule:
-        A :class:`~metaswarm.operator.Schedule`, or a :class:`~metaswarm.operator.Pipeline`
+        A :class:`~metaswarm.core.operator.Schedule`, or a :class:`~metaswarm.core.operator.Pipeline`
         run at every iteration.
     init:
         Pipeline that creates and evaluates the first population. Default:
@@ -44,7 +44,7 @@ class Optimizer:
     planned_iterations:
         ``Nc`` used when the termination sets neither an iteration nor an FE budget (spec A17).
     name, params:
-        Reported in the :class:`~metaswarm.result.Result`.
+        Reported in the :class:`~metaswarm.core.result.Result`.
     may_leave_box:
         True if the algorithm may ask for positions outside the box (it has no boundary step
         and relies on the problem to handle them). By default every position it asks lies in
@@ -108,7 +108,7 @@ class Optimizer:
 
         ``x0``: start points, shape ``(d,)`` or ``(k, d)``, that replace the first ``k`` rows of
         the first population before it is evaluated. ``checkpoint``: a file written atomically
-        every ``checkpoint_every`` iterations; ``resume``: a :class:`~metaswarm.checkpoint.Checkpoint`
+        every ``checkpoint_every`` iterations; ``resume``: a :class:`~metaswarm.core.checkpoint.Checkpoint`
         (or its file) to continue from, which gives the result of the uninterrupted run.
         """
         if not (hasattr(space, "lower") and hasattr(space, "upper")):
@@ -399,7 +399,7 @@ class Optimizer:
 
     # ------------------------------------------------------------------ results
     def result(self) -> Result:
-        """The :class:`~metaswarm.result.Result` of the run (also available mid-run)."""
+        """The :class:`~metaswarm.core.result.Result` of the run (also available mid-run)."""
         st = self.state
         elapsed = self._elapsed if self.done else time.perf_counter() - self._t0
         best_x = st.best_x if st.best_x is not None else np.full(self._ctx.dimension, np.nan)
@@ -436,13 +436,13 @@ class Optimizer:
         """Minimise ``problem`` until ``termination``; the same seed gives the same result.
 
         ``workers``: evaluate each batch in parallel, on ``N`` local processes, a Dask
-        ``Client`` or a ``concurrent.futures`` executor (:mod:`metaswarm.parallel`); the result
+        ``Client`` or a ``concurrent.futures`` executor (:mod:`metaswarm.core.parallel`); the result
         is that of the serial run. ``x0``, ``checkpoint``, ``checkpoint_every``, ``resume``: as
         in :meth:`start`.
         """
         evaluator = None
         if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers == 1):
-            from .parallel import ParallelEvaluator
+            from metaswarm.core.parallel import ParallelEvaluator
 
             evaluator = ParallelEvaluator(problem, workers)
         try:
@@ -468,118 +468,3 @@ class Optimizer:
 
     def __repr__(self) -> str:
         return f"<Optimizer {self.name!r} {self.params}>"
-
-
-def minimize(
-    problem: Problem | str | Callable[[np.ndarray], Any],
-    bounds: Any = None,
-    termination: Termination | None = None,
-    seed: int | None = None,
-    *,
-    algorithm: Optimizer | str | None = None,
-    x0=None,
-    vectorized: bool = False,
-    workers=None,
-    iterations: int | None = None,
-    evaluations: int | None = None,
-    target: float | None = None,
-    callbacks: Sequence[Callback] = (),
-    problem_params: dict[str, Any] | None = None,
-    checkpoint: str | Path | None = None,
-    checkpoint_every: int = 10,
-    resume: Checkpoint | str | Path | None = None,
-    progress: bool = False,
-    **algorithm_params: Any,
-) -> Result:
-    """Minimise a function, a :class:`~metaswarm.problem.Problem` or a registered problem.
-
-    Your own function, as with ``scipy.optimize``::
-
-        minimize(func, bounds)                       # func(x) -> float, one point x of shape (d,)
-        minimize(func, bounds, vectorized=True)      # func(X) -> (n,), a batch X of shape (n, d)
-        minimize(func, [(-5, 5)] * 10, algorithm="pso", evaluations=20_000, seed=1, x0=x_guess)
-
-    ``bounds`` is a sequence of ``(low, high)`` pairs, one per dimension, or an object with
-    ``.lb`` and ``.ub`` such as ``scipy.optimize.Bounds``. ``x0`` (a point or ``(k, d)``
-    points) replaces the first rows of the first population. ``algorithm`` is a registered
-    name (default ``"pppio"``; ``metaswarm list``) or an :class:`Optimizer`; any other keyword
-    is one of its hyperparameters (``population_size=60``; ``metaswarm describe NAME``).
-
-    A registered problem or a Problem object takes the algorithm as second argument::
-
-        minimize("rastrigin", "pppio", evaluations=30_000, seed=1, problem_params={"dim": 10})
-
-    The budget: ``termination``, or ``iterations`` / ``evaluations`` / ``target``; none of them:
-    the algorithm's planned length. ``workers`` evaluates batches in parallel (a number of
-    processes or a Dask ``Client``; the result equals the serial one); ``checkpoint=FILE`` saves
-    the run every ``checkpoint_every`` iterations and ``resume=FILE`` continues it. ``progress=True``
-    reports on stderr (:mod:`metaswarm.progress`: a bar on a terminal, a line every few seconds
-    otherwise).
-
-    >>> from metaswarm import minimize
-    >>> r = minimize(lambda x: float((x ** 2).sum()), [(-5, 5)] * 3, algorithm="random_search",
-    ...              evaluations=500, seed=1)
-    >>> r.evaluations, r.success
-    (500, True)
-    >>> r = minimize("sphere", "random_search", evaluations=500, seed=1, problem_params={"dim": 3})
-    >>> r.evaluations
-    500
-    """
-    from .registry import get_registry
-
-    registry = get_registry()
-    if isinstance(problem, str) or isinstance(problem, Problem):
-        if bounds is not None:
-            if isinstance(bounds, (str, Optimizer)):
-                if algorithm is not None:
-                    raise ConfigError("give the algorithm once: as the second argument or as algorithm=")
-                algorithm = bounds
-            else:
-                raise ConfigError("bounds go with a function; a registered problem or a Problem object has its own")
-        if isinstance(problem, str):
-            given = dict(problem_params or {})
-            problem = registry.make_problem(problem, **given)
-        else:
-            if problem_params:
-                raise ConfigError("problem_params go with a problem name; a Problem object is already built")
-            given = dict(getattr(problem, "params", None) or {})
-    elif callable(problem):
-        if bounds is None:
-            raise ConfigError("bounds: give one (low, high) pair per dimension, e.g. minimize(f, [(-5, 5)] * 3)")
-        if problem_params:
-            raise ConfigError("problem_params go with a problem name, not with a function")
-        lower, upper = function_bounds(bounds, x0)
-        problem = FunctionProblem(problem, lower, upper, vectorized=vectorized)
-        given = {}
-    else:
-        raise ConfigError(f"problem: expected a function, a Problem or a registered problem name, got "
-                          f"{type(problem).__name__}")
-    if algorithm is None:
-        algorithm = "pppio"
-    if isinstance(algorithm, str):
-        algorithm = registry.make_algorithm(algorithm, **algorithm_params)
-    elif not isinstance(algorithm, Optimizer):
-        raise ConfigError(f"algorithm: expected a registered name or an Optimizer, got {type(algorithm).__name__}")
-    elif algorithm_params:
-        raise ConfigError("hyperparameters go with an algorithm name; an Optimizer object is already built")
-    if termination is None and (iterations is not None or evaluations is not None or target is not None):
-        termination = make_termination(iterations=iterations, evaluations=evaluations, target=target)
-    report = None
-    if progress:
-        from .progress import run_progress
-
-        report, callback = run_progress(algorithm, problem, termination)
-        callbacks = [*callbacks, callback]
-    try:
-        result = algorithm.run(problem, termination, seed, callbacks, workers=workers, x0=x0, checkpoint=checkpoint,
-                               checkpoint_every=checkpoint_every, resume=resume)
-    except BaseException:
-        if report is not None:
-            report.close()
-        raise
-    if report is not None:
-        from .progress import end_run
-
-        end_run(report, result)
-    result.problem_params = given
-    return result

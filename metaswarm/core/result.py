@@ -125,7 +125,7 @@ class Result:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write :meth:`history_csv` to ``path`` (atomically); returns the path."""
-        from .io import write_text_atomic
+        from metaswarm.base.io import write_text_atomic
 
         path = Path(path)
         write_text_atomic(path, self.history_csv())
@@ -134,7 +134,7 @@ class Result:
     def plot(self, path: str | Path | None = None, *, axis: str = "iterations", title: str | None = None):
         """The convergence curve (best cost so far). With ``path``: saved there, the path returned;
         without: the :class:`matplotlib.figure.Figure`, to show, save or draw on."""
-        from .plotting import convergence_band, convergence_figure
+        from metaswarm.base.plotting import convergence_band, convergence_figure
 
         key = "history_iterations" if axis == "iterations" else "history_evaluations"
         if axis not in ("iterations", "evaluations"):
@@ -145,7 +145,7 @@ class Result:
                                  xlabel="iteration" if axis == "iterations" else "function evaluations", title=title)
         if path is None:
             return fig
-        from .plotting import save_figure
+        from metaswarm.base.plotting import save_figure
 
         return save_figure(fig, path, dpi=110)
 
@@ -181,7 +181,7 @@ class Result:
 
     def save(self, path: str | Path) -> None:
         """Write the JSON atomically (a temporary file renamed into place)."""
-        from .io import write_text_atomic
+        from metaswarm.base.io import write_text_atomic
 
         write_text_atomic(Path(path), self.to_json(indent=2))
 

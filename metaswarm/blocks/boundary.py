@@ -14,8 +14,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .errors import ConfigError
-from .operator import Operator
+from metaswarm.base.errors import ConfigError
+from metaswarm.core.operator import Operator
 
 #: What a boundary operator does to the velocity of a component it moved (spec A19).
 VelocityReset = Literal["keep", "zero", "reverse"]

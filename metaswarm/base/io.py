@@ -14,9 +14,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, LimitError, OutputError, shorten
-from .limits import MAX_DEPTH, format_bytes, max_input_bytes
-from .validation import check_plain_data
+from metaswarm.base.errors import ConfigError, LimitError, OutputError, shorten
+from metaswarm.base.limits import MAX_DEPTH, format_bytes, max_input_bytes
+from metaswarm.base.validation import check_plain_data
 
 
 def _write_atomic(path: Path, data: bytes, durable: bool) -> None:
@@ -51,7 +51,7 @@ def write_text_atomic(path: Path, text: str, *, durable: bool = True) -> None:
 
     A temporary file in the same folder is written (and, if ``durable``, fsynced), then renamed
     over ``path``. A failure (full disk, file-size limit, a directory in the way) removes the
-    temporary file and raises :class:`~metaswarm.errors.OutputError` naming ``path``.
+    temporary file and raises :class:`~metaswarm.base.errors.OutputError` naming ``path``.
     """
     _write_atomic(path, text.encode("utf-8"), durable)
 

@@ -1,0 +1,3 @@
+from metaswarm.cli.main import console_main
+
+console_main()
