@@ -17,7 +17,7 @@ from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.initialization import UniformInit, VelocityOperator
 from metaswarm.core.operator import Operator
 from metaswarm.core.optimizer import Optimizer
-from metaswarm.core.params import NoParams, Params
+from metaswarm.base.params import NoParams, Params
 from metaswarm.core.pipeline import EVALUATE, Evaluate, Phase, Pipeline, Schedule, chain
 from metaswarm.core.problem import FunctionProblem, Problem
 from metaswarm.core.result import Result

@@ -9,7 +9,7 @@ import pytest
 from metaswarm import ConfigError, MaxIterations, Operator, RunContext, SwarmState, get_registry
 from metaswarm.blocks.boundary import BOUNDARY_HANDLERS, reset_velocity
 from metaswarm.cli.main import main
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 from metaswarm.blocks.swarm import SwarmParams, configured
 from metaswarm_pio import PreySelection
 from test_alg_bare import bare

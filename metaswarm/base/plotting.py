@@ -15,12 +15,12 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from metaswarm.base.io import write_bytes_atomic
-from metaswarm.core.result import Result
 
 PALETTE = ("#1b6ca8", "#d1495b", "#2e933c", "#edae49", "#6a4c93", "#00798c", "#8f2d56", "#5c5c5c")
 
@@ -165,7 +165,7 @@ def plot_bands(bands: Mapping[str, Band], path: str | Path, *, xlabel: str, titl
 
 
 def plot_convergence(
-    runs: Mapping[str, Sequence[Result]],
+    runs: Mapping[str, Sequence[Any]],
     path: str | Path,
     *,
     axis: str = "iterations",
@@ -173,7 +173,9 @@ def plot_convergence(
 ) -> Path:
     """Best-so-far cost against iterations or FEs: median line and interquartile band per label.
 
-    ``runs`` maps a label to the results of its runs (one run: a plain line).
+    ``runs`` maps a label to the results of its runs (one run: a plain line): anything with the
+    ``history_iterations``, ``history_evaluations`` and ``history_best`` arrays of a
+    :class:`~metaswarm.core.result.Result`.
     """
     if axis not in ("iterations", "evaluations"):
         raise ValueError("axis must be 'iterations' or 'evaluations'")

@@ -22,7 +22,7 @@ from metaswarm.base.errors import ConfigError
 from metaswarm.core.initialization import UniformInit
 from metaswarm.core.pipeline import EVALUATE, Pipeline
 from metaswarm.core.operator import Operator
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 
 #: Names of the boundary handlers (spec A2); see :mod:`metaswarm.blocks.boundary`.
 Boundary = Literal["random_reinit", "clip", "reflect"]

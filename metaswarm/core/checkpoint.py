@@ -29,7 +29,7 @@ import numpy as np
 from metaswarm.base.errors import ConfigError
 
 FORMAT = "metaswarm-checkpoint"
-VERSION = 1
+VERSION = 2
 
 
 @dataclass
@@ -45,12 +45,11 @@ class Checkpoint:
     rng_state: dict[str, Any]
     state: dict[str, Any]
     planned_iterations: int
-    invalid_evaluations: int
-    last_improvement: int
     elapsed_s: float
-    history_iterations: list[int] = field(default_factory=list)
-    history_evaluations: list[int] = field(default_factory=list)
-    history_best: list[float] = field(default_factory=list)
+    #: :meth:`RunLedger.fields <metaswarm.core.ledger.RunLedger.fields>`: FE bookkeeping and history
+    ledger: dict[str, Any] = field(default_factory=dict)
+    #: the comparison rule's run state (e.g. ε's level, C7)
+    rule_state: dict[str, Any] = field(default_factory=dict)
 
     @property
     def iteration(self) -> int:
@@ -59,6 +58,10 @@ class Checkpoint:
     @property
     def evaluations(self) -> int:
         return int(self.state["evaluations"])
+
+    @property
+    def history_best(self) -> list[float]:
+        return list(self.ledger.get("history_best", []))
 
     def save(self, path: str | Path) -> Path:
         """Write the checkpoint atomically: a reader sees the previous checkpoint or this one; a file

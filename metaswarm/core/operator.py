@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 
 from pydantic import BaseModel
 
-from metaswarm.core.params import NoParams, validate_params
+from metaswarm.base.params import NoParams, validate_params
 from metaswarm.core.state import RunContext, SwarmState
 
 

@@ -57,6 +57,22 @@ class Result:
     problem: str = ""
     params: dict[str, Any] = field(default_factory=dict)
     problem_params: dict[str, Any] = field(default_factory=dict)
+    #: For a constrained problem (C3): ``method``, the best row's ``violation`` and ``objective``
+    #: ``f``, the ``first_feasible_evaluation`` (None: no feasible row was seen) and the best
+    #: feasible row ``best_feasible_x`` / ``best_feasible_cost`` (None / inf if none). ``None``
+    #: for an unconstrained problem.
+    constraints: dict[str, Any] | None = None
+
+    # ------------------------------------------------------------------ constraints (C3)
+    @property
+    def feasible(self) -> bool:
+        """Whether the best row meets every constraint (always True without constraints)."""
+        return self.constraints is None or self.constraints["violation"] <= 0
+
+    @property
+    def violation(self) -> float:
+        """The best row's constraint violation ``v`` (C2); 0 without constraints."""
+        return 0.0 if self.constraints is None else float(self.constraints["violation"])
 
     # ------------------------------------------------------------------ scipy-style views
     @property
@@ -86,7 +102,7 @@ class Result:
         A budget running out is the normal end of a swarm method, so it counts as success; a
         run still in progress, or one where every cost was NaN/inf, does not.
         """
-        return self.stop_reason != "running" and math.isfinite(self.best_cost)
+        return self.stop_reason != "running" and math.isfinite(self.best_cost) and self.feasible
 
     @property
     def message(self) -> str:
@@ -102,6 +118,8 @@ class Result:
             "running": "The run is still in progress.",
         }
         text = reasons.get(self.stop_reason, f"Stopped: {self.stop_reason}.")
+        if not self.feasible:
+            text += f" No feasible point was found (best violation {self.violation:.3g})."
         if not math.isfinite(self.best_cost):
             text += f" No finite cost was found in {self.evaluations} evaluations."
         elif self.invalid_evaluations:
@@ -157,6 +175,15 @@ class Result:
         d["history_iterations"] = [int(v) for v in self.history_iterations]
         d["history_evaluations"] = [int(v) for v in self.history_evaluations]
         d["history_best"] = [_json_float(float(v)) for v in self.history_best]
+        if self.constraints is None:
+            del d["constraints"]
+        else:
+            c = dict(self.constraints)
+            for key in ("violation", "objective", "best_feasible_cost"):
+                c[key] = _json_float(float(c[key]))
+            if c.get("best_feasible_x") is not None:
+                c["best_feasible_x"] = [_json_float(float(v)) for v in c["best_feasible_x"]]
+            d["constraints"] = c
         return d
 
     def to_json(self, **kwargs) -> str:
@@ -172,6 +199,13 @@ class Result:
         d["history_iterations"] = np.asarray(d["history_iterations"], dtype=np.int64)
         d["history_evaluations"] = np.asarray(d["history_evaluations"], dtype=np.int64)
         d["history_best"] = np.asarray([_from_json_float(v) for v in d["history_best"]], dtype=float)
+        if d.get("constraints") is not None:
+            c = dict(d["constraints"])
+            for key in ("violation", "objective", "best_feasible_cost"):
+                c[key] = _from_json_float(c[key])
+            if c.get("best_feasible_x") is not None:
+                c["best_feasible_x"] = np.asarray([_from_json_float(v) for v in c["best_feasible_x"]], dtype=float)
+            d["constraints"] = c
         known = set(cls.__dataclass_fields__)
         return cls(**{k: v for k, v in d.items() if k in known})
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from metaswarm.constraints.rule import ComparisonRule
 
 #: The fields every run's state has, kept up to date by the engine.
 STANDARD_FIELDS = frozenset({"X", "costs", "best_x", "best_cost", "iteration", "evaluations"})
@@ -80,7 +82,10 @@ class RunContext:
     #: State fields with one row per individual; operators that resize the population
     #: (landmark halving) keep exactly these in step. The engine fills it from the
     #: ``per_individual`` declarations of the run's operators.
-    per_individual: frozenset = frozenset({"X", "costs", "V"})
+    per_individual: frozenset = frozenset({"X", "costs", "V", "violation"})
+    #: The run's comparison rule (C9): every comparison or ranking of rows goes through it. For an
+    #: unconstrained problem it compares costs alone.
+    rule: ComparisonRule = field(default_factory=ComparisonRule)
 
     def __post_init__(self):
         self.span = self.upper - self.lower

@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from metaswarm.core.params import NoParams, validate_params
+from metaswarm.base.params import NoParams, validate_params
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,107 @@
+"""The one comparison rule of a run (spec C9), and the interface of constraint-handling methods.
+
+Every place an algorithm compares or ranks rows asks the run's :class:`ComparisonRule`
+(``ctx.rule``): the engine's best-so-far, personal and global bests, greedy selections, the
+landmark sort, CMA-ES's and JADE's rankings, target terminations. A row is ``(cost, violation)``:
+``cost`` is what the state's ``costs`` holds (the method's fitness, :meth:`ComparisonRule.fitness`)
+and ``violation`` the C2 sum, 0 for a feasible row and for every row of an unconstrained problem.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from metaswarm.base.params import NoParams, Params, validate_params
+
+
+class ComparisonRule:
+    """How one run compares rows; made per run by a :class:`ConstraintMethod`.
+
+    The base class compares costs alone: it is the rule of every unconstrained problem, whatever
+    the method, so that an unconstrained run is the same under every method.
+    """
+
+    #: The method's registry name (``"cost"``: the rule of an unconstrained run).
+    name: ClassVar[str] = "cost"
+    #: True if :meth:`better` and :meth:`order` look at the violation at all.
+    uses_violation: ClassVar[bool] = False
+
+    # ------------------------------------------------------------------ what operators call
+    def fitness(self, objective: np.ndarray, violation: np.ndarray) -> np.ndarray:
+        """The ``costs`` the state holds for rows of these objectives and violations (default: ``f``)."""
+        return objective
+
+    def better(self, cost_a, violation_a, cost_b, violation_b) -> np.ndarray:
+        """Elementwise: is row ``a`` strictly better than row ``b``?"""
+        return np.asarray(cost_a) < np.asarray(cost_b)
+
+    def at_least_as_good(self, cost_a, violation_a, cost_b, violation_b) -> np.ndarray:
+        """Elementwise: is row ``a`` better than or as good as row ``b`` (a tie keeps ``a``)?"""
+        return ~self.better(cost_b, violation_b, cost_a, violation_a)
+
+    def order(self, costs: np.ndarray, violation: np.ndarray, *, stable: bool = True) -> np.ndarray:
+        """Row indices, best first. ``stable=False`` allows numpy's default sort for a cost-only
+        rule (ties may then come in any order, as with ``np.argsort``)."""
+        return np.argsort(costs, kind="stable") if stable else np.argsort(costs)
+
+    def best(self, costs: np.ndarray, violation: np.ndarray) -> int:
+        """Index of the best row (the first of equals)."""
+        return int(np.argmin(costs))
+
+    # ------------------------------------------------------------------ what the engine calls
+    def start(self, violation: np.ndarray, planned_iterations: int) -> None:
+        """Called once with the violations of the first population (ε's level, C7)."""
+
+    def advance(self, iteration: int) -> None:
+        """Called before every iteration ``t`` (ε's schedule, C7)."""
+
+    def feasible(self, violation) -> np.ndarray:
+        return np.asarray(violation) <= 0
+
+    def state(self) -> dict[str, Any]:
+        """The rule's run state as plain data (kept in checkpoints)."""
+        return {}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Take the state :meth:`state` returned."""
+
+
+CostRule = ComparisonRule
+
+
+class ConstraintMethod:
+    """A constraint-handling method: its hyperparameters, and the rule it makes for one run.
+
+    Subclasses set ``name``, ``description`` and ``Params`` (a pydantic model, as operators do)
+    and implement :meth:`make_rule` for constrained problems. Register one through the
+    ``metaswarm_constraint_methods`` hook.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = NoParams
+
+    def __init__(self, **params: Any):
+        self.params = validate_params(self.Params, params, f"constraint handling '{self.name}'")
+
+    def rule(self, problem: Any, rng: np.random.Generator) -> ComparisonRule:
+        """The rule of one run on ``problem``: :class:`ComparisonRule` for an unconstrained problem,
+        else :meth:`make_rule`."""
+        if not (getattr(problem, "n_ieq", 0) or getattr(problem, "n_eq", 0)):
+            return ComparisonRule()
+        return self.make_rule(problem, rng)
+
+    def make_rule(self, problem: Any, rng: np.random.Generator) -> ComparisonRule:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self), tuple(self.params.model_dump().items())))

@@ -1,0 +1,217 @@
+"""The engine: one run of a schedule of pipelines, as a generator of batches to evaluate.
+
+:class:`Run` holds everything one run changes (the swarm state, the context with its random
+generator and comparison rule, the :class:`~metaswarm.core.ledger.RunLedger`) and
+:meth:`Run.batches` is the loop: it yields every batch to evaluate and receives its evaluation,
+so :class:`~metaswarm.core.optimizer.Optimizer` serves ``run`` and ``ask``/``tell`` with one code
+path. :meth:`Run.checkpoint` and :meth:`Run.restore` are the one call each that save and resume it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from metaswarm.base.errors import ConfigError
+from metaswarm.constraints.model import as_evaluation, violation as violation_of
+from metaswarm.constraints.rule import ComparisonRule
+from metaswarm.core.checkpoint import Checkpoint
+from metaswarm.core.ledger import RunLedger
+from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule
+from metaswarm.core.state import RunContext, SwarmState
+from metaswarm.core.termination import Progress, Termination, limits
+
+#: ``callback(state, ctx)`` is called after every iteration; returning ``True`` stops the run.
+Callback = Callable[[SwarmState, RunContext], "bool | None"]
+
+
+class Run:
+    """One run of ``init`` then ``schedule`` on ``space`` (see :meth:`batches`)."""
+
+    def __init__(self, *, init: Pipeline, schedule: Schedule, space: Any, ctx: RunContext, seed: int,
+                 termination: Termination, callbacks: Iterable[Callback] = (), x0: np.ndarray | None = None,
+                 checkpoint_to: tuple[Path, int] | None = None, describe: Callable[[], dict] | None = None):
+        self.init, self.schedule, self.space, self.ctx, self.seed = init, schedule, space, ctx, seed
+        self.termination = termination
+        self.max_iterations, max_fe = limits(termination)
+        self.max_fe = max_fe if max_fe is not None else math.inf
+        self.other_criteria = tuple(
+            c for c in termination.criteria if c.reason not in ("max_iterations", "max_evaluations")
+        )
+        self.callbacks = tuple(callbacks)
+        self.x0 = x0
+        self.checkpoint_to = checkpoint_to
+        self.describe = describe or dict
+        self.n_ieq = int(getattr(space, "n_ieq", 0) or 0)
+        self.n_eq = int(getattr(space, "n_eq", 0) or 0)
+        self.constrained = bool(self.n_ieq or self.n_eq)
+        d = ctx.dimension
+        self.state = SwarmState(
+            X=np.empty((0, d)), costs=np.empty(0), best_x=None, best_cost=math.inf, iteration=0, evaluations=0,
+        )
+        if self.constrained:
+            self.state.update({"violation": np.empty(0), "best_violation": math.inf})
+        self.ledger = RunLedger()
+        self.stop_reason: str | None = None
+        self.t0 = time.perf_counter()
+        self.at_boundary = False
+        self.started_rule = False
+
+    # ------------------------------------------------------------------ checkpoints
+    def checkpoint(self) -> Checkpoint:
+        """The run's explicit state at this iteration boundary."""
+        return Checkpoint(
+            **self.describe(), lower=self.ctx.lower.copy(), upper=self.ctx.upper.copy(), seed=self.seed,
+            rng_state=self.ctx.rng.bit_generator.state, state=self.state.copy().fields(),
+            planned_iterations=self.ctx.planned_iterations, elapsed_s=time.perf_counter() - self.t0,
+            ledger=self.ledger.fields(), rule_state=self.ctx.rule.state(),
+        )
+
+    def restore(self, ckpt: Checkpoint) -> None:
+        """Put the run back in the state of ``ckpt`` (an iteration boundary)."""
+        self.ctx.rng.bit_generator.state = ckpt.rng_state
+        self.ctx.planned_iterations = ckpt.planned_iterations
+        self.state = SwarmState(**{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in ckpt.state.items()})
+        self.ledger = RunLedger.from_fields(ckpt.ledger)
+        self.ctx.rule.restore(ckpt.rule_state)
+        self.started_rule = True
+        self.t0 = time.perf_counter() - ckpt.elapsed_s
+
+    # ------------------------------------------------------------------ the loop
+    def book(self, X: np.ndarray, k: int, value: Any) -> bool:
+        """Book the evaluation of the first ``k`` rows of ``X``; True when the FE budget is spent."""
+        if self.constrained:
+            ev = as_evaluation(value, k, self.n_ieq, self.n_eq, where="tell()")
+            v = violation_of(ev, ineq_scale=getattr(self.space, "ineq_scale", None),
+                             eq_scale=getattr(self.space, "eq_scale", None))
+            if not self.started_rule:
+                self.ctx.rule.start(v, self.ctx.planned_iterations)
+                self.started_rule = True
+            self.ledger.account_constrained(self.state, X, k, ev.costs, v, self.ctx.rule)
+        else:
+            self.ledger.account(self.state, X, k, value)
+        return self.state.evaluations >= self.max_fe
+
+    def _pass(self, steps):
+        """Run ``steps`` once, yielding at every EVALUATE; returns True when the FE budget is spent."""
+        st, ctx = self.state, self.ctx
+        for step in steps:
+            if type(step) is Evaluate:
+                if self.x0 is not None:  # the first evaluation of a run given start points
+                    st.X = self._with_start_points(st.X)
+                X = st.X
+                k = self._rows_to_evaluate(X)
+                value = yield (X if k == X.shape[0] else X[:k])
+                if self.book(X, k, value):
+                    self.stop_reason = "max_evaluations"
+                    self.ledger.record(st)
+                    return True
+            else:
+                st.update(step.step(st, ctx))
+        return False
+
+    def _with_start_points(self, X: np.ndarray) -> np.ndarray:
+        points, self.x0 = self.x0, None
+        if points.shape[0] > X.shape[0]:
+            raise ConfigError(f"x0 has {points.shape[0]} points, more than the first population of {X.shape[0]}")
+        X = X.copy()
+        X[: points.shape[0]] = points
+        return X
+
+    def batches(self, resumed: bool = False):
+        """The run as a generator: yields each batch to evaluate and receives its evaluation.
+
+        A resumed run (:meth:`restore`) skips the initialisation and the operators' ``setup``
+        (their results are in the restored state) and continues after the checkpoint's iteration.
+        """
+        st, ctx = self.state, self.ctx
+        phases = self.schedule.phases
+        if not resumed:
+            if (yield from self._pass(self.init.steps)):
+                return
+            self.ledger.record(st)
+            progress = self._progress(0)
+            for criterion in self.other_criteria:  # e.g. a target cost the initial population meets
+                if criterion.met(progress):
+                    self.stop_reason = criterion.reason
+                    return
+            fes_per_iteration = phases[0].pipeline.evaluations_per_pass * st.X.shape[0]
+            if self.max_iterations is not None:
+                ctx.planned_iterations = self.max_iterations
+            elif self.max_fe != math.inf and fes_per_iteration > 0:
+                ctx.planned_iterations = max(1, int(self.max_fe // fes_per_iteration))
+        ends = self.schedule.phase_ends(ctx.planned_iterations)
+        last = phases[-1]
+        schedule_end = None
+        if last.iterations is not None or last.share is not None:
+            schedule_end = self.schedule.total_length(ctx.planned_iterations)
+
+        if not resumed:
+            seen: set[int] = set()
+            for op in self.schedule.operators:
+                if id(op) not in seen:
+                    seen.add(id(op))
+                    extra = op.setup(st, ctx)
+                    if extra:
+                        st.update(extra)
+
+        phase_index = 0
+        steps = phases[0].pipeline.steps
+        t = st.iteration
+        if resumed:  # a checkpoint taken in a callback may be at the run's last iteration
+            stop = "max_evaluations" if st.evaluations >= self.max_fe else self._criteria_stop(t, schedule_end)
+            if stop is not None:
+                self.stop_reason = stop
+                return
+        while True:
+            t += 1
+            st.iteration = t
+            ctx.rule.advance(t)
+            while phase_index < len(ends) and t > ends[phase_index]:
+                phase_index += 1
+                steps = phases[phase_index].pipeline.steps
+            if (yield from self._pass(steps)):
+                return
+            self.ledger.record(st)
+            stop = None
+            self.at_boundary = True
+            for callback in self.callbacks:
+                if callback(st, ctx):
+                    stop = "callback"
+            self.at_boundary = False
+            stop = self._criteria_stop(t, schedule_end) or stop
+            if stop is not None:
+                self.stop_reason = stop
+                return
+            if self.checkpoint_to is not None and t % self.checkpoint_to[1] == 0:
+                self.checkpoint().save(self.checkpoint_to[0])
+
+    def _progress(self, t: int) -> Progress:
+        st = self.state
+        best = st.best_cost
+        if self.constrained and not st.best_violation <= 0:
+            best = math.inf  # an infeasible best meets no target (C9)
+        return Progress(t, st.evaluations, best, self.t0, self.ledger.last_improvement)
+
+    def _criteria_stop(self, t: int, schedule_end: int | None) -> str | None:
+        """The termination criterion met after iteration ``t``, if any."""
+        if self.max_iterations is not None and t >= self.max_iterations:
+            return "max_iterations"
+        if schedule_end is not None and t >= schedule_end:
+            return "schedule_complete"
+        if self.other_criteria:
+            progress = self._progress(t)
+            for criterion in self.other_criteria:
+                if criterion.met(progress):
+                    return criterion.reason
+        return None
+
+    def _rows_to_evaluate(self, X: np.ndarray) -> int:
+        n = X.shape[0]
+        remaining = self.max_fe - self.state.evaluations
+        return n if remaining >= n else int(remaining)
