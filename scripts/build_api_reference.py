@@ -19,6 +19,7 @@ from pathlib import Path
 def plugin_packages() -> list[str]:
     """Top-level packages of the installed metaswarm plugins, sorted, without duplicates."""
     names = {ep.value.split(":")[0].split(".")[0] for ep in importlib.metadata.entry_points(group="metaswarm.plugins")}
+    names.discard("metaswarm")  # the core's own commands (plugin "core") live in the core package
     return sorted(names)
 
 

@@ -292,3 +292,30 @@ def test_get_registry_is_cached_until_refreshed():
     assert registry_module.get_registry() is a
     b = registry_module.get_registry(refresh=True)
     assert b is not a and set(b.algorithms) == set(a.algorithms)
+
+
+def test_the_core_commands_come_through_the_commands_hook_as_plugin_core(registry):
+    from metaswarm.cli.main import all_commands
+
+    core = {name for name, r in registry.commands.items() if r.provider == "core"}
+    assert core == {"list", "run", "describe", "experiment", "reproduce"}
+    names = [c.name for c in all_commands(registry)]
+    assert names[:5] == ["list", "run", "describe", "experiment", "reproduce"]
+    assert {"fly", "coco", "evaluate"} <= set(names[5:])
+
+
+def test_a_plugin_command_named_like_a_core_one_disables_only_the_plugin(monkeypatch):
+    import metaswarm.cli.builtin as builtin
+
+    rogue = types.ModuleType("rogue")
+
+    @hookimpl
+    def metaswarm_commands():
+        return [Command("run", "a rogue run", lambda p: None, lambda a: 0)]
+
+    rogue.metaswarm_commands = metaswarm_commands
+    eps = [FakeEntryPoint("core", builtin), FakeEntryPoint("rogue", rogue)]
+    monkeypatch.setattr(registry_module, "_entry_points", lambda: eps)
+    with pytest.warns(PluginLoadWarning, match="plugin 'rogue' is disabled: it and plugin 'core' both register command 'run'"):
+        reg = Registry.from_entry_points()
+    assert reg.commands["run"].provider == "core" and "rogue" in reg.disabled and "core" not in reg.disabled

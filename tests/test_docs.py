@@ -8,6 +8,21 @@ from metaswarm.registry import hookspecs
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def test_the_hook_reference_is_generated_from_the_hookspecs():
+    """docs/hooks.md is what scripts/build_hooks_reference.py renders from the docstrings."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("build_hooks_reference", ROOT / "scripts" / "build_hooks_reference.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert (ROOT / "docs" / "hooks.md").read_text(encoding="utf-8") == module.render(), (
+        "docs/hooks.md is out of date: run python scripts/build_hooks_reference.py")
+    for name in dir(hookspecs):
+        if name.startswith("metaswarm_"):
+            doc = getattr(hookspecs, name).__doc__ or ""
+            assert len(doc.split()) >= 12, f"the docstring of hook {name} is too thin to be its contract"
+
+
 def test_every_hook_is_in_the_reference():
     text = (ROOT / "docs" / "hooks.md").read_text()
     hooks = [name for name in dir(hookspecs) if name.startswith("metaswarm_")]

@@ -1,4 +1,4 @@
-"""The ``metaswarm`` command line: ``list``, ``run``, ``experiment`` and plugin commands.
+"""The ``metaswarm`` command line: the parser over every registered command, and the entry point.
 
 Bad input (an unknown name, a bad value, an unreadable file) gives a one-line message on
 stderr and exit code 2, never a traceback.
@@ -7,226 +7,25 @@ stderr and exit code 2, never a traceback.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
-import textwrap
 from collections.abc import Sequence
-from pathlib import Path
 
 from pydantic import ValidationError
 
+from metaswarm.base.errors import MAX_ECHO, MetaswarmError, format_validation_error, shorten
 from metaswarm.registry.entries import Command
-from metaswarm.tools.describe import describe_command
-from metaswarm.tools.cliargs import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
-from metaswarm.tools.progress import end_run, iteration_log, run_progress
-from metaswarm.base.errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
-from metaswarm.base.io import out_dir_argument
+from metaswarm.registry.manager import CORE_PLUGIN
 
 PROG = "metaswarm"
 
 
-# ---------------------------------------------------------------------------------------- list
-def _configure_list(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
-
-
-def _run_list(args: argparse.Namespace) -> int:
-    from metaswarm.registry.manager import get_registry
-
-    registry = get_registry()
-    if args.json:
-        from metaswarm.tools.describe import listing as full_listing
-
-        listing = full_listing(registry)
-        print(json.dumps(listing, indent=2, default=str))
-        return 0
-    listing = registry.listing()
-    for kind in ("algorithms", "operators", "problems"):
-        rows = listing[kind]
-        print(f"{kind} ({len(rows)}):")
-        width = max((len(r["name"]) for r in rows), default=4)
-        pwidth = max((len(r["plugin"]) for r in rows), default=6)
-        for r in rows:
-            print(f"  {r['name']:<{width}}  [{r['plugin']:<{pwidth}}]  {r['description']}")
-        print()
-    return 0
-
-
-# ---------------------------------------------------------------------------------------- run
-def _configure_run(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", type=Path, metavar="FILE", help="run file (TOML or JSON): problem, algorithm (named or composed), termination, seed; the options below override it")
-    p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list'), or your function as module:function (with --problem-set bounds=...)")
-    p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
-    p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
-    p.add_argument("--set", action="append", metavar="K=V", dest="algorithm_set", help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
-    budget = p.add_mutually_exclusive_group()
-    budget.add_argument("--iterations", type=positive_int, metavar="N", help="stop after N iterations")
-    budget.add_argument("--evaluations", type=positive_int, metavar="N", help="stop after N function evaluations (never exceeded)")
-    p.add_argument("--target", type=float, metavar="F", help="also stop once the best cost is <= F")
-    p.add_argument("--seed", type=nonnegative_int, metavar="S", help="random seed (default: drawn at random and reported)")
-    p.add_argument("--out", type=out_dir_argument, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
-    p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
-    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    p.add_argument("--eval-workers", type=positive_int, metavar="N",
-                   help="evaluate each batch on N local processes (same result as serial; for expensive problems)")
-    p.add_argument("--eval-dask", metavar="ADDRESS|local",
-                   help="evaluate each batch on Dask: a scheduler address, or 'local' for a LocalCluster of "
-                        "--eval-workers processes")
-    p.add_argument("--checkpoint", type=Path, metavar="FILE",
-                   help="save the run to FILE every --checkpoint-every iterations; if FILE exists, resume from it")
-    p.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="K",
-                   help="iterations between two checkpoints (default: 10)")
-    talk = p.add_mutually_exclusive_group()
-    talk.add_argument("--verbose", action="store_true", help="log every iteration on stderr")
-    talk.add_argument("--quiet", action="store_true", help="no progress report on stderr")
-
-
-def run_spec_from_args(args: argparse.Namespace):
-    """The :class:`~metaswarm.tools.config.RunSpec` a ``run`` command line describes (all validation here)."""
-    from metaswarm.tools.config import RunSpec, algorithm_spec, load_run_spec
-
-    if args.config is not None:
-        base = load_run_spec(args.config).model_dump(mode="python")
-        algorithm = base["algorithm"]
-        problem = base["problem"]
-        term = base["termination"]
-        seed = base["seed"]
-    else:
-        algorithm = problem = None
-        term, seed = {}, None
-    if args.problem is not None:
-        problem = {"name": args.problem, "params": {}}
-    if args.algorithm is not None:
-        algorithm = {"name": args.algorithm, "params": {}}
-    if problem is None:
-        raise UsageError("run: give --problem NAME (or --config FILE)")
-    if algorithm is None:
-        raise UsageError("run: give --algorithm NAME (or --config FILE)")
-    problem["params"] = {**problem.get("params", {}), **assignments(args.problem_set)}
-    overrides = assignments(args.algorithm_set)
-    if "phases" in algorithm:
-        algorithm.update(overrides)
-    else:
-        algorithm["params"] = {**algorithm.get("params", {}), **overrides}
-    if args.iterations is not None or args.evaluations is not None:
-        term = {k: v for k, v in term.items() if k not in ("iterations", "evaluations")}
-        term["iterations"], term["evaluations"] = args.iterations, args.evaluations
-    if args.target is not None:
-        term["target"] = args.target
-    if args.seed is not None:
-        seed = args.seed
-    try:
-        return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed)
-    except ValidationError as exc:
-        raise ConfigError(format_validation_error("run", exc, RunSpec)) from None
-
-
-def _run_run(args: argparse.Namespace) -> int:
-    from metaswarm.base.plotting import plot_convergence
-    from metaswarm.registry.manager import get_registry
-
-    registry = get_registry()
-    spec = run_spec_from_args(args)
-    problem = spec.problem.build(registry)
-    optimizer = spec.algorithm.build(registry)
-    termination = spec.termination.build()
-    if args.out is not None:
-        check_out_dir(args.out, ["result.json"], args.overwrite)
-
-    bar, callback = run_progress(optimizer, problem, termination, "off" if args.quiet or args.verbose else "auto")
-    callbacks = [iteration_log()] if args.verbose else [callback]
-    resume = None
-    if args.checkpoint is not None and args.checkpoint.is_dir():
-        raise UsageError(f"--checkpoint {args.checkpoint}: is a directory; give a file name")
-    if args.checkpoint is not None and args.checkpoint.exists():
-        from metaswarm.core.checkpoint import Checkpoint
-
-        resume = Checkpoint.load(args.checkpoint)
-        if not args.quiet:
-            print(f"resuming from {args.checkpoint} (iteration {resume.iteration}, {resume.evaluations} evaluations)",
-                  file=sys.stderr)
-    from contextlib import nullcontext
-
-    from metaswarm.core.parallel import dask_client
-
-    try:
-        with dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
-            result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer,
-                                  workers=client if client is not None else args.eval_workers,
-                                  checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
-    except BaseException:
-        bar.close()
-        raise
-    end_run(bar, result)
-    payload = result.to_dict()
-    payload.update(success=result.success, message=result.message)
-    metrics = registry.solution_metrics(problem, result.best_x)
-    if metrics:
-        payload["solution"] = metrics
-
-    if args.out is not None:
-        from metaswarm.base.io import write_text_atomic
-
-        written = [args.out / "result.json"]
-        write_text_atomic(written[0], json.dumps(payload, indent=2))
-        written.append(plot_convergence({result.algorithm: [result]}, args.out / "convergence.png",
-                                        title=f"{result.algorithm} on {problem.name}"))
-        written += registry.solution_report(problem, {result.algorithm: result.best_x}, args.out)
-        payload["files"] = [str(p) for p in written]
-
-    if args.json:
-        print(json.dumps(payload))
-    else:
-        params = ", ".join(f"{k}={v}" for k, v in spec.problem.params.items())
-        print(f"{result.algorithm} on {problem.name}{f' ({params})' if params else ''}, seed {result.seed}")
-        print(f"  best cost   {result.best_cost:.10g}")
-        shown = ", ".join(f"{v:.6g}" for v in result.best_x[:8]) + (", …" if result.best_x.size > 8 else "")
-        print(f"  best x      [{shown}]")
-        print(f"  spent       {result.evaluations} evaluations, {result.iterations} iterations in {result.elapsed_s:.3f} s")
-        print(f"  stopped by  {result.stop_reason}")
-        if result.invalid_evaluations:
-            print(f"  invalid     {result.invalid_evaluations} NaN/inf costs (treated as worst)")
-        # numbers and flags on one wrapped block; texts (a plugin's explanations) stay in --json and --out
-        scalars = [f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
-                   for k, v in (metrics or {}).items() if isinstance(v, (int, float, bool))]
-        if scalars:
-            text = textwrap.fill(", ".join(scalars), width=100, initial_indent="  solution    ", subsequent_indent=" " * 14)
-            print(text)
-        if args.out is not None:
-            print(f"  wrote       {', '.join(payload['files'])}")
-    return 0
-
-
-# ---------------------------------------------------------------------------------------- main
-BUILTIN_COMMANDS = (
-    Command("list", "list algorithms, operators and problems with their plugins", _configure_list, _run_list,
-            "List every registered algorithm, operator and problem, with its providing plugin."),
-    Command("run", "run one algorithm on one problem", _configure_run, _run_run,
-            "Run one algorithm on one problem. Examples:\n"
-            "  metaswarm run --problem sphere --problem-set dim=10 --algorithm random_search --evaluations 2000 --seed 1 --json\n"
-            "  metaswarm run --config examples/pp-pso.toml --out out/\n"
-            "  metaswarm run --problem ucav-case1 --algorithm pppio --checkpoint case1.ckpt --eval-workers 2"),
-    describe_command,
-)
-
-
-def _optional_core_commands() -> list[Command]:
-    commands = []
-    try:
-        from metaswarm.experiments.command import COMMANDS
-    except ImportError:
-        COMMANDS = ()
-    commands.extend(COMMANDS)
-    return commands
-
-
 def all_commands(registry) -> list[Command]:
-    """The built-in commands, then those plugins register (a plugin's command never replaces a
-    built-in one of the same name)."""
-    commands = list(BUILTIN_COMMANDS) + _optional_core_commands()
-    names = {c.name for c in commands}
-    return commands + [r.obj for r in registry.commands.values() if r.name not in names]
+    """Every registered command: the core's (plugin ``core``, :mod:`metaswarm.cli.builtin`) first,
+    then the plugins' in registration order."""
+    registered = list(registry.commands.values())
+    return [r.obj for r in registered if r.provider == CORE_PLUGIN] + [r.obj for r in registered
+                                                                       if r.provider != CORE_PLUGIN]
 
 
 def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:

@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from metaswarm.base.params import NoParams, Params, validate_params
+from metaswarm.base.params import NoParams, validate_params
 
 
 class ComparisonRule:
@@ -81,7 +81,7 @@ class ConstraintMethod:
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
-    Params: ClassVar[type[Params]] = NoParams
+    Params: ClassVar[type] = NoParams
 
     def __init__(self, **params: Any):
         self.params = validate_params(self.Params, params, f"constraint handling '{self.name}'")

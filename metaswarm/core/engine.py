@@ -19,7 +19,6 @@ import numpy as np
 
 from metaswarm.base.errors import ConfigError
 from metaswarm.constraints.model import as_evaluation, violation as violation_of
-from metaswarm.constraints.rule import ComparisonRule
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.ledger import RunLedger
 from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule

@@ -8,10 +8,9 @@ gives exactly the result of ``run`` for the same seed.
 
 from __future__ import annotations
 
-import math
 import secrets
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 

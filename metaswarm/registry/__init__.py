@@ -8,12 +8,12 @@ way a third party's do, and it imports none of them by name.
 from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
 from metaswarm.registry.hookspecs import hookimpl
 from metaswarm.registry.manager import (
-    ENTRY_POINT_GROUP, SKIP_VARIABLE, PluginLoadWarning, Registered, Registry, configures_cleanly, get_registry,
+    CORE_PLUGIN, ENTRY_POINT_GROUP, SKIP_VARIABLE, PluginLoadWarning, Registered, Registry, configures_cleanly, get_registry,
     skipped_plugins,
 )
 
 __all__ = [
-    "AlgorithmEntry", "Command", "ENTRY_POINT_GROUP", "ExperimentEntry", "PluginLoadWarning", "ProblemEntry",
+    "AlgorithmEntry", "CORE_PLUGIN", "Command", "ENTRY_POINT_GROUP", "ExperimentEntry", "PluginLoadWarning", "ProblemEntry",
     "Registered", "Registry", "RunKind", "SKIP_VARIABLE", "configures_cleanly", "get_registry", "hookimpl",
     "skipped_plugins",
 ]

@@ -22,6 +22,9 @@ from metaswarm.base.errors import PluginError, UnknownNameError
 from metaswarm.core.operator import Operator
 
 ENTRY_POINT_GROUP = "metaswarm.plugins"
+#: The plugin name of the core's own commands (:mod:`metaswarm.cli.builtin`): in a name conflict
+#: with it, only the other plugin is disabled.
+CORE_PLUGIN = "core"
 #: Environment variable listing plugins (entry-point names) not to load, e.g. to settle a name conflict.
 SKIP_VARIABLE = "METASWARM_DISABLE_PLUGINS"
 #: What a plugin may raise and still be contained (a warning; everything else keeps working):
@@ -122,6 +125,8 @@ class Registry:
         self._gather("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind))
         for kind, name, first, second in self._conflicts:
             for plugin_name, other in ((first, second), (second, first)):
+                if plugin_name == CORE_PLUGIN:
+                    continue  # the core's commands stay; the plugin that collides with them goes
                 self.disabled.setdefault(plugin_name, f"it and plugin '{other}' both register {kind} '{name}'")
         for plugin_name, why in self.disabled.items():
             warnings.warn(

@@ -21,7 +21,7 @@ def bundled_suite_path(name: str):
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    from metaswarm.cli.main import positive_int
+    from metaswarm.tools.cliargs import positive_int
 
     p.add_argument("algorithms", nargs="*", metavar="ALGORITHM",
                    help="registered algorithm(s), side by side in the report (or give --suite)")

@@ -20,7 +20,7 @@ from ..cli import positive_step
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    from metaswarm.cli.main import nonnegative_int, positive_int
+    from metaswarm.tools.cliargs import nonnegative_int, positive_int
 
     p.add_argument("--problem", required=True, metavar="NAME",
                    help="a UCAV problem: ucav-case1, ucav-case2, ucav-case3, or ucav with --problem-set scenario=FILE")
@@ -46,7 +46,7 @@ def _configure(p: argparse.ArgumentParser) -> None:
 def _run(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    from metaswarm.cli.main import assignments
+    from metaswarm.tools.cliargs import assignments
     from metaswarm.tools.config import algorithm_spec
     from metaswarm.base.errors import format_validation_error
     from metaswarm.registry.manager import get_registry
@@ -74,7 +74,7 @@ def _run(args: argparse.Namespace) -> int:
     except ValidationError as exc:
         raise ConfigError(format_validation_error("fly", exc)) from None
     if args.out is not None:
-        from metaswarm.cli.main import check_out_dir
+        from metaswarm.tools.cliargs import check_out_dir
 
         check_out_dir(args.out, ("flight.json",), overwrite=True)
     truth = resolve_truth(args.truth, problem.scenario)
