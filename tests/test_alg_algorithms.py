@@ -54,7 +54,7 @@ def test_basic_pio_population_halves_150_to_1_after_the_map_and_compass_phase():
     assert set(per_iteration[158:].tolist()) == {1}
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.sampled_from(ALGORITHMS), st.integers(4, 30), st.integers(1, 2500), st.integers(0, 1000))
 def test_fe_budget_is_spent_exactly_never_exceeded(name, np_, budget, seed):
     r = REG.make_algorithm(name, population_size=np_).run(sphere(3), MaxEvaluations(budget), seed=seed)

@@ -15,7 +15,7 @@ from metaswarm_pso import PsoUpdate
 
 ALGORITHMS = ["pio", "pppio", "pso", "pp-pso", "de"]
 BOUNDARIES = ["clip", "reflect", "random_reinit"]
-SETTINGS = settings(max_examples=40, deadline=None)
+SETTINGS = settings(max_examples=40)
 
 
 def _distances(X, x_c):
@@ -45,7 +45,7 @@ def test_parallel_landmark_never_moves_a_pigeon_farther_from_the_centre(sc, c, s
     assert np.all(new <= old * (1 + 1e-12) + 1e-12 * np.linalg.norm(ctx.span))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.integers(2, 200), st.integers(2, 40))
 def test_basic_pio_halves_its_population_in_the_landmark_phase(np_, iterations):
     problem = FunctionProblem(lambda X: np.einsum("ij,ij->i", X, X), [-1.0] * 2, [1.0] * 2)
@@ -127,7 +127,7 @@ def test_de_selection_never_worsens_an_individual(sc, seed):
     assert np.all(from_trial | from_parent)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.sampled_from(ALGORITHMS), st.sampled_from(BOUNDARIES), boxes(max_dim=5), st.integers(4, 12), st.integers(0, 2**32 - 1))
 def test_every_algorithm_stays_in_bounds_and_is_deterministic(name, boundary, box, np_, seed):
     lower, upper = box

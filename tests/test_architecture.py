@@ -11,19 +11,23 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "metaswarm"
 
-#: The layers, lowest first; a module may import its own unit and the units of lower layers.
-LAYERS = [
-    ("base",),
-    ("constraints",),
-    ("core",),
-    ("blocks",),
-    ("registry",),
-    ("tools",),
-    ("minimize", "experiments"),
-    ("cli", "testing"),
-    ("",),  # the package itself: metaswarm/__init__.py, __main__.py
-]
-RANK = {unit: rank for rank, units in enumerate(LAYERS) for unit in units}
+ROOT = PACKAGE.parent
+DOC = ROOT / "docs" / "architecture.md"
+
+
+def layers_of_the_doc() -> dict[str, int]:
+    """The rank table of docs/architecture.md: ``| rank | units | what |`` rows; the facade is ``""``."""
+    import re
+
+    ranks = {}
+    for rank, units in re.findall(r"^\|\s*(\d+)\s*\|([^|]+)\|", DOC.read_text(encoding="utf-8"), re.M):
+        for unit in re.findall(r"`([\w]+)`", units):
+            ranks["" if unit == "metaswarm" else unit] = int(rank)
+    return ranks
+
+
+#: unit -> rank; a module may import its own unit and the units of lower ranks.
+RANK = layers_of_the_doc()
 
 
 def unit_of(module: str) -> str:
@@ -84,3 +88,30 @@ def test_the_walk_sees_an_upward_import(tmp_path):
     bad.write_text("def f():\n    from metaswarm.cli.main import main\n")
     assert [t for _, t in imports_of(bad)] == ["metaswarm.cli.main"]
     assert RANK[unit_of("metaswarm.cli.main")] > RANK[unit_of("metaswarm.core.state")]
+
+
+def test_the_page_names_every_module_and_the_tree_has_every_module_it_names():
+    import re
+
+    text = DOC.read_text(encoding="utf-8")
+    for path in MODULES:
+        rel = path.relative_to(PACKAGE)
+        if rel.name in ("__init__.py", "__main__.py"):
+            continue
+        assert rel.name in text, f"docs/architecture.md does not name {rel}"
+    for folder in re.findall(r"`metaswarm/(\w+)/`", text):
+        assert (PACKAGE / folder).is_dir(), f"docs/architecture.md names metaswarm/{folder}/, which does not exist"
+
+
+LONG = 400
+
+
+@pytest.mark.parametrize("top", ["metaswarm", "plugins", "problems"])
+def test_no_module_is_long_without_saying_why(top):
+    """A module over ~400 lines states at its top why it is one module ("One module because ...")."""
+    long = []
+    for path in sorted((ROOT / top).rglob("*.py")):
+        lines = path.read_text(encoding="utf-8").splitlines()
+        if len(lines) > LONG and "One module because" not in "\n".join(lines[:30]):
+            long.append(f"{path.relative_to(ROOT)} ({len(lines)} lines)")
+    assert not long, "modules over 400 lines without a reason at their top: " + ", ".join(long)

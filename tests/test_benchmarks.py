@@ -43,7 +43,7 @@ def test_default_dimension_and_bounds(registry):
     assert p.dimension == 30 and p.lower[0] == -32.768 and p.upper[0] == 32.768
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(benchmark_problems(max_dim=12), st.integers(1, 30), st.integers(0, 2**31))
 def test_batch_equals_row_by_row(problem, n, seed):
     rng = np.random.default_rng(seed)
@@ -53,7 +53,7 @@ def test_batch_equals_row_by_row(problem, n, seed):
     np.testing.assert_allclose(batch, rows, rtol=1e-12, atol=1e-12)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.sampled_from(NAMES), st.integers(1, 8), st.integers(0, 10_000))
 def test_shift_moves_the_optimum(name, dim, shift_seed):
     from metaswarm.registry.manager import get_registry

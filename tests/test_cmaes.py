@@ -14,7 +14,7 @@ from metaswarm_cmaes.kernels import default_population_size, sample, strategy
 from metaswarm_cmaes.operators import OPERATORS
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.integers(1, 400), st.integers(1, 60))
 def test_strategy_parameters(lam, d):
     s = strategy(lam, d)

@@ -152,7 +152,7 @@ def test_existing_records_need_resume(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------------- ECDFs
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.lists(st.floats(-3, 5), min_size=1, max_size=30), st.floats(-100, 100))
 def test_runtimes_are_first_hits(log_precisions, f_opt):
     best = f_opt + 10.0 ** np.minimum.accumulate(np.asarray(log_precisions))

@@ -20,7 +20,7 @@ def box_and_wild_positions(draw):
     return lower, upper, X
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(box_and_wild_positions())
 def test_every_handler_lands_inside_and_keeps_inside_points(case):
     lower, upper, X = case
@@ -32,7 +32,7 @@ def test_every_handler_lands_inside_and_keeps_inside_points(case):
         assert np.array_equal(Y[inside], X[inside])
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(box_and_wild_positions())
 def test_clip_moves_to_the_nearest_bound_and_reflect_mirrors_once(case):
     lower, upper, X = case
@@ -45,7 +45,7 @@ def test_clip_moves_to_the_nearest_bound_and_reflect_mirrors_once(case):
     np.testing.assert_allclose(R[once], expected[once], rtol=1e-9, atol=1e-9 * np.abs(expected[once]).max(initial=1))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(swarm_states())
 def test_operators_wrap_the_kernels(case):
     state, ctx = case

@@ -124,7 +124,7 @@ def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
     assert "is a directory" in capsys.readouterr().err
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(algorithm=st.sampled_from(["pppio", "pio", "pso", "de", "pp-pso", "random_search"]),
        total=st.integers(2, 12), data=st.data(), seed=st.integers(0, 2**31))
 def test_resume_from_any_iteration_equals_the_uninterrupted_run(algorithm, total, data, seed):

@@ -145,7 +145,7 @@ def test_misuse_of_the_arguments_is_named():
         ms.minimize(42, [(-1, 1)])
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20)
 @given(st.lists(st.tuples(st.floats(-1e3, 1e3), st.floats(0.01, 1e3)), min_size=1, max_size=6))
 def test_function_bounds_round_trip(pairs):
     bounds = [(lo, lo + width) for lo, width in pairs]
@@ -155,7 +155,7 @@ def test_function_bounds_round_trip(pairs):
     assert np.array_equal(lower, lower2) and np.array_equal(upper, upper2)
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20)
 @given(st.integers(1, 5), st.integers(1, 8), st.integers(0, 2**32 - 1))
 def test_scalar_problem_equals_batch_problem(d, n, seed):
     X = np.random.default_rng(seed).uniform(-5, 5, (n, d))

@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import pytest
+
 from metaswarm.registry import hookspecs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,3 +77,24 @@ def test_no_page_or_docstring_points_outside_the_repository():
     readings = (ROOT / "docs" / "readings.md").read_text(encoding="utf-8")
     for item in [f"U{i}" for i in range(1, 14)] + [f"A{i}" for i in range(1, 20)] + ["S1", "S2", "S3"]:
         assert f"**{item} —" in readings, f"docs/readings.md does not write up {item}"
+
+
+def _modules_with_examples():
+    for top in ("metaswarm", "plugins", "problems"):
+        for path in sorted((ROOT / top).rglob("*.py")):
+            if ">>>" in path.read_text(encoding="utf-8"):
+                rel = path.relative_to(ROOT / top if top != "metaswarm" else ROOT).with_suffix("")
+                parts = [p for p in rel.parts if p != "__init__"]
+                yield ".".join(parts)
+
+
+@pytest.mark.parametrize("module", list(_modules_with_examples()))
+def test_docstring_examples_run(module):
+    """Every ``>>>`` example in a docstring runs and prints what it shows."""
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(module)
+    failures, tried = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
+    assert tried > 0, f"{module} has '>>>' but no example doctest could find"
+    assert failures == 0, f"{failures} of {tried} docstring examples of {module} failed (run python -m doctest -v)"

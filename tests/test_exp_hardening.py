@@ -303,7 +303,7 @@ def test_records_are_readable_before_they_are_flushed(tmp_path):
 from hypothesis import given, settings, strategies as st  # noqa: E402
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(st.text(min_size=1, max_size=400), st.text(min_size=1, max_size=400))
 def test_slugs_are_short_safe_and_keep_long_labels_apart(a, b):
     import re
@@ -326,7 +326,7 @@ def test_slugs_of_ordinary_and_empty_labels():
     assert len(s) == MAX_SLUG and s.startswith("y" * (MAX_SLUG - 17) + "-")
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner, max_size=3),
                     max_leaves=20))

@@ -11,7 +11,7 @@ from metaswarm import MaxIterations, termination
 from metaswarm_de.jade import adapt, cauchy_F, skip_taken, update_archive
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(st.integers(3, 40), st.integers(0, 2**32 - 1))
 def test_skip_taken_draws_distinct_indices(m, seed):
     rng = np.random.default_rng(seed)
@@ -106,7 +106,7 @@ def _textbook_trial(X, costs, pool, F, CR, p, u_pbest, u_r1, u_r2, u_cross, j_ra
     return V
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(n=st.integers(4, 12), d=st.integers(1, 5), n_archive=st.integers(0, 6), seed=st.integers(0, 2**32 - 1))
 def test_the_trial_vectors_are_the_textbook_ones(n, d, n_archive, seed):
     from metaswarm_de.jade import jade_trial

@@ -154,7 +154,7 @@ def _state(X, V, costs=None):
                       V=V, pbest_X=X.copy(), pbest_cost=costs.copy())
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(n=st.integers(1, 6), d=st.integers(1, 5), seed=st.integers(0, 2**32 - 1))
 def test_mirroring_reverses_exactly_the_components_that_left_and_clips_them(n, d, seed):
     rng = np.random.default_rng(seed)

@@ -65,7 +65,7 @@ def leg(spec):
     return A, A + length * np.array([math.cos(angle), math.sin(angle)])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(spec=crest_legs, depth=st.floats(1e-5, 0.05), sign=st.sampled_from([-1.0, 1.0]))
 def test_grazing_a_crest_gets_one_verdict_at_every_step_and_dense_sampling_agrees(spec, depth, sign):
     """A level leg ``depth`` below (or above) the crest of the terrain between A and B: the
@@ -90,7 +90,7 @@ def test_grazing_a_crest_gets_one_verdict_at_every_step_and_dense_sampling_agree
         assert abs(t["L_under"] - length) <= t["L_under_error"] + 2 * fine * 4 + 1e-9
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 12))
 def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
     """Random polylines (many cross the terrain): the certified verdict equals dense sampling's
@@ -137,7 +137,7 @@ def test_stored_reproduce_paths_get_one_verdict_everywhere():
 
 
 # ------------------------------------------------------------------------------ curvature bound
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(x=st.floats(-150, 150), y=st.floats(-150, 150), angle=st.floats(0, 2 * math.pi),
        a=st.floats(-0.5, 0.5), b=st.floats(0, 0.5))
 def test_second_derivative_of_eq1_along_a_line_is_at_least_minus_H(x, y, angle, a, b):
@@ -154,7 +154,7 @@ def test_second_derivative_of_eq1_along_a_line_is_at_least_minus_H(x, y, angle, 
     assert lower[0] == terrain.curvature_bound and second <= upper[0] + 1e-4
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(g0=st.floats(0, 1), g1=st.floats(0, 1), c=st.floats(0, 1))
 def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
     """``√g0 + √g1 >= √c`` exactly when ``(1 − t)·g0 + t·g1 − c·t(1 − t) >= 0`` on ``[0, 1]``
@@ -169,7 +169,7 @@ def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
 values = st.one_of(st.just(0.0), st.floats(1e-6, 1), st.floats(-1, -1e-6))    # (the grid resolves these)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(g0=values, g1=values, kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2), st.floats(-2, -1e-6)))
 def test_negative_fraction_of_a_quadratic(g0, g1, kappa):
     """The share of ``[0, 1]`` where ``(1 − t)·g0 + t·g1 − kappa·t(1 − t) < 0`` (the error bound

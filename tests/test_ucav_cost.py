@@ -207,7 +207,7 @@ def random_zones(rng, count):
              "velocity": [float(rng.uniform(-0.4, 0.4)), float(rng.uniform(-0.4, 0.4))]} for _ in range(count)]
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(case=st.sampled_from(["case1", "case2", "case3"]), seed=st.integers(0, 2**32 - 1))
 def test_term_ranges_inside_the_bounds(case, seed):
     p = UcavProblem(bundled_scenario(case))
@@ -230,7 +230,7 @@ def test_term_ranges_inside_the_bounds(case, seed):
     assert np.all(t.total[~feasible] >= P)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(seed=st.integers(0, 2**32 - 1), zones=st.integers(1, 6), k=st.integers(0, 6))
 def test_exact_inside_length_matches_fine_sampling(seed, zones, k):
     rng = np.random.default_rng(seed)
@@ -256,7 +256,7 @@ def _outside_at_zero(z):
     return all(math.dist(p[:2], z["center"]) >= z["radius"] for p in (S_HIGH, T_HIGH))
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20)
 @given(case=st.sampled_from(["case1", "case2", "case3"]), seed=st.integers(0, 2**32 - 1),
        k=st.integers(0, 12), step=st.sampled_from([0.5, 0.3, 1.7]))
 def test_batch_equals_the_per_path_reference(case, seed, k, step):
@@ -279,7 +279,7 @@ def test_batch_equals_the_per_path_reference(case, seed, k, step):
                 assert got[key] == pytest.approx(ref[key], rel=1e-9, abs=1e-9), key
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_paths_grazing_the_terrain_match_the_double_precision_terrain(seed):
     """Waypoints a hair above or below the ground: the single-precision pre-check of Eq. (1)
@@ -308,7 +308,7 @@ class _DoubleSineTerrain(SineTerrain):
     sample_clearance = Terrain.sample_clearance
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 30), k=st.integers(0, 10))
 def test_batch_equals_one_by_one_and_chunking_changes_nothing(seed, n, k):
     s = bundled_scenario("case2")
@@ -350,7 +350,7 @@ def test_chunks_bound_the_samples_per_chunk():
         list(cm._chunks(L, 1e-6))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([1.0, 10.0, 300.0]),
        a=st.floats(-1, 1), b=st.floats(-1, 1))
 def test_single_precision_terrain_stays_within_its_bound(seed, scale, a, b):

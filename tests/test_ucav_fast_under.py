@@ -37,7 +37,7 @@ def fast_under(W, step):
     return MODEL._under(W, step, False)[0]
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(seed=st.integers(0, 2**32 - 1), waypoints=st.integers(0, 8), low=st.booleans())
 def test_random_populations_get_the_same_totals_and_lengths(seed, waypoints, low):
     rng = np.random.default_rng(seed)
@@ -54,7 +54,7 @@ def test_random_populations_get_the_same_totals_and_lengths(seed, waypoints, low
 crest_legs = st.tuples(st.floats(5, 95), st.floats(5, 105), st.floats(0, 2 * math.pi), st.floats(4, 25))
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(spec=crest_legs, depth=st.floats(1e-7, 0.05), sign=st.sampled_from([-1.0, 1.0]))
 def test_paths_grazing_a_crest_get_the_same_totals_and_lengths(spec, depth, sign):
     x, y, angle, length = spec

@@ -114,7 +114,7 @@ def test_replan_route_starts_at_the_position_along_the_heading():
     assert np.allclose(W[:, -1], bundled_scenario("case1").target_point)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.lists(st.floats(0, 1), min_size=12, max_size=12))
 def test_encode_route_inverts_decode(u):
     _, p = _replan()

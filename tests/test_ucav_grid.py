@@ -66,7 +66,7 @@ def test_a_segment_through_a_ridge_cell_has_the_hand_computed_length_under():
 heights = st.integers(2, 9).flatmap(lambda nx: st.integers(2, 9).map(lambda ny: (ny, nx)))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(shape=heights, seed=st.integers(0, 2**32 - 1), interpolation=st.sampled_from(["bilinear", "nearest"]))
 def test_grid_under_length_equals_dense_sampling_and_the_verdict_never_disagrees(shape, seed, interpolation):
     rng = np.random.default_rng(seed)

@@ -63,7 +63,7 @@ def forward_eq15(scenario, W):
     return rel @ M.T
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(case=st.sampled_from(BUNDLED), D=st.integers(1, 15), seed=st.integers(0, 2**32 - 1))
 def test_decode_is_the_inverse_of_eq15(case, D, seed):
     p = REGISTRY.make_problem(f"ucav-{case}", waypoints=D)

@@ -67,7 +67,7 @@ def test_the_radius_of_a_near_reversal_keeps_its_digits():
     assert fillet_radii(w)[0] == pytest.approx(5 * math.tan(beta / 2), rel=1e-6)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(pts=st.lists(st.floats(-20, 20, allow_nan=False), min_size=9, max_size=9), r=st.floats(0, 10))
 @example(pts=[0.0, 19.0, 0.0, 0.0, -0.9383823739715282, 12.0, 0.0, 19.0, 0.0], r=7.827537007069564e-224)
 def test_division_free_test_agrees_with_eq32(pts, r):
@@ -82,7 +82,7 @@ def test_division_free_test_agrees_with_eq32(pts, r):
     assert bool(connections_possible(d1, L1, d2, L2, r)) == _connection_possible(w0, w1, w2, r) == (R >= r)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 8))
 def test_smoothed_path_is_tangent_continuous_and_keeps_the_cost_clock(seed, k):
     rng = np.random.default_rng(seed)

@@ -14,9 +14,9 @@ problem's cost of a row does not depend on the other rows of its batch (the
 - any :class:`concurrent.futures.Executor`: the problem travels with every block.
 
 The problem (for :func:`~metaswarm.core.optimizer.minimize`, your function) must be picklable:
-defined at module level, not a lambda or a local function.
+defined at module level, not a lambda or a local function::
 
->>> # ms.minimize(expensive, bounds, algorithm="pso", evaluations=20_000, workers=4)
+    ms.minimize(expensive, bounds, algorithm="pso", evaluations=20_000, workers=4)
 """
 
 from __future__ import annotations

@@ -155,7 +155,7 @@ class Phase:
 class Schedule:
     """Phases run one after the other; the last phase continues until termination.
 
-    >>> from metaswarm.core.operator import Schedule, Phase, Pipeline
+    >>> from metaswarm.core.pipeline import Schedule, Phase, Pipeline
     >>> Schedule([Phase(Pipeline(), share=0.75), Phase(Pipeline())]).phase_ends(200)
     [150]
     """

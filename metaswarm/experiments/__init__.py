@@ -3,8 +3,10 @@
 Generic: nothing here knows a problem or an algorithm by name. Bundled experiments come from
 plugins through the ``metaswarm_experiments`` hook.
 
->>> from metaswarm.experiments import load_experiment, run_experiment   # doctest: +SKIP
->>> report = run_experiment(load_experiment("bench.toml"), "results/bench", workers=2)
+A spec file run from Python (``metaswarm experiment bench.toml`` on the command line)::
+
+    from metaswarm.experiments import load_experiment, run_experiment
+    report = run_experiment(load_experiment("bench.toml"), "results/bench", workers=2)
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 
 from . import kernels
 from .kernels import default_population_size, strategy

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 from metaswarm.blocks.swarm import SwarmParams, configured
 
 

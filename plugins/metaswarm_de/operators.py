@@ -6,7 +6,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 
 from .kernels import de_select, de_trial, donor_indices, donor_scales
 

@@ -16,7 +16,7 @@ from pydantic import Field
 
 from metaswarm import Operator
 from metaswarm.core.initialization import VelocityOperator
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 
 from .kernels import (
     greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,

@@ -6,7 +6,7 @@ from pydantic import Field
 
 from metaswarm import Operator
 from metaswarm.core.initialization import VelocityOperator
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 
 from .kernels import improved_bests, pso_velocity
 

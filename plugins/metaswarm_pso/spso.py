@@ -20,7 +20,7 @@ from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline
 from metaswarm.core.initialization import UniformInit
-from metaswarm.core.params import Params
+from metaswarm.base.params import Params
 from metaswarm.blocks.swarm import configured
 
 from .operators import PersonalBest, PsoUpdate
