@@ -56,7 +56,7 @@ def straight(problem, offset=0.0):
 
 
 def test_plan_draws_closest_approach_zones_for_one_path_only(case1):
-    from metaswarm_ucav.plots import plan_figure
+    from metaswarm_ucav.output.figures import plan_figure
 
     scenario, a = straight(case1)
     _, b = straight(case1, 2.0)
@@ -72,7 +72,7 @@ def test_plan_draws_closest_approach_zones_for_one_path_only(case1):
 
 
 def test_view3d_draws_paths_above_the_terrain(case1):
-    from metaswarm_ucav.plots import view3d_figure
+    from metaswarm_ucav.output.figures import view3d_figure
 
     scenario, a = straight(case1)
     fig = view3d_figure(scenario, {"p": a})
@@ -88,7 +88,7 @@ def test_view3d_draws_paths_above_the_terrain(case1):
 def test_gif_is_at_least_800_pixels_wide(case1, tmp_path):
     from PIL import Image
 
-    from metaswarm_ucav.animation import write_flight_gif
+    from metaswarm_ucav.output.animation import write_flight_gif
 
     scenario, a = straight(case1)
     path = write_flight_gif(scenario, a, tmp_path / "f.gif", frames=3)
@@ -102,7 +102,7 @@ def record(total, feasible_search, feasible_recheck):
 
 
 def test_legend_says_why_an_infeasible_path_has_a_lower_f():
-    from metaswarm_ucav.report import explain_order
+    from metaswarm_ucav.output.report import explain_order
 
     records = {"a": record(1.0, True, True), "b": record(0.5, True, False), "c": record(0.7, False, False),
                "d": record(3.0, True, False)}

@@ -119,7 +119,7 @@ def test_stored_reproduce_paths_get_one_verdict_everywhere():
     """The best paths of ``metaswarm reproduce`` (tests/data): the verdict recorded by the run (the
     search), that of evaluate at 0.5, 0.1, 0.01, the figures' and the re-check all agree."""
     from metaswarm.registry import get_registry
-    from metaswarm_ucav.report import path_record, solution_metrics
+    from metaswarm_ucav.output.report import path_record, solution_metrics
 
     data = json.loads(FIXTURE.read_text())
     assert len(data["paths"]) >= 6
@@ -174,7 +174,7 @@ values = st.one_of(st.just(0.0), st.floats(1e-6, 1), st.floats(-1, -1e-6))    # 
 def test_negative_fraction_of_a_quadratic(g0, g1, kappa):
     """The share of ``[0, 1]`` where ``(1 − t)·g0 + t·g1 − kappa·t(1 − t) < 0`` (the error bound
     of L_under) against a fine grid."""
-    from metaswarm_ucav.terrain import _negative_fraction
+    from metaswarm_ucav.terrain.certified import _negative_fraction
 
     t = (np.arange(200000) + 0.5) / 200000
     grid = float(np.mean((1 - t) * g0 + t * g1 - kappa * t * (1 - t) < 0))

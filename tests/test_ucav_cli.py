@@ -9,7 +9,7 @@ from PIL import Image
 from metaswarm.cli import main
 from metaswarm.registry import get_registry
 from metaswarm_ucav import TERM_KEYS, evaluate_polylines
-from metaswarm_ucav.report import write_report
+from metaswarm_ucav.output.report import write_report
 
 REGISTRY = get_registry()
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from metaswarm.errors import ConfigError
 from metaswarm_ucav.cost import evaluate_polylines
-from metaswarm_ucav.grid import (BLOCK, ElevationGrid, GridTerrain, bundled_elevation_path, load_grid,
+from metaswarm_ucav.terrain import (BLOCK, ElevationGrid, GridTerrain, bundled_elevation_path, load_grid,
                                  read_heights, segment_under_length)
 from metaswarm_ucav.scenario import bundled_scenario, load_scenario, scenario_from_mapping
 
@@ -223,7 +223,7 @@ def test_every_algorithm_plans_over_the_real_terrain(algorithm):
 
 def test_reports_say_how_a_grid_verdict_is_decided():
     from metaswarm.registry import get_registry
-    from metaswarm_ucav.report import FEASIBLE_NOTE_GRID, solution_metrics
+    from metaswarm_ucav.output.report import FEASIBLE_NOTE_GRID, solution_metrics
 
     p = get_registry().make_problem("ucav-spso-terrain")
     m = solution_metrics(p, 0.5 * (p.lower + p.upper))

@@ -10,9 +10,27 @@ and experiment reports). See ``docs/ucav.md``.
 Public API: :class:`~.scenario.Scenario`, :func:`~.scenario.load_scenario`,
 :func:`~.scenario.bundled_scenario`, :func:`~.cost.evaluate_polylines` (any polyline from S to
 T), :class:`~.problem.UcavProblem` (the decision vector of Section 2.3),
-:func:`~.smoothing.smooth_path`, :class:`~.terrain.Terrain` (the terrain interface of the cost
-model), :class:`~.terrain.SineTerrain` (Eq. 1) and, in :mod:`.grid`, the gridded terrain
-(``ElevationGrid``, ``GridTerrain``, ``load_grid``).
+:func:`~.smoothing.smooth_path`, and from :mod:`.terrain`: :class:`~.terrain.Terrain` (the
+terrain interface of the cost model), :class:`~.terrain.SineTerrain` (Eq. 1) and the gridded
+terrain (``ElevationGrid``, ``GridTerrain``, ``load_grid``).
+
+Subpackages, and what may import what:
+
+- :mod:`.terrain` (the terrains): ``interface`` (:class:`~.terrain.Terrain`, what a terrain must
+  provide), ``certified`` (the certified clearance of U12: pieces proven clear or a point below
+  found), ``sine`` and ``sine_kernel`` (Eq. 1 and its compiled pass), ``grid``, ``grid_io`` and
+  ``grid_kernel`` (the gridded terrain: its types, its GeoTIFF/``.npy``/``.npz`` readers, its
+  exact length under the terrain). The terrain imports nothing of the rest of this package:
+  neither the problem (scenario, cost, problem) nor the output.
+- The problem, flat in this package: ``scenario`` (the scenario file, U1–U13), ``cost`` (Eq. 2
+  vectorised, with ``inside_kernel``, the compiled exact ``L_inside``), ``problem`` (the decision
+  vector), ``smoothing`` (Section 5), ``reference`` (the per-path re-check), ``truth``, ``cli``
+  and ``paper_experiment``. It imports the terrain, never the output (the plugin hooks below load
+  the report lazily). ``grid`` is the gridded terrain under its former module name, kept for
+  importers outside this package.
+- :mod:`.output` (what is written for people): ``figures``, ``animation`` (the flight GIF) and
+  ``report`` (solution metrics and report files). It may import the terrain and the problem.
+- :mod:`.flight` (closed-loop replanning, ``docs/flight.md``): may import all of the above.
 """
 
 from __future__ import annotations
@@ -99,7 +117,7 @@ def metaswarm_run_kinds():
 def metaswarm_solution_metrics(problem, x):
     if not isinstance(problem, UcavProblem):
         return None
-    from .report import solution_metrics
+    from .output.report import solution_metrics
 
     return solution_metrics(problem, x)
 
@@ -108,6 +126,6 @@ def metaswarm_solution_metrics(problem, x):
 def metaswarm_solution_report(problem, solutions, out_dir):
     if not isinstance(problem, UcavProblem):
         return None
-    from .report import write_report
+    from .output.report import write_report
 
     return write_report(problem, solutions, Path(out_dir))

@@ -148,11 +148,11 @@ class Scenario(BaseModel):
     @cached_property
     def terrain_model(self) -> Terrain:
         """The :class:`~.terrain.Terrain` the ``[terrain]`` table describes: Eq. (1) (U1), or the
-        height grid of ``grid`` (:class:`~.grid.GridTerrain`)."""
+        height grid of ``grid`` (:class:`~.terrain.GridTerrain`)."""
         t = self.terrain
         if t.grid is None:
             return SineTerrain(t.a, t.b)
-        from .grid import GridTerrain, load_grid
+        from .terrain import GridTerrain, load_grid
 
         return GridTerrain(load_grid(t.grid, origin=t.origin, cell_size=t.cell_size,
                                      vertical_scale=t.vertical_scale, interpolation=t.interpolation))

@@ -27,8 +27,8 @@ from metaswarm.errors import ConfigError
 from metaswarm.io import write_text_atomic
 from metaswarm.plotting import save_figure
 
-from ..animation import BlitGifWriter
-from ..plots import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
+from ..output.animation import BlitGifWriter
+from ..output.figures import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
 from .measure import flight_metrics
 from .simulate import Flight
 

@@ -1,7 +1,7 @@
 """An animated GIF of the UCAV flying the smoothed path while the danger zones move.
 
 Plan view over the terrain; the UCAV follows the smoothed path on the clock of the cost model
-(:class:`~.smoothing.SmoothedPath`), the zones move with their velocities, and a zone turns dark
+(:class:`~metaswarm_ucav.smoothing.SmoothedPath`), the zones move with their velocities, and a zone turns dark
 while the UCAV is inside it. Frames are drawn on an Agg canvas (no pyplot state) by
 :class:`BlitGifWriter`, a matplotlib movie writer that draws the static background once and
 only the moving artists per frame, so a GIF takes a second or two.
@@ -20,8 +20,8 @@ from matplotlib.patches import Circle
 from metaswarm.io import write_bytes_atomic
 from metaswarm.plotting import color_for, label_text
 
-from .plots import TERRAIN_CMAP, ZONE_COLOR, flight_time, plot_extent, smoothed, terrain_grid
-from .scenario import Scenario
+from .figures import TERRAIN_CMAP, ZONE_COLOR, flight_time, plot_extent, smoothed, terrain_grid
+from ..scenario import Scenario
 
 
 class BlitGifWriter(AbstractMovieWriter):

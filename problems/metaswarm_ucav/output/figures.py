@@ -18,8 +18,8 @@ from matplotlib.patches import Circle, Patch
 
 from metaswarm.plotting import MAX_TITLE, color_for, label_text
 
-from .scenario import Scenario
-from .smoothing import SmoothedPath, smooth_path
+from ..scenario import Scenario
+from ..smoothing import SmoothedPath, smooth_path
 
 ZONE_COLOR = "#c0392b"
 TRACK_COLOR = "black"

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-#: Parts a piece is split into when it cannot be certified (as in :meth:`.Terrain._refine`).
+#: Parts a piece is split into when it cannot be certified (as in :func:`.certified._refine`).
 _PARTS = 4
 #: Initial room for pending pieces of a refinement (each level adds at most ``_PARTS − 1``; grows).
 _STACK = 64
@@ -47,7 +47,7 @@ def segment_pieces(D, L, step):
 @njit(cache=True, nogil=True)
 def sample_points32(starts, steps, counts):
     """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
-    formed in single precision as :func:`.terrain.fast_error_bound` assumes (``start``, ``step``
+    formed in single precision as :func:`.sine.fast_error_bound` assumes (``start``, ``step``
     and ``i`` rounded to float32, then one product and one sum, each rounded): ``x, y, z``
     float32 arrays, and the largest ``|start| + |step|·counts`` per coordinate (``inf`` if it
     overflows float32)."""
@@ -78,7 +78,7 @@ def sample_points32(starts, steps, counts):
 @njit(cache=True, nogil=True)
 def _clearance(x, y, z, a, b, tolerance):
     """``z − height(x, y)`` of Eq. (1), the same operations in the same order as
-    :func:`.terrain.height`; a clearance in ``[−tolerance, 0)`` counts as 0 (U12, U13)."""
+    :func:`.sine.height`; a clearance in ``[−tolerance, 0)`` counts as 0 (U12, U13)."""
     r = math.hypot(x, y)
     h = math.cos(a * r)
     h += math.sin(x * 0.2 + 1)

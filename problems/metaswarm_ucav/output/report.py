@@ -2,7 +2,7 @@
 
 ``feasible`` is the certified verdict of the cost model (U12), the one the search used: the
 same at any sample step. As an independent cross-check, the final path is also evaluated by
-the per-path reference (:mod:`.reference`) with plain sampling at ``sample_step = 0.01``:
+the per-path reference (:mod:`metaswarm_ucav.reference`) with plain sampling at ``sample_step = 0.01``:
 ``feasible_recheck``, ``total_recheck`` and ``L_under_recheck``. The two verdicts can differ
 only for a dip below the terrain too narrow for the re-check's samples to catch.
 """
@@ -17,15 +17,15 @@ import numpy as np
 from metaswarm.io import write_labelled_json
 from metaswarm.plotting import save_figure
 
-from .cost import RECHECK_SAMPLE_STEP, TERM_KEYS
-from .problem import UcavProblem
-from .reference import path_cost
+from ..cost import RECHECK_SAMPLE_STEP, TERM_KEYS
+from ..problem import UcavProblem
+from ..reference import path_cost
 
 #: One sentence for reports on how ``feasible`` is decided.
 FEASIBLE_NOTE = ("UCAV feasibility is certified (spec U12): from the terrain's curvature bound, every piece of "
                  "the path is proven clear of the terrain or a point below it is found, so the verdict is the "
                  "same at any sample step; the 're-check' column is an independent plain sampling at step 0.01.")
-#: The same for a gridded terrain (:mod:`.grid`): exact, not from a curvature bound.
+#: The same for a gridded terrain (:mod:`metaswarm_ucav.terrain.grid`): exact, not from a curvature bound.
 FEASIBLE_NOTE_GRID = ("UCAV feasibility on a gridded terrain is exact: the length below the bilinear (or nearest) "
                       "terrain comes from the cell crossings and the roots of the clearance in each cell, so the "
                       "verdict is the same at any sample step; the 're-check' column is an independent plain "
@@ -39,7 +39,7 @@ def _recheck(problem: UcavProblem, waypoints: np.ndarray) -> dict:
 def solution_metrics(problem: UcavProblem, x) -> dict:
     """The certified terms at the search step and the independent re-check.
 
-    Keys: the :data:`~.cost.TERM_KEYS` (``feasible`` certified), ``sample_step``,
+    Keys: the :data:`~metaswarm_ucav.cost.TERM_KEYS` (``feasible`` certified), ``sample_step``,
     ``feasible_recheck``, ``total_recheck``, ``L_under_recheck``, ``recheck_sample_step`` and
     ``feasible_note`` (:data:`FEASIBLE_NOTE`, or :data:`FEASIBLE_NOTE_GRID` on a gridded terrain).
     """
@@ -107,7 +107,7 @@ def write_report(problem: UcavProblem, solutions: Mapping[str, np.ndarray], out_
     ``plan3d.png``; for one solution also ``smoothing.png``, ``terrain.png`` and ``flight.gif``
     (``animation`` forces the GIF on or off). Returns the paths written."""
     from .animation import write_flight_gif
-    from .plots import plan_figure, smoothing_figure, terrain_figure, view3d_figure
+    from .figures import plan_figure, smoothing_figure, terrain_figure, view3d_figure
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

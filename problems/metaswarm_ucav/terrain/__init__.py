@@ -1,0 +1,37 @@
+"""Terrains of the UCAV cost model: the interface, the certified clearance, Eq. (1) and gridded terrain.
+
+Modules (each imports only those above it in this list, and nothing of the rest of the package):
+
+- :mod:`.certified`: the certified clearance of U12 (:func:`~.certified.certified_under_length`),
+  which proves each piece of a segment clear of a terrain with a curvature bound or finds a
+  point below it; the default of :meth:`.Terrain.under_length`.
+- :mod:`.interface`: :class:`Terrain`, what a terrain must provide (heights, the curvature
+  bound of U12) and the defaults built on it (range over the map rectangle, clearance,
+  ``under_length``); :func:`grid_axis` (U13).
+- :mod:`.sine_kernel`: the compiled (numba) single pass of the certified clearance on Eq. (1).
+- :mod:`.sine`: :class:`SineTerrain`, the terrain of Eq. (1), with :func:`height` (double
+  precision), :func:`height_f32` and :func:`fast_error_bound` (single precision and its bound).
+- :mod:`.grid_kernel`: the exact length of segments under a gridded terrain
+  (:func:`segment_under_length`) and the grid's interpolation (:func:`grid_height`).
+- :mod:`.grid`: :class:`ElevationGrid` (heights, origin, cell size, interpolation) and
+  :class:`GridTerrain` (a grid as a :class:`Terrain`).
+- :mod:`.grid_io`: reading grids from GeoTIFF, ``.npy`` and ``.npz`` files (:func:`read_heights`,
+  :func:`load_grid`) and the bundled SPSO elevation model (:func:`bundled_elevation_path`).
+
+Everything public is importable from here (``from metaswarm_ucav.terrain import SineTerrain``).
+"""
+
+from __future__ import annotations
+
+from .certified import _interpolation_error, _Layout, _negative_fraction, _share_sum  # noqa: F401
+from .grid import ElevationGrid, GridTerrain
+from .grid_io import bundled_elevation_path, load_grid, read_heights
+from .grid_kernel import BLOCK, LEVELS, Interpolation, block_bounds, cell_coefficients, grid_height, segment_under_length
+from .interface import Terrain, grid_axis
+from .sine import _EPS32, _F32, _FLOAT32_REACH, SineTerrain, fast_error_bound, height, height_f32  # noqa: F401
+
+__all__ = [
+    "BLOCK", "ElevationGrid", "GridTerrain", "Interpolation", "LEVELS", "SineTerrain", "Terrain", "block_bounds",
+    "bundled_elevation_path", "cell_coefficients", "fast_error_bound", "grid_axis", "grid_height", "height",
+    "height_f32", "load_grid", "read_heights", "segment_under_length",
+]

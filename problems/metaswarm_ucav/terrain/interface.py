@@ -1,0 +1,111 @@
+"""The terrain interface of the cost model: what a terrain must provide, and the defaults built on it.
+
+:class:`Terrain` is everything the cost model (:mod:`metaswarm_ucav.cost`), the scenario (U2, U7) and the
+figures ask of a terrain: heights, a bound on its curvature along horizontal lines (U12), its
+range over the map rectangle (U7) and the length of a batch of segments below it
+(:meth:`Terrain.under_length`, the collision term of Eq. 11). A terrain provides
+:meth:`~Terrain.height` and :attr:`~Terrain.curvature_bound`; it may override
+:meth:`~Terrain.under_length` with an exact computation of its own (the gridded terrain,
+:mod:`.grid`, does). The default :meth:`~Terrain.under_length` is the certified clearance of U12
+(:mod:`.certified`), which works from :meth:`~Terrain.clearance` and
+:meth:`~Terrain.sample_clearance` alone.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .certified import certified_under_length
+
+
+def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
+    """Grid ``lo, lo + step, …`` that includes both ends ``lo`` and ``hi`` (U13)."""
+    n = int(np.floor((hi - lo) / step + 1e-9))
+    axis = lo + step * np.arange(n + 1)
+    if hi - axis[-1] > 1e-9 * max(1.0, abs(hi)):
+        axis = np.append(axis, hi)
+    else:
+        axis[-1] = hi
+    return axis
+
+
+class Terrain(ABC):
+    """A terrain ``z = height(x, y)`` as the cost model sees it.
+
+    Implementations provide :meth:`height` and :attr:`curvature_bound`; the rest has defaults
+    built on them. The cost model calls :meth:`under_length` only, so a terrain that can do
+    better than the default (say, piecewise polynomial with exact roots) overrides that one
+    method.
+    """
+
+    @abstractmethod
+    def height(self, x, y) -> np.ndarray:
+        """Terrain altitude at ``(x, y)``: float64, broadcasting like numpy, vectorised."""
+
+    @property
+    @abstractmethod
+    def curvature_bound(self) -> float:
+        """``H`` of U12: along any straight horizontal line (unit speed) the terrain's second
+        derivative is ``>= −H``. It bounds how far the clearance of a straight segment can dip
+        below its linear interpolation between two samples."""
+
+    def segment_curvature_bounds(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per segment ``(H_j, H⁺_j)``: along the horizontal line of segment ``j`` the terrain's
+        second derivative lies in ``[−H_j, H⁺_j]``. The default is :attr:`curvature_bound` and
+        ``inf`` (no upper bound known). The verdict uses :attr:`curvature_bound`; ``H⁺_j`` only
+        tightens the error bound of ``L_under``."""
+        k = starts.shape[0]
+        return np.full(k, float(self.curvature_bound)), np.full(k, np.inf)
+
+    def height_range(self, x_range, y_range, grid_step: float) -> tuple[float, float]:
+        """``(min, max)`` of the terrain over the map rectangle, on the grid of U7 (both ends
+        of each range included, U13)."""
+        from metaswarm.limits import check_memory
+
+        nx, ny = ((float(r[1]) - float(r[0])) / grid_step + 2 for r in (x_range, y_range))
+        check_memory(3 * 8 * nx * ny, f"the terrain grid at grid_step = {grid_step:g} ({nx:,.0f} × {ny:,.0f} points)")
+        gx = grid_axis(float(x_range[0]), float(x_range[1]), grid_step)
+        gy = grid_axis(float(y_range[0]), float(y_range[1]), grid_step)
+        z = self.height(gx[:, None], gy[None, :])
+        return float(z.min()), float(z.max())
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """``z − height(x, y)`` of points ``(q, 3)``, in double precision."""
+        return points[:, 2] - self.height(points[:, 0], points[:, 1])
+
+    def sample_clearance(self, starts: np.ndarray, steps: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, float]:
+        """Clearance at every sample of a batch of segments, and a bound of its error.
+
+        Segment ``j`` has ``counts[j] + 1`` samples ``starts[j] + i·steps[j]``, ``i = 0 …
+        counts[j]``, and the result lists them segment after segment. The default evaluates
+        them exactly (error 0); a terrain may return a faster approximation ``g`` with
+        ``|g − exact| <= error``: samples within ``error`` of a decision are recomputed by
+        :meth:`clearance`.
+        """
+        reps = counts + 1
+        first = np.cumsum(reps) - reps
+        seg = np.repeat(np.arange(counts.size), reps)
+        i = np.arange(int(reps.sum())) - first[seg]
+        return self.clearance(starts[seg] + i[:, None] * steps[seg]), 0.0
+
+    def under_length(self, starts: np.ndarray, ends: np.ndarray, step: float, *,
+                     exclude_start: np.ndarray | None = None, exclude_end: np.ndarray | None = None,
+                     tolerance: float = 1e-9, with_error: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Length of each straight segment ``starts[j] → ends[j]`` (``(k, 3)`` each) below the
+        terrain, and a bound of its error (``None`` when ``with_error`` is false).
+
+        ``step`` is the base sampling resolution; ``exclude_start[j]`` / ``exclude_end[j]``
+        (boolean ``(k,)``) exclude that end of segment ``j`` itself (S and T of Eq. 11: its
+        clearance counts as ``>= 0``). ``tolerance`` is the depth below which a dip counts as
+        touching (U12, U13).
+
+        The default is the certified clearance of U12 (:func:`.certified.certified_under_length`):
+        ``L_under > 0`` if and only if a point of the segment was found more than ``tolerance``
+        below the terrain, ``L_under = 0`` certifies that no point dips deeper than
+        ``tolerance``, whatever ``step``, and the error bound encloses the exact length of
+        ``{g < 0}``.
+        """
+        return certified_under_length(self, starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                      tolerance=tolerance, with_error=with_error)

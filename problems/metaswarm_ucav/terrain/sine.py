@@ -1,0 +1,175 @@
+"""The terrain of Eq. (1) as a :class:`~.interface.Terrain`, with its evaluations in double and single precision.
+
+:class:`SineTerrain` is Eq. (1), ``z(x, y) = sin(x/5 + 1) + sin(y/5) + cos(a·r) + sin(b·r)``
+with ``r = sqrt(x² + y²)`` (U1). Two evaluations of it are provided:
+
+- :func:`height`: double precision; used for ``Z_min``/``Z_max``, for raising the endpoints
+  (U2), for figures, and as the reference.
+- :func:`height_f32` with :func:`fast_error_bound`: single precision (``numpy.sin`` on float32
+  is about 20× faster than on float64 on this kind of machine), with a bound on the deviation.
+  :meth:`SineTerrain.sample_clearance` uses it only to classify sample points whose clearance
+  exceeds the bound; the others are recomputed with :func:`height`, so the cost is the one the
+  double-precision terrain gives.
+
+With the error bound, :meth:`SineTerrain.under_length` is the certified clearance of U12
+(:mod:`.certified`); without it (the search's totals), the same algorithm runs as one compiled
+pass per segment (:mod:`.sine_kernel`), with the same results.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interface import Terrain
+
+_F32 = np.float32
+_EPS32 = float(np.finfo(np.float32).eps)  # 2**-23
+
+
+def height(x, y, a: float = 0.2, b: float = 0.1) -> np.ndarray:
+    """Terrain altitude ``z(x, y)`` of Eq. (1) in double precision (U1: ``a = 0.2``, ``b = 0.1``)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    r = np.hypot(x, y)
+    z = np.cos(a * r)                                    # (full broadcast shape first)
+    z += np.sin(x * 0.2 + 1)
+    z += np.sin(y * 0.2)
+    z += np.sin(b * r)
+    return z
+
+
+def height_f32(x: np.ndarray, y: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Eq. (1) in single precision, for float32 arrays ``x`` and ``y``, which it overwrites
+    (they serve as scratch space). Returns a new float32 array.
+
+    See :func:`fast_error_bound` for how far this is from :func:`height`.
+    """
+    r = x * x
+    r += y * y
+    np.sqrt(r, out=r)
+    x *= _F32(0.2)
+    x += _F32(1.0)
+    z = np.sin(x)
+    y *= _F32(0.2)
+    z += np.sin(y, out=y)
+    np.multiply(r, _F32(a), out=x)
+    z += np.cos(x, out=x)
+    r *= _F32(b)
+    z += np.sin(r, out=r)
+    return z
+
+
+def fast_error_bound(x_max: float, y_max: float, z_max: float, a: float, b: float) -> float:
+    """An upper bound of ``|g32 − g|`` for the clearance ``g = z − height(x, y)`` of a point
+    ``(x, y, z)`` with ``|x| <= x_max``, ``|y| <= y_max``, ``|z| <= z_max``, when the point itself
+    was formed in single precision (``x0 + k·dx`` with at most six float32 roundings of
+    quantities up to ``2·max``) and the terrain evaluated by :func:`height_f32`.
+
+    Terms, each in units of ``eps32 = 2**-23``: position errors ``6·max`` per coordinate, turned
+    into terrain errors by the Lipschitz constants ``0.2 + |a| + |b|`` of Eq. (1) in x and y;
+    each sine argument ``v`` off by ``3·(|v| + 1)`` more; 2 ulp per sine; ``6`` for the three
+    additions of values up to 4; ``|z| + 4`` for the final subtraction. The result is four times
+    their sum, a generous margin.
+    """
+    r_max = float(np.hypot(x_max, y_max))
+    slope = 0.2 + abs(a) + abs(b)
+    position = 6 * (x_max + y_max) * slope + 6 * z_max
+    args = (x_max / 5 + 1, y_max / 5, abs(a) * r_max, abs(b) * r_max)
+    terrain = sum(3 * (v + 1) + 2 for v in args) + 6
+    return 4.0 * _EPS32 * (position + terrain + z_max + 4)
+
+
+
+class SineTerrain(Terrain):
+    """The terrain of Eq. (1): ``sin(x/5 + 1) + sin(y/5) + cos(a·r) + sin(b·r)``, ``r = |(x, y)|``
+    (U1: ``a = 0.2``, ``b = 0.1``).
+
+    Curvature bound (U12). Along a horizontal line ``(x, y) = p + t·e`` with ``|e| = 1``:
+
+    - ``sin(x/5 + 1)`` and ``sin(y/5)`` have second derivatives ``−e_x²/25·sin(·)`` and
+      ``−e_y²/25·sin(·)``, together ``>= −(e_x² + e_y²)/25 = −1/25``;
+    - ``r(t) = |p + t·e|`` has ``r' = cos φ`` and ``r'' = sin²φ / r >= 0`` (``φ`` the angle
+      between ``e`` and the radius), so ``d²/dt² cos(a·r) = −a²r'²cos(a·r) − a·r''·sin(a·r)``.
+      The first part is ``>= −a²``; the second is not bounded as ``r → 0`` — but there ``cos``
+      is smooth in ``(x, y)`` itself: ``cos(a·r)`` is an even analytic function of ``r``, with
+      Hessian eigenvalues ``−a·sin(a·r)/r`` (tangential) and ``−a²cos(a·r)`` (radial), both
+      ``>= −a²`` since ``|sin(u)/u| <= 1``. Hence ``>= −a²`` along every line.
+    - ``sin(b·r)`` has Hessian eigenvalues ``b·cos(b·r)/r`` (tangential) and ``−b²sin(b·r)``
+      (radial). The radial one is ``>= −b²``; the tangential one is ``>= −b/r`` when
+      ``cos(b·r) < 0``, i.e. for ``b·r > π/2``, where ``b/r < 2b²/π < b²``. So ``>= −b²``
+      everywhere (at ``r = 0`` the function has a cone point with positive curvature only:
+      ``sin(b·r) ≈ b·r`` is convex along every line).
+
+    Together ``H = 1/25 + a² + b²`` (``0.09`` for U1's values), for ``b >= 0`` (the scenario
+    requires it: with ``b < 0`` the cone at the origin is concave and no bound exists).
+
+    Upper bound, per segment (:meth:`segment_curvature_bounds`): the same eigenvalues are
+    ``<= 1/25``, ``<= a²`` and ``<= max(b², b/ρ)``, with ``ρ`` the distance of the segment's
+    horizontal line from the origin (the cone point); ``inf`` when the line passes through it.
+    """
+
+    def __init__(self, a: float = 0.2, b: float = 0.1):
+        self.a, self.b = float(a), float(b)
+
+    def __repr__(self) -> str:
+        return f"SineTerrain(a={self.a!r}, b={self.b!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, SineTerrain) and (self.a, self.b) == (other.a, other.b)
+
+    def __hash__(self) -> int:
+        return hash((SineTerrain, self.a, self.b))
+
+    def height(self, x, y) -> np.ndarray:
+        return height(x, y, self.a, self.b)
+
+    @property
+    def curvature_bound(self) -> float:
+        return 1 / 25 + self.a * self.a + self.b * self.b
+
+    def segment_curvature_bounds(self, starts, ends) -> tuple[np.ndarray, np.ndarray]:
+        k = starts.shape[0]
+        dx, dy = ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1]
+        h = np.hypot(dx, dy)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = np.where(h > 0, np.abs(starts[:, 0] * dy - starts[:, 1] * dx) / h, np.hypot(starts[:, 0], starts[:, 1]))
+            cone = np.where(rho > 0, self.b / rho, np.inf) if self.b else np.zeros(k)
+        upper = 1 / 25 + self.a * self.a + np.maximum(self.b * self.b, cone)
+        return np.full(k, self.curvature_bound), upper
+
+    def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
+                     tolerance: float = 1e-9, with_error: bool = True):
+        """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
+        path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
+        the same lengths and verdicts."""
+        if with_error:
+            return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                        tolerance=tolerance, with_error=True)
+        from .sine_kernel import segment_pieces, under_lengths
+
+        starts = np.ascontiguousarray(starts, dtype=float)
+        D = ends - starts
+        steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
+        fast, error = self.sample_clearance(starts, steps, counts)
+        no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
+        under = under_lengths(starts, steps, counts, pieces, fast, float(error),
+                              no if exclude_start is None else exclude_start, no if exclude_end is None else exclude_end,
+                              float(tolerance), float(self.curvature_bound), self.a, self.b)
+        return under, None
+
+    def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
+        """Clearance of all samples in single precision (:func:`height_f32`), with the bound
+        of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
+        double precision (error 0) for coordinates too large for that to help."""
+        from .sine_kernel import sample_points32
+
+        with np.errstate(over="ignore", invalid="ignore"):
+            x, y, z, reach = sample_points32(starts, steps, counts)
+        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
+            return super().sample_clearance(starts, steps, counts)
+        z -= height_f32(x, y, self.a, self.b)
+        return z, fast_error_bound(*reach.tolist(), self.a, self.b)
+
+
+#: Beyond this many map units from the origin, samples are evaluated in double precision.
+_FLOAT32_REACH = 1e6
