@@ -1,7 +1,18 @@
 """Benchmark baseline: the UCAV cost model as it was before the certified clearance (U12).
 
-Kept verbatim apart from its imports, so that ``bench_ucav.py`` measures the certified cost
-model against the plain-sampling one side by side in one run. Not used by the package.
+Reproduces ``problems/metaswarm_ucav/cost.py`` of commit
+66c42e4c74e1a9a5631dc31ad0a0d340b53a87dd (before the terrain interface and the certified clearance),
+so that ``bench_ucav.py`` measures the certified cost model against the plain-sampling one side
+by side in one run. Not used by the package. The code below is that file verbatim except for
+its imports: ``Scenario``, ``connections_possible``, ``fast_error_bound`` and ``height_f32`` come
+from today's package (unchanged in what this file uses of them), and ``height`` is the commit's
+double-precision Eq. (1) (``problems/metaswarm_ucav/terrain.py`` of the same commit; today's
+evaluates ``r`` with ``hypot`` and in another order, so its last bits differ). The scenario's
+constants are today's: ``Z_min`` of the bundled cases, from today's Eq. (1), is 3 ulp below the
+commit's, so ``C_altitude`` and ``F`` can differ from the commit's in the last bits.
+``tests/test_ucav_sampled_baseline.py`` checks that this file, given the commit's ``Z_min`` and
+``Z_max``, gives the same costs, bit for bit, as that commit's own code on paths of the three
+bundled cases (skipped when the git history is not there).
 
 The cost of Eq. (2), vectorised over a batch of polylines from S to T.
 
