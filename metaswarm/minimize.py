@@ -18,7 +18,7 @@ from metaswarm.core.optimizer import Callback, Optimizer
 from metaswarm.core.problem import FunctionProblem, Problem, function_bounds
 from metaswarm.core.result import Result
 from metaswarm.core.termination import Termination, termination as make_termination
-from metaswarm.registry.manager import get_registry
+from metaswarm.registry import get_registry
 from metaswarm.tools.progress import end_run, run_progress
 
 def minimize(

@@ -15,6 +15,6 @@ settings.load_profile("metaswarm")
 
 @pytest.fixture(scope="session")
 def registry():
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     return get_registry()

@@ -199,7 +199,7 @@ def test_unknown_name_error_lists_the_known_names_sorted():
 
 
 def test_random_search_draws_its_population_anew_each_iteration_without_velocities():
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     opt = get_registry().make_algorithm("random_search", population_size=7)
     p = FunctionProblem(lambda X: np.sum(X * X, axis=1), [-1] * 2, [1] * 2)

@@ -170,7 +170,7 @@ def test_a_composed_algorithm_reports_its_parameters_without_its_label(tmp_path,
 
 def _parser():
     from metaswarm.cli.main import all_commands, build_parser
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     return build_parser(all_commands(get_registry()))
 

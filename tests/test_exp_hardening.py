@@ -140,7 +140,7 @@ def test_a_report_that_cannot_be_written_keeps_the_records(tmp_path, capsys):
     (out / "REPORT.md").mkdir()  # appears after the check at the start
     from metaswarm.base.errors import OutputError
     from metaswarm.experiments.report import write_report
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     experiment = load_experiment(spec(tmp_path))
     with pytest.raises(OutputError, match=r"REPORT.md: cannot write \(Is a directory\); nothing was left there"):
@@ -198,7 +198,7 @@ def test_nan_in_a_spec_is_refused(tmp_path, capsys):
 
 
 def test_scenario_paths_are_relative_to_the_spec(tmp_path, capsys, monkeypatch):
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     folder = tmp_path / "study"
     folder.mkdir()

@@ -375,7 +375,7 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
 def test_reproduce_hands_the_bundled_file_its_default_out_and_command_line(monkeypatch):
     import metaswarm.experiments.command as command
     from metaswarm.cli.main import main
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     calls = []
     monkeypatch.setattr(command, "execute", lambda path, args, **kw: calls.append((path, kw)) or 0)

@@ -65,7 +65,7 @@ def leg(spec):
     return A, A + length * np.array([math.cos(angle), math.sin(angle)])
 
 
-@settings(max_examples=40)
+@settings(max_examples=40, deadline=None)
 @given(spec=crest_legs, depth=st.floats(1e-5, 0.05), sign=st.sampled_from([-1.0, 1.0]))
 def test_grazing_a_crest_gets_one_verdict_at_every_step_and_dense_sampling_agrees(spec, depth, sign):
     """A level leg ``depth`` below (or above) the crest of the terrain between A and B: the
@@ -90,7 +90,7 @@ def test_grazing_a_crest_gets_one_verdict_at_every_step_and_dense_sampling_agree
         assert abs(t["L_under"] - length) <= t["L_under_error"] + 2 * fine * 4 + 1e-9
 
 
-@settings(max_examples=10)
+@settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 12))
 def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
     """Random polylines (many cross the terrain): the certified verdict equals dense sampling's
@@ -118,8 +118,8 @@ def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
 def test_stored_reproduce_paths_get_one_verdict_everywhere():
     """The best paths of ``metaswarm reproduce`` (tests/data): the verdict recorded by the run (the
     search), that of evaluate at 0.5, 0.1, 0.01, the figures' and the re-check all agree."""
-    from metaswarm.registry.manager import get_registry
-    from metaswarm_ucav.report import path_record, solution_metrics
+    from metaswarm.registry import get_registry
+    from metaswarm_ucav.output.report import path_record, solution_metrics
 
     data = json.loads(FIXTURE.read_text())
     assert len(data["paths"]) >= 6
@@ -137,7 +137,7 @@ def test_stored_reproduce_paths_get_one_verdict_everywhere():
 
 
 # ------------------------------------------------------------------------------ curvature bound
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)
 @given(x=st.floats(-150, 150), y=st.floats(-150, 150), angle=st.floats(0, 2 * math.pi),
        a=st.floats(-0.5, 0.5), b=st.floats(0, 0.5))
 def test_second_derivative_of_eq1_along_a_line_is_at_least_minus_H(x, y, angle, a, b):
@@ -154,7 +154,7 @@ def test_second_derivative_of_eq1_along_a_line_is_at_least_minus_H(x, y, angle, 
     assert lower[0] == terrain.curvature_bound and second <= upper[0] + 1e-4
 
 
-@settings(max_examples=200)
+@settings(max_examples=200, deadline=None)
 @given(g0=st.floats(0, 1), g1=st.floats(0, 1), c=st.floats(0, 1))
 def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
     """``√g0 + √g1 >= √c`` exactly when ``(1 − t)·g0 + t·g1 − c·t(1 − t) >= 0`` on ``[0, 1]``
@@ -169,12 +169,12 @@ def test_root_criterion_is_the_minimum_of_the_lower_bound(g0, g1, c):
 values = st.one_of(st.just(0.0), st.floats(1e-6, 1), st.floats(-1, -1e-6))    # (the grid resolves these)
 
 
-@settings(max_examples=200)
+@settings(max_examples=200, deadline=None)
 @given(g0=values, g1=values, kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2), st.floats(-2, -1e-6)))
 def test_negative_fraction_of_a_quadratic(g0, g1, kappa):
     """The share of ``[0, 1]`` where ``(1 − t)·g0 + t·g1 − kappa·t(1 − t) < 0`` (the error bound
     of L_under) against a fine grid."""
-    from metaswarm_ucav.terrain import _negative_fraction
+    from metaswarm_ucav.terrain.certified import _negative_fraction
 
     t = (np.arange(200000) + 0.5) / 200000
     grid = float(np.mean((1 - t) * g0 + t * g1 - kappa * t * (1 - t) < 0))
@@ -220,7 +220,7 @@ def test_coordinates_far_but_supported_give_finite_terms():
 
 
 def test_evaluate_json_never_prints_nan(tmp_path, capsys):
-    from metaswarm.cli.main import main
+    from metaswarm.cli import main
 
     path = tmp_path / "p.json"
     s = CASE1

@@ -7,9 +7,9 @@ import pytest
 from PIL import Image
 
 from metaswarm.cli.main import main
-from metaswarm.registry.manager import get_registry
+from metaswarm.registry import get_registry
 from metaswarm_ucav import TERM_KEYS, evaluate_polylines
-from metaswarm_ucav.report import write_report
+from metaswarm_ucav.output.report import write_report
 
 REGISTRY = get_registry()
 

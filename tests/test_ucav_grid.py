@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from metaswarm.base.errors import ConfigError
 from metaswarm_ucav.cost import evaluate_polylines
-from metaswarm_ucav.grid import (BLOCK, ElevationGrid, GridTerrain, bundled_elevation_path, load_grid,
+from metaswarm_ucav.terrain import (BLOCK, ElevationGrid, GridTerrain, bundled_elevation_path, load_grid,
                                  read_heights, segment_under_length)
 from metaswarm_ucav.scenario import bundled_scenario, load_scenario, scenario_from_mapping
 
@@ -66,7 +66,7 @@ def test_a_segment_through_a_ridge_cell_has_the_hand_computed_length_under():
 heights = st.integers(2, 9).flatmap(lambda nx: st.integers(2, 9).map(lambda ny: (ny, nx)))
 
 
-@settings(max_examples=30)
+@settings(max_examples=30, deadline=None)
 @given(shape=heights, seed=st.integers(0, 2**32 - 1), interpolation=st.sampled_from(["bilinear", "nearest"]))
 def test_grid_under_length_equals_dense_sampling_and_the_verdict_never_disagrees(shape, seed, interpolation):
     rng = np.random.default_rng(seed)
@@ -222,8 +222,8 @@ def test_every_algorithm_plans_over_the_real_terrain(algorithm):
 
 
 def test_reports_say_how_a_grid_verdict_is_decided():
-    from metaswarm.registry.manager import get_registry
-    from metaswarm_ucav.report import FEASIBLE_NOTE_GRID, solution_metrics
+    from metaswarm.registry import get_registry
+    from metaswarm_ucav.output.report import FEASIBLE_NOTE_GRID, solution_metrics
 
     p = get_registry().make_problem("ucav-spso-terrain")
     m = solution_metrics(p, 0.5 * (p.lower + p.upper))

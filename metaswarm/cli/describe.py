@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from metaswarm.registry.entries import Command
-from metaswarm.registry.manager import get_registry
+from metaswarm.registry import get_registry
 from metaswarm.tools.describe import describe, format_description
 
 

@@ -11,7 +11,7 @@ def _configure_list(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
 
 def _run_list(args: argparse.Namespace) -> int:
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     registry = get_registry()
     if args.json:

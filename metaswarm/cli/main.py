@@ -54,7 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``metaswarm`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        from metaswarm.registry.manager import get_registry
+        from metaswarm.registry import get_registry
 
         parser = build_parser(all_commands(get_registry()))
         try:

@@ -89,7 +89,7 @@ def run_spec_from_args(args: argparse.Namespace):
 
 def _run_run(args: argparse.Namespace) -> int:
     from metaswarm.base.plotting import plot_convergence
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     registry = get_registry()
     spec = run_spec_from_args(args)

@@ -58,7 +58,7 @@ def run_and_report(experiment: "ExperimentSpec", out: str | Path, *, workers: in
     """:func:`run_experiment`, returning ``(REPORT.md path, run summary, tasks)``; ``command`` is the
     command line the report names. The one sequence behind ``metaswarm experiment``/``reproduce``."""
     from metaswarm.base.io import out_dir_lock, prepare_out_dir
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
     from metaswarm.experiments.report import write_report
     from metaswarm.experiments.runner import default_workers, make_executor, plan, run_tasks, validate_buildable
     from metaswarm.experiments.store import Store, prepare_out

@@ -78,7 +78,7 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
 
 
 def _run_reproduce(args: argparse.Namespace) -> int:
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     registry = get_registry()
     if args.list:

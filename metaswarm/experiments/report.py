@@ -715,7 +715,7 @@ def _friedman_markdown(section: SectionSpec, fried: dict[str, Any], out: Path) -
 
 
 def _group_job(job) -> GroupReport:
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     section, name, cells, by_cell, out = job
     return _group_report(section, name, cells, by_cell, Store(out), out, get_registry(),

@@ -111,7 +111,7 @@ def validate_buildable(experiment: ExperimentSpec, registry) -> None:
 @functools.lru_cache(maxsize=16)
 def _problem(problem_json: str):
     from metaswarm.tools.config import ProblemSpec
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     import json
 
@@ -127,7 +127,7 @@ def execute_run(task: Task) -> dict[str, Any]:
     The same function in every executor. The problem is built once per worker process and
     reused (problems are immutable); the optimizer is built anew for each run.
     """
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     cpu0 = time.process_time()
     registry = get_registry()
@@ -151,7 +151,7 @@ def init_worker(parent_pid: int | None = None) -> None:
     A pool worker waits on its task queue forever once its parent is killed (SIGKILL runs no
     clean-up), so a watchdog thread ends it, and with it the last user of the fork server.
     """
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     get_registry()
     if parent_pid is not None:

@@ -300,7 +300,7 @@ def _resolve_paths(spec: ProblemSpec, base: Path | None, registry=None) -> Probl
     against ``base``, the folder of the spec file, as ``parts`` are."""
     if base is None:
         return spec
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     try:
         entry = (registry or get_registry()).problem(spec.name)

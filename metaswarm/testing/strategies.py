@@ -57,7 +57,7 @@ def swarm_states(draw, min_size: int = 1, max_size: int = 20, max_dim: int = 8, 
 
 def benchmark_problems(names=None, max_dim: int = 10):
     """Registered benchmark problems (from the installed plugins) with random dimensions."""
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     registry = get_registry()
     default = ["sphere", "ellipsoid", "rosenbrock", "rastrigin", "ackley", "griewank", "schwefel", "levy", "zakharov", "styblinski_tang"]

@@ -86,7 +86,7 @@ class ProblemSpec(_NamedSpec):
             from metaswarm.core.problem import problem_from_reference
 
             return problem_from_reference(self.name, self.params)
-        from metaswarm.registry.manager import get_registry
+        from metaswarm.registry import get_registry
 
         return (registry or get_registry()).make_problem(self.name, **self.params)
 
@@ -105,7 +105,7 @@ class AlgorithmSpec(_NamedSpec):
         return self.name
 
     def build(self, registry=None):
-        from metaswarm.registry.manager import get_registry
+        from metaswarm.registry import get_registry
 
         return (registry or get_registry()).make_algorithm(self.name, **self.params)
 
@@ -162,7 +162,7 @@ class ComposedAlgorithmSpec(_Model):
 
     def build(self, registry=None):
         from metaswarm.core.optimizer import Optimizer
-        from metaswarm.registry.manager import get_registry
+        from metaswarm.registry import get_registry
 
         registry = registry or get_registry()
         phases = [
@@ -254,7 +254,7 @@ class RunSpec(_Model):
     def execute_kind(self, registry, problem=None) -> tuple[Any, dict[str, Any]]:
         """Do the run of any kind: ``(result, metrics)``. Metrics of an optimisation run come from
         the ``metaswarm_solution_metrics`` hook; another kind returns its own."""
-        from metaswarm.registry.manager import get_registry
+        from metaswarm.registry import get_registry
 
         registry = registry or get_registry()
         problem = problem if problem is not None else self.problem.build(registry)

@@ -80,7 +80,7 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
     from metaswarm.experiments.store import prepare_out
     from metaswarm.experiments.runner import make_executor, run_tasks
     from metaswarm.experiments.store import Store
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     from .report import write_coco_report
     from .suite import execute_coco_run, plan_suite

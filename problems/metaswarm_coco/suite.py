@@ -200,7 +200,7 @@ def execute_coco_run(task: Task) -> dict[str, Any]:
     """
     import cocoex
 
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     cocoex.log_level("warning")
     cpu0 = time.process_time()

@@ -24,7 +24,7 @@ set to 0), six cylindrical threats ``(x, y, R)``, start ``(200, 100, 150)`` and 
 ``H`` is read bilinearly by default; their nearest-node reading is ``interpolation = "nearest"``
 (S1). Their check against the terrain is at the nodes only (J3); the segments between nodes can
 cut through the terrain. :meth:`SpsoCost.under_length` measures that exactly on the bilinear
-terrain (S2, :mod:`metaswarm_ucav.grid`); with ``terrain_check = True`` a path that cuts the
+terrain (S2, :mod:`metaswarm_ucav.terrain.grid`); with ``terrain_check = True`` a path that cuts the
 terrain costs ``inf`` like their other collisions; off by default, so that the cost is theirs.
 
 **Representations** (:class:`SpsoProblem`):
@@ -51,7 +51,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from metaswarm import ConfigError, Problem
-from metaswarm_ucav.grid import ElevationGrid, Interpolation, bundled_elevation_path, load_grid
+from metaswarm_ucav.terrain import ElevationGrid, Interpolation, bundled_elevation_path, load_grid
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 

@@ -125,7 +125,7 @@ def json_number(value):
 def _run(args: argparse.Namespace) -> int:
     from metaswarm.tools.config import parse_assignment
     from metaswarm.base.io import read_mapping
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     params = dict(parse_assignment(item) for item in args.problem_set or ())
     problem = get_registry().make_problem(args.problem, **params)

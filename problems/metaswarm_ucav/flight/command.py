@@ -49,7 +49,7 @@ def _run(args: argparse.Namespace) -> int:
     from metaswarm.tools.cliargs import assignments
     from metaswarm.tools.config import algorithm_spec
     from metaswarm.base.errors import format_validation_error
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     from ..problem import UcavProblem
     from .measure import METRIC_KEYS, flight_metrics

@@ -27,8 +27,8 @@ from metaswarm.base.errors import ConfigError
 from metaswarm.base.io import write_text_atomic
 from metaswarm.base.plotting import save_figure
 
-from ..animation import BlitGifWriter
-from ..plots import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
+from ..output.animation import BlitGifWriter
+from ..output.figures import TERRAIN_CMAP, ZONE_COLOR, terrain_grid
 from .measure import flight_metrics
 from .simulate import Flight
 

@@ -164,7 +164,7 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
     with ``algorithm`` (an :class:`~metaswarm.tools.config.AlgorithmSpec` or composed spec)."""
-    from metaswarm.registry.manager import get_registry
+    from metaswarm.registry import get_registry
 
     registry = registry or get_registry()
     truth = truth if truth is not None else Truth()
