@@ -1,30 +1,40 @@
-"""The conformance suite over every registered plugin: built-ins and anything else installed."""
+"""The conformance suite over every registered plugin: built-ins and anything else installed.
 
-import pytest
+One test per plugin and named check (``pso-check_fe_budget_exact``), so a failure names one
+property of one plugin. Checks a built-in is known to fail are listed with the reason, and
+fail this suite again once they pass (strict xfail).
+"""
 
 from metaswarm.registry import get_registry
-from metaswarm.testing import check_algorithm, check_operator, check_problem
+from metaswarm.testing import parametrize_with_checks
 
 REGISTRY = get_registry()
-PROVIDERS = [r.obj for r in REGISTRY.operators.values()]
-
-
-@pytest.mark.parametrize("name", sorted(REGISTRY.operators))
-def test_operator_conformance(name):
-    check_operator(REGISTRY.operator_class(name), providers=PROVIDERS)
-
-
-@pytest.mark.parametrize("name", sorted(REGISTRY.algorithms))
-def test_algorithm_conformance(name):
-    check_algorithm(REGISTRY.algorithm(name))
-
-
-@pytest.mark.parametrize(
-    "name, params",
-    [(name, params) for name in sorted(REGISTRY.problems) for params in REGISTRY.problem(name).examples],
+PLUGINS = (
+    [REGISTRY.operator_class(name) for name in sorted(REGISTRY.operators)]
+    + [REGISTRY.algorithm(name) for name in sorted(REGISTRY.algorithms)]
+    + [REGISTRY.problem(name) for name in sorted(REGISTRY.problems)]
 )
-def test_problem_conformance(name, params):
-    check_problem(REGISTRY.make_problem(name, **params))
+
+TAKES_NP = (
+    "its population_size is meant to be the algorithm's Np, but the class does not declare "
+    "swarm_parameters = ('population_size',)"
+)
+EXPECTED_FAILED_CHECKS = {
+    "uniform_init": {"check_no_swarm_field_names": TAKES_NP},
+    "cma_start": {"check_no_swarm_field_names": TAKES_NP},
+    "cma_restart": {
+        "check_no_swarm_field_names": TAKES_NP,
+        "check_switches_change_the_step": (
+            "population_size, inherited from CmaStartParams, changes nothing a restart returns: the new "
+            "lambda comes from the state's cma_lambda times population_increase"
+        ),
+    },
+}
+
+
+@parametrize_with_checks(PLUGINS, expected_failed_checks=EXPECTED_FAILED_CHECKS)
+def test_conformance(obj, check):
+    check(obj)
 
 
 def test_every_registered_name_has_a_description():

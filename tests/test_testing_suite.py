@@ -134,7 +134,7 @@ class UndeclaredDeterministic(GoodOp):
     name = "undeclared_deterministic"
 
     def step(self, state, ctx):
-        return {"X": 0.5 * (state.X + state.best_x)}
+        return {"X": 0.5 * (state.X + state.global_best())}
 
 
 def test_good_operator_passes():

@@ -1,0 +1,156 @@
+"""Named checks of a problem: one property each (see :mod:`metaswarm.testing`).
+
+Every check is ``check_<property>(name, problem, ...)`` on a built
+:class:`~metaswarm.problem.Problem`; ``n`` is the size of the first random sample, ``batch``
+the size of the big batch (a few hundred rows, an odd number), ``seed`` the seed of both.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..problem import Problem
+from ._checks import conformance_check
+from ._support import _sample_and_polish
+
+_CLOSE = dict(rtol=1e-10, atol=1e-12, equal_nan=True)
+
+
+def _box(problem: Problem):
+    return np.asarray(problem.lower), np.asarray(problem.upper)
+
+
+def _uniform(problem: Problem, rng: np.random.Generator, n: int) -> np.ndarray:
+    lo, hi = _box(problem)
+    return lo + rng.random((n, problem.dimension)) * (hi - lo)
+
+
+@conformance_check("problem")
+def check_bounds_valid(name, problem):
+    """Bounds of shape ``(d,)``, finite, ``lower < upper``, with a finite width."""
+    lo, hi = _box(problem)
+    d = problem.dimension
+    assert lo.shape == hi.shape == (d,), f"problem '{name}': bounds have shapes {lo.shape}, {hi.shape}, expected ({d},)"
+    assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi), f"problem '{name}': invalid bounds"
+    with np.errstate(over="ignore"):
+        assert np.all(np.isfinite(hi - lo)), f"problem '{name}': the width of the bounds overflows"
+
+
+@conformance_check("problem")
+def check_costs_shape_and_dtype(name, problem, n: int = 16, seed: int = 0):
+    """``evaluate`` returns a float64 array of ``n`` costs for ``n`` rows, and ``(1,)`` for one row."""
+    X = _uniform(problem, np.random.default_rng(seed), n)
+    f = problem.evaluate(X)
+    assert isinstance(f, np.ndarray) and f.shape == (n,), (
+        f"problem '{name}': evaluate returned shape {getattr(f, 'shape', None)}, expected ({n},)"
+    )
+    assert np.issubdtype(f.dtype, np.floating), f"problem '{name}': costs must be floats, got {f.dtype}"
+    assert f.dtype == np.float64, f"problem '{name}': costs must be float64 for float64 positions, got {f.dtype}"
+    one = problem.evaluate(X[:1])
+    assert one.shape == (1,), f"problem '{name}': a batch of one must give shape (1,)"
+
+
+@conformance_check("problem")
+def check_evaluate_leaves_input_alone(name, problem, n: int = 16, seed: int = 0):
+    """``evaluate`` leaves the positions it is given as they are."""
+    X = _uniform(problem, np.random.default_rng(seed), n)
+    X_before = X.copy()
+    problem.evaluate(X)
+    assert np.array_equal(X, X_before), f"problem '{name}': evaluate modified its input"
+
+
+@conformance_check("problem")
+def check_evaluate_deterministic(name, problem, n: int = 16, seed: int = 0):
+    """The same positions give the same costs when evaluated again."""
+    X = _uniform(problem, np.random.default_rng(seed), n)
+    assert np.array_equal(problem.evaluate(X), problem.evaluate(X), equal_nan=True), (
+        f"problem '{name}': evaluate is not deterministic"
+    )
+
+
+def _big_batch(problem, seed: int, n: int, batch: int):
+    rng = np.random.default_rng(seed)
+    rng.random((n, problem.dimension))  # the first sample of the other checks: the batch follows it
+    Xb = _uniform(problem, rng, batch)
+    fb = problem.evaluate(Xb)
+    return rng, Xb, fb
+
+
+def _checked_batch(name, problem, seed, n, batch):
+    rng, Xb, fb = _big_batch(problem, seed, n, batch)
+    assert isinstance(fb, np.ndarray) and fb.shape == (batch,), (
+        f"problem '{name}': evaluate of {batch} rows returned shape {getattr(fb, 'shape', None)}"
+    )
+    return rng, Xb, fb
+
+
+@conformance_check("problem")
+def check_batch_matches_rows(name, problem, n: int = 16, seed: int = 0, batch: int = 301):
+    """A batch of ``batch`` rows gives the costs of the same rows evaluated one by one."""
+    _, Xb, fb = _checked_batch(name, problem, seed, n, batch)
+    rows = np.array([problem.evaluate(Xb[i : i + 1])[0] for i in range(batch)])
+    bad = ~np.isclose(fb, rows, **_CLOSE)
+    assert not bad.any(), (
+        f"problem '{name}': batch evaluation differs from row-by-row (batch of {batch}, first at row "
+        f"{int(np.argmax(bad))}: {fb[bad][0]!r} != {rows[bad][0]!r})"
+    )
+
+
+@conformance_check("problem")
+def check_batch_prefixes(name, problem, n: int = 16, seed: int = 0, batch: int = 301):
+    """Prefixes of odd sizes (3, 33, 99, ``batch − 2`` rows) give the costs of those rows in the big batch."""
+    _, Xb, fb = _checked_batch(name, problem, seed, n, batch)
+    for k in (3, 33, 99, batch - 2):
+        if 0 < k <= batch:
+            assert np.allclose(problem.evaluate(Xb[:k]), fb[:k], **_CLOSE), (
+                f"problem '{name}': a batch of {k} rows gives other costs than the same rows in a batch of {batch}"
+            )
+
+
+@conformance_check("problem")
+def check_batch_order(name, problem, n: int = 16, seed: int = 0, batch: int = 301):
+    """``evaluate(X[perm]) == evaluate(X)[perm]``: a row's cost does not depend on its place in the batch."""
+    rng, Xb, fb = _checked_batch(name, problem, seed, n, batch)
+    perm = rng.permutation(batch)
+    assert np.allclose(problem.evaluate(Xb[perm]), fb[perm], **_CLOSE), (
+        f"problem '{name}': evaluate(X[perm]) != evaluate(X)[perm]: the cost of a row depends on its place in the batch"
+    )
+
+
+def _tolerance(problem) -> float:
+    """One millionth of the cost scale (at least 1e-6)."""
+    return 1e-6 * max(1.0, abs(problem.optimum_cost))
+
+
+@conformance_check("problem", needs=("known_optimum",))
+def check_optimum_has_stated_cost(name, problem):
+    """The stated optimum lies in the box and costs the stated optimum cost (within a millionth of the scale)."""
+    lo, hi = _box(problem)
+    x_opt = np.asarray(problem.optimum_x, dtype=float)
+    assert x_opt.shape == (problem.dimension,), f"problem '{name}': optimum_x has shape {x_opt.shape}"
+    assert np.all((x_opt >= lo) & (x_opt <= hi)), f"problem '{name}': the known optimum lies outside the bounds"
+    value = float(problem.evaluate(x_opt[None])[0])
+    assert abs(value - problem.optimum_cost) <= _tolerance(problem), (
+        f"problem '{name}': cost at the known optimum is {value!r}, expected {problem.optimum_cost!r}"
+    )
+
+
+@conformance_check("problem", needs=("known_optimum",))
+def check_optimum_not_beaten(name, problem, n: int = 16, seed: int = 0):
+    """No point of a seeded search of the box beats the stated optimum cost by more than the tolerance.
+
+    The search: ``n`` uniform points, then a few hundred to a few thousand more, and a pattern
+    search (vectorised, a few dozen rounds) from the best of them and from the stated optimum
+    itself, so that an optimum that is only local, or slightly off, is found out.
+    """
+    tol = _tolerance(problem)
+    rng = np.random.default_rng(seed)
+    f = problem.evaluate(_uniform(problem, rng, n))
+    assert np.all(np.nan_to_num(f, nan=np.inf) >= problem.optimum_cost - tol), (
+        f"problem '{name}': a random point beats the known optimum"
+    )
+    x_found, f_found = _sample_and_polish(problem, rng, extra_starts=np.asarray(problem.optimum_x, dtype=float)[None])
+    assert f_found >= problem.optimum_cost - tol, (
+        f"problem '{name}': the stated optimum {problem.optimum_cost!r} is not the minimum: sampling and a "
+        f"local search found {f_found!r} (at {np.array2string(x_found, precision=4, threshold=8)})"
+    )
