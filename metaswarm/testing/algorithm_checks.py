@@ -70,7 +70,11 @@ def _short_run(optimizer: Optimizer, iterations: int = 6, seed: int = 4):
 
 
 def _same_run(a, b) -> bool:
-    return a[0] == b[0] and a[1].shape == b[1].shape and np.array_equal(a[1], b[1])
+    """Two runs went the same way: best-so-far history, FEs, best point and final swarm (the
+    results' parameters, which name the values chosen, are left out)."""
+    (ra, Xa), (rb, Xb) = a, b
+    return (list(ra.history_best) == list(rb.history_best) and list(ra.history_evaluations) == list(rb.history_evaluations)
+            and np.array_equal(ra.best_x, rb.best_x) and Xa.shape == Xb.shape and np.array_equal(Xa, Xb))
 
 
 def _differs(a: Optimizer, b: Optimizer) -> bool:
