@@ -239,3 +239,21 @@ def test_check_all_raises_the_first_failure_with_its_name_and_skips_expected_one
         check_all(TowardsBest)
     check_all(TowardsBest, expected_failed_checks={"check_survives_no_finite_cost": "reads best_x"})
     check_all(Optimizer(Pipeline(WalkOp(step_size=0.2), Clip(), EVALUATE), population_size=10))
+
+
+def test_the_guide_lists_every_check_once_by_kind():
+    from pathlib import Path
+
+    from metaswarm.testing import all_checks
+
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "writing-a-plugin.md").read_text(encoding="utf-8")
+    section = guide[guide.index("## Test it with the conformance suite"):guide.index("## Rules a plugin follows")]
+    parts = dict(zip(("operator", "algorithm", "problem"),
+                     (section.split("The operator checks")[1].split("The algorithm checks")[0],
+                      section.split("The algorithm checks")[1].split("The problem checks")[0],
+                      section.split("The problem checks")[1])))
+    import re
+
+    for kind, checks in all_checks().items():
+        listed = re.findall(r"^- `(check_\w+)`", parts[kind], re.M)
+        assert listed == [c.name for c in checks], kind

@@ -83,3 +83,21 @@ def test_guide_conformance_snippet_passes(installed):
             "check_operator(GaussianWalk)\ncheck_algorithm(get_registry().algorithm('gauss'))\ncheck_problem(TiltedBowl(3))\nprint('ok')\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=installed, timeout=120)
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr
+
+
+def test_guide_conformance_tests_pass_one_per_object_and_check(installed, tmp_path):
+    """The guide's tests/test_conformance.py, run by pytest as a third party would."""
+    test_file = tmp_path / "test_guide_conformance.py"
+    test_file.write_text(guide_files()["tests/test_conformance.py"] + "\n", encoding="utf-8")
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rA", str(test_file)],
+                          capture_output=True, text=True, env=installed, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    passed = re.findall(r"^PASSED \S+::test_conformance\[(\S+)\]$", proc.stdout, re.M)
+    assert {"gaussian_walk-check_survives_no_finite_cost", "gaussian_walk-check_randomness_from_ctx_rng",
+            "gauss-check_fe_budget_exact", "gauss-check_params_consumed", "TiltedBowl-check_optimum_not_beaten"} <= set(passed)
+    from metaswarm.testing._checks import checks_for
+
+    expected = (len(checks_for("operator", frozenset({"stochastic", "has_params"})))
+                + len(checks_for("algorithm", frozenset({"has_params", "population_size"})))
+                + len(checks_for("problem", frozenset({"known_optimum"}))))
+    assert len(passed) == len(set(passed)) == expected

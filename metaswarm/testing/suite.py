@@ -76,7 +76,9 @@ def _algorithm_subject(algorithm, params=None, name=None, keys=(), **settings) -
 
 
 def _problem_subject(problem: Problem, name=None, keys=(), **settings) -> Subject:
-    name = name or getattr(problem, "name", "") or type(problem).__name__
+    if name is None:  # a problem that kept the base class's name is called by its class
+        own = getattr(problem, "name", "")
+        name = own if own and own != Problem.name else type(problem).__name__
     return Subject("problem", name, problem, problem_tags(problem), settings, (name, problem, *keys))
 
 
