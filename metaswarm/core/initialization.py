@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm.core.operator import Operator
 
 
-class UniformInitParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class UniformInitParams(Params):
     population_size: int = Field(50, ge=1, description="number of individuals Np")
     velocity_scale: float | None = Field(
         0.1, ge=0, description="initial velocities uniform in ±scale·(ub − lb); None: no velocities"
@@ -24,6 +24,8 @@ class UniformInit(Operator):
 
     name = "uniform_init"
     description = "uniform random positions in the box and small random velocities (A5)"
+    #: its population_size is the algorithm's Np, on purpose
+    swarm_parameters = ("population_size",)
     Params = UniformInitParams
     provides = ("X", "V", "costs")
     per_individual = ("X", "V")

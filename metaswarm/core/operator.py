@@ -50,6 +50,11 @@ class Operator:
     #: True if ``step`` draws no random numbers: its output is a function of the state and the
     #: context's bounds alone (clipping, greedy selection). Otherwise it must draw from ``ctx.rng``.
     deterministic: ClassVar[bool] = False
+    #: Hyperparameters named like a :class:`~metaswarm.blocks.swarm.SwarmParams` field that mean
+    #: that field on purpose (an initialisation's ``population_size`` is the algorithm's ``Np``);
+    #: any other such name is refused by the conformance suite, since ``configured`` would feed it
+    #: the algorithm's value.
+    swarm_parameters: ClassVar[tuple[str, ...]] = ()
     #: State fields ``setup`` returns (available from the first iteration on).
     setup_provides: ClassVar[tuple[str, ...]] = ()
 
