@@ -115,6 +115,7 @@ def test_coco_output_opens_in_cocopp(tmp_path):
     assert all(np.isfinite(ds.detERT([1e-8])[0]) for ds in sphere)
 
 
+@pytest.mark.slow
 def test_coco_resumes_after_a_kill_with_the_uninterrupted_data(tmp_path):
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "metaswarm.cli.main", "coco", "cmaes", "pso", "--dims", "2,5", "--functions", "1-4",

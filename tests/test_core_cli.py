@@ -33,6 +33,7 @@ def test_list_table(capsys):
     assert "algorithms (" in out and "random_search" in out and "[benchmarks]" in out
 
 
+@pytest.mark.slow
 def test_run_json_budget_and_byte_identical_best_x():
     code, out1, err = cli(*RUN)
     assert code == 0, err
@@ -116,6 +117,7 @@ def test_run_config_file_with_overrides(tmp_path, capsys):
     assert b["evaluations"] == 120 and b["seed"] == 9 and len(b["best_x"]) == 5 and b["stop_reason"] == "max_evaluations"
 
 
+@pytest.mark.slow
 def test_help_explains_commands():
     code, out, _ = cli("--help")
     assert code == 0 and "list" in out and "run" in out

@@ -110,6 +110,7 @@ def test_out_names_too_long_or_in_the_way(tmp_path, capsys):
     assert not [p for p in (tmp_path / "e").iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.slow
 def test_a_file_size_limit_leaves_no_partial_file(tmp_path):
     out = tmp_path / "out"
     code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000)); "

@@ -61,6 +61,7 @@ RUN = ["run", "--problem", "rastrigin", "--problem-set", "dim=4", "--algorithm",
        "--iterations", "30", "--seed", "3", "--json"]
 
 
+@pytest.mark.slow
 def test_run_piped_reports_progress_lines_and_quiet_silences():
     code, out, err = cli(*RUN, env={"METASWARM_PROGRESS_SECONDS": "0"})
     assert code == 0, err
@@ -72,6 +73,7 @@ def test_run_piped_reports_progress_lines_and_quiet_silences():
     assert json.loads(out_quiet)["best_x"] == json.loads(out)["best_x"]
 
 
+@pytest.mark.slow
 def test_run_verbose_logs_every_iteration():
     code, out, err = cli(*RUN, "--verbose")
     assert code == 0
@@ -80,6 +82,7 @@ def test_run_verbose_logs_every_iteration():
     assert cli(*RUN, "--verbose", "--quiet")[0] == 2
 
 
+@pytest.mark.slow
 def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
     code, out, _ = cli(*RUN, "--quiet")
     whole = json.loads(out)
@@ -95,6 +98,7 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
         assert resumed[key] == whole[key], key
 
 
+@pytest.mark.slow
 def test_python_m_metaswarm_and_light_start_up():
     code, out, _ = cli("--help")
     assert code == 0 and "describe" in out and "list" in out

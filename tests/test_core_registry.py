@@ -101,6 +101,7 @@ def test_builtins_come_through_entry_points_with_distribution(registry):
     assert names["clip"]["distribution"].startswith("metaswarm ")
 
 
+@pytest.mark.slow
 def test_core_imports_no_plugin():
     import subprocess
     import sys

@@ -223,6 +223,7 @@ def test_a_second_process_on_one_out_is_refused(tmp_path, capsys):
     run(tmp_path, capsys, spec(tmp_path), out)  # the lock went with its holder
 
 
+@pytest.mark.slow
 def test_resume_never_removes_a_live_writers_temporary_file(tmp_path, capsys):
     out = tmp_path / "o"
     run(tmp_path, capsys, spec(tmp_path), out)
@@ -274,6 +275,7 @@ def test_the_report_pool_ends_with_its_parent(monkeypatch):
     assert seen == {"initializer": runner.init_worker, "initargs": (os.getpid(),)}
 
 
+@pytest.mark.slow
 def test_the_watchdog_ends_a_worker_whose_parent_is_gone():
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
                           text=True).stdout.strip()

@@ -176,6 +176,7 @@ population_size = 50
 """
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill_gives_the_uninterrupted_report(tmp_path):
     path = spec_file(tmp_path, KILL_SPEC, "long.toml")
     out = tmp_path / "killed"
