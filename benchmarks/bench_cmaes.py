@@ -1,17 +1,22 @@
 """CMA-ES against pycma: per-generation overhead side by side, and runtimes on bbob.
 
     python benchmarks/bench_cmaes.py overhead [--rounds 7] [--dim 10] [--generations 1000]
-    python benchmarks/bench_cmaes.py runtimes [--dim 10] [--instances 5] [--budget-multiplier 1e4] [--functions 1-24]
+    python benchmarks/bench_cmaes.py runtimes [--dim 2,5,10] [--instances 5] [--budget-multiplier 1e4] [--functions 1-24]
+                                              [--pycma-bounds transform|penalty] [--unbounded] [--set NAME=VALUE]
 
 ``overhead``: both run ``--generations`` generations of their default ``λ`` on a vectorised
 sphere (so the function costs next to nothing), with restarts off; interleaved rounds (pycma
 first in even rounds), median µs per generation of each and the median of the per-round ratios
 metaswarm / pycma. pycma is driven by ``ask``/``tell`` with the generation as one batch.
 
-``runtimes``: median FEs to reach ``f_opt + 1e-8`` per bbob function, both IPOP-restarted
-from the same start distribution (``metaswarm_cmaes.reference.pycma_runtime``), ``--instances``
-instances each, one run per instance; the Markdown table of ``docs/cmaes.md`` with the
-two-sided rank-sum p-value per function (unsuccessful runs rank last).
+``runtimes``: per bbob function and dimension, the expected running time (ERT: all FEs spent
+over the runs that reached ``f_opt + 1e-8``) and the number of solved runs, ``--instances``
+instances, one run each, stopped at the target or the budget ``budget-multiplier × d``; both
+IPOP-restarted from the same start distribution, pycma in the same box
+(``metaswarm_cmaes.reference.pycma_runtime``; ``--unbounded`` adds pycma without bounds). The
+Markdown tables of ``docs/cmaes.md``, with the ERT ratio metaswarm / pycma in the box and the
+two-sided rank-sum p-value over the runtimes (unsolved runs rank last), and the CPU seconds
+each dimension took.
 """
 
 from __future__ import annotations
@@ -72,6 +77,12 @@ def overhead(args) -> None:
     print(f"  ratio metaswarm / pycma: {statistics.median(ratios):.2f}")
 
 
+def ert(runtimes: list[float], evaluations: list[int]) -> float:
+    """Expected running time: all FEs spent, solved runs or not, over the number solved (inf if none)."""
+    solved = sum(math.isfinite(v) for v in runtimes)
+    return sum(evaluations) / solved if solved else math.inf
+
+
 def runtimes(args) -> None:
     from metaswarm.experiments.stats import rank_sum
     from metaswarm_cmaes.reference import pycma_runtime
@@ -79,28 +90,49 @@ def runtimes(args) -> None:
     from metaswarm_coco.suite import parse_indices
 
     registry = get_registry()
-    d = args.dim
-    budget = int(args.budget_multiplier * d)
-    print("| f | function | metaswarm cmaes: median FEs (solved) | pycma: median FEs (solved) | ratio | rank-sum p |")
-    print("|---|---|---|---|---|---|")
-    for f in parse_indices(args.functions, "--functions", high=24):
-        ours, ref = [], []
-        for i in range(1, args.instances + 1):
-            p = registry.make_problem("bbob", function=f, instance=i, dim=d)
-            target = p.optimum_cost + 1e-8
-            r = registry.make_algorithm("cmaes").run(p, termination(evaluations=budget, target=target), seed=1000 + i)
-            ours.append(r.evaluations if r.best_cost <= target else math.inf)
-            fe, ok = pycma_runtime(p, target, budget, seed=1000 + i)
-            ref.append(fe if ok else math.inf)
-        mo, mr = float(np.median(ours)), float(np.median(ref))
-        ratio = mo / mr if math.isfinite(mo) and math.isfinite(mr) else math.nan
-        p_value = rank_sum([v if math.isfinite(v) else 1e18 for v in ours], [v if math.isfinite(v) else 1e18 for v in ref])
-        solved = lambda v: sum(math.isfinite(x) for x in v)  # noqa: E731
-        fmt = lambda m: f"{m:.0f}" if math.isfinite(m) else "–"  # noqa: E731
-        print(f"| {f} | {FUNCTION_NAMES[f]} | {fmt(mo)} ({solved(ours)}/{len(ours)}) | {fmt(mr)} ({solved(ref)}/{len(ref)}) "
-              f"| {ratio:.2f} | {p_value:.2f} |" if math.isfinite(ratio) else
-              f"| {f} | {FUNCTION_NAMES[f]} | {fmt(mo)} ({solved(ours)}/{len(ours)}) | {fmt(mr)} ({solved(ref)}/{len(ref)}) "
-              f"| – | {p_value:.2f} |", flush=True)
+    fmt = lambda m: f"{m:.0f}" if math.isfinite(m) else "–"  # noqa: E731
+    columns = ["metaswarm cmaes", f"pycma, bounds ({args.pycma_bounds})"] + (["pycma unbounded"] if args.unbounded else [])
+    for d in [int(v) for v in str(args.dim).split(",")]:
+        budget = int(args.budget_multiplier * d)
+        t0 = time.process_time()
+        print(f"\nd = {d}: {args.instances} instances, budget {budget} FEs; ERT to f_opt + 1e-8 (solved runs)\n")
+        print("| f | function | " + " | ".join(columns) + " | ERT ratio | rank-sum p |")
+        print("|---|---|" + "---|" * len(columns) + "---|---|")
+        for f in parse_indices(args.functions, "--functions", high=24):
+            runs = {c: ([], []) for c in columns}  # runtimes (inf: unsolved), FEs spent
+            for i in range(1, args.instances + 1):
+                p = registry.make_problem("bbob", function=f, instance=i, dim=d)
+                target = p.optimum_cost + 1e-8
+                seed = 1000 * d + i
+                r = registry.make_algorithm("cmaes", **args.set).run(p, termination(evaluations=budget, target=target),
+                                                                     seed=seed)
+                ok = r.best_cost <= target
+                runs[columns[0]][0].append(r.evaluations if ok else math.inf)
+                runs[columns[0]][1].append(r.evaluations)
+                for c, bounds in zip(columns[1:], (args.pycma_bounds, None)):
+                    fe, ok = pycma_runtime(p, target, budget, seed=seed, bounds=bounds)
+                    runs[c][0].append(fe if ok else math.inf)
+                    runs[c][1].append(fe)
+            erts = [ert(*runs[c]) for c in columns]
+            ratio = erts[0] / erts[1] if math.isfinite(erts[0]) and math.isfinite(erts[1]) else math.nan
+            ours, ref = runs[columns[0]][0], runs[columns[1]][0]
+            p_value = rank_sum([v if math.isfinite(v) else 1e18 for v in ours], [v if math.isfinite(v) else 1e18 for v in ref])
+            cells = [f"{fmt(e)} ({sum(math.isfinite(v) for v in runs[c][0])}/{args.instances})" for c, e in zip(columns, erts)]
+            print(f"| {f} | {FUNCTION_NAMES[f]} | " + " | ".join(cells)
+                  + f" | {f'{ratio:.2f}' if math.isfinite(ratio) else '–'} | {p_value:.2f} |", flush=True)
+        print(f"\n(d = {d}: {time.process_time() - t0:.0f} CPU-s)", flush=True)
+
+
+def _setting(text: str) -> tuple[str, object]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME=VALUE")
+    for kind in (int, float):
+        try:
+            return name, kind(value)
+        except ValueError:
+            pass
+    return name, value
 
 
 def main(argv=None) -> int:
@@ -111,11 +143,18 @@ def main(argv=None) -> int:
     o.add_argument("--dim", type=int, default=10)
     o.add_argument("--generations", type=int, default=1000)
     r = sub.add_parser("runtimes")
-    r.add_argument("--dim", type=int, default=10)
+    r.add_argument("--dim", default="10", help="one dimension or several, comma-separated (2,5,10)")
     r.add_argument("--instances", type=int, default=5)
     r.add_argument("--budget-multiplier", type=float, default=1e4)
     r.add_argument("--functions", default="1-24")
+    r.add_argument("--pycma-bounds", choices=("transform", "penalty"), default="transform",
+                   help="pycma's boundary handler in the box (BoundTransform or BoundPenalty)")
+    r.add_argument("--unbounded", action="store_true", help="also pycma without bounds")
+    r.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter of cmaes (e.g. boundary=penalty)")
     args = ap.parse_args(argv)
+    if args.what == "runtimes":
+        args.set = dict(args.set)
     (overhead if args.what == "overhead" else runtimes)(args)
     return 0
 

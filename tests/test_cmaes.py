@@ -73,14 +73,17 @@ def test_ipop_restarts_double_the_population(registry):
 
 def test_operators_keep_no_state():
     """Everything a run needs lives in the swarm state: an operator holds only its hyperparameters."""
-    opt = get_registry().make_algorithm("cmaes")
-    ops = list(opt.init.operators) + list(opt.schedule.operators)
-    assert set(OPERATORS) <= {type(o) for o in ops}  # every CMA-ES operator takes part
-    before = [pickle.dumps(o) for o in ops]
-    problem = FunctionProblem(lambda X: (X**2).sum(axis=1), lower=[-5.0] * 3, upper=[5.0] * 3)
-    opt.run(problem, MaxIterations(50), seed=1)
-    assert all(set(vars(o)) == {"params"} for o in ops)
-    assert [pickle.dumps(o) for o in ops] == before
+    taking_part = set()
+    for boundary in ("transform", "penalty"):
+        opt = get_registry().make_algorithm("cmaes", boundary=boundary)
+        ops = list(opt.init.operators) + list(opt.schedule.operators)
+        taking_part |= {type(o) for o in ops}
+        before = [pickle.dumps(o) for o in ops]
+        problem = FunctionProblem(lambda X: ((X - 4.9) ** 2).sum(axis=1), lower=[-5.0] * 3, upper=[5.0] * 3)
+        opt.run(problem, MaxIterations(50), seed=1)
+        assert all(set(vars(o)) == {"params"} for o in ops)
+        assert [pickle.dumps(o) for o in ops] == before
+    assert set(OPERATORS) <= taking_part  # every CMA-ES operator takes part in one of the two
 
 
 def test_ask_tell_mid_run_state_is_the_distribution(registry):

@@ -1,12 +1,18 @@
 """CMA-ES as a metaswarm plugin: the algorithm ``cmaes``, composed of the operators
-``cma_start``, ``cma_sample``, ``cma_mean``, ``cma_step_size``, ``cma_covariance`` and
-``cma_restart`` (IPOP).
+``cma_start``, ``cma_sample``, ``cma_mean``, ``cma_step_size``, ``cma_covariance``,
+``cma_restart`` (IPOP) and the boundary handlers ``cma_bound_transform`` and
+``cma_bound_penalty`` (pycma's ``BoundTransform`` and ``BoundPenalty``).
 
 The update follows Hansen (2016), "The CMA Evolution Strategy: A Tutorial" (arXiv:1604.00772),
 with active covariance adaptation; restarts are IPOP-CMA-ES (Auger & Hansen 2005)::
 
     init     = cma_start → cma_sample → bound → EVALUATE
-    cmaes    = cma_mean → cma_step_size → cma_covariance → [cma_restart] → cma_sample → bound → EVALUATE
+    cmaes    = [cma_bound_penalty] → cma_mean → cma_step_size → cma_covariance → [cma_restart]
+               → cma_sample → bound → EVALUATE
+
+``bound`` is ``cma_bound_transform`` (``boundary = "transform"``, the default, as pycma's
+default with bounds), ``clip`` with ``cma_bound_penalty`` (``"penalty"``), or the core's
+``reflect``, ``clip`` or ``random_reinit``.
 
 The distribution lives in the swarm state (``cma_mean``, ``cma_sigma``, ``cma_C``…): no
 operator keeps anything between steps.
@@ -19,37 +25,60 @@ from typing import Literal
 from pydantic import Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, boundary_operator, hookimpl
-from metaswarm.params import Boundary, configured
+from metaswarm.params import configured
 
 from .kernels import default_population_size, strategy
 from .operators import (
-    OPERATORS, CmaCovariance, CmaMean, CmaMeanParams, CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize,
+    OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaMean, CmaMeanParams, CmaRestart, CmaRestartParams,
+    CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams,
 )
 
 __all__ = [
-    "CmaCovariance", "CmaMean", "CmaRestart", "CmaRestartParams", "CmaSample", "CmaStart", "CmaStartParams",
-    "CmaStepSize", "CmaesParams", "build_cmaes", "default_population_size", "strategy",
+    "CmaBoundPenalty", "CmaBoundTransform", "CmaCovariance", "CmaMean", "CmaRestart", "CmaRestartParams", "CmaSample",
+    "CmaStart", "CmaStartParams", "CmaStepSize", "CmaStepSizeParams", "CmaesParams", "build_cmaes",
+    "default_population_size", "strategy",
 ]
 
+#: The boundary handlings of ``cmaes``: pycma's two (the distribution stays unbounded; the
+#: update learns from the samples) and the core's repairs (spec A2).
+CmaBoundary = Literal["transform", "penalty", "reflect", "clip", "random_reinit"]
 
-class CmaesParams(CmaRestartParams, CmaMeanParams):
-    """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``."""
+
+class CmaesParams(CmaRestartParams, CmaStepSizeParams, CmaMeanParams):
+    """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``;
+    offspring evaluated at their image under pycma's box transformation."""
 
     restarts: Literal["ipop", "none"] = Field(
         "ipop", description="ipop: restart with lambda x population_increase when a stopping criterion is met"
     )
-    boundary: Boundary = Field(
-        "reflect", description="how an offspring outside the box is brought into it for evaluation (A2)"
+    boundary: CmaBoundary = Field(
+        "transform", description="offspring outside the box: transform (evaluate at pycma's periodic lin-quad image, "
+                                 "default), penalty (evaluate clipped, rank with pycma's adaptive penalty), or "
+                                 "repair by reflect, clip, random_reinit (A2)"
+    )
+    learn_from: Literal["evaluated", "samples"] | None = Field(
+        None, description="steps of offspring moved into the box: from the evaluated point, length-limited as an "
+                          "injected solution (Hansen 2011), or from the sample; None: samples with transform and "
+                          "penalty, evaluated with the repairs"
     )
     planned_iterations: int = Field(200, ge=1, description="Nc, only used without an iteration or FE budget (A17)")
 
 
 def build_cmaes(p: CmaesParams) -> Optimizer:
-    bound = boundary_operator(p.boundary)
+    pycma_handling = p.boundary in ("transform", "penalty")
+    if p.learn_from is None:
+        p = p.model_copy(update={"learn_from": "samples" if pycma_handling else "evaluated"})
+    if p.boundary == "transform":
+        bound = CmaBoundTransform()
+    else:
+        bound = boundary_operator("clip" if p.boundary == "penalty" else p.boundary)
     sample = CmaSample()
     # a restart draws a fresh distribution as the start does: they share its parameters
-    start, mean, restart = configured(p, CmaStart, CmaMean, CmaRestart, shared=tuple(CmaStartParams.model_fields))
-    steps = [mean, CmaStepSize(), CmaCovariance()]
+    start, mean, step_size, restart = configured(p, CmaStart, CmaMean, CmaStepSize, CmaRestart,
+                                                 shared=tuple(CmaStartParams.model_fields))
+    steps = [mean, step_size, CmaCovariance()]
+    if p.boundary == "penalty":
+        steps.insert(0, CmaBoundPenalty())
     if p.restarts == "ipop":
         steps.append(restart)
     return Optimizer(

@@ -3,9 +3,13 @@ fields like any other operator's (``cma_mean``, ``cma_sigma``, ``cma_C`` with it
 eigendecomposition ``cma_B``, ``cma_D``, ``cma_p_sigma``, ``cma_p_c``), as are the offspring
 number ``cma_lambda``, the generation and restart counters and the recent best costs.
 
-One generation, after :class:`CmaStart` and a first :class:`CmaSample` → EVALUATE::
+One generation, after :class:`CmaStart` and a first :class:`CmaSample` → bound → EVALUATE::
 
-    cma_mean → cma_step_size → cma_covariance → [cma_restart] → cma_sample → bound → EVALUATE
+    [cma_bound_penalty] → cma_mean → cma_step_size → cma_covariance → [cma_restart] → cma_sample → bound → EVALUATE
+
+where ``bound`` is :class:`CmaBoundTransform` (pycma's ``BoundTransform``), ``clip`` with
+:class:`CmaBoundPenalty` before ``cma_mean`` (pycma's ``BoundPenalty``), or a repairing boundary
+operator of the core (``reflect``, ``clip``, ``random_reinit``).
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ from . import kernels
 from .kernels import default_population_size, strategy
 
 DISTRIBUTION = ("cma_mean", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_p_sigma", "cma_p_c")
-COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_flat", "cma_stop")
+COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_flat", "cma_stop",
+            "cma_bound_weights", "cma_bound_history")
 
 
 class CmaStartParams(Params):
@@ -40,7 +45,7 @@ class CmaStartParams(Params):
 
 def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int, u: np.ndarray | None = None) -> dict:
     """A fresh distribution: mean uniform in the inner box (``u ~ U(0, 1)^d``, drawn from ``ctx.rng``
-    if not given), ``σ = σ₀``, ``C = I``, zero paths."""
+    if not given), ``σ = σ₀``, ``C = I``, zero paths, bound-penalty weights not yet set."""
     d = ctx.dimension
     low = ctx.lower + params.init_margin * ctx.span
     u = ctx.rng.random(d) if u is None else u
@@ -49,6 +54,7 @@ def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int, u
         "cma_mean": mean, "cma_sigma": initial_sigma(ctx, params), "cma_C": np.eye(d), "cma_B": np.eye(d),
         "cma_D": np.ones(d), "cma_p_sigma": np.zeros(d), "cma_p_c": np.zeros(d), "cma_lambda": int(lam),
         "cma_generation": 0, "cma_restarts": restarts, "cma_recent_best": (), "cma_flat": 0, "cma_stop": "",
+        "cma_bound_weights": np.zeros(0), "cma_bound_history": (),
     }
 
 
@@ -112,8 +118,11 @@ class CmaMean(Operator):
     """Selection and weighted recombination of the evaluated offspring (Eqs. 41–42).
 
     Sets the new ``cma_mean`` and keeps the sorted steps ``cma_y`` and their weighted mean
-    ``cma_y_w`` for the step-size and covariance updates. An offspring the boundary step moved
-    counts, by default, where it was evaluated (see :func:`~metaswarm_cmaes.kernels.recombine`).
+    ``cma_y_w`` for the step-size and covariance updates. The offspring are ranked by
+    :func:`~metaswarm_cmaes.kernels.rank_offspring`: by cost, plus ``cma_penalty`` where the state
+    has it (:class:`CmaBoundPenalty`). With ``learn_from = "evaluated"``, an offspring the
+    boundary step moved counts where it was evaluated (see :func:`~metaswarm_cmaes.kernels.recombine`);
+    with ``"samples"``, where it was sampled.
     """
 
     name = "cma_mean"
@@ -126,23 +135,42 @@ class CmaMean(Operator):
     def step(self, state, ctx):
         s = strategy(state.X.shape[0], ctx.dimension)
         X = state.X if self.params.learn_from == "evaluated" else None
-        mean, y, y_w = kernels.recombine(state.cma_offspring, X, state.costs, state.cma_mean, state.cma_sigma,
+        order = kernels.rank_offspring(state.costs, getattr(state, "cma_penalty", None))
+        mean, y, y_w = kernels.recombine(state.cma_offspring, X, order, state.cma_mean, state.cma_sigma,
                                          state.cma_B, state.cma_D, s)
         return {"cma_mean": mean, "cma_y": y, "cma_y_w": y_w, "cma_generation": state.cma_generation + 1}
 
 
+class CmaStepSizeParams(Params):
+    max_log_sigma_change: float = Field(
+        1.0, gt=0, le=100, description="largest change of ln(sigma) in one generation (pycma's max_delta_log_sigma: 1)"
+    )
+    max_std: float = Field(
+        1 / 3, gt=0, le=1e6, description="largest standard deviation sigma*sqrt(C_ii) of a coordinate, as a share of "
+                                         "the box width (pycma's maxstd_boundrange: 1/3)"
+    )
+
+
 class CmaStepSize(Operator):
-    """Cumulative step-size adaptation of ``σ`` through the path ``p_σ`` (Eqs. 43–44)."""
+    """Cumulative step-size adaptation of ``σ`` through the path ``p_σ`` (Eqs. 43–44), in log
+    space with the change per generation and ``σ`` itself bounded (see
+    :func:`~metaswarm_cmaes.kernels.step_size`, :func:`~metaswarm_cmaes.kernels.largest_sigma`):
+    ``σ`` stays finite and positive whatever the path."""
 
     name = "cma_step_size"
     deterministic = True
-    description = "CMA-ES: cumulative step-size adaptation (CSA) of sigma"
-    requires = ("cma_p_sigma", "cma_sigma", "cma_B", "cma_D", "cma_y_w")
+    description = "CMA-ES: cumulative step-size adaptation (CSA) of sigma, in log space and bounded"
+    Params = CmaStepSizeParams
+    requires = ("cma_p_sigma", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_y_w")
     provides = ("cma_p_sigma", "cma_sigma")
 
     def step(self, state, ctx):
         s = strategy(state.X.shape[0], ctx.dimension)
-        p_sigma, sigma = kernels.step_size(state.cma_p_sigma, state.cma_sigma, state.cma_B, state.cma_D, state.cma_y_w, s)
+        p_sigma, sigma = kernels.step_size(
+            state.cma_p_sigma, state.cma_sigma, state.cma_B, state.cma_D, state.cma_y_w, s,
+            max_log_change=self.params.max_log_sigma_change,
+            max_sigma=kernels.largest_sigma(state.cma_C, ctx.span, self.params.max_std),
+        )
         return {"cma_p_sigma": p_sigma, "cma_sigma": sigma}
 
 
@@ -212,4 +240,53 @@ class CmaRestart(Operator):
         return fresh
 
 
-OPERATORS = (CmaStart, CmaSample, CmaMean, CmaStepSize, CmaCovariance, CmaRestart)
+class CmaBoundTransform(Operator):
+    """pycma's ``BoundTransform``: evaluate each offspring at its image under the periodic
+    linear–quadratic map onto the box (:func:`~metaswarm_cmaes.kernels.box_transform`).
+
+    Put it where a boundary operator goes, after ``cma_sample``. The distribution lives in the
+    unbounded space of the samples (``cma_offspring``), and ``cma_mean`` learns from the samples
+    (``learn_from = "samples"``): the update sees the offspring as sampled, ranked by the costs
+    of their images, so no repaired step enters the paths or the covariance.
+    """
+
+    name = "cma_bound_transform"
+    description = "CMA-ES: evaluate offspring at their image under pycma's periodic lin-quad map onto the box"
+    deterministic = True
+    keeps_in_bounds = True
+    provides = ("X",)
+
+    def step(self, state, ctx):
+        return {"X": kernels.box_transform(state.X, ctx.lower, ctx.upper)}
+
+
+class CmaBoundPenalty(Operator):
+    """pycma's ``BoundPenalty``: the offspring are evaluated clipped into the box (``clip`` after
+    ``cma_sample``), and ranked by cost plus ``Σ γ_i (x_i − x_clipped,i)² / d``
+    (:func:`~metaswarm_cmaes.kernels.bound_penalty`), with the coordinate weights ``γ``
+    (``cma_bound_weights``) adapted every generation from the history of cost spreads
+    ``cma_bound_history`` (:func:`~metaswarm_cmaes.kernels.bound_penalty_weights`).
+
+    Put it first in the generation, before ``cma_mean``, which ranks by ``cma_penalty`` and
+    learns from the samples (``learn_from = "samples"``): no repaired step enters the update.
+    """
+
+    name = "cma_bound_penalty"
+    description = "CMA-ES: bound penalty on the clipped distance, with adaptive coordinate weights"
+    deterministic = True
+    requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_C", "cma_generation", "cma_bound_weights",
+                "cma_bound_history")
+    provides = ("cma_penalty", "cma_bound_weights", "cma_bound_history")
+    per_individual = ("cma_penalty",)
+
+    def step(self, state, ctx):
+        s = strategy(state.X.shape[0], ctx.dimension)
+        weights, history = kernels.bound_penalty_weights(
+            state.cma_bound_weights, state.cma_bound_history, state.costs, state.cma_mean, state.cma_sigma,
+            state.cma_C, ctx.lower, ctx.upper, state.cma_generation == 1, s,
+        )
+        penalty = kernels.bound_penalty(state.X, state.cma_offspring, weights)
+        return {"cma_penalty": penalty, "cma_bound_weights": weights, "cma_bound_history": history}
+
+
+OPERATORS = (CmaStart, CmaSample, CmaMean, CmaStepSize, CmaCovariance, CmaRestart, CmaBoundTransform, CmaBoundPenalty)
