@@ -15,9 +15,9 @@ from metaswarm_cmaes.operators import OPERATORS
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(1, 400), st.integers(1, 60))
-def test_strategy_parameters(lam, d):
-    s = strategy(lam, d)
+@given(st.integers(1, 400), st.integers(1, 60), st.sampled_from(["pycma", "tutorial"]))
+def test_strategy_parameters(lam, d, reading):
+    s = strategy(lam, d, reading)
     w = s.weights
     assert w.shape == (lam,) and np.all(np.diff(w) <= 1e-15)  # better offspring weigh more
     assert w[: s.mu].sum() == pytest.approx(1.0) and np.all(w[: s.mu] > 0)
@@ -26,6 +26,23 @@ def test_strategy_parameters(lam, d):
     assert s.c_1 > 0 and s.c_mu >= 0 and s.c_1 + s.c_mu <= 1 + 1e-12
     if lam >= 4 and d >= 2:  # active CMA: negative weights no more than positive definiteness allows
         assert w[w < 0].sum() >= -(1 - s.c_1 - s.c_mu) / (d * s.c_mu) - 1e-12
+
+
+@pytest.mark.parametrize("d, lam", [(2, 6), (5, 8), (10, 10), (10, 40), (3, 200), (20, 1280), (40, 15)])
+def test_the_pycma_reading_is_pycmas_strategy_parameters(d, lam):
+    cma = pytest.importorskip("cma")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        es = cma.CMAEvolutionStrategy(np.zeros(d), 1.0, {"popsize": lam, "verbose": -9})
+    s, tutorial = strategy(lam, d, "pycma"), strategy(lam, d, "tutorial")
+    expected = (es.adapt_sigma.cs, es.adapt_sigma.damps, es.sp.cc, es.sp.c1, es.sp.cmu, es.sp.weights.mueff)
+    assert (s.c_sigma, s.d_sigma, s.c_c, s.c_1, s.c_mu, s.mu_eff) == pytest.approx(expected, rel=1e-12)
+    assert np.allclose(s.weights, np.asarray(es.sp.weights), rtol=1e-12, atol=1e-15)
+    assert (tutorial.c_sigma, tutorial.c_mu, tutorial.h_sigma_limit) != (s.c_sigma, s.c_mu, s.h_sigma_limit)
+    with pytest.raises(ValueError, match="choose one of pycma, tutorial"):
+        strategy(lam, d, "cma")
 
 
 def test_default_population_size():

@@ -45,8 +45,9 @@ CmaBoundary = Literal["transform", "penalty", "reflect", "clip", "random_reinit"
 
 
 class CmaesParams(CmaRestartParams, CmaStepSizeParams, CmaMeanParams):
-    """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``;
-    offspring evaluated at their image under pycma's box transformation."""
+    """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``,
+    pycma's strategy parameters; offspring evaluated at their image under pycma's box
+    transformation."""
 
     restarts: Literal["ipop", "none"] = Field(
         "ipop", description="ipop: restart with lambda x population_increase when a stopping criterion is met"
@@ -74,11 +75,14 @@ def build_cmaes(p: CmaesParams) -> Optimizer:
         bound = boundary_operator("clip" if p.boundary == "penalty" else p.boundary)
     sample = CmaSample()
     # a restart draws a fresh distribution as the start does: they share its parameters
-    start, mean, step_size, restart = configured(p, CmaStart, CmaMean, CmaStepSize, CmaRestart,
-                                                 shared=tuple(CmaStartParams.model_fields))
-    steps = [mean, step_size, CmaCovariance()]
+    # and every update reads the same strategy parameters
+    start, mean, step_size, update, penalty, restart = configured(
+        p, CmaStart, CmaMean, CmaStepSize, CmaCovariance, CmaBoundPenalty, CmaRestart,
+        shared=tuple(CmaStartParams.model_fields) + ("strategy_parameters",),
+    )
+    steps = [mean, step_size, update]
     if p.boundary == "penalty":
-        steps.insert(0, CmaBoundPenalty())
+        steps.insert(0, penalty)
     if p.restarts == "ipop":
         steps.append(restart)
     return Optimizer(

@@ -8,15 +8,20 @@ function of ``λ`` and ``d`` (:func:`strategy`), memoised.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 
+#: The readings of the default strategy parameters :func:`strategy` offers.
+READINGS = ("pycma", "tutorial")
+
+
 @dataclass(frozen=True)
 class Strategy:
-    """The default strategy parameters of the tutorial's Table 1 for ``λ`` offspring in ``d`` dimensions."""
+    """The default strategy parameters for ``λ`` offspring in ``d`` dimensions (:func:`strategy`)."""
 
     lam: int
     mu: int
@@ -28,6 +33,7 @@ class Strategy:
     c_1: float
     c_mu: float
     chi_n: float  # E||N(0, I)||
+    h_sigma_limit: float  # h_sigma = 1 while ||p_sigma|| / sqrt(1 - (1 - c_sigma)^(2g)) is below this
 
 
 def default_population_size(d: int) -> int:
@@ -36,23 +42,39 @@ def default_population_size(d: int) -> int:
 
 
 @lru_cache(maxsize=256)
-def strategy(lam: int, d: int) -> Strategy:
-    """Table 1 and Eqs. (49)–(53), including the negative weights of active CMA.
+def strategy(lam: int, d: int, reading: str = "pycma") -> Strategy:
+    """Table 1 and Eqs. (49)–(53), including the negative weights of active CMA, in one of two
+    readings (:data:`READINGS`):
 
-    For ``λ < 4`` (too few offspring for the formulas) the negative weights are left at 0.
+    - ``"tutorial"``: Table 1 as printed, ``c_σ = (μ_eff + 2)/(d + μ_eff + 5)``,
+      ``c_μ = min(1 − c_1, α_cov (μ_eff − 2 + 1/μ_eff)/((d + 2)² + α_cov μ_eff/2))`` and the
+      ``h_σ`` test of Eq. (45), ``||p_σ||/√(1 − (1 − c_σ)^{2g}) < (1.4 + 2/(d + 1)) E||N(0, I)||``;
+    - ``"pycma"`` (pycma 4's defaults): ``c_σ = min(1/2, (μ_eff + 2)/(d + μ_eff + 3))``, the
+      offset ``1/4`` in ``c_μ``'s numerator (``1/4 + μ_eff − 2 + 1/μ_eff``), the factor
+      ``a = max(1, 3 (1 − 2^{−d/9}))`` on the root in ``d_σ`` and the test
+      ``||p_σ||²/(1 − (1 − c_σ)^{2g}) < d (2 + 4/(d + 1))``.
+
+    ``d_σ = 1 + 2 max(0, a √((μ_eff − 1)/(d + 1)) − 1) + c_σ`` (``a = 1`` in the tutorial),
+    ``c_c``, ``c_1`` and the weights' formula are the same in both (the negative weights follow from ``c_1`` and ``c_μ``). For
+    ``λ < 4`` (too few offspring for the formulas) the negative weights are left at 0.
     """
+    if reading not in READINGS:
+        raise ValueError(f"reading = {reading!r} is invalid: choose one of {', '.join(READINGS)}")
+    pycma = reading == "pycma"
     mu = max(1, lam // 2)
     raw = math.log((lam + 1) / 2) - np.log(np.arange(1, lam + 1))  # w'_i, Eq. (49)
     pos, neg = raw[:mu], raw[mu:]
     if pos.sum() <= 0:  # λ = 1: the one offspring is the new mean
         pos = np.ones(mu)
     mu_eff = pos.sum() ** 2 / (pos**2).sum()
-    c_sigma = (mu_eff + 2) / (d + mu_eff + 5)
-    d_sigma = 1 + 2 * max(0.0, math.sqrt((mu_eff - 1) / (d + 1)) - 1) + c_sigma
+    c_sigma = min(0.5, (mu_eff + 2) / (d + mu_eff + 3)) if pycma else (mu_eff + 2) / (d + mu_eff + 5)
+    attenuation = max(1.0, 3 * (1 - 0.5 ** (d / 9))) if pycma else 1.0
+    d_sigma = 1 + 2 * max(0.0, attenuation * math.sqrt((mu_eff - 1) / (d + 1)) - 1) + c_sigma
     c_c = (4 + mu_eff / d) / (d + 4 + 2 * mu_eff / d)
     alpha_cov = 2.0
     c_1 = alpha_cov / ((d + 1.3) ** 2 + mu_eff)
-    c_mu = min(1 - c_1, alpha_cov * (mu_eff - 2 + 1 / mu_eff) / ((d + 2) ** 2 + alpha_cov * mu_eff / 2))
+    offset = 0.25 if pycma else 0.0
+    c_mu = min(1 - c_1, alpha_cov * (offset + mu_eff - 2 + 1 / mu_eff) / ((d + 2) ** 2 + alpha_cov * mu_eff / 2))
     weights = np.zeros(lam)
     weights[:mu] = pos / pos.sum()
     neg = neg[neg < 0]
@@ -62,7 +84,8 @@ def strategy(lam: int, d: int) -> Strategy:
         weights[lam - neg.size:] = alpha * neg / np.abs(neg).sum()
     weights.flags.writeable = False
     chi_n = math.sqrt(d) * (1 - 1 / (4 * d) + 1 / (21 * d * d))
-    return Strategy(lam, mu, weights, float(mu_eff), c_sigma, d_sigma, c_c, c_1, float(c_mu), chi_n)
+    h_sigma_limit = math.sqrt(d * (2 + 4 / (d + 1))) if pycma else (1.4 + 2 / (d + 1)) * chi_n
+    return Strategy(lam, mu, weights, float(mu_eff), c_sigma, d_sigma, c_c, c_1, float(c_mu), chi_n, h_sigma_limit)
 
 
 def sample(mean: np.ndarray, sigma: float, B: np.ndarray, D: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -144,9 +167,9 @@ def step_size(p_sigma: np.ndarray, sigma: float, B, D, y_w: np.ndarray, s: Strat
         p_sigma, change = np.zeros_like(p_sigma), 0.0
     change = min(max(change, -max_log_change), max_log_change)
     log_sigma = math.log(sigma) if sigma > 0 and math.isfinite(sigma) else math.log(SIGMA_FLOOR)
-    ceiling = math.log(max_sigma) if max_sigma < math.inf else math.inf
-    log_sigma = min(max(log_sigma + change, math.log(SIGMA_FLOOR)), ceiling)
-    return p_sigma, math.exp(max(log_sigma, math.log(SIGMA_FLOOR)))
+    ceiling = min(math.log(max_sigma) if max_sigma > 0 else -math.inf, math.log(sys.float_info.max))
+    sigma = math.exp(min(log_sigma + change, ceiling))  # at most float's largest; underflow gives 0
+    return p_sigma, min(max(sigma, SIGMA_FLOOR), max(max_sigma, SIGMA_FLOOR))
 
 
 def largest_sigma(C: np.ndarray, width: np.ndarray, max_std: float) -> float:
@@ -162,7 +185,7 @@ def largest_sigma(C: np.ndarray, width: np.ndarray, max_std: float) -> float:
 def covariance(C, B, D, p_c, p_sigma, y, y_w, generation: int, s: Strategy):
     """Covariance matrix adaptation, Eqs. (45)–(47), with active (negative) weights.
 
-    ``h_σ`` stalls ``p_c`` while ``||p_σ||`` is large; ``generation`` counts the updates since
+    ``h_σ`` stalls ``p_c`` while ``||p_σ||`` is large (``Strategy.h_sigma_limit``); ``generation`` counts the updates since
     the (re)start, this one included. Negative weights are rescaled by ``d / ||C^{-1/2} y||²``
     (Eq. 46). Returns the new ``C``, its eigendecomposition ``B``, ``D`` (``C = B D² Bᵀ``) and
     ``p_c``; an update that is not finite (or whose eigendecomposition fails) is skipped: the
@@ -171,17 +194,18 @@ def covariance(C, B, D, p_c, p_sigma, y, y_w, generation: int, s: Strategy):
     C_old, B_old, D_old, p_c_old = C, B, D, p_c
     d = C.shape[0]
     norm = path_length(p_sigma) / math.sqrt(1 - (1 - s.c_sigma) ** (2 * generation))
-    h_sigma = 1.0 if norm < (1.4 + 2 / (d + 1)) * s.chi_n else 0.0
+    h_sigma = 1.0 if norm < s.h_sigma_limit else 0.0
     p_c = (1 - s.c_c) * p_c + h_sigma * math.sqrt(s.c_c * (2 - s.c_c) * s.mu_eff) * y_w
     w = np.array(s.weights[: y.shape[0]])
-    negative = w < 0
-    if negative.any():
-        z = inverse_sqrt_times(B, D, y[negative])
-        w[negative] *= d / np.maximum(np.einsum("ij,ij->i", z, z), 1e-300)
-    delta = (1 - h_sigma) * s.c_c * (2 - s.c_c)
-    C = ((1 + s.c_1 * delta - s.c_1 - s.c_mu * s.weights.sum()) * C
-         + s.c_1 * np.outer(p_c, p_c) + s.c_mu * (y.T * w) @ y)
-    C = (C + C.T) / 2
+    with np.errstate(over="ignore", invalid="ignore"):  # an update that is not finite is dropped below
+        negative = w < 0
+        if negative.any():
+            z = inverse_sqrt_times(B, D, y[negative])
+            w[negative] *= d / np.maximum(np.einsum("ij,ij->i", z, z), 1e-300)
+        delta = (1 - h_sigma) * s.c_c * (2 - s.c_c)
+        C = ((1 + s.c_1 * delta - s.c_1 - s.c_mu * s.weights.sum()) * C
+             + s.c_1 * np.outer(p_c, p_c) + s.c_mu * (y.T * w) @ y)
+        C = (C + C.T) / 2
     if not np.all(np.isfinite(C)):
         return C_old, B_old, D_old, p_c_old
     try:

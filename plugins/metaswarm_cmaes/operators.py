@@ -107,7 +107,14 @@ class CmaSample(Operator):
         return out
 
 
-class CmaMeanParams(Params):
+class CmaStrategyParams(Params):
+    strategy_parameters: Literal["pycma", "tutorial"] = Field(
+        "pycma", description="reading of the default strategy parameters: pycma 4's (c_sigma, c_mu, h_sigma test) "
+                             "or the tutorial's Table 1 (Hansen 2016)"
+    )
+
+
+class CmaMeanParams(CmaStrategyParams):
     learn_from: Literal["evaluated", "samples"] = Field(
         "evaluated", description="steps of offspring moved into the box: from the evaluated point, length-limited "
                                  "as an injected solution (Hansen 2011), or from the sample"
@@ -133,7 +140,7 @@ class CmaMean(Operator):
     provides = ("cma_mean", "cma_y", "cma_y_w", "cma_generation")
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension)
+        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
         X = state.X if self.params.learn_from == "evaluated" else None
         order = kernels.rank_offspring(state.costs, getattr(state, "cma_penalty", None))
         mean, y, y_w = kernels.recombine(state.cma_offspring, X, order, state.cma_mean, state.cma_sigma,
@@ -141,7 +148,7 @@ class CmaMean(Operator):
         return {"cma_mean": mean, "cma_y": y, "cma_y_w": y_w, "cma_generation": state.cma_generation + 1}
 
 
-class CmaStepSizeParams(Params):
+class CmaStepSizeParams(CmaStrategyParams):
     max_log_sigma_change: float = Field(
         1.0, gt=0, le=100, description="largest change of ln(sigma) in one generation (pycma's max_delta_log_sigma: 1)"
     )
@@ -165,7 +172,7 @@ class CmaStepSize(Operator):
     provides = ("cma_p_sigma", "cma_sigma")
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension)
+        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
         p_sigma, sigma = kernels.step_size(
             state.cma_p_sigma, state.cma_sigma, state.cma_B, state.cma_D, state.cma_y_w, s,
             max_log_change=self.params.max_log_sigma_change,
@@ -179,12 +186,13 @@ class CmaCovariance(Operator):
 
     name = "cma_covariance"
     deterministic = True
+    Params = CmaStrategyParams
     description = "CMA-ES: rank-one and active rank-mu covariance matrix update"
     requires = ("cma_C", "cma_B", "cma_D", "cma_p_c", "cma_p_sigma", "cma_y", "cma_y_w", "cma_generation")
     provides = ("cma_C", "cma_B", "cma_D", "cma_p_c")
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension)
+        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
         C, B, D, p_c = kernels.covariance(state.cma_C, state.cma_B, state.cma_D, state.cma_p_c, state.cma_p_sigma,
                                           state.cma_y, state.cma_y_w, max(1, state.cma_generation), s)
         return {"cma_C": C, "cma_B": B, "cma_D": D, "cma_p_c": p_c}
@@ -274,13 +282,14 @@ class CmaBoundPenalty(Operator):
     name = "cma_bound_penalty"
     description = "CMA-ES: bound penalty on the clipped distance, with adaptive coordinate weights"
     deterministic = True
+    Params = CmaStrategyParams
     requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_C", "cma_generation", "cma_bound_weights",
                 "cma_bound_history")
     provides = ("cma_penalty", "cma_bound_weights", "cma_bound_history")
     per_individual = ("cma_penalty",)
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension)
+        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
         weights, history = kernels.bound_penalty_weights(
             state.cma_bound_weights, state.cma_bound_history, state.costs, state.cma_mean, state.cma_sigma,
             state.cma_C, ctx.lower, ctx.upper, state.cma_generation == 1, s,
