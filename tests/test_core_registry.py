@@ -207,7 +207,7 @@ def test_listing_is_sorted_plain_data_with_distributions():
     reg = Registry.from_plugins([("b", full_plugin("b_")), ("a", full_plugin("a_"))])
     reg.distributions["a"] = "metaswarm-a 1.0"
     listing = reg.listing()
-    assert set(listing) == {"algorithms", "operators", "problems"}
+    assert set(listing) == {"algorithms", "operators", "problems", "constraint_methods"}
     assert [r["name"] for r in listing["operators"]] == ["a_nudge", "b_nudge"]
     assert listing["algorithms"][0] == {
         "name": "a_alg", "plugin": "a", "distribution": "metaswarm-a 1.0", "description": "an algorithm",

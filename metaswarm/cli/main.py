@@ -42,9 +42,9 @@ def _run_list(args: argparse.Namespace) -> int:
         print(json.dumps(listing, indent=2, default=str))
         return 0
     listing = registry.listing()
-    for kind in ("algorithms", "operators", "problems"):
+    for kind in ("algorithms", "operators", "problems", "constraint_methods"):
         rows = listing[kind]
-        print(f"{kind} ({len(rows)}):")
+        print(f"{kind.replace('_', ' ')} ({len(rows)}):")
         width = max((len(r["name"]) for r in rows), default=4)
         pwidth = max((len(r["plugin"]) for r in rows), default=6)
         for r in rows:

@@ -13,9 +13,9 @@ from metaswarm.constraints.methods import (
     BUILTIN_METHODS, Epsilon, Feasibility, Penalty, StochasticRanking, method_named,
 )
 from metaswarm.constraints.model import Evaluation, as_evaluation, violation
-from metaswarm.constraints.rule import CostRule, ComparisonRule, ConstraintMethod
+from metaswarm.constraints.rule import CostRule, ComparisonRule, ConstraintMethod, row_violation
 
 __all__ = [
     "BUILTIN_METHODS", "ComparisonRule", "ConstraintMethod", "CostRule", "Epsilon", "Evaluation", "Feasibility",
-    "Penalty", "StochasticRanking", "as_evaluation", "method_named", "violation",
+    "Penalty", "StochasticRanking", "as_evaluation", "method_named", "row_violation", "violation",
 ]

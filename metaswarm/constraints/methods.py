@@ -64,6 +64,9 @@ class FeasibilityRule(ComparisonRule):
     def best(self, costs, violation):
         return int(self.order(costs, violation)[0])
 
+    def compares_by_cost(self, costs, violation):
+        return np.asarray(violation) <= 0
+
 
 class Feasibility(ConstraintMethod):
     """Feasibility rules (Deb 2000, C6): pymoo's default for constrained problems."""
@@ -120,6 +123,9 @@ class EpsilonRule(ComparisonRule):
 
     def best(self, costs, violation):
         return int(self.order(costs, violation)[0])
+
+    def compares_by_cost(self, costs, violation):
+        return np.asarray(violation) <= self.level
 
     def state(self) -> dict[str, Any]:
         return {"epsilon0": self.epsilon0, "control": self.control, "level": self.level}
@@ -193,6 +199,12 @@ class StochasticRankingRule(ComparisonRule):
         # the best row by the feasibility rules: ranking noise must not lose the best-so-far
         return int(np.lexsort((costs, violation))[0])
 
+    def worst(self, costs, violation):
+        return int(np.lexsort((costs, violation))[-1])
+
+    def compares_by_cost(self, costs, violation):
+        return np.asarray(violation) <= 0
+
 
 class StochasticRanking(ConstraintMethod):
     """Stochastic ranking (Runarsson & Yao 2000, C8)."""
@@ -212,5 +224,5 @@ def method_named(name: str, methods=None, **params) -> ConstraintMethod:
     """The method registered as ``name`` (the built-ins unless ``methods`` maps names to classes)."""
     table = {m.name: m for m in BUILTIN_METHODS} if methods is None else dict(methods)
     if name not in table:
-        raise UnknownNameError(f"unknown constraint handling '{name}'; choose one of {', '.join(sorted(table))}")
+        raise UnknownNameError("constraint handling method", name, table)
     return table[name](**params)

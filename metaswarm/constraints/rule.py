@@ -50,6 +50,20 @@ class ComparisonRule:
         """Index of the best row (the first of equals)."""
         return int(np.argmin(costs))
 
+    def worst(self, costs: np.ndarray, violation: np.ndarray) -> int:
+        """Index of the worst row: for a cost-only rule the first of the highest costs (``np.argmax``),
+        else the last row of :meth:`order` (e.g. the predator's origin, Eq. 21)."""
+        if not self.uses_violation:
+            return int(np.argmax(costs))
+        return int(self.order(costs, violation)[-1])
+
+    def compares_by_cost(self, costs: np.ndarray, violation: np.ndarray) -> np.ndarray:
+        """Elementwise: does the rule compare this row with others like it by cost alone? True for
+        every row of a cost-only rule (and of ``penalty``, whose cost holds the penalty); the
+        feasible rows under ``feasibility`` and ``stochastic_ranking``; the rows within the level
+        ``ε(t)`` under ``epsilon``. PIO's landmark centre weighs these rows by their cost."""
+        return np.ones(np.shape(costs), dtype=bool)
+
     # ------------------------------------------------------------------ what the engine calls
     def start(self, violation: np.ndarray, planned_iterations: int) -> None:
         """Called once with the violations of the first population (ε's level, C7)."""
@@ -69,6 +83,16 @@ class ComparisonRule:
 
 
 CostRule = ComparisonRule
+
+
+def row_violation(state: Any) -> np.ndarray | None:
+    """The violations of the state's rows (``state.violation``) on a constrained run, ``None`` on
+    an unconstrained one, whose rule compares costs alone and never looks at them (C9).
+
+    Operators that keep rows aside (personal bests, parents) keep their violations beside their
+    costs only when this is not ``None``, so an unconstrained run's state is what it always was.
+    """
+    return getattr(state, "violation", None)
 
 
 class ConstraintMethod:

@@ -50,6 +50,10 @@ class Operator:
     #: True if ``step`` draws no random numbers: its output is a function of the state and the
     #: context's bounds alone (clipping, greedy selection). Otherwise it must draw from ``ctx.rng``.
     deterministic: ClassVar[bool] = False
+    #: True if ``step`` compares or ranks rows (a best, a selection, a sort): it must do so through
+    #: the run's comparison rule ``ctx.rule`` (spec C9), which
+    #: :func:`metaswarm.testing.comparison_checks.check_ranks_through_rule` checks by probing.
+    compares_rows: ClassVar[bool] = False
     #: State fields ``setup`` returns (available from the first iteration on).
     setup_provides: ClassVar[tuple[str, ...]] = ()
 

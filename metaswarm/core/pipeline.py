@@ -36,8 +36,9 @@ def check_fields(init: "Pipeline", schedule: "Schedule") -> None:
 
 
 def per_individual_fields(init: "Pipeline", schedule: "Schedule") -> frozenset:
-    """Every field with one row per individual in a run of these pipelines."""
-    fields = {"X", "costs"}
+    """Every field with one row per individual in a run of these pipelines (with ``violation``,
+    which a constrained run's state holds beside ``costs``, C1)."""
+    fields = {"X", "costs", "violation"}
     for op in init.operators + schedule.operators:
         fields.update(op.per_individual)
     return frozenset(fields)

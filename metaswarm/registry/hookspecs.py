@@ -24,6 +24,7 @@ import pluggy
 if TYPE_CHECKING:
     import numpy as np
 
+    from metaswarm.constraints.rule import ConstraintMethod
     from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
     from metaswarm.core.operator import Operator
     from metaswarm.core.problem import Problem
@@ -49,6 +50,31 @@ def metaswarm_algorithms() -> "Sequence[AlgorithmEntry]":
 
     An entry's ``build(params)`` receives its validated ``params`` model and returns an
     :class:`~metaswarm.core.optimizer.Optimizer`.
+    """
+
+
+@hookspec
+def metaswarm_constraint_methods() -> "Sequence[type[ConstraintMethod]]":
+    """Return the constraint-handling method classes this plugin provides (spec C5–C9).
+
+    Each is a subclass of :class:`~metaswarm.constraints.ConstraintMethod` that sets ``name``
+    (unique across all plugins: a name registered twice disables both plugins, as for
+    operators), ``description`` (one line, citing its paper or spec item) and ``Params`` (a
+    pydantic model of its hyperparameters), and implements ``make_rule(problem, rng)``: the
+    :class:`~metaswarm.constraints.ComparisonRule` of one run on a constrained problem. The rule
+    must
+
+    - implement ``better`` (strict, elementwise), ``order`` (indices best first) and ``best``
+      consistently: ``order(...)[0]`` is never worse than ``best(...)`` and ``better(a, a)`` is False;
+    - keep every run state it has (a level, a schedule) in ``state()``/``restore()`` (plain data,
+      kept in checkpoints) and draw randomness only from the ``rng`` it was given;
+    - leave unconstrained problems alone: :meth:`ConstraintMethod.rule` hands those the base
+      cost rule whatever the method, so an unconstrained run is the same under every method.
+
+    Methods are selected by name with ``constraint_handling=`` (``minimize``, a run file's
+    ``[run]`` or top level, ``metaswarm run --constraint-handling NAME``) and appear in
+    ``metaswarm list`` and ``metaswarm describe NAME``. The standard plugin registers the four
+    built-ins: ``penalty`` (C5), ``feasibility`` (C6), ``epsilon`` (C7), ``stochastic_ranking`` (C8).
     """
 
 

@@ -18,7 +18,8 @@ import pluggy
 
 from metaswarm.registry import hookspecs
 from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
-from metaswarm.base.errors import PluginError, UnknownNameError
+from metaswarm.base.errors import ConfigError, PluginError, UnknownNameError, shorten
+from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.operator import Operator
 
 ENTRY_POINT_GROUP = "metaswarm.plugins"
@@ -44,7 +45,7 @@ class Registered:
 
 
 class Registry:
-    """Named operators, algorithms, problems and commands, with their providers.
+    """Named operators, algorithms, problems, constraint-handling methods and commands, with their providers.
 
     Build one with :func:`get_registry` (all installed plugins) or :meth:`from_plugins`
     (explicit plugin objects, e.g. in tests).
@@ -63,6 +64,7 @@ class Registry:
         self.commands: dict[str, Registered] = {}
         self.experiments: dict[str, Registered] = {}
         self.run_kinds: dict[str, Registered] = {}
+        self.constraint_methods: dict[str, Registered] = {}
         self._collect()
 
     # ------------------------------------------------------------------ construction
@@ -110,7 +112,8 @@ class Registry:
         return self.distributions.get(plugin_name)
 
     def _tables(self) -> tuple[dict[str, Registered], ...]:
-        return self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds
+        return (self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds,
+                self.constraint_methods)
 
     def _collect(self) -> None:
         self._conflicts: list[tuple[str, str, str, str]] = []  # (kind, name, first plugin, second plugin)
@@ -120,6 +123,8 @@ class Registry:
         self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
         self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
         self._gather("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind))
+        self._gather("metaswarm_constraint_methods", self.constraint_methods, "constraint handling method",
+                     _constraint_method_info)
         for kind, name, first, second in self._conflicts:
             for plugin_name, other in ((first, second), (second, first)):
                 self.disabled.setdefault(plugin_name, f"it and plugin '{other}' both register {kind} '{name}'")
@@ -186,6 +191,27 @@ class Registry:
     def make_problem(self, name: str, **params: Any):
         return self.problem(name).create(**params)
 
+    def constraint_method_class(self, name: str) -> type[ConstraintMethod]:
+        return self._get(self.constraint_methods, "constraint handling method", name).obj
+
+    def make_constraint_method(self, name: str, **params: Any) -> ConstraintMethod:
+        """The registered constraint-handling method ``name`` with these hyperparameters (validated)."""
+        return self.constraint_method_class(name)(**params)
+
+    def constraint_method(self, method: "ConstraintMethod | str | None", params: dict[str, Any] | None = None):
+        """``method`` as a :class:`ConstraintMethod`: a registered name (with ``params``), an instance
+        (``params`` must then be empty), or ``None`` (the run's default, see
+        :func:`metaswarm.core.optimizer.constraint_method_for`)."""
+        if method is None or isinstance(method, ConstraintMethod):
+            if params:
+                what = "a constraint handling name" if method is None else "a name; a ConstraintMethod is already built"
+                raise ConfigError(f"constraint_params go with {what}")
+            return method
+        if isinstance(method, str):
+            return self.make_constraint_method(method, **dict(params or {}))
+        raise ConfigError(f"constraint_handling = {shorten(repr(method), 60)} is invalid: give a registered name "
+                          f"({', '.join(sorted(self.constraint_methods))}) or a ConstraintMethod")
+
     def command(self, name: str) -> Command:
         return self._get(self.commands, "command", name).obj
 
@@ -212,12 +238,19 @@ class Registry:
                 for r in sorted(table.values(), key=lambda r: r.name)
             ]
 
-        return {"algorithms": rows(self.algorithms), "operators": rows(self.operators), "problems": rows(self.problems)}
+        return {"algorithms": rows(self.algorithms), "operators": rows(self.operators), "problems": rows(self.problems),
+                "constraint_methods": rows(self.constraint_methods)}
 
 
 def _operator_info(cls):
     if not (isinstance(cls, type) and issubclass(cls, Operator)) or not cls.name:
         raise TypeError(f"{cls!r} is not an Operator subclass with a name")
+    return cls.name, cls, cls.description
+
+
+def _constraint_method_info(cls):
+    if not (isinstance(cls, type) and issubclass(cls, ConstraintMethod)) or not cls.name:
+        raise TypeError(f"{cls!r} is not a ConstraintMethod subclass with a name")
     return cls.name, cls, cls.description
 
 

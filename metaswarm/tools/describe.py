@@ -1,8 +1,8 @@
 """What ``metaswarm describe NAME`` and ``metaswarm list --json`` say about a registered name.
 
-Every parameter of an algorithm, operator or problem comes from its pydantic ``Params`` model,
+Every parameter of an algorithm, operator, problem or constraint-handling method comes from its pydantic ``Params`` model,
 so the description is never out of step with what the code accepts: type, default, allowed
-range, the field's description and the spec items (``A1``..., ``U1``...) it cites.
+range, the field's description and the spec items (``A1``..., ``U1``..., ``C1``...) it cites.
 """
 
 from __future__ import annotations
@@ -15,8 +15,11 @@ from pydantic import BaseModel
 
 from metaswarm.base.errors import UnknownNameError
 
-SPEC_ITEM = re.compile(r"\b[AU]\d{1,2}\b")
-KINDS = (("algorithm", "algorithms"), ("operator", "operators"), ("problem", "problems"))
+SPEC_ITEM = re.compile(r"\b[ACU]\d{1,2}\b")
+KINDS = (("algorithm", "algorithms"), ("operator", "operators"), ("problem", "problems"),
+         ("constraint method", "constraint_methods"))
+#: Kinds whose registered object is a class with a ``Params`` model and a docstring of its own.
+CLASS_KINDS = ("operator", "constraint method")
 
 
 def spec_items(*texts: str | None) -> list[str]:
@@ -79,7 +82,7 @@ def parameter_rows(model: type[BaseModel]) -> list[dict[str, Any]]:
 
 
 def _model_of(kind: str, obj: Any) -> type[BaseModel]:
-    return obj.Params if kind == "operator" else obj.params
+    return obj.Params if kind in CLASS_KINDS else obj.params
 
 
 def describe_entry(registry, kind: str, registered) -> dict[str, Any]:
@@ -87,7 +90,7 @@ def describe_entry(registry, kind: str, registered) -> dict[str, Any]:
     model = _model_of(kind, registered.obj)
     build = getattr(registered.obj, "build", None)
     doc = (model.__doc__ or "") if model.__doc__ != BaseModel.__doc__ else ""
-    obj_doc = registered.obj.__doc__ if kind == "operator" else getattr(build, "__doc__", "")
+    obj_doc = registered.obj.__doc__ if kind in CLASS_KINDS else getattr(build, "__doc__", "")
     rows = parameter_rows(model)
     return {
         "kind": kind, "name": registered.name, "plugin": registered.provider,
@@ -99,7 +102,7 @@ def describe_entry(registry, kind: str, registered) -> dict[str, Any]:
 
 
 def describe(registry, name: str) -> list[dict[str, Any]]:
-    """The descriptions of every algorithm, operator and problem called ``name`` (usually one).
+    """The descriptions of every algorithm, operator, problem and constraint method called ``name`` (usually one).
 
     An unknown name raises :class:`~metaswarm.base.errors.UnknownNameError` with the closest names.
     """
@@ -160,7 +163,8 @@ def _text(value: Any) -> str:
 
 # ---------------------------------------------------------------------------------------- command
 def _configure(p) -> None:
-    p.add_argument("name", metavar="NAME", help="a registered algorithm, operator or problem (see 'metaswarm list')")
+    p.add_argument("name", metavar="NAME",
+                   help="a registered algorithm, operator, problem or constraint method (see 'metaswarm list')")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list if the name is in several kinds)")
 
 
@@ -181,11 +185,13 @@ def _command():
     from metaswarm.registry.entries import Command
 
     return Command(
-        "describe", "show the parameters of an algorithm, operator or problem", _configure, _run,
-        "Show what a registered algorithm, operator or problem is and every parameter it takes: type,\n"
+        "describe", "show the parameters of an algorithm, operator, problem or constraint method", _configure, _run,
+        "Show what a registered algorithm, operator, problem or constraint-handling method is and every\n"
+        "parameter it takes: type,\n"
         "default, allowed range, description and the spec items it cites. Examples:\n"
         "  metaswarm describe pppio\n"
-        "  metaswarm describe predator_prey --json",
+        "  metaswarm describe predator_prey --json\n"
+        "  metaswarm describe epsilon",
     )
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
+from metaswarm.constraints.rule import row_violation
 from metaswarm.core.params import Params
 from metaswarm.blocks.swarm import SwarmParams, configured
 
@@ -33,16 +34,20 @@ def skip_taken(k: np.ndarray, taken: list[np.ndarray]) -> np.ndarray:
 
 
 def jade_trial(X, costs, archive, n_archive: int, F, CR, p: float, u_pbest, u_r1, u_r2, u_cross, j_rand,
-               lower, upper, midpoint: bool):
+               lower, upper, midpoint: bool, ranked: np.ndarray | None = None):
     """Trial vectors of DE/current-to-pbest/1/bin (Eq. 6 of the paper) with binomial crossover.
 
     ``v_i = x_i + F_i (x_pbest − x_i) + F_i (x_r1 − x̃_r2)``: ``x_pbest`` uniform among the
     ``max(1, round(p n))`` best, ``r1 ≠ i`` from the population, ``x̃_r2`` from population ∪
     archive, ``≠ i, r1``. With ``midpoint``, a component beyond a bound is set halfway between
     the parent's and the bound (the paper's repair). ``u_*`` uniform draws, ``j_rand`` forced components.
+    ``ranked``: the row indices best first, as the run's comparison rule orders them (C9);
+    default: by cost, stable.
     """
     n, d = X.shape
-    top = np.argsort(costs, kind="stable")[: max(1, int(round(p * n)))]
+    if ranked is None:
+        ranked = np.argsort(costs, kind="stable")
+    top = ranked[: max(1, int(round(p * n)))]
     pbest = top[np.minimum((u_pbest * top.size).astype(np.intp), top.size - 1)]
     i = np.arange(n)
     if n >= 2:
@@ -113,17 +118,19 @@ class JadeTrialParams(Params):
 class JadeTrial(Operator):
     """JADE trial vectors with the per-individual ``F_i``, ``CR_i`` drawn from the memory.
 
-    Keeps the parents (``parent_X``, ``parent_cost``) and the drawn ``jade_F``, ``jade_CR`` for
-    :class:`JadeSelection`. ``setup`` starts the memory at ``μ_CR = μ_F = 0.5`` and an empty archive.
+    Keeps the parents (``parent_X``, ``parent_cost``, on a constrained run ``parent_violation``)
+    and the drawn ``jade_F``, ``jade_CR`` for :class:`JadeSelection`. The p-best rows are the
+    best by the run's comparison rule (C9). ``setup`` starts the memory at ``μ_CR = μ_F = 0.5`` and an empty archive.
     """
 
     name = "jade_trial"
     description = "JADE: DE/current-to-pbest/1/bin, F ~ Cauchy(mu_F, 0.1), CR ~ N(mu_CR, 0.1) (Zhang & Sanderson 2009)"
     Params = JadeTrialParams
     requires = ("jade_mu_cr", "jade_mu_f", "jade_archive", "jade_archive_count")
-    provides = ("X", "parent_X", "parent_cost", "jade_F", "jade_CR")
+    provides = ("X", "parent_X", "parent_cost", "parent_violation", "jade_F", "jade_CR")
     setup_provides = ("jade_mu_cr", "jade_mu_f", "jade_archive", "jade_archive_count")
-    per_individual = ("parent_X", "parent_cost", "jade_F", "jade_CR")
+    per_individual = ("parent_X", "parent_cost", "parent_violation", "jade_F", "jade_CR")
+    compares_rows = True
 
     def setup(self, state, ctx):
         if "jade_mu_cr" in state:
@@ -140,9 +147,15 @@ class JadeTrial(Operator):
         CR = np.clip(state.jade_mu_cr + 0.1 * rng.standard_normal(n), 0.0, 1.0)
         u = rng.random((4, n))
         j_rand = np.minimum((u[3] * d).astype(np.intp), d - 1)
+        violation = row_violation(state)
+        ranked = ctx.rule.order(state.costs, violation, stable=True)
         V = jade_trial(X, state.costs, state.jade_archive, state.jade_archive_count, F, CR, self.params.p,
-                       u[0], u[1], u[2], rng.random((n, d)), j_rand, ctx.lower, ctx.upper, self.params.midpoint_repair)
-        return {"X": V, "parent_X": X, "parent_cost": state.costs, "jade_F": F, "jade_CR": CR}
+                       u[0], u[1], u[2], rng.random((n, d)), j_rand, ctx.lower, ctx.upper, self.params.midpoint_repair,
+                       ranked)
+        out = {"X": V, "parent_X": X, "parent_cost": state.costs, "jade_F": F, "jade_CR": CR}
+        if violation is not None:
+            out["parent_violation"] = violation
+        return out
 
 
 class JadeSelectionParams(Params):
@@ -150,25 +163,31 @@ class JadeSelectionParams(Params):
 
 
 class JadeSelection(Operator):
-    """Selection (a trial replaces its parent only if strictly better), memory and archive update."""
+    """Selection (a trial replaces its parent only if strictly better by the run's comparison rule,
+    C9), memory and archive update."""
 
     name = "jade_selection"
     description = "JADE: greedy selection, mu_CR/mu_F moved to the means of the successful values, archive update"
     Params = JadeSelectionParams
     requires = ("parent_X", "parent_cost", "jade_F", "jade_CR", "jade_mu_cr", "jade_mu_f", "jade_archive",
                 "jade_archive_count")
-    provides = ("X", "costs", "jade_mu_cr", "jade_mu_f", "jade_archive", "jade_archive_count")
+    provides = ("X", "costs", "violation", "jade_mu_cr", "jade_mu_f", "jade_archive", "jade_archive_count")
+    compares_rows = True
 
     def step(self, state, ctx):
-        success = state.costs < state.parent_cost
+        violation = row_violation(state)
+        success = ctx.rule.better(state.costs, violation, state.parent_cost, getattr(state, "parent_violation", None))
         X = np.where(success[:, None], state.X, state.parent_X)
         costs = np.where(success, state.costs, state.parent_cost)
         mu_cr, mu_f = adapt(state.jade_mu_cr, state.jade_mu_f, state.jade_CR, state.jade_F, success, self.params.c)
         replaced = state.parent_X[success]
         u = ctx.rng.random(state.jade_archive_count + replaced.shape[0])
         archive, count = update_archive(state.jade_archive, state.jade_archive_count, replaced, u)
-        return {"X": X, "costs": costs, "jade_mu_cr": mu_cr, "jade_mu_f": mu_f, "jade_archive": archive,
-                "jade_archive_count": count}
+        out = {"X": X, "costs": costs, "jade_mu_cr": mu_cr, "jade_mu_f": mu_f, "jade_archive": archive,
+               "jade_archive_count": count}
+        if violation is not None:
+            out["violation"] = np.where(success, violation, state.parent_violation)
+        return out
 
 
 JADE_OPERATORS = (JadeTrial, JadeSelection)

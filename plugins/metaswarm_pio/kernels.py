@@ -117,6 +117,7 @@ def predator_prey(
     push_decay: float = 1.0,
     worst_becomes_predator: bool = True,
     euclidean: bool = False,
+    worst: int | None = None,
 ) -> np.ndarray:
     """Predator-prey move (Eqs. 21–22) in coordinates ``z = (x − lb)/scale``.
 
@@ -134,10 +135,12 @@ def predator_prey(
     ``push_decay`` the factors of this iteration, computed by the caller. The worst pigeon is
     the predator's origin: with ``worst_becomes_predator`` it takes the predator's position
     (Eq. 21 calls the predator "a possible solution", so it is evaluated like the others);
-    otherwise it stays where it is. Returns the new positions in the original coordinates, not
-    yet bounded.
+    otherwise it stays where it is. ``worst``: the index of the worst pigeon as the run's
+    comparison rule finds it (C9); default the first of the highest costs. Returns the new
+    positions in the original coordinates, not yet bounded.
     """
-    worst = int(costs.argmax())
+    if worst is None:
+        worst = int(costs.argmax())
     p = X[worst] + offset_decay * (rho * scale) * u  # lb + scale·(z_worst + decay·ρ·u)
     D = X - p
     push = (push_decay * rho_push) * scale
@@ -154,8 +157,12 @@ def predator_prey(
     return X_new
 
 
-def greedy_accept(X: np.ndarray, costs: np.ndarray, parent_X: np.ndarray, parent_cost: np.ndarray):
+def greedy_accept(X: np.ndarray, costs: np.ndarray, parent_X: np.ndarray, parent_cost: np.ndarray,
+                  take: np.ndarray | None = None):
     """Keep each move only if it improved its pigeon: ``(X, costs)`` row by row, the better of
-    the move and the position before it (A13, the greedy reading of "choose better solutions")."""
-    take = costs < parent_cost
+    the move and the position before it (A13, the greedy reading of "choose better solutions").
+    ``take`` (n,): where the move is strictly better, as the run's comparison rule decides (C9);
+    default ``f(move) < f(before)``."""
+    if take is None:
+        take = costs < parent_cost
     return np.where(take[:, None], X, parent_X), np.where(take, costs, parent_cost)

@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
+from metaswarm.constraints.rule import row_violation
 from metaswarm.core.initialization import VelocityOperator
 from metaswarm.core.params import Params
 
@@ -30,6 +31,23 @@ RandShape = Literal["per_component", "per_individual"]
 def draw_rand(ctx, n: int, shape: str) -> np.ndarray:
     """The ``rand`` of Eqs. 16, 20, 26: ``(n, d)`` per component (A3) or ``(n, 1)`` per pigeon."""
     return ctx.rng.random((n, ctx.dimension) if shape == "per_component" else (n, 1))
+
+
+def ranked_center(X: np.ndarray, costs: np.ndarray, violation: np.ndarray | None, rule) -> np.ndarray:
+    """The landmark centre ``X_c`` (Eqs. 19, 24) of rows the run's comparison rule ranked best (C9).
+
+    The fitness weights ``1/(f + ε)`` (A4) compare rows by cost, so they apply to the rows the
+    rule compares by cost (:meth:`~metaswarm.constraints.ComparisonRule.compares_by_cost`: all
+    rows without constraints or under ``penalty``; the feasible ones under ``feasibility``; those
+    within ``ε(t)`` under ``epsilon``): if some of ``X`` are such rows, the centre is theirs; if
+    none is, the rule ranks by violation, and the centre weighs each row by ``1/(v + ε)``.
+    """
+    by_cost = rule.compares_by_cost(costs, violation)
+    if by_cost.all():
+        return weighted_center(X, costs)
+    if by_cost.any():
+        return weighted_center(X[by_cost], costs[by_cost])
+    return weighted_center(X, violation)
 
 
 class RandParams(Params):
@@ -76,9 +94,10 @@ class LandmarkHalvingParams(RandParams):
 class LandmarkHalving(Operator):
     """Landmark operator of basic PIO (paper Eqs. 18–20).
 
-    Sort the pigeons by cost and keep the best ``ceil(n/2)`` (at least 1; Eq. 18), with their
-    costs and their per-pigeon fields (``V``, personal bests) in the same order; move every
-    kept pigeon towards the fitness-weighted centre of the kept ones,
+    Sort the pigeons by the run's comparison rule (by cost without constraints; C9) and keep
+    the best ``ceil(n/2)`` (at least 1; Eq. 18), with their costs and their per-pigeon fields
+    (``V``, personal bests, violations) in the same order; move every kept pigeon towards the
+    fitness-weighted centre of the kept ones (see :func:`ranked_center`),
     ``X ← X + rand·(X_c − X)`` (Eqs. 19–20; A4 weights, A6 denominator, A3 ``rand`` per
     component or, with ``rand = "per_individual"``, per pigeon). The population halves at
     every call: 150 → 75 → 38 → … → 1.
@@ -89,12 +108,14 @@ class LandmarkHalving(Operator):
     Params = LandmarkHalvingParams
     provides = ("X", "costs")
     resizes_population = True
+    compares_rows = True
 
     def step(self, state, ctx):
         X, costs = state.X, state.costs
-        keep = np.argsort(costs, kind="stable")[: halved(X.shape[0])]
+        violation = row_violation(state)
+        keep = ctx.rule.order(costs, violation, stable=True)[: halved(X.shape[0])]
         X_kept, costs_kept = X[keep], costs[keep]
-        x_c = weighted_center(X_kept, costs_kept)
+        x_c = ranked_center(X_kept, costs_kept, None if violation is None else violation[keep], ctx.rule)
         r = draw_rand(ctx, keep.shape[0], self.params.rand)
         out = {"X": landmark_move(X_kept, x_c, r), "costs": costs_kept}
         for field in ctx.per_individual:
@@ -114,9 +135,9 @@ class ParallelLandmarkParams(RandParams):
 class ParallelLandmark(Operator):
     """Landmark operator of PPPIO, run at every iteration (paper Eqs. 23–26).
 
-    The best ``c·n`` pigeons (Eq. 23, rounded up, see
-    :func:`~metaswarm_pio.kernels.landmark_count`) give the fitness-weighted centre ``X_c``
-    (Eq. 24); every pigeon moves ``X ← X + rand·ω·(X_c − X)`` (Eq. 26) with
+    The best ``c·n`` pigeons by the run's comparison rule (Eq. 23, rounded up, see
+    :func:`~metaswarm_pio.kernels.landmark_count`; C9) give the fitness-weighted centre ``X_c``
+    (Eq. 24, :func:`ranked_center`); every pigeon moves ``X ← X + rand·ω·(X_c − X)`` (Eq. 26) with
     ``ω = s + (1 − s)·t/Nc`` (Eq. 25, A9; ``omega = "printed"``: ``(s + (1 − s)·t)/Nc``,
     A19), ``Nc = ctx.planned_iterations`` (A17); ``rand`` per component (A3) or per pigeon.
     The population size does not change.
@@ -125,12 +146,14 @@ class ParallelLandmark(Operator):
     name = "parallel_landmark"
     description = "PPPIO landmark: all pigeons move towards the centre of the best c*Np, weight omega(t) (Eqs. 23-26)"
     Params = ParallelLandmarkParams
+    compares_rows = True
 
     def step(self, state, ctx):
         X, costs = state.X, state.costs
         n = X.shape[0]
-        best = np.argsort(costs)[: landmark_count(self.params.c, n)]
-        x_c = weighted_center(X[best], costs[best])
+        violation = row_violation(state)
+        best = ctx.rule.order(costs, violation, stable=False)[: landmark_count(self.params.c, n)]
+        x_c = ranked_center(X[best], costs[best], None if violation is None else violation[best], ctx.rule)
         p, t = self.params, state.iteration
         if p.omega == "from_s":
             omega = landmark_weight(p.s, ctx.progress(t))
@@ -184,37 +207,49 @@ class PredatorPrey(Operator):
     name = "predator_prey"
     description = "PPPIO predator-prey: a predator near the worst pigeon chases the others away (Eqs. 21-22)"
     Params = PredatorPreyParams
-    provides = ("X", "parent_X", "parent_cost")
-    per_individual = ("parent_X", "parent_cost")
+    provides = ("X", "parent_X", "parent_cost", "parent_violation")
+    per_individual = ("parent_X", "parent_cost", "parent_violation")
+    compares_rows = True
 
     def step(self, state, ctx):
         u = 2.0 * ctx.rng.random(ctx.lower.shape[0]) - 1.0
         p = self.params
         scale = ctx.span if p.coordinates == "normalised" else np.ones_like(ctx.span)
         fading = 1.0 - ctx.progress(state.iteration)
+        violation = row_violation(state)
         X_new = predator_prey(
             state.X, state.costs, scale, u, p.rho, p.rho_push, offset_decay=fading,
             push_decay=fading if p.push_decay else 1.0, worst_becomes_predator=p.worst_becomes_predator,
-            euclidean=p.distance == "euclidean",
+            euclidean=p.distance == "euclidean", worst=ctx.rule.worst(state.costs, violation),
         )
         if p.acceptance == "greedy":
-            return {"X": X_new, "parent_X": state.X, "parent_cost": state.costs}
+            out = {"X": X_new, "parent_X": state.X, "parent_cost": state.costs}
+            if violation is not None:
+                out["parent_violation"] = violation
+            return out
         return {"X": X_new}
 
 
 class PreySelection(Operator):
     """Greedy acceptance of the predator-prey move (A13, A19): after the evaluation, each
-    pigeon keeps its new position only if it costs less than the one before the move."""
+    pigeon keeps its new position only if it is strictly better than the one before the move,
+    by the run's comparison rule (it costs less, without constraints; C9)."""
 
     name = "prey_selection"
     deterministic = True
     description = "greedy acceptance after predator_prey: keep a move only if it improved the pigeon (A13)"
     requires = ("parent_X", "parent_cost")
-    provides = ("X", "costs")
+    provides = ("X", "costs", "violation")
+    compares_rows = True
 
     def step(self, state, ctx):
-        X, costs = greedy_accept(state.X, state.costs, state.parent_X, state.parent_cost)
-        return {"X": X, "costs": costs}
+        violation = row_violation(state)
+        take = ctx.rule.better(state.costs, violation, state.parent_cost, getattr(state, "parent_violation", None))
+        X, costs = greedy_accept(state.X, state.costs, state.parent_X, state.parent_cost, take)
+        out = {"X": X, "costs": costs}
+        if violation is not None:
+            out["violation"] = np.where(take, violation, state.parent_violation)
+        return out
 
 
 OPERATORS = (MapCompass, LandmarkHalving, ParallelLandmark, PredatorPrey, PreySelection)

@@ -31,10 +31,13 @@ def pso_velocity(
     return np.clip(V_new, -vmax, vmax)
 
 
-def improved_bests(X: np.ndarray, costs: np.ndarray, P: np.ndarray, P_cost: np.ndarray):
-    """Greedy personal-best update: ``P_i ← X_i`` where ``f(X_i) < f(P_i)``. Returns ``(P, P_cost)``.
+def improved_bests(X: np.ndarray, costs: np.ndarray, P: np.ndarray, P_cost: np.ndarray,
+                   better: np.ndarray | None = None):
+    """Greedy personal-best update: ``P_i ← X_i`` where ``X_i`` is better than ``P_i``. Returns ``(P, P_cost)``.
 
+    ``better`` (n,) says where, as the run's comparison rule decides (C9); default ``f(X_i) < f(P_i)``.
     ``inf`` costs (unevaluated rows) never replace a personal best.
     """
-    better = costs < P_cost
+    if better is None:
+        better = costs < P_cost
     return np.where(better[:, None], X, P), np.where(better, costs, P_cost)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import Field
 
 from metaswarm import Operator
+from metaswarm.constraints.rule import row_violation
 from metaswarm.core.initialization import VelocityOperator
 from metaswarm.core.params import Params
 
@@ -52,26 +54,39 @@ class PsoUpdate(VelocityOperator):
 
 
 class PersonalBest(Operator):
-    """Personal bests ``P_i`` with their costs: ``pbest_X`` (n, d), ``pbest_cost`` (n,).
+    """Personal bests ``P_i`` with their costs: ``pbest_X`` (n, d), ``pbest_cost`` (n,), and on a
+    constrained run their violations ``pbest_violation`` (n,).
 
     ``setup`` starts them at the evaluated initial population; ``step`` replaces ``P_i`` by
-    ``X_i`` where the latest evaluation found it better (greedy). Put it after every
-    ``EVALUATE`` of a swarm that uses personal bests.
+    ``X_i`` where the latest evaluation found it strictly better by the run's comparison rule
+    (greedy; C9: under feasibility rules an infeasible row never replaces a feasible best). Put
+    it after every ``EVALUATE`` of a swarm that uses personal bests.
     """
 
     name = "personal_best"
     description = "keep each particle's best position and cost (put after every evaluation)"
-    provides = ("pbest_X", "pbest_cost")
-    setup_provides = ("pbest_X", "pbest_cost")
-    per_individual = ("pbest_X", "pbest_cost")
+    provides = ("pbest_X", "pbest_cost", "pbest_violation")
+    setup_provides = ("pbest_X", "pbest_cost", "pbest_violation")
+    per_individual = ("pbest_X", "pbest_cost", "pbest_violation")
     deterministic = True
+    compares_rows = True
 
     def setup(self, state, ctx):
-        return {"pbest_X": state.X.copy(), "pbest_cost": state.costs.copy()}
+        out = {"pbest_X": state.X.copy(), "pbest_cost": state.costs.copy()}
+        violation = row_violation(state)
+        if violation is not None:
+            out["pbest_violation"] = violation.copy()
+        return out
 
     def step(self, state, ctx):
-        P, P_cost = improved_bests(state.X, state.costs, state.pbest_X, state.pbest_cost)
-        return {"pbest_X": P, "pbest_cost": P_cost}
+        violation = row_violation(state)
+        pbest_violation = getattr(state, "pbest_violation", None)
+        better = ctx.rule.better(state.costs, violation, state.pbest_cost, pbest_violation)
+        P, P_cost = improved_bests(state.X, state.costs, state.pbest_X, state.pbest_cost, better)
+        out = {"pbest_X": P, "pbest_cost": P_cost}
+        if violation is not None:
+            out["pbest_violation"] = np.where(better, violation, pbest_violation)
+        return out
 
 
 OPERATORS = (PsoUpdate, PersonalBest)

@@ -1,7 +1,8 @@
 """Standard operators and the baseline algorithm, registered as a plugin like any other.
 
 Operators: ``uniform_init`` (A5), boundary handling ``clip`` (A2), ``reflect`` and
-``random_reinit``, and ``uniform_sample``. Algorithm: ``random_search``.
+``random_reinit``, and ``uniform_sample``. Algorithm: ``random_search``. Constraint-handling
+methods: ``penalty`` (C5), ``feasibility`` (C6), ``epsilon`` (C7), ``stochastic_ranking`` (C8).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Clip, Operator, Optimizer, Pipeline, RandomReinit, Reflect, UniformInit
 from metaswarm import hookimpl
+from metaswarm.constraints.methods import BUILTIN_METHODS
 
 
 class UniformSample(Operator):
@@ -48,3 +50,8 @@ def metaswarm_algorithms():
             "baseline: uniform random sampling of the box",
         )
     ]
+
+
+@hookimpl
+def metaswarm_constraint_methods():
+    return list(BUILTIN_METHODS)
