@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.optimizer import Callback, Optimizer
 from metaswarm.core.problem import FunctionProblem, Problem, function_bounds
@@ -40,6 +41,9 @@ def minimize(
     checkpoint_every: int = 10,
     resume: Checkpoint | str | Path | None = None,
     progress: bool = False,
+    constraints: Any = None,
+    constraint_handling: ConstraintMethod | str | None = None,
+    constraint_params: dict[str, Any] | None = None,
     **algorithm_params: Any,
 ) -> Result:
     """Minimise a function, a :class:`~metaswarm.core.problem.Problem` or a registered problem.
@@ -67,6 +71,16 @@ def minimize(
     reports on stderr (:mod:`metaswarm.tools.progress`: a bar on a terminal, a line every few seconds
     otherwise).
 
+    Constraints (spec C1–C9), in scipy's form: ``constraints={'type': 'ineq', 'fun': g}`` means
+    ``g(x) ≥ 0``; ``'eq'`` dicts, ``scipy.optimize.NonlinearConstraint(fun, lb, ub)`` and lists of
+    them are accepted too, and with ``vectorized=True`` every constraint function takes the batch
+    ``X`` as the objective does (:mod:`metaswarm.constraints.functions`). ``constraint_handling``
+    names how rows compare: ``"feasibility"`` (the default, C6), ``"epsilon"`` (C7),
+    ``"stochastic_ranking"`` (C8), ``"penalty"`` (C5), a plugin's, or a
+    :class:`~metaswarm.constraints.ConstraintMethod`; ``constraint_params`` its hyperparameters.
+    ``result.feasible`` says whether the best point meets the constraints; ``success`` is False
+    for an infeasible best, and ``message`` says that no feasible point was found.
+
     >>> from metaswarm import minimize
     >>> r = minimize(lambda x: float((x ** 2).sum()), [(-5, 5)] * 3, algorithm="random_search",
     ...              evaluations=500, seed=1)
@@ -77,6 +91,9 @@ def minimize(
     500
     """
     registry = get_registry()
+    method = registry.constraint_method(constraint_handling, constraint_params)
+    if constraints is not None and isinstance(problem, (str, Problem)):
+        raise ConfigError("constraints go with a function; a registered problem or a Problem object declares its own")
     if isinstance(problem, str) or isinstance(problem, Problem):
         if bounds is not None:
             if isinstance(bounds, (str, Optimizer)):
@@ -98,7 +115,7 @@ def minimize(
         if problem_params:
             raise ConfigError("problem_params go with a problem name, not with a function")
         lower, upper = function_bounds(bounds, x0)
-        problem = FunctionProblem(problem, lower, upper, vectorized=vectorized)
+        problem = FunctionProblem(problem, lower, upper, vectorized=vectorized, constraints=constraints)
         given = {}
     else:
         raise ConfigError(f"problem: expected a function, a Problem or a registered problem name, got "
@@ -119,7 +136,7 @@ def minimize(
         callbacks = [*callbacks, callback]
     try:
         result = algorithm.run(problem, termination, seed, callbacks, workers=workers, x0=x0, checkpoint=checkpoint,
-                               checkpoint_every=checkpoint_every, resume=resume)
+                               checkpoint_every=checkpoint_every, resume=resume, constraint_handling=method)
     except BaseException:
         if report is not None:
             report.close()

@@ -65,6 +65,9 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     budget.add_argument("--evaluations", type=positive_int, metavar="N", help="stop after N function evaluations (never exceeded)")
     p.add_argument("--target", type=float, metavar="F", help="also stop once the best cost is <= F")
     p.add_argument("--seed", type=nonnegative_int, metavar="S", help="random seed (default: drawn at random and reported)")
+    p.add_argument("--constraint-handling", metavar="NAME",
+                   help="how a constrained problem's rows compare: feasibility (default), epsilon, stochastic_ranking, "
+                        "penalty, or a plugin's (see 'metaswarm list')")
     p.add_argument("--out", type=out_dir_argument, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
     p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
@@ -92,9 +95,13 @@ def run_spec_from_args(args: argparse.Namespace):
         problem = base["problem"]
         term = base["termination"]
         seed = base["seed"]
+        handling, handling_params = base.get("constraint_handling"), base.get("constraint_params") or {}
     else:
         algorithm = problem = None
         term, seed = {}, None
+        handling, handling_params = None, {}
+    if getattr(args, "constraint_handling", None) is not None:
+        handling, handling_params = args.constraint_handling, {}
     if args.problem is not None:
         problem = {"name": args.problem, "params": {}}
     if args.algorithm is not None:
@@ -117,7 +124,8 @@ def run_spec_from_args(args: argparse.Namespace):
     if args.seed is not None:
         seed = args.seed
     try:
-        return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed)
+        return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed,
+                       constraint_handling=handling, constraint_params=handling_params)
     except ValidationError as exc:
         raise ConfigError(format_validation_error("run", exc, RunSpec)) from None
 
@@ -128,6 +136,7 @@ def _run_run(args: argparse.Namespace) -> int:
 
     registry = get_registry()
     spec = run_spec_from_args(args)
+    spec.constraint_method(registry)  # an unknown method stops the run before any work
     problem = spec.problem.build(registry)
     optimizer = spec.algorithm.build(registry)
     termination = spec.termination.build()

@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.constraints.functions import constraint_functions
+from metaswarm.constraints.model import Evaluation
 
 
 def box_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
@@ -54,10 +56,16 @@ class Problem:
         Bounds, float arrays of shape ``(d,)``.
     optimum_cost, optimum_x:
         The known optimum, where there is one (``None`` otherwise).
+    n_ieq, n_eq:
+        Numbers of inequality constraints ``g(x) ≤ 0`` and equality constraints ``h(x) = 0``
+        (spec C1; 0 by default). A problem that declares some returns an
+        :class:`~metaswarm.constraints.Evaluation` from :meth:`evaluate`.
     """
 
     name: str = "problem"
     description: str = ""
+    n_ieq: int = 0
+    n_eq: int = 0
 
     def __init__(
         self,
@@ -115,9 +123,21 @@ class FunctionProblem(Problem):
     >>> q = FunctionProblem(lambda x: float(x @ x), lower=[-5] * 3, upper=[5] * 3, vectorized=False)
     >>> q.evaluate(np.ones((2, 3))).tolist()
     [3.0, 3.0]
+
+    ``constraints``: scipy's form (``{'type': 'ineq', 'fun': f}`` meaning ``f(x) ≥ 0``,
+    ``{'type': 'eq', ...}``, ``NonlinearConstraint(fun, lb, ub)``, or a list of them; see
+    :mod:`metaswarm.constraints.functions`), called in the same ``vectorized`` mode as the
+    function. The problem then declares ``n_ieq``/``n_eq`` (C1) and ``evaluate`` returns an
+    :class:`~metaswarm.constraints.Evaluation`:
+
+    >>> c = FunctionProblem(lambda X: X.sum(axis=1), [-1, -1], [1, 1],
+    ...                     constraints={"type": "ineq", "fun": lambda X: X[:, 0] - 0.5})
+    >>> c.n_ieq, c.evaluate(np.array([[0.0, 0.0]])).ineq.tolist()
+    (1, [[0.5]])
     """
 
-    def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True, **kwargs):
+    def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True,
+                 constraints: Any = None, **kwargs):
         if not callable(function):
             raise ConfigError(f"the function to minimise must be callable, got {type(function).__name__}")
         if "name" not in kwargs:  # the function's own name; a lambda is "function"
@@ -126,8 +146,27 @@ class FunctionProblem(Problem):
         super().__init__(lower, upper, **kwargs)
         self.function = function
         self.vectorized = bool(vectorized)
+        self.constraint_functions = constraint_functions(constraints)
+        if self.constraint_functions:  # one call at the centre of the box tells how many values each gives
+            centre = ((self.lower + self.upper) / 2)[None, :]
+            counts = [tuple(part.shape[1] for part in f.columns(f.raw(centre, self.vectorized)))
+                      for f in self.constraint_functions]
+            self.n_ieq = sum(c[0] for c in counts)
+            self.n_eq = sum(c[1] for c in counts)
 
-    def evaluate(self, X: np.ndarray) -> np.ndarray:
+    def evaluate(self, X: np.ndarray) -> np.ndarray | Evaluation:
+        costs = self._costs(X)
+        if not self.constraint_functions:
+            return costs
+        parts = [f.columns(f.raw(X, self.vectorized)) for f in self.constraint_functions]
+        G = np.concatenate([g for g, _ in parts], axis=1)
+        H = np.concatenate([h for _, h in parts], axis=1)
+        if G.shape[1] != self.n_ieq or H.shape[1] != self.n_eq:
+            raise ConfigError(f"the constraint functions of {self.name} gave {G.shape[1]} inequality and "
+                              f"{H.shape[1]} equality values, but {self.n_ieq} and {self.n_eq} at the centre of the box")
+        return Evaluation(costs, G if self.n_ieq else None, H if self.n_eq else None)
+
+    def _costs(self, X: np.ndarray) -> np.ndarray:
         n = X.shape[0]
         if self.vectorized:
             try:

@@ -15,6 +15,12 @@ A run file (TOML or JSON)::
     [termination]
     evaluations = 20000
 
+A constrained problem's rows compare by the method named at the top level (spec C5–C9; default
+``feasibility``)::
+
+    constraint_handling = "epsilon"
+    constraint_params = { cp = 5.0 }
+
 A composed algorithm lists registered operators instead of a name::
 
     [algorithm]
@@ -229,6 +235,9 @@ class RunSpec(_Model):
     ``kind`` names a :class:`~metaswarm.registry.entries.RunKind` registered by a plugin and ``run`` holds
     its parameters; the default kind, ``optimize``, is a plain optimisation run (and, so that
     the keys of earlier records stay valid, is written without these two fields).
+    ``constraint_handling`` names a registered constraint-handling method (C5–C9) and
+    ``constraint_params`` its hyperparameters; unset, the run takes the problem's own or
+    ``feasibility``, and the spec is written without them.
     """
 
     problem: ProblemSpec
@@ -237,6 +246,8 @@ class RunSpec(_Model):
     seed: int | None = Field(None, ge=0)
     kind: str = OPTIMIZE
     run: dict[str, Any] = Field(default_factory=dict)
+    constraint_handling: str | None = None
+    constraint_params: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("algorithm", mode="before")
     @classmethod
@@ -249,7 +260,17 @@ class RunSpec(_Model):
         if self.kind == OPTIMIZE and not self.run:
             data.pop("kind", None)
             data.pop("run", None)
+        if self.constraint_handling is None and not self.constraint_params:
+            data.pop("constraint_handling", None)
+            data.pop("constraint_params", None)
         return data
+
+    def constraint_method(self, registry=None):
+        """The :class:`~metaswarm.constraints.ConstraintMethod` this spec names (validated), or
+        ``None`` for the run's default; an unknown name raises with the closest names."""
+        from metaswarm.registry.manager import get_registry
+
+        return (registry or get_registry()).constraint_method(self.constraint_handling, self.constraint_params)
 
     def execute_kind(self, registry, problem=None) -> tuple[Any, dict[str, Any]]:
         """Do the run of any kind: ``(result, metrics)``. Metrics of an optimisation run come from
@@ -278,10 +299,12 @@ class RunSpec(_Model):
                               f"not as an optimisation run")
         from metaswarm.base.limits import check_run_memory
 
+        method = self.constraint_method(registry)
         problem = problem if problem is not None else self.problem.build(registry)
         optimizer = optimizer if optimizer is not None else self.algorithm.build(registry)
         check_run_memory(optimizer, problem)
-        result = optimizer.run(problem, self.termination.build(), self.seed, callbacks, **run_options)
+        result = optimizer.run(problem, self.termination.build(), self.seed, callbacks, constraint_handling=method,
+                               **run_options)
         result.problem_params = dict(self.problem.params)
         return result
 
