@@ -10,7 +10,8 @@ from metaswarm.tools.describe import describe, format_description
 
 
 def _configure(p) -> None:
-    p.add_argument("name", metavar="NAME", help="a registered algorithm, operator or problem (see 'metaswarm list')")
+    p.add_argument("name", metavar="NAME",
+                   help="a registered algorithm, operator, problem or constraint method (see 'metaswarm list')")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list if the name is in several kinds)")
 
 

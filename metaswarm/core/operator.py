@@ -55,6 +55,10 @@ class Operator:
     #: any other such name is refused by the conformance suite, since ``configured`` would feed it
     #: the algorithm's value.
     swarm_parameters: ClassVar[tuple[str, ...]] = ()
+    #: True if ``step`` compares or ranks rows (a best, a selection, a sort): it must do so through
+    #: the run's comparison rule ``ctx.rule`` (spec C9), which
+    #: :func:`metaswarm.testing.comparison_checks.check_ranks_through_rule` checks by probing.
+    compares_rows: ClassVar[bool] = False
     #: State fields ``setup`` returns (available from the first iteration on).
     setup_provides: ClassVar[tuple[str, ...]] = ()
 
