@@ -259,7 +259,8 @@ def test_a_record_copied_onto_another_runs_path_is_misplaced(tmp_path, capsys):
 def test_the_report_pool_ends_with_its_parent(monkeypatch):
     import concurrent.futures
 
-    from metaswarm.experiments import report, runner
+    from metaswarm.experiments import runner
+    from metaswarm.experiments.report import compute as report
 
     seen = {}
 
