@@ -75,14 +75,14 @@ def numbers(value, seen=None) -> list:
     import numpy as np
     from pydantic import BaseModel
 
-    seen = set() if seen is None else seen
+    seen = {} if seen is None else seen  # id -> object, kept alive so that no id is reused
     if isinstance(value, bool) or value is None or isinstance(value, (str, np.ndarray)):
         return []
     if isinstance(value, (int, float)):
         return [value]
     if id(value) in seen:
         return []
-    seen.add(id(value))
+    seen[id(value)] = value
     if isinstance(value, dict):
         return [n for k, v in value.items() for n in numbers(k, seen) + numbers(v, seen)]
     if isinstance(value, (list, tuple, set, frozenset)):

@@ -22,7 +22,8 @@ from .comparisons import check_claim, compare_reference, order_labels, ordering_
 from .compute import compute_group, compute_report, compute_section, test_against
 from .export import TIMING_FIELDS, claim_json, ordering_facts, render_csv, render_json, summary_data
 from .figures import IMAGE_SUFFIXES
-from .markdown import _fmt, _fmt_p, _group_markdown, _p_is, claim_lines, ordering_lines, render_markdown
+# the formatting helpers stay importable from here, as before the split
+from .markdown import _fmt, _fmt_p, _group_markdown, _p_is, claim_lines, ordering_lines, render_markdown  # noqa: F401
 from .model import (ClaimCheck, ExperimentReport, FriedmanResult, GroupReport, OrderingComparison, PairComparison,
                     ReferenceComparison, RowStats, SectionReport)
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..spec import SectionSpec
+from ..spec import SectionSpec, base_row
 from ..stats import EXACT_UP_TO, effect_words
 from .model import (ClaimCheck, ExperimentReport, FriedmanResult, GroupReport, OrderingComparison, PairComparison,
                     ReferenceComparison, RowStats, SectionReport, StandInComparison)
@@ -255,11 +255,7 @@ def _share(r: RowStats) -> str:
 
 
 def _base_row(section: SectionSpec, g: GroupReport) -> str:
-    target, param = g.name.split(".", 1)
-    spec = section.problems[0].spec if target == "problem" else section.algorithms[0].spec
-    from ..spec import _fmt as fmt_value, _param_of
-
-    return f"{param}={fmt_value(_param_of(spec, param))}"
+    return base_row(section, g.name)
 
 
 # ------------------------------------------------------------------------------------- across the groups
