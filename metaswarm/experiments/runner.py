@@ -12,6 +12,8 @@ Executors:
 * :class:`ProcessExecutor` (``--workers N``: a pool of N local processes, the default),
 * :class:`DaskExecutor` (``--dask ADDRESS`` for an existing cluster, ``--dask local`` for a
   :class:`distributed.LocalCluster` of ``--workers`` processes).
+
+One module because the run tasks, their executors (processes, Dask) and the resume logic share one record format and one seed derivation; splitting them is planned with the flight run kind.
 """
 
 from __future__ import annotations
