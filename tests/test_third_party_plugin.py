@@ -101,6 +101,6 @@ def test_guide_conformance_tests_pass_one_per_object_and_check(installed, tmp_pa
     from metaswarm.testing._checks import checks_for
 
     expected = (len(checks_for("operator", frozenset({"stochastic", "has_params"})))
-                + len(checks_for("algorithm", frozenset({"has_params", "population_size"})))
+                + len(checks_for("algorithm", frozenset({"has_params", "population_size", "reading_sets"})))
                 + len(checks_for("problem", frozenset({"known_optimum"}))))
     assert len(passed) == len(set(passed)) == expected
