@@ -116,7 +116,7 @@ def test_ask_tell_mid_run_state_is_the_distribution(registry):
 
 @pytest.mark.parametrize("function", [1, 10])
 def test_runtime_matches_pycma_on_bbob_d10(registry, function):
-    """Median FEs to f_opt + 1e-8 at d = 10 within the noise of pycma's (5 instances each)."""
+    """Median FEs to f_opt + 1e-8 at d = 10 within the noise of pycma's in the same box (5 instances each)."""
     pytest.importorskip("cma")
     from metaswarm.experiments.stats import rank_sum
     from metaswarm_cmaes.reference import pycma_runtime
