@@ -4,7 +4,9 @@
 ``cma_bound_penalty`` (pycma's ``BoundTransform`` and ``BoundPenalty``).
 
 The update follows Hansen (2016), "The CMA Evolution Strategy: A Tutorial" (arXiv:1604.00772),
-with active covariance adaptation; restarts are IPOP-CMA-ES (Auger & Hansen 2005)::
+with active covariance adaptation and, by default, pycma 4's reading of the strategy parameters
+(``strategy_parameters``, see :func:`~metaswarm_cmaes.kernels.strategy`); restarts are
+IPOP-CMA-ES (Auger & Hansen 2005)::
 
     init     = cma_start → cma_sample → bound → EVALUATE
     cmaes    = [cma_bound_penalty] → cma_mean → cma_step_size → cma_covariance → [cma_restart]
@@ -30,12 +32,12 @@ from metaswarm.params import configured
 from .kernels import default_population_size, strategy
 from .operators import (
     OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaMean, CmaMeanParams, CmaRestart, CmaRestartParams,
-    CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams,
+    CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams, CmaStrategyParams,
 )
 
 __all__ = [
     "CmaBoundPenalty", "CmaBoundTransform", "CmaCovariance", "CmaMean", "CmaRestart", "CmaRestartParams", "CmaSample",
-    "CmaStart", "CmaStartParams", "CmaStepSize", "CmaStepSizeParams", "CmaesParams", "build_cmaes",
+    "CmaStart", "CmaStartParams", "CmaStepSize", "CmaStepSizeParams", "CmaStrategyParams", "CmaesParams", "build_cmaes",
     "default_population_size", "strategy",
 ]
 

@@ -41,7 +41,6 @@ def default_population_size(d: int) -> int:
     return 4 + int(3 * math.log(d))
 
 
-@lru_cache(maxsize=256)
 def strategy(lam: int, d: int, reading: str = "pycma") -> Strategy:
     """Table 1 and Eqs. (49)–(53), including the negative weights of active CMA, in one of two
     readings (:data:`READINGS`):
@@ -60,6 +59,11 @@ def strategy(lam: int, d: int, reading: str = "pycma") -> Strategy:
     """
     if reading not in READINGS:
         raise ValueError(f"reading = {reading!r} is invalid: choose one of {', '.join(READINGS)}")
+    return _strategy(int(lam), int(d), reading)
+
+
+@lru_cache(maxsize=256)
+def _strategy(lam: int, d: int, reading: str) -> Strategy:
     pycma = reading == "pycma"
     mu = max(1, lam // 2)
     raw = math.log((lam + 1) / 2) - np.log(np.arange(1, lam + 1))  # w'_i, Eq. (49)
