@@ -93,6 +93,19 @@ def test_the_penalty_weights_follow_pycma():
     assert compared > 40  # the weights were set early and then adapted
 
 
+def test_penalty_weights_of_a_mean_that_stays_out_stay_finite():
+    from metaswarm_cmaes.kernels import PENALTY_WEIGHT_CEILING
+
+    s, weights, history = strategy(6, 2), np.zeros(0), ()
+    costs = np.linspace(1.0, 1e6, 6)
+    with np.errstate(over="raise", invalid="raise"):
+        for generation in range(30_000):  # the weight of coordinate 0 grows by exp(damp/6) a generation
+            weights, history = bound_penalty_weights(weights, history, costs, np.array([1e3, 0.5]), 1e-3, np.eye(2),
+                                                     np.zeros(2), np.ones(2), generation == 1, s)
+        penalty = bound_penalty(np.array([[1.0, 0.5], [0.5, 0.5]]), np.array([[1e3, 0.5], [0.5, 0.5]]), weights)
+    assert weights[0] == PENALTY_WEIGHT_CEILING and np.all(np.isfinite(penalty)) and penalty[1] == 0
+
+
 def test_penalty_weights_without_a_spread_stay_as_they_are():
     weights, history = bound_penalty_weights(np.zeros(0), (), np.ones(6), np.full(2, 3.0), 1.0, np.eye(2),
                                              np.zeros(2), np.ones(2), False, strategy(6, 2))

@@ -259,6 +259,11 @@ def bound_penalty(evaluated: np.ndarray, sampled: np.ndarray, weights: np.ndarra
     return ((evaluated - sampled) ** 2 * gamma).sum(axis=1) / sampled.shape[1]
 
 
+#: The largest bound-penalty weight: a mean that stays out of the box for ever grows its weights
+#: towards this, never to ``inf`` (a penalty ``inf × 0`` would be NaN for offspring inside).
+PENALTY_WEIGHT_CEILING = 1e150
+
+
 def bound_penalty_weights(weights: np.ndarray, history: tuple[float, ...], costs: np.ndarray, mean: np.ndarray,
                           sigma: float, C: np.ndarray, lower: np.ndarray, upper: np.ndarray, first_generations: bool,
                           s: Strategy) -> tuple[np.ndarray, tuple[float, ...]]:
@@ -272,8 +277,8 @@ def bound_penalty_weights(weights: np.ndarray, history: tuple[float, ...], costs
     the box (and again in the second generation, ``first_generations``); then a weight grows
     by ``exp(tanh(e_i/3)/2)^damp`` where the mean lies ``e_i > 0`` standard deviations beyond
     ``3 max(1, √d/μ_eff)`` out of the box, and every weight above ``5 Δf`` shrinks by
-    ``exp(−1/3)^damp``, ``damp = min(1, μ_eff/(10 d))``. Without a finite history the weights
-    stay as they are.
+    ``exp(−1/3)^damp``, ``damp = min(1, μ_eff/(10 d))``, and none exceeds
+    :data:`PENALTY_WEIGHT_CEILING`. Without a finite history the weights stay as they are.
     """
     d = mean.shape[0]
     variances = sigma**2 * np.maximum(np.diag(C), 1e-300)
@@ -298,7 +303,7 @@ def bound_penalty_weights(weights: np.ndarray, history: tuple[float, ...], costs
         excess = np.abs(off_box) - 3 * max(1.0, math.sqrt(d) / s.mu_eff)
         weights = weights * np.exp((excess > 0) * np.tanh(excess / 3) / 2) ** damp
         weights = np.where(weights > 5 * delta_f, weights * math.exp(-1 / 3) ** damp, weights)
-    return weights, history
+    return np.minimum(weights, PENALTY_WEIGHT_CEILING), history
 
 
 def is_flat(costs: np.ndarray) -> bool:
