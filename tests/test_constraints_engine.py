@@ -143,9 +143,9 @@ def test_a_resumed_epsilon_run_gives_the_uninterrupted_result(tmp_path):
     assert np.array_equal(resumed.history_best, full.history_best)
 
 
-def test_every_method_runs_every_built_in_algorithm_but_cmaes_on_a_constrained_problem():
+def test_every_method_runs_every_built_in_algorithm_on_a_constrained_problem():
     registry = get_registry()
-    for algorithm in ("pso", "pp-pso", "spso", "de", "jade", "pio", "pppio", "random_search"):
+    for algorithm in ("pso", "pp-pso", "spso", "de", "jade", "pio", "pppio", "random_search", "cmaes"):
         opt = registry.make_algorithm(algorithm, population_size=10) if algorithm != "random_search" else \
             registry.make_algorithm(algorithm, population_size=10)
         for method in ("penalty", "feasibility", "epsilon", "stochastic_ranking"):

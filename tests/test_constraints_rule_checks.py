@@ -1,6 +1,5 @@
 """C9 across the built-in operators: check_ranks_through_rule over every registered operator and
-algorithm, CMA-ES expected to fail until its ranking goes through the rule, and a raw-cost
-operator caught. Unconstrained runs are unchanged by the rule (the pinned results elsewhere)."""
+algorithm, CMA-ES included, and a raw-cost operator caught. Unconstrained runs are unchanged by the rule (the pinned results elsewhere)."""
 
 from __future__ import annotations
 
@@ -8,25 +7,28 @@ import numpy as np
 import pytest
 
 from metaswarm import Operator, get_registry
-from metaswarm.testing.comparison_checks import check_ranks_through_rule
+from metaswarm.testing.comparison_checks import N_ROWS, check_ranks_through_rule
 
 REGISTRY = get_registry()
-CMAES = "CMA-ES ranks its offspring by raw costs: its ranking is not yet through ctx.rule (C9)"
 
 
 def _cases(table):
-    return [pytest.param(name, marks=pytest.mark.xfail(reason=CMAES, strict=True))
-            if REGISTRY.operators.get(name, REGISTRY.algorithms.get(name)).provider == "cmaes" else name
-            for name in sorted(table)]
+    return sorted(table)
+
+
+#: the probe population has N_ROWS rows; CMA-ES samples λ of them
+PROBE_PARAMS = {"cmaes": {"population_size": N_ROWS}}
 
 
 @pytest.mark.parametrize("name", _cases(REGISTRY.algorithms))
 def test_every_algorithm_ranks_through_the_rule(name):
-    check_ranks_through_rule(REGISTRY.make_algorithm(name))
+    check_ranks_through_rule(REGISTRY.make_algorithm(name, **PROBE_PARAMS.get(name, {})))
 
 
+#: jade_selection reads jade_trial's draws, and CMA-ES's operators the distribution cma_start makes:
+#: they are checked inside their algorithms above
 STANDALONE = sorted(n for n, r in REGISTRY.operators.items()
-                    if r.provider != "cmaes" and n != "jade_selection")  # jade_selection reads jade_trial's draws
+                    if r.provider != "cmaes" and n != "jade_selection")
 
 
 @pytest.mark.parametrize("name", STANDALONE)
@@ -39,7 +41,7 @@ def test_every_operator_ranks_through_the_rule(name):
 def test_the_operators_that_compare_rows_are_the_expected_ones():
     comparing = {n for n, r in REGISTRY.operators.items() if r.obj.compares_rows}
     assert {"personal_best", "de_selection", "jade_trial", "jade_selection", "landmark_halving",
-            "parallel_landmark", "predator_prey", "prey_selection"} <= comparing
+            "parallel_landmark", "predator_prey", "prey_selection", "cma_mean"} <= comparing
 
 
 class RawPersonalBest(Operator):

@@ -78,17 +78,26 @@ def _context(rule: ComparisonRule, d: int) -> RunContext:
 def _act(op: Operator, state: SwarmState, rule: ComparisonRule, companions: tuple[Operator, ...] = ()) -> dict[str, Any]:
     """``op.step`` on a copy of ``state`` after the ``setup`` of ``op`` and its companions (the other
     operators of its algorithm), and the ``step`` of a companion that provides a field ``op``
-    requires (JADE's drawn ``F_i``, ``CR_i``); these add only the fields the probe state lacks."""
+    requires (JADE's drawn ``F_i``, ``CR_i``), and of the companions those need in turn; these add
+    only the fields the probe state lacks."""
     state = state.copy()
     ctx = _context(rule, state.X.shape[1])
     for other in (*companions, op):
         extra = other.setup(state, ctx)
         if extra:
             state.update({k: v for k, v in extra.items() if k not in state})
-    for other in companions:
-        missing = {f for f in op.requires if f not in state}
-        if missing & set(other.provides):
-            state.update({k: v for k, v in other.step(state, ctx).items() if k in missing})
+    needed = {f for f in op.requires if f not in state}
+    for _ in range(2 * len(companions) + 1):  # a chain: CMA-ES's step size needs cma_mean's steps, which need the samples
+        needed = {f for f in needed if f not in state}
+        if not needed:
+            break
+        for other in companions:
+            if set(other.provides) & needed:
+                lacking = {f for f in other.requires if f not in state}
+                if lacking:
+                    needed |= lacking
+                    continue
+                state.update({k: v for k, v in other.step(state, ctx).items() if k in needed})
     return dict(op.step(state, ctx))
 
 

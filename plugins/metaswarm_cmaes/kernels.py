@@ -103,12 +103,16 @@ def injection_limit(d: int) -> float:
     return math.sqrt(d) + 2 * d / (d + 2)
 
 
-def rank_offspring(costs: np.ndarray, penalties: np.ndarray | None = None) -> np.ndarray:
+def rank_offspring(costs: np.ndarray, penalties: np.ndarray | None = None, rule=None,
+                   violation: np.ndarray | None = None) -> np.ndarray:
     """The offspring indices from best to worst: by cost, plus the bound penalty where given
     (Eq. 41's ``f(x_1:λ) ≤ … ≤ f(x_λ:λ)``; ties keep the sampling order). The one place where
-    CMA-ES orders its offspring."""
+    CMA-ES orders its offspring: through the run's comparison ``rule`` (spec C9) where one is
+    given, which on an unconstrained run is the same stable sort by cost."""
     ranked = costs if penalties is None else costs + penalties
-    return np.argsort(ranked, kind="stable")
+    if rule is None or violation is None:
+        return np.argsort(ranked, kind="stable")
+    return rule.order(ranked, violation, stable=True)
 
 
 def recombine(offspring: np.ndarray, X: np.ndarray | None, order: np.ndarray, mean: np.ndarray, sigma: float,

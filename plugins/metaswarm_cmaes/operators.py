@@ -22,6 +22,7 @@ from pydantic import Field
 
 from metaswarm import Operator
 from metaswarm.base.params import Params
+from metaswarm.constraints.rule import row_violation
 
 from . import kernels
 from .kernels import default_population_size, strategy
@@ -141,10 +142,13 @@ class CmaMean(Operator):
     requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_B", "cma_D", "cma_generation")
     provides = ("cma_mean", "cma_y", "cma_y_w", "cma_generation")
 
+    compares_rows = True  # the ranking of Eq. 41, through ctx.rule (C9)
+
     def step(self, state, ctx):
         s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
         X = state.X if self.params.learn_from == "evaluated" else None
-        order = kernels.rank_offspring(state.costs, getattr(state, "cma_penalty", None))
+        order = kernels.rank_offspring(state.costs, getattr(state, "cma_penalty", None), ctx.rule,
+                                       row_violation(state))
         mean, y, y_w = kernels.recombine(state.cma_offspring, X, order, state.cma_mean, state.cma_sigma,
                                          state.cma_B, state.cma_D, s)
         return {"cma_mean": mean, "cma_y": y, "cma_y_w": y_w, "cma_generation": state.cma_generation + 1}
@@ -227,13 +231,15 @@ class CmaRestart(Operator):
     requires = DISTRIBUTION + COUNTERS
     provides = DISTRIBUTION + COUNTERS
 
+    compares_rows = True  # the generation's best row, for the history criteria (C9)
+
     def step(self, state, ctx):
         p = self.params
         costs = state.costs
         d = ctx.dimension
         u = ctx.rng.random(d)  # a restart's new mean, drawn every call: the stream does not depend on when restarts come
         keep = 10 + math.ceil(30 * d / max(1, costs.shape[0]))
-        best = float(costs.min()) if costs.size else math.inf
+        best = float(costs[ctx.rule.best(costs, row_violation(state))]) if costs.size else math.inf  # C9
         recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-keep:]
         flat = state.cma_flat + 1 if kernels.is_flat(costs) else 0
         why = kernels.should_restart(
