@@ -50,8 +50,11 @@ def section_tasks(section: SectionSpec, runs: int) -> list[Task]:
         seen.add(ident)
         for run in range(runs):
             seed = run_seed(section.seed, cell.problem.label, cell.algorithm.label, run)
+            handling = {} if cell.algorithm.constraint_handling is None else {
+                "constraint_handling": cell.algorithm.constraint_handling,
+                "constraint_params": dict(cell.algorithm.constraint_params)}
             spec = RunSpec(problem=cell.problem.spec, algorithm=cell.algorithm.spec,
-                           termination=section.termination_for(cell), seed=seed, **section.run_for(cell))
+                           termination=section.termination_for(cell), seed=seed, **section.run_for(cell), **handling)
             run_spec = spec.model_dump(mode="json")
             path = record_path(section.name, cell.problem.label, cell.algorithm.label, run)
             tasks.append(Task(section.name, cell.problem.label, cell.algorithm.label, run, seed, run_spec,

@@ -36,7 +36,13 @@ def _same(a: Any, b: Any) -> bool:
     return a == b
 
 
-def _param_of(spec, param: str) -> Any:
+#: A sweepable field of an algorithm item itself rather than of its parameters.
+ITEM_FIELDS = ("constraint_handling",)
+
+
+def _param_of(spec, param: str, item=None) -> Any:
+    if param in ITEM_FIELDS and item is not None:
+        return getattr(item, param)
     if isinstance(spec, ComposedAlgorithmSpec):
         return getattr(spec, param)
     return spec.params[param]
@@ -58,8 +64,12 @@ def section_cells(section: "SectionSpec") -> list[Cell]:
         group = f"{target}.{param}"
         for value in values:
             p, a = base_p, base_a
-            if not _same(value, _param_of(base_p.spec if target == "problem" else base_a.spec, param)):
-                if target == "problem":
+            base_item = base_p if target == "problem" else base_a
+            if not _same(value, _param_of(base_item.spec, param, base_item if target == "algorithm" else None)):
+                if target == "algorithm" and param in ITEM_FIELDS:
+                    a = base_a.model_copy(update={"label": f"{base_a.label} {param}={_fmt(value)}", param: value,
+                                                  "constraint_params": {}})
+                elif target == "problem":
                     p = type(base_p)(label=f"{base_p.label} {param}={_fmt(value)}",
                                      spec=_with_param(base_p.spec, param, value), run=base_p.run)
                 else:
@@ -73,5 +83,5 @@ def section_cells(section: "SectionSpec") -> list[Cell]:
 def base_row(section: "SectionSpec", group: str) -> str:
     """The row of a sweep's group that holds the base value of its parameter."""
     target, param = group.split(".", 1)
-    spec = section.problems[0].spec if target == "problem" else section.algorithms[0].spec
-    return f"{param}={_fmt(_param_of(spec, param))}"
+    item = section.problems[0] if target == "problem" else section.algorithms[0]
+    return f"{param}={_fmt(_param_of(item.spec, param, item if target == 'algorithm' else None))}"

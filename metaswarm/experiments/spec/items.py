@@ -43,6 +43,27 @@ class AlgorithmItem(BaseModel):
     termination: dict[str, Any] = {}
     #: parameters of the section's run kind this algorithm replaces
     run: dict[str, Any] = {}
+    #: the constraint-handling method of its runs (spec C5–C9), by registered name; None: the problem's own
+    constraint_handling: str | None = None
+    constraint_params: dict[str, Any] = {}
+
+
+def check_constraint_handling(name: Any, params: Any, where: str, registry=None) -> None:
+    """Refuse an unknown method name (with the closest names) or bad parameters, before any run."""
+    if name is None:
+        if params:
+            raise ConfigError(f"{where}: constraint_params go with a constraint_handling name")
+        return
+    if not isinstance(name, str):
+        raise ConfigError(f"{where}: constraint_handling must be a registered method's name, e.g. \"feasibility\"")
+    if not isinstance(params, dict):
+        raise ConfigError(f"{where}: constraint_params must be a table, e.g. {{ cp = 5.0 }}")
+    from metaswarm.registry import get_registry
+
+    try:
+        (registry or get_registry()).constraint_method(name, params)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def _is_path(annotation: Any) -> bool:
@@ -115,6 +136,8 @@ def parse_algorithm(data: Any, where: str) -> AlgorithmItem:
     if not isinstance(termination, dict):
         raise ConfigError(f"{where}: termination must be a table, e.g. {{ iterations = 600 }}")
     overrides = _validate(TerminationSpec, termination, f"{where}: termination").model_dump(exclude_unset=True)
+    handling, handling_params = data.pop("constraint_handling", None), data.pop("constraint_params", None) or {}
+    check_constraint_handling(handling, handling_params, where)
     composed = "phases" in data or "steps" in data
     label = None if composed else data.pop("label", None)
     if not composed and "name" not in data:
@@ -124,4 +147,5 @@ def parse_algorithm(data: Any, where: str) -> AlgorithmItem:
     except ConfigError as exc:
         raise ConfigError(f"{where}: {str(exc).removeprefix('algorithm: ')}") from None
     return AlgorithmItem(label=_label(label if not composed else spec.label, spec.label, where), spec=spec,
-                         termination=overrides, run=run)
+                         termination=overrides, run=run, constraint_handling=handling,
+                         constraint_params=handling_params)

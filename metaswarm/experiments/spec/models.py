@@ -18,7 +18,8 @@ from metaswarm.base.errors import ConfigError, config_error, format_validation_e
 from metaswarm.base.validation import no_bool_numbers
 from metaswarm.experiments.store import slug
 from metaswarm.experiments.spec.cells import Cell, _fmt, section_cells
-from metaswarm.experiments.spec.items import AlgorithmItem, ProblemItem, _run_table, _validate, parse_algorithm, parse_problem
+from metaswarm.experiments.spec.items import (AlgorithmItem, ProblemItem, _run_table, _validate, check_constraint_handling,
+                                              parse_algorithm, parse_problem)
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 MAX_NAME = 100  # an experiment or section name is a folder name; file systems allow 255 bytes
@@ -344,7 +345,13 @@ def parse_sweep(data: Any, problems, algorithms):
         if not isinstance(values, list) or not values:
             raise ConfigError(f"sweep.{key} must be a non-empty list of values")
         spec = problems[0].spec if target == "problem" else algorithms[0].spec
-        if isinstance(spec, ComposedAlgorithmSpec):
+        if target == "algorithm" and param == "constraint_handling":
+            if algorithms[0].constraint_handling is None:
+                raise ConfigError(f"sweep.{key}: set constraint_handling in the base algorithm too; the sweep holds "
+                                  f"it there while the other values vary")
+            for value in values:
+                check_constraint_handling(value, {}, f"sweep.{key}")
+        elif isinstance(spec, ComposedAlgorithmSpec):
             if param not in ("population_size", "planned_iterations"):
                 raise ConfigError(f"sweep.{key}: a composed algorithm sweeps only population_size or planned_iterations")
         elif param not in spec.params:
