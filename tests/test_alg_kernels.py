@@ -13,10 +13,10 @@ import pytest
 
 from metaswarm import RunContext, SwarmState
 from metaswarm_de import DeSelection, DeTrial
-from metaswarm_de.kernels import de_select, de_trial, donor_indices, donor_scales
+from metaswarm_de.kernels import de_trial, donor_indices, donor_scales
 from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey, PreySelection
 from metaswarm_pio.kernels import (
-    EPS, fitness, greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
+    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
     printed_landmark_weight, velocity_decay, weighted_center,
 )
 from metaswarm_pso import PersonalBest, PsoUpdate
@@ -153,12 +153,6 @@ def test_predator_prey_euclidean_pushes_along_the_unit_direction():
     close(out, [[3.0 + 0.6 * 0.5 * math.exp(-5.0), 4.0 + 0.8 * 0.5 * math.exp(-5.0)], [0.0, 0.0], [0.0, 0.0]])
 
 
-def test_greedy_acceptance_keeps_only_improving_moves():
-    X, parent = np.array([[1.0], [2.0]]), np.array([[0.0], [0.5]])
-    kept, costs = greedy_accept(X, np.array([1.0, 3.0]), parent, np.array([2.0, 3.0]))
-    assert kept.tolist() == [[1.0], [0.5]] and costs.tolist() == [1.0, 3.0]  # a tie is no improvement
-
-
 # ------------------------------------------------------------------------------ PSO
 def test_pso_velocity_a15():
     X, V, P = np.array([[0.0, 0.0]]), np.array([[1.0, -1.0]]), np.array([[1.0, 1.0]])
@@ -224,13 +218,6 @@ def test_de_trial_rand_1_bin():
     assert trial[2].tolist() == [2.0, -1.0, 6.0]
     # i = 3: only j = 2 of x0 + 0.5 (x1 - x2) = (-0.5, -1.5, -2.5)
     assert trial[3].tolist() == [3.0, 3.0, -2.5]
-
-
-def test_de_selection_is_greedy_one_to_one():
-    X, parents = np.array([[1.0], [2.0], [3.0]]), np.array([[10.0], [20.0], [30.0]])
-    X_new, c_new = de_select(X, np.array([1.0, 5.0, np.inf]), parents, np.array([2.0, 5.0, 1.0]))
-    assert X_new.tolist() == [[1.0], [2.0], [30.0]]  # better and equal trials win; inf never does
-    assert c_new.tolist() == [1.0, 5.0, 1.0]
 
 
 # ------------------------------------------------------------------------------ operators draw as documented

@@ -84,7 +84,9 @@ def example_state(
     The standard fields plus velocities come from a random evaluated swarm in the box of
     :class:`BoxSphere` (bounds that differ per dimension and sign); then the operator's own
     ``setup`` runs; fields it ``requires`` that are still missing are made by running the
-    ``providers`` (operator classes whose ``provides`` cover them) and evaluating.
+    ``providers`` (operator classes whose ``provides`` cover them) and evaluating. Where the
+    state then holds costs kept aside (``parent_cost``, ``pbest_cost``), the first new row ties
+    its kept row exactly, as on a plateau, so a tie rule shows.
     """
     problem = problem or BoxSphere(d)
     per_individual = {"X", "costs", "V"}.union(operator.per_individual, *(p.per_individual for p in providers))
@@ -106,6 +108,12 @@ def example_state(
             state.update({"X": np.clip(state.X, ctx.lower, ctx.upper)})
             state.update({"costs": problem.evaluate(state.X)})
         missing = [f for f in operator.requires if f not in state]
+    for kept in ("parent_cost", "pbest_cost"):  # a plateau: one new row ties the row it is compared with
+        side = getattr(state, kept, None)
+        if side is not None and np.shape(side) == np.shape(state.costs) and n > 1:
+            costs = np.array(state.costs, dtype=float)
+            costs[0] = side[0]
+            state.update({"costs": costs})
     extra = operator.setup(state, ctx)
     if extra:
         state.update(extra)

@@ -19,6 +19,7 @@ from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
 from metaswarm.base.params import Params
+from metaswarm.blocks.selection import greedy_take, survivors
 from metaswarm.constraints.rule import row_violation
 from metaswarm.blocks.swarm import SwarmParams, configured
 
@@ -175,19 +176,13 @@ class JadeSelection(Operator):
     compares_rows = True
 
     def step(self, state, ctx):
-        violation = row_violation(state)
-        success = ctx.rule.better(state.costs, violation, state.parent_cost, getattr(state, "parent_violation", None))
-        X = np.where(success[:, None], state.X, state.parent_X)
-        costs = np.where(success, state.costs, state.parent_cost)
+        success = greedy_take(state, ctx, "keep_parent")
+        kept = survivors(state, success)
         mu_cr, mu_f = adapt(state.jade_mu_cr, state.jade_mu_f, state.jade_CR, state.jade_F, success, self.params.c)
         replaced = state.parent_X[success]
         u = ctx.rng.random(state.jade_archive_count + replaced.shape[0])
         archive, count = update_archive(state.jade_archive, state.jade_archive_count, replaced, u)
-        out = {"X": X, "costs": costs, "jade_mu_cr": mu_cr, "jade_mu_f": mu_f, "jade_archive": archive,
-               "jade_archive_count": count}
-        if violation is not None:
-            out["violation"] = np.where(success, violation, state.parent_violation)
-        return out
+        return {**kept, "jade_mu_cr": mu_cr, "jade_mu_f": mu_f, "jade_archive": archive, "jade_archive_count": count}
 
 
 JADE_OPERATORS = (JadeTrial, JadeSelection)

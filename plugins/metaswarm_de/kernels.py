@@ -54,17 +54,3 @@ def de_trial(
     take = u < CR
     take[np.arange(X.shape[0]), j_rand] = True
     return np.where(take, donor, X)
-
-
-def de_select(X: np.ndarray, costs: np.ndarray, parent_X: np.ndarray, parent_cost: np.ndarray,
-              take: np.ndarray | None = None):
-    """Greedy one-to-one selection: the trial replaces its parent if it costs no more (A16).
-
-    ``take`` (n,) says where the trial is at least as good as its parent, as the run's
-    comparison rule decides (C9); default ``f(trial) <= f(parent)``. Returns ``(X, costs)`` of
-    the survivors; an ``inf`` trial (not evaluated) never replaces a finite parent, so no
-    individual ever gets worse.
-    """
-    if take is None:
-        take = costs <= parent_cost
-    return np.where(take[:, None], X, parent_X), np.where(take, costs, parent_cost)

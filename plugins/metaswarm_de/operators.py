@@ -7,9 +7,9 @@ from pydantic import Field
 
 from metaswarm import Operator
 from metaswarm.base.params import Params
-from metaswarm.constraints.rule import row_violation
+from metaswarm.blocks.selection import GreedySelection, GreedySelectionParams, Ties, with_parent
 
-from .kernels import de_select, de_trial, donor_indices, donor_scales
+from .kernels import de_trial, donor_indices, donor_scales
 
 
 class DeTrialParams(Params):
@@ -41,47 +41,25 @@ class DeTrial(Operator):
         r1, r2, r3 = donor_indices(k[:3])
         u = ctx.rng.random((n, d))
         trial = de_trial(X, r1, r2, r3, self.params.F, self.params.CR, u, k[3])
-        return with_parent_violation({"X": trial, "parent_X": X, "parent_cost": state.costs}, state)
+        return with_parent({"X": trial}, state)
 
 
-def with_parent_violation(out: dict, state) -> dict:
-    """``out`` with ``parent_violation``, the violations of the parents, on a constrained run (C9)."""
-    violation = row_violation(state)
-    if violation is not None:
-        out["parent_violation"] = violation
-    return out
+class DeSelectionParams(GreedySelectionParams):
+    ties: Ties = Field("take_new", description="A16: a trial that costs no more than its parent replaces it")
 
 
-def survivors(state, take):
-    """The state fields of a one-to-one selection that keeps the trial where ``take``: ``X``,
-    ``costs`` and, on a constrained run, ``violation``."""
-    X, costs = de_select(state.X, state.costs, state.parent_X, state.parent_cost, take)
-    out = {"X": X, "costs": costs}
-    violation = row_violation(state)
-    if violation is not None:
-        out["violation"] = np.where(take, violation, state.parent_violation)
-    return out
-
-
-class DeSelection(Operator):
-    """Greedy one-to-one selection between each trial and its parent (A16); sets ``X`` and ``costs``
-    (and ``violation`` on a constrained run). The trial survives where the run's comparison rule
-    finds it at least as good as its parent (C9; ``f(trial) <= f(parent)`` without constraints).
+class DeSelection(GreedySelection):
+    """Greedy one-to-one selection between each trial and its parent (A16): the one greedy selection
+    (:class:`~metaswarm.blocks.selection.GreedySelection`) with ties going to the trial, so the trial
+    survives where the run's comparison rule finds it at least as good (``f(trial) <= f(parent)``
+    without constraints, C9).
 
     Put it after the ``EVALUATE`` that follows :class:`DeTrial`.
     """
 
     name = "de_selection"
     description = "DE greedy one-to-one selection: keep the trial if it costs no more than its parent (A16)"
-    requires = ("parent_X", "parent_cost")
-    provides = ("X", "costs", "violation")
-    deterministic = True
-    compares_rows = True
-
-    def step(self, state, ctx):
-        take = ctx.rule.at_least_as_good(state.costs, row_violation(state), state.parent_cost,
-                                         getattr(state, "parent_violation", None))
-        return survivors(state, take)
+    Params = DeSelectionParams
 
 
 OPERATORS = (DeTrial, DeSelection)

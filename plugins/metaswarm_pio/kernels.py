@@ -155,14 +155,3 @@ def predator_prey(
         X_new = X + np.sign(D) * step
     X_new[worst] = p if worst_becomes_predator else X[worst]
     return X_new
-
-
-def greedy_accept(X: np.ndarray, costs: np.ndarray, parent_X: np.ndarray, parent_cost: np.ndarray,
-                  take: np.ndarray | None = None):
-    """Keep each move only if it improved its pigeon: ``(X, costs)`` row by row, the better of
-    the move and the position before it (A13, the greedy reading of "choose better solutions").
-    ``take`` (n,): where the move is strictly better, as the run's comparison rule decides (C9);
-    default ``f(move) < f(before)``."""
-    if take is None:
-        take = costs < parent_cost
-    return np.where(take[:, None], X, parent_X), np.where(take, costs, parent_cost)

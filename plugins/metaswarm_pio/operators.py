@@ -18,9 +18,10 @@ from metaswarm import Operator
 from metaswarm.constraints.rule import row_violation
 from metaswarm.core.initialization import VelocityOperator
 from metaswarm.base.params import Params
+from metaswarm.blocks.selection import GreedySelection, with_parent
 
 from .kernels import (
-    greedy_accept, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
+    halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
     printed_landmark_weight, velocity_decay, weighted_center,
 )
 
@@ -223,33 +224,18 @@ class PredatorPrey(Operator):
             euclidean=p.distance == "euclidean", worst=ctx.rule.worst(state.costs, violation),
         )
         if p.acceptance == "greedy":
-            out = {"X": X_new, "parent_X": state.X, "parent_cost": state.costs}
-            if violation is not None:
-                out["parent_violation"] = violation
-            return out
+            return with_parent({"X": X_new}, state)
         return {"X": X_new}
 
 
-class PreySelection(Operator):
-    """Greedy acceptance of the predator-prey move (A13, A19): after the evaluation, each
-    pigeon keeps its new position only if it is strictly better than the one before the move,
-    by the run's comparison rule (it costs less, without constraints; C9)."""
+class PreySelection(GreedySelection):
+    """Greedy acceptance of the predator-prey move (A13, A19g): after the evaluation, each pigeon
+    keeps its new position only if it is strictly better than the one before the move, by the
+    run's comparison rule (it costs less, without constraints; C9). The one greedy selection
+    (:class:`~metaswarm.blocks.selection.GreedySelection`) with ties keeping the pigeon where it was."""
 
     name = "prey_selection"
-    deterministic = True
     description = "greedy acceptance after predator_prey: keep a move only if it improved the pigeon (A13)"
-    requires = ("parent_X", "parent_cost")
-    provides = ("X", "costs", "violation")
-    compares_rows = True
-
-    def step(self, state, ctx):
-        violation = row_violation(state)
-        take = ctx.rule.better(state.costs, violation, state.parent_cost, getattr(state, "parent_violation", None))
-        X, costs = greedy_accept(state.X, state.costs, state.parent_X, state.parent_cost, take)
-        out = {"X": X, "costs": costs}
-        if violation is not None:
-            out["violation"] = np.where(take, violation, state.parent_violation)
-        return out
 
 
 OPERATORS = (MapCompass, LandmarkHalving, ParallelLandmark, PredatorPrey, PreySelection)

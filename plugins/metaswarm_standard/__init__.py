@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from metaswarm import EVALUATE, AlgorithmEntry, Clip, Operator, Optimizer, Pipeline, RandomReinit, Reflect, UniformInit
 from metaswarm import hookimpl
+from metaswarm.blocks.selection import GreedySelection
 from metaswarm.constraints.methods import BUILTIN_METHODS
 
 
@@ -39,7 +40,7 @@ def build_random_search(p: RandomSearchParams) -> Optimizer:
 
 @hookimpl
 def metaswarm_operators():
-    return [UniformInit, Clip, Reflect, RandomReinit, UniformSample]
+    return [UniformInit, Clip, Reflect, RandomReinit, UniformSample, GreedySelection]
 
 
 @hookimpl
