@@ -14,7 +14,8 @@ from metaswarm import ConfigError, FunctionProblem, MaxEvaluations, MaxIteration
 from metaswarm.blocks.boundary import BOUNDARY_HANDLERS
 from metaswarm.tools.config import algorithm_spec, load_run_spec
 from metaswarm_de import DeTrial
-from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey
+from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark
+from metaswarm_predator_prey import PredatorPrey
 from metaswarm_pso import PsoUpdate
 
 ALGORITHMS = ["pio", "pppio", "pso", "pp-pso", "de"]

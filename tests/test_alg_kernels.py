@@ -14,9 +14,10 @@ import pytest
 from metaswarm import RunContext, SwarmState
 from metaswarm_de import DeSelection, DeTrial
 from metaswarm_de.kernels import de_trial, donor_indices, donor_scales
-from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey, PreySelection
+from metaswarm_pio import LandmarkHalving, MapCompass, ParallelLandmark
+from metaswarm_predator_prey import PredatorPrey, PreySelection, predator_prey
 from metaswarm_pio.kernels import (
-    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass, predator_prey,
+    EPS, fitness, halved, landmark_count, landmark_move, landmark_weight, map_compass,
     printed_landmark_weight, velocity_decay, weighted_center,
 )
 from metaswarm_pso import PersonalBest, PsoUpdate

@@ -10,7 +10,8 @@ from metaswarm import FunctionProblem, MaxIterations, get_registry
 from metaswarm.testing.strategies import boxes, swarm_states
 from metaswarm_de import DeSelection
 from metaswarm_pio import LandmarkHalving, ParallelLandmark
-from metaswarm_pio.kernels import halved, landmark_count, predator_prey, weighted_center
+from metaswarm_pio.kernels import halved, landmark_count, weighted_center
+from metaswarm_predator_prey import predator_prey
 from metaswarm_pso import PsoUpdate
 
 ALGORITHMS = ["pio", "pppio", "pso", "pp-pso", "de"]

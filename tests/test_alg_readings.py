@@ -11,7 +11,7 @@ from metaswarm.blocks.boundary import BOUNDARY_HANDLERS, reset_velocity
 from metaswarm.cli.main import main
 from metaswarm.base.params import Params
 from metaswarm.blocks.swarm import SwarmParams, configured
-from metaswarm_pio import PreySelection
+from metaswarm_predator_prey import PreySelection
 from test_alg_bare import bare
 
 REG = get_registry()

@@ -12,7 +12,7 @@ from metaswarm import RunContext, SwarmState
 from metaswarm.blocks.selection import GreedySelection
 from metaswarm.constraints.methods import FeasibilityRule
 from metaswarm_de.operators import DeSelection
-from metaswarm_pio.operators import PreySelection
+from metaswarm_predator_prey import PreySelection
 
 
 def state(costs, parent_cost, **extra):

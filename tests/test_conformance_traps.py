@@ -13,7 +13,7 @@ from metaswarm.base.params import Params
 from metaswarm.blocks.swarm import SwarmParams, VelocitySwarmParams, configured
 from metaswarm.testing import check_all, check_operator, parametrize_with_checks
 from metaswarm.testing.algorithm_checks import check_params_consumed, check_reading_sets_change_the_optimizer
-from metaswarm_pio import PredatorPrey, PredatorPreyParams
+from metaswarm_predator_prey import PredatorPrey, PredatorPreyParams
 
 
 def params_of(objects, **kwargs):

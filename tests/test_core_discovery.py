@@ -27,7 +27,7 @@ def test_describe_algorithm_has_every_parameter_with_type_default_range_and_spec
 def test_describe_text_for_operator_and_problem(capsys):
     assert main(["describe", "predator_prey"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("operator predator_prey  [plugin pio")
+    assert out.startswith("operator predator_prey  [plugin predator-prey")
     assert "rho: float = 0.05  (> 0)" in out and "spec items: A10" in out
     assert main(["describe", "ucav-case1"]) == 0
     out = capsys.readouterr().out

@@ -320,3 +320,25 @@ def test_a_plugin_command_named_like_a_core_one_disables_only_the_plugin(monkeyp
     with pytest.warns(PluginLoadWarning, match="plugin 'rogue' is disabled: it and plugin 'core' both register command 'run'"):
         reg = Registry.from_entry_points()
     assert reg.commands["run"].provider == "core" and "rogue" in reg.disabled and "core" not in reg.disabled
+
+
+def test_a_plugin_whose_required_plugin_is_not_loaded_is_disabled_with_a_warning(monkeypatch):
+    needs = plugin_with("needs_op")
+    needs.METASWARM_REQUIRES = ("base",)
+    eps = [FakeEntryPoint("needs", needs), FakeEntryPoint("other", plugin_with("other_op"))]
+    monkeypatch.setattr(registry_module, "_entry_points", lambda: eps)
+    with pytest.warns(PluginLoadWarning, match="plugin 'needs' is disabled: it requires plugin\\(s\\) base, which are not loaded"):
+        reg = Registry.from_entry_points()
+    assert set(reg.operators) == {"other_op"} and "needs" in reg.disabled
+    eps.append(FakeEntryPoint("base", plugin_with("base_op")))
+    reg = Registry.from_entry_points()
+    assert set(reg.operators) == {"needs_op", "other_op", "base_op"}
+
+
+def test_pio_and_pso_declare_the_predator_prey_plugin_they_build_on(registry):
+    import metaswarm_pio
+    import metaswarm_pso
+
+    assert metaswarm_pio.METASWARM_REQUIRES == metaswarm_pso.METASWARM_REQUIRES == ("predator-prey",)
+    assert registry.operators["predator_prey"].provider == "predator-prey"
+    assert registry.operators["prey_selection"].provider == "predator-prey"

@@ -118,7 +118,25 @@ class Registry:
         return (self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds,
                 self.constraint_methods)
 
+    def _drop_plugins_missing_what_they_require(self) -> None:
+        """A plugin lists the plugins it builds on in ``METASWARM_REQUIRES`` (entry-point names); if
+        one of them is not loaded (blocked, failed, not installed), the plugin is left out too, with a
+        warning, rather than half working."""
+        changed = True
+        while changed:
+            changed = False
+            for name, plugin in list(self.pm.list_name_plugin()):
+                missing = [r for r in getattr(plugin, "METASWARM_REQUIRES", ()) if self.pm.get_plugin(r) is None]
+                if missing:
+                    self.disabled[name] = f"it requires plugin(s) {', '.join(missing)}, which are not loaded"
+                    self.pm.unregister(name=name)
+                    warnings.warn(f"metaswarm plugin '{name}' is disabled: {self.disabled[name]}", PluginLoadWarning,
+                                  stacklevel=4)
+                    changed = True
+
     def _collect(self) -> None:
+        self._drop_plugins_missing_what_they_require()
+        required_missing = dict(self.disabled)
         self._conflicts: list[tuple[str, str, str, str]] = []  # (kind, name, first plugin, second plugin)
         self._gather("metaswarm_operators", self.operators, "operator", _operator_info)
         self._gather("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry))
@@ -134,6 +152,8 @@ class Registry:
                     continue  # the core's commands stay; the plugin that collides with them goes
                 self.disabled.setdefault(plugin_name, f"it and plugin '{other}' both register {kind} '{name}'")
         for plugin_name, why in self.disabled.items():
+            if plugin_name in required_missing:
+                continue  # warned already
             warnings.warn(
                 f"metaswarm plugin '{plugin_name}' is disabled: {why}. To use one of the two, name the other in "
                 f"the environment variable {SKIP_VARIABLE} (comma-separated plugin names)",

@@ -1,7 +1,8 @@
 """Pigeon-inspired optimisation as a metaswarm plugin.
 
 Operators: ``map_compass`` (Eqs. 16–17), ``landmark_halving`` (Eqs. 18–20),
-``parallel_landmark`` (Eqs. 23–26), ``predator_prey`` (Eqs. 21–22). Algorithms: ``pio``
+``parallel_landmark`` (Eqs. 23–26); the predator-prey step (Eqs. 21–22) is the plugin
+:mod:`metaswarm_predator_prey`, which ``pppio`` requires. Algorithms: ``pio``
 (basic PIO, two phases) and ``pppio`` (predator-prey PIO), compositions of these operators.
 Equations are those of the PPPIO paper (Zhang & Duan); the readings A1–A19 are those of
 ``docs/readings.md``; every reading of A19 is a parameter (``docs/algorithms.md``).
@@ -12,14 +13,12 @@ from __future__ import annotations
 from metaswarm import AlgorithmEntry, hookimpl
 
 from .algorithms import PioParams, PppioParams, build_pio, build_pppio
-from .operators import (
-    OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark, PredatorPrey, PredatorPreyParams, PreySelection,
-)
+from .operators import OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark
 
-__all__ = [
-    "LandmarkHalving", "MapCompass", "ParallelLandmark", "PioParams", "PppioParams", "PredatorPrey",
-    "PredatorPreyParams", "PreySelection", "build_pio", "build_pppio",
-]
+__all__ = ["LandmarkHalving", "MapCompass", "ParallelLandmark", "PioParams", "PppioParams", "build_pio", "build_pppio"]
+
+#: The plugins this one builds on (entry-point names): pppio composes the predator-prey operators.
+METASWARM_REQUIRES = ("predator-prey",)
 
 
 @hookimpl

@@ -21,9 +21,10 @@ from pydantic import Field
 from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule
 from metaswarm.blocks.swarm import VelocitySwarmParams, configured
 
+from metaswarm_predator_prey import PredatorPrey, PredatorPreyParams, PreySelection
+
 from .operators import (
     LandmarkHalving, LandmarkHalvingParams, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams,
-    PredatorPrey, PredatorPreyParams, PreySelection,
 )
 
 #: The first readings of the paper (spec A2, A3): scalar ``rand`` per pigeon, clipping.

@@ -15,6 +15,9 @@ from .operators import OPERATORS, PersonalBest, PsoUpdate, PsoUpdateParams
 from .spso import OPERATORS as SPSO_OPERATORS
 from .spso import SpsoParams, build_spso
 
+#: The plugins this one builds on (entry-point names): pp-pso composes the predator-prey operators.
+METASWARM_REQUIRES = ("predator-prey",)
+
 __all__ = ["PersonalBest", "PpPsoParams", "PsoParams", "PsoUpdate", "PsoUpdateParams", "build_pp_pso", "build_pso"]
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from metaswarm import EVALUATE, Optimizer, Pipeline
 from metaswarm.blocks.swarm import VelocitySwarmParams, configured
-from metaswarm_pio import PredatorPrey, PredatorPreyParams, PreySelection
+from metaswarm_predator_prey import PredatorPrey, PredatorPreyParams, PreySelection
 
 from .operators import PersonalBest, PsoUpdate, PsoUpdateParams
 
