@@ -13,7 +13,7 @@ from metaswarm.experiments.critical_difference import cliques
 from metaswarm.tools.progress import ProgressReport
 from metaswarm.experiments.report import compare_orderings
 from metaswarm.experiments.stats import (
-    a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval,
+    vd_a12, average_ranks, effect_words, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval,
 )
 
 
@@ -46,9 +46,9 @@ def test_small_samples_are_not_called_significant_by_the_normal_approximation():
 
 
 def test_vargha_delaney_a12():
-    assert a12([1.0, 2.0], [3.0, 4.0]) == 1.0 and a12([3.0, 4.0], [1.0, 2.0]) == 0.0
-    assert a12([1.0, 3.0], [2.0, 2.0]) == 0.5 and a12([1.0], [1.0]) == 0.5  # ties count half
-    assert a12([math.inf], [5.0]) == 0.0  # a run without a valid solution loses
+    assert vd_a12([1.0, 2.0], [3.0, 4.0]) == 1.0 and vd_a12([3.0, 4.0], [1.0, 2.0]) == 0.0
+    assert vd_a12([1.0, 3.0], [2.0, 2.0]) == 0.5 and vd_a12([1.0], [1.0]) == 0.5  # ties count half
+    assert vd_a12([math.inf], [5.0]) == 0.0  # a run without a valid solution loses
     assert [effect_words(x) for x in (0.52, 0.6, 0.68, 0.1)] == ["negligible", "small", "medium", "large"]
 
 
@@ -185,7 +185,7 @@ def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
     """))
     out = tmp_path / "out"
     report = run_experiment(load_experiment(path), out, workers=1, progress=False).read_text()
-    assert "| feasible (95% CI) | re-check | p feasible (Fisher vs best, Holm) |" in report and "A12 vs best" in report
+    assert "| feasible (95% CI) | re-check | p feasible (Fisher vs best, Holm) |" in report and "Vargha–Delaney A12 vs best" in report
     data = json.loads((out / "summary.json").read_text())
     rows = data["sections"][0]["groups"][0]["rows"]
     records = sorted((out / "records").rglob("run-*.json"))
@@ -314,7 +314,7 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     text = run_experiment(load_experiment(spec), out, workers=1, progress=False).read_text()
     summary = json.loads((out / "summary.json").read_text())
     (section,) = summary["sections"]
-    # the baseline table: every other row tested against RS, with A12 and a verdict
+    # the baseline table: every other row tested against RS, with the Vargha–Delaney A12 and a verdict
     assert "Tests of each algorithm against RS (the baseline)" in text
     # against the reference: both orderings in words, per problem, as the JSON has them
     ref = section["reference"]
@@ -330,8 +330,8 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     # the pair the words need and no table tests (PSO vs PSO small on sphere) gets a table of its own
     (extra,) = ref["problems"]["sphere"]["extra_tests"]
     assert extra["pair"] == ["PSO", "PSO small"]
-    assert "| pair | p (rank-sum) | p (Holm) | A12 (first vs second) |" in text
-    assert f"| PSO vs PSO small | {_fmt_p(extra['p'])} | {_fmt_p(extra['p_holm'])} | {extra['a12']:.2f} |" in text
+    assert "| pair | p (rank-sum) | p (Holm) | Vargha–Delaney A12 (first vs second) |" in text
+    assert f"| PSO vs PSO small | {_fmt_p(extra['p'])} | {_fmt_p(extra['p_holm'])} | {extra['vd_a12']:.2f} |" in text
     # the stand-in table: every row not in the table (here RS alone) in RS's place
     assert "in RS's place" in text and list(ref["stand_in"]) == ["RS"]
     for p_label, facts in ref["stand_in"]["RS"].items():
@@ -350,7 +350,7 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
     import csv
 
     head = ("| algorithm | runs | mean | std | median | best | worst | mean FEs | mean time (s) | mean CPU (s) | "
-            "p (rank-sum vs baseline) | p (Holm) | A12 vs baseline | verdict |")
+            "p (rank-sum vs baseline) | p (Holm) | Vargha–Delaney A12 vs baseline | verdict |")
     assert text.count(head) == 3 and text.count("|---|" + "---:|" * 13) >= 3
     rows = list(csv.DictReader((out / "summary.csv").open()))
     assert len(rows) == 9 and {r["baseline"] for r in rows} == {"RS"}
@@ -364,8 +364,8 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
         line = f"| {name} | {r['n']} | {stats} | {float(r['mean_fes']):,.0f} |"
         assert line in text, line
         if r["row"] != "RS":
-            a12 = float(r["a12"])
-            tail = f" | {_fmt_p(float(r['p_value']))} | {_fmt_p(float(r['p_holm']))} | {a12:.2f} ("
+            vd_a12 = float(r["vd_a12"])
+            tail = f" | {_fmt_p(float(r['p_value']))} | {_fmt_p(float(r['p_holm']))} | {vd_a12:.2f} ("
             assert any(l.startswith(line) and tail in l and l.endswith(f" | {r['verdict']} |")
                        for l in text.splitlines()), (line, tail)
         else:

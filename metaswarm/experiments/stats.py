@@ -2,7 +2,7 @@
 
 Summaries; the Wilcoxon rank-sum (Mann–Whitney U) test, exact for the sample sizes of an
 experiment (the normal approximation calls 3 runs against 3 significant at p = 0.0495 where the
-exact p is 0.10); Holm's correction; the Vargha–Delaney effect size A12 beside every p;
+exact p is 0.10); Holm's correction; the Vargha–Delaney effect size (``vd_a12``) beside every p;
 Fisher's exact test and Wilson intervals for shares of feasible runs; the Friedman test over the
 problems of a section with the Nemenyi critical difference of its average ranks.
 """
@@ -65,12 +65,12 @@ def rank_sum(a: Sequence[float], b: Sequence[float]) -> float:
     return float(mannwhitneyu(a, b, alternative="two-sided", method=method).pvalue)
 
 
-def a12(a: Sequence[float], b: Sequence[float]) -> float:
+def vd_a12(a: Sequence[float], b: Sequence[float]) -> float:
     """Vargha–Delaney effect size: the probability that a run of ``a`` ends lower (better) than
     a run of ``b``, ties counting half. 0.5: no effect; 1: every run of ``a`` beats every run of
     ``b``. Non-finite costs rank as worst; NaN if either sample is empty.
 
-    Conventional thresholds (Vargha & Delaney 2000) for ``|A12 − 0.5|``: 0.06 small, 0.14
+    Conventional thresholds (Vargha & Delaney 2000) for ``|vd_a12 − 0.5|``: 0.06 small, 0.14
     medium, 0.21 large.
     """
     if len(a) == 0 or len(b) == 0:
@@ -82,7 +82,7 @@ def a12(a: Sequence[float], b: Sequence[float]) -> float:
 
 
 def effect_words(a: float) -> str:
-    """``negligible``, ``small``, ``medium`` or ``large`` for an A12 (Vargha & Delaney's thresholds)."""
+    """``negligible``, ``small``, ``medium`` or ``large`` for a Vargha–Delaney A12 (Vargha & Delaney's thresholds)."""
     if math.isnan(a):
         return "–"
     d = abs(a - 0.5)

@@ -8,7 +8,7 @@ import math
 from typing import Any
 
 from metaswarm.experiments.spec import SectionSpec
-from metaswarm.experiments.stats import a12, holm, rank_sum
+from metaswarm.experiments.stats import vd_a12, holm, rank_sum
 from metaswarm.experiments.report.model import (ClaimCheck, ClaimOnProblem, ExtraTest, GroupReport, OrderingComparison, ReferenceComparison,
                     StandInComparison)
 
@@ -38,7 +38,7 @@ def order_labels(reference: dict[str, float], ours: dict[str, float], costs: dic
     extra_tests = []
     for (a, b), p, q in zip(extra, raw, holm(raw)):
         tested[frozenset((a, b))] = q
-        extra_tests.append(ExtraTest((a, b), p, q, a12(costs[a], costs[b])))
+        extra_tests.append(ExtraTest((a, b), p, q, vd_a12(costs[a], costs[b])))
     return OrderingComparison(ref_name, alpha, dict(reference), {k: ours[k] for k in reference if k in ours},
                               ref_order, our_order, same_best, bool(labels) and ref_order[-1] == our_order[-1],
                               agree, disagree, extra_tests, tested)

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.experiments.spec import Cell, ExperimentSpec, SectionSpec
-from metaswarm.experiments.stats import a12, average_ranks, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
+from metaswarm.experiments.stats import vd_a12, average_ranks, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
 from metaswarm.experiments.store import Store, Task
 from metaswarm.experiments.report.comparisons import check_claim, compare_reference
 from metaswarm.experiments.report.model import ExperimentReport, FriedmanResult, GroupReport, PairComparison, RowStats, SectionReport
@@ -177,11 +177,11 @@ def test_against(rows: list[RowStats], baseline: str, alpha: float, named: bool 
           if r.feasible_runs is not None and base.feasible_runs is not None else math.nan for r in others]
     for r, p, q, f, fq in zip(others, ps, holm(ps), fs, holm(fs)):
         r.p_value, r.p_holm, r.p_feasible, r.p_feasible_holm = p, q, f, fq
-        r.a12 = a12(r.costs, base.costs)
+        r.vd_a12 = vd_a12(r.costs, base.costs)
         if math.isnan(q):
             r.verdict = "too few runs to test"
         elif q < alpha:
-            r.verdict = "lower cost" if r.a12 > 0.5 else "higher cost"
+            r.verdict = "lower cost" if r.vd_a12 > 0.5 else "higher cost"
         else:
             r.verdict = "no significant difference"
     base.verdict = "baseline" if named else "best (lowest mean)"

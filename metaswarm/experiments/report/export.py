@@ -47,7 +47,7 @@ def row_json(section_name: str, group: GroupReport, r: RowStats) -> dict[str, An
         "feasible_share": r.feasible_share, "feasible_recheck_share": r.recheck_share,
         "feasible_ci_low": None if r.feasible_ci is None else _num(r.feasible_ci[0]),
         "feasible_ci_high": None if r.feasible_ci is None else _num(r.feasible_ci[1]),
-        "baseline": group.baseline, "p_value": _num(r.p_value), "p_holm": _num(r.p_holm), "a12": _num(r.a12),
+        "baseline": group.baseline, "p_value": _num(r.p_value), "p_holm": _num(r.p_holm), "vd_a12": _num(r.vd_a12),
         "p_feasible": _num(r.p_feasible), "p_feasible_holm": _num(r.p_feasible_holm),
         **{f"{k}_share": v for k, v in r.shares.items()},
         "verdict": r.verdict, "rank": group.ranks[r.row], "best_run_seed": r.best_seed, "best_run_record": r.best_record,
@@ -74,7 +74,7 @@ def ordering_facts(c: OrderingComparison) -> dict[str, Any]:
     return {"reference_order": c.reference_order, "our_order": c.our_order, "same_best": c.same_best,
             "same_worst": c.same_worst, "pairs_agreeing": c.pairs_agreeing, "pairs": c.pairs,
             "identical": c.identical,
-            "extra_tests": [{"pair": list(t.pair), "p": t.p, "p_holm": t.p_holm, "a12": t.a12} for t in c.extra_tests]}
+            "extra_tests": [{"pair": list(t.pair), "p": t.p, "p_holm": t.p_holm, "vd_a12": t.vd_a12} for t in c.extra_tests]}
 
 
 def reference_json(ref: ReferenceComparison) -> dict[str, Any]:

@@ -173,7 +173,7 @@ def _tests_sentence(section: SectionSpec) -> str:
     against = f"{section.reports.baseline} (the baseline)" if section.reports.baseline else "the best (lowest mean)"
     return (f"Tests of each {what} against {against}: two-sided Wilcoxon rank-sum of the final costs (exact "
             f"up to {EXACT_UP_TO} runs) and, for the feasible shares, Fisher's exact test, each Holm-corrected "
-            f"over the group, significance level {section.reports.alpha:g}; A12 is the probability that a run "
+            f"over the group, significance level {section.reports.alpha:g}; the Vargha–Delaney A12 (VD A12) is the probability that a run "
             f"of the row ends with a lower cost than a run of {against.split(' (')[0]} (0.5: no difference). "
             f"Feasible shares with Wilson 95% intervals.")
 
@@ -197,7 +197,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
             head.append(f"p feasible (Fisher vs {against}, Holm)")
     head += list(section.reports.shares)
     if tests:
-        head += [f"p (rank-sum vs {against})", "p (Holm)", f"A12 vs {against}", "verdict"]
+        head += [f"p (rank-sum vs {against})", "p (Holm)", f"Vargha–Delaney A12 vs {against}", "verdict"]
     rows = [_row_cells(section, g, r, show_feasible, show_unspent, show_recheck, tests) for r in g.rows]
     md += [_table(head, rows), ""]
     if g.pairs:
@@ -238,7 +238,7 @@ def _row_cells(section: SectionSpec, g: GroupReport, r: RowStats, show_feasible:
     cells += ["–" if r.shares.get(k) is None else f"{100 * r.shares[k]:.0f}%" for k in section.reports.shares]
     if tests:
         cells += ["" if is_base else _fmt_p(r.p_value), "" if is_base else _fmt_p(r.p_holm),
-                  "" if is_base else f"{r.a12:.2f} ({effect_words(r.a12)})" if not math.isnan(r.a12) else "–",
+                  "" if is_base else f"{r.vd_a12:.2f} ({effect_words(r.vd_a12)})" if not math.isnan(r.vd_a12) else "–",
                   r.verdict]
     return cells
 
@@ -282,11 +282,11 @@ def _baseline_markdown(section: SectionSpec, groups: list[GroupReport]) -> list[
             cost_sig = r.p_holm < alpha
             feas_sig = r.p_feasible_holm < alpha
             mark = ("*" if cost_sig else "") + ("†" if feas_sig else "")
-            cells.append(f"{share}, {_fmt(r.stats['median'])}, A12 {r.a12:.2f}{mark}")
+            cells.append(f"{share}, {_fmt(r.stats['median'])}, VD A12 {r.vd_a12:.2f}{mark}")
             if cost_sig or feas_sig:
                 what = []
                 if cost_sig:
-                    what.append(f"{'lower' if r.a12 > 0.5 else 'higher'} cost (A12 {r.a12:.2f}, Holm {_p_is(r.p_holm)})")
+                    what.append(f"{'lower' if r.vd_a12 > 0.5 else 'higher'} cost (VD A12 {r.vd_a12:.2f}, Holm {_p_is(r.p_holm)})")
                 if feas_sig:
                     b = next(x for x in g.rows if x.row == base)
                     what.append(f"feasible {100 * r.feasible_share:.0f}% vs {100 * b.feasible_share:.0f}% "
@@ -294,7 +294,7 @@ def _baseline_markdown(section: SectionSpec, groups: list[GroupReport]) -> list[
                 differs.setdefault(label, []).append(f"{g.title}: {', '.join(what)}")
         table.append(cells)
     md = [f"#### Every row against {base}", "",
-          f"Feasible share, median final cost and A12 against {base} (the probability that a run of the row "
+          f"Feasible share, median final cost and the Vargha–Delaney A12 (VD A12) against {base} (the probability that a run of the row "
           f"ends lower than a run of {base}); * marks a Holm-corrected rank-sum p < {alpha:g}, † a "
           f"Holm-corrected Fisher p < {alpha:g} for the feasible share.", "",
           _table(["row"] + [g.title for g in groups], table), ""]
@@ -369,8 +369,8 @@ def _reference_markdown(ref: ReferenceComparison) -> list[str]:
         if c.extra_tests:
             md += [f"Pairs the words above test that the table of {p_label} does not (rank-sum, Holm-corrected "
                    f"over these pairs):", ""]
-            md += [_table(["pair", "p (rank-sum)", "p (Holm)", "A12 (first vs second)"],
-                          [[f"{t.pair[0]} vs {t.pair[1]}", _fmt_p(t.p), _fmt_p(t.p_holm), f"{t.a12:.2f}"]
+            md += [_table(["pair", "p (rank-sum)", "p (Holm)", "Vargha–Delaney A12 (first vs second)"],
+                          [[f"{t.pair[0]} vs {t.pair[1]}", _fmt_p(t.p), _fmt_p(t.p_holm), f"{t.vd_a12:.2f}"]
                            for t in c.extra_tests]), ""]
     if ref.stand_in is not None:
         md += _stand_in_markdown(ref, ref.stand_in)

@@ -49,7 +49,7 @@ class RowStats:
     shares: dict[str, float | None] = field(default_factory=dict)
     p_value: float = math.nan
     p_holm: float = math.nan
-    a12: float = math.nan
+    vd_a12: float = math.nan
     p_feasible: float = math.nan
     p_feasible_holm: float = math.nan
     verdict: str = ""
@@ -121,7 +121,7 @@ class ExtraTest:
     pair: tuple[str, str]
     p: float
     p_holm: float
-    a12: float
+    vd_a12: float
 
 
 @dataclass
