@@ -1,10 +1,10 @@
-"""Boundary handling: bring positions that left the box back into it (spec A2, A19).
+"""Boundary handling: bring positions that left the box back into it (spec A2, A19b, A19c).
 
 Every named algorithm takes ``boundary = "random_reinit" | "clip" | "reflect"`` (random
 re-initialisation by default, A2 revised) and ``boundary_velocity = "keep" | "zero" |
 "reverse"``; in a composed pipeline, put one of these operators after each step that moves
 positions. Each operator takes ``velocity``: what happens to the velocity ``V`` of a component
-it moved (A19): ``keep`` it, set it to ``zero``, or ``reverse`` it.
+it moved (A19c): ``keep`` it, set it to ``zero``, or ``reverse`` it.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from metaswarm.base.errors import ConfigError
 from metaswarm.core.operator import Operator
 
-#: What a boundary operator does to the velocity of a component it moved (spec A19).
+#: What a boundary operator does to the velocity of a component it moved (spec A19c).
 VelocityReset = Literal["keep", "zero", "reverse"]
 
 
@@ -49,7 +49,7 @@ def reinit_kernel(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, u: np.nda
 
 def reset_velocity(V: np.ndarray, moved: np.ndarray, velocity: str) -> np.ndarray:
     """``V`` with the components where ``moved`` is true set to zero (``"zero"``) or negated
-    (``"reverse"``); ``"keep"`` returns ``V`` itself (spec A19)."""
+    (``"reverse"``); ``"keep"`` returns ``V`` itself (spec A19c)."""
     if velocity == "keep":
         return V
     return np.where(moved, 0.0 if velocity == "zero" else -V, V)
@@ -58,12 +58,12 @@ def reset_velocity(V: np.ndarray, moved: np.ndarray, velocity: str) -> np.ndarra
 class BoundaryParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     velocity: VelocityReset = Field(
-        "keep", description="velocity of a component the operator moved: keep, zero or reverse (A19)"
+        "keep", description="velocity of a component the operator moved: keep, zero or reverse (A19c)"
     )
 
 
 class _Boundary(Operator):
-    """Base of the boundary operators: ``bounded(X, ctx)`` plus the velocity reset (A19).
+    """Base of the boundary operators: ``bounded(X, ctx)`` plus the velocity reset (A19c).
 
     With ``velocity`` other than ``keep``, and velocities in the state, every component whose
     position the operator changed gets its velocity set to zero or reversed.

@@ -5,7 +5,7 @@ range is declared once) and :class:`SwarmParams`; :func:`configured` then builds
 operators from the algorithm's validated values, refusing a field that two operators share
 unless the algorithm says so.
 
-Reading sets (spec A19): ``readings = "literal"`` selects a named set of parameter values at
+Reading sets (spec A19a–A19i): ``readings = "literal"`` selects a named set of parameter values at
 once (the first readings of the paper); fields given explicitly beside it win. A reading set
 is just a dict of parameter values, declared by the parameter model as ``reading_sets``.
 """
@@ -41,7 +41,7 @@ class SwarmParams(Params):
 
     readings: str = Field(
         "default",
-        description="named set of readings (A19): 'default' or 'literal' (the first readings: clip, scalar rand)",
+        description="named set of readings (A19a–A19i): 'default' or 'literal' (the first readings: clip, scalar rand)",
     )
     population_size: int = Field(150, ge=2, description="population size Np")
     planned_iterations: int = Field(
@@ -50,7 +50,7 @@ class SwarmParams(Params):
     )
     boundary: Boundary = Field("random_reinit", description="boundary handling after every move (A2)")
     boundary_velocity: VelocityReset = Field(
-        "keep", description="velocity of a component the boundary handling moved: keep, zero or reverse (A19)"
+        "keep", description="velocity of a component the boundary handling moved: keep, zero or reverse (A19c)"
     )
 
     @model_validator(mode="before")
@@ -76,7 +76,7 @@ class SwarmParams(Params):
 
 
 class VelocitySwarmParams(SwarmParams):
-    """A swarm with velocities (PIO, PPPIO, PSO): adds the initial velocity scale (spec A5, A19)."""
+    """A swarm with velocities (PIO, PPPIO, PSO): adds the initial velocity scale (spec A5, A19i)."""
 
     velocity_scale: float = Field(
         0.1, ge=0, description="initial velocities uniform in ±scale·(ub − lb) (A5): 0.1, or 0, or 1"

@@ -97,7 +97,7 @@ def algorithm_tags(model, optimizer) -> frozenset[str]:
     optimizer it builds.
 
     ``may_leave_box`` (the optimizer declares it); ``has_params`` (a parameter model with
-    fields); ``reading_sets`` (the model declares named reading sets, spec A19);
+    fields); ``reading_sets`` (the model declares named reading sets, spec A19a–A19i);
     ``population_size`` (the model has that field).
     """
     tags = set()

@@ -286,7 +286,7 @@ def check_progress_on_shifted_sphere(name, algorithm, params=None, convergence_e
 # ------------------------------------------------------------------------------------- the parameter model
 @conformance_check("algorithm", needs=("reading_sets",))
 def check_reading_sets_name_model_fields(name, algorithm, params=None):
-    """Every reading set (spec A19) names only fields of the algorithm's parameter model, with
+    """Every reading set (spec A19a–A19i) names only fields of the algorithm's parameter model, with
     values the model accepts."""
     model = algorithm_model(algorithm)
     for set_name, values in model.reading_sets.items():

@@ -15,7 +15,7 @@ from pydantic import BaseModel
 
 from metaswarm.base.errors import UnknownNameError
 
-SPEC_ITEM = re.compile(r"\b[ACU]\d{1,2}\b")
+SPEC_ITEM = re.compile(r"\b[ACU]\d{1,2}[a-i]?\b")
 KINDS = (("algorithm", "algorithms"), ("operator", "operators"), ("problem", "problems"),
          ("constraint method", "constraint_methods"))
 #: Kinds whose registered object is a class with a ``Params`` model and a docstring of its own.

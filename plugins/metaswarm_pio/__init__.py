@@ -5,7 +5,7 @@ Operators: ``map_compass`` (Eqs. 16–17), ``landmark_halving`` (Eqs. 18–20),
 :mod:`metaswarm_predator_prey`, which ``pppio`` requires. Algorithms: ``pio``
 (basic PIO, two phases) and ``pppio`` (predator-prey PIO), compositions of these operators.
 Equations are those of the PPPIO paper (Zhang & Duan); the readings A1–A19 are those of
-``docs/readings.md``; every reading of A19 is a parameter (``docs/algorithms.md``).
+``docs/readings.md``; every reading of A19a–A19i is a parameter (``docs/algorithms.md``).
 """
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ def map_compass(X: np.ndarray, V: np.ndarray, x_g: np.ndarray, decay: float, r: 
 
     Arguments: ``x_g`` is ``X_g``, the best position found so far (A1); ``decay`` the velocity
     factor of this iteration, ``e^(−R·t)`` as printed (see :func:`velocity_decay` for the other
-    readings, A19); ``r`` the random numbers ``r_1``, shape ``(n, d)`` (one per component, A3)
+    readings, A19d); ``r`` the random numbers ``r_1``, shape ``(n, d)`` (one per component, A3)
     or ``(n, 1)`` (one per pigeon, the first reading).
     """
     V_new = V * decay + r * (x_g - X)
@@ -57,7 +57,7 @@ def map_compass(X: np.ndarray, V: np.ndarray, x_g: np.ndarray, decay: float, r: 
 
 
 def velocity_decay(R: float, t: int, progress: float, reading: str) -> float:
-    """The velocity factor of Eq. 16 at iteration ``t`` under one of its readings (A19).
+    """The velocity factor of Eq. 16 at iteration ``t`` under one of its readings (A19d).
 
     ``"iteration"``: ``e^(−R·t)`` as printed, ``t`` the iteration (A17); ``"step"``:
     ``e^(−R)`` at every step, so that ``V`` compounds to ``e^(−R·t)``; ``"progress"``:
@@ -102,5 +102,5 @@ def landmark_weight(s: float, progress: float) -> float:
 
 
 def printed_landmark_weight(s: float, t: int, planned: int) -> float:
-    """``ω = (s + (1 − s)·t)/Nc``: Eq. 25 as printed (A9, A19), which starts ω near 0."""
+    """``ω = (s + (1 − s)·t)/Nc``: Eq. 25 as printed (A9, A19e), which starts ω near 0."""
     return (s + (1.0 - s) * t) / planned

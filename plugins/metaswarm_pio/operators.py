@@ -3,7 +3,7 @@
 Each operator draws its random numbers from ``ctx.rng`` and returns new arrays; it never
 modifies the state. Registered names: ``map_compass``, ``landmark_halving``,
 ``parallel_landmark`` (``predator_prey`` and ``prey_selection`` are the plugin
-:mod:`metaswarm_predator_prey`, shared with PSO). Every reading of spec A19 that
+:mod:`metaswarm_predator_prey`, shared with PSO). Every reading of spec A19a–A19i that
 belongs to an operator is one of its parameters, with the default in the first place of its
 ``Literal``; the operator computes schedules (decays, ω) and passes them to the kernels.
 """
@@ -25,7 +25,7 @@ from .kernels import (
     printed_landmark_weight, velocity_decay, weighted_center,
 )
 
-#: Shape of each ``rand`` of Eqs. 16, 20 and 26 (A3 revised, A19).
+#: Shape of each ``rand`` of Eqs. 16, 20 and 26 (A3 revised, A19a).
 RandShape = Literal["per_component", "per_individual"]
 
 
@@ -62,7 +62,7 @@ class MapCompassParams(RandParams):
     R: float = Field(0.2, gt=0, description="map and compass factor R of Eq. 16")
     decay: Literal["iteration", "step", "progress"] = Field(
         "iteration",
-        description="velocity factor of Eq. 16 (A19): exp(-R t) as printed, exp(-R) per step, or exp(-R t/Nc)",
+        description="velocity factor of Eq. 16 (A19d): exp(-R t) as printed, exp(-R) per step, or exp(-R t/Nc)",
     )
 
 
@@ -71,7 +71,7 @@ class MapCompass(VelocityOperator):
 
     ``V ← V·e^(−R·t) + rand·(X_g − X)``, ``X ← X + V`` with ``X_g = state.best_x`` (A1),
     ``t = state.iteration``. ``rand`` is drawn per component (A3) or per pigeon
-    (``rand = "per_individual"``); the velocity factor follows ``decay`` (A19, see
+    (``rand = "per_individual"``); the velocity factor follows ``decay`` (A19d, see
     :func:`~metaswarm_pio.kernels.velocity_decay`). Sets ``X`` and ``V``; a run whose
     initialisation made no velocities starts from ``V = 0``.
     """
@@ -129,7 +129,7 @@ class ParallelLandmarkParams(RandParams):
     c: float = Field(0.5, gt=0, lt=1, description="share c of the pigeons that give the centre X_c (Eq. 23)")
     s: float = Field(0.2, gt=0, lt=1, description="start s of the landmark weight omega = s + (1 - s) t/Nc (Eq. 25)")
     omega: Literal["from_s", "printed"] = Field(
-        "from_s", description="omega of Eq. 25: s + (1 - s) t/Nc (A9) or, as printed, (s + (1 - s) t)/Nc (A19)"
+        "from_s", description="omega of Eq. 25: s + (1 - s) t/Nc (A9) or, as printed, (s + (1 - s) t)/Nc (A19e)"
     )
 
 
@@ -140,7 +140,7 @@ class ParallelLandmark(Operator):
     :func:`~metaswarm_pio.kernels.landmark_count`; C9) give the fitness-weighted centre ``X_c``
     (Eq. 24, :func:`ranked_center`); every pigeon moves ``X ← X + rand·ω·(X_c − X)`` (Eq. 26) with
     ``ω = s + (1 − s)·t/Nc`` (Eq. 25, A9; ``omega = "printed"``: ``(s + (1 − s)·t)/Nc``,
-    A19), ``Nc = ctx.planned_iterations`` (A17); ``rand`` per component (A3) or per pigeon.
+    A19e), ``Nc = ctx.planned_iterations`` (A17); ``rand`` per component (A3) or per pigeon.
     The population size does not change.
     """
 

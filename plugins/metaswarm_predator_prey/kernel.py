@@ -27,7 +27,7 @@ def predator_prey(
     Per dimension (A12, the default): ``δ = z − p``, ``z ← z + sign(δ)·ρ'·e^(−|δ|)`` (Eq. 22,
     the second case's sign read as ``+``); with ``euclidean``: ``z ← z + ρ'·e^(−‖δ‖)·δ/‖δ‖``,
     along the unit direction away from the predator (a prey on the predator stays). The push
-    is ``ρ' = push_decay·rho_push`` (A19: its own ``ρ``, optionally decaying).
+    is ``ρ' = push_decay·rho_push`` (A19h: its own ``ρ``, optionally decaying).
 
     Arguments: ``costs`` pick the worst pigeon; ``scale`` (d,); ``u`` (d,); ``rho`` the
     predator's offset of Eq. 21, ``rho_push`` the push of Eq. 22 (A14); ``offset_decay`` and

@@ -20,21 +20,21 @@ class PredatorPreyParams(Params):
     rho: float = Field(
         0.05, gt=0, description="rho of Eq. 21: the predator's offset from the worst pigeon (A14), in 'coordinates' units"
     )
-    rho_push: float = Field(0.05, gt=0, description="rho of Eq. 22: how far the prey are pushed (A14, A19)")
-    push_decay: bool = Field(False, description="the push of Eq. 22 shrinks with (1 - t/Nc), as the offset does (A19)")
+    rho_push: float = Field(0.05, gt=0, description="rho of Eq. 22: how far the prey are pushed (A14, A19h)")
+    push_decay: bool = Field(False, description="the push of Eq. 22 shrinks with (1 - t/Nc), as the offset does (A19h)")
     worst_becomes_predator: bool = Field(
         True, description="the worst pigeon takes the predator's position (else it stays where it is)"
     )
     coordinates: Literal["normalised", "raw"] = Field(
         "normalised",
-        description="distances of Eq. 22 in the box normalised to [0, 1] per dimension (A10) or in the problem's units",
+        description="distances of Eq. 22 in the box normalised to [0, 1] per dimension (A10, A19f) or in the problem's units",
     )
     distance: Literal["per_dimension", "euclidean"] = Field(
-        "per_dimension", description="Eq. 22 per dimension (A12) or by Euclidean distance along a unit direction"
+        "per_dimension", description="Eq. 22 per dimension (A12, A19f) or by Euclidean distance along a unit direction"
     )
     acceptance: Literal["always", "greedy"] = Field(
         "always",
-        description="the prey always move (A13) or keep a move only if it improves (needs prey_selection after evaluate)",
+        description="the prey always move (A13, A19g) or keep a move only if it improves (needs prey_selection after evaluate)",
     )
 
 
@@ -47,7 +47,7 @@ class PredatorPrey(Operator):
     move (A13). ``ρ = ρ' = 0.05`` (A14). Composes with any swarm: ``pp-pso`` puts it after
     PSO's move.
 
-    The readings of A19, each a parameter: ``rho`` (Eq. 21) and ``rho_push`` (``ρ'``, Eq. 22)
+    The readings of A19f–A19h, each a parameter: ``rho`` (Eq. 21) and ``rho_push`` (``ρ'``, Eq. 22)
     apart, ``push_decay`` (``ρ'·(1 − t/Nc)``), ``distance = "euclidean"``, ``acceptance =
     "greedy"`` (the state keeps the positions before the move in ``parent_X``,
     ``parent_cost``; put ``prey_selection`` after the evaluation), and ``coordinates =
