@@ -5,7 +5,7 @@ operators, no engine. It makes the same numpy calls and the same random draws, i
 order, as the algorithm registered under the same name with its default hyperparameters
 and the ``literal`` reading set (one ``rand`` per pigeon, ``clip`` boundary handling: the
 first readings, A2, A3), so a run with the same seed gives exactly the same best cost
-(``tests/test_alg_bare.py`` checks this). That makes the timing ratio a measure of framework
+(``tests/plugins/test_alg_bare.py`` checks this). That makes the timing ratio a measure of framework
 overhead alone.
 
 Every function has the signature ``loop(f, lower, upper, n, iterations, seed) -> (best_cost, best_x)``

@@ -10,7 +10,7 @@ double-precision Eq. (1) (``problems/metaswarm_ucav/terrain.py`` of the same com
 evaluates ``r`` with ``hypot`` and in another order, so its last bits differ). The scenario's
 constants are today's: ``Z_min`` of the bundled cases, from today's Eq. (1), is 3 ulp below the
 commit's, so ``C_altitude`` and ``F`` can differ from the commit's in the last bits.
-``tests/test_ucav_sampled_baseline.py`` checks that this file, given the commit's ``Z_min`` and
+``tests/ucav/test_ucav_sampled_baseline.py`` checks that this file, given the commit's ``Z_min`` and
 ``Z_max``, gives the same costs, bit for bit, as that commit's own code on paths of the three
 bundled cases (skipped when the git history is not there).
 

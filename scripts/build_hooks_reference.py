@@ -3,7 +3,7 @@
     python scripts/build_hooks_reference.py          # rewrite docs/hooks.md
     python scripts/build_hooks_reference.py --check  # exit 1 if docs/hooks.md is not up to date
 
-tests/test_docs.py runs the check, so the page never drifts from ``metaswarm.registry.hookspecs``.
+tests/docs/test_docs.py runs the check, so the page never drifts from ``metaswarm.registry.hookspecs``.
 """
 
 from __future__ import annotations

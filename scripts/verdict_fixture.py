@@ -1,10 +1,10 @@
-"""Write the stored-paths fixture of the certified verdict (``tests/data/reproduce_best_paths.json``).
+"""Write the stored-paths fixture of the certified verdict (``tests/ucav/data/reproduce_best_paths.json``).
 
-    python scripts/verdict_fixture.py RESULTS_DIR [--out tests/data/reproduce_best_paths.json]
+    python scripts/verdict_fixture.py RESULTS_DIR [--out tests/ucav/data/reproduce_best_paths.json]
 
 ``RESULTS_DIR`` is the output of ``metaswarm reproduce [--full]``. The fixture holds the best
 solution of every cell of every UCAV section (from ``summary.json``'s ``best_run_record``), with
-its problem, the run's best cost and the verdict its record carries. ``tests/test_ucav_certified.py``
+its problem, the run's best cost and the verdict its record carries. ``tests/ucav/test_ucav_certified.py``
 checks that the search, ``evaluate`` at steps 0.5, 0.1 and 0.01, the solution metrics and
 ``path.json`` all give that verdict.
 """
@@ -44,7 +44,7 @@ def best_paths(results: Path) -> list[dict]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="output directory of metaswarm reproduce")
-    parser.add_argument("--out", type=Path, default=Path("tests/data/reproduce_best_paths.json"))
+    parser.add_argument("--out", type=Path, default=Path("tests/ucav/data/reproduce_best_paths.json"))
     args = parser.parse_args(argv)
     paths = best_paths(args.results)
     command = json.loads((args.results / "summary.json").read_text())["invocation"].get("command", "metaswarm reproduce")

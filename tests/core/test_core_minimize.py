@@ -193,33 +193,33 @@ def test_message_for_runs_without_a_finite_cost():
 
 
 def test_problem_reference_builds_a_function_problem():
-    p = problem_from_reference("tests.test_core_minimize:sphere_point", {"bounds": [[-2, 2]] * 3})
+    p = problem_from_reference("tests.core.test_core_minimize:sphere_point", {"bounds": [[-2, 2]] * 3})
     assert p.dimension == 3 and not p.vectorized and p.evaluate(np.ones((2, 3))).tolist() == [0.0, 0.0]
     for ref, params, words in [
         ("nosuchmodule_xyz:f", {"bounds": [[0, 1]]}, "cannot import module"),
-        ("tests.test_core_minimize:nothing", {"bounds": [[0, 1]]}, "has no attribute"),
-        ("tests.test_core_minimize:sphere_point", {}, "needs 'bounds'"),
-        ("tests.test_core_minimize:sphere_point", {"bounds": [[0, 1]], "dim": 3}, "unknown parameter"),
+        ("tests.core.test_core_minimize:nothing", {"bounds": [[0, 1]]}, "has no attribute"),
+        ("tests.core.test_core_minimize:sphere_point", {}, "needs 'bounds'"),
+        ("tests.core.test_core_minimize:sphere_point", {"bounds": [[0, 1]], "dim": 3}, "unknown parameter"),
         ("justaname:", {}, "module:function"),
-        ("tests.test_core_minimize:not_a_problem", {}, "needs the parameter 'bounds'"),
-        ("tests.test_core_minimize:CUBE", {"dim": 2}, "is a Problem object and takes no parameters, got dim"),
-        ("tests.test_core_minimize:math", {}, "is a module, not a problem or a function"),
+        ("tests.core.test_core_minimize:not_a_problem", {}, "needs the parameter 'bounds'"),
+        ("tests.core.test_core_minimize:CUBE", {"dim": 2}, "is a Problem object and takes no parameters, got dim"),
+        ("tests.core.test_core_minimize:math", {}, "is a module, not a problem or a function"),
     ]:
         with pytest.raises(ConfigError, match=words):
             problem_from_reference(ref, params)
 
 
 def test_problem_references_to_factories_classes_and_objects():
-    made = problem_from_reference("tests.test_core_minimize:cube_problem", {"dim": 4})
+    made = problem_from_reference("tests.core.test_core_minimize:cube_problem", {"dim": 4})
     assert isinstance(made, FunctionProblem) and made.dimension == 4 and made.name == "cube"
-    nested = problem_from_reference("tests.test_core_minimize:FACTORIES.cube", {"dim": 2})  # attribute of an attribute
+    nested = problem_from_reference("tests.core.test_core_minimize:FACTORIES.cube", {"dim": 2})  # attribute of an attribute
     assert (nested.name, nested.dimension) == ("cube", 2)
-    with pytest.raises(ConfigError, match=r"^problem 'tests.test_core_minimize:FACTORIES.nope': module "
-                                          r"'tests.test_core_minimize' has no attribute 'FACTORIES.nope'$"):
-        problem_from_reference("tests.test_core_minimize:FACTORIES.nope", {})
-    same = problem_from_reference("tests.test_core_minimize:CUBE", {})  # the object itself, as it is
+    with pytest.raises(ConfigError, match=r"^problem 'tests.core.test_core_minimize:FACTORIES.nope': module "
+                                          r"'tests.core.test_core_minimize' has no attribute 'FACTORIES.nope'$"):
+        problem_from_reference("tests.core.test_core_minimize:FACTORIES.nope", {})
+    same = problem_from_reference("tests.core.test_core_minimize:CUBE", {})  # the object itself, as it is
     assert type(same).__name__ == "FunctionProblem" and (same.name, same.dimension) == ("cube", 3)
-    box = problem_from_reference("tests.test_core_minimize:Box", {"dim": 5})
+    box = problem_from_reference("tests.core.test_core_minimize:Box", {"dim": 5})
     assert (box.name, box.dimension) == ("box", 5) and box.evaluate(np.ones((1, 5))).tolist() == [0.0]
 
 
@@ -229,14 +229,14 @@ def test_a_function_reference_in_run_and_experiment_files(tmp_path, capsys):
     from metaswarm.cli.main import main
     from metaswarm.experiments import load_experiment, run_experiment
 
-    assert main(["run", "--problem", "tests.test_core_minimize:sphere_point", "--problem-set", "bounds=[[-2,2],[-2,2]]",
+    assert main(["run", "--problem", "tests.core.test_core_minimize:sphere_point", "--problem-set", "bounds=[[-2,2],[-2,2]]",
                  "--algorithm", "pso", "--set", "population_size=8", "--iterations", "5", "--seed", "1", "--json",
                  "--quiet"]) == 0
     data = json.loads(capsys.readouterr().out)
     direct = ms.minimize(sphere_point, [(-2, 2)] * 2, algorithm="pso", population_size=8, iterations=5, seed=1)
-    assert data["best_x"] == direct.best_x.tolist() and data["problem"] == "tests.test_core_minimize:sphere_point"
+    assert data["best_x"] == direct.best_x.tolist() and data["problem"] == "tests.core.test_core_minimize:sphere_point"
     spec = tmp_path / "own.toml"
-    spec.write_text('title = "own"\nruns = 2\nseed = 1\n[[problems]]\nname = "tests.test_core_minimize:sphere_batch"\n'
+    spec.write_text('title = "own"\nruns = 2\nseed = 1\n[[problems]]\nname = "tests.core.test_core_minimize:sphere_batch"\n'
                     'label = "bowl"\nbounds = [[-2, 2], [-2, 2]]\nvectorized = true\n'
                     '[[algorithms]]\nname = "pso"\npopulation_size = 8\n[termination]\niterations = 5\n')
     report = run_experiment(load_experiment(spec), tmp_path / "out", workers=1, progress=False)

@@ -23,7 +23,7 @@ from test_ucav_cost import random_paths
 #: installs packages or runs another checkout: the slow tier (tests/README.md)
 pytestmark = pytest.mark.slow
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: The commit whose ``problems/metaswarm_ucav/cost.py`` the baseline reproduces (its docstring).
 COMMIT = "66c42e4c74e1a9a5631dc31ad0a0d340b53a87dd"
 STEPS = (0.5, 0.1)

@@ -247,7 +247,7 @@ def test_the_guide_lists_every_check_once_by_kind():
 
     from metaswarm.testing import all_checks
 
-    guide = (Path(__file__).resolve().parents[1] / "docs" / "writing-a-plugin.md").read_text(encoding="utf-8")
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "writing-a-plugin.md").read_text(encoding="utf-8")
     section = guide[guide.index("## Test it with the conformance suite"):guide.index("## Rules a plugin follows")]
     parts = dict(zip(("operator", "algorithm", "problem"),
                      (section.split("The operator checks")[1].split("The algorithm checks")[0],

@@ -1,5 +1,5 @@
 """The report of a tiny experiment, byte for byte: REPORT.md, summary.json and summary.csv of
-tests/data/golden_report/golden.toml (a comparison with a baseline, pairs, a reference with a
+tests/experiments/data/golden_report/golden.toml (a comparison with a baseline, pairs, a reference with a
 stand-in and a claim; a sweep) against the files kept beside it.
 
 The files were written by the report before it was split into a model and its renderers, so
@@ -7,7 +7,7 @@ this test holds the split to the same output. The run times and CPU times of the
 replaced by fixed numbers (they are the only figures that depend on the machine). Regenerate,
 after a change that is meant to change the report, with::
 
-    METASWARM_REGENERATE_GOLDEN=1 .venv/bin/python -m pytest -q -p no:cacheprovider tests/test_exp_golden.py
+    METASWARM_REGENERATE_GOLDEN=1 .venv/bin/python -m pytest -q -p no:cacheprovider tests/experiments/test_exp_golden.py
 """
 
 import os

@@ -9,7 +9,7 @@ import pytest
 
 from metaswarm import MaxIterations, get_registry
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def _load(name):

@@ -116,7 +116,7 @@ def test_random_paths_certified_verdict_matches_dense_sampling(seed, k):
 
 
 def test_stored_reproduce_paths_get_one_verdict_everywhere():
-    """The best paths of ``metaswarm reproduce`` (tests/data): the verdict recorded by the run (the
+    """The best paths of ``metaswarm reproduce`` (tests/ucav/data): the verdict recorded by the run (the
     search), that of evaluate at 0.5, 0.1, 0.01, the figures' and the re-check all agree."""
     from metaswarm.registry import get_registry
     from metaswarm_ucav.output.report import path_record, solution_metrics

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "metaswarm"
+PACKAGE = Path(__file__).resolve().parents[2] / "metaswarm"
 
 ROOT = PACKAGE.parent
 DOC = ROOT / "docs" / "architecture.md"

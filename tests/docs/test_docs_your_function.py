@@ -5,7 +5,7 @@ from pathlib import Path
 
 from metaswarm.cli.main import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_readme_python_block_runs():

@@ -149,7 +149,7 @@ def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path
 
     from metaswarm.experiments.runner import validate_buildable
 
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "experiments.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "experiments.md").read_text()
     example = re.findall(r"```toml\n(.*?)```", doc, re.S)[0]
     spec = load_experiment(write(tmp_path, example, "study.toml"))
     validate_buildable(spec, registry)

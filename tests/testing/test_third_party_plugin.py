@@ -16,7 +16,7 @@ import pytest
 #: installs packages or runs another checkout: the slow tier (tests/README.md)
 pytestmark = pytest.mark.slow
 
-GUIDE = Path(__file__).resolve().parents[1] / "docs" / "writing-a-plugin.md"
+GUIDE = Path(__file__).resolve().parents[2] / "docs" / "writing-a-plugin.md"
 FILE_BLOCK = re.compile(r"File `([^`]+)`:\s*\n\s*```[a-z]*\n(.*?)\n```", re.S)
 
 

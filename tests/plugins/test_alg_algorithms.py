@@ -20,7 +20,7 @@ from metaswarm_pso import PsoUpdate
 
 ALGORITHMS = ["pio", "pppio", "pso", "pp-pso", "de"]
 MOVES = (MapCompass, LandmarkHalving, ParallelLandmark, PredatorPrey, PsoUpdate, DeTrial)
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pp-pso.toml"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "pp-pso.toml"
 REG = get_registry()
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from metaswarm.registry import hookspecs
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_hook_reference_is_generated_from_the_hookspecs():
