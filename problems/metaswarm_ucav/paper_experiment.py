@@ -33,6 +33,12 @@ def metaswarm_experiments():
             "(--full): the default readings and the readings that raised it in the readings study",
         ),
         ExperimentEntry(
+            "constraints",
+            EXPERIMENTS / "constraints" / "constraints.toml",
+            "every built-in algorithm with each constraint-handling method (penalty, feasibility, epsilon, "
+            "stochastic ranking) on the three cases and the real terrain, at the paper's setting",
+        ),
+        ExperimentEntry(
             "spso-terrain",
             EXPERIMENTS / "spso-terrain.toml",
             "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
