@@ -140,7 +140,7 @@ def test_missing_file_and_missing_part(tmp_path, capsys):
 
 def test_unknown_bundled_experiment(capsys):
     assert main(["reproduce", "nope"]) == 2
-    assert "unknown experiment 'nope'; known experiments: flight, paper" in capsys.readouterr().err
+    assert "unknown experiment 'nope'; known experiments: constraints, flight, paper" in capsys.readouterr().err
 
 
 def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path, registry):
