@@ -97,14 +97,27 @@ def test_bad_checkpoint_files_are_named(tmp_path):
             Checkpoint.load(path)
     from metaswarm.core.checkpoint import FORMAT, VERSION
 
+    import io
+    import json
+
+    def archive(header, content=b"{}"):
+        buffer = io.BytesIO()
+        np.savez(buffer, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8),
+                 content=np.frombuffer(content, dtype=np.uint8))
+        return buffer.getvalue()
+
     newer = tmp_path / "newer.ckpt"
-    newer.write_bytes(pickle.dumps({"format": FORMAT, "version": VERSION + 1}))
+    newer.write_bytes(archive({"format": FORMAT, "version": VERSION + 1}))
     with pytest.raises(ConfigError, match=rf"newer\.ckpt: checkpoint format version {VERSION + 1}; "
-                                          rf"this metaswarm reads version {VERSION}$"):
+                                          rf"this metaswarm reads version {VERSION}"):
         Checkpoint.load(newer)
+    from metaswarm.core.checkpoint import content_checksum
+
     partial = tmp_path / "partial.ckpt"
-    partial.write_bytes(pickle.dumps({"format": FORMAT, "version": VERSION, "iteration": 3}))
-    with pytest.raises(ConfigError, match=r"partial\.ckpt: incomplete metaswarm checkpoint$"):
+    content = json.dumps({"iteration": 3}).encode()
+    partial.write_bytes(archive({"format": FORMAT, "version": VERSION, "checksum": content_checksum(content, {})},
+                                content))
+    with pytest.raises(ConfigError, match=r"partial\.ckpt: the checkpoint: missing field\(s\) algorithm"):
         Checkpoint.load(partial)
     with pytest.raises(ConfigError, match="checkpoint_every"):
         ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=tmp_path / "x",

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from metaswarm.base.errors import ConfigError
+from metaswarm.base.errors import ConfigError, shorten
 from metaswarm.constraints.model import as_evaluation, violation as violation_of
-from metaswarm.core.checkpoint import Checkpoint
+from metaswarm.core.checkpoint import COST_RTOL, Checkpoint, evaluate_objective, fingerprint
 from metaswarm.core.ledger import RunLedger
 from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule
 from metaswarm.core.state import RunContext, SwarmState
@@ -62,17 +62,65 @@ class Run:
         self.started_rule = False
 
     # ------------------------------------------------------------------ checkpoints
+    _fingerprint: dict | None = None
+
+    def fingerprint(self) -> dict:
+        """The :func:`~metaswarm.core.checkpoint.fingerprint` of the run's problem (computed once)."""
+        if self._fingerprint is None:
+            self._fingerprint = fingerprint(self.space, self.ctx.lower, self.ctx.upper)
+        return self._fingerprint
+
     def checkpoint(self) -> Checkpoint:
         """The run's explicit state at this iteration boundary."""
         return Checkpoint(
             **self.describe(), lower=self.ctx.lower.copy(), upper=self.ctx.upper.copy(), seed=self.seed,
             rng_state=self.ctx.rng.bit_generator.state, state=self.state.copy().fields(),
             planned_iterations=self.ctx.planned_iterations, elapsed_s=time.perf_counter() - self.t0,
-            ledger=self.ledger.fields(), rule_state=self.ctx.rule.state(),
+            ledger=self.ledger.fields(), rule_state=self.ctx.rule.state(), fingerprint=dict(self.fingerprint()),
         )
 
-    def restore(self, ckpt: Checkpoint) -> None:
-        """Put the run back in the state of ``ckpt`` (an iteration boundary)."""
+    def check_resumable(self, ckpt: Checkpoint, may_leave_box: bool = False) -> None:
+        """Refuse ``ckpt`` unless it is a state this run can continue from: the same problem (by
+        its fingerprint), positions of this box, the best cost the problem gives the best
+        position, a rule state of this run's rule, and a budget not already overspent."""
+        where = f"checkpoint at iteration {ckpt.iteration}"
+        ckpt.check_fingerprint(self.fingerprint())
+        st = ckpt.state
+        lower, upper = self.ctx.lower, self.ctx.upper
+        if not may_leave_box:
+            for name in ("X", "best_x"):
+                value = st.get(name)
+                if value is not None and not np.all((value >= lower) & (value <= upper)):
+                    raise ConfigError(f"{where}: state.{name} has positions outside the problem's bounds")
+        n = st["X"].shape[0]
+        for name in self.ctx.per_individual:
+            value = st.get(name)
+            if isinstance(value, np.ndarray) and value.shape[:1] != (n,):
+                raise ConfigError(f"{where}: state.{name} has {value.shape[0] if value.ndim else 0} rows, the "
+                                  f"population {n}")
+        if not self.constrained and st["best_x"] is not None:
+            again = evaluate_objective(self.space, st["best_x"][None, :])
+            if again is not None and not np.isclose(again[0], st["best_cost"], rtol=COST_RTOL, atol=0.0):
+                raise ConfigError(f"{where}: state.best_cost = {st['best_cost']!r}, but the problem's cost of "
+                                  f"state.best_x is {float(again[0])!r}")
+        live = self.ctx.rule.state()
+        if set(ckpt.rule_state) != set(live) or not all(
+                isinstance(ckpt.rule_state[k], type(v)) or (isinstance(v, float) and type(ckpt.rule_state[k]) is int)
+                for k, v in live.items()):
+            raise ConfigError(f"{where}: rule_state {shorten(repr(ckpt.rule_state), 80)} is not a state of this run's "
+                              f"comparison rule (fields {sorted(live)})")
+        if ckpt.evaluations > self.max_fe:
+            raise ConfigError(f"{where}: {ckpt.evaluations:,} evaluations are already spent, more than the budget of "
+                              f"{int(self.max_fe):,}: nothing is left to resume; give a budget larger than "
+                              f"{ckpt.evaluations:,}")
+        if self.max_iterations is not None and ckpt.iteration > self.max_iterations:
+            raise ConfigError(f"{where}: {ckpt.iteration} iterations are already done, more than the limit of "
+                              f"{self.max_iterations}: nothing is left to resume; give more iterations")
+
+    def restore(self, ckpt: Checkpoint, may_leave_box: bool = False) -> None:
+        """Put the run back in the state of ``ckpt`` (an iteration boundary), once
+        :meth:`check_resumable` accepted it."""
+        self.check_resumable(ckpt, may_leave_box)
         self.ctx.rng.bit_generator.state = ckpt.rng_state
         self.ctx.planned_iterations = ckpt.planned_iterations
         self.state = SwarmState(**{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in ckpt.state.items()})

@@ -156,7 +156,7 @@ class Optimizer:
         self._asked = False
         self._elapsed = 0.0
         if resume is not None:
-            self._run.restore(resume)
+            self._run.restore(resume, may_leave_box=self.may_leave_box)
         self._gen = self._run.batches(resumed=resume is not None)
         self._advance(None)
         return self
