@@ -95,7 +95,7 @@ def test_bad_checkpoint_files_are_named(tmp_path):
                         (other, "not a metaswarm checkpoint")]:
         with pytest.raises(ConfigError, match=words):
             Checkpoint.load(path)
-    from metaswarm.core.checkpoint import FORMAT, VERSION
+    from metaswarm.core.checkpoint import FORMAT, VERSION, seal_archive
 
     import io
     import json
@@ -104,7 +104,7 @@ def test_bad_checkpoint_files_are_named(tmp_path):
         buffer = io.BytesIO()
         np.savez(buffer, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8),
                  content=np.frombuffer(content, dtype=np.uint8))
-        return buffer.getvalue()
+        return seal_archive(buffer.getvalue())
 
     newer = tmp_path / "newer.ckpt"
     newer.write_bytes(archive({"format": FORMAT, "version": VERSION + 1}))

@@ -18,7 +18,9 @@ uncompressed ``.npz`` archive whose member ``content`` is the JSON text of every
 replaced by ``{"$array": "a<i>"}``, tuples by ``{"$tuple": [...]}``), whose members ``a0``,
 ``a1``, ... are the numeric arrays (read with ``allow_pickle=False``) and whose member
 ``header`` is JSON ``{"format", "version", "checksum"}``, the checksum being the SHA-256 of
-the content and of every array's name, dtype, shape and bytes. A file is written atomically.
+the content and of every array's name, dtype, shape and bytes; the zip comment is the SHA-256
+of the whole archive (:func:`seal_archive`), so that no byte of the file can change unnoticed.
+``numpy.load(path, allow_pickle=False)`` opens the file. A file is written atomically.
 
 Reading validates everything before the run is touched: the checksum (a flipped bit is
 refused), every field's presence, type and shape, the counters against the history, the
@@ -107,7 +109,7 @@ class Checkpoint:
         buffer = io.BytesIO()
         np.savez(buffer, header=_text_array(json.dumps(header)), content=np.frombuffer(content, dtype=np.uint8),
                  **arrays)
-        return buffer.getvalue()
+        return seal_archive(buffer.getvalue())
 
     def save(self, path: str | Path) -> Path:
         """Write the checkpoint atomically: a reader sees the previous checkpoint or this one; a file
@@ -143,7 +145,7 @@ class Checkpoint:
     @classmethod
     def from_bytes(cls, data: bytes) -> "Checkpoint":
         """The checkpoint in ``data``, validated (see the module docstring)."""
-        header, content, arrays = _read_archive(data)
+        header, content, arrays = _read_archive(unseal_archive(data))
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise ConfigError("not a metaswarm checkpoint")
         if header.get("version") != VERSION:
@@ -421,6 +423,32 @@ def content_checksum(content: bytes, arrays: dict[str, np.ndarray]) -> str:
         h.update(json.dumps([name, a.dtype.str, list(a.shape)]).encode("ascii"))
         h.update(a.tobytes())
     return h.hexdigest()
+
+
+_END_OF_DIRECTORY = b"PK\x05\x06"
+_SEAL_SIZE = 64
+
+
+def seal_archive(archive: bytes) -> bytes:
+    """``archive`` (a zip without comment) with the SHA-256 of its bytes as its zip comment, so
+    that a change to any byte of the file, the zip's own bookkeeping included, is detected."""
+    if archive[-22:-18] != _END_OF_DIRECTORY or archive[-2:] != b"\x00\x00":
+        raise ValueError("seal_archive: expects a zip archive without a comment")
+    digest = hashlib.sha256(archive).hexdigest().encode("ascii")
+    return archive[:-2] + len(digest).to_bytes(2, "little") + digest
+
+
+def unseal_archive(data: bytes) -> bytes:
+    """The archive :func:`seal_archive` sealed, once its digest is checked."""
+    end = len(data) - _SEAL_SIZE - 22
+    if end < 0 or data[end:end + 4] != _END_OF_DIRECTORY or data[-_SEAL_SIZE - 2:-_SEAL_SIZE] != (
+            _SEAL_SIZE).to_bytes(2, "little"):
+        raise ConfigError("not a metaswarm checkpoint (unreadable, truncated or damaged)")
+    archive = data[:-_SEAL_SIZE - 2] + b"\x00\x00"
+    if hashlib.sha256(archive).hexdigest().encode("ascii") != data[-_SEAL_SIZE:]:
+        raise ConfigError("the checkpoint's checksum does not match its content: the file was changed or damaged "
+                          "after it was written")
+    return archive
 
 
 def _text_array(text: str) -> np.ndarray:

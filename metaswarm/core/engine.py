@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError, shorten
+from metaswarm.base.limits import population_size_of
 from metaswarm.constraints.model import as_evaluation, violation as violation_of
 from metaswarm.core.checkpoint import COST_RTOL, Checkpoint, evaluate_objective, fingerprint
 from metaswarm.core.ledger import RunLedger
 from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule
-from metaswarm.core.state import RunContext, SwarmState
+from metaswarm.core.state import STANDARD_FIELDS, RunContext, SwarmState
 from metaswarm.core.termination import Progress, Termination, limits
 
 #: ``callback(state, ctx)`` is called after every iteration; returning ``True`` stops the run.
@@ -92,7 +93,24 @@ class Run:
                 value = st.get(name)
                 if value is not None and not np.all((value >= lower) & (value <= upper)):
                     raise ConfigError(f"{where}: state.{name} has positions outside the problem's bounds")
+        # at an iteration boundary the state holds what setup() made and what the iterations read
+        made = {f for op in self.schedule.operators for f in getattr(op, "setup_provides", ())}
+        read = {f for op in self.schedule.operators for f in op.requires}
+        provided = set(STANDARD_FIELDS) | made | (read & {f for op in self.init.operators for f in op.provides})
+        if self.constrained:
+            provided |= {"violation", "best_violation"}
+        else:  # an unconstrained run keeps no violations beside its costs (C9, row_violation)
+            provided = {f for f in provided if not f.endswith("violation")}
+        missing = sorted(provided - set(st))
+        if missing:
+            raise ConfigError(f"{where}: state has no field(s) {', '.join(missing)}, which the algorithm's operators read")
         n = st["X"].shape[0]
+        per_pass = max([self.init.evaluations_per_pass] + [ph.pipeline.evaluations_per_pass for ph in self.schedule.phases])
+        rows = max(n, population_size_of(self) or 0)  # the largest population_size of the run's operators
+        spent = [0] + list(ckpt.ledger["history_evaluations"])
+        if any(b - a > per_pass * rows for a, b in zip(spent, spent[1:])):
+            raise ConfigError(f"{where}: ledger.history_evaluations counts more evaluations in one iteration than "
+                              f"{per_pass} evaluation step(s) of {rows} rows spend")
         for name in self.ctx.per_individual:
             value = st.get(name)
             if isinstance(value, np.ndarray) and value.shape[:1] != (n,):
