@@ -239,5 +239,6 @@ def test_a_function_reference_in_run_and_experiment_files(tmp_path, capsys):
     spec.write_text('title = "own"\nruns = 2\nseed = 1\n[[problems]]\nname = "tests.test_core_minimize:sphere_batch"\n'
                     'label = "bowl"\nbounds = [[-2, 2], [-2, 2]]\nvectorized = true\n'
                     '[[algorithms]]\nname = "pso"\npopulation_size = 8\n[termination]\niterations = 5\n')
-    report = run_experiment(load_experiment(spec), tmp_path / "out", workers=1, progress=False)
+    report = run_experiment(load_experiment(spec, allowed_modules=["tests"]), tmp_path / "out", workers=1,
+                            progress=False)
     assert "bowl" in report.read_text()

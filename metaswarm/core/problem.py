@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+import re
+from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from metaswarm.base.errors import ConfigError
+from metaswarm.base.errors import ConfigError, shorten
 from metaswarm.constraints.functions import constraint_functions
 from metaswarm.constraints.model import Evaluation
 
@@ -263,18 +266,100 @@ def start_points(x0, lower, upper) -> np.ndarray:
     return points
 
 
-def problem_from_reference(reference: str, params: dict[str, Any]) -> Problem:
+#: environment variable naming modules that run and experiment files may reference (comma-separated)
+ALLOW_MODULES_VARIABLE = "METASWARM_ALLOW_MODULES"
+_DOTTED_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+
+
+def _module_names(names: Iterable[str], where: str) -> frozenset[str]:
+    out = set()
+    for name in names:
+        name = name.strip() if isinstance(name, str) else name
+        if not isinstance(name, str) or not _DOTTED_NAME.fullmatch(name):
+            raise ConfigError(f"{where}: {shorten(repr(name), 60)} is not a module name (e.g. mymodel or pkg.models)")
+        out.add(name)
+    return frozenset(out)
+
+
+def allowed_modules(extra: Iterable[str] = ()) -> frozenset[str]:
+    """The modules the user allowed run and experiment files to reference: ``extra`` (the
+    commands' ``--allow-module NAME``) and those named in ``METASWARM_ALLOW_MODULES``
+    (comma-separated); a name that is not a module name is refused, naming where it came from."""
+    raw = os.environ.get(ALLOW_MODULES_VARIABLE, "")
+    names = [n for n in raw.split(",") if n.strip()]
+    return _module_names(extra, "--allow-module") | _module_names(names, f"environment variable {ALLOW_MODULES_VARIABLE}")
+
+
+def _is_allowed(module: str, allowed: frozenset[str]) -> bool:
+    return any(module == name or module.startswith(name + ".") for name in allowed)
+
+
+def _beside(top: str, base_dir: Path) -> Path | None:
+    """The file of top-level module ``top`` in ``base_dir`` (``top.py`` or ``top/__init__.py``), if any."""
+    for candidate in (base_dir / f"{top}.py", base_dir / top / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def check_reference(reference: str, *, allowed: Iterable[str] = (), base_dir: str | Path | None = None) -> None:
+    """Refuse a ``module:attribute`` reference of a run or experiment file unless the user allowed
+    its module: one beside the file (in ``base_dir``, found there first) or one in ``allowed``
+    (see :func:`allowed_modules`). Nothing is imported: this is the check made while the file is
+    read, so that no code named by data runs before the user allowed it (see docs/experiments.md,
+    "What a file can do"). A module beside the file has its folder added to the module search
+    path, so that the runs (in this process and in workers) import it from there."""
+    import importlib.util
+    import sys
+
+    module_name, _, attribute = reference.partition(":")
+    where = f"problem '{shorten(reference, 80)}'"
+    if not _DOTTED_NAME.fullmatch(module_name) or not _DOTTED_NAME.fullmatch(attribute):
+        raise ConfigError(f"{where}: a reference is written 'module:function' (names of letters, digits and _)")
+    if any(part.startswith("_") for part in attribute.split(".")):
+        raise ConfigError(f"{where}: names starting with '_' cannot be referenced")
+    allowed = frozenset(allowed)
+    if _is_allowed(module_name, allowed):
+        return
+    top = module_name.split(".")[0]
+    hint = (f"a run or experiment file may name a function only from a module in its own folder, or from one you "
+            f"allow: --allow-module {top} (or {ALLOW_MODULES_VARIABLE}={top})")
+    if base_dir is None:
+        raise ConfigError(f"{where}: module '{module_name}' is not allowed; {hint}")
+    base_dir = Path(base_dir).resolve()
+    file = _beside(top, base_dir)
+    if top in sys.stdlib_module_names or file is None:
+        kind = "a standard-library module" if top in sys.stdlib_module_names else f"not in {shorten(base_dir)}"
+        raise ConfigError(f"{where}: module '{module_name}' is {kind} and not allowed; {hint}")
+    if str(base_dir) not in sys.path:
+        sys.path.append(str(base_dir))
+    try:
+        found = importlib.util.find_spec(top)
+    except (ImportError, ValueError):
+        found = None
+    origin = Path(found.origin).resolve() if found is not None and found.origin else None
+    if origin != file.resolve():
+        raise ConfigError(f"{where}: the module '{top}' beside the file is shadowed by another module of that name "
+                          f"({shorten(origin) if origin else 'not importable'}); rename it")
+
+
+def problem_from_reference(reference: str, params: dict[str, Any], *, allowed: Iterable[str] | None = None,
+                           base_dir: str | Path | None = None) -> Problem:
     """The problem a ``"module:attribute"`` reference names, for run and experiment files.
 
     The attribute is a :class:`Problem`, a callable returning one (called with ``params``), or a
     plain cost function, which needs ``bounds`` (``[[low, high], ...]``) in ``params`` and may
     take ``vectorized`` (default ``false``: one point at a time) and ``name``. The module is
-    imported like any other, with the current directory searched too.
+    imported like any other, with the current directory searched too: this function trusts the
+    reference (a name written in code or typed on a command line); a file's references pass
+    :func:`check_reference` while the file is read, before this is ever called (or here, given
+    ``allowed``, the modules :func:`allowed_modules` returns, and ``base_dir``, the file's folder).
     """
     import importlib
-    import os
     import sys
 
+    if allowed is not None:  # a reference read from a file: the user's allowance first
+        check_reference(reference, allowed=allowed, base_dir=base_dir)
     module_name, _, attribute = reference.partition(":")
     where = f"problem '{reference}'"
     if not module_name or not attribute:

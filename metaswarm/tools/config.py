@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from collections.abc import Iterable
 from typing import Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_serializer, model_validator
@@ -309,11 +310,21 @@ class RunSpec(_Model):
         return result
 
 
-def load_run_spec(path: str | Path) -> RunSpec:
-    """Read a run file (TOML or JSON); errors name the file and the field."""
+def load_run_spec(path: str | Path, allowed_modules: Iterable[str] = ()) -> RunSpec:
+    """Read a run file (TOML or JSON); errors name the file and the field.
+
+    A problem named ``module:function`` must come from a module beside the file or one the user
+    allowed (``allowed_modules``, the command's ``--allow-module``, and ``METASWARM_ALLOW_MODULES``):
+    :func:`~metaswarm.core.problem.check_reference` refuses any other before anything is imported.
+    """
+    from metaswarm.core.problem import allowed_modules as allowed_from_user, check_reference
+
     data = read_mapping(path)
     try:
-        return RunSpec.model_validate(data)
+        spec = RunSpec.model_validate(data)
+        if ":" in spec.problem.name:
+            check_reference(spec.problem.name, allowed=allowed_from_user(allowed_modules), base_dir=Path(path).parent)
+        return spec
     except ConfigError as exc:
         raise ConfigError(f"{shorten(path)}: {exc}") from None
     except ValidationError as exc:

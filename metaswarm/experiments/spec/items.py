@@ -91,7 +91,8 @@ def _label(label: Any, default: str, where: str) -> str:
     return label.strip()
 
 
-def parse_problem(data: Any, where: str, base: Path | None = None, registry=None) -> ProblemItem:
+def parse_problem(data: Any, where: str, base: Path | None = None, registry=None, *,
+                  allowed_modules=()) -> ProblemItem:
     if isinstance(data, str):
         data = {"name": data}
     if not isinstance(data, dict):
@@ -100,6 +101,13 @@ def parse_problem(data: Any, where: str, base: Path | None = None, registry=None
     label = data.pop("label", None)
     run = _run_table(data.pop("run", None), where)
     spec = _validate(ProblemSpec, data, where)
+    if ":" in spec.name:  # a Python reference: allowed by the user, or refused before anything is imported
+        from metaswarm.core.problem import allowed_modules as allowed_from_user, check_reference
+
+        try:
+            check_reference(spec.name, allowed=allowed_from_user(allowed_modules), base_dir=base)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
     # the label (and so the seeds) comes from the parameters as written, not from where the file lies
     return ProblemItem(label=_label(label, spec.label, where), spec=_resolve_paths(spec, base, registry), run=run)
 

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from collections.abc import Iterable
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
@@ -47,16 +48,20 @@ class SuiteSpec(BaseModel):
         return tuple(value)
 
 
-def load_experiment(path: str | Path, registry=None) -> ExperimentSpec:
+def load_experiment(path: str | Path, registry=None, allowed_modules: Iterable[str] = ()) -> ExperimentSpec:
     """Read an experiment file (a section or a suite of section files); errors name file and field.
 
     Relative paths in it (``parts``, and problem parameters that are paths) are relative to its folder.
+    A problem named ``module:function`` must come from a module in the folder of the file that
+    names it, or one in ``allowed_modules`` (the command's ``--allow-module``) or
+    ``METASWARM_ALLOW_MODULES``; any other is refused before anything is imported.
     """
     path = Path(path)
     data = read_mapping(path)
     where = shorten(path)
     if "parts" not in data:
-        section = parse_section(data, name=path.stem, where=where, base=path.parent, registry=registry)
+        section = parse_section(data, name=path.stem, where=where, base=path.parent, registry=registry,
+                                allowed_modules=tuple(allowed_modules))
         return ExperimentSpec(section.name, section.title, section.description, (section,), str(path))
     try:
         suite = SuiteSpec.model_validate({"name": path.stem, **data})
@@ -70,7 +75,8 @@ def load_experiment(path: str | Path, registry=None) -> ExperimentSpec:
         if "parts" in part_data:
             raise ConfigError(f"{part_path}: a part cannot itself have parts")
         sections.append(parse_section(part_data, name=part_path.stem, where=shorten(part_path), defaults=defaults,
-                                      base=part_path.parent, registry=registry))
+                                      base=part_path.parent, registry=registry,
+                                      allowed_modules=tuple(allowed_modules)))
     names = [s.name for s in sections]
     for n in names:
         if names.count(n) > 1:

@@ -182,7 +182,8 @@ class SectionSpec(BaseModel):
     @classmethod
     def _problems(cls, value: Any, info: ValidationInfo) -> tuple[ProblemItem, ...]:
         context = info.context or {}
-        return tuple(parse_problem(p, f"problems[{i}]", context.get("base"), context.get("registry"))
+        return tuple(parse_problem(p, f"problems[{i}]", context.get("base"), context.get("registry"),
+                                   allowed_modules=context.get("allowed_modules", ()))
                      for i, p in enumerate(_list(value, "problems")))
 
     @field_validator("algorithms", mode="before")
@@ -357,14 +358,16 @@ def parse_sweep(data: Any, problems, algorithms):
 
 
 def parse_section(data: dict[str, Any], *, name: str, where: str, defaults: dict[str, Any] | None = None,
-                  base: Path | None = None, registry=None) -> SectionSpec:
+                  base: Path | None = None, registry=None, allowed_modules=()) -> SectionSpec:
     """Validate one section (a mapping as read from TOML); errors start with ``where``.
 
-    ``base``: the folder relative problem paths (e.g. a UCAV ``scenario``) are taken against.
+    ``base``: the folder relative problem paths (e.g. a UCAV ``scenario``) are taken against, and
+    where modules that ``module:function`` problems name may lie; ``allowed_modules``: other
+    modules the user allowed (:func:`metaswarm.core.problem.check_reference`).
     """
     try:
         return SectionSpec.model_validate(data, context={"name": name, "defaults": defaults or {}, "base": base,
-                                                         "registry": registry})
+                                                         "registry": registry, "allowed_modules": allowed_modules})
     except ValidationError as exc:
         raise config_error(where, exc) from None
 
