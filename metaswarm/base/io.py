@@ -207,6 +207,25 @@ def prepare_out_dir(out: Path, *, files: Iterable[str] = (), dirs: Iterable[str]
         raise ConfigError(f"{where}: cannot write there ({exc.strerror or exc})") from None
 
 
+def check_no_links(out: Path, path: Path) -> None:
+    """Refuse ``path`` (inside the output directory ``out``) if ``path`` or a folder between
+    ``out`` and it is a symbolic link: nothing a command writes or reads under ``--out``
+    follows a link planted there. A :class:`ConfigError` names the link."""
+    out, path = Path(out), Path(path)
+    try:
+        parts = path.relative_to(out).parts
+    except ValueError:
+        raise ConfigError(f"--out {shorten(out)}: {shorten(path)} is not inside it") from None
+    current = out
+    for part in parts:
+        if part in ("", ".", ".."):
+            raise ConfigError(f"--out {shorten(out)}: {shorten(path)}: '..' is not a folder of it")
+        current = current / part
+        if current.is_symlink():
+            raise ConfigError(f"--out {shorten(out)}: {shorten(current)} is a symbolic link; metaswarm does not follow "
+                              f"links inside an output directory (remove it, or choose another directory)")
+
+
 LOCK_NAME = ".metaswarm.lock"
 
 

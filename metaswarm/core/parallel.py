@@ -28,7 +28,12 @@ from typing import Any
 
 import numpy as np
 
-from metaswarm.base.errors import ConfigError
+from metaswarm.base.errors import ConfigError, MetaswarmError
+
+
+class WorkerLost(MetaswarmError):
+    """An evaluation worker process ended in the middle of a batch (killed, out of memory...);
+    the message names it and how it ended."""
 
 _PROBLEM = None  # the problem of this worker process (ParallelEvaluator with N processes)
 
@@ -109,8 +114,13 @@ class ParallelEvaluator:
         n = X.shape[0]
         blocks = np.array_split(X, min(self.workers, n)) if n else [X]
         if self._owned is not None:
-            futures = [self._owned.submit(_evaluate_installed, b) for b in blocks]
-            parts = [f.result() for f in futures]
+            from concurrent.futures.process import BrokenProcessPool
+
+            try:
+                futures = [self._owned.submit(_evaluate_installed, b) for b in blocks]
+                parts = [f.result() for f in futures]
+            except BrokenProcessPool:
+                raise WorkerLost(self._lost_worker()) from None
         elif self._dask is not None:
             futures = [self._dask.submit(_evaluate_with, self._remote, b, pure=False) for b in blocks]
             parts = self._dask.gather(futures)
@@ -118,6 +128,27 @@ class ParallelEvaluator:
             futures = [self._executor.submit(_evaluate_with, self.problem, b) for b in blocks]
             parts = [f.result() for f in futures]
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def _lost_worker(self) -> str:
+        """One line naming the worker processes that ended, and how; the pool is shut down."""
+        import signal
+
+        processes = dict(getattr(self._owned, "_processes", None) or {})
+        ended = []
+        for pid, process in processes.items():
+            process.join(timeout=1.0)
+            code = process.exitcode
+            if code is None:
+                continue
+            how = f"killed by {signal.Signals(-code).name}" if code < 0 and -code in signal.valid_signals() else \
+                f"exit code {code}"
+            ended.append(f"{pid} ({how})")
+        self._owned.shutdown(wait=False, cancel_futures=True)
+        self._owned = None
+        which = ("process " + ", ".join(ended)) if ended else "a process"
+        return (f"evaluation worker {which} of the {self.workers} local processes ended during a batch of "
+                f"'{getattr(self.problem, 'name', 'the problem')}'; the run stopped (resume it from its checkpoint, "
+                f"if it writes one)")
 
     def close(self) -> None:
         if self._owned is not None:

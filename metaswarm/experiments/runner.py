@@ -378,6 +378,7 @@ def run_tasks(
     todo: list[Task] = []
     corrupt: list[tuple[Task, str]] = []
     if resume:
+        store.check_holds_only({task.section for task in tasks})
         removed = store.clean_temporary()
         if removed:
             warn(f"resume: removed {removed} temporary file(s) of interrupted writes")

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import MetaswarmError, shorten
-from metaswarm.base.io import MAX_SLUG, prepare_out_dir, slug, sync_files, write_text_atomic  # noqa: F401 (slug, MAX_SLUG: re-exported)
+from metaswarm.base.io import MAX_SLUG, check_no_links, prepare_out_dir, slug, sync_files, write_text_atomic  # noqa: F401 (slug, MAX_SLUG: re-exported)
 
 RECORD_FORMAT = "metaswarm-run-record/1"
 #: Seconds between flushes of new records to disk (see :meth:`Store.write`).
@@ -204,7 +204,25 @@ class Store:
         self._last_sync = time.monotonic()
 
     def path(self, task: Task) -> Path:
-        return self.out / task.path
+        """Where ``task``'s record lies; refused if a symbolic link was planted on the way."""
+        path = self.out / task.path
+        check_no_links(self.out, path)
+        return path
+
+    def sections(self) -> list[str]:
+        """The section folders under ``records/`` (the sections whose records this directory holds)."""
+        if not self.root.is_dir() or self.root.is_symlink():
+            return []
+        return sorted(p.name for p in self.root.iterdir() if p.is_dir() and not p.is_symlink())
+
+    def check_holds_only(self, sections: set[str], experiment: str = "this experiment") -> None:
+        """Refuse to continue in a directory that holds the records of sections ``sections`` has
+        not (another experiment's, whose report the run would replace)."""
+        foreign = [s for s in self.sections() if s not in sections]
+        if foreign:
+            raise OutDirError(f"--out {shorten(self.out)}: holds records of section(s) {', '.join(foreign[:5])}, which "
+                              f"{experiment} has not: another experiment's results, whose report --resume would "
+                              f"replace; choose another directory (nothing was changed)")
 
     def has_records(self) -> bool:
         return self.root.is_dir() and any(self.root.rglob("run-*.json"))
@@ -277,9 +295,9 @@ class Store:
         one whose process is alive is never removed.
         """
         n = 0
-        if self.root.is_dir():
-            for tmp in self.root.rglob(".run-*.tmp"):
-                if _writer_alive(tmp.name):
+        if self.root.is_dir() and not self.root.is_symlink():
+            for tmp in self.root.rglob(".run-*.tmp"):  # rglob does not descend into linked folders
+                if tmp.is_symlink() or _writer_alive(tmp.name):
                     continue
                 try:
                     tmp.unlink()
@@ -315,6 +333,8 @@ REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
 def prepare_out(out: Path, resume: bool) -> None:
     """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
     prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
+    for name in REPORT_FILES:
+        check_no_links(out, Path(out) / name)
     if not resume and Store(out).has_records():
         raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
                           f"or choose another directory")

@@ -83,7 +83,13 @@ class Registry:
         distributions: dict[str, str] = {}
         for name in skipped_plugins():
             pm.set_blocked(name)
-        for ep in _entry_points():
+        entry_points = list(_entry_points())
+        unknown = unknown_skipped_plugins([ep.name for ep in entry_points] + [name for name, _ in extra_plugins])
+        if unknown:
+            warnings.warn(f"{SKIP_VARIABLE} names {', '.join(repr(shorten(n, 40)) for n in unknown[:10])}, which "
+                          f"{'is no installed plugin' if len(unknown) == 1 else 'are no installed plugins'}; installed: "
+                          f"{', '.join(sorted(ep.name for ep in entry_points))}", PluginLoadWarning, stacklevel=2)
+        for ep in entry_points:
             if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
                 continue
             try:
@@ -228,10 +234,32 @@ class Registry:
 
     # ------------------------------------------------------------------ hooks with results
     def solution_metrics(self, problem, x) -> dict[str, Any]:
-        return dict(self.pm.hook.metaswarm_solution_metrics(problem=problem, x=x) or {})
+        return dict(self.call_first("metaswarm_solution_metrics", problem=problem, x=x) or {})
 
     def solution_report(self, problem, solutions, out_dir) -> list:
-        return list(self.pm.hook.metaswarm_solution_report(problem=problem, solutions=solutions, out_dir=out_dir) or [])
+        return list(self.call_first("metaswarm_solution_report", problem=problem, solutions=solutions,
+                                    out_dir=out_dir) or [])
+
+    def call_first(self, hook_name: str, **kwargs: Any) -> Any:
+        """The first non-``None`` answer of a ``firstresult`` hook, in pluggy's call order; a
+        plugin whose implementation raises is named in a :class:`PluginError` (with what it
+        raised), so a broken plugin ends a command with one line, never a traceback."""
+        hook = getattr(self.pm.hook, hook_name)
+        impls = hook.get_hookimpls()
+        if any(getattr(i, "hookwrapper", False) or getattr(i, "wrapper", False) for i in impls):
+            try:
+                return hook(**kwargs)
+            except (Exception, SystemExit) as exc:
+                raise PluginError(f"a plugin failed in {hook_name}: {type(exc).__name__}: {shorten(str(exc))}") from None
+        for impl in reversed(impls):  # pluggy's order: trylast .. tryfirst, called from the end
+            try:
+                answer = impl.function(*(kwargs[name] for name in impl.argnames))
+            except (Exception, SystemExit) as exc:
+                raise PluginError(f"plugin '{impl.plugin_name}' failed in {hook_name}: {type(exc).__name__}: "
+                                  f"{shorten(str(exc))}") from None
+            if answer is not None:
+                return answer
+        return None
 
     def listing(self) -> dict[str, list[dict[str, str]]]:
         """Everything registered, as plain data (``metaswarm list --json``)."""
@@ -275,6 +303,12 @@ def _entry_points():
 def skipped_plugins() -> list[str]:
     """Plugin names listed in ``METASWARM_DISABLE_PLUGINS`` (comma-separated): never loaded."""
     return [n.strip() for n in os.environ.get(SKIP_VARIABLE, "").split(",") if n.strip()]
+
+
+def unknown_skipped_plugins(known: Iterable[str]) -> list[str]:
+    """The names in ``METASWARM_DISABLE_PLUGINS`` that are no installed plugin's (a typo disables nothing)."""
+    known = set(known)
+    return [name for name in skipped_plugins() if name not in known]
 
 
 def configures_cleanly(command: Command) -> bool:
