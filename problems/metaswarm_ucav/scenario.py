@@ -155,7 +155,8 @@ class Scenario(BaseModel):
         from .terrain import GridTerrain, load_grid
 
         return GridTerrain(load_grid(t.grid, origin=t.origin, cell_size=t.cell_size,
-                                     vertical_scale=t.vertical_scale, interpolation=t.interpolation))
+                                     vertical_scale=t.vertical_scale, interpolation=t.interpolation,
+                                     covers=(t.x_range, t.y_range)))
 
     @cached_property
     def straight_length(self) -> float:
