@@ -142,9 +142,11 @@ class ParallelEvaluator:
                 continue
             how = f"killed by {signal.Signals(-code).name}" if code < 0 and -code in signal.valid_signals() else \
                 f"exit code {code}"
-            ended.append(f"{pid} ({how})")
+            ended.append((code, f"{pid} ({how})"))
         self._owned.shutdown(wait=False, cancel_futures=True)
         self._owned = None
+        first = [text for code, text in ended if code != -signal.SIGTERM]  # the pool ends the others with SIGTERM
+        ended = first or [text for _, text in ended]
         which = ("process " + ", ".join(ended)) if ended else "a process"
         return (f"evaluation worker {which} of the {self.workers} local processes ended during a batch of "
                 f"'{getattr(self.problem, 'name', 'the problem')}'; the run stopped (resume it from its checkpoint, "
