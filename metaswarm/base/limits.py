@@ -16,11 +16,17 @@ variable                       what it limits                               defa
 =============================  ===========================================  ==========================
 
 Nesting of input files is limited to :data:`MAX_DEPTH` levels (no configuration needs more).
+
+:func:`check_environment` validates every environment variable the project reads (these three,
+``METASWARM_PROGRESS_SECONDS``, ``METASWARM_ALLOW_MODULES``, ``METASWARM_DISABLE_PLUGINS``) and
+names a ``METASWARM_*`` variable it does not know, so that a typo is never ignored silently.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import re
 
 from metaswarm.base.errors import ConfigError, LimitError
 
@@ -114,3 +120,49 @@ def check_runs(total: int, what: str = "the experiment") -> None:
     if total > cap:
         raise LimitError(f"{what} plans {total:,} runs, over the limit of {cap:,}; lower runs, or set "
                          f"METASWARM_MAX_RUNS to allow more")
+
+
+#: every environment variable the project reads (tests and benchmarks read a few of their own)
+KNOWN_VARIABLES = frozenset(DEFAULTS) | {
+    "METASWARM_PROGRESS_SECONDS", "METASWARM_ALLOW_MODULES", "METASWARM_DISABLE_PLUGINS",
+    "METASWARM_REGENERATE_GOLDEN", "METASWARM_MEALPY_PYTHON",
+}
+_MODULE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+_PLUGIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+def check_environment(environ=None) -> None:
+    """Refuse, with a :class:`ConfigError` naming the variable, a ``METASWARM_*`` environment
+    variable whose value is invalid or whose name the project does not know (commands call this
+    first, before any work)."""
+    environ = os.environ if environ is None else environ
+    for name in sorted(k for k in environ if k.startswith("METASWARM_")):
+        raw = environ[name]
+        if name in DEFAULTS:
+            if raw.strip():
+                try:
+                    value = int(raw.strip())
+                except ValueError:
+                    raise ConfigError(f"environment variable {name}={raw[:40]!r} is invalid: must be a whole number") from None
+                if value < 1:
+                    raise ConfigError(f"environment variable {name}={value} is invalid: must be >= 1")
+        elif name == "METASWARM_PROGRESS_SECONDS":
+            try:
+                seconds = float(raw) if raw.strip() else 5.0
+            except ValueError:
+                seconds = math.nan
+            if not (math.isfinite(seconds) and seconds >= 0):
+                raise ConfigError(f"environment variable {name}={raw[:40]!r} is invalid: must be a number of seconds >= 0")
+        elif name in ("METASWARM_ALLOW_MODULES", "METASWARM_DISABLE_PLUGINS"):
+            pattern = _MODULE_NAME if name == "METASWARM_ALLOW_MODULES" else _PLUGIN_NAME
+            for part in (p.strip() for p in raw.split(",")):
+                if part and not pattern.fullmatch(part):
+                    raise ConfigError(f"environment variable {name}: {part[:40]!r} is not a "
+                                      f"{'module' if pattern is _MODULE_NAME else 'plugin'} name (comma-separated names)")
+        elif name not in KNOWN_VARIABLES:
+            import difflib
+
+            close = difflib.get_close_matches(name, sorted(KNOWN_VARIABLES), n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise ConfigError(f"environment variable {name} is not one metaswarm reads{hint}; known: "
+                              f"{', '.join(sorted(KNOWN_VARIABLES - {'METASWARM_REGENERATE_GOLDEN', 'METASWARM_MEALPY_PYTHON'}))}")

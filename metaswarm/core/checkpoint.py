@@ -1,5 +1,8 @@
 """Checkpoints of a single run: the explicit state at an iteration boundary, to resume from.
 
+One module because the file format, its validation and the problem's fingerprint are one
+contract: a field added to one is added to the others.
+
 A :class:`Checkpoint` holds everything the engine needs to continue a run exactly: the swarm
 state's fields (positions, costs, velocities, personal bests, ...), the random generator's
 state, the counters (iteration, evaluations, invalid costs, last improvement), the run's

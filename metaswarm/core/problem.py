@@ -1,4 +1,8 @@
-"""The :class:`Problem` interface: a batch-evaluated minimisation problem over a box."""
+"""The :class:`Problem` interface: a batch-evaluated minimisation problem over a box.
+
+One module because the interface, the problem of a user's function and the references to
+problems in run and experiment files share one validation of bounds, start points and names.
+"""
 
 from __future__ import annotations
 

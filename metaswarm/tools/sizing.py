@@ -1,0 +1,113 @@
+"""The size of a command's work, computed from its options before any work is done.
+
+Each function takes the values of a command's size-like options, computes how much work they
+ask for (runs, samples, steps, memory) arithmetically, without making any list or array of
+that size, and refuses what is over a limit of :mod:`metaswarm.base.limits` with a
+:class:`~metaswarm.base.errors.LimitError` that names the option, the limit and how to raise
+it; a value that is no size at all (zero, negative, NaN, inf) is a
+:class:`~metaswarm.base.errors.ConfigError` naming the option.
+
+=========================  =====================================================================
+command                    call before any work
+=========================  =====================================================================
+every command              :func:`metaswarm.base.limits.check_environment`
+``run``                    :func:`run_work` (with ``--eval-workers``: ``workers``)
+``experiment``,            :func:`experiment_work` (after loading the file, with ``--runs`` and
+``reproduce``              ``--quick``)
+``coco``                   :func:`index_ranges` for ``--dims``/``--functions``/``--instances``,
+                           then :func:`coco_work`
+``fly``                    :func:`interval_work` for ``--replan-every`` against the flight's
+                           horizon, :func:`count_work` for ``--frames``
+``evaluate``               :func:`sample_work` for ``--sample-step`` against the path's length
+=========================  =====================================================================
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+from metaswarm.base.errors import ConfigError, LimitError, shorten
+from metaswarm.base.limits import check_memory, check_run_memory, check_runs, limit
+
+
+def _positive(value: Any, option: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise ConfigError(f"{option} {shorten(repr(value), 40)} is invalid: must be a finite number > 0")
+    return float(value)
+
+
+def count_work(count: Any, option: str, what: str = "the command") -> int:
+    """A whole number of units of work (runs, plans, frames) of ``option``, at most ``METASWARM_MAX_RUNS``."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ConfigError(f"{option} {shorten(repr(count), 40)} is invalid: must be a whole number >= 1")
+    cap = limit("METASWARM_MAX_RUNS")
+    if count > cap:
+        raise LimitError(f"{option} {count:,}: {what} would do {count:,} units of work, over the limit of {cap:,}; "
+                         f"lower it, or set METASWARM_MAX_RUNS to allow more")
+    return count
+
+
+def index_ranges(text: Any, option: str, *, low: int = 1, high: int) -> tuple[int, ...]:
+    """``"1-5,8"`` → ``(1, 2, 3, 4, 5, 8)``, every index in ``[low, high]``; each range is checked
+    against the bounds *before* it is expanded, so ``1-10**12`` is refused at once."""
+    if not isinstance(text, str) or not text.strip():
+        raise ConfigError(f"{option} {shorten(repr(text), 40)} is invalid: give numbers and ranges such as 1-5,8")
+    parts = []
+    for part in (p.strip() for p in text.split(",")):
+        m = re.fullmatch(r"(\d{1,18})(?:\s*-\s*(\d{1,18}))?", part)
+        if not m:
+            raise ConfigError(f"{option} {shorten(text, 60)!r} is invalid: give numbers and ranges such as 1-5,8")
+        a, b = int(m.group(1)), int(m.group(2) or m.group(1))
+        if b < a:
+            raise ConfigError(f"{option} {shorten(text, 60)!r} is invalid: the range {part} is empty")
+        if a < low or b > high:
+            raise ConfigError(f"{option} {shorten(text, 60)!r} is invalid: {part} is outside {low}-{high}")
+        parts.append((a, b))
+    return tuple(sorted({i for a, b in parts for i in range(a, b + 1)}))
+
+
+def coco_work(algorithms: int, dims, functions, instances) -> int:
+    """Runs of a ``coco`` suite (algorithms × dimensions × functions × instances), at most ``METASWARM_MAX_RUNS``."""
+    total = int(algorithms) * len(dims) * len(functions) * len(instances)
+    check_runs(total, "the coco suite")
+    return total
+
+
+def experiment_work(experiment, *, quick: bool = False, runs: int | None = None) -> int:
+    """Runs an experiment plans (counted without planning them), at most ``METASWARM_MAX_RUNS``."""
+    total = 0
+    for section in experiment.sections:  # as metaswarm.experiments.runner.planned_runs counts them
+        cells = {(c.problem.label, c.algorithm.label) for c in section.cells()}
+        total += len(cells) * section.runs_for(quick=quick, override=runs)
+    check_runs(total, f"experiment '{shorten(getattr(experiment, 'name', ''), 60)}'")
+    return total
+
+
+def run_work(optimizer, problem, workers: int | None = None) -> None:
+    """A run's swarm must fit in memory (``METASWARM_MAX_MEMORY_MB``), once per evaluation worker too."""
+    check_run_memory(optimizer, problem)
+    if workers is not None:
+        count_work(workers, "--eval-workers", "the run")
+
+
+def interval_work(interval: Any, option: str, *, span: float, what: str = "the command") -> int:
+    """Steps of length ``interval`` over ``span`` (replans over a flight's horizon, checks over a
+    run): ``interval`` > 0, and ``ceil(span / interval)`` at most ``METASWARM_MAX_RUNS``."""
+    step = _positive(interval, option)
+    steps = max(1, math.ceil(float(span) / step)) if math.isfinite(span / step) else math.inf
+    if steps == math.inf:
+        raise ConfigError(f"{option} {interval!r} is invalid: too small for a span of {span:g}")
+    return count_work(int(steps), option, what)
+
+
+def sample_work(step: Any, option: str, *, length: float, bytes_per_sample: float = 64.0,
+                what: str = "the samples") -> int:
+    """Samples every ``step`` along ``length``: ``step`` > 0, and their memory at most ``METASWARM_MAX_MEMORY_MB``."""
+    step = _positive(step, option)
+    count = float(length) / step + 1.0
+    if not math.isfinite(count):
+        raise ConfigError(f"{option} {step!r} is invalid: too small for a length of {length:g}")
+    check_memory(count * bytes_per_sample, f"{option} {step:g}: {what} ({count:,.0f} along {length:g})")
+    return int(math.ceil(count))
