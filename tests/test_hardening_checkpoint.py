@@ -304,3 +304,44 @@ def test_stale_temporary_files_of_dead_processes_are_removed_on_the_next_start(t
     dead.write_bytes(b"x")
     Checkpoint.load(path)
     assert not dead.exists()
+
+
+def test_state_values_of_every_kind_round_trip(tmp_path):
+    path = tmp_path / "cma.ckpt"
+    registry = ms.get_registry()
+    problem = registry.make_problem("rastrigin", dim=3)
+    make = lambda: registry.make_algorithm("cmaes", population_size=8)  # noqa: E731
+    whole = make().run(problem, ms.MaxIterations(12), seed=2)
+    make().run(problem, ms.MaxIterations(12), seed=2, checkpoint=path, checkpoint_every=5)
+    ckpt = Checkpoint.load(path)
+    kinds = {type(v) for v in ckpt.state.values()}
+    assert tuple in kinds and np.ndarray in kinds and int in kinds and float in kinds
+    again = Checkpoint.from_bytes(ckpt.to_bytes())
+    for name, value in ckpt.state.items():
+        other = again.state[name]
+        assert type(other) is type(value), name
+        if isinstance(value, np.ndarray):
+            assert value.dtype == other.dtype and np.array_equal(value, other), name
+        else:
+            assert other == value or (value != value and other != other), name
+    assert make().run(problem, ms.MaxIterations(12), resume=path) == whole
+
+
+def test_a_constrained_checkpoint_is_checked_against_its_constraints(tmp_path):
+    from metaswarm.constraints import Epsilon
+
+    def problem(n_constraints):
+        ineq = [{"type": "ineq", "fun": lambda X: X.sum(axis=1) - 2}] * n_constraints
+        return ms.FunctionProblem(lambda X: (X ** 2).sum(axis=1), [-5] * 3, [5] * 3, constraints=ineq)
+
+    path = tmp_path / "eps.ckpt"
+    opt = ms.get_registry().make_algorithm("pso", population_size=12)
+    full = opt.run(problem(1), ms.MaxEvaluations(600), seed=5, constraint_handling=Epsilon())
+    opt.run(problem(1), ms.MaxEvaluations(600), seed=5, constraint_handling=Epsilon(), checkpoint=path,
+            checkpoint_every=10)
+    saved = Checkpoint.load(path)
+    assert saved.fingerprint["n_ieq"] == 1 and saved.fingerprint["probe"] is not None
+    resumed = opt.run(problem(1), ms.MaxEvaluations(600), resume=path, constraint_handling=Epsilon())
+    assert resumed.best_cost == full.best_cost
+    with pytest.raises(ConfigError, match="n_ieq 1 in the checkpoint, 2 now"):
+        opt.run(problem(2), ms.MaxEvaluations(600), resume=path, constraint_handling=Epsilon())

@@ -345,8 +345,12 @@ def evaluate_objective(space: Any, X: np.ndarray) -> np.ndarray | None:
     try:
         with np.errstate(all="ignore"):
             value = evaluate(np.array(X, dtype=float))
-        costs = getattr(value, "costs", value)
-        costs = np.asarray(costs, dtype=float).reshape(-1)
+        n_ieq, n_eq = int(getattr(space, "n_ieq", 0) or 0), int(getattr(space, "n_eq", 0) or 0)
+        if n_ieq or n_eq:
+            from metaswarm.constraints.model import as_evaluation
+
+            value = as_evaluation(value, X.shape[0], n_ieq, n_eq, where="the checkpoint's probe").costs
+        costs = np.asarray(value, dtype=float).reshape(-1)
     except Exception:  # a probe that fails is left out; the run itself reports the problem's errors
         return None
     return costs if costs.shape == (X.shape[0],) else None
