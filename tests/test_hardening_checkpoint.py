@@ -299,6 +299,11 @@ def test_stale_temporary_files_of_dead_processes_are_removed_on_the_next_start(t
     live.write_bytes(b"y")
     other = tmp_path / ".other.ckpt.999999999.abc.tmp"
     other.write_bytes(b"z")
+    registry = ms.get_registry()
+    registry.make_algorithm("pso", population_size=8).run(registry.make_problem("sphere", dim=3), ms.MaxIterations(2),
+                                                          seed=3, checkpoint=path, checkpoint_every=5)
+    assert not path.exists() and not dead.exists()  # removed at the start, before any checkpoint is written
+    dead.write_bytes(b"x" * 1000)
     run_with_checkpoint(path, iterations=4)
     assert not dead.exists() and live.exists() and other.exists()
     dead.write_bytes(b"x")

@@ -20,7 +20,7 @@ import numpy as np
 from metaswarm.base.errors import ConfigError, shorten
 from metaswarm.base.limits import population_size_of
 from metaswarm.constraints.model import as_evaluation, violation as violation_of
-from metaswarm.core.checkpoint import COST_RTOL, Checkpoint, evaluate_objective, fingerprint
+from metaswarm.core.checkpoint import COST_RTOL, Checkpoint, evaluate_objective, fingerprint, remove_stale_temporaries
 from metaswarm.core.ledger import RunLedger
 from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule
 from metaswarm.core.state import STANDARD_FIELDS, RunContext, SwarmState
@@ -46,6 +46,8 @@ class Run:
         self.callbacks = tuple(callbacks)
         self.x0 = x0
         self.checkpoint_to = checkpoint_to
+        if checkpoint_to is not None:  # what a run killed while writing its checkpoint left behind
+            remove_stale_temporaries(Path(checkpoint_to[0]))
         self.describe = describe or dict
         self.n_ieq = int(getattr(space, "n_ieq", 0) or 0)
         self.n_eq = int(getattr(space, "n_eq", 0) or 0)
