@@ -35,7 +35,7 @@ def test_a_killed_evaluation_worker_ends_the_run_with_one_line_naming_it():
 
 
 def test_the_run_command_reports_a_killed_worker_in_one_line(capsys):
-    code = main(["run", "--problem", "tests.test_hardening_faults:dies_on_positive_first_coordinate",
+    code = main(["run", "--problem", "tests.core.test_hardening_faults:dies_on_positive_first_coordinate",
                  "--problem-set", "bounds=[[-1,1],[-1,1]]", "--problem-set", "vectorized=true",
                  "--algorithm", "random_search", "--evaluations", "400", "--seed", "1", "--eval-workers", "2", "--quiet"])
     err = capsys.readouterr().err

@@ -111,17 +111,17 @@ def test_references_are_names_and_private_names_are_refused(tmp_path):
 
 def test_modules_the_user_allowed(tmp_path, monkeypatch):
     spec = tmp_path / "run.toml"
-    spec.write_text(RUN.format(name="tests.test_core_minimize:sphere_point", params="bounds = [[-1, 1]]"))
+    spec.write_text(RUN.format(name="tests.core.test_core_minimize:sphere_point", params="bounds = [[-1, 1]]"))
     monkeypatch.delenv("METASWARM_ALLOW_MODULES", raising=False)
     with pytest.raises(ConfigError, match="--allow-module tests "):
         load_run_spec(spec)
-    assert load_run_spec(spec, allowed_modules=["tests"]).problem.name == "tests.test_core_minimize:sphere_point"
-    assert load_run_spec(spec, allowed_modules=["tests.test_core_minimize"]).problem.params == {"bounds": [[-1, 1]]}
+    assert load_run_spec(spec, allowed_modules=["tests"]).problem.name == "tests.core.test_core_minimize:sphere_point"
+    assert load_run_spec(spec, allowed_modules=["tests.core.test_core_minimize"]).problem.params == {"bounds": [[-1, 1]]}
     with pytest.raises(ConfigError, match="not allowed"):
-        load_run_spec(spec, allowed_modules=["tests.test_core"])  # a package prefix of a name is not its package
+        load_run_spec(spec, allowed_modules=["tests.core.test_core"])  # a package prefix of a name is not its package
     monkeypatch.setenv("METASWARM_ALLOW_MODULES", " other, tests ")
     assert allowed_modules() == {"other", "tests"}
-    assert load_run_spec(spec).problem.name == "tests.test_core_minimize:sphere_point"
+    assert load_run_spec(spec).problem.name == "tests.core.test_core_minimize:sphere_point"
     monkeypatch.setenv("METASWARM_ALLOW_MODULES", "tests, os;rm")
     with pytest.raises(ConfigError, match="environment variable METASWARM_ALLOW_MODULES: 'os;rm' is not a module name"):
         load_run_spec(spec)
