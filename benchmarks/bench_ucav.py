@@ -11,7 +11,7 @@ Populations of 150 paths on ``ucav-case1`` at the default ``sample_step`` (0.5):
 
 Each round times (CPU time of the process, which other load on the machine does not inflate as
 much as wall time; both are shown), interleaved in rotating order, three ways to evaluate the same population:
-``batch`` (``UcavProblem.evaluate``, one call), ``row by row`` (the same vectorised code, one
+``batch`` (``UcavProblem.total``: ``evaluate`` and the penalty of Eq. 2, one call), ``row by row`` (the same vectorised code, one
 path per call) and ``reference`` (``metaswarm_ucav.reference.path_cost``, a straightforward
 per-path implementation with loops over segments and zones, in the same process). The table
 shows medians over the rounds: paths per second and the ratio of each to ``batch``; every round
@@ -64,10 +64,10 @@ from metaswarm import get_registry
 n = int(sys.argv[1])
 p = get_registry().make_problem("ucav-case1")
 X = p.lower + np.random.default_rng(0).random((n, p.dimension)) * (p.upper - p.lower)
-p.evaluate(X[:10])                                    # imports and caches outside the measurement
+p.total(X[:10])                                       # imports and caches outside the measurement
 base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 tracemalloc.start()
-f = p.evaluate(X)
+f = p.total(X)
 _, peak = tracemalloc.get_traced_memory()
 tracemalloc.stop()
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -103,9 +103,9 @@ def run(rounds: int, size: int, memory_paths: int) -> int:
 
     sampled = SampledCostModel(scenario)
     ways = {
-        "batch": lambda X: problem.evaluate(X),
+        "batch": lambda X: problem.total(X),
         "sampled": lambda X: sampled.total(problem.polylines(X), step),
-        "row by row": lambda X: np.array([problem.evaluate(X[i : i + 1])[0] for i in range(X.shape[0])]),
+        "row by row": lambda X: np.array([problem.total(X[i : i + 1])[0] for i in range(X.shape[0])]),
         "reference": lambda X: np.array([path_cost(scenario, w, step)["total"] for w in problem.polylines(X)]),
     }
     times = {(p, w): [] for p in pops for w in ways}

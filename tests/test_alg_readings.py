@@ -22,7 +22,7 @@ def test_literal_readings_from_the_command_line_reproduce_the_first_code_exactly
     """``--set readings=literal`` gives the first readings' result (benchmarks/bare.py, an independent
     copy of the first kernels: scalar rand, clip) on UCAV case 1, to the last bit."""
     problem = REG.make_problem("ucav-case1")
-    best, best_x = bare.LOOPS[name](problem.evaluate, problem.lower, problem.upper, 12, 8, 11)
+    best, best_x = bare.LOOPS[name](problem.total, problem.lower, problem.upper, 12, 8, 11)
     assert main(["run", "--problem", "ucav-case1", "--algorithm", name, "--set", "readings=literal",
                  "--set", "population_size=12", "--iterations", "8", "--seed", "11", "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

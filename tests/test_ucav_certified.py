@@ -130,7 +130,7 @@ def test_stored_reproduce_paths_get_one_verdict_everywhere():
         W = problem.decode(x).waypoints
         verdicts = {evaluate_polylines(problem.scenario, W, step).row()["feasible"] for step in STEPS}
         assert verdicts == {item["feasible"]}, item["label"]
-        assert problem.evaluate(x[None])[0] == pytest.approx(item["cost"], rel=1e-9), item["label"]
+        assert problem.total(x[None])[0] == pytest.approx(item["cost"], rel=1e-9), item["label"]
         metrics = solution_metrics(problem, x)
         assert metrics["feasible"] is item["feasible"] and metrics["feasible_recheck"] is item["feasible"]
         assert path_record(problem, x)["terms"]["feasible"] is item["feasible"]

@@ -107,7 +107,7 @@ def test_metrics_hook(case1, good_x):
     m = REGISTRY.solution_metrics(case1, good_x)
     assert m["feasible"] is True and m["feasible_recheck"] is True
     assert m["recheck_sample_step"] == 0.01 and m["sample_step"] == 0.5
-    assert m["total"] == pytest.approx(case1.evaluate(good_x[None])[0])
+    assert m["total"] == pytest.approx(case1.total(good_x[None])[0])
     assert {k for k in TERM_KEYS} <= set(m) | {"feasible"}
     sphere = REGISTRY.make_problem("sphere", dim=3)
     assert REGISTRY.solution_metrics(sphere, np.zeros(3)) == {}
@@ -136,7 +136,7 @@ def test_a_dip_between_two_samples_is_caught_at_every_step(case1):
     assert 0 <= m["L_under_error"] < m["L_under"]
     for step in (0.5, 0.1, 0.01):
         assert case1.terms(x, step).row()["feasible"] is False
-    assert case1.evaluate(x[None])[0] == pytest.approx(m["total"])
+    assert case1.total(x[None])[0] == pytest.approx(m["total"])
     assert "certified" in m["feasible_note"]
 
 

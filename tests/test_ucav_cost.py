@@ -386,7 +386,7 @@ def test_rows_with_non_finite_coordinates_cost_nan():
     t = p.terms(X)
     assert np.isnan(t.total[[1, 2]]).all() and np.isfinite(t.total[[0, 3]]).all()
     assert not t.feasible[[1, 2]].any()
-    assert np.array_equal(t.total[[0, 3]], p.evaluate(X[[0, 3]]))
+    assert np.array_equal(t.total[[0, 3]], p.total(X[[0, 3]]))
 
 
 def test_too_many_samples_is_an_error_not_a_crash():

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.core.problem import Problem
 from metaswarm.registry import get_registry
 from metaswarm.testing import check_problem
 from metaswarm_ucav import UcavProblem, bundled_scenario, evaluate_polylines
@@ -92,7 +93,7 @@ def test_evaluate_equals_the_polyline_api_and_terms():
     p = REGISTRY.make_problem("ucav-case2")
     rng = np.random.default_rng(4)
     X = p.lower + rng.random((7, 20)) * (p.upper - p.lower)
-    f = p.evaluate(X)
+    f = p.penalised_cost(p.evaluate(X))
     W = np.stack([p.decode(x).waypoints for x in X])
     assert np.array_equal(f, evaluate_polylines(p.scenario, W).total)
     assert np.array_equal(f, p.terms(X).total)
@@ -101,15 +102,43 @@ def test_evaluate_equals_the_polyline_api_and_terms():
 
 @pytest.mark.parametrize("name", [f"ucav-{c}" for c in BUNDLED])
 def test_conformance(name):
-    check_problem(REGISTRY.make_problem(name), n=24)
-    check_problem(REGISTRY.make_problem(name, waypoints=2, sample_step=2.0), n=8)
+    """The conformance suite takes unconstrained problems: it checks the penalised cost ``F`` every
+    default run ranks by; the constraint values get the same batch checks below."""
+    check_problem(PenalisedCost(REGISTRY.make_problem(name)), n=24)
+    check_problem(PenalisedCost(REGISTRY.make_problem(name, waypoints=2, sample_step=2.0)), n=8)
+
+
+class PenalisedCost(Problem):
+    """``F`` of Eq. (2) of a UCAV problem as an unconstrained problem."""
+
+    def __init__(self, ucav):
+        super().__init__(ucav.lower, ucav.upper, name=ucav.name)
+        self.ucav = ucav
+
+    def evaluate(self, X):
+        return self.ucav.penalised_cost(self.ucav.evaluate(X))
+
+
+@pytest.mark.parametrize("name", [f"ucav-{c}" for c in BUNDLED])
+def test_constraint_values_do_not_depend_on_the_batch(name):
+    p = REGISTRY.make_problem(name)
+    X = np.random.default_rng(3).uniform(p.lower, p.upper, (41, p.dimension))
+    whole = p.evaluate(X)
+    perm = np.random.default_rng(4).permutation(41)
+    shuffled = p.evaluate(X[perm])
+    assert np.array_equal(shuffled.costs, whole.costs[perm]) and np.array_equal(shuffled.ineq, whole.ineq[perm])
+    for i in (0, 17, 40):
+        one = p.evaluate(X[i:i + 1])
+        assert one.costs[0] == whole.costs[i] and np.array_equal(one.ineq[0], whole.ineq[i])
 
 
 def test_pickles():
     p = REGISTRY.make_problem("ucav-case1")
     X = np.random.default_rng(0).uniform(p.lower, p.upper, (5, 20))
     clone = pickle.loads(pickle.dumps(p))
-    assert np.array_equal(clone.evaluate(X), p.evaluate(X))
+    a, b = clone.evaluate(X), p.evaluate(X)
+    assert np.array_equal(a.costs, b.costs) and np.array_equal(a.ineq, b.ineq)
+    assert clone.constraint_handling == p.constraint_handling and clone.penalty_factor == 5.0
 
 
 def test_a_smooth_path_just_below_z_max_is_feasible():

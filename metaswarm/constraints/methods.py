@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 
-from metaswarm.base.errors import UnknownNameError
+from metaswarm.base.errors import ConfigError, UnknownNameError
 from metaswarm.base.params import Params
+from metaswarm.constraints.model import EQUALITY_TOLERANCE, Evaluation
 from metaswarm.constraints.rule import ComparisonRule, ConstraintMethod
 
 
@@ -17,22 +18,61 @@ class PenaltyParams(Params):
     factor: float | None = Field(
         None, ge=0, description="P of C5: added once to every infeasible row; None: the problem's own (UCAV: 5), else 1"
     )
+    form: Literal["row", "constraint"] | None = Field(
+        None, description="'row': f + P·[v > 0] + v (C5); 'constraint': f + Σ_j [t_j > 0]·(P + t_j), one P per "
+        "violated constraint, t_j its C2 term (the UCAV paper's cost, C4); None: the problem's stated form, else 'row'"
+    )
 
 
 class PenaltyRule(ComparisonRule):
-    """``f + P·[v > 0] + v`` is the row's cost (C5); rows compare by it alone."""
+    """The row's cost holds the penalty (C5); rows compare by it alone.
+
+    ``form = "row"``: ``f + P·[v > 0] + v``. ``form = "constraint"``: ``P + t_j`` is added onto ``f``
+    for each violated constraint, left to right in the problem's order, ``t_j = max(0, g_j)`` or
+    ``max(0, |h_k| − δ)`` (C2's term, unscaled): the paper's UCAV cost (Eq. 2 with U6, U11, U12;
+    spec C4), computed in the same floating-point order as the terms of Eq. 2.
+    """
 
     name = "penalty"
 
-    def __init__(self, factor: float):
+    def __init__(self, factor: float, form: str = "row"):
         self.factor = float(factor)
+        self.form = form
 
     def fitness(self, objective, violation):
         return objective + self.factor * (violation > 0) + violation
 
+    def fitness_of(self, evaluation, objective, violation):
+        if self.form != "constraint" or evaluation is None:
+            return self.fitness(objective, violation)
+        return constraint_penalised(objective, evaluation, self.factor)
+
+
+def constraint_penalised(objective: np.ndarray, evaluation: Evaluation, factor: float) -> np.ndarray:
+    """``f + Σ_j [t_j > 0]·(P + t_j)`` of :class:`PenaltyRule`'s ``"constraint"`` form, the terms added
+    one at a time in the order of the constraints (inequalities first), so that the sum is the
+    same floating-point number as a cost that adds its penalty terms in that order."""
+    total = np.array(objective, dtype=float, copy=True)
+    columns = []
+    if evaluation.ineq is not None:
+        columns.extend(np.maximum(evaluation.ineq[:, j], 0.0) for j in range(evaluation.ineq.shape[1]))
+    if evaluation.eq is not None:
+        columns.extend(np.maximum(np.abs(evaluation.eq[:, k]) - EQUALITY_TOLERANCE, 0.0)
+                       for k in range(evaluation.eq.shape[1]))
+    for term in columns:
+        violated = term > 0
+        if violated.any():
+            total += np.where(violated, factor + term, 0.0)
+        unknown = np.isnan(term)
+        if unknown.any():  # a row that cannot be judged ranks last, as its violation (C2) says
+            total[unknown] = np.inf
+    return total
+
 
 class Penalty(ConstraintMethod):
-    """Static penalty (C5): rank by ``f + P·[v > 0] + v``, the paper's form, with the problem's ``P``."""
+    """Static penalty (C5): rank by ``f + P·[v > 0] + v``, the paper's form, with the problem's ``P``;
+    or, with ``form = "constraint"`` (the form a problem may state as ``penalty_form``, as the UCAV
+    problems do, C4), by ``f`` plus ``P + t_j`` for each violated constraint."""
 
     name = "penalty"
     description = "static penalty: rank by f + P·[v > 0] + v (C5), the paper's form"
@@ -42,7 +82,11 @@ class Penalty(ConstraintMethod):
         factor = self.params.factor
         if factor is None:
             factor = getattr(problem, "penalty_factor", None)
-        return PenaltyRule(1.0 if factor is None else factor)
+        form = self.params.form or getattr(problem, "penalty_form", None) or "row"
+        if form not in ("row", "constraint"):
+            raise ConfigError(f"problem '{getattr(problem, 'name', problem)}' states penalty_form = {form!r}: "
+                              f"expected 'row' or 'constraint'")
+        return PenaltyRule(1.0 if factor is None else factor, form)
 
 
 # ---------------------------------------------------------------------------------- feasibility (C6)

@@ -33,6 +33,13 @@ class ComparisonRule:
         """The ``costs`` the state holds for rows of these objectives and violations (default: ``f``)."""
         return objective
 
+    def fitness_of(self, evaluation: Any, objective: np.ndarray, violation: np.ndarray) -> np.ndarray:
+        """:meth:`fitness` for a rule that needs the raw constraint values of the batch (the
+        :class:`~metaswarm.constraints.Evaluation`), as ``penalty``'s per-constraint form does;
+        ``objective`` is the evaluation's ``costs`` with non-finite values made ``inf``. The engine
+        calls this one; by default it is :meth:`fitness`."""
+        return self.fitness(objective, violation)
+
     def better(self, cost_a, violation_a, cost_b, violation_b) -> np.ndarray:
         """Elementwise: is row ``a`` strictly better than row ``b``?"""
         return np.asarray(cost_a) < np.asarray(cost_b)

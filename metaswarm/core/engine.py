@@ -91,7 +91,7 @@ class Run:
             if not self.started_rule:
                 self.ctx.rule.start(v, self.ctx.planned_iterations)
                 self.started_rule = True
-            self.ledger.account_constrained(self.state, X, k, ev.costs, v, self.ctx.rule)
+            self.ledger.account_constrained(self.state, X, k, ev.costs, v, self.ctx.rule, ev)
         else:
             self.ledger.account(self.state, X, k, value)
         return self.state.evaluations >= self.max_fe

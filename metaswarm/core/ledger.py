@@ -56,8 +56,10 @@ class RunLedger:
             self.last_improvement = state.iteration
 
     def account_constrained(self, state: SwarmState, X: np.ndarray, k: int, objective: np.ndarray,
-                            violation: np.ndarray, rule: ComparisonRule) -> None:
-        """Book a constrained batch: objective ``f`` and violation ``v`` of the first ``k`` rows (C3)."""
+                            violation: np.ndarray, rule: ComparisonRule, evaluation: Any = None) -> None:
+        """Book a constrained batch: objective ``f`` and violation ``v`` of the first ``k`` rows (C3);
+        ``evaluation`` (their :class:`~metaswarm.constraints.Evaluation`) goes to the rule's
+        :meth:`~metaswarm.constraints.ComparisonRule.fitness_of`."""
         bad = ~np.isfinite(objective)
         if bad.any():
             self.invalid += int(bad.sum())
@@ -70,7 +72,7 @@ class RunLedger:
             if objective[j] < self.best_feasible_cost:
                 self.best_feasible_cost = float(objective[j])
                 self.best_feasible_x = X[j].copy()
-        costs = rule.fitness(objective, violation)
+        costs = rule.fitness_of(evaluation, objective, violation)
         n = X.shape[0]
         if k < n:
             costs = np.concatenate([costs, np.full(n - k, math.inf)])

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.constraints.model import Evaluation
 
 _PROBLEM = None  # the problem of this worker process (ParallelEvaluator with N processes)
 
@@ -38,12 +39,24 @@ def _install(blob: bytes) -> None:
     _PROBLEM = pickle.loads(blob)
 
 
-def _evaluate_installed(X: np.ndarray) -> np.ndarray:
-    return np.asarray(_PROBLEM.evaluate(X), dtype=float)
+def _evaluate_installed(X: np.ndarray):
+    return _evaluate_with(_PROBLEM, X)
 
 
-def _evaluate_with(problem, X: np.ndarray) -> np.ndarray:
-    return np.asarray(problem.evaluate(X), dtype=float)
+def _evaluate_with(problem, X: np.ndarray):
+    value = problem.evaluate(X)
+    return value if isinstance(value, Evaluation) else np.asarray(value, dtype=float)
+
+
+def _joined(parts: list):
+    """The evaluations of consecutive blocks as one: costs, or an :class:`Evaluation` (C1)."""
+    if len(parts) == 1:
+        return parts[0]
+    if not isinstance(parts[0], Evaluation):
+        return np.concatenate(parts)
+    stack = lambda values: None if values[0] is None else np.concatenate(values)  # noqa: E731
+    return Evaluation(np.concatenate([p.costs for p in parts]), stack([p.ineq for p in parts]),
+                      stack([p.eq for p in parts]))
 
 
 def _is_dask_client(obj: Any) -> bool:
@@ -117,7 +130,7 @@ class ParallelEvaluator:
         else:
             futures = [self._executor.submit(_evaluate_with, self.problem, b) for b in blocks]
             parts = [f.result() for f in futures]
-        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+        return _joined(list(parts))
 
     def close(self) -> None:
         if self._owned is not None:

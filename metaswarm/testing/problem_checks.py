@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from metaswarm.constraints.model import Evaluation, as_evaluation
 from metaswarm.core.problem import Problem
 from metaswarm.testing._checks import conformance_check
 from metaswarm.testing._support import _sample_and_polish
@@ -23,6 +24,16 @@ def _box(problem: Problem):
 def _uniform(problem: Problem, rng: np.random.Generator, n: int) -> np.ndarray:
     lo, hi = _box(problem)
     return lo + rng.random((n, problem.dimension)) * (hi - lo)
+
+
+def _values(problem: Problem, X: np.ndarray) -> np.ndarray:
+    """What ``evaluate(X)`` returns as one float array: the costs ``(n,)``, or for a problem that
+    declares constraints (C1) the costs beside the constraint values, ``(n, 1 + n_ieq + n_eq)``."""
+    value = problem.evaluate(X)
+    if not (problem.n_ieq or problem.n_eq):
+        return value
+    ev = as_evaluation(value, X.shape[0], problem.n_ieq, problem.n_eq, where=f"problem '{problem.name}': evaluate")
+    return np.concatenate([ev.costs[:, None]] + [c for c in (ev.ineq, ev.eq) if c is not None], axis=1)
 
 
 @conformance_check("problem")
@@ -41,13 +52,17 @@ def check_costs_shape_and_dtype(name, problem, n: int = 16, seed: int = 0):
     """``evaluate`` returns a float64 array of ``n`` costs for ``n`` rows, and ``(1,)`` for one row."""
     X = _uniform(problem, np.random.default_rng(seed), n)
     f = problem.evaluate(X)
+    if problem.n_ieq or problem.n_eq:  # an Evaluation (C1): its shapes are checked by as_evaluation
+        assert isinstance(f, Evaluation), f"problem '{name}' declares constraints: evaluate must return an Evaluation"
+        _values(problem, X)
+        f = np.asarray(f.costs)
     assert isinstance(f, np.ndarray) and f.shape == (n,), (
         f"problem '{name}': evaluate returned shape {getattr(f, 'shape', None)}, expected ({n},)"
     )
     assert np.issubdtype(f.dtype, np.floating), f"problem '{name}': costs must be floats, got {f.dtype}"
     assert f.dtype == np.float64, f"problem '{name}': costs must be float64 for float64 positions, got {f.dtype}"
-    one = problem.evaluate(X[:1])
-    assert one.shape == (1,), f"problem '{name}': a batch of one must give shape (1,)"
+    one = _values(problem, X[:1])
+    assert one.shape[0] == 1 and one.shape[1:] == _values(problem, X).shape[1:], f"problem '{name}': a batch of one must give shape (1,)"
 
 
 @conformance_check("problem")
@@ -55,7 +70,7 @@ def check_evaluate_leaves_input_alone(name, problem, n: int = 16, seed: int = 0)
     """``evaluate`` leaves the positions it is given as they are."""
     X = _uniform(problem, np.random.default_rng(seed), n)
     X_before = X.copy()
-    problem.evaluate(X)
+    _values(problem, X)
     assert np.array_equal(X, X_before), f"problem '{name}': evaluate modified its input"
 
 
@@ -63,7 +78,7 @@ def check_evaluate_leaves_input_alone(name, problem, n: int = 16, seed: int = 0)
 def check_evaluate_deterministic(name, problem, n: int = 16, seed: int = 0):
     """The same positions give the same costs when evaluated again."""
     X = _uniform(problem, np.random.default_rng(seed), n)
-    assert np.array_equal(problem.evaluate(X), problem.evaluate(X), equal_nan=True), (
+    assert np.array_equal(_values(problem, X), _values(problem, X), equal_nan=True), (
         f"problem '{name}': evaluate is not deterministic"
     )
 
@@ -72,13 +87,13 @@ def _big_batch(problem, seed: int, n: int, batch: int):
     rng = np.random.default_rng(seed)
     rng.random((n, problem.dimension))  # the first sample of the other checks: the batch follows it
     Xb = _uniform(problem, rng, batch)
-    fb = problem.evaluate(Xb)
+    fb = _values(problem, Xb)
     return rng, Xb, fb
 
 
 def _checked_batch(name, problem, seed, n, batch):
     rng, Xb, fb = _big_batch(problem, seed, n, batch)
-    assert isinstance(fb, np.ndarray) and fb.shape == (batch,), (
+    assert isinstance(fb, np.ndarray) and fb.shape[:1] == (batch,), (
         f"problem '{name}': evaluate of {batch} rows returned shape {getattr(fb, 'shape', None)}"
     )
     return rng, Xb, fb
@@ -88,11 +103,11 @@ def _checked_batch(name, problem, seed, n, batch):
 def check_batch_matches_rows(name, problem, n: int = 16, seed: int = 0, batch: int = 301):
     """A batch of ``batch`` rows gives the costs of the same rows evaluated one by one."""
     _, Xb, fb = _checked_batch(name, problem, seed, n, batch)
-    rows = np.array([problem.evaluate(Xb[i : i + 1])[0] for i in range(batch)])
+    rows = np.array([_values(problem, Xb[i : i + 1])[0] for i in range(batch)])
     bad = ~np.isclose(fb, rows, **_CLOSE)
     assert not bad.any(), (
         f"problem '{name}': batch evaluation differs from row-by-row (batch of {batch}, first at row "
-        f"{int(np.argmax(bad))}: {fb[bad][0]!r} != {rows[bad][0]!r})"
+        f"{int(np.argmax(bad.reshape(batch, -1).any(axis=1)))}: {fb[bad][0]!r} != {rows[bad][0]!r})"
     )
 
 
@@ -102,7 +117,7 @@ def check_batch_prefixes(name, problem, n: int = 16, seed: int = 0, batch: int =
     _, Xb, fb = _checked_batch(name, problem, seed, n, batch)
     for k in (3, 33, 99, batch - 2):
         if 0 < k <= batch:
-            assert np.allclose(problem.evaluate(Xb[:k]), fb[:k], **_CLOSE), (
+            assert np.allclose(_values(problem, Xb[:k]), fb[:k], **_CLOSE), (
                 f"problem '{name}': a batch of {k} rows gives other costs than the same rows in a batch of {batch}"
             )
 
@@ -112,7 +127,7 @@ def check_batch_order(name, problem, n: int = 16, seed: int = 0, batch: int = 30
     """``evaluate(X[perm]) == evaluate(X)[perm]``: a row's cost does not depend on its place in the batch."""
     rng, Xb, fb = _checked_batch(name, problem, seed, n, batch)
     perm = rng.permutation(batch)
-    assert np.allclose(problem.evaluate(Xb[perm]), fb[perm], **_CLOSE), (
+    assert np.allclose(_values(problem, Xb[perm]), fb[perm], **_CLOSE), (
         f"problem '{name}': evaluate(X[perm]) != evaluate(X)[perm]: the cost of a row depends on its place in the batch"
     )
 

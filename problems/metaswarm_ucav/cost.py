@@ -38,6 +38,8 @@ MAX_SAMPLES_PER_PATH = 2**24 - 1
 #: their sums stay finite far beyond it.
 MAX_COORDINATE = 1e100
 
+#: The constraint values of :meth:`CostModel.constrained`, in the order their penalties are added (C4).
+CONSTRAINT_KEYS = ("L_nf/L_traj", "L_under/L_traj", "N_impossible/N_total")
 #: Keys of a cost breakdown, in the order of the CLI output.
 TERM_KEYS = ("length", "altitude", "danger", "power", "collision", "smoothing", "total",
              "L_traj", "L_ST", "A_traj", "L_inside", "L_under", "L_under_error", "L_nf", "N_impossible", "N_total", "feasible")
@@ -131,26 +133,44 @@ class CostModel:
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
         """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked): the same value as
         ``terms(W).total``, without the other terms and the error bound of ``L_under``."""
+        objective, G = self.constrained(W, sample_step)
+        return self.penalised(objective, G)
+
+    def constrained(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> tuple[np.ndarray, np.ndarray]:
+        """The constrained form of Eq. (2) (spec C4) of the batch ``W (n, p, 3)`` (unchecked):
+        the objective ``C_length + C_altitude + C_danger`` (n,) and the constraint values
+        ``G (n, 3)``, columns :data:`CONSTRAINT_KEYS` (``L_nf/L_traj``, U6; ``L_under/L_traj``,
+        certified, U12; ``N_impossible/N_total``, U11), each met when ``≤ 0`` (they are never
+        negative). :meth:`penalised` gives back ``F``."""
         n, p, _ = W.shape
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
         if n == 0 or not np.isfinite(L).all():
-            return self.terms(W, sample_step).total
+            t = self.terms(W, sample_step)
+            objective = t.length + t.altitude + t.danger
+            return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
+                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3)
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
-        P = self.penalty
-        F = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
-        F += (A_traj - self.z_min) / (self.z_max - self.z_min)
+        objective = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
+        objective += (A_traj - self.z_min) / (self.z_max - self.z_min)
         if self.diameter_sum > 0:
-            F += np.minimum(1.0, L_inside / self.diameter_sum)
-        over = L_traj > self.max_length
-        if over.any():
-            F += np.where(over, P + (L_traj - self.max_length) / L_traj, 0.0)
-        under = L_under > 0
-        if under.any():
-            F += np.where(under, P + L_under / L_traj, 0.0)
-        bad = n_impossible > 0
-        if bad.any():
-            F += np.where(bad, P + n_impossible / max(p - 2, 1), 0.0)
+            objective += np.minimum(1.0, L_inside / self.diameter_sum)
+        G = np.empty((n, 3))
+        G[:, 0] = np.maximum(0.0, L_traj - self.max_length) / L_traj
+        G[:, 1] = L_under / L_traj
+        G[:, 2] = n_impossible / max(p - 2, 1)
+        return objective, G
+
+    def penalised(self, objective: np.ndarray, G: np.ndarray) -> np.ndarray:
+        """``F`` of Eq. (2) from :meth:`constrained`: ``P + g_j`` added onto the objective for each
+        violated constraint, left to right (power, collision, smoothing), the floating-point
+        order of :meth:`terms` (the ``penalty`` method's ``"constraint"`` form, C4)."""
+        P = self.penalty
+        F = np.array(objective, dtype=float, copy=True)
+        for j in range(G.shape[1]):
+            violated = G[:, j] > 0
+            if violated.any():
+                F += np.where(violated, P + G[:, j], 0.0)
         return F
 
     def _evaluate(self, W, D, L, step, with_error: bool):

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from metaswarm import ConfigError, Problem
+from metaswarm.constraints import Evaluation, Penalty
 
 from .cost import DEFAULT_SAMPLE_STEP, MAX_SAMPLES_PER_PATH, CostTerms, cost_model
 from .scenario import Scenario
@@ -48,7 +49,18 @@ class Polyline:
 
 
 class UcavProblem(Problem):
-    """Minimise the cost of Eq. (2) over the ``2D`` variables of Section 2.3 (U8, U9)."""
+    """Minimise the cost of Eq. (2) over the ``2D`` variables of Section 2.3 (U8, U9).
+
+    A constrained problem (spec C4): :meth:`evaluate` returns the objective
+    ``C_length + C_altitude + C_danger`` with three inequality constraints, the power
+    ``L_nf/L_traj`` (U6), the certified collision ``L_under/L_traj`` (U12) and the smoothing
+    ``N_impossible/N_total`` (U11). Its default constraint handling is the ``penalty`` method in the
+    ``"constraint"`` form with ``P`` = the scenario's penalty (5): every run ranks by the paper's
+    ``F`` of Eq. (2), bit for bit (:meth:`penalised_cost`); ``--constraint-handling`` picks another.
+    """
+
+    n_ieq = 3
+    penalty_form = "constraint"
 
     def __init__(self, scenario: Scenario, sample_step: float = DEFAULT_SAMPLE_STEP, *, name: str | None = None):
         D = scenario.waypoints
@@ -63,6 +75,8 @@ class UcavProblem(Problem):
         self.scenario = scenario
         self.sample_step = float(sample_step)
         self.cost = cost_model(scenario)
+        self.penalty_factor = float(scenario.penalty)
+        self.constraint_handling = Penalty()
         zs = (z_min, z_max, scenario.start_point[2], scenario.target_point[2])
         longest = math.hypot(scenario.horizontal_length / (D + 1), 2 * lat, max(zs) - min(zs))
         if (D + 1) * math.ceil(longest / self.sample_step) + 1 > MAX_SAMPLES_PER_PATH:
@@ -112,7 +126,20 @@ class UcavProblem(Problem):
         return np.concatenate([lateral, W[:, 2]])
 
     # ------------------------------------------------------------------ cost
-    def evaluate(self, X: np.ndarray) -> np.ndarray:
+    def evaluate(self, X: np.ndarray) -> Evaluation:
+        """The constrained form of Eq. (2) (spec C4): costs ``C_length + C_altitude + C_danger`` and
+        the three constraint values :data:`~.cost.CONSTRAINT_KEYS` of each row of ``X``."""
+        objective, G = self.cost.constrained(self.polylines(X), self.sample_step)
+        return Evaluation(objective, G)
+
+    def penalised_cost(self, evaluation: Evaluation) -> np.ndarray:
+        """``F`` of Eq. (2), the paper's penalty cost, of an :class:`~metaswarm.constraints.Evaluation`
+        this problem returned: what the default ``penalty`` method ranks by (C4)."""
+        return self.cost.penalised(evaluation.costs, evaluation.ineq)
+
+    def total(self, X) -> np.ndarray:
+        """``F`` of Eq. (2) of each row of ``X`` (``penalised_cost(evaluate(X))``)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
         return self.cost.total(self.polylines(X), self.sample_step)
 
     def terms(self, X, sample_step: float | None = None) -> CostTerms:
