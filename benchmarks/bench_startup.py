@@ -26,6 +26,7 @@ HEAVY = ("scipy", "matplotlib", "tqdm", "distributed", "dask", "PIL")
 
 COMMANDS = {
     "floor (numpy, pydantic models, pluggy)": ["-c", "import numpy, pluggy; from pydantic import BaseModel, Field"],
+    "import metaswarm (the facade)": ["-c", "import metaswarm"],
     "metaswarm list": ["-m", "metaswarm", "list"],
     "metaswarm --help": ["-m", "metaswarm", "--help"],
     "metaswarm describe pppio": ["-m", "metaswarm", "describe", "pppio"],

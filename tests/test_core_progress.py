@@ -50,6 +50,26 @@ def test_progress_off_and_unknown_total():
     assert [format_seconds(s) for s in (4.2, 185, 3725)] == ["4 s", "3 min 05 s", "1 h 02 min"]
 
 
+def test_the_eta_waits_for_a_rate_and_ignores_the_start_up():
+    # 30 s before the first iteration (imports, compilation), then 10 it/s: the ETA of the
+    # remaining 990 iterations is 99 s, not the 8 h 15 min the start-up would suggest
+    stream, clock = io.StringIO(), Clock()
+    report = ProgressReport(1000, "it", "pppio on ucav-case1", stream=stream, interval=0, clock=clock,
+                            rate_from_first_update=True)
+    clock.now += 30
+    report.update(1, "best 9")
+    clock.now += 0.9
+    report.update(10, "best 8")
+    first, second = stream.getvalue().splitlines()
+    assert first == "pppio on ucav-case1: 1/1000 it (0%), ETA pending, best 9"
+    assert second == "pppio on ucav-case1: 10/1000 it (1%), 10 it/s, ETA 1 min 39 s, best 8"
+    assert report.rate() == pytest.approx(10.0)
+    from_start = ProgressReport(1000, "it", "x", mode="off", clock=clock)  # counted from the start: runs of an experiment
+    clock.now += 4
+    from_start.update(1)
+    assert from_start.line() == "x: 1/1000 it (0%), 0.25 it/s, ETA 1 h 06 min"
+
+
 def cli(*args, env=None):
     full_env = dict(os.environ, **(env or {}))
     p = subprocess.run([sys.executable, "-m", "metaswarm", *args], capture_output=True, text=True, timeout=120,
@@ -67,7 +87,8 @@ def test_run_piped_reports_progress_lines_and_quiet_silences():
     assert code == 0, err
     lines = err.splitlines()
     assert len(lines) >= 30 and lines[-1].startswith("pso on rastrigin: 30/30 it (100%)")
-    assert "it/s" in lines[0] and "ETA" in lines[0] and "best" in lines[0]
+    assert "ETA pending" in lines[0] and "it/s" not in lines[0] and "best" in lines[0]  # no rate after one iteration
+    assert "it/s" in lines[1] and "ETA" in lines[1] and "pending" not in lines[1]
     code, out_quiet, err = cli(*RUN, "--quiet", env={"METASWARM_PROGRESS_SECONDS": "0"})
     assert code == 0 and err == ""
     assert json.loads(out_quiet)["best_x"] == json.loads(out)["best_x"]
@@ -155,7 +176,12 @@ def test_a_run_progress_is_counted_in_iterations_or_fes_and_notes_the_best(capsy
     report, callback = run_progress(opt, ShiftedSphere(2), MaxIterations(7), mode="off")
     assert (report.total, report.unit, report.description, report.mode) == (7, "it", "pso on shifted_sphere", "off")
     callback(types.SimpleNamespace(iteration=3, evaluations=16, best_cost=0.5), None)
-    assert report.line(now=report._start + 2) == "pso on shifted_sphere: 3/7 it (43%), 1.5 it/s, ETA 3 s, best 0.5"
+    first_update = report.clock()
+    assert report.line(now=first_update) == "pso on shifted_sphere: 3/7 it (43%), ETA pending, best 0.5"
+    callback(types.SimpleNamespace(iteration=5, evaluations=24, best_cost=0.25), None)
+    # counted from the first update (iteration 3), not from the start: 2 iterations in 2 s
+    line = report.line(now=report._first[0] + 2)
+    assert line == "pso on shifted_sphere: 5/7 it (71%), 1 it/s, ETA 2 s, best 0.25"
     report, _ = run_progress(opt, ShiftedSphere(2), MaxEvaluations(90), mode="off")
     assert (report.total, report.unit) == (90, "FE")
     report, _ = run_progress(opt, ShiftedSphere(2), None, mode="off")

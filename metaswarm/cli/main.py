@@ -1,7 +1,13 @@
 """The ``metaswarm`` command line: the parser over every registered command, and the entry point.
 
 Bad input (an unknown name, a bad value, an unreadable file) gives a one-line message on
-stderr and exit code 2, never a traceback.
+stderr and exit code 2, never a traceback; a misspelled command or option gets the closest valid
+one (:class:`~metaswarm.tools.cliargs.SuggestingArgumentParser`). Ctrl-C prints what the command
+reached, what it kept and how to continue, and exits with code 130.
+
+Only the command being run is configured, and so only its plugin imported: the others are
+listed from their plugins' manifests (:mod:`metaswarm.registry.manager`), which keeps
+``metaswarm --help`` and ``metaswarm list`` fast.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ from pydantic import ValidationError
 
 from metaswarm.base.errors import MAX_ECHO, MetaswarmError, format_validation_error, shorten
 from metaswarm.registry.entries import Command
-from metaswarm.registry.manager import CORE_PLUGIN
+from metaswarm.registry.manager import CORE_PLUGIN, DeclaredEntry
+from metaswarm.tools.cliargs import SuggestingArgumentParser, closest, print_interrupt
 
 PROG = "metaswarm"
 
@@ -28,8 +35,26 @@ def all_commands(registry) -> list[Command]:
                                                                        if r.provider != CORE_PLUGIN]
 
 
+def _ordered_entries(registry) -> list:
+    registered = list(registry.commands.values())
+    return [r for r in registered if r.provider == CORE_PLUGIN] + [r for r in registered if r.provider != CORE_PLUGIN]
+
+
+def _listed_only(entry) -> Command:
+    """A stand-in for a command not run this time: its name and help, no options (nothing imported)."""
+    return Command(entry.name, entry.description, lambda parser: None, lambda args: 0)
+
+
+def commands_for(registry, argv: Sequence[str]) -> list[Command]:
+    """The commands of the parser for ``argv``: the one ``argv`` names, in full (its plugin
+    imported), and every other one as its name and help only."""
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    return [r.obj if r.name == chosen or not isinstance(r, DeclaredEntry) else _listed_only(r)
+            for r in _ordered_entries(registry)]
+
+
 def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = SuggestingArgumentParser(
         prog=PROG,
         description="metaswarm: swarm and evolutionary optimisation from composable operators.",
         epilog="Run 'metaswarm COMMAND --help' for a command's options.",
@@ -46,7 +71,7 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
         p = sub.add_parser(command.name, help=command.help, description=command.description or command.help,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         command.configure(p)
-        p.set_defaults(_command=command)
+        p.set_defaults(_command=command, _parser=p)
     return parser
 
 
@@ -56,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from metaswarm.registry import get_registry
 
-        parser = build_parser(all_commands(get_registry()))
+        parser = build_parser(commands_for(get_registry(), argv))
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:
@@ -64,6 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "_command", None) is None:
             parser.print_help()
             return 2
+        args.argv = argv  # the command line as given: what an interruption message repeats
         return int(args._command.run(args) or 0)
     except MetaswarmError as exc:
         print(f"{PROG}: error: {shorten(str(exc), 4 * MAX_ECHO)}", file=sys.stderr)
@@ -74,9 +100,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValidationError as exc:
         print(f"{PROG}: error: {format_validation_error('input', exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return print_interrupt(exc, PROG)
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

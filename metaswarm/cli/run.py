@@ -11,10 +11,12 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from metaswarm.registry.entries import Command
-from metaswarm.tools.cliargs import UsageError, assignments, check_out_dir, nonnegative_int, positive_int
+from metaswarm.tools.cliargs import (
+    InterruptSummary, UsageError, add_out_options, add_quiet_option, add_seed_option, add_set_option, assignments,
+    check_out_dir, command_line, on_interrupt, positive_int, resolve_seed, seed_note,
+)
 from metaswarm.tools.progress import end_run, iteration_log, run_progress
 from metaswarm.base.errors import ConfigError, format_validation_error
-from metaswarm.base.io import out_dir_argument
 
 
 PROG = "metaswarm"
@@ -24,17 +26,16 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list'), or your function as module:function (with --problem-set bounds=...)")
     p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
     p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
-    p.add_argument("--set", action="append", metavar="K=V", dest="algorithm_set", help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
+    add_set_option(p)
     budget = p.add_mutually_exclusive_group()
     budget.add_argument("--iterations", type=positive_int, metavar="N", help="stop after N iterations")
     budget.add_argument("--evaluations", type=positive_int, metavar="N", help="stop after N function evaluations (never exceeded)")
     p.add_argument("--target", type=float, metavar="F", help="also stop once the best cost is <= F")
-    p.add_argument("--seed", type=nonnegative_int, metavar="S", help="random seed (default: drawn at random and reported)")
+    add_seed_option(p)
     p.add_argument("--constraint-handling", metavar="NAME",
                    help="how a constrained problem's rows compare: feasibility (default), epsilon, stochastic_ranking, "
                         "penalty, or a plugin's (see 'metaswarm list')")
-    p.add_argument("--out", type=out_dir_argument, metavar="DIR", help="write result.json, convergence.png and problem-specific files here")
-    p.add_argument("--overwrite", action="store_true", help="allow --out to replace the files of an earlier run")
+    add_out_options(p, writes="result.json, convergence.png and problem-specific files")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--eval-workers", type=positive_int, metavar="N",
                    help="evaluate each batch on N local processes (same result as serial; for expensive problems)")
@@ -45,9 +46,7 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
                    help="save the run to FILE every --checkpoint-every iterations; if FILE exists, resume from it")
     p.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="K",
                    help="iterations between two checkpoints (default: 10)")
-    talk = p.add_mutually_exclusive_group()
-    talk.add_argument("--verbose", action="store_true", help="log every iteration on stderr")
-    talk.add_argument("--quiet", action="store_true", help="no progress report on stderr")
+    add_quiet_option(p, verbose="log every iteration on stderr")
 
 
 def run_spec_from_args(args: argparse.Namespace):
@@ -88,6 +87,7 @@ def run_spec_from_args(args: argparse.Namespace):
         term["target"] = args.target
     if args.seed is not None:
         seed = args.seed
+    seed, args.seed_drawn = resolve_seed(seed)
     try:
         return RunSpec(problem=problem, algorithm=algorithm_spec(algorithm), termination=term, seed=seed,
                        constraint_handling=handling, constraint_params=handling_params)
@@ -109,7 +109,12 @@ def _run_run(args: argparse.Namespace) -> int:
         check_out_dir(args.out, ["result.json"], args.overwrite)
 
     bar, callback = run_progress(optimizer, problem, termination, "off" if args.quiet or args.verbose else "auto")
-    callbacks = [iteration_log()] if args.verbose else [callback]
+    reached: dict = {}
+
+    def remember(state, ctx):  # the best so far, for the message after Ctrl-C
+        reached.update(iteration=state.iteration, evaluations=state.evaluations, best_cost=state.best_cost)
+
+    callbacks = [iteration_log() if args.verbose else callback, remember]
     resume = None
     if args.checkpoint is not None and args.checkpoint.is_dir():
         raise UsageError(f"--checkpoint {args.checkpoint}: is a directory; give a file name")
@@ -124,8 +129,10 @@ def _run_run(args: argparse.Namespace) -> int:
 
     from metaswarm.core.parallel import dask_client
 
+    summarize = lambda: _interrupt_summary(args, spec.seed, reached)  # noqa: E731
     try:
-        with dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
+        with on_interrupt(summarize), \
+                dask_client(args.eval_dask, args.eval_workers) if args.eval_dask else nullcontext() as client:
             result = spec.execute(registry, callbacks, problem=problem, optimizer=optimizer,
                                   workers=client if client is not None else args.eval_workers,
                                   checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every, resume=resume)
@@ -153,7 +160,8 @@ def _run_run(args: argparse.Namespace) -> int:
         print(json.dumps(payload))
     else:
         params = ", ".join(f"{k}={v}" for k, v in spec.problem.params.items())
-        print(f"{result.algorithm} on {problem.name}{f' ({params})' if params else ''}, seed {result.seed}")
+        print(f"{result.algorithm} on {problem.name}{f' ({params})' if params else ''}, "
+              f"{seed_note(result.seed, args.seed_drawn)}")
         print(f"  best cost   {result.best_cost:.10g}")
         shown = ", ".join(f"{v:.6g}" for v in result.best_x[:8]) + (", …" if result.best_x.size > 8 else "")
         print(f"  best x      [{shown}]")
@@ -171,6 +179,28 @@ def _run_run(args: argparse.Namespace) -> int:
             print(f"  wrote       {', '.join(payload['files'])}")
     return 0
 
+
+def _interrupt_summary(args: argparse.Namespace, seed: int, reached: dict) -> InterruptSummary:
+    """What a Ctrl-C during ``run`` leaves: the best so far, the checkpoint, the command that resumes."""
+    import sys as _sys
+
+    text = f"seed {seed}"
+    if reached:
+        text = (f"iteration {reached['iteration']}, {reached['evaluations']} evaluations, "
+                f"best cost so far {reached['best_cost']:.10g} ({text})")
+    argv = list(getattr(args, "argv", None) or _sys.argv[1:])
+    if args.seed_drawn and "--seed" not in argv:
+        argv += ["--seed", str(seed)]  # the drawn seed, so that the same run is continued
+    if args.checkpoint is not None and args.checkpoint.is_file():
+        from metaswarm.core.checkpoint import Checkpoint
+
+        try:
+            saved = Checkpoint.load(args.checkpoint)
+            kept = [f"checkpoint {args.checkpoint} (iteration {saved.iteration}, {saved.evaluations} evaluations)"]
+        except Exception:  # noqa: BLE001 - a checkpoint cut short by the interruption itself
+            kept = [f"checkpoint {args.checkpoint} (unreadable: the run starts again without it)"]
+        return InterruptSummary(text, kept, command_line(argv))
+    return InterruptSummary(text, [], None, "nothing to resume from: add --checkpoint FILE to be able to continue a run")
 
 
 run_command = Command("run", "run one algorithm on one problem", _configure_run, _run_run,

@@ -1,4 +1,11 @@
-"""The ``metaswarm experiment`` and ``metaswarm reproduce`` commands."""
+"""The ``metaswarm experiment`` and ``metaswarm reproduce`` commands.
+
+They follow the rules of :mod:`metaswarm.tools.cliargs`: ``--out``/``--overwrite`` (an output
+folder that holds run records is refused unless ``--resume`` keeps them or ``--overwrite``
+discards them), ``--quiet``, and after Ctrl-C the records kept and the exact ``--resume``
+command line that continues. Seeds, algorithms and their hyperparameters come from the
+experiment file: every run's seed derives from the file's base seed (:mod:`.seeds`).
+"""
 
 from __future__ import annotations
 
@@ -6,14 +13,14 @@ import argparse
 import shlex
 from pathlib import Path
 
+from metaswarm.tools.cliargs import InterruptSummary, UsageError, add_out_options, add_quiet_option, on_interrupt
 from metaswarm.tools.cliargs import positive_int as _positive_int
 from metaswarm.registry.entries import Command
 from metaswarm.base.errors import ConfigError
-from metaswarm.base.io import out_dir_argument
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
-    p.add_argument("--out", type=out_dir_argument, metavar="DIR", help=f"output directory (default: {default_out})")
+    add_out_options(p, default=default_out, writes="the run records and the report")
     p.add_argument("--runs", type=_positive_int, metavar="N", help="runs per cell, overriding the experiment file")
     p.add_argument("--workers", type=_positive_int, metavar="N",
                    help="worker processes (default: all cores); with --dask local, the LocalCluster's workers")
@@ -21,6 +28,30 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
                    help="run on Dask distributed: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster")
     p.add_argument("--resume", action="store_true",
                    help="keep the sound records already in --out and do only the missing or corrupt runs")
+    add_quiet_option(p)
+
+
+def discard_earlier_records(out: Path) -> None:
+    """``--overwrite``: remove the run records (``records/``) and report files of an earlier experiment in ``out``."""
+    import shutil
+
+    from metaswarm.experiments.store import REPORT_FILES
+
+    records = out / "records"
+    if records.is_symlink() or records.is_file():
+        raise ConfigError(f"--out {out}: records is not a folder; remove it or choose another directory")
+    if records.is_dir():
+        shutil.rmtree(records)
+    for name in REPORT_FILES:
+        if (out / name).is_file():
+            (out / name).unlink()
+
+
+def records_kept(out: Path) -> list[str]:
+    """What an interrupted experiment leaves in ``out``: the number of run records, if any."""
+    root = out / "records"
+    count = sum(1 for _ in root.rglob("run-*.json")) if root.is_dir() else 0
+    return [f"{count} run record{'s' if count != 1 else ''} in {out / 'records'}"] if count else []
 
 
 def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_out: Path, command_line: str) -> int:
@@ -32,8 +63,21 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     if args.dask is not None and not args.dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     out = args.out if args.out is not None else default_out
-    report, summary, tasks = run_and_report(experiment, out, workers=args.workers, dask=args.dask, runs=args.runs,
-                                            quick=quick, resume=args.resume, command=command_line)
+    if args.overwrite and args.resume:
+        raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
+    if args.overwrite:
+        discard_earlier_records(out)
+    resume_line = command_line if args.resume else command_line + " --resume"
+
+    def summarize() -> InterruptSummary:
+        kept = records_kept(out)
+        return InterruptSummary(f"{experiment.title}", kept, resume_line if kept else None,
+                                "no run had finished: nothing to resume")
+
+    with on_interrupt(summarize):
+        report, summary, tasks = run_and_report(experiment, out, workers=args.workers, dask=args.dask,
+                                                runs=args.runs, quick=quick, resume=args.resume,
+                                                command=command_line, progress=False if args.quiet else None)
     done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
         (f", {summary.shared} shared" if summary.shared else "")
     print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"

@@ -2,6 +2,11 @@
 
 Plugins are found through the entry-point group ``metaswarm.plugins``. The core imports none
 of them; the built-in ones are found the same way as a third party's.
+
+**Lazy loading.** A plugin that declares its names in a manifest (:mod:`metaswarm.registry.manifest`)
+is listed from it and imported on the first use of one of its names; one without a manifest is
+imported at start. The hooks with results (:meth:`Registry.solution_metrics`,
+:meth:`Registry.solution_report`) first load every plugin, since any of them may answer.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import pluggy
 
 from metaswarm.registry import hookspecs
 from metaswarm.registry.entries import AlgorithmEntry, Command, ExperimentEntry, ProblemEntry, RunKind
+from metaswarm.registry.manifest import MANIFEST_KINDS, MANIFEST_NAME, read_manifest
 from metaswarm.base.errors import ConfigError, PluginError, UnknownNameError, shorten
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.operator import Operator
@@ -47,6 +53,25 @@ class Registered:
     description: str
 
 
+class DeclaredEntry(Registered):
+    """A name a plugin declares in its manifest; ``obj`` imports the plugin on first use.
+
+    Its ``name``, ``provider`` and ``description`` come from the manifest, without any import.
+    """
+
+    def __init__(self, name: str, provider: str, description: str, registry: "Registry", kind: str):
+        for field, value in (("name", name), ("provider", provider), ("description", description),
+                             ("_registry", registry), ("_kind", kind)):
+            object.__setattr__(self, field, value)
+
+    @property
+    def obj(self) -> Any:
+        return self._registry._resolve(self._kind, self.name, self.provider)
+
+    def __repr__(self) -> str:
+        return f"DeclaredEntry(name={self.name!r}, provider={self.provider!r}, description={self.description!r})"
+
+
 class Registry:
     """Named operators, algorithms, problems, constraint-handling methods and commands, with their providers.
 
@@ -55,8 +80,10 @@ class Registry:
     """
 
     def __init__(self, pm: pluggy.PluginManager, distributions: dict[str, str] | None = None, *,
-                 strict: bool = True):
+                 strict: bool = True, declared: Iterable[tuple[Any, dict[str, dict[str, str]]]] = ()):
         self.pm = pm
+        #: plugins listed from their manifest and not imported yet: name -> (entry point, manifest)
+        self._declared: dict[str, tuple[Any, dict[str, dict[str, str]]]] = {ep.name: (ep, m) for ep, m in declared}
         self.distributions = dict(distributions or {})
         #: strict: a name registered twice raises PluginError; else both plugins are disabled, with a warning
         self.strict = strict
@@ -81,10 +108,17 @@ class Registry:
     def from_entry_points(cls, extra_plugins: Iterable[tuple[str, Any]] = ()) -> "Registry":
         pm = cls.new_plugin_manager()
         distributions: dict[str, str] = {}
+        declared: dict[str, tuple[Any, dict]] = {}
         for name in skipped_plugins():
             pm.set_blocked(name)
         for ep in _entry_points():
-            if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
+            if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name) or ep.name in declared:
+                continue
+            manifest = read_manifest(ep)
+            if manifest is not None:
+                declared[ep.name] = (ep, manifest)
+                if getattr(ep, "dist", None) is not None:
+                    distributions[ep.name] = f"{ep.dist.name} {ep.dist.version}"
                 continue
             try:
                 plugin = ep.load()
@@ -100,7 +134,7 @@ class Registry:
                 )
         for name, plugin in extra_plugins:
             pm.register(plugin, name=name)
-        return cls(pm, distributions, strict=False)
+        return cls(pm, distributions, strict=False, declared=declared.values())
 
     @classmethod
     def from_plugins(cls, plugins: Iterable[tuple[str, Any]]) -> "Registry":
@@ -118,16 +152,33 @@ class Registry:
         return (self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds,
                 self.constraint_methods)
 
+    def _kinds(self):
+        """(hook, table, kind in messages, describe) for every kind of registered name."""
+        return (
+            ("metaswarm_operators", self.operators, "operator", _operator_info),
+            ("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry)),
+            ("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry)),
+            ("metaswarm_commands", self.commands, "command", _entry_info(Command)),
+            ("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry)),
+            ("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind)),
+            ("metaswarm_constraint_methods", self.constraint_methods, "constraint handling method",
+             _constraint_method_info),
+        )
+
     def _collect(self) -> None:
         self._conflicts: list[tuple[str, str, str, str]] = []  # (kind, name, first plugin, second plugin)
-        self._gather("metaswarm_operators", self.operators, "operator", _operator_info)
-        self._gather("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry))
-        self._gather("metaswarm_problems", self.problems, "problem", _entry_info(ProblemEntry))
-        self._gather("metaswarm_commands", self.commands, "command", _entry_info(Command))
-        self._gather("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry))
-        self._gather("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind))
-        self._gather("metaswarm_constraint_methods", self.constraint_methods, "constraint handling method",
-                     _constraint_method_info)
+        for hook_name, table, kind, info in self._kinds():
+            self._gather(hook_name, table, kind, info)
+            attr = hook_name.removeprefix("metaswarm_")
+            for plugin_name, (_, manifest) in self._declared.items():
+                for name, description in manifest.get(attr, {}).items():
+                    if name in table:
+                        if self.strict:
+                            raise PluginError(f"{kind} '{name}' is registered twice: by plugin "
+                                              f"'{table[name].provider}' and by plugin '{plugin_name}'")
+                        self._conflicts.append((kind, name, table[name].provider, plugin_name))
+                        continue
+                    table[name] = DeclaredEntry(name, plugin_name, description, self, attr)
         for kind, name, first, second in self._conflicts:
             for plugin_name, other in ((first, second), (second, first)):
                 if plugin_name == CORE_PLUGIN:
@@ -145,10 +196,13 @@ class Registry:
                     del table[key]
             if self.pm.get_plugin(plugin_name) is not None:
                 self.pm.unregister(name=plugin_name)
+            self._declared.pop(plugin_name, None)
 
-    def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info) -> None:
+    def _gather(self, hook_name: str, table: dict[str, Registered], kind: str, info, only: str | None = None) -> None:
         hook = getattr(self.pm.hook, hook_name)
         for impl in hook.get_hookimpls():  # registration order
+            if only is not None and impl.plugin_name != only:
+                continue
             try:
                 items = impl.function() or ()
                 described = [info(item) for item in items]
@@ -161,7 +215,12 @@ class Registry:
                 )
                 continue
             for name, obj, description in described:
-                if name in table:
+                if only is not None and name in table and table[name].provider != only:
+                    warnings.warn(f"metaswarm plugin '{only}' registers {kind} '{name}', which plugin "
+                                  f"'{table[name].provider}' already provides; its own is ignored",
+                                  PluginLoadWarning, stacklevel=4)
+                    continue
+                if name in table and only is None:
                     if self.strict:
                         raise PluginError(
                             f"{kind} '{name}' is registered twice: by plugin '{table[name].provider}' "
@@ -170,6 +229,46 @@ class Registry:
                     self._conflicts.append((kind, name, table[name].provider, impl.plugin_name))
                     continue
                 table[name] = Registered(name, obj, impl.plugin_name, description)
+
+    # ------------------------------------------------------------------ lazy loading
+    def _load_declared(self, plugin_name: str) -> None:
+        """Import a plugin listed from its manifest and put what it registers in the tables."""
+        ep, manifest = self._declared.pop(plugin_name)
+        try:
+            self.pm.register(ep.load(), name=plugin_name)
+        except CONTAINED as exc:  # its names go: the others keep working
+            for table in self._tables():
+                for key in [k for k, r in table.items() if r.provider == plugin_name]:
+                    del table[key]
+            raise PluginError(f"metaswarm plugin '{plugin_name}' ({ep.value}) failed to load: "
+                              f"{type(exc).__name__}: {exc}") from None
+        for hook_name, table, kind, info in self._kinds():
+            self._gather(hook_name, table, kind, info, only=plugin_name)
+        for table in self._tables():  # declared in the manifest, not registered by the plugin
+            for key in [k for k, r in table.items() if r.provider == plugin_name and isinstance(r, DeclaredEntry)]:
+                del table[key]
+
+    def _resolve(self, attr: str, name: str, provider: str) -> Any:
+        if provider in self._declared:
+            self._load_declared(provider)
+        found = getattr(self, attr).get(name)
+        if found is None or isinstance(found, DeclaredEntry):
+            raise PluginError(f"metaswarm plugin '{provider}' declares {attr.rstrip('s').replace('_', ' ')} "
+                              f"'{name}' in its {MANIFEST_NAME} but does not register it")
+        return found.obj
+
+    def load_all(self) -> None:
+        """Import every plugin still listed only from its manifest (see the module docstring)."""
+        for plugin_name in list(self._declared):
+            try:
+                self._load_declared(plugin_name)
+            except PluginError as exc:
+                warnings.warn(str(exc), PluginLoadWarning, stacklevel=2)
+
+    @property
+    def loaded_plugins(self) -> list[str]:
+        """The plugins imported so far (the others are listed from their manifests)."""
+        return [name for name, _ in self.pm.list_name_plugin()]
 
     # ------------------------------------------------------------------ lookup
     def _get(self, table: dict[str, Registered], kind: str, name: str) -> Registered:
@@ -228,9 +327,11 @@ class Registry:
 
     # ------------------------------------------------------------------ hooks with results
     def solution_metrics(self, problem, x) -> dict[str, Any]:
+        self.load_all()
         return dict(self.pm.hook.metaswarm_solution_metrics(problem=problem, x=x) or {})
 
     def solution_report(self, problem, solutions, out_dir) -> list:
+        self.load_all()
         return list(self.pm.hook.metaswarm_solution_report(problem=problem, solutions=solutions, out_dir=out_dir) or [])
 
     def listing(self) -> dict[str, list[dict[str, str]]]:

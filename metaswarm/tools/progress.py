@@ -16,6 +16,13 @@ Use it as a context manager and call :meth:`ProgressReport.update` as work compl
 ``mode`` is ``"auto"`` (bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` or
 ``"off"`` (``--quiet``). The interval between two lines is 5 s, or the environment variable
 ``METASWARM_PROGRESS_SECONDS``. The module imports nothing heavy; tqdm is loaded only for a bar.
+
+An ETA is shown only once a rate is known. With ``rate_from_first_update=True`` (the runs of
+``metaswarm run``, :func:`run_progress`) the rate is measured from the first update on, not from
+the start: the time before the first iteration ends (imports, just-in-time compilation, the
+evaluation of the initial population) says nothing of the pace of the rest, so until a second
+update has come a line shows no rate and ``ETA pending``. Otherwise (the runs of an experiment,
+each a whole run) the rate counts from the start and is known from the first unit done.
 """
 
 from __future__ import annotations
@@ -66,6 +73,9 @@ class ProgressReport:
         Default ``sys.stderr``.
     clock:
         A monotonic clock in seconds (tests pass their own).
+    rate_from_first_update:
+        Measure the rate (and the ETA) from the first update rather than from the start (see the
+        module docstring).
     """
 
     def __init__(
@@ -78,6 +88,7 @@ class ProgressReport:
         interval: float | None = None,
         stream: TextIO | None = None,
         clock: Callable[[], float] = time.monotonic,
+        rate_from_first_update: bool = False,
     ):
         if mode not in MODES:
             raise ValueError(f"mode = {mode!r} is invalid: must be one of {', '.join(MODES)}")
@@ -95,6 +106,8 @@ class ProgressReport:
         self._written = None
         self._start = clock()
         self._last_line = self._start
+        # (time, done) where the rate starts: the start, or the first update
+        self._first: tuple[float, int] | None = None if rate_from_first_update else (self._start, 0)
         self._bar = None
         if mode == "bar":
             from tqdm.auto import tqdm
@@ -105,6 +118,8 @@ class ProgressReport:
         """Set the amount of work done so far (not an increment) and an optional short note."""
         if self.total is not None:
             done = min(done, self.total)
+        if self._first is None:
+            self._first = (self.clock(), done)
         self.done, self.note = done, note
         if self._bar is not None:
             self._bar.update(done - self._bar.n)
@@ -116,21 +131,35 @@ class ProgressReport:
                 self._last_line = now
                 self._write(now)
 
+    def rate(self, now: float | None = None) -> float | None:
+        """Units per second (since the start, or the first update), or ``None`` while it is not known
+        (the first update has not come, or no time has elapsed since it)."""
+        now = self.clock() if now is None else now
+        if self._first is None:
+            return None
+        since, done_then = self._first
+        if now <= since or (self.done <= done_then and done_then > 0):
+            return None
+        return (self.done - done_then) / (now - since)
+
     def line(self, now: float | None = None) -> str:
         """The plain progress line as of ``now``."""
         now = self.clock() if now is None else now
         elapsed = max(now - self._start, 1e-9)
-        rate = self.done / elapsed
+        rate = self.rate(now)
         parts = [f"{self.description}: {self.done}"]
         if self.total:
             parts[0] += f"/{self.total} {self.unit} ({100.0 * self.done / self.total:.0f}%)"
         else:
             parts[0] += f" {self.unit}"
-        parts.append(f"{rate:.3g} {self.unit}/s")
-        if self.total and 0 < self.done < self.total and rate > 0:
-            parts.append(f"ETA {format_seconds((self.total - self.done) / rate)}")
-        elif self.total and self.done >= self.total:
+        if rate is not None:
+            parts.append(f"{rate:.3g} {self.unit}/s")
+        if self.total and self.done >= self.total:
             parts.append(f"done in {format_seconds(elapsed)}")
+        elif self.total and rate:
+            parts.append(f"ETA {format_seconds((self.total - self.done) / rate)}")
+        elif self.total and rate is None:
+            parts.append("ETA pending")
         if self.note:
             parts.append(self.note)
         return ", ".join(parts)
@@ -159,8 +188,9 @@ class ProgressReport:
 # ------------------------------------------------------------------------------ run callbacks
 def progress_callback(total: int | None, unit: str, description: str, mode: str = "auto"):
     """A progress report on stderr (a bar on a terminal, a line every few seconds when piped,
-    nothing with ``mode="off"``) and the per-iteration callback that feeds it."""
-    report = ProgressReport(total, unit, description, mode=mode)
+    nothing with ``mode="off"``) and the per-iteration callback that feeds it; its rate and ETA
+    count from the first iteration's end (``rate_from_first_update``)."""
+    report = ProgressReport(total, unit, description, mode=mode, rate_from_first_update=True)
 
     def callback(state, ctx):
         report.update(state.evaluations if unit == "FE" else state.iteration, f"best {state.best_cost:.6g}")

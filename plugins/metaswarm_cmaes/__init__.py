@@ -103,3 +103,22 @@ def metaswarm_operators():
 def metaswarm_algorithms():
     return [AlgorithmEntry("cmaes", build_cmaes, CmaesParams,
                            "CMA-ES (Hansen 2016) with active covariance update and IPOP restarts")]
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "operators": {
+        'cma_start': 'CMA-ES: initial distribution, mean uniform in the inner box, sigma0 a share of its width',
+        'cma_sample': 'CMA-ES: sample lambda offspring from N(m, sigma^2 C)',
+        'cma_mean': 'CMA-ES: new mean by weighted recombination of the best mu offspring',
+        'cma_step_size': 'CMA-ES: cumulative step-size adaptation (CSA) of sigma, in log space and bounded',
+        'cma_covariance': 'CMA-ES: rank-one and active rank-mu covariance matrix update',
+        'cma_restart': 'CMA-ES: IPOP restart with a larger population when a stopping criterion is met',
+        'cma_bound_transform': "CMA-ES: evaluate offspring at their image under pycma's periodic lin-quad map onto the box",
+        'cma_bound_penalty': 'CMA-ES: bound penalty on the clipped distance, with adaptive coordinate weights',
+    },
+    "algorithms": {
+        'cmaes': 'CMA-ES (Hansen 2016) with active covariance update and IPOP restarts',
+    },
+}

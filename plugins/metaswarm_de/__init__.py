@@ -52,3 +52,19 @@ def metaswarm_algorithms():
     return [AlgorithmEntry("de", build_de, DeParams, "differential evolution, DE/rand/1/bin"),
             AlgorithmEntry("jade", build_jade, JadeParams,
                            "JADE, adaptive DE/current-to-pbest/1 with archive (Zhang & Sanderson 2009)")]
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "operators": {
+        'de_trial': 'DE/rand/1/bin: mutation x_r1 + F (x_r2 - x_r3), binomial crossover; keeps the parents (A16)',
+        'de_selection': 'DE greedy one-to-one selection: keep the trial if it costs no more than its parent (A16)',
+        'jade_trial': 'JADE: DE/current-to-pbest/1/bin, F ~ Cauchy(mu_F, 0.1), CR ~ N(mu_CR, 0.1) (Zhang & Sanderson 2009)',
+        'jade_selection': 'JADE: greedy selection, mu_CR/mu_F moved to the means of the successful values, archive update',
+    },
+    "algorithms": {
+        'de': 'differential evolution, DE/rand/1/bin',
+        'jade': 'JADE, adaptive DE/current-to-pbest/1 with archive (Zhang & Sanderson 2009)',
+    },
+}

@@ -34,3 +34,21 @@ def metaswarm_algorithms():
         AlgorithmEntry("spso", build_spso, SpsoParams,
                        "SPSO (Phung & Ha 2021): PSO with damped inertia, velocity mirroring, redrawn initialisation"),
     ]
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "operators": {
+        'pso_update': 'PSO velocity (inertia, personal and global pull, clamp) and position update (A15)',
+        'personal_best': "keep each particle's best position and cost (put after every evaluation)",
+        'spso_update': 'PSO velocity and position update with damped inertia w·w_damp^(t-1) (SPSO)',
+        'mirror_velocity': 'reverse the velocity of components that left the box, then clip them (SPSO)',
+        'redraw_if_none_finite': 'redraw the whole population uniformly when no cost is finite (SPSO initialisation)',
+    },
+    "algorithms": {
+        'pso': 'particle swarm optimisation, global best, constriction form',
+        'pp-pso': "PSO with PPPIO's predator-prey step after every move (a composition of registered operators)",
+        'spso': 'SPSO (Phung & Ha 2021): PSO with damped inertia, velocity mirroring, redrawn initialisation',
+    },
+}

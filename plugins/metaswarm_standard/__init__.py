@@ -55,3 +55,25 @@ def metaswarm_algorithms():
 @hookimpl
 def metaswarm_constraint_methods():
     return list(BUILTIN_METHODS)
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "operators": {
+        'uniform_init': 'uniform random positions in the box and small random velocities (A5)',
+        'clip': 'clip positions to the bounds (A2)',
+        'reflect': 'mirror positions that left the box back into it',
+        'random_reinit': 'redraw components that left the box uniformly inside it (A2, default boundary handling)',
+        'uniform_sample': 'replace every position by a fresh uniform draw in the box',
+    },
+    "algorithms": {
+        'random_search': 'baseline: uniform random sampling of the box',
+    },
+    "constraint_methods": {
+        'penalty': "static penalty: rank by f + P·[v > 0] + v (C5), the paper's form",
+        'feasibility': "Deb's feasibility rules (C6): feasible first, then by cost; infeasible rows by violation",
+        'epsilon': 'ε-constrained comparison (C7): by cost within a violation level ε(t) that shrinks to 0',
+        'stochastic_ranking': 'stochastic ranking (C8): bubble-sort-like sweeps comparing by cost with probability P_f',
+    },
+}

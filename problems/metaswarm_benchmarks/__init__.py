@@ -85,3 +85,21 @@ def metaswarm_problems():
         ProblemEntry(name, partial(_build, name), BenchmarkParams, f"{entry[5]} (default d = 30)")
         for name, entry in CATALOGUE.items()
     ]
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "problems": {
+        'sphere': 'sum of squares; unimodal, separable (default d = 30)',
+        'ellipsoid': 'axis-parallel hyper-ellipsoid sum i*x_i^2; unimodal (default d = 30)',
+        'rosenbrock': "Rosenbrock's valley; unimodal for d <= 3, curved (default d = 30)",
+        'rastrigin': 'Rastrigin; highly multimodal, separable (default d = 30)',
+        'ackley': 'Ackley; multimodal with a deep central funnel (default d = 30)',
+        'griewank': 'Griewank; multimodal, non-separable product term (default d = 30)',
+        'schwefel': 'Schwefel 2.26; deceptive, optimum near a corner (default d = 30)',
+        'levy': 'Levy; multimodal (default d = 30)',
+        'zakharov': 'Zakharov; unimodal, non-separable (default d = 30)',
+        'styblinski_tang': 'Styblinski-Tang; multimodal, minimum -39.16617*d (default d = 30)',
+    },
+}

@@ -44,3 +44,15 @@ def metaswarm_solution_metrics(problem, x):
         return None
     return {"f_opt": problem.optimum_cost, "function": problem.bbob_params.function,
             "group": problem.group, "coco_id": problem.coco_id}
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "problems": {
+        'bbob': 'COCO bbob suite: function 1-24, instance, dim in 2,3,5,10,20,40 (cocoex; target f_opt)',
+    },
+    "commands": {
+        'coco': "run COCO's bbob suite: runtime ECDFs, COCO's data format, cocopp",
+    },
+}

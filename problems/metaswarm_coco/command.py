@@ -1,4 +1,11 @@
-"""``metaswarm coco``: the bbob suite for one or more algorithms, through the experiment runner."""
+"""``metaswarm coco``: the bbob suite for one or more algorithms, through the experiment runner.
+
+It follows the command-line rules of :mod:`metaswarm.tools.cliargs`: ``--set`` for
+hyperparameters, ``--out``/``--overwrite``, ``--quiet``, and after Ctrl-C the records kept and
+the ``--resume`` command that continues. It needs the ``coco`` extra (``pip install
+'metaswarm[coco]'``: ``cocoex`` for the suite, ``cocopp`` for COCO's post-processing, which it
+announces before it starts, and which ``--no-cocopp`` skips).
+"""
 
 from __future__ import annotations
 
@@ -21,7 +28,7 @@ def bundled_suite_path(name: str):
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    from metaswarm.tools.cliargs import positive_int
+    from metaswarm.tools.cliargs import add_out_options, add_quiet_option, add_seed_option, add_set_option, positive_int
 
     p.add_argument("algorithms", nargs="*", metavar="ALGORITHM",
                    help="registered algorithm(s), side by side in the report (or give --suite)")
@@ -32,30 +39,40 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--functions", metavar="LIST", help="bbob functions, e.g. 1-24 or 1,8,15 (default: 1-24)")
     p.add_argument("--instances", metavar="LIST", help="instances, one run each (default: 1-15)")
     p.add_argument("--budget-multiplier", type=float, metavar="B", help="budget B x d FEs per run (default: 1e4)")
-    p.add_argument("--seed", type=int, metavar="S", help="base seed (default: 2009)")
-    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default: results/coco-<algorithms>)")
+    add_set_option(p, what="hyperparameter of every ALGORITHM named on the command line, e.g. population_size=40")
+    add_seed_option(p, default_text="the suite file's, else 2009; every run's seed derives from it")
+    add_out_options(p, default="results/coco-<algorithms>", writes="the run records, COCO's data and the report")
     p.add_argument("--workers", type=positive_int, metavar="N",
                    help="worker processes (default: all cores); with --dask local, the LocalCluster's workers")
     p.add_argument("--dask", metavar="ADDRESS|local", help="run on Dask: a scheduler address or 'local'")
     p.add_argument("--resume", action="store_true", help="keep the sound records in --out and do only the missing runs")
-    p.add_argument("--no-cocopp", action="store_true", help="do not run cocopp's post-processing after the runs")
+    p.add_argument("--no-cocopp", action="store_true",
+                   help="do not run cocopp's post-processing after the runs (it can take minutes)")
+    add_quiet_option(p)
 
 
 def suite_from_args(args: argparse.Namespace) -> CocoSuite:
     """The suite of a command line: a suite file (if any) with the command-line options over it."""
     import dataclasses
 
+    from metaswarm.tools.cliargs import assignments
+
+    overrides = assignments(getattr(args, "algorithm_set", None))
+    if overrides and not args.algorithms:
+        raise ConfigError("--set applies to the algorithms named on the command line; with --suite alone, "
+                          "set the parameters in the suite file")
+    named = [{"name": name, **overrides} for name in args.algorithms] if overrides else list(args.algorithms)
     if args.suite:
         path = bundled_suite_path(args.suite) if args.suite in BUNDLED else Path(args.suite)
         if not Path(str(path)).is_file():
             raise ConfigError(f"--suite {args.suite}: no such file (bundled suites: {', '.join(BUNDLED)})")
         suite = load_suite(Path(str(path)))
         if args.algorithms:
-            suite = dataclasses.replace(suite, algorithms=parse_algorithms(args.algorithms, "command line"))
+            suite = dataclasses.replace(suite, algorithms=parse_algorithms(named, "command line"))
     else:
         if not args.algorithms:
             raise ConfigError("give at least one ALGORITHM (e.g. metaswarm coco cmaes) or --suite FILE")
-        suite = CocoSuite(algorithms=parse_algorithms(args.algorithms, "command line"))
+        suite = CocoSuite(algorithms=parse_algorithms(named, "command line"))
     changes = {}
     if args.dims is not None:
         changes["dims"] = parse_indices(args.dims, "--dims", BBOB_DIMENSIONS)
@@ -76,7 +93,13 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
 
 def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=False, cocopp=True,
               progress=None, command: str = "") -> Path:
-    """Run (what is missing of) a suite into ``out`` and write its report; returns REPORT.md."""
+    """Run (what is missing of) a suite into ``out`` and write its report; returns REPORT.md.
+
+    Before cocopp's post-processing (minutes for a full suite) a line on stderr says that it
+    starts and how to skip it, unless ``progress`` is ``False``."""
+    import importlib.util
+    import sys
+
     from metaswarm.experiments.store import prepare_out
     from metaswarm.experiments.runner import make_executor, run_tasks
     from metaswarm.experiments.store import Store
@@ -101,6 +124,9 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
                         executor_factory=lambda: make_executor(workers, dask))
     invocation = {"command": command, "executed": summary.executed, "reused": summary.reused,
                   "executor": summary.executor, "run_seconds": round(summary.seconds, 2)}
+    if cocopp and progress is not False and importlib.util.find_spec("cocopp") is not None:
+        print(f"running cocopp's post-processing into {out / 'cocopp'} (it can take minutes; "
+              f"--no-cocopp skips it, and the report tells how to run it later)", file=sys.stderr, flush=True)
     report = write_coco_report(suite, tasks, store, out, invocation=invocation, cocopp=cocopp)
     print(f"{suite.title}: {len(tasks)} runs ({summary.executed} executed"
           + (f", {summary.reused} reused" if summary.reused else "") + f") in {summary.seconds:.1f} s"
@@ -110,7 +136,10 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
 
 
 def _run(args: argparse.Namespace) -> int:
+    from metaswarm.base.errors import UsageError
+    from metaswarm.experiments.command import discard_earlier_records, records_kept
     from metaswarm.experiments.store import slug
+    from metaswarm.tools.cliargs import InterruptSummary, on_interrupt
 
     suite = suite_from_args(args)
     out = args.out if args.out is not None else Path("results") / ("coco-" + "-".join(slug(l) for l in suite.labels))
@@ -119,9 +148,22 @@ def _run(args: argparse.Namespace) -> int:
         value = getattr(args, flag)
         if value is not None:
             parts += [f"--{flag.replace('_', '-')}", f"{value:g}" if isinstance(value, float) else str(value)]
+    for item in args.algorithm_set or ():
+        parts += ["--set", item]
     parts += [f for f, on in (("--resume", args.resume), ("--no-cocopp", args.no_cocopp)) if on]
-    run_suite(suite, out, workers=args.workers, dask=args.dask, resume=args.resume, cocopp=not args.no_cocopp,
-              command=shlex.join(parts))
+    if args.overwrite and args.resume:
+        raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
+    if args.overwrite:
+        discard_earlier_records(out)
+    resume_line = shlex.join(parts + ([] if args.resume else ["--resume"]))
+
+    def summarize() -> InterruptSummary:
+        kept = records_kept(out)
+        return InterruptSummary(suite.title, kept, resume_line if kept else None, "no run had finished: nothing to resume")
+
+    with on_interrupt(summarize):
+        run_suite(suite, out, workers=args.workers, dask=args.dask, resume=args.resume, cocopp=not args.no_cocopp,
+                  progress=False if args.quiet else None, command=shlex.join(parts))
     return 0
 
 

@@ -76,3 +76,15 @@ def metaswarm_solution_report(problem, solutions, out_dir):
     from .report import write_report
 
     return write_report(problem, solutions, Path(out_dir))
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "problems": {
+        'spso': 'SPSO benchmark (Phung & Ha 2021): UAV path on a real elevation model with six threats, their cost J1-J4',
+    },
+    "experiments": {
+        'spso': 'the SPSO benchmark: SPSO, PSO, DE, PPPIO on their scenario, spherical and Cartesian vectors',
+    },
+}

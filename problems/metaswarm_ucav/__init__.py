@@ -129,3 +129,23 @@ def metaswarm_solution_report(problem, solutions, out_dir):
     from .output.report import write_report
 
     return write_report(problem, solutions, Path(out_dir))
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "problems": {
+        'ucav-case1': 'UCAV 3D path planning, bundled case1: every danger zone moves at constant velocity',
+        'ucav-case2': 'UCAV 3D path planning, bundled case2: moving danger zones and one fixed zone (the third)',
+        'ucav-case3': 'UCAV 3D path planning, bundled case3: all danger zones fixed',
+        'ucav-spso-terrain': 'UCAV 3D path planning, bundled spso-terrain: the SPSO elevation model (real terrain, bilinear) with six moving danger zones',
+        'ucav': 'UCAV 3D path planning on a scenario file (--problem-set scenario=FILE)',
+    },
+    "commands": {
+        'evaluate': 'cost terms of one path on a UCAV problem',
+        'fly': 'fly a UCAV plan in a changing world, replanning on the way',
+    },
+    "run_kinds": {
+        'flight': 'fly the plan in a world that differs from its model, replanning on the way (open loop: replan_every = none)',
+    },
+}

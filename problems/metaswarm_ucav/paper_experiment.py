@@ -44,3 +44,15 @@ def metaswarm_experiments():
             "zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)",
         ),
     ]
+
+#: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "experiments": {
+        'paper': "the paper's comparison on the three UCAV cases: paper style (Np = 150, Nc = 200), equal FE budget, PPPIO parameter analysis, ablation, readings study",
+        'pppio-feasibility': "PPPIO's feasible share on the three cases at the paper's setting, with 100 runs per cell (--full): the default readings and the readings that raised it in the readings study",
+        'spso-terrain': "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
+        'flight': 'closed-loop replanning against the open loop on the three cases, each in a world where zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)',
+    },
+}
