@@ -6,9 +6,11 @@
 Each round starts a fresh interpreter for every command, in rotating order, and measures its
 wall time. Beside the absolute medians the table shows the ratio to the floor every metaswarm
 command pays, ``import numpy, pluggy; from pydantic import BaseModel`` (the core's three dependencies),
-measured in the same rounds: on a loaded machine both grow, the ratio much less. The run also
-checks that none of the heavy optional modules (scipy, matplotlib, tqdm, distributed, PIL) is
-imported by these commands.
+measured in the same rounds: on a loaded machine both grow, the ratio much less. The row
+``import metaswarm`` is the package alone, which every command imports first: the commands'
+own share is their distance to it (plugins are listed from their manifests and imported only
+when used, :mod:`metaswarm.registry.manifest`). The run also checks that none of the heavy
+optional modules (scipy, matplotlib, tqdm, distributed, PIL) is imported by these commands.
 
 Targets: ``list`` and ``--help`` under 0.5 s on an idle machine, and at most 1.6 times the floor.
 """

@@ -27,17 +27,15 @@ from metaswarm.tools.cliargs import SuggestingArgumentParser, closest, print_int
 PROG = "metaswarm"
 
 
-def all_commands(registry) -> list[Command]:
-    """Every registered command: the core's (plugin ``core``, :mod:`metaswarm.cli.builtin`) first,
-    then the plugins' in registration order."""
-    registered = list(registry.commands.values())
-    return [r.obj for r in registered if r.provider == CORE_PLUGIN] + [r.obj for r in registered
-                                                                       if r.provider != CORE_PLUGIN]
-
-
 def _ordered_entries(registry) -> list:
     registered = list(registry.commands.values())
     return [r for r in registered if r.provider == CORE_PLUGIN] + [r for r in registered if r.provider != CORE_PLUGIN]
+
+
+def all_commands(registry) -> list[Command]:
+    """Every registered command (every plugin that provides one imported): the core's (plugin
+    ``core``, :mod:`metaswarm.cli.builtin`) first, then the plugins' in registration order."""
+    return [r.obj for r in _ordered_entries(registry)]
 
 
 def _listed_only(entry) -> Command:

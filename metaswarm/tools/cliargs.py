@@ -25,8 +25,6 @@ It sits below ``cli`` and ``experiments.command`` so that neither imports the ot
 from __future__ import annotations
 
 import argparse
-import difflib
-import random
 import shlex
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -69,6 +67,8 @@ nonnegative_int = _whole_number_at_least(0)
 # ------------------------------------------------------------------------------ did you mean
 def closest(word: str, candidates: Sequence[str]) -> str | None:
     """The candidate closest to ``word`` (:func:`difflib.get_close_matches`, cutoff 0.6), if any."""
+    import difflib  # only when a command line is wrong
+
     matches = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
     return matches[0] if matches else None
 
@@ -158,6 +158,8 @@ def add_quiet_option(parser: argparse.ArgumentParser, *, verbose: str | None = N
 
 def resolve_seed(seed: int | None) -> tuple[int, bool]:
     """``(seed, drawn)``: the given seed, or one drawn at random in ``[0, 2**31)`` (``drawn`` true)."""
+    import random
+
     if seed is not None:
         return int(seed), False
     return random.SystemRandom().randrange(SEED_RANGE), True
