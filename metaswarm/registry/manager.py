@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib.metadata as importlib_metadata
 import os
+import threading
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -54,10 +55,8 @@ class Registered:
 
 
 class DeclaredEntry(Registered):
-    """A name a plugin declares in its manifest; ``obj`` imports the plugin on first use.
-
-    Its ``name``, ``provider`` and ``description`` come from the manifest, without any import.
-    """
+    """A name a plugin declares in its manifest (``name``, ``provider``, ``description`` read without
+    any import); ``obj`` imports the plugin on first use."""
 
     def __init__(self, name: str, provider: str, description: str, registry: "Registry", kind: str):
         for field, value in (("name", name), ("provider", provider), ("description", description),
@@ -84,6 +83,7 @@ class Registry:
         self.pm = pm
         #: plugins listed from their manifest and not imported yet: name -> (entry point, manifest)
         self._declared: dict[str, tuple[Any, dict[str, dict[str, str]]]] = {ep.name: (ep, m) for ep, m in declared}
+        self._loading = threading.RLock()  # a plugin is imported once, even from several threads
         self.distributions = dict(distributions or {})
         #: strict: a name registered twice raises PluginError; else both plugins are disabled, with a warning
         self.strict = strict
@@ -152,8 +152,7 @@ class Registry:
         return (self.operators, self.algorithms, self.problems, self.commands, self.experiments, self.run_kinds,
                 self.constraint_methods)
 
-    def _kinds(self):
-        """(hook, table, kind in messages, describe) for every kind of registered name."""
+    def _kinds(self):  # (hook, table, kind in messages, describe) for every kind of registered name
         return (
             ("metaswarm_operators", self.operators, "operator", _operator_info),
             ("metaswarm_algorithms", self.algorithms, "algorithm", _entry_info(AlgorithmEntry)),
@@ -161,8 +160,7 @@ class Registry:
             ("metaswarm_commands", self.commands, "command", _entry_info(Command)),
             ("metaswarm_experiments", self.experiments, "experiment", _entry_info(ExperimentEntry)),
             ("metaswarm_run_kinds", self.run_kinds, "run kind", _entry_info(RunKind)),
-            ("metaswarm_constraint_methods", self.constraint_methods, "constraint handling method",
-             _constraint_method_info),
+            ("metaswarm_constraint_methods", self.constraint_methods, "constraint handling method", _constraint_method_info),
         )
 
     def _collect(self) -> None:
@@ -191,9 +189,7 @@ class Registry:
                 PluginLoadWarning,
                 stacklevel=4,
             )
-            for table in self._tables():
-                for key in [k for k, r in table.items() if r.provider == plugin_name]:
-                    del table[key]
+            self._drop(plugin_name)
             if self.pm.get_plugin(plugin_name) is not None:
                 self.pm.unregister(name=plugin_name)
             self._declared.pop(plugin_name, None)
@@ -237,20 +233,23 @@ class Registry:
         try:
             self.pm.register(ep.load(), name=plugin_name)
         except CONTAINED as exc:  # its names go: the others keep working
-            for table in self._tables():
-                for key in [k for k, r in table.items() if r.provider == plugin_name]:
-                    del table[key]
+            self._drop(plugin_name)
             raise PluginError(f"metaswarm plugin '{plugin_name}' ({ep.value}) failed to load: "
                               f"{type(exc).__name__}: {exc}") from None
         for hook_name, table, kind, info in self._kinds():
             self._gather(hook_name, table, kind, info, only=plugin_name)
-        for table in self._tables():  # declared in the manifest, not registered by the plugin
-            for key in [k for k, r in table.items() if r.provider == plugin_name and isinstance(r, DeclaredEntry)]:
+        self._drop(plugin_name, only_declared=True)  # declared in the manifest, not registered by the plugin
+
+    def _drop(self, plugin_name: str, only_declared: bool = False) -> None:
+        for table in self._tables():
+            for key in [k for k, r in table.items() if r.provider == plugin_name
+                        and (isinstance(r, DeclaredEntry) or not only_declared)]:
                 del table[key]
 
     def _resolve(self, attr: str, name: str, provider: str) -> Any:
-        if provider in self._declared:
-            self._load_declared(provider)
+        with self._loading:
+            if provider in self._declared:
+                self._load_declared(provider)
         found = getattr(self, attr).get(name)
         if found is None or isinstance(found, DeclaredEntry):
             raise PluginError(f"metaswarm plugin '{provider}' declares {attr.rstrip('s').replace('_', ' ')} "
@@ -258,12 +257,13 @@ class Registry:
         return found.obj
 
     def load_all(self) -> None:
-        """Import every plugin still listed only from its manifest (see the module docstring)."""
-        for plugin_name in list(self._declared):
-            try:
-                self._load_declared(plugin_name)
-            except PluginError as exc:
-                warnings.warn(str(exc), PluginLoadWarning, stacklevel=2)
+        """Import every plugin still listed only from its manifest."""
+        with self._loading:
+            for plugin_name in list(self._declared):
+                try:
+                    self._load_declared(plugin_name)
+                except PluginError as exc:
+                    warnings.warn(str(exc), PluginLoadWarning, stacklevel=2)
 
     @property
     def loaded_plugins(self) -> list[str]:
