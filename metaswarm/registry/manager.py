@@ -3,10 +3,9 @@
 Plugins are found through the entry-point group ``metaswarm.plugins``. The core imports none
 of them; the built-in ones are found the same way as a third party's.
 
-**Lazy loading.** A plugin that declares its names in a manifest (:mod:`metaswarm.registry.manifest`)
-is listed from it and imported on the first use of one of its names; one without a manifest is
-imported at start. The hooks with results (:meth:`Registry.solution_metrics`,
-:meth:`Registry.solution_report`) first load every plugin, since any of them may answer.
+**Lazy loading.** A plugin with a manifest (:mod:`metaswarm.registry.manifest`) is listed from it and
+imported on the first use of one of its names; one without is imported at start. The hooks with
+results (``solution_metrics``, ``solution_report``) load every plugin first: any may answer.
 """
 
 from __future__ import annotations
@@ -108,7 +107,7 @@ class Registry:
     def from_entry_points(cls, extra_plugins: Iterable[tuple[str, Any]] = ()) -> "Registry":
         pm = cls.new_plugin_manager()
         distributions: dict[str, str] = {}
-        declared: dict[str, tuple[Any, dict]] = {}
+        declared, labels = {}, {}  # plugin -> (entry point, manifest); distribution -> "name version"
         for name in skipped_plugins():
             pm.set_blocked(name)
         for ep in _entry_points():
@@ -117,8 +116,9 @@ class Registry:
             manifest = read_manifest(ep)
             if manifest is not None:
                 declared[ep.name] = (ep, manifest)
-                if getattr(ep, "dist", None) is not None:
-                    distributions[ep.name] = f"{ep.dist.name} {ep.dist.version}"
+                if (dist := getattr(ep, "dist", None)) is not None:  # once per distribution: a read parses its metadata
+                    key = str(getattr(dist, "_path", id(dist)))
+                    distributions[ep.name] = labels[key] = labels.get(key) or f"{dist.name} {dist.version}"
                 continue
             try:
                 plugin = ep.load()

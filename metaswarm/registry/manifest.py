@@ -64,9 +64,22 @@ def read_manifest(entry_point) -> dict[str, dict[str, str]] | None:
     if path is None:
         return None
     try:
-        tree = ast.parse(path.read_bytes(), filename=str(path))
-    except (OSError, SyntaxError, ValueError):
+        source = path.read_bytes()
+    except OSError:
         return None
+    # the source from the manifest's line on is parsed first (the whole module only if that fails):
+    # a plugin's module can be long, and parsing it all is most of the cost of listing it
+    at = source.find(b"\n" + MANIFEST_NAME.encode())
+    for text in ([source[at + 1:]] if at >= 0 else []) + [source]:
+        try:
+            tree = ast.parse(text, filename=str(path))
+        except (SyntaxError, ValueError):
+            continue
+        return _manifest_in(tree)
+    return None
+
+
+def _manifest_in(tree: ast.Module) -> dict[str, dict[str, str]] | None:
     for node in tree.body:
         targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
         if any(isinstance(t, ast.Name) and t.id == MANIFEST_NAME for t in targets) and node.value is not None:
