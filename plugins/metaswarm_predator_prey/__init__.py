@@ -19,3 +19,13 @@ __all__ = ["PredatorPrey", "PredatorPreyParams", "PreySelection", "predator_prey
 @hookimpl
 def metaswarm_operators():
     return list(OPERATORS)
+
+
+#: '--help' and 'describe' import only the plugins they use (metaswarm.registry.manager); the test suite
+#: checks it against the hooks above.
+METASWARM_MANIFEST = {
+    "operators": {
+        'predator_prey': 'PPPIO predator-prey: a predator near the worst pigeon chases the others away (Eqs. 21-22)',
+        'prey_selection': 'greedy acceptance after predator_prey: keep a move only if it improved the pigeon (A13)',
+    },
+}
