@@ -157,7 +157,7 @@ def test_open_loop_flies_one_plan_closed_loop_replans_at_the_popup():
     for prev, plan in zip(closed.plans, closed.plans[1:]):                       # each replan starts on the track
         k = np.searchsorted(closed.times, plan.time)
         assert np.allclose(closed.points[k], plan.start)
-        assert plan.evaluations == 150
+        assert plan.evaluations == 150 + FlightParams().seed_raises + 1   # the budget and the seed judgements
     assert np.allclose(closed.points[-1], sc.target_point)
     assert np.all(np.diff(closed.times) > 0)
     step = np.linalg.norm(np.diff(closed.points, axis=0), axis=1)

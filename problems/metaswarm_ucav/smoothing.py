@@ -115,6 +115,9 @@ class SmoothedPath:
     distance: np.ndarray
     time: np.ndarray
     fillets: list[Fillet] = field(default_factory=list)
+    #: ``(N − 1,)``: the sagitta of each chord ``points[j] → points[j+1]`` (the largest distance
+    #: of the arc it samples from it, ``R·(1 − cos(φ/2n))``; 0 on straight parts).
+    sagitta: np.ndarray | None = None
 
     @property
     def length(self) -> float:
@@ -139,30 +142,31 @@ def smooth_path(waypoints, *, min_turn_radius: float = 0.0, speed: float = 1.0, 
         ok = bool(connections_possible(d[i - 1], L[i - 1], d[i], L[i], min_turn_radius))
         fillets.append(Fillet(i, W[i].copy(), float(R), float(beta), center, A, B, ok))
 
-    pts, s_poly = [W[0][None]], [np.zeros(1)]
+    pts, s_poly, sag = [W[0][None]], [np.zeros(1)], []
     cursor, s_cursor = W[0], 0.0
     for f in fillets:
         s_entry = cum[f.index] - float(np.linalg.norm(f.vertex - f.entry))
-        _line(pts, s_poly, cursor, f.entry, s_cursor, s_entry, spacing)
+        _line(pts, s_poly, cursor, f.entry, s_cursor, s_entry, spacing, sag)
         s_exit = cum[f.index] + float(np.linalg.norm(f.exit - f.vertex))
         if f.center is not None:
-            _arc(pts, s_poly, f, s_entry, s_exit, spacing)
+            _arc(pts, s_poly, f, s_entry, s_exit, spacing, sag)
         cursor, s_cursor = f.exit, s_exit
-    _line(pts, s_poly, cursor, W[-1], s_cursor, cum[-1], spacing)
+    _line(pts, s_poly, cursor, W[-1], s_cursor, cum[-1], spacing, sag)
     points = np.concatenate(pts)
     s_poly = np.concatenate(s_poly)
     distance = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    return SmoothedPath(points, distance, s_poly / speed, fillets)
+    return SmoothedPath(points, distance, s_poly / speed, fillets, np.concatenate(sag))
 
 
-def _line(pts, s_poly, P, Q, s0, s1, spacing):
+def _line(pts, s_poly, P, Q, s0, s1, spacing, sag):
     n = max(1, math.ceil(float(np.linalg.norm(Q - P)) / spacing))
+    sag.append(np.zeros(n))
     u = np.arange(1, n + 1) / n
     pts.append(P + u[:, None] * (Q - P))
     s_poly.append(s0 + u * (s1 - s0))
 
 
-def _arc(pts, s_poly, f: Fillet, s0, s1, spacing):
+def _arc(pts, s_poly, f: Fillet, s0, s1, spacing, sag):
     """Arc from ``entry`` to ``exit`` around ``center``, in the plane of the two segments."""
     u0, u1 = f.entry - f.center, f.exit - f.center
     phi = math.pi - f.beta  # turning angle
@@ -170,5 +174,6 @@ def _arc(pts, s_poly, f: Fillet, s0, s1, spacing):
     u = np.arange(1, n + 1) / n
     w0 = np.sin((1 - u) * phi) / math.sin(phi)
     w1 = np.sin(u * phi) / math.sin(phi)
+    sag.append(np.full(n, f.radius * (1.0 - math.cos(0.5 * phi / n))))
     pts.append(f.center + w0[:, None] * u0 + w1[:, None] * u1)
     s_poly.append(s0 + u * (s1 - s0))

@@ -85,9 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     else:
         print(f"{problem.name}, truth {flight.truth.name}: {algorithm.label}, "
               f"{'closed loop' if params.closed_loop else 'open loop'}, seed {args.seed}")
-        for p in flight.plans:
-            print(f"  plan {p.index + 1:>2} at t = {p.time:6.1f} ({p.reason}): predicted cost {p.predicted_cost:.4f}, "
-                  f"{p.evaluations} FEs, {p.wall_ms:.0f} ms")
+        for k, p in enumerate(flight.attempts):
+            print(f"  plan {k + 1:>2} at t = {p.time:6.1f} ({p.reason}): predicted cost {p.predicted_cost:.4f}, "
+                  f"{p.evaluations} FEs, {p.wall_ms:.0f} ms; {p.decision}")
         for key in METRIC_KEYS:
             v = metrics[key]
             print(f"  {key:<17}{v:>14.6g}" if isinstance(v, float) else f"  {key:<17}{v!s:>14}")

@@ -2,7 +2,8 @@
 
 - ``flight.json``: scenario, truth, algorithm, seed, parameters, the measured quantities
   (:func:`~.measure.flight_metrics`), and every plan with its time, reason, start, waypoints,
-  decision vector, predicted cost, FEs, wall time and the zones it assumed;
+  decision vector, predicted cost, FEs, wall time and the zones it assumed; ``attempts``: every
+  plan made, flown or not, each with ``adopted`` and the ``decision`` (why);
 - ``trajectory.csv``: ``t, x, y, z, plan`` of the flown track;
 - ``flight.gif``: plan view over the terrain; the true zones (a pop-up from its appearance on;
   a zone turns dark while the UCAV is inside it), the flown track and the rest of the current
@@ -43,6 +44,7 @@ def flight_record(flight: Flight, metrics: dict | None = None) -> dict:
         "params": flight.params.model_dump(mode="json"),
         "metrics": metrics if metrics is not None else flight_metrics(flight),
         "plans": [p.to_dict() for p in flight.plans],
+        "attempts": [p.to_dict() for p in flight.attempts],
     }
 
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 
 class FlightParams(BaseModel):
@@ -26,12 +28,28 @@ class FlightParams(BaseModel):
     warm_jitter: float = Field(0.02, ge=0, description="std of the warm-start copies, as a share of the box span")
     sample_step: float = Field(0.5, gt=0, le=100, description="collision sampling step of the planner's cost (U12)")
     measure_step: float = Field(0.05, gt=0, le=10, description="time step at which the flown track is measured against the true world")
+    certify_flown: bool = Field(True, description="the plans' cost also counts the fillet arcs the UCAV flies below the terrain (flight/clearance.py)")
+    adopt: Literal["rule", "always"] = Field("rule", description="rule: a replan is flown only when the constraint method judges it better than the current route; always: every replan is flown")
+    adopt_method: str = Field("feasibility", description="constraint method of that judgement (metaswarm.constraints: feasibility, penalty, epsilon, stochastic_ranking)")
+    lead_halvings: int = Field(3, ge=0, le=20, description="the lead ℓ is halved up to this many times until Q → H is certified clear of the terrain")
+    seed_raises: int = Field(6, ge=0, le=64, description="warm-start seed repair: altitudes raised by k·(z_max − z_min)/16, k = 1 … this, the best by the constraint method kept")
+    warm_up: bool = Field(True, description="compile the cost and the algorithm on a tiny untimed run before the first timed plan")
 
     @model_validator(mode="after")
     def _budget(self) -> "FlightParams":
         if self.budget is None and self.budget_ms is None:
             raise ValueError("give a budget per plan: budget (evaluations) or budget_ms (milliseconds), or both")
         return self
+
+    @field_validator("adopt_method")
+    @classmethod
+    def _known_method(cls, v: str) -> str:
+        from metaswarm.constraints import BUILTIN_METHODS
+
+        names = [m.name for m in BUILTIN_METHODS]
+        if v not in names:
+            raise ValueError(f"unknown constraint method '{v}'; known: {', '.join(names)}")
+        return v
 
     @property
     def closed_loop(self) -> bool:

@@ -9,7 +9,15 @@ rest of the route to T on a *belief* scenario: the zones as the planner sees the
 The connection at ``H`` is an ordinary interior connection of the polyline, so the smoothing
 term of Eq. (2) (``R_H >= R_min``, Eq. 32) is the turn-radius constraint *with the current
 heading*, and the smoothed path (Section 5) leaves ``Q`` tangent to ``h``: the flown track has
-no kink where the plan changes.
+no kink where the plan changes. ``H`` is never moved: when the segment ``Q → H`` is not certified
+clear of the terrain the lead is halved (up to ``lead_halvings`` times, :func:`lead_distance`),
+and if it is still not clear the cost counts it below the terrain, as any other segment.
+
+**What is flown.** With ``certify_flown`` the plan's cost also counts the fillet arcs of its
+smoothed path below the terrain (:mod:`.clearance`), in the form of ``C_collision`` (Eq. 11):
+``P + L_under,arcs / L_traj`` when ``L_under,arcs > 0`` (:func:`flown_penalty`), so that the
+planner's certificate covers what the UCAV flies. :func:`verdicts` gives each row the
+``(objective, violation)`` pair by which a flight compares plans under its constraint method.
 
 **The decision vector** of :class:`ReplanProblem` is that of Section 2.3 on the segment
 ``H → T``: ``D'`` waypoints on the planes ``x'_k = k·|H'T'|/(D'+1)`` with their lateral offsets
@@ -30,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..cost import cost_model
 from ..problem import Polyline, UcavProblem
 from ..scenario import Scenario, UcavSettings, Zone
+from .clearance import arc_chord_mask, certified_under, fillet_chords
 
 
 def belief_scenario(scenario: Scenario, start, zones: list[Zone], remaining_range: float, waypoints: int) -> Scenario:
@@ -51,20 +60,75 @@ def belief_scenario(scenario: Scenario, start, zones: list[Zone], remaining_rang
     return Scenario.model_construct(**fields)
 
 
+def arcs_under(scenario: Scenario, W: np.ndarray, sample_step: float) -> np.ndarray:
+    """Certified length of the fillet arcs of each polyline ``W (n, p, 3)`` below the terrain."""
+    points, sagitta = fillet_chords(W)
+    return certified_under(scenario.terrain_model, points, sagitta, sample_step, scenario.terrain.clearance_tolerance,
+                           only=arc_chord_mask(W.shape[1]))
+
+
+def flown_penalty(scenario: Scenario, W: np.ndarray, sample_step: float) -> np.ndarray:
+    """``P + L_under,arcs / L_traj`` where the arcs of the smoothed path dip below the terrain, else 0."""
+    under = arcs_under(scenario, W, sample_step)
+    L = np.linalg.norm(np.diff(W, axis=1), axis=2).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(under > 0, scenario.penalty + under / L, 0.0)
+
+
+def verdicts(cost, W: np.ndarray, sample_step: float, arcs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(objective, violation)`` of each polyline of ``W`` by the cost model ``cost``: the
+    objective ``C_length + C_altitude + C_danger`` (``C_power`` is 0 or a penalty), the violation ``L_under / L_traj +
+    L_nf / L_traj + N_impossible / N_total`` (the parts of the penalty terms of Eqs. 6, 11 and
+    13 that follow ``P``), ``L_under`` with the fillet arcs ``arcs`` (certified lengths) added."""
+    terms = cost.terms(W, sample_step)
+    f = terms.length + terms.altitude + terms.danger
+    under = terms.L_under + (0.0 if arcs is None else arcs)
+    v = (under + terms.L_nf) / terms.L_traj + terms.N_impossible / np.maximum(terms.N_total, 1)
+    return f, v
+
+
+def lead_distance(scenario: Scenario, Q, heading, lead: float, halvings: int, sample_step: float) -> float:
+    """The lead ``ℓ`` (halved up to ``halvings`` times) for which ``Q → Q + ℓ·h`` is certified
+    clear of the terrain; the shortest one tried if none is."""
+    Q = np.asarray(Q, dtype=float)
+    h = np.asarray(heading, dtype=float) / np.linalg.norm(heading)
+    tolerance = scenario.terrain.clearance_tolerance
+    for k in range(halvings + 1):
+        ell = lead / 2 ** k
+        seg = np.stack([Q, Q + ell * h])[None]
+        under, _ = scenario.terrain_model.under_length(seg[:, 0], seg[:, 1], sample_step, tolerance=tolerance,
+                                                       with_error=False)
+        if under[0] == 0:
+            return ell
+    return ell
+
+
+class FlownUcavProblem(UcavProblem):
+    """The take-off plan: :class:`UcavProblem` whose cost also counts the fillet arcs below the
+    terrain (:func:`flown_penalty`)."""
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        W = self.polylines(X)
+        return self.cost.total(W, self.sample_step) + flown_penalty(self.scenario, W, self.sample_step)
+
+
 class ReplanProblem(Problem):
     """The rest of the route from ``Q`` with heading ``h`` (see the module docstring).
 
     ``lead`` decodes the decision vector (a :class:`UcavProblem` from ``H``); ``cost`` is the
-    cost model of the belief scenario from ``Q``.
+    cost model of the belief scenario from ``Q``; ``certify_flown`` adds :func:`flown_penalty`.
     """
 
-    def __init__(self, belief: Scenario, heading, lead_distance: float, sample_step: float, name: str = "ucav-replan"):
+    def __init__(self, belief: Scenario, heading, lead_distance: float, sample_step: float, name: str = "ucav-replan",
+                 certify_flown: bool = True):
         Q = np.asarray(belief.start, dtype=float)
         h = np.asarray(heading, dtype=float)
         h = h / np.linalg.norm(h)
         H = Q + lead_distance * h
         self.start = Q
         self.lead_point = H
+        self.lead_distance = float(lead_distance)
+        self.certify_flown = bool(certify_flown)
         lead_scenario = Scenario.model_construct(**{**dict(belief), "start": tuple(float(v) for v in H)})
         self.lead = UcavProblem(lead_scenario, sample_step, name=name)
         super().__init__(self.lead.lower, self.lead.upper, name=name,
@@ -78,8 +142,9 @@ class ReplanProblem(Problem):
         return self.lead.waypoint_count
 
     def polylines(self, X: np.ndarray) -> np.ndarray:
-        """``(n, D'+3, 3)``: ``Q``, ``H``, the waypoints, ``T``."""
+        """``(n, D'+3, 3)``: ``Q``, ``H``, the waypoints, ``T`` (``H`` as it is, even below the terrain)."""
         W = self.lead.polylines(X)
+        W[:, 0] = self.lead_point
         Q = np.broadcast_to(self.start, (W.shape[0], 1, 3))
         return np.concatenate([Q, W], axis=1)
 
@@ -87,7 +152,11 @@ class ReplanProblem(Problem):
         return Polyline(self.polylines(np.asarray(x, dtype=float).reshape(1, -1))[0])
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
-        return self.cost.total(self.polylines(X), self.sample_step)
+        W = self.polylines(X)
+        F = self.cost.total(W, self.sample_step)
+        if self.certify_flown:
+            F = F + flown_penalty(self.scenario, W, self.sample_step)
+        return F
 
     def terms(self, X):
         return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), self.sample_step)

@@ -84,7 +84,7 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     flight = fly(scenario, truth, spec.algorithm, flight_params, spec.seed if spec.seed is not None else 0, registry)
     elapsed = time.perf_counter() - t0
     metrics = flight_metrics(flight)
-    plans = flight.plans
+    plans = flight.attempts
     result = Result(
         best_x=np.asarray(plans[0].x, dtype=float), best_cost=metrics["true_cost"],
         evaluations=metrics["evaluations"], iterations=len(plans), stop_reason="arrived",
@@ -97,6 +97,7 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     metrics["truth"] = flight.truth.name
     metrics["plan_times"] = [p.time for p in plans]
     metrics["plan_reasons"] = [p.reason for p in plans]
+    metrics["plan_adopted"] = [p.adopted for p in plans]
     return result, metrics
 
 

@@ -11,7 +11,20 @@ its constant speed (U4). Every ``check_every`` time units it observes the zones 
   them (``"conflict"``),
 
 as long as T is more than ``2ℓ`` away horizontally (``ℓ`` the lead distance of
-:mod:`.replan`). Planning takes no simulated time; its wall time is measured per plan.
+:mod:`.replan`). Planning takes no simulated time; its wall time is measured per plan, after
+an untimed warm-up run that compiles the cost and the algorithm (``warm_up``).
+
+**Adoption.** A replan is flown only when it is predicted better than the rest of the current
+route (``adopt = "rule"``): both are judged as they would be flown (the smoothed path, sampled,
+with its arcs certified against the terrain by :mod:`.clearance`) against the zones as now
+observed, each as an ``(objective, violation)`` pair (:func:`~.replan.verdicts`), compared by
+the constraint method ``adopt_method`` (feasibility by default: C6). Every attempt is recorded
+(:attr:`Flight.attempts`) with the reason of the decision; a rejected plan resets what the
+route is judged against (its conflict baseline) to the zones of that moment.
+
+**The warm-start seed** (the rest of the previous route re-encoded) is judged by the same
+method together with copies whose altitudes are raised in steps (``seed_raises``); the best
+starts the replan's population.
 
 **The estimator.** At ``t = 0`` the planner knows the scenario's model (the zones and velocities
 the paper plans with). Later it sees each existing zone's current center ``c(t)`` and estimates
@@ -40,8 +53,10 @@ from ..problem import UcavProblem
 from ..scenario import Scenario, Zone
 from ..smoothing import SmoothedPath, smooth_path
 from ..truth import Truth, World
+from .clearance import certified_under
 from .params import FlightParams
-from .replan import ReplanProblem, belief_scenario, waypoints_for, warm_started
+from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, lead_distance, verdicts,
+                     waypoints_for, warm_started)
 
 
 @dataclass
@@ -62,18 +77,31 @@ class Plan:
     smoothed: SmoothedPath = field(repr=False)
     heading: np.ndarray | None = None    # unit direction of flight at ``start`` (None at take-off)
     flown: float = 0.0                   # distance flown before this plan
+    lead: float | None = None            # the lead distance used (None at take-off)
+    adopted: bool = True
+    decision: str = "take-off"           # why it was adopted or not
+    predicted: tuple[float, float] | None = None   # (objective, violation) of the plan as flown
+    current: tuple[float, float] | None = None     # the same of the rest of the current route
+    seed: dict | None = None             # the warm-start seed's judgement
 
     def to_dict(self) -> dict:
         return {"index": self.index, "time": self.time, "reason": self.reason, "start": self.start.tolist(),
                 "waypoints": self.waypoints.tolist(), "x": self.x.tolist(), "predicted_cost": self.predicted_cost,
                 "predicted_inside": self.predicted_inside, "evaluations": self.evaluations, "wall_ms": self.wall_ms,
                 "zones": [z.model_dump(mode="json") for z in self.zones],
-                "heading": None if self.heading is None else self.heading.tolist(), "flown": self.flown}
+                "heading": None if self.heading is None else self.heading.tolist(), "flown": self.flown,
+                "lead": self.lead, "adopted": self.adopted, "decision": self.decision,
+                "predicted": None if self.predicted is None else list(self.predicted),
+                "current": None if self.current is None else list(self.current), "seed": self.seed}
 
 
 @dataclass
 class Flight:
-    """A flown flight: the plans, and the track ``times (N,)``, ``points (N, 3)``, ``plan_of (N,)``."""
+    """A flown flight: the plans flown, and the track ``times (N,)``, ``points (N, 3)``, ``plan_of (N,)``.
+
+    ``attempts`` is every plan made, flown or not (``Plan.adopted``); ``route`` and ``sagitta``
+    the flown track as chords of the smoothed paths with their sagittas (:mod:`.clearance`).
+    """
 
     scenario: Scenario
     truth: Truth
@@ -86,6 +114,16 @@ class Flight:
     points: np.ndarray
     plan_of: np.ndarray
     flown_fillets: tuple[int, int]  # (impossible, total) connections of the plans actually flown
+    attempts: list[Plan] = field(default_factory=list)
+    route: np.ndarray | None = None
+    sagitta: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.route is None:   # a track given by its samples alone: its chords are straight
+            self.route = self.points
+            self.sagitta = np.zeros(max(self.points.shape[0] - 1, 0))
+        if not self.attempts:
+            self.attempts = list(self.plans)
 
     @property
     def duration(self) -> float:
@@ -154,21 +192,80 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
     T = scenario.target_point
     if heading is None:
         belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, scenario.waypoints)
-        return UcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
+        kind = FlownUcavProblem if params.certify_flown else UcavProblem
+        return kind(belief, params.sample_step, name=f"ucav-{scenario.name}")
     D = waypoints_for(scenario, math.hypot(T[0] - start[0], T[1] - start[1]))
     belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, D)
-    return ReplanProblem(belief, heading, params.lead_for(scenario.ucav.min_turn_radius), params.sample_step,
-                         name=f"ucav-{scenario.name}-replan")
+    ell = lead_distance(scenario, start, heading, params.lead_for(scenario.ucav.min_turn_radius),
+                        params.lead_halvings, params.sample_step)
+    return ReplanProblem(belief, heading, ell, params.sample_step, name=f"ucav-{scenario.name}-replan",
+                         certify_flown=params.certify_flown)
 
 
-def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None) -> Flight:
+def route_ahead(sm: SmoothedPath, d: float, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rest of a smoothed path from distance ``d`` (at ``pos``) as chords, with their sagittas."""
+    i0 = int(np.searchsorted(sm.distance, d, side="right"))
+    return np.concatenate([pos[None], sm.points[i0:]]), sm.sagitta[max(i0 - 1, 0):]
+
+
+def route_until(sm: SmoothedPath, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """A smoothed path from its start to distance ``d`` as chords, with their sagittas."""
+    d = min(max(d, 0.0), sm.length)
+    i = max(int(np.searchsorted(sm.distance, d, side="left")), 1)
+    pos, _ = _position(sm, d)
+    return np.concatenate([sm.points[:i], pos[None]]), sm.sagitta[:i]
+
+
+def judge_route(scenario: Scenario, zones: list[Zone], Q, flown: float, points: np.ndarray, sagitta: np.ndarray,
+                fillets: tuple[int, int], params: FlightParams, at_start: bool = False) -> tuple[float, float]:
+    """``(objective, violation)`` of a route as flown from ``Q`` (chords with sagittas, and its
+    ``(impossible, total)`` fillets still to fly): the objective and violation of
+    :func:`~.replan.verdicts` on the chords, against ``zones`` on a clock from now, ``L_under``
+    certified on the chords' envelope (:mod:`.clearance`) and ``N_impossible`` that of the fillets."""
+    belief = belief_scenario(scenario, Q, zones, scenario.max_length - flown, 1)
+    cost = cost_model(belief)
+    W = points[None]
+    terms = cost.terms(W, params.sample_step)
+    under = certified_under(scenario.terrain_model, W, sagitta[None], params.sample_step,
+                            scenario.terrain.clearance_tolerance, exclude_start=at_start)[0]
+    L = float(terms.L_traj[0])
+    f = float(terms.length[0] + terms.altitude[0] + terms.danger[0])
+    bad, total = fillets
+    v = (under + float(terms.L_nf[0])) / L + bad / max(total, 1)
+    return f, float(v)
+
+
+def _fillets_ahead(sm: SmoothedPath, d: float) -> tuple[int, int]:
+    """``(impossible, total)`` of the fillets of ``sm`` whose exit lies beyond distance ``d``."""
+    bad = total = 0
+    for f in sm.fillets:
+        idx = int(np.argmin(np.linalg.norm(sm.points - f.exit, axis=1)))
+        if sm.distance[idx] > d:
+            total += 1
+            bad += not f.possible
+    return bad, total
+
+
+def _decision(adopt: bool, new: tuple[float, float], cur: tuple[float, float], method: str) -> str:
+    """Why a replan was adopted or not, in words."""
+    (fn, vn), (fc, vc) = new, cur
+    verb = "adopted" if adopt else "kept the current route"
+    if vn <= 0 and vc <= 0:
+        return f"{verb}: both feasible, objective {fn:.4f} vs {fc:.4f} ({method})"
+    return f"{verb}: violation {vn:.4g} vs {vc:.4g} of the current route, objective {fn:.4f} vs {fc:.4f} ({method})"
+
+
+def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None,
+        world: World | None = None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
-    with ``algorithm`` (an :class:`~metaswarm.tools.config.AlgorithmSpec` or composed spec)."""
+    with ``algorithm`` (an :class:`~metaswarm.tools.config.AlgorithmSpec` or composed spec).
+    ``world``: the true world, when it is not that of ``scenario`` and ``truth`` alone (a team)."""
+    from metaswarm.constraints import method_named
     from metaswarm.registry import get_registry
 
     registry = registry or get_registry()
     truth = truth if truth is not None else Truth()
-    world = World(scenario, truth)
+    world = world if world is not None else World(scenario, truth)
     algorithm.build(registry)  # bad names and values fail before the flight
     speed = scenario.ucav.speed
     lead = params.lead_for(scenario.ucav.min_turn_radius)
@@ -176,26 +273,69 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
     termination = TerminationSpec(evaluations=params.budget, seconds=seconds).build()
     take_off = TerminationSpec(evaluations=params.initial_budget or params.budget, seconds=seconds).build()
     T = scenario.target_point
+    rule = method_named(params.adopt_method).make_rule(
+        _RuleContext(scenario.penalty), np.random.default_rng(np.random.SeedSequence([int(seed), 2**31 - 1])))
 
-    def make_plan(k: int, t: float, Q: np.ndarray, heading, previous: np.ndarray | None, reason: str, flown: float) -> Plan:
+    def warm_up():
+        """One tiny untimed run on a replan-like problem: the compiled kernels of the cost and
+        of the algorithm are built before any timed plan."""
+        zones = observe(world, 0.0, params.estimator_window, prior=scenario)
+        problem = plan_problem(scenario, zones, scenario.start_point, None, 0.0, params)
+        optimizer = algorithm.build(registry)
+        try:
+            optimizer.run(problem, TerminationSpec(evaluations=1).build(), 0)
+        except ConfigError:
+            pass
+        problem.terms(0.5 * (problem.lower + problem.upper))
+
+    def seed_rows(problem, previous: tuple[np.ndarray, np.ndarray]):
+        """The warm-start seed and its raised copies, judged by the rule; the best first."""
+        x0 = problem.encode_route(previous[0])
+        D = problem.waypoint_count
+        dz = (problem.upper[D] - problem.lower[D]) / 16.0
+        X = np.repeat(x0[None], params.seed_raises + 1, axis=0)
+        X[:, D:] += (np.arange(params.seed_raises + 1) * dz)[:, None]
+        X = np.clip(X, problem.lower, problem.upper)
+        W = problem.polylines(X)
+        arcs = arcs_under(problem.scenario, W, params.sample_step) if params.certify_flown else None
+        f, v = verdicts(problem.cost, W, params.sample_step, arcs)
+        order = rule.order(f, v)
+        best = int(order[0])
+        info = {"violation": float(v[0]), "objective": float(f[0]), "raised_by": float(best * dz),
+                "chosen_violation": float(v[best]), "chosen_objective": float(f[best])}
+        return X[order], info, X.shape[0]
+
+    def make_plan(k: int, t: float, Q: np.ndarray, heading, previous, reason: str, flown: float) -> Plan:
         zones = observe(world, t, params.estimator_window, prior=scenario)
         problem = plan_problem(scenario, zones, Q, heading, flown, params)
         optimizer = algorithm.build(registry)
+        seed_info, extra = None, 0
         if previous is not None:
-            warm_started(optimizer, problem.encode_route(previous), share=params.warm_share, jitter=params.warm_jitter)
+            rows, seed_info, extra = seed_rows(problem, previous)
+            warm_started(optimizer, rows[:1], share=params.warm_share, jitter=params.warm_jitter)
         t0 = time.perf_counter()
         result = optimizer.run(problem, termination if k else take_off, plan_seed(seed, k))
         wall_ms = 1000.0 * (time.perf_counter() - t0)
         W = problem.decode(result.best_x).waypoints
         sm = smooth_path(W, min_turn_radius=scenario.ucav.min_turn_radius, speed=speed, spacing=0.25)
         terms = problem.terms(result.best_x)
-        return Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), float(result.best_cost),
-                    float(terms.L_inside[0]), int(result.evaluations), wall_ms, zones, sm,
-                    None if heading is None else np.asarray(heading, dtype=float), float(flown))
+        plan = Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), float(result.best_cost),
+                    float(terms.L_inside[0]), int(result.evaluations) + extra, wall_ms, zones, sm,
+                    None if heading is None else np.asarray(heading, dtype=float), float(flown),
+                    lead=getattr(problem, "lead_distance", None), seed=seed_info)
+        bad = sum(not f.possible for f in sm.fillets)
+        plan.predicted = judge_route(scenario, zones, Q, flown, sm.points, sm.sagitta, (bad, len(sm.fillets)),
+                                     params, at_start=heading is None)
+        return plan
 
+    if params.warm_up:
+        warm_up()
     plans = [make_plan(0, 0.0, scenario.start_point, None, None, "take-off", 0.0)]
+    attempts = [plans[0]]
     switch_times = [0.0]
     flown_before = [0.0]     # distance flown when each plan started
+    baseline = (plans[0].zones, 0.0)    # the zones the current route was last judged against, and when
+    last_attempt = 0.0
     t = 0.0
     arrived = None
     max_time = 4.0 * scenario.max_length / speed
@@ -218,24 +358,62 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         reason = None
         if popped and params.on_popup:
             reason = "pop-up"
-        elif t - plan.time >= params.replan_every - 1e-9:
+        elif t - last_attempt >= params.replan_every - 1e-9:
             reason = "periodic"
         elif params.on_conflict:
             route = _ahead(plan.smoothed, d_next, Q)
             now = _inside_length(scenario, Q, observe(world, t, params.estimator_window), route, params.sample_step)
-            assumed = _inside_length(scenario, Q, _propagated(plan.zones, t - plan.time), route, params.sample_step)
+            assumed = _inside_length(scenario, Q, _propagated(baseline[0], t - baseline[1]), route, params.sample_step)
             if now > assumed + params.conflict_tolerance:
                 reason = "conflict"
         if reason is None:
             continue
         flown = flown_before[-1] + d_next
-        plans.append(make_plan(len(plans), t, Q, h, _ahead(plan.smoothed, d_next, Q), reason, flown))
+        ahead = route_ahead(plan.smoothed, d_next, Q)
+        candidate = make_plan(len(attempts), t, Q, h, ahead, reason, flown)
+        candidate.current = judge_route(scenario, candidate.zones, Q, flown, *ahead,
+                                        _fillets_ahead(plan.smoothed, d_next), params)
+        last_attempt = t
+        attempts.append(candidate)
+        if params.adopt == "always":
+            adopt = True
+            candidate.decision = "adopted (adopt = always)"
+        else:
+            adopt = bool(rule.better(candidate.predicted[0], candidate.predicted[1],
+                                     candidate.current[0], candidate.current[1]))
+            candidate.decision = _decision(adopt, candidate.predicted, candidate.current, params.adopt_method)
+        candidate.adopted = adopt
+        if not adopt:
+            baseline = (candidate.zones, t)
+            continue
+        candidate.index = len(plans)
+        plans.append(candidate)
+        baseline = (candidate.zones, t)
         switch_times.append(t)
         flown_before.append(flown)
 
     times, points, plan_of = _track(plans, switch_times, arrived, speed, params.measure_step)
+    route, sagitta = _flown_route(plans, switch_times, arrived, speed)
     return Flight(scenario, truth, world, params, getattr(algorithm, "label", str(algorithm)), int(seed), plans,
-                  times, points, plan_of, _flown_fillets(plans, switch_times, arrived, speed))
+                  times, points, plan_of, _flown_fillets(plans, switch_times, arrived, speed), attempts, route, sagitta)
+
+
+class _RuleContext:
+    """What a constraint method reads of a problem when it makes its rule (the penalty's ``P``)."""
+
+    def __init__(self, penalty_factor: float):
+        self.penalty_factor = float(penalty_factor)
+
+
+def _flown_route(plans: list[Plan], switch: list[float], arrived: float, speed: float):
+    """The flown track as chords of the plans' smoothed paths, with their sagittas."""
+    ends = switch[1:] + [arrived]
+    pts, sag = [], []
+    for plan, end in zip(plans, ends):
+        P, s = route_until(plan.smoothed, speed * (end - plan.time))
+        pts.append(P if not pts else P[1:])
+        sag.append(s)
+    return np.concatenate(pts), np.concatenate(sag)
 
 
 def _track(plans: list[Plan], switch: list[float], arrived: float, speed: float, step: float):
