@@ -205,7 +205,7 @@ def test_fly_command_writes_its_files(tmp_path, capsys):
     out = tmp_path / "out"
     code = main(["fly", "--problem", "ucav-case3", "--algorithm", "de", "--algorithm-set", "population_size=10",
                  "--replan-every", "40", "--budget", "150", "--truth", str(truth), "--seed", "2", "--out", str(out),
-                 "--set", "check_every=2", "--set", "measure_step=0.5", "--frames", "4", "--no-video"])
+                 "--flight-set", "check_every=2", "--flight-set", "measure_step=0.5", "--frames", "4", "--no-video"])
     assert code == 0
     text = capsys.readouterr().out
     assert "(pop-up)" in text and "time_inside" in text
@@ -220,8 +220,8 @@ def test_fly_command_writes_its_files(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["--truth", "no-such-truth"], "neither a bundled truth"),
-    (["--set", "replan_every=-1"], "replan_every"),
-    (["--set", "budget=null"], "give a budget per plan"),
+    (["--flight-set", "replan_every=-1"], "replan_every"),
+    (["--flight-set", "budget=null"], "give a budget per plan"),
     (["--problem", "sphere"], "not a UCAV problem"),
 ])
 def test_fly_bad_input_exits_2_with_one_line(argv, message, capsys):

@@ -1,9 +1,13 @@
 """``metaswarm fly``: fly a UCAV problem's plan in a (possibly different) true world, replanning on the way.
 
     metaswarm fly --problem ucav-case1 --algorithm pppio --replan-every 10 --budget 5000
-                  [--truth FILE] [--seed S] [--out DIR] [--open-loop] [--set K=V ...]
+                  [--truth FILE] [--seed S] [--out DIR [--overwrite]] [--open-loop] [--uavs N]
+                  [--set K=V ...] [--flight-set K=V ...]
 
-Prints the measured quantities; with ``--out`` writes the files of :mod:`.output`.
+``--set`` (or ``--algorithm-set``) sets an algorithm hyperparameter, ``--flight-set`` a flight
+parameter (:class:`~.params.FlightParams`). Without ``--seed`` a seed is drawn and printed.
+Prints the measured quantities; with ``--out`` writes the files of :mod:`.output` (refusing to
+replace an earlier flight's without ``--overwrite``). ``--uavs N`` flies a team (:mod:`.team`).
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from metaswarm.registry.entries import Command
 from metaswarm.base.errors import ConfigError
@@ -26,7 +32,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
                    help="a UCAV problem: ucav-case1, ucav-case2, ucav-case3, or ucav with --problem-set scenario=FILE")
     p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter (repeatable)")
     p.add_argument("--algorithm", required=True, metavar="NAME", help="any registered algorithm (metaswarm list)")
-    p.add_argument("--algorithm-set", action="append", metavar="K=V", help="hyperparameter, e.g. population_size=30")
+    p.add_argument("--set", "--algorithm-set", action="append", metavar="K=V", dest="algorithm_set",
+                   help="algorithm hyperparameter, e.g. population_size=30 (repeatable)")
     loop = p.add_mutually_exclusive_group()
     loop.add_argument("--replan-every", type=positive_step, metavar="T", help="time between periodic replans (default 10)")
     loop.add_argument("--open-loop", action="store_true", help="plan once at take-off and fly it to the end")
@@ -34,10 +41,13 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget-ms", type=positive_step, metavar="MS", help="milliseconds per plan (machine-dependent)")
     p.add_argument("--truth", metavar="FILE",
                    help="how the zones really move (TOML/JSON) or a bundled truth name; default: the scenario's [truth]")
-    p.add_argument("--set", action="append", metavar="K=V", dest="flight_set",
+    p.add_argument("--flight-set", action="append", metavar="K=V", dest="flight_set",
                    help="another flight parameter, e.g. initial_budget=30000 or check_every=0.5 (docs/flight.md)")
-    p.add_argument("--seed", type=nonnegative_int, default=0, metavar="S", help="seed of the flight (default 0)")
+    p.add_argument("--uavs", type=positive_int, metavar="N", help="fly N UCAVs in the same world, deconflicted by priority")
+    p.add_argument("--separation", type=positive_step, metavar="D", help="minimum distance between two UCAVs (default 2)")
+    p.add_argument("--seed", type=nonnegative_int, metavar="S", help="seed of the flight (default: drawn, and printed)")
     p.add_argument("--out", type=Path, metavar="DIR", help="write flight.json, trajectory.csv, plan-history.png, flight.gif")
+    p.add_argument("--overwrite", action="store_true", help="replace the files of an earlier flight in --out")
     p.add_argument("--frames", type=positive_int, default=60, metavar="N", help="frames of flight.gif/mp4 (default 60)")
     p.add_argument("--no-video", action="store_true", help="skip flight.mp4 even if an MP4 encoder is installed")
     p.add_argument("--json", action="store_true", help="print the measured quantities as one JSON object")
@@ -64,7 +74,8 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError(f"fly: problem '{args.problem}' is not a UCAV problem (use ucav-case1, ucav-case2, ucav-case3 or ucav)")
     algorithm = algorithm_spec({"name": args.algorithm, "params": assignments(args.algorithm_set)})
     values = assignments(args.flight_set)
-    for key, value in (("replan_every", args.replan_every), ("budget", args.budget), ("budget_ms", args.budget_ms)):
+    for key, value in (("replan_every", args.replan_every), ("budget", args.budget), ("budget_ms", args.budget_ms),
+                       ("uavs", args.uavs), ("separation", args.separation)):
         if value is not None:
             values[key] = value
     if args.open_loop:
@@ -76,15 +87,19 @@ def _run(args: argparse.Namespace) -> int:
     if args.out is not None:
         from metaswarm.tools.cliargs import check_out_dir
 
-        check_out_dir(args.out, ("flight.json",), overwrite=True)
+        check_out_dir(args.out, ("flight.json",), overwrite=args.overwrite)
+    seed = args.seed if args.seed is not None else int(np.random.SeedSequence().generate_state(1)[0] >> 1)
     truth = resolve_truth(args.truth, problem.scenario)
-    flight = fly(problem.scenario, truth, algorithm, params, args.seed, registry)
+    if params.uavs > 1:
+        return _run_team(args, problem, truth, algorithm, params, seed, registry)
+    flight = fly(problem.scenario, truth, algorithm, params, seed, registry)
     metrics = flight_metrics(flight)
     if args.json:
-        print(json.dumps(metrics))
+        print(json.dumps({**metrics, "seed": seed}))
     else:
         print(f"{problem.name}, truth {flight.truth.name}: {algorithm.label}, "
-              f"{'closed loop' if params.closed_loop else 'open loop'}, seed {args.seed}")
+              f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
+              + ("" if args.seed is not None else " (drawn)"))
         for k, p in enumerate(flight.attempts):
             print(f"  plan {k + 1:>2} at t = {p.time:6.1f} ({p.reason}): predicted cost {p.predicted_cost:.4f}, "
                   f"{p.evaluations} FEs, {p.wall_ms:.0f} ms; {p.decision}")
@@ -97,6 +112,33 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_team(args, problem, truth, algorithm, params, seed, registry) -> int:
+    from .output import write_team
+    from .team import fly_team, team_metrics
+
+    team = fly_team(problem.scenario, truth, algorithm, params, seed, registry)
+    metrics = team_metrics(team)
+    if args.json:
+        print(json.dumps({**metrics, "seed": seed}))
+    else:
+        print(f"{problem.name}, truth {team.flights[0].truth.name}: {algorithm.label}, {params.uavs} UCAVs, "
+              f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
+              + ("" if args.seed is not None else " (drawn)"))
+        for k, m in enumerate(metrics["uavs"]):
+            print(f"  UCAV {k + 1}: time_inside {m['time_inside']:.4g}, under_length {m['under_length']:.4g}, "
+                  f"flight_time {m['flight_time']:.4g}, plans {m['plans']}, rejected {m['rejected']}, "
+                  f"feasible {m['feasible']}")
+        for pair in metrics["pairs"]:
+            i, j = pair["uavs"]
+            print(f"  UCAVs {i} and {j}: closest {pair['min_separation']:.4g} at t = {pair['at_time']:.4g}")
+        print(f"  min_separation {metrics['min_separation']:.4g} (required {params.separation:g}): "
+              f"{'kept' if metrics['separation_kept'] else 'NOT kept'}")
+    if args.out is not None:
+        for path in write_team(team, args.out, frames=args.frames, video=not args.no_video, metrics=metrics):
+            print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
 FLY = Command(
     "fly", "fly a UCAV plan in a changing world, replanning on the way", _configure, _run,
     "Fly the smoothed plan of a UCAV problem while the danger zones move as a 'truth' says, and replan\n"
@@ -104,5 +146,6 @@ FLY = Command(
     "shows). Examples:\n"
     "  metaswarm fly --problem ucav-case1 --algorithm pppio --replan-every 10 --budget 5000 --truth case1-turn-popup\n"
     "  metaswarm fly --problem ucav-case2 --algorithm de --open-loop --truth my-truth.toml --out flight/\n"
+    "  metaswarm fly --problem ucav-case1 --algorithm de --uavs 3 --separation 2 --truth case1-turn-popup\n"
     "See docs/flight.md.",
 )

@@ -105,42 +105,67 @@ def plan_history_figure(flight: Flight) -> Figure:
     return fig
 
 
-def _animate(flight: Flight, writer_for, path: Path, frames: int, dpi: int) -> Path:
-    fig, ax = _base(flight, (4.6, 5.0), (0.02, 0.02, 0.96, 0.9))
+#: Colours of the UCAVs of a team, in priority order (the first is that of a single UCAV).
+UAV_COLORS = ("#1f4e99", "#e08a00", "#2a9d4b", "#8e44ad", "#c0392b", "#17becf", "#7f7f7f", "#bcbd22")
+
+
+def _animate(flights, writer_for, path: Path, frames: int, dpi: int) -> Path:
+    """The animation of one flight or of a team (a list of flights in the same world): the true
+    zones, and per UCAV its trail, the rest of its current plan and its position."""
+    flights = [flights] if isinstance(flights, Flight) else list(flights)
+    first = flights[0]
+    fig, ax = _base(first, (4.6, 5.0), (0.02, 0.02, 0.96, 0.9))
     ax.set_xticks([])
     ax.set_yticks([])
-    w = flight.world
+    for f in flights[1:]:
+        for p in (f.scenario.start_point, f.scenario.target_point):
+            ax.plot(p[0], p[1], "o", color="white", mec="black", ms=4, zorder=6)
+    w = first.world
     patches = []
     for i in range(w.zone_count):
         patch = Circle((0, 0), w.radius[i], fc=ZONE_COLOR, ec=ZONE_COLOR, alpha=0.3, lw=1.2)
         ax.add_patch(patch)
         patches.append(patch)
-    trail, = ax.plot([], [], color="#1f4e99", lw=2.2)
-    plan_line, = ax.plot([], [], color="white", lw=1.0, ls="--")
-    ucav, = ax.plot([], [], marker="^", ms=9, color="#1f4e99", mec="black", ls="none")
+    artists = []
+    for k, _ in enumerate(flights):
+        color = UAV_COLORS[k % len(UAV_COLORS)]
+        trail, = ax.plot([], [], color=color, lw=2.2)
+        plan_line, = ax.plot([], [], color="white", lw=1.0, ls="--")
+        ucav, = ax.plot([], [], marker="^", ms=9, color=color, mec="black", ls="none")
+        artists.append((trail, plan_line, ucav, color))
     title = ax.set_title("", fontsize=8)
-    writer = writer_for([trail, plan_line, ucav, title] + patches)
-    speed = flight.scenario.ucav.speed
+    writer = writer_for([a for trio in artists for a in trio[:3]] + [title] + patches)
+    duration = max(f.duration for f in flights)
     with writer.saving(fig, str(path), dpi):
-        for t in np.linspace(0.0, flight.duration, frames):
-            j = int(np.searchsorted(flight.times, t, side="right") - 1)
-            pos = flight.points[j]
-            trail.set_data(flight.points[: j + 1, 0], flight.points[: j + 1, 1])
-            plan = flight.plans[int(flight.plan_of[j])]
-            ahead = plan.smoothed.points[plan.smoothed.distance >= speed * (t - plan.time)]
-            plan_line.set_data(ahead[:, 0], ahead[:, 1])
-            ucav.set_data([pos[0]], [pos[1]])
+        for t in np.linspace(0.0, duration, frames):
             centers, alive = w.centers(t)[0], w.exists(t)[0]
-            inside = False
+            hits = np.zeros(w.zone_count, dtype=bool)
+            inside_any = False
+            words = []
+            for f, (trail, plan_line, ucav, color) in zip(flights, artists):
+                speed = f.scenario.ucav.speed
+                tf = min(t, f.duration)
+                j = int(np.searchsorted(f.times, tf, side="right") - 1)
+                pos = f.points[j]
+                trail.set_data(f.points[: j + 1, 0], f.points[: j + 1, 1])
+                plan = f.plans[int(f.plan_of[j])]
+                ahead = plan.smoothed.points[plan.smoothed.distance >= speed * (tf - plan.time)]
+                plan_line.set_data(ahead[:, 0], ahead[:, 1])
+                ucav.set_data([pos[0]], [pos[1]])
+                hit = alive & (np.hypot(*(pos[:2] - centers).T) < w.radius) if t <= f.duration else np.zeros_like(hits)
+                hits |= hit
+                inside = bool(hit.any())
+                inside_any |= inside
+                ucav.set_color(ZONE_COLOR if inside else color)
+                words.append(f"plan {plan.index + 1} of {len(f.plans)}")
             for i, patch in enumerate(patches):
                 patch.center = centers[i]
                 patch.set_visible(bool(alive[i]))
-                hit = alive[i] and np.hypot(*(pos[:2] - centers[i])) < w.radius[i]
-                patch.set_alpha(0.65 if hit else 0.3)
-                inside |= bool(hit)
-            ucav.set_color(ZONE_COLOR if inside else "#1f4e99")
-            title.set_text(f"{flight.algorithm}, {flight.scenario.name}: t = {t:5.1f}, plan {plan.index + 1} "
-                           f"of {len(flight.plans)}" + ("  — inside a zone" if inside else ""))
+                patch.set_alpha(0.65 if hits[i] else 0.3)
+            who = first.algorithm if len(flights) == 1 else f"{len(flights)} UCAVs, {first.algorithm}"
+            title.set_text(f"{who}, {first.scenario.name}: t = {t:5.1f}, " + ("; ".join(words) if len(flights) == 1
+                                                                             else f"{len(flights)} tracks")
+                           + ("  — inside a zone" if inside_any else ""))
             writer.grab_frame()
     return path
 
@@ -156,6 +181,41 @@ def mp4_writer(fps: int):
 
     matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
     return lambda artists: FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+
+
+def write_team(team, out_dir: str | Path, *, frames: int = 60, fps: int = 10, dpi: int = 60,
+               video: bool = True, metrics: dict | None = None) -> list[Path]:
+    """A team's files: ``flight.json`` (``uavs``: each UCAV's record, ``pairs``: the separations
+    kept, ``metrics``: :func:`~.team.team_metrics`), ``trajectory.csv`` (``uav, t, x, y, z, plan``),
+    ``plan-history.png`` of each UCAV (``plan-history-uavK.png``) and one ``flight.gif`` of all."""
+    from .team import team_metrics
+
+    if not 2 <= frames <= 1000:
+        raise ConfigError(f"frames = {frames} is invalid: must be between 2 and 1000")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = metrics if metrics is not None else team_metrics(team)
+    record = {"uavs": [flight_record(f, m) for f, m in zip(team.flights, metrics["uavs"])],
+              "separation": team.separation, "pairs": team.pairs,
+              "metrics": {k: v for k, v in metrics.items() if k != "uavs"}}
+    written = []
+    p = out / "flight.json"
+    write_text_atomic(p, json.dumps(record, indent=1))
+    written.append(p)
+    rows = ["uav,t,x,y,z,plan"]
+    for k, f in enumerate(team.flights):
+        rows += [f"{k + 1},{t:.6g},{x:.6g},{y:.6g},{z:.6g},{j}" for t, (x, y, z), j in zip(f.times, f.points, f.plan_of)]
+    p = out / "trajectory.csv"
+    write_text_atomic(p, "\n".join(rows) + "\n")
+    written.append(p)
+    for k, f in enumerate(team.flights):
+        written.append(save_figure(plan_history_figure(f), out / f"plan-history-uav{k + 1}.png", dpi=110))
+    written.append(_animate(team.flights, lambda artists: BlitGifWriter(artists, fps=fps), out / "flight.gif", frames, dpi))
+    if video:
+        mp4 = mp4_writer(fps)
+        if mp4 is not None:
+            written.append(_animate(team.flights, mp4, out / "flight.mp4", frames, 100))
+    return written
 
 
 def write_flight(flight: Flight, out_dir: str | Path, *, frames: int = 60, fps: int = 10, dpi: int = 60,

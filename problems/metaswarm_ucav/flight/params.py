@@ -33,6 +33,10 @@ class FlightParams(BaseModel):
     adopt_method: str = Field("feasibility", description="constraint method of that judgement (metaswarm.constraints: feasibility, penalty, epsilon, stochastic_ranking)")
     lead_halvings: int = Field(3, ge=0, le=20, description="the lead ℓ is halved up to this many times until Q → H is certified clear of the terrain")
     seed_raises: int = Field(6, ge=0, le=64, description="warm-start seed repair: altitudes raised by k·(z_max − z_min)/16, k = 1 … this, the best by the constraint method kept")
+    uavs: int = Field(1, ge=1, le=16, description="UCAVs in the same world, planned by priority (flight/team.py)")
+    team_spacing: float = Field(6.0, gt=0, description="sideways distance between the UCAVs' starts (and targets)")
+    separation: float = Field(2.0, gt=0, description="minimum distance between two UCAVs at the same time")
+    separation_step: float = Field(0.5, gt=0, le=10, description="time step of the planner's separation check")
     warm_up: bool = Field(True, description="compile the cost and the algorithm on a tiny untimed run before the first timed plan")
 
     @model_validator(mode="after")

@@ -75,15 +75,19 @@ def flown_penalty(scenario: Scenario, W: np.ndarray, sample_step: float) -> np.n
         return np.where(under > 0, scenario.penalty + under / L, 0.0)
 
 
-def verdicts(cost, W: np.ndarray, sample_step: float, arcs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def verdicts(cost, W: np.ndarray, sample_step: float, arcs: np.ndarray | None = None,
+             separation=None) -> tuple[np.ndarray, np.ndarray]:
     """``(objective, violation)`` of each polyline of ``W`` by the cost model ``cost``: the
     objective ``C_length + C_altitude + C_danger`` (``C_power`` is 0 or a penalty), the violation ``L_under / L_traj +
     L_nf / L_traj + N_impossible / N_total`` (the parts of the penalty terms of Eqs. 6, 11 and
-    13 that follow ``P``), ``L_under`` with the fillet arcs ``arcs`` (certified lengths) added."""
+    13 that follow ``P``), ``L_under`` with the fillet arcs ``arcs`` (certified lengths) added,
+    and a team's separation shortfall (``separation``, :class:`~.team.SeparationCheck`)."""
     terms = cost.terms(W, sample_step)
     f = terms.length + terms.altitude + terms.danger
     under = terms.L_under + (0.0 if arcs is None else arcs)
     v = (under + terms.L_nf) / terms.L_traj + terms.N_impossible / np.maximum(terms.N_total, 1)
+    if separation is not None:
+        v = v + separation.shortfall(W)
     return f, v
 
 
@@ -103,13 +107,27 @@ def lead_distance(scenario: Scenario, Q, heading, lead: float, halvings: int, sa
     return ell
 
 
+def separation_penalty(scenario: Scenario, separation, W: np.ndarray) -> np.ndarray:
+    """``P + shortfall`` where a team's separation check (:class:`~.team.SeparationCheck`) fails, else 0."""
+    if separation is None:
+        return np.zeros(W.shape[0])
+    short = separation.shortfall(W)
+    return np.where(short > 0, scenario.penalty + short, 0.0)
+
+
 class FlownUcavProblem(UcavProblem):
     """The take-off plan: :class:`UcavProblem` whose cost also counts the fillet arcs below the
-    terrain (:func:`flown_penalty`)."""
+    terrain (:func:`flown_penalty`) with ``certify_flown``, and a team's separation (``separation``)."""
+
+    certify_flown = True
+    separation = None
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         W = self.polylines(X)
-        return self.cost.total(W, self.sample_step) + flown_penalty(self.scenario, W, self.sample_step)
+        F = self.cost.total(W, self.sample_step)
+        if self.certify_flown:
+            F = F + flown_penalty(self.scenario, W, self.sample_step)
+        return F + separation_penalty(self.scenario, self.separation, W)
 
 
 class ReplanProblem(Problem):
@@ -129,6 +147,7 @@ class ReplanProblem(Problem):
         self.lead_point = H
         self.lead_distance = float(lead_distance)
         self.certify_flown = bool(certify_flown)
+        self.separation = None      # a team's SeparationCheck, set by the flight
         lead_scenario = Scenario.model_construct(**{**dict(belief), "start": tuple(float(v) for v in H)})
         self.lead = UcavProblem(lead_scenario, sample_step, name=name)
         super().__init__(self.lead.lower, self.lead.upper, name=name,
@@ -156,7 +175,7 @@ class ReplanProblem(Problem):
         F = self.cost.total(W, self.sample_step)
         if self.certify_flown:
             F = F + flown_penalty(self.scenario, W, self.sample_step)
-        return F
+        return F + separation_penalty(self.scenario, self.separation, W)
 
     def terms(self, X):
         return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), self.sample_step)

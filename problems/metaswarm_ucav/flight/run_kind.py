@@ -6,6 +6,7 @@ In an experiment section::
     kind = "flight"
     budget = 5000                 # any FlightParams field, and truth
     truth = "case1-turn-popup"    # a bundled truth, or a truth file (TOML/JSON)
+    uavs = 3                      # a team (flight/team.py); default 1
 
     [[algorithms]]
     name = "pppio"
@@ -80,8 +81,11 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     scenario = problem.scenario
     truth = resolve_truth(params.truth, scenario)
     flight_params = FlightParams(**params.model_dump(exclude={"truth"}))
+    seed = spec.seed if spec.seed is not None else 0
     t0 = time.perf_counter()
-    flight = fly(scenario, truth, spec.algorithm, flight_params, spec.seed if spec.seed is not None else 0, registry)
+    if flight_params.uavs > 1:
+        return _execute_team(spec, problem, scenario, truth, flight_params, seed, registry, t0)
+    flight = fly(scenario, truth, spec.algorithm, flight_params, seed, registry)
     elapsed = time.perf_counter() - t0
     metrics = flight_metrics(flight)
     plans = flight.attempts
@@ -98,6 +102,36 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     metrics["plan_times"] = [p.time for p in plans]
     metrics["plan_reasons"] = [p.reason for p in plans]
     metrics["plan_adopted"] = [p.adopted for p in plans]
+    return result, metrics
+
+
+def _execute_team(spec, problem, scenario, truth, flight_params, seed, registry, t0):
+    """A team's run: the metrics of the module docstring summed over the UCAVs (``time_inside``,
+    ``length_inside``, ``under_length``, ``evaluations``, ``plans``, ``replans``, ``rejected``),
+    the worst of them (``min_clearance``, ``feasible`` of all), the separation kept, and ``uavs``:
+    each UCAV's own."""
+    from .team import fly_team, team_metrics
+
+    team = fly_team(scenario, truth, spec.algorithm, flight_params, seed, registry)
+    elapsed = time.perf_counter() - t0
+    tm = team_metrics(team)
+    per = tm["uavs"]
+    metrics = {k: float(sum(m[k] for m in per)) for k in ("time_inside", "length_inside", "under_length", "true_cost")}
+    metrics.update({k: int(sum(m[k] for m in per)) for k in ("evaluations", "plans", "replans", "rejected")})
+    metrics["min_clearance"] = min(m["min_clearance"] for m in per)
+    metrics["feasible"] = all(m["feasible"] for m in per)
+    metrics.update(min_separation=tm["min_separation"], separation_kept=tm["separation_kept"], uavs=per,
+                   truth=team.flights[0].truth.name)
+    attempts = [p for f in team.flights for p in f.attempts]
+    result = Result(
+        best_x=np.asarray(team.flights[0].plans[0].x, dtype=float), best_cost=metrics["true_cost"],
+        evaluations=metrics["evaluations"], iterations=len(attempts), stop_reason="arrived",
+        seed=spec.seed, elapsed_s=elapsed,
+        history_iterations=np.arange(len(attempts), dtype=np.int64),
+        history_evaluations=np.cumsum([p.evaluations for p in attempts]).astype(np.int64),
+        history_best=np.asarray([p.predicted_cost for p in attempts], dtype=float),
+        algorithm=spec.algorithm.label, problem=problem.name, params=dict(getattr(spec.algorithm, "params", {})),
+    )
     return result, metrics
 
 

@@ -184,22 +184,26 @@ def _inside_length(scenario: Scenario, start, zones, route: np.ndarray, sample_s
     return float(cost_model(belief).terms(route[None], sample_step).L_inside[0])
 
 
-def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: float, params: FlightParams):
+def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: float, params: FlightParams,
+                 separation=None):
     """The problem of a plan from ``start``: the scenario's own encoding at take-off (``heading``
     ``None``), else a :class:`~.replan.ReplanProblem` with ``D'`` waypoints; zones as believed,
-    the range left after ``flown``."""
+    the range left after ``flown``; ``separation``: a team's :class:`~.team.SeparationCheck`."""
     start = np.asarray(start, dtype=float)
     T = scenario.target_point
     if heading is None:
         belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, scenario.waypoints)
-        kind = FlownUcavProblem if params.certify_flown else UcavProblem
-        return kind(belief, params.sample_step, name=f"ucav-{scenario.name}")
+        problem = FlownUcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
+        problem.certify_flown, problem.separation = params.certify_flown, separation
+        return problem
     D = waypoints_for(scenario, math.hypot(T[0] - start[0], T[1] - start[1]))
     belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, D)
     ell = lead_distance(scenario, start, heading, params.lead_for(scenario.ucav.min_turn_radius),
                         params.lead_halvings, params.sample_step)
-    return ReplanProblem(belief, heading, ell, params.sample_step, name=f"ucav-{scenario.name}-replan",
-                         certify_flown=params.certify_flown)
+    problem = ReplanProblem(belief, heading, ell, params.sample_step, name=f"ucav-{scenario.name}-replan",
+                            certify_flown=params.certify_flown)
+    problem.separation = separation
+    return problem
 
 
 def route_ahead(sm: SmoothedPath, d: float, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -217,11 +221,13 @@ def route_until(sm: SmoothedPath, d: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def judge_route(scenario: Scenario, zones: list[Zone], Q, flown: float, points: np.ndarray, sagitta: np.ndarray,
-                fillets: tuple[int, int], params: FlightParams, at_start: bool = False) -> tuple[float, float]:
+                fillets: tuple[int, int], params: FlightParams, at_start: bool = False,
+                separation=None) -> tuple[float, float]:
     """``(objective, violation)`` of a route as flown from ``Q`` (chords with sagittas, and its
     ``(impossible, total)`` fillets still to fly): the objective and violation of
     :func:`~.replan.verdicts` on the chords, against ``zones`` on a clock from now, ``L_under``
-    certified on the chords' envelope (:mod:`.clearance`) and ``N_impossible`` that of the fillets."""
+    certified on the chords' envelope (:mod:`.clearance`) and ``N_impossible`` that of the fillets;
+    a team's separation shortfall added to the violation."""
     belief = belief_scenario(scenario, Q, zones, scenario.max_length - flown, 1)
     cost = cost_model(belief)
     W = points[None]
@@ -232,6 +238,8 @@ def judge_route(scenario: Scenario, zones: list[Zone], Q, flown: float, points: 
     f = float(terms.length[0] + terms.altitude[0] + terms.danger[0])
     bad, total = fillets
     v = (under + float(terms.L_nf[0])) / L + bad / max(total, 1)
+    if separation is not None:
+        v += float(separation.shortfall_of_route(points)[0])
     return f, float(v)
 
 
@@ -256,10 +264,14 @@ def _decision(adopt: bool, new: tuple[float, float], cur: tuple[float, float], m
 
 
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None,
-        world: World | None = None) -> Flight:
+        world: World | None = None, others: list | None = None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
     with ``algorithm`` (an :class:`~metaswarm.tools.config.AlgorithmSpec` or composed spec).
-    ``world``: the true world, when it is not that of ``scenario`` and ``truth`` alone (a team)."""
+    ``world``: the true world, when it is not that of ``scenario`` and ``truth`` alone (a team);
+    ``others``: the ``(times, points)`` tracks of higher-priority UCAVs to keep ``separation``
+    from (:mod:`.team`)."""
+    from .team import SeparationCheck
+
     from metaswarm.constraints import method_named
     from metaswarm.registry import get_registry
 
@@ -298,16 +310,22 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         X = np.clip(X, problem.lower, problem.upper)
         W = problem.polylines(X)
         arcs = arcs_under(problem.scenario, W, params.sample_step) if params.certify_flown else None
-        f, v = verdicts(problem.cost, W, params.sample_step, arcs)
+        f, v = verdicts(problem.cost, W, params.sample_step, arcs, problem.separation)
         order = rule.order(f, v)
         best = int(order[0])
         info = {"violation": float(v[0]), "objective": float(f[0]), "raised_by": float(best * dz),
                 "chosen_violation": float(v[best]), "chosen_objective": float(f[best])}
         return X[order], info, X.shape[0]
 
+    def separation_at(t: float):
+        if not others:
+            return None
+        return SeparationCheck(others, params.separation, speed, t, params.separation_step)
+
     def make_plan(k: int, t: float, Q: np.ndarray, heading, previous, reason: str, flown: float) -> Plan:
         zones = observe(world, t, params.estimator_window, prior=scenario)
-        problem = plan_problem(scenario, zones, Q, heading, flown, params)
+        separation = separation_at(t)
+        problem = plan_problem(scenario, zones, Q, heading, flown, params, separation)
         optimizer = algorithm.build(registry)
         seed_info, extra = None, 0
         if previous is not None:
@@ -325,7 +343,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
                     lead=getattr(problem, "lead_distance", None), seed=seed_info)
         bad = sum(not f.possible for f in sm.fillets)
         plan.predicted = judge_route(scenario, zones, Q, flown, sm.points, sm.sagitta, (bad, len(sm.fillets)),
-                                     params, at_start=heading is None)
+                                     params, at_start=heading is None, separation=separation)
         return plan
 
     if params.warm_up:
@@ -372,7 +390,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         ahead = route_ahead(plan.smoothed, d_next, Q)
         candidate = make_plan(len(attempts), t, Q, h, ahead, reason, flown)
         candidate.current = judge_route(scenario, candidate.zones, Q, flown, *ahead,
-                                        _fillets_ahead(plan.smoothed, d_next), params)
+                                        _fillets_ahead(plan.smoothed, d_next), params, separation=separation_at(t))
         last_attempt = t
         attempts.append(candidate)
         if params.adopt == "always":
