@@ -80,3 +80,16 @@ def test_the_warm_up_changes_nothing_under_an_evaluation_budget():
 def test_an_unknown_adoption_method_is_refused():
     with pytest.raises(ValidationError, match="unknown constraint method 'feasable'"):
         FlightParams(adopt_method="feasable")
+
+
+def test_the_open_loop_of_a_closed_flight_is_the_open_loop_flight():
+    from metaswarm_ucav.flight.paired import open_loop_of
+
+    sc, truth = bundled_scenario("case1"), bundled_truth("case1-turn-popup")
+    closed = fly(sc, truth, ALG, FlightParams(**SMALL), seed=6)
+    flown_open = fly(sc, truth, ALG, FlightParams(**{**SMALL, "replan_every": None}), seed=6)
+    derived = open_loop_of(closed)
+    assert np.array_equal(derived.points, flown_open.points)
+    a, b = flight_metrics(derived), flight_metrics(flown_open)
+    assert {k: a[k] for k in ("time_inside", "under_length", "true_cost", "feasible")} == \
+           {k: b[k] for k in ("time_inside", "under_length", "true_cost", "feasible")}

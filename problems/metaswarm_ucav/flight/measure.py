@@ -6,7 +6,8 @@ judged piece by piece between consecutive samples, at each piece's midpoint in t
 - ``time_inside`` / ``length_inside``: time and (3D) length flown inside an existing zone at
   its *true* position (U3, U10 with the truth's zone motion; accurate to the sampling step);
 - ``min_clearance``: the smallest ``z − z_terrain`` over the samples and the chords' ends of
-  the flown track, on the scenario's own terrain model (Eq. 1 or the height grid);
+  the flown track between S and T (not S and T themselves), on the scenario's own terrain model
+  (Eq. 1 or the height grid);
 - ``under_length``: the length of the flown track (the smoothed paths, fillet arcs included)
   below the terrain, certified (:mod:`.clearance`): ``0`` proves no point of the arcs or chords
   lies deeper than the clearance tolerance (U12); ``> 0`` bounds it from above;
@@ -47,7 +48,7 @@ def flight_metrics(flight: Flight) -> dict:
     terrain = sc.terrain_model
     clearance = np.concatenate([terrain.clearance(P), terrain.clearance(flight.route)])
     ends = [0, P.shape[0] - 1, P.shape[0], clearance.size - 1]
-    clearance[ends] = np.maximum(clearance[ends], 0.0)   # S and T are raised to the terrain (U2)
+    clearance[ends] = np.inf   # S and T lie on the terrain when raised to it (U2): the track between them counts
     under = float(certified_under(terrain, flight.route[None], flight.sagitta[None], flight.params.sample_step,
                                   sc.terrain.clearance_tolerance)[0])
 
