@@ -132,18 +132,19 @@ def arc_chord_mask(waypoints: int, chords: int = CHORDS_PER_ARC) -> np.ndarray:
 
 def certified_under(terrain, points: np.ndarray, sagitta: np.ndarray, step: float, tolerance: float, *,
                     exclude_start: bool = True, exclude_end: bool = True, slope: float | None = None,
-                    only: np.ndarray | None = None) -> np.ndarray:
+                    only: np.ndarray | None = None, height: float = 0.0) -> np.ndarray:
     """Length below the terrain of the envelope of each path of ``points (n, M, 3)`` whose chords
     have ``sagitta (n, M − 1)`` (module docstring): ``0`` certifies that no point of the arcs
     (nor of the chords) lies deeper than ``tolerance``. ``exclude_start``/``exclude_end``: S and
     T themselves count as clear (U2), as in the cost model. ``only``: a mask ``(M − 1,)`` of the
-    chords to check (the others count 0)."""
+    chords to check (the others count 0). ``height``: the envelope must keep this far above the
+    terrain (the chords are lowered by it too)."""
     P = np.asarray(points, dtype=float)
     n, M, _ = P.shape
     if M < 2:
         return np.zeros(n)
     G = slope_bound(terrain) if slope is None else slope
-    margin = np.asarray(sagitta, dtype=float) * math.sqrt(1.0 + G * G)
+    margin = np.asarray(sagitta, dtype=float) * math.sqrt(1.0 + G * G) + float(height)
     starts = P[:, :-1].copy()
     ends = P[:, 1:].copy()
     starts[..., 2] -= margin

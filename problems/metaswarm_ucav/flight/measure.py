@@ -11,6 +11,8 @@ judged piece by piece between consecutive samples, at each piece's midpoint in t
 - ``under_length``: the length of the flown track (the smoothed paths, fillet arcs included)
   below the terrain, certified (:mod:`.clearance`): ``0`` proves no point of the arcs or chords
   lies deeper than the clearance tolerance (U12); ``> 0`` bounds it from above;
+  ``below_min_height`` the same for the height ``min_height`` above the terrain;
+- ``max_climb`` / ``max_dive``: the steepest climb and dive of the flown chords, degrees;
 - ``flown_length``, ``flight_time``;
 - ``replan_ms_median`` / ``_p95`` / ``_max``: wall time per replan (``None`` without replans),
   ``takeoff_ms`` that of the take-off plan (machine-dependent, unlike everything else).
@@ -31,7 +33,8 @@ from .clearance import certified_under
 from .simulate import Flight
 
 #: Keys of :func:`flight_metrics`, in output order.
-METRIC_KEYS = ("time_inside", "length_inside", "min_clearance", "under_length", "flown_length", "flight_time",
+METRIC_KEYS = ("time_inside", "length_inside", "min_clearance", "under_length", "below_min_height", "max_climb",
+               "max_dive", "flown_length", "flight_time",
                "true_cost", "feasible", "plans", "replans", "rejected", "evaluations", "replan_ms_median", "replan_ms_p95", "replan_ms_max", "takeoff_ms")
 
 
@@ -51,6 +54,11 @@ def flight_metrics(flight: Flight) -> dict:
     clearance[ends] = np.inf   # S and T lie on the terrain when raised to it (U2): the track between them counts
     under = float(certified_under(terrain, flight.route[None], flight.sagitta[None], flight.params.sample_step,
                                   sc.terrain.clearance_tolerance)[0])
+    low = under if flight.params.min_height == 0 else float(certified_under(
+        terrain, flight.route[None], flight.sagitta[None], flight.params.sample_step, sc.terrain.clearance_tolerance,
+        height=flight.params.min_height)[0])
+    D = np.diff(flight.route, axis=0)
+    gamma = np.degrees(np.arctan2(D[:, 2], np.hypot(D[:, 0], D[:, 1])))
 
     bare = sc.with_overrides(zones=())
     terms = cost_model(bare).terms(P[None], flight.params.sample_step)
@@ -68,6 +76,9 @@ def flight_metrics(flight: Flight) -> dict:
         "length_inside": length_inside,
         "min_clearance": float(clearance.min()),
         "under_length": under,
+        "below_min_height": low,
+        "max_climb": float(gamma.max(initial=0.0)),
+        "max_dive": float(-gamma.min(initial=0.0)),
         "flown_length": float(seg.sum()),
         "flight_time": flight.duration,
         "true_cost": true_cost,

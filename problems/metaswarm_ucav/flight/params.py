@@ -37,6 +37,12 @@ class FlightParams(BaseModel):
     team_spacing: float = Field(6.0, gt=0, description="sideways distance between the UCAVs' starts (and targets)")
     separation: float = Field(2.0, gt=0, description="minimum distance between two UCAVs at the same time")
     separation_step: float = Field(0.5, gt=0, le=10, description="time step of the planner's separation check")
+    sensing_range: float | None = Field(None, gt=0, description="after take-off the UCAV sees only zones whose edge is within this distance (horizontal); None: all")
+    position_noise: float = Field(0.0, ge=0, description="std of each coordinate of an observed zone center (drawn from the flight's seed and the time)")
+    min_height: float = Field(0.0, ge=0, description="height above the terrain the flown track must keep (a constraint of every plan)")
+    max_climb: float | None = Field(None, gt=0, lt=90, description="largest climb angle of a segment, degrees (a constraint); None: no limit")
+    max_dive: float | None = Field(None, gt=0, lt=90, description="largest dive angle of a segment, degrees (a constraint); None: no limit")
+    latency: float = Field(0.0, ge=0, description="simulated time a replan takes: planned from where the UCAV will be, flown from then")
     warm_up: bool = Field(True, description="compile the cost and the algorithm on a tiny untimed run before the first timed plan")
 
     @model_validator(mode="after")

@@ -60,34 +60,61 @@ def belief_scenario(scenario: Scenario, start, zones: list[Zone], remaining_rang
     return Scenario.model_construct(**fields)
 
 
-def arcs_under(scenario: Scenario, W: np.ndarray, sample_step: float) -> np.ndarray:
-    """Certified length of the fillet arcs of each polyline ``W (n, p, 3)`` below the terrain."""
+def arcs_under(scenario: Scenario, W: np.ndarray, sample_step: float, min_height: float = 0.0) -> np.ndarray:
+    """Certified length of the fillet arcs of each polyline ``W (n, p, 3)`` below the terrain
+    (the straight parts are the cost model's); with ``min_height > 0`` of the whole smoothed path
+    below ``min_height`` above the terrain."""
     points, sagitta = fillet_chords(W)
     return certified_under(scenario.terrain_model, points, sagitta, sample_step, scenario.terrain.clearance_tolerance,
-                           only=arc_chord_mask(W.shape[1]))
+                           only=None if min_height > 0 else arc_chord_mask(W.shape[1]), height=min_height)
 
 
-def flown_penalty(scenario: Scenario, W: np.ndarray, sample_step: float) -> np.ndarray:
-    """``P + L_under,arcs / L_traj`` where the arcs of the smoothed path dip below the terrain, else 0."""
-    under = arcs_under(scenario, W, sample_step)
+def climb_violation(W: np.ndarray, max_climb: float | None, max_dive: float | None) -> np.ndarray:
+    """Per polyline ``W (n, p, 3)``: the largest excess (radians) of a segment's climb angle over
+    ``max_climb`` or of its dive angle over ``max_dive`` (degrees; ``None``: no limit), 0 if none."""
+    D = np.diff(W, axis=1)
+    gamma = np.arctan2(D[..., 2], np.hypot(D[..., 0], D[..., 1]))
+    excess = np.zeros(gamma.shape)
+    if max_climb is not None:
+        excess = np.maximum(excess, gamma - math.radians(max_climb))
+    if max_dive is not None:
+        excess = np.maximum(excess, -gamma - math.radians(max_dive))
+    return excess.max(axis=1, initial=0.0)
+
+
+def vehicle_penalty(scenario: Scenario, W: np.ndarray, limits) -> np.ndarray:
+    """``P + excess`` where :func:`climb_violation` of ``limits`` (``max_climb``, ``max_dive``) is positive."""
+    if limits is None or (limits.max_climb is None and limits.max_dive is None):
+        return np.zeros(W.shape[0])
+    v = climb_violation(W, limits.max_climb, limits.max_dive)
+    return np.where(v > 0, scenario.penalty + v, 0.0)
+
+
+def flown_penalty(scenario: Scenario, W: np.ndarray, sample_step: float, min_height: float = 0.0) -> np.ndarray:
+    """``P + L_under,arcs / L_traj`` where the arcs of the smoothed path dip below the terrain
+    (or the smoothed path below ``min_height``), else 0."""
+    under = arcs_under(scenario, W, sample_step, min_height)
     L = np.linalg.norm(np.diff(W, axis=1), axis=2).sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(under > 0, scenario.penalty + under / L, 0.0)
 
 
 def verdicts(cost, W: np.ndarray, sample_step: float, arcs: np.ndarray | None = None,
-             separation=None) -> tuple[np.ndarray, np.ndarray]:
+             separation=None, limits=None) -> tuple[np.ndarray, np.ndarray]:
     """``(objective, violation)`` of each polyline of ``W`` by the cost model ``cost``: the
     objective ``C_length + C_altitude + C_danger`` (``C_power`` is 0 or a penalty), the violation ``L_under / L_traj +
     L_nf / L_traj + N_impossible / N_total`` (the parts of the penalty terms of Eqs. 6, 11 and
     13 that follow ``P``), ``L_under`` with the fillet arcs ``arcs`` (certified lengths) added,
-    and a team's separation shortfall (``separation``, :class:`~.team.SeparationCheck`)."""
+    a team's separation shortfall (``separation``, :class:`~.team.SeparationCheck`) and the climb
+    and dive excess (``limits``: :func:`climb_violation`)."""
     terms = cost.terms(W, sample_step)
     f = terms.length + terms.altitude + terms.danger
     under = terms.L_under + (0.0 if arcs is None else arcs)
     v = (under + terms.L_nf) / terms.L_traj + terms.N_impossible / np.maximum(terms.N_total, 1)
     if separation is not None:
         v = v + separation.shortfall(W)
+    if limits is not None:
+        v = v + climb_violation(W, limits.max_climb, limits.max_dive)
     return f, v
 
 
@@ -121,13 +148,15 @@ class FlownUcavProblem(UcavProblem):
 
     certify_flown = True
     separation = None
+    limits = None        # the flight's FlightParams: min_height, max_climb, max_dive
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         W = self.polylines(X)
         F = self.cost.total(W, self.sample_step)
-        if self.certify_flown:
-            F = F + flown_penalty(self.scenario, W, self.sample_step)
-        return F + separation_penalty(self.scenario, self.separation, W)
+        h = 0.0 if self.limits is None else self.limits.min_height
+        if self.certify_flown or h > 0:
+            F = F + flown_penalty(self.scenario, W, self.sample_step, h)
+        return F + separation_penalty(self.scenario, self.separation, W) + vehicle_penalty(self.scenario, W, self.limits)
 
 
 class ReplanProblem(Problem):
@@ -148,6 +177,7 @@ class ReplanProblem(Problem):
         self.lead_distance = float(lead_distance)
         self.certify_flown = bool(certify_flown)
         self.separation = None      # a team's SeparationCheck, set by the flight
+        self.limits = None          # the flight's FlightParams (min_height, max_climb, max_dive)
         lead_scenario = Scenario.model_construct(**{**dict(belief), "start": tuple(float(v) for v in H)})
         self.lead = UcavProblem(lead_scenario, sample_step, name=name)
         super().__init__(self.lead.lower, self.lead.upper, name=name,
@@ -173,9 +203,10 @@ class ReplanProblem(Problem):
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         W = self.polylines(X)
         F = self.cost.total(W, self.sample_step)
-        if self.certify_flown:
-            F = F + flown_penalty(self.scenario, W, self.sample_step)
-        return F + separation_penalty(self.scenario, self.separation, W)
+        h = 0.0 if self.limits is None else self.limits.min_height
+        if self.certify_flown or h > 0:
+            F = F + flown_penalty(self.scenario, W, self.sample_step, h)
+        return F + separation_penalty(self.scenario, self.separation, W) + vehicle_penalty(self.scenario, W, self.limits)
 
     def terms(self, X):
         return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), self.sample_step)

@@ -12,7 +12,16 @@ its constant speed (U4). Every ``check_every`` time units it observes the zones 
 
 as long as T is more than ``2ℓ`` away horizontally (``ℓ`` the lead distance of
 :mod:`.replan`). Planning takes no simulated time; its wall time is measured per plan, after
-an untimed warm-up run that compiles the cost and the algorithm (``warm_up``).
+an untimed warm-up run that compiles the cost and the algorithm (``warm_up``). With ``latency``
+a replan decided at ``t`` is planned from where the UCAV will be at ``t + latency`` (on its
+current route, the zones seen at ``t`` propagated by their estimated velocities) and flown from
+then.
+
+**The vehicle and its sensors.** ``sensing_range`` and ``position_noise`` limit what
+:func:`observe` sees after take-off; ``min_height`` (the certified envelope of the smoothed path
+kept that far above the terrain), ``max_climb`` and ``max_dive`` (flight-path angles of the
+segments, degrees) are constraints of every plan: ``P + excess`` in the planner's cost and a
+part of the violation by which plans are judged (:func:`~.replan.verdicts`, :func:`judge_route`).
 
 **Adoption.** A replan is flown only when it is predicted better than the rest of the current
 route (``adopt = "rule"``): both are judged as they would be flown (the smoothed path, sampled,
@@ -55,8 +64,8 @@ from ..smoothing import SmoothedPath, smooth_path
 from ..truth import Truth, World
 from .clearance import certified_under
 from .params import FlightParams
-from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, lead_distance, verdicts,
-                     waypoints_for, warm_started)
+from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, climb_violation, lead_distance,
+                     verdicts, waypoints_for, warm_started)
 
 
 @dataclass
@@ -135,21 +144,44 @@ def plan_seed(seed: int, k: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
-def observe(world: World, t: float, window: float, prior: Scenario | None = None) -> list[Zone]:
+def observe(world: World, t: float, window: float, prior: Scenario | None = None, *, position=None,
+            sensing_range: float | None = None, noise: float = 0.0, seed: int = 0) -> list[Zone]:
     """The zones the planner sees at ``t``: existing zones at their true centers, velocities by
-    the estimator (see the module docstring); ``prior`` at ``t = 0``."""
+    the estimator (see the module docstring); ``prior`` at ``t = 0``.
+
+    After take-off, with ``sensing_range`` only the zones whose edge lies within that horizontal
+    distance of ``position`` are seen; with ``noise`` each observed center (now, and where the
+    estimator looked ``w`` earlier) is off by ``N(0, noise²)`` per coordinate, drawn from ``seed``,
+    the time and the zone (so a flight stays deterministic)."""
     c_now = world.centers(t)[0]
     exists = world.exists(t)[0]
+
+    def seen_center(i: int, when: float) -> np.ndarray:
+        c = world.centers(when)[0, i]
+        if noise > 0:
+            rng = np.random.default_rng([int(seed), int(round(when * 1e6)), int(i), 7919])
+            c = c + rng.normal(0.0, noise, 2)
+        return c
+
     zones = []
     for i in np.flatnonzero(exists):
-        if t == 0 and prior is not None and i < len(prior.zones):
+        prior_zone = t == 0 and prior is not None and i < len(prior.zones)
+        if (sensing_range is not None and position is not None and not prior_zone
+                and math.hypot(*(c_now[i] - np.asarray(position)[:2])) - world.radius[i] > sensing_range):
+            continue
+        if prior_zone:
             v = prior.zones[i].velocity
         else:
             t0 = max(t - window, world.appears[i])
+            c_i = seen_center(i, t)
             if t - t0 > 0:
-                v = tuple(((c_now[i] - world.centers(t0)[0, i]) / (t - t0)).tolist())
+                v = tuple(((c_i - seen_center(i, t0)) / (t - t0)).tolist())
             else:
                 v = (0.0, 0.0)
+            if noise > 0:
+                zones.append(Zone.model_construct(center=tuple(c_i.tolist()), radius=float(world.radius[i]),
+                                                  velocity=tuple(float(c) for c in v)))
+                continue
         zones.append(Zone.model_construct(center=tuple(c_now[i].tolist()), radius=float(world.radius[i]),
                                           velocity=tuple(float(c) for c in v)))
     return zones
@@ -194,7 +226,7 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
     if heading is None:
         belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, scenario.waypoints)
         problem = FlownUcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
-        problem.certify_flown, problem.separation = params.certify_flown, separation
+        problem.certify_flown, problem.separation, problem.limits = params.certify_flown, separation, params
         return problem
     D = waypoints_for(scenario, math.hypot(T[0] - start[0], T[1] - start[1]))
     belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, D)
@@ -202,7 +234,7 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
                         params.lead_halvings, params.sample_step)
     problem = ReplanProblem(belief, heading, ell, params.sample_step, name=f"ucav-{scenario.name}-replan",
                             certify_flown=params.certify_flown)
-    problem.separation = separation
+    problem.separation, problem.limits = separation, params
     return problem
 
 
@@ -233,13 +265,14 @@ def judge_route(scenario: Scenario, zones: list[Zone], Q, flown: float, points: 
     W = points[None]
     terms = cost.terms(W, params.sample_step)
     under = certified_under(scenario.terrain_model, W, sagitta[None], params.sample_step,
-                            scenario.terrain.clearance_tolerance, exclude_start=at_start)[0]
+                            scenario.terrain.clearance_tolerance, exclude_start=at_start, height=params.min_height)[0]
     L = float(terms.L_traj[0])
     f = float(terms.length[0] + terms.altitude[0] + terms.danger[0])
     bad, total = fillets
     v = (under + float(terms.L_nf[0])) / L + bad / max(total, 1)
     if separation is not None:
         v += float(separation.shortfall_of_route(points)[0])
+    v += float(climb_violation(W, params.max_climb, params.max_dive)[0])
     return f, float(v)
 
 
@@ -309,8 +342,9 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         X[:, D:] += (np.arange(params.seed_raises + 1) * dz)[:, None]
         X = np.clip(X, problem.lower, problem.upper)
         W = problem.polylines(X)
-        arcs = arcs_under(problem.scenario, W, params.sample_step) if params.certify_flown else None
-        f, v = verdicts(problem.cost, W, params.sample_step, arcs, problem.separation)
+        certify = params.certify_flown or params.min_height > 0
+        arcs = arcs_under(problem.scenario, W, params.sample_step, params.min_height) if certify else None
+        f, v = verdicts(problem.cost, W, params.sample_step, arcs, problem.separation, params)
         order = rule.order(f, v)
         best = int(order[0])
         info = {"violation": float(v[0]), "objective": float(f[0]), "raised_by": float(best * dz),
@@ -322,8 +356,16 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
             return None
         return SeparationCheck(others, params.separation, speed, t, params.separation_step)
 
-    def make_plan(k: int, t: float, Q: np.ndarray, heading, previous, reason: str, flown: float) -> Plan:
-        zones = observe(world, t, params.estimator_window, prior=scenario)
+    def seen(t: float, Q) -> list[Zone]:
+        return observe(world, t, params.estimator_window, prior=scenario, position=Q,
+                       sensing_range=params.sensing_range, noise=params.position_noise, seed=seed)
+
+    def make_plan(k: int, t: float, Q: np.ndarray, heading, previous, reason: str, flown: float,
+                  observed_at: float | None = None) -> Plan:
+        if observed_at is None or observed_at == t:
+            zones = seen(t, Q)
+        else:   # planned during the latency: the zones seen then, propagated to when the plan starts
+            zones = _propagated(seen(observed_at, Q), t - observed_at)
         separation = separation_at(t)
         problem = plan_problem(scenario, zones, Q, heading, flown, params, separation)
         optimizer = algorithm.build(registry)
@@ -354,7 +396,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
     flown_before = [0.0]     # distance flown when each plan started
     baseline = (plans[0].zones, 0.0)    # the zones the current route was last judged against, and when
     last_attempt = 0.0
-    t = 0.0
+    t = last_seen = 0.0
     arrived = None
     max_time = 4.0 * scenario.max_length / speed
     while arrived is None:
@@ -366,8 +408,8 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
             break
         if t_next > max_time:
             raise ConfigError(f"flight: the UCAV has not reached T after {max_time:g} time units")
-        popped = bool(((world.appears > t) & (world.appears <= t_next)).any())
-        t = t_next
+        popped = bool(((world.appears > last_seen) & (world.appears <= t_next)).any())
+        t = last_seen = t_next
         if not params.closed_loop:
             continue
         Q, h = _position(plan.smoothed, d_next)
@@ -380,15 +422,22 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
             reason = "periodic"
         elif params.on_conflict:
             route = _ahead(plan.smoothed, d_next, Q)
-            now = _inside_length(scenario, Q, observe(world, t, params.estimator_window), route, params.sample_step)
+            now = _inside_length(scenario, Q, seen(t, Q), route, params.sample_step)
             assumed = _inside_length(scenario, Q, _propagated(baseline[0], t - baseline[1]), route, params.sample_step)
             if now > assumed + params.conflict_tolerance:
                 reason = "conflict"
         if reason is None:
             continue
+        observed_at = t
+        if params.latency > 0:   # planned now, flown from where the UCAV is when the plan is ready
+            d_next += speed * params.latency
+            if d_next >= plan.smoothed.length:
+                continue
+            t += params.latency
+            Q, h = _position(plan.smoothed, d_next)
         flown = flown_before[-1] + d_next
         ahead = route_ahead(plan.smoothed, d_next, Q)
-        candidate = make_plan(len(attempts), t, Q, h, ahead, reason, flown)
+        candidate = make_plan(len(attempts), t, Q, h, ahead, reason, flown, observed_at)
         candidate.current = judge_route(scenario, candidate.zones, Q, flown, *ahead,
                                         _fillets_ahead(plan.smoothed, d_next), params, separation=separation_at(t))
         last_attempt = t
