@@ -78,3 +78,8 @@ def test_latency_plans_from_where_the_ucav_will_be():
     for plan in f.plans[1:]:                                  # each replan starts on the track, when flown
         k = int(np.searchsorted(f.times, plan.time))
         assert np.allclose(f.points[k], plan.start)
+
+
+def test_coinciding_points_have_no_climb_angle():
+    W = np.array([[[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [5.0, 0.0, -1e-15], [10.0, 0.0, 0.0]]])
+    assert climb_violation(W, 10.0, 10.0)[0] == 0

@@ -12,7 +12,8 @@ judged piece by piece between consecutive samples, at each piece's midpoint in t
   below the terrain, certified (:mod:`.clearance`): ``0`` proves no point of the arcs or chords
   lies deeper than the clearance tolerance (U12); ``> 0`` bounds it from above;
   ``below_min_height`` the same for the height ``min_height`` above the terrain;
-- ``max_climb`` / ``max_dive``: the steepest climb and dive of the flown chords, degrees;
+- ``max_climb`` / ``max_dive``: the steepest climb and dive of the flown chords (longer than
+  1e-9), degrees;
 - ``flown_length``, ``flight_time``;
 - ``replan_ms_median`` / ``_p95`` / ``_max``: wall time per replan (``None`` without replans),
   ``takeoff_ms`` that of the take-off plan (machine-dependent, unlike everything else).
@@ -59,6 +60,7 @@ def flight_metrics(flight: Flight) -> dict:
         height=flight.params.min_height)[0])
     D = np.diff(flight.route, axis=0)
     gamma = np.degrees(np.arctan2(D[:, 2], np.hypot(D[:, 0], D[:, 1])))
+    gamma[np.linalg.norm(D, axis=1) <= 1e-9] = 0.0     # (coinciding points: no angle)
 
     bare = sc.with_overrides(zones=())
     terms = cost_model(bare).terms(P[None], flight.params.sample_step)

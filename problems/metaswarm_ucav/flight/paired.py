@@ -20,7 +20,8 @@ import numpy as np
 
 from .measure import flight_metrics
 from .params import FlightParams
-from .simulate import Flight, _flown_fillets, _flown_route, _track
+from .routes import _flown_fillets, _flown_route, _track
+from .simulate import Flight
 
 
 def open_loop_of(flight: Flight) -> Flight:

@@ -71,9 +71,11 @@ def arcs_under(scenario: Scenario, W: np.ndarray, sample_step: float, min_height
 
 def climb_violation(W: np.ndarray, max_climb: float | None, max_dive: float | None) -> np.ndarray:
     """Per polyline ``W (n, p, 3)``: the largest excess (radians) of a segment's climb angle over
-    ``max_climb`` or of its dive angle over ``max_dive`` (degrees; ``None``: no limit), 0 if none."""
+    ``max_climb`` or of its dive angle over ``max_dive`` (degrees; ``None``: no limit), 0 if none.
+    Segments shorter than 1e-9 have no angle."""
     D = np.diff(W, axis=1)
     gamma = np.arctan2(D[..., 2], np.hypot(D[..., 0], D[..., 1]))
+    gamma[np.linalg.norm(D, axis=2) <= 1e-9] = 0.0    # (rounding between coinciding points has no angle)
     excess = np.zeros(gamma.shape)
     if max_climb is not None:
         excess = np.maximum(excess, gamma - math.radians(max_climb))

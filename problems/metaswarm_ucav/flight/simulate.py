@@ -58,14 +58,14 @@ from metaswarm.tools.config import TerminationSpec
 from metaswarm.base.errors import ConfigError
 
 from ..cost import cost_model
-from ..problem import UcavProblem
 from ..scenario import Scenario, Zone
 from ..smoothing import SmoothedPath, smooth_path
 from ..truth import Truth, World
-from .clearance import certified_under
 from .params import FlightParams
-from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, climb_violation, lead_distance,
-                     verdicts, waypoints_for, warm_started)
+from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, lead_distance, verdicts,
+                     waypoints_for, warm_started)
+from .routes import _decision, _fillets_ahead, _flown_fillets, _flown_route, _position, _track, judge_route, route_ahead
+from .sensing import _propagated, observe
 
 
 @dataclass
@@ -144,64 +144,6 @@ def plan_seed(seed: int, k: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
-def observe(world: World, t: float, window: float, prior: Scenario | None = None, *, position=None,
-            sensing_range: float | None = None, noise: float = 0.0, seed: int = 0) -> list[Zone]:
-    """The zones the planner sees at ``t``: existing zones at their true centers, velocities by
-    the estimator (see the module docstring); ``prior`` at ``t = 0``.
-
-    After take-off, with ``sensing_range`` only the zones whose edge lies within that horizontal
-    distance of ``position`` are seen; with ``noise`` each observed center (now, and where the
-    estimator looked ``w`` earlier) is off by ``N(0, noise²)`` per coordinate, drawn from ``seed``,
-    the time and the zone (so a flight stays deterministic)."""
-    c_now = world.centers(t)[0]
-    exists = world.exists(t)[0]
-
-    def seen_center(i: int, when: float) -> np.ndarray:
-        c = world.centers(when)[0, i]
-        if noise > 0:
-            rng = np.random.default_rng([int(seed), int(round(when * 1e6)), int(i), 7919])
-            c = c + rng.normal(0.0, noise, 2)
-        return c
-
-    zones = []
-    for i in np.flatnonzero(exists):
-        prior_zone = t == 0 and prior is not None and i < len(prior.zones)
-        if (sensing_range is not None and position is not None and not prior_zone
-                and math.hypot(*(c_now[i] - np.asarray(position)[:2])) - world.radius[i] > sensing_range):
-            continue
-        if prior_zone:
-            v = prior.zones[i].velocity
-        else:
-            t0 = max(t - window, world.appears[i])
-            c_i = seen_center(i, t)
-            if t - t0 > 0:
-                v = tuple(((c_i - seen_center(i, t0)) / (t - t0)).tolist())
-            else:
-                v = (0.0, 0.0)
-            if noise > 0:
-                zones.append(Zone.model_construct(center=tuple(c_i.tolist()), radius=float(world.radius[i]),
-                                                  velocity=tuple(float(c) for c in v)))
-                continue
-        zones.append(Zone.model_construct(center=tuple(c_now[i].tolist()), radius=float(world.radius[i]),
-                                          velocity=tuple(float(c) for c in v)))
-    return zones
-
-
-def _propagated(zones: list[Zone], dt: float) -> list[Zone]:
-    """The zones as a plan assumed them ``dt`` after it was made."""
-    return [Zone.model_construct(center=tuple((np.asarray(z.center) + dt * np.asarray(z.velocity)).tolist()),
-                                 radius=z.radius, velocity=z.velocity) for z in zones]
-
-
-def _position(sm: SmoothedPath, d: float) -> tuple[np.ndarray, np.ndarray]:
-    """Point at distance ``d`` along a smoothed path, and the unit direction of flight there."""
-    d = min(max(d, 0.0), sm.length)
-    pos = np.array([np.interp(d, sm.distance, sm.points[:, c]) for c in range(3)])
-    i = int(np.clip(np.searchsorted(sm.distance, d, side="right"), 1, sm.points.shape[0] - 1))
-    step = sm.points[i] - sm.points[i - 1]
-    norm = float(np.linalg.norm(step))
-    return pos, (step / norm if norm > 0 else step)
-
 
 def _ahead(sm: SmoothedPath, d: float, pos: np.ndarray) -> np.ndarray:
     """The rest of a smoothed path from distance ``d`` (starting at ``pos``)."""
@@ -238,62 +180,6 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
     return problem
 
 
-def route_ahead(sm: SmoothedPath, d: float, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rest of a smoothed path from distance ``d`` (at ``pos``) as chords, with their sagittas."""
-    i0 = int(np.searchsorted(sm.distance, d, side="right"))
-    return np.concatenate([pos[None], sm.points[i0:]]), sm.sagitta[max(i0 - 1, 0):]
-
-
-def route_until(sm: SmoothedPath, d: float) -> tuple[np.ndarray, np.ndarray]:
-    """A smoothed path from its start to distance ``d`` as chords, with their sagittas."""
-    d = min(max(d, 0.0), sm.length)
-    i = max(int(np.searchsorted(sm.distance, d, side="left")), 1)
-    pos, _ = _position(sm, d)
-    return np.concatenate([sm.points[:i], pos[None]]), sm.sagitta[:i]
-
-
-def judge_route(scenario: Scenario, zones: list[Zone], Q, flown: float, points: np.ndarray, sagitta: np.ndarray,
-                fillets: tuple[int, int], params: FlightParams, at_start: bool = False,
-                separation=None) -> tuple[float, float]:
-    """``(objective, violation)`` of a route as flown from ``Q`` (chords with sagittas, and its
-    ``(impossible, total)`` fillets still to fly): the objective and violation of
-    :func:`~.replan.verdicts` on the chords, against ``zones`` on a clock from now, ``L_under``
-    certified on the chords' envelope (:mod:`.clearance`) and ``N_impossible`` that of the fillets;
-    a team's separation shortfall added to the violation."""
-    belief = belief_scenario(scenario, Q, zones, scenario.max_length - flown, 1)
-    cost = cost_model(belief)
-    W = points[None]
-    terms = cost.terms(W, params.sample_step)
-    under = certified_under(scenario.terrain_model, W, sagitta[None], params.sample_step,
-                            scenario.terrain.clearance_tolerance, exclude_start=at_start, height=params.min_height)[0]
-    L = float(terms.L_traj[0])
-    f = float(terms.length[0] + terms.altitude[0] + terms.danger[0])
-    bad, total = fillets
-    v = (under + float(terms.L_nf[0])) / L + bad / max(total, 1)
-    if separation is not None:
-        v += float(separation.shortfall_of_route(points)[0])
-    v += float(climb_violation(W, params.max_climb, params.max_dive)[0])
-    return f, float(v)
-
-
-def _fillets_ahead(sm: SmoothedPath, d: float) -> tuple[int, int]:
-    """``(impossible, total)`` of the fillets of ``sm`` whose exit lies beyond distance ``d``."""
-    bad = total = 0
-    for f in sm.fillets:
-        idx = int(np.argmin(np.linalg.norm(sm.points - f.exit, axis=1)))
-        if sm.distance[idx] > d:
-            total += 1
-            bad += not f.possible
-    return bad, total
-
-
-def _decision(adopt: bool, new: tuple[float, float], cur: tuple[float, float], method: str) -> str:
-    """Why a replan was adopted or not, in words."""
-    (fn, vn), (fc, vc) = new, cur
-    verb = "adopted" if adopt else "kept the current route"
-    if vn <= 0 and vc <= 0:
-        return f"{verb}: both feasible, objective {fn:.4f} vs {fc:.4f} ({method})"
-    return f"{verb}: violation {vn:.4g} vs {vc:.4g} of the current route, objective {fn:.4f} vs {fc:.4f} ({method})"
 
 
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None,
@@ -472,41 +358,6 @@ class _RuleContext:
         self.penalty_factor = float(penalty_factor)
 
 
-def _flown_route(plans: list[Plan], switch: list[float], arrived: float, speed: float):
-    """The flown track as chords of the plans' smoothed paths, with their sagittas."""
-    ends = switch[1:] + [arrived]
-    pts, sag = [], []
-    for plan, end in zip(plans, ends):
-        P, s = route_until(plan.smoothed, speed * (end - plan.time))
-        pts.append(P if not pts else P[1:])
-        sag.append(s)
-    return np.concatenate(pts), np.concatenate(sag)
 
 
-def _track(plans: list[Plan], switch: list[float], arrived: float, speed: float, step: float):
-    """Track samples every ``step`` time units (and at every switch and the arrival)."""
-    n = int(math.floor(arrived / step))
-    times = np.unique(np.concatenate([np.arange(n + 1) * step, switch, [arrived]]))
-    times = times[times <= arrived]
-    plan_of = np.searchsorted(np.asarray(switch), times, side="right") - 1
-    points = np.empty((times.size, 3))
-    for k, plan in enumerate(plans):
-        sel = plan_of == k
-        d = np.clip(speed * (times[sel] - plan.time), 0.0, plan.smoothed.length)
-        points[sel] = np.stack([np.interp(d, plan.smoothed.distance, plan.smoothed.points[:, c]) for c in range(3)], axis=1)
-    points[-1] = plans[-1].smoothed.points[-1]
-    return times, points, plan_of
 
-
-def _flown_fillets(plans: list[Plan], switch: list[float], arrived: float, speed: float) -> tuple[int, int]:
-    """``(impossible, total)`` over the connections whose fillet the UCAV completed on its plan."""
-    ends = switch[1:] + [arrived]
-    bad = total = 0
-    for plan, end in zip(plans, ends):
-        reach = speed * (end - plan.time) + 1e-9
-        for f in plan.smoothed.fillets:
-            idx = int(np.argmin(np.linalg.norm(plan.smoothed.points - f.exit, axis=1)))
-            if plan.smoothed.distance[idx] <= reach:
-                total += 1
-                bad += not f.possible
-    return bad, total
