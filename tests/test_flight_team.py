@@ -102,3 +102,42 @@ def test_fly_uavs_writes_every_ucav(tmp_path, capsys):
     assert (out / "flight.gif").stat().st_size > 0 and (out / "plan-history-uav2.png").exists()
     assert main(argv) == 2                                   # refuses to overwrite
     assert "--overwrite" in capsys.readouterr().err
+
+
+TEAM_SPEC = """
+title = "team"
+seed = 3
+runs = 1
+[run]
+kind = "flight"
+budget = 150
+initial_budget = 300
+check_every = 4.0
+measure_step = 0.5
+sample_step = 1.0
+replan_every = 30.0
+uavs = 2
+[reports]
+measure = "time_inside"
+convergence = false
+solutions = false
+[[problems]]
+name = "ucav-case1"
+run = { truth = "case1-turn-popup" }
+[[algorithms]]
+name = "de"
+population_size = 10
+"""
+
+
+def test_a_flight_experiment_flies_a_team(tmp_path):
+    from metaswarm.experiments import load_experiment, read_record, run_experiment
+
+    spec = tmp_path / "team.toml"
+    spec.write_text(TEAM_SPEC)
+    run_experiment(load_experiment(spec), tmp_path / "out", workers=1, progress=False)
+    (record,) = [read_record(f) for f in (tmp_path / "out" / "records").rglob("run-*.json")]
+    m = record["metrics"]
+    assert len(m["uavs"]) == 2 and m["separation_kept"] == (m["min_separation"] >= 2.0)
+    assert m["time_inside"] == pytest.approx(sum(u["time_inside"] for u in m["uavs"]))
+    assert m["evaluations"] == record["result"]["evaluations"] == sum(u["evaluations"] for u in m["uavs"])
