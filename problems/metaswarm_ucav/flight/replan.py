@@ -151,6 +151,11 @@ class FlownUcavProblem(UcavProblem):
     certify_flown = True
     separation = None
     limits = None        # the flight's FlightParams: min_height, max_climb, max_dive
+    #: the flown terms (arcs, separation, vehicle limits) are folded into the cost in the paper's
+    #: penalty form, so this problem's batch is plain costs (C1: no constraint values)
+    n_ieq = 0
+    n_eq = 0
+    constraint_handling = None
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         W = self.polylines(X)

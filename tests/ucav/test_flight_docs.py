@@ -9,7 +9,7 @@ import pytest
 
 from metaswarm.cli.main import main
 
-PAGE = Path(__file__).resolve().parents[1] / "docs" / "flight.md"
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "flight.md"
 #: Printed quantities that depend on the machine (wall-clock times).
 MACHINE = re.compile(r"^\s*(replan_ms_\w+|takeoff_ms)\s")
 
