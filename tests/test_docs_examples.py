@@ -11,6 +11,7 @@ describes the rules and the markers):
 - every other ``metaswarm`` command (a console block without output, or a ``bash`` block) is
   parsed with the real parser, and the files it names must exist: in the repository, or inside
   the ``--out`` folder of an earlier command of the page;
+- a ``toml`` block must parse as TOML;
 - a ``python`` block runs in the page's namespace; a following block marked
   ``<!-- docs: output -->`` is compared with what it printed; a ``>>>`` session is a doctest;
 - an HTML comment just before a block changes this: ``<!-- docs: slow -->`` (run only by
@@ -33,6 +34,7 @@ import re
 import shlex
 import shutil
 import textwrap
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -361,6 +363,17 @@ def evaluate_session(block: Block):
     return evaluate
 
 
+def evaluate_toml(block: Block):
+    def evaluate(example: Example) -> str | None:
+        try:
+            tomllib.loads(block.body)
+        except tomllib.TOMLDecodeError as exc:
+            return f"{example.path}:{block.line}: the TOML block does not parse: {exc}"
+        return None
+
+    return evaluate
+
+
 def evaluate_output(block: Block):
     def evaluate(example: Example) -> str | None:
         printed = _page_state(example)["printed"]
@@ -414,6 +427,8 @@ def make_parser(slow: bool):
                 shows_output = any(c.output and any(line.strip() for line in c.output) for c in commands)
                 execute = (shows_output or "run" in markers) and ("slow" not in markers or slow) and "given" not in markers
                 evaluator = evaluate_console(block, commands, execute)
+            elif language == "toml":
+                evaluator = evaluate_toml(block)
             elif language in ("bash", "sh", "shell"):
                 evaluator = evaluate_console(block, bash_commands(block.body), False)
             if evaluator is not None:
@@ -568,6 +583,14 @@ def test_slow_blocks_run_only_in_the_slow_target(tmp_path, monkeypatch):
     _evaluate_file(page, monkeypatch)  # parsed only
     with pytest.raises(SybilFailure, match="the page shows"):
         _evaluate_file(page, monkeypatch, slow=True)
+
+
+def test_a_toml_block_must_parse(tmp_path, monkeypatch):
+    from sybil.example import SybilFailure
+
+    _evaluate_file(_write_page(tmp_path, "```toml\n[run]\nkind = \"flight\"\n```\n"), monkeypatch)
+    with pytest.raises(SybilFailure, match="does not parse"):
+        _evaluate_file(_write_page(tmp_path, "```toml\n[run]\nkind = flight\n```\n"), monkeypatch)
 
 
 def test_the_example_files_load():
