@@ -413,8 +413,7 @@ def make_parser(slow: bool):
                 continue
             if "file" in markers:
                 yield Region(start, end, block, evaluate_file(block, markers["file"]))
-                if language != "python":
-                    continue
+                continue
             if "output" in markers:
                 evaluator = evaluate_output(block)
             elif language in ("python", "pycon") and block.body.lstrip().startswith(">>>"):

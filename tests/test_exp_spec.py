@@ -154,7 +154,7 @@ def test_the_documented_spec_and_the_bundled_paper_experiment_are_valid(tmp_path
     spec = load_experiment(write(tmp_path, example, "study.toml"))
     validate_buildable(spec, registry)
     assert [a.label for a in spec.sections[0].algorithms] == ["PSO", "de", "PSO+predator-prey"]
-    assert len(plan(spec, quick=True)) == 2 * 3 * 5
+    assert len(plan(spec, quick=True)) == 1 * 3 * 5  # one problem (its cells share one cost, as [claim] needs)
     paper = load_experiment(registry.experiment("paper").path)
     validate_buildable(paper, registry)
     assert [s.name for s in paper.sections] == ["a-paper-style", "b-equal-budget", "c-parameters", "d-ablation",
