@@ -256,7 +256,18 @@ def _parser():
     from metaswarm.cli.main import all_commands, build_parser
     from metaswarm.registry import get_registry
 
-    return build_parser(all_commands(get_registry()))
+    parser = build_parser(all_commands(get_registry()))
+    _no_abbreviations(parser)
+    return parser
+
+
+def _no_abbreviations(parser: argparse.ArgumentParser) -> None:
+    """A page spells options out: ``--iteration`` for ``--iterations`` is refused."""
+    parser.allow_abbrev = False
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _no_abbreviations(sub)
 
 
 def _named_files(args: argparse.Namespace) -> list[str]:
@@ -512,6 +523,8 @@ def test_console_blocks_split_into_commands_and_outputs():
 def test_a_wrong_option_or_a_missing_file_fails_the_parse_check(tmp_path):
     with pytest.raises(AssertionError, match="does not parse"):
         check_parses(Command(["run", "--problem", "sphere", "--generations", "10"]), tmp_path, [], "page:1")
+    with pytest.raises(AssertionError, match="does not parse"):
+        check_parses(Command(["run", "--problem", "sphere", "--iteration", "10"]), tmp_path, [], "page:1")
     with pytest.raises(AssertionError, match="names path.json"):
         check_parses(Command(["evaluate", "--problem", "ucav-case1", "--path", "path.json"]), tmp_path, [], "page:1")
     outs: list[str] = []
