@@ -179,8 +179,12 @@ class Block:
     markers: dict[str, str]
 
 
+CAPTION = re.compile(r"\n[ \t]*File `[^`\n]+`:[ \t]*\s*\Z")  # a block's caption (writing-a-plugin.md) stays next to it
+
+
 def _markers(text_before: str, page: str, line: int) -> dict[str, str]:
     markers: dict[str, str] = {}
+    text_before = CAPTION.sub("\n", text_before)
     while True:
         m = MARKER.search(text_before.rstrip())
         if not m:
@@ -538,6 +542,8 @@ def test_markers_are_read_from_the_comment_before_a_block():
     (_, _, first), (_, _, second) = page_blocks(text, "page")
     assert first.markers == {"slow": "", "file": "examples/study.toml"} and first.language == "toml"
     assert second.markers == {}
+    (_, _, captioned), = page_blocks("<!-- docs: no-run -->\n\nFile `tests/test_x.py`:\n\n```python\nimport x\n```\n", "p")
+    assert captioned.markers == {"no-run": ""}
     with pytest.raises(AssertionError, match="unknown marker"):
         page_blocks("<!-- docs: sloww -->\n```python\npass\n```\n", "page")
 
