@@ -19,9 +19,9 @@ SPHERE = lambda x: x[0] ** 2 + x[1] ** 2  # noqa: E731
 HALF_PLANE = {"type": "ineq", "fun": lambda x: x[0] + x[1] - 1}  # x0 + x1 >= 1
 
 
-def test_the_scipy_example_reaches_the_constrained_optimum_with_de():
-    r = minimize(SPHERE, [(-5, 5)] * 2, constraints=HALF_PLANE, algorithm="de", evaluations=20_000, seed=1)
-    assert r.feasible and r.success
+def test_the_scipy_example_reaches_the_constrained_optimum_with_the_default_algorithm():
+    r = minimize(SPHERE, [(-5, 5)] * 2, constraints=HALF_PLANE, seed=1)
+    assert r.feasible and r.success and r.stop_reason == "convergence"
     assert np.abs(r.best_x - 0.5).max() < 1e-6
     assert r.constraints["method"] == "feasibility"
     assert f"({r.best_x[0]:.6f}, {r.best_x[1]:.6f})" == "(0.500000, 0.500000)"
@@ -182,7 +182,8 @@ def test_cli_flag_and_toml_select_the_method(capsys, tmp_path):
                       '[algorithm]\nname = "de"\n[termination]\nevaluations = 200\n')
     assert main(["run", "--config", str(config), "--json", "--quiet"]) == 0
     unconstrained = json.loads(capsys.readouterr().out)
-    assert unconstrained["success"] is True  # sphere is unconstrained: the method changes nothing
+    # sphere is unconstrained: the method changes nothing; a spent budget is not convergence (scipy's success)
+    assert unconstrained["success"] is False and unconstrained["message"].startswith("Evaluation budget reached")
     assert main(["run", "--config", str(config), "--constraint-handling", "epsilon", "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["best_cost"] == unconstrained["best_cost"]
 

@@ -59,7 +59,7 @@ def test_scalar_and_batch_functions_give_the_same_run():
 
 def test_default_algorithm_and_bounds_object():
     r = ms.minimize(sphere_batch, ScipyLikeBounds([-5] * 3, [5] * 3), vectorized=True, iterations=5, seed=1)
-    assert r.algorithm == "pppio" and r.iterations == 5 and r.problem == "sphere_batch"
+    assert r.algorithm == "cmaes" and r.iterations == 5 and r.problem == "sphere_batch"
     r2 = ms.minimize(sphere_batch, ScipyLikeBounds(-5, 5), vectorized=True, iterations=5, seed=1, x0=np.zeros(3))
     assert r2.best_x.shape == (3,)
 
@@ -111,9 +111,10 @@ def test_batch_scalar_mismatch_is_named():
         ms.minimize(lambda X: float(np.sum(X ** 2)), [(-5, 5)] * 3, vectorized=True, iterations=2, seed=1)
     with pytest.raises(ConfigError, match=r"returned an array of shape \(3,\) for one point.*vectorized=True"):
         ms.minimize(lambda x: x ** 2, [(-5, 5)] * 3, iterations=2, seed=1)
-    with pytest.raises(np.exceptions.AxisError) as info:
+    with pytest.raises(ConfigError, match=r"sphere_batch\(x\) for row 0 \(vectorized=False\) raised AxisError: .* "
+                                          r"at x = \[.*\]; .*pass vectorized=True") as info:
         ms.minimize(sphere_batch, [(-5, 5)] * 3, iterations=2, seed=1)
-    assert "pass vectorized=True" in " ".join(info.value.__notes__)
+    assert isinstance(info.value.__cause__, np.exceptions.AxisError)  # the user's traceback is kept
 
 
 def test_column_costs_are_accepted():
@@ -167,7 +168,8 @@ def test_scalar_problem_equals_batch_problem(d, n, seed):
 def test_result_views_repr_csv_and_plot(tmp_path):
     r = ms.minimize(sphere_batch, [(-5, 5)] * 12, algorithm="pso", vectorized=True, iterations=6, seed=1)
     assert r.x is r.best_x and r.fun == r.best_cost and r.nfev == r.evaluations and r.nit == r.iterations == 6
-    assert r.success and r.message == "Iteration budget reached (6 iterations)."
+    assert not r.success and r.status == 1
+    assert r.message == "Iteration budget reached (6 iterations) before convergence."
     text = repr(r)
     assert len(text) < 400 and "history" not in text and "(d=12)" in text and "best_cost=" in text
     shown = ", ".join(f"{v:.6g}" for v in r.best_x[:6])
@@ -186,10 +188,10 @@ def test_result_views_repr_csv_and_plot(tmp_path):
 
 def test_message_for_runs_without_a_finite_cost():
     r = ms.minimize(lambda X: np.full(X.shape[0], np.nan), [(-1, 1)] * 2, vectorized=True, iterations=2, seed=1)
-    assert not r.success and "No finite cost" in r.message
+    assert not r.success and r.status == 3 and "No finite cost" in r.message
     r2 = ms.minimize(lambda X: np.where(X[:, 0] > 0, np.nan, 1.0), [(-1, 1)] * 2, vectorized=True, iterations=2,
-                     seed=1)
-    assert r2.success and "gave NaN/inf" in r2.message
+                     seed=1, algorithm="pso")
+    assert r2.status == 1 and "gave NaN/inf" in r2.message
 
 
 def test_problem_reference_builds_a_function_problem():

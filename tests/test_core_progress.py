@@ -93,7 +93,8 @@ def test_checkpoint_and_eval_workers_on_the_command_line(tmp_path):
     assert code == 0, err
     assert "resuming from" in err and "iteration 15" in err
     resumed = json.loads(out)
-    assert resumed["success"] is True and resumed["message"] == "Iteration budget reached (30 iterations)."
+    assert resumed["success"] is False  # scipy's meaning: a budget ran out before convergence
+    assert resumed["message"] == "Iteration budget reached (30 iterations) before convergence."
     for key in ("best_x", "best_cost", "evaluations", "iterations", "history_best", "seed"):
         assert resumed[key] == whole[key], key
 

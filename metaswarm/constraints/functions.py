@@ -15,17 +15,23 @@ Accepted, alone or in a list:
 ``X`` (n, d) and returns ``(n,)`` or ``(n, m)``; else it takes one point ``x`` (d,) and is
 called row by row. How many values each function returns is learnt from one call at the
 centre of the box, when the problem is made.
+
+:func:`call_user_function` and :func:`user_values` are the one place where what a user's
+function returns (the objective of :class:`~metaswarm.core.problem.FunctionProblem` and every
+constraint function) is converted and checked: real numbers only, a :class:`ConfigError` naming
+the call, the row and the value otherwise.
 """
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from metaswarm.base.errors import ConfigError, shorten
+from metaswarm.base.errors import ConfigError, MetaswarmError, shorten
 
 
 @dataclass(frozen=True)
@@ -64,15 +70,8 @@ class ConstraintFunction:
         return np.stack(rows) if rows else np.empty((0, 0))
 
     def _call(self, value, what: str) -> np.ndarray:
-        try:
-            out = self.fun(value, *self.args)
-        except Exception as exc:
-            exc.add_note(f"metaswarm called constraint {what}")
-            raise
-        try:
-            return np.asarray(out, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"constraint {what} returned {shorten(repr(out), 60)}: expected numbers") from None
+        X = value if value.ndim == 2 else value[None, :]
+        return call_user_function(self.fun, value, self.args, f"constraint {what}", X)
 
     def columns(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(G, H)`` columns of raw values ``(n, m)`` in C1's sign (``G ≤ 0``, ``H = 0`` when met)."""
@@ -98,6 +97,78 @@ class ConstraintFunction:
         if np.isnan(lb).any() or np.isnan(ub).any() or (lb > ub).any():
             raise ConfigError(f"{self.label}: needs lb <= ub, numbers, in every component")
         return lb, ub
+
+
+# ---------------------------------------------------------------- the one conversion of user values
+def _point_text(X: np.ndarray, row: int) -> str:
+    x = np.asarray(X)[row] if np.ndim(X) == 2 else np.asarray(X)
+    shown = ", ".join(f"{v:.6g}" for v in x[:6]) + (", ..." if x.size > 6 else "")
+    return f"x = [{shown}]"
+
+
+def user_values(out: Any, where: str, X: np.ndarray | None = None) -> np.ndarray:
+    """What a user's function returned, as a float array, or a :class:`ConfigError` naming the
+    call ``where``, the row and the value. The one conversion of user values (costs, constraint
+    values): real numbers only (Python, numpy, or anything registered as
+    :class:`numbers.Real`); strings are refused, never parsed ("1.5" is not a cost), and so are
+    complex numbers, booleans, ``None``, dicts and other objects. NaN and inf are numbers: the
+    engine treats them as worst."""
+    if isinstance(out, np.ndarray) and out.dtype.kind in "iuf":
+        return out.astype(float, copy=False)
+    if isinstance(out, numbers.Real) and not isinstance(out, (bool, np.bool_)):
+        return np.asarray(float(out))
+    bad = _first_non_number(out)
+    if bad is None:
+        try:
+            return np.asarray(out, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ConfigError(f"{where} returned {shorten(repr(out), 60)}: expected real numbers ({exc})") from None
+    index, value = bad
+    row = ""
+    if index and X is not None and np.ndim(X) == 2 and X.shape[0] > 1 and index[0] < X.shape[0]:
+        row = f" at row {index[0]} ({_point_text(X, index[0])})"
+    elif X is not None and np.ndim(X) == 2 and X.shape[0] == 1:
+        row = f" ({_point_text(X, 0)})"
+    kind = type(value).__name__
+    hint = " (a string is not parsed as a number)" if isinstance(value, (str, bytes)) else ""
+    what = "a constraint value" if where.startswith("constraint") else "a cost"
+    raise ConfigError(f"{where} returned {shorten(repr(value), 60)} ({kind}){row}: {what} must be a real "
+                      f"number{hint}")
+
+
+def _first_non_number(out: Any, index: tuple = ()) -> tuple[tuple, Any] | None:
+    """The index and value of the first element of ``out`` that is not a real number, or None."""
+    if isinstance(out, np.ndarray):
+        if out.dtype.kind in "iuf":
+            return None
+        if out.dtype.kind != "O":
+            flat = out.reshape(-1)
+            return (np.unravel_index(0, out.shape) if out.size else (), flat[0] if out.size else out)
+        out = out.tolist()
+    if isinstance(out, (bool, np.bool_)) or not isinstance(out, (numbers.Real, list, tuple)):
+        return index, out
+    if isinstance(out, (list, tuple)):
+        for i, item in enumerate(out):
+            found = _first_non_number(item, (*index, i))
+            if found is not None:
+                return found
+    return None
+
+
+def call_user_function(function: Callable[..., Any], value: np.ndarray, args: tuple, where: str,
+                       X: np.ndarray | None = None, hint: str = "") -> np.ndarray:
+    """``function(value, *args)`` converted by :func:`user_values`; an exception it raises becomes a
+    :class:`ConfigError` naming the call and the point, then ``hint`` (the original exception is
+    chained, its traceback kept as the cause)."""
+    try:
+        out = function(value, *args)
+    except MetaswarmError:
+        raise
+    except Exception as exc:
+        at = f" at {_point_text(X, 0)}" if X is not None and np.ndim(X) == 2 and X.shape[0] == 1 else ""
+        raise ConfigError(f"{where} raised {type(exc).__name__}: {shorten(str(exc), 120)}{at}"
+                          + (f"; {hint}" if hint else "")) from exc
+    return user_values(out, where, X)
 
 
 def constraint_functions(constraints: Any) -> list[ConstraintFunction]:

@@ -146,7 +146,7 @@ class Optimizer:
                          method.rule(space, rng))
         self._run = Run(
             init=self.init, schedule=self.schedule, space=space, ctx=ctx, seed=int(seed), termination=termination,
-            callbacks=callbacks, x0=None if x0 is None else start_points(x0, lower, upper),
+            callbacks=read_only_callbacks(callbacks), x0=None if x0 is None else start_points(x0, lower, upper),
             checkpoint_to=None if checkpoint is None else (Path(checkpoint), checkpoint_every),
             describe=lambda: {"algorithm": self.name, "params": dict(self.params),
                               "problem": getattr(space, "name", "")},
@@ -312,6 +312,45 @@ class Optimizer:
 
     def __repr__(self) -> str:
         return f"<Optimizer {self.name!r} {self.params}>"
+
+
+class ReadOnlyCallback:
+    """A callback that is handed a read-only view of the state: a copy whose arrays are not
+    writeable, so a callback that writes into ``state.best_x`` or ``state.X`` gets numpy's
+    ``ValueError`` instead of changing the run (or its reported best) behind the engine's back."""
+
+    def __init__(self, callback: Callback):
+        self.callback = callback
+
+    def __call__(self, state: SwarmState, ctx: RunContext):
+        return self.callback(read_only_view(state), ctx)
+
+
+def read_only_view(state: SwarmState) -> SwarmState:
+    """A copy of ``state`` whose array fields are not writeable."""
+    view = state.copy()
+    for value in view.__dict__.values():
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return view
+
+
+def read_only_callbacks(callbacks: Iterable[Callback]) -> tuple[ReadOnlyCallback, ...]:
+    """``callbacks`` wrapped in :class:`ReadOnlyCallback`, or a :class:`ConfigError` naming the first
+    one that is not callable."""
+    if callable(callbacks) or isinstance(callbacks, (str, bytes)):
+        raise ConfigError("callbacks: expected a list of functions callback(state, ctx), got one "
+                          f"{type(callbacks).__name__}; write callbacks=[f]")
+    try:
+        items = list(callbacks)
+    except TypeError:
+        raise ConfigError(f"callbacks: expected a list of functions callback(state, ctx), got "
+                          f"{type(callbacks).__name__}") from None
+    for number, callback in enumerate(items):
+        if not callable(callback):
+            raise ConfigError(f"callbacks[{number}] = {callback!r:.60} is not callable: a callback is a function "
+                              f"callback(state, ctx)")
+    return tuple(c if isinstance(c, ReadOnlyCallback) else ReadOnlyCallback(c) for c in items)
 
 
 def constraint_method_for(space: Any, method: ConstraintMethod | None) -> ConstraintMethod:

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from metaswarm.base.errors import ConfigError
-from metaswarm.constraints.functions import constraint_functions
+from metaswarm.base.errors import ConfigError, shorten
+from metaswarm.constraints.functions import call_user_function, constraint_functions
 from metaswarm.constraints.model import Evaluation
 
 
@@ -137,7 +137,7 @@ class FunctionProblem(Problem):
     """
 
     def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True,
-                 constraints: Any = None, **kwargs):
+                 constraints: Any = None, args: tuple = (), **kwargs):
         if not callable(function):
             raise ConfigError(f"the function to minimise must be callable, got {type(function).__name__}")
         if "name" not in kwargs:  # the function's own name; a lambda is "function"
@@ -145,7 +145,8 @@ class FunctionProblem(Problem):
             kwargs["name"] = "function" if name == "<lambda>" else name
         super().__init__(lower, upper, **kwargs)
         self.function = function
-        self.vectorized = bool(vectorized)
+        self.vectorized = flag("vectorized", vectorized)
+        self.args = tuple(args) if isinstance(args, (tuple, list)) else (args,)
         self.constraint_functions = constraint_functions(constraints)
         if self.constraint_functions:  # one call at the centre of the box tells how many values each gives
             centre = ((self.lower + self.upper) / 2)[None, :]
@@ -169,12 +170,9 @@ class FunctionProblem(Problem):
     def _costs(self, X: np.ndarray) -> np.ndarray:
         n = X.shape[0]
         if self.vectorized:
-            try:
-                out = np.asarray(self.function(X), dtype=float)
-            except Exception as exc:
-                exc.add_note(f"metaswarm called {self.name}(X) with a batch X of shape {X.shape} (vectorized=True); "
-                             f"for a function of one point x (d,) -> float, pass vectorized=False")
-                raise
+            where = f"{self.name}(X) with a batch X of shape {X.shape} (vectorized=True)"
+            out = call_user_function(self.function, X, self.args, where, X,
+                                     hint="for a function of one point x (d,) -> float, pass vectorized=False")
             if out.shape == (n,):
                 return out
             if out.size == n and out.ndim == 2:  # (n, 1), as pymoo returns
@@ -186,18 +184,23 @@ class FunctionProblem(Problem):
                               f"{X.shape}: expected one cost per row, shape ({n},)")
         costs = np.empty(n)
         for i in range(n):
-            try:
-                value = np.asarray(self.function(X[i]), dtype=float)
-            except Exception as exc:
-                exc.add_note(f"metaswarm called {self.name}(x) with one point x of shape {X[i].shape} "
-                             f"(vectorized=False); for a function of a batch X (n, d) -> (n,), pass vectorized=True")
-                raise
+            where = f"{self.name}(x) for row {i} (vectorized=False)"
+            value = call_user_function(self.function, X[i], self.args, where, X[i : i + 1],
+                                       hint="for a function of a batch X (n, d) -> (n,), pass vectorized=True")
             if value.size != 1:
                 raise ConfigError(f"{self.name}(x) returned an array of shape {value.shape} for one point x of shape "
                                   f"{X[i].shape}: expected one number; a function of a batch X (n, d) -> (n,) "
                                   f"needs vectorized=True")
             costs[i] = value.reshape(())
         return costs
+
+
+def flag(name: str, value: Any) -> bool:
+    """``value`` if it is a bool (``numpy.bool_`` too), else a :class:`ConfigError`: a flag such as
+    ``vectorized="yes"`` is refused rather than read as true."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ConfigError(f"{name} = {shorten(repr(value), 60)} is invalid: must be True or False")
 
 
 def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:

@@ -30,12 +30,20 @@ def _from_json_float(v) -> float:
     return float(v)
 
 
+#: The stop reasons scipy would call a success: convergence, a target cost, a stagnation limit.
+SUCCESS_REASONS = frozenset({"convergence", "target_cost", "stagnation"})
+
+#: scipy's ``OptimizeResult`` keys, first in :meth:`Result.keys`.
+SCIPY_KEYS = ("x", "fun", "nfev", "nit", "status", "success", "message")
+
+
 @dataclass(repr=False)
 class Result:
     """Outcome of one run.
 
-    As in scipy, ``x``, ``fun``, ``nfev``, ``nit``, ``success`` and ``message`` are available too;
-    :meth:`plot` draws the convergence curve and :meth:`to_csv` writes the history.
+    As ``scipy.optimize.OptimizeResult``: ``x``, ``fun``, ``nfev``, ``nit``, ``status``,
+    ``success`` and ``message``, as attributes and as keys (``result["x"]``, ``result.keys()``,
+    ``dict(result)``); :meth:`plot` draws the convergence curve and :meth:`to_csv` writes the history.
 
     ``history_best[i]`` is the best-so-far cost after iteration ``history_iterations[i]``,
     when ``history_evaluations[i]`` FEs had been spent; entry 0 is the initial population
@@ -97,20 +105,32 @@ class Result:
 
     @property
     def success(self) -> bool:
-        """True when the run ended by one of its criteria and found a finite cost.
+        """As ``scipy.optimize.OptimizeResult.success``: True when the run converged (``tol`` /
+        ``atol``, a stagnation limit) or reached its target cost, with a finite, feasible best;
+        False when a budget (iterations, evaluations, time, the algorithm's planned length) ran
+        out first, when a callback stopped it, or while it is still running."""
+        return self.status == 0
 
-        A budget running out is the normal end of a swarm method, so it counts as success; a
-        run still in progress, or one where every cost was NaN/inf, does not.
-        """
-        return self.stop_reason != "running" and math.isfinite(self.best_cost) and self.feasible
+    @property
+    def status(self) -> int:
+        """scipy's termination code: 0 converged or target reached, 1 a budget ran out, 2 stopped
+        by a callback, 3 no finite (or no feasible) cost was found, -1 still running."""
+        if self.stop_reason == "running":
+            return -1
+        if not (math.isfinite(self.best_cost) and self.feasible):
+            return 3
+        if self.stop_reason in SUCCESS_REASONS:
+            return 0
+        return 2 if self.stop_reason == "callback" else 1
 
     @property
     def message(self) -> str:
         """Why the run stopped, in words (as ``scipy.optimize.OptimizeResult.message``)."""
         reasons = {
-            "max_iterations": f"Iteration budget reached ({self.iterations} iterations).",
-            "max_evaluations": f"Evaluation budget reached ({self.evaluations} evaluations).",
+            "max_iterations": f"Iteration budget reached ({self.iterations} iterations) before convergence.",
+            "max_evaluations": f"Evaluation budget reached ({self.evaluations} evaluations) before convergence.",
             "target_cost": "Target cost reached.",
+            "convergence": "Optimization converged (the tolerance tol/atol is met).",
             "schedule_complete": f"The algorithm's schedule is complete ({self.iterations} iterations).",
             "stagnation": "No improvement for the set number of iterations.",
             "wall_time": "Time limit reached.",
@@ -125,6 +145,35 @@ class Result:
         elif self.invalid_evaluations:
             text += f" {self.invalid_evaluations} evaluations gave NaN/inf (treated as worst)."
         return text
+
+    # ------------------------------------------------------------------ dict access, as OptimizeResult
+    def keys(self) -> list[str]:
+        """The names ``result[name]`` accepts: scipy's (``x``, ``fun``, ``nfev``, ``nit``,
+        ``status``, ``success``, ``message``) then metaswarm's fields."""
+        return [*SCIPY_KEYS, *self.__dataclass_fields__]
+
+    def __getitem__(self, key: str) -> Any:
+        if not isinstance(key, str) or key not in self.keys():
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __contains__(self, key: object) -> bool:
+        return isinstance(key, str) and key in self.keys()
+
+    def __iter__(self):
+        return iter(self.keys())
+
+    def __len__(self) -> int:
+        return len(self.keys())
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self[key] if key in self else default
+
+    def values(self) -> list[Any]:
+        return [self[k] for k in self.keys()]
+
+    def items(self) -> list[tuple[str, Any]]:
+        return [(k, self[k]) for k in self.keys()]
 
     def __repr__(self) -> str:
         shown = ", ".join(f"{v:.6g}" for v in self.best_x[:6]) + (", ..." if self.best_x.size > 6 else "")
