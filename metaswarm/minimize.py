@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError, LimitError
+from metaswarm.base.limits import check_memory
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.optimizer import Callback, Optimizer, read_only_view
@@ -55,6 +56,10 @@ DEFAULT_ATOL = 1e-8
 #: Two local runs of CMA-ES found the same point when they are this close, as a share of the
 #: box's width, in every coordinate (:class:`Convergence`).
 X_AGREEMENT = 1e-3
+
+#: Two local runs' best values this close agree whatever ``tol`` and ``atol`` say (``atol = 0``
+#: with a minimum of 0 would otherwise ask for equal values to the last bit).
+VALUE_FLOOR = 1e-12
 
 #: Largest dimension ``minimize`` takes for a function: beyond it, the population alone
 #: (``n × d`` floats) is a matter for a purpose-built method, not a one-line call.
@@ -272,7 +277,7 @@ def minimize(
     if polish is None:
         polish = chosen and isinstance(problem, FunctionProblem)
     polish = flag("polish", polish)
-    if termination is None and chosen and iterations is None and evaluations is None:
+    if termination is None and chosen and evaluations is None:  # also with maxiter: IPOP's generations grow
         evaluations = default_evaluations(problem.dimension)
     if termination is None and (iterations is not None or evaluations is not None or target is not None):
         termination = make_termination(iterations=iterations, evaluations=evaluations, target=target)
@@ -286,6 +291,8 @@ def minimize(
         run_callbacks.append(convergence)
     if callback is not None:
         run_callbacks.append(ScipyCallback(callback))
+    check_memory(run_memory(algorithm, problem.dimension),
+                 f"a run of {algorithm.name} in dimension {problem.dimension:,}")
     report = None
     if progress:
         report, progress_callback = run_progress(algorithm, problem, termination)
@@ -314,6 +321,16 @@ def minimize(
         end_run(report, result)
     result.problem_params = given
     return result
+
+
+def run_memory(algorithm: Optimizer, dimension: int) -> float:
+    """A rough estimate of the bytes a run's state holds: about eight ``(n, d)`` arrays of the
+    population, and for CMA-ES four ``(d, d)`` matrices (covariance, eigenvectors, updates)."""
+    rows = algorithm.params.get("population_size")
+    if not isinstance(rows, int) or isinstance(rows, bool):
+        rows = 4 + int(3 * math.log(max(dimension, 1)))
+    matrices = 4 * dimension * dimension if algorithm.name == "cmaes" else 0
+    return 8.0 * (8 * rows * dimension + matrices)
 
 
 def default_algorithm(dimension: int, constrained: bool = False) -> str:
@@ -365,7 +382,7 @@ class Convergence:
         if x is None or not math.isfinite(end):
             return
         if self.best_end_x is not None:
-            same_value = abs(end - self.best_end) <= self.atol + self.tol * abs(self.best_end)
+            same_value = abs(end - self.best_end) <= max(VALUE_FLOOR, self.atol + self.tol * abs(self.best_end))
             same_point = bool(np.all(np.abs(x - self.best_end_x) <= X_AGREEMENT * width))
             if same_value and same_point:
                 self.agreements += 1

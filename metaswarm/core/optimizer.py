@@ -19,7 +19,7 @@ import numpy as np
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.engine import Callback, Run
-from metaswarm.base.errors import ConfigError, UsageError
+from metaswarm.base.errors import ConfigError, MetaswarmError, UsageError
 from metaswarm.core.initialization import UniformInit
 from metaswarm.core.pipeline import EVALUATE, Pipeline, Schedule, check_fields, per_individual_fields
 from metaswarm.core.problem import Problem, box_bounds, start_points
@@ -316,14 +316,24 @@ class Optimizer:
 
 class ReadOnlyCallback:
     """A callback that is handed a read-only view of the state: a copy whose arrays are not
-    writeable, so a callback that writes into ``state.best_x`` or ``state.X`` gets numpy's
-    ``ValueError`` instead of changing the run (or its reported best) behind the engine's back."""
+    writeable, so a callback cannot change the run (or its reported best) behind the engine's
+    back. An exception the callback raises becomes a :class:`ConfigError` naming it (the
+    original chained as the cause): writing into the view's arrays is one."""
 
     def __init__(self, callback: Callback):
         self.callback = callback
 
     def __call__(self, state: SwarmState, ctx: RunContext):
-        return self.callback(read_only_view(state), ctx)
+        try:
+            return self.callback(read_only_view(state), ctx)
+        except MetaswarmError:
+            raise
+        except Exception as exc:
+            name = getattr(self.callback, "__name__", type(self.callback).__name__)
+            extra = " (the state a callback gets is read-only: read it, do not write into it)" \
+                if isinstance(exc, ValueError) and "read-only" in str(exc) else ""
+            raise ConfigError(f"callback {name} raised {type(exc).__name__} after iteration {state.iteration}: "
+                              f"{str(exc)[:120]}{extra}") from exc
 
 
 def read_only_view(state: SwarmState) -> SwarmState:

@@ -205,19 +205,23 @@ def flag(name: str, value: Any) -> bool:
 
 def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
     """``(lower, upper)`` from scipy-style bounds: a sequence of ``(low, high)`` pairs, one per
-    dimension, or an object with ``.lb`` and ``.ub`` (``scipy.optimize.Bounds``; scalar ``lb``/``ub``
-    take their dimension from ``x0``). A :class:`ConfigError` names what is wrong."""
+    dimension, or an object with ``.lb`` and ``.ub`` (``scipy.optimize.Bounds``; one value of
+    ``lb`` and of ``ub`` take their dimension from ``x0``, and without ``x0`` are refused: scipy
+    stores ``Bounds(-5, 5)`` and ``Bounds([-5], [5])`` alike, so the dimension is open). A :class:`ConfigError` names what is wrong."""
     if hasattr(bounds, "lb") and hasattr(bounds, "ub"):
         try:
             lower = np.atleast_1d(np.asarray(bounds.lb, dtype=float))
             upper = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
         except (TypeError, ValueError):
             raise ConfigError("bounds: .lb and .ub must be numbers or arrays of numbers") from None
-        if np.ndim(bounds.lb) == 0 and np.ndim(bounds.ub) == 0:
+        if lower.size == 1 and upper.size == 1:  # scipy's Bounds(-5, 5) holds lb = array([-5]): one value
             if x0 is None:
-                raise ConfigError("bounds: scalar lb and ub leave the dimension open; give arrays of one value per "
-                                  "dimension, or x0")
-            d = np.atleast_2d(np.asarray(x0, dtype=float)).shape[1]
+                raise ConfigError("bounds: one value for lb and one for ub leave the dimension open; give x0, or "
+                                  "one value per dimension (Bounds([-5] * d, [5] * d)); a 1-D problem: [(-5, 5)]")
+            try:
+                d = np.atleast_2d(np.asarray(x0, dtype=float)).shape[1]
+            except (TypeError, ValueError):
+                raise ConfigError("x0: expected a point (d,) or points (k, d) of numbers") from None
             lower, upper = np.full(d, lower[0]), np.full(d, upper[0])
         try:
             lower, upper = np.broadcast_arrays(lower, upper)
