@@ -7,7 +7,8 @@ What it adds to :meth:`Optimizer.run <metaswarm.core.optimizer.Optimizer.run>` f
 function: scipy's keywords (``args``, ``callback``, ``tol``/``atol``, ``maxiter``, ``maxfev``,
 ``rng``, ``method``, ``options``...), the default algorithm (:func:`default_algorithm`), its
 default budget (:func:`default_evaluations`), the convergence test (:class:`Convergence`) and
-the local polish (:func:`polish_result`).
+the local polish (:func:`polish_result`). One module because these are the parts of one call:
+the default budget, the convergence test and the polish each read what the keywords set.
 """
 
 from __future__ import annotations

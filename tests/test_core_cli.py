@@ -132,7 +132,7 @@ def test_the_readable_run_output_shows_what_the_json_has(capsys):
             "population_size=5", "--seed", "3"]
     assert main(args + ["--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["success"] is True and data["message"].startswith("Iteration budget reached")
+    assert data["success"] is False and data["message"].startswith("Iteration budget reached")  # scipy's success
     assert main(args) == 0
     lines = capsys.readouterr().out.splitlines()
     shown = ", ".join(f"{v:.6g}" for v in data["best_x"][:8]) + ", …"

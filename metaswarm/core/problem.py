@@ -214,7 +214,10 @@ def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
             upper = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
         except (TypeError, ValueError):
             raise ConfigError("bounds: .lb and .ub must be numbers or arrays of numbers") from None
-        if lower.size == 1 and upper.size == 1:  # scipy's Bounds(-5, 5) holds lb = array([-5]): one value
+        scalars = np.ndim(bounds.lb) == 0 and np.ndim(bounds.ub) == 0
+        # scipy's Bounds(-5, 5) holds lb = array([-5]), as Bounds([-5], [5]) does: one value says no dimension
+        scipy_single = type(bounds).__module__.startswith("scipy.") and lower.size == 1 and upper.size == 1
+        if scalars or (scipy_single and x0 is None) or (lower.size == 1 and upper.size == 1 and x0 is not None):
             if x0 is None:
                 raise ConfigError("bounds: one value for lb and one for ub leave the dimension open; give x0, or "
                                   "one value per dimension (Bounds([-5] * d, [5] * d)); a 1-D problem: [(-5, 5)]")
