@@ -19,7 +19,7 @@ import numpy as np
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.engine import Callback, Run
-from metaswarm.base.errors import ConfigError, UsageError
+from metaswarm.base.errors import ConfigError, MetaswarmError, UsageError
 from metaswarm.core.initialization import UniformInit
 from metaswarm.core.pipeline import EVALUATE, Pipeline, Schedule, check_fields, per_individual_fields
 from metaswarm.core.problem import Problem, box_bounds, start_points
@@ -146,7 +146,7 @@ class Optimizer:
                          method.rule(space, rng))
         self._run = Run(
             init=self.init, schedule=self.schedule, space=space, ctx=ctx, seed=int(seed), termination=termination,
-            callbacks=callbacks, x0=None if x0 is None else start_points(x0, lower, upper),
+            callbacks=read_only_callbacks(callbacks), x0=None if x0 is None else start_points(x0, lower, upper),
             checkpoint_to=None if checkpoint is None else (Path(checkpoint), checkpoint_every),
             describe=lambda: {"algorithm": self.name, "params": dict(self.params),
                               "problem": getattr(space, "name", "")},
@@ -312,6 +312,55 @@ class Optimizer:
 
     def __repr__(self) -> str:
         return f"<Optimizer {self.name!r} {self.params}>"
+
+
+class ReadOnlyCallback:
+    """A callback that is handed a read-only view of the state: a copy whose arrays are not
+    writeable, so a callback cannot change the run (or its reported best) behind the engine's
+    back. An exception the callback raises becomes a :class:`ConfigError` naming it (the
+    original chained as the cause): writing into the view's arrays is one."""
+
+    def __init__(self, callback: Callback):
+        self.callback = callback
+
+    def __call__(self, state: SwarmState, ctx: RunContext):
+        try:
+            return self.callback(read_only_view(state), ctx)
+        except MetaswarmError:
+            raise
+        except Exception as exc:
+            name = getattr(self.callback, "__name__", type(self.callback).__name__)
+            extra = " (the state a callback gets is read-only: read it, do not write into it)" \
+                if isinstance(exc, ValueError) and "read-only" in str(exc) else ""
+            raise ConfigError(f"callback {name} raised {type(exc).__name__} after iteration {state.iteration}: "
+                              f"{str(exc)[:120]}{extra}") from exc
+
+
+def read_only_view(state: SwarmState) -> SwarmState:
+    """A copy of ``state`` whose array fields are not writeable."""
+    view = state.copy()
+    for value in view.__dict__.values():
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return view
+
+
+def read_only_callbacks(callbacks: Iterable[Callback]) -> tuple[ReadOnlyCallback, ...]:
+    """``callbacks`` wrapped in :class:`ReadOnlyCallback`, or a :class:`ConfigError` naming the first
+    one that is not callable."""
+    if callable(callbacks) or isinstance(callbacks, (str, bytes)):
+        raise ConfigError("callbacks: expected a list of functions callback(state, ctx), got one "
+                          f"{type(callbacks).__name__}; write callbacks=[f]")
+    try:
+        items = list(callbacks)
+    except TypeError:
+        raise ConfigError(f"callbacks: expected a list of functions callback(state, ctx), got "
+                          f"{type(callbacks).__name__}") from None
+    for number, callback in enumerate(items):
+        if not callable(callback):
+            raise ConfigError(f"callbacks[{number}] = {callback!r:.60} is not callable: a callback is a function "
+                              f"callback(state, ctx)")
+    return tuple(c if isinstance(c, ReadOnlyCallback) else ReadOnlyCallback(c) for c in items)
 
 
 def constraint_method_for(space: Any, method: ConstraintMethod | None) -> ConstraintMethod:

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from metaswarm.base.errors import ConfigError, shorten
-from metaswarm.constraints.functions import constraint_functions
+from metaswarm.constraints.functions import call_user_function, constraint_functions
 from metaswarm.constraints.model import Evaluation
 
 
@@ -144,7 +144,7 @@ class FunctionProblem(Problem):
     """
 
     def __init__(self, function: Callable[[np.ndarray], Any], lower, upper, *, vectorized: bool = True,
-                 constraints: Any = None, **kwargs):
+                 constraints: Any = None, args: tuple = (), **kwargs):
         if not callable(function):
             raise ConfigError(f"the function to minimise must be callable, got {type(function).__name__}")
         if "name" not in kwargs:  # the function's own name; a lambda is "function"
@@ -152,7 +152,8 @@ class FunctionProblem(Problem):
             kwargs["name"] = "function" if name == "<lambda>" else name
         super().__init__(lower, upper, **kwargs)
         self.function = function
-        self.vectorized = bool(vectorized)
+        self.vectorized = flag("vectorized", vectorized)
+        self.args = tuple(args) if isinstance(args, (tuple, list)) else (args,)
         self.constraint_functions = constraint_functions(constraints)
         if self.constraint_functions:  # one call at the centre of the box tells how many values each gives
             centre = ((self.lower + self.upper) / 2)[None, :]
@@ -176,12 +177,9 @@ class FunctionProblem(Problem):
     def _costs(self, X: np.ndarray) -> np.ndarray:
         n = X.shape[0]
         if self.vectorized:
-            try:
-                out = np.asarray(self.function(X), dtype=float)
-            except Exception as exc:
-                exc.add_note(f"metaswarm called {self.name}(X) with a batch X of shape {X.shape} (vectorized=True); "
-                             f"for a function of one point x (d,) -> float, pass vectorized=False")
-                raise
+            where = f"{self.name}(X) with a batch X of shape {X.shape} (vectorized=True)"
+            out = call_user_function(self.function, X, self.args, where, X,
+                                     hint="for a function of one point x (d,) -> float, pass vectorized=False")
             if out.shape == (n,):
                 return out
             if out.size == n and out.ndim == 2:  # (n, 1), as pymoo returns
@@ -193,12 +191,9 @@ class FunctionProblem(Problem):
                               f"{X.shape}: expected one cost per row, shape ({n},)")
         costs = np.empty(n)
         for i in range(n):
-            try:
-                value = np.asarray(self.function(X[i]), dtype=float)
-            except Exception as exc:
-                exc.add_note(f"metaswarm called {self.name}(x) with one point x of shape {X[i].shape} "
-                             f"(vectorized=False); for a function of a batch X (n, d) -> (n,), pass vectorized=True")
-                raise
+            where = f"{self.name}(x) for row {i} (vectorized=False)"
+            value = call_user_function(self.function, X[i], self.args, where, X[i : i + 1],
+                                       hint="for a function of a batch X (n, d) -> (n,), pass vectorized=True")
             if value.size != 1:
                 raise ConfigError(f"{self.name}(x) returned an array of shape {value.shape} for one point x of shape "
                                   f"{X[i].shape}: expected one number; a function of a batch X (n, d) -> (n,) "
@@ -207,21 +202,36 @@ class FunctionProblem(Problem):
         return costs
 
 
+def flag(name: str, value: Any) -> bool:
+    """``value`` if it is a bool (``numpy.bool_`` too), else a :class:`ConfigError`: a flag such as
+    ``vectorized="yes"`` is refused rather than read as true."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ConfigError(f"{name} = {shorten(repr(value), 60)} is invalid: must be True or False")
+
+
 def function_bounds(bounds, x0=None) -> tuple[np.ndarray, np.ndarray]:
     """``(lower, upper)`` from scipy-style bounds: a sequence of ``(low, high)`` pairs, one per
-    dimension, or an object with ``.lb`` and ``.ub`` (``scipy.optimize.Bounds``; scalar ``lb``/``ub``
-    take their dimension from ``x0``). A :class:`ConfigError` names what is wrong."""
+    dimension, or an object with ``.lb`` and ``.ub`` (``scipy.optimize.Bounds``; one value of
+    ``lb`` and of ``ub`` take their dimension from ``x0``, and without ``x0`` are refused: scipy
+    stores ``Bounds(-5, 5)`` and ``Bounds([-5], [5])`` alike, so the dimension is open). A :class:`ConfigError` names what is wrong."""
     if hasattr(bounds, "lb") and hasattr(bounds, "ub"):
         try:
             lower = np.atleast_1d(np.asarray(bounds.lb, dtype=float))
             upper = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
         except (TypeError, ValueError):
             raise ConfigError("bounds: .lb and .ub must be numbers or arrays of numbers") from None
-        if np.ndim(bounds.lb) == 0 and np.ndim(bounds.ub) == 0:
+        scalars = np.ndim(bounds.lb) == 0 and np.ndim(bounds.ub) == 0
+        # scipy's Bounds(-5, 5) holds lb = array([-5]), as Bounds([-5], [5]) does: one value says no dimension
+        scipy_single = type(bounds).__module__.startswith("scipy.") and lower.size == 1 and upper.size == 1
+        if scalars or (scipy_single and x0 is None) or (lower.size == 1 and upper.size == 1 and x0 is not None):
             if x0 is None:
-                raise ConfigError("bounds: scalar lb and ub leave the dimension open; give arrays of one value per "
-                                  "dimension, or x0")
-            d = np.atleast_2d(np.asarray(x0, dtype=float)).shape[1]
+                raise ConfigError("bounds: one value for lb and one for ub leave the dimension open; give x0, or "
+                                  "one value per dimension (Bounds([-5] * d, [5] * d)); a 1-D problem: [(-5, 5)]")
+            try:
+                d = np.atleast_2d(np.asarray(x0, dtype=float)).shape[1]
+            except (TypeError, ValueError):
+                raise ConfigError("x0: expected a point (d,) or points (k, d) of numbers") from None
             lower, upper = np.full(d, lower[0]), np.full(d, upper[0])
         try:
             lower, upper = np.broadcast_arrays(lower, upper)
