@@ -36,6 +36,19 @@ def runtimes(evaluations: np.ndarray, best: np.ndarray, f_opt: float, targets: n
     return np.where(reached.any(axis=1), np.asarray(evaluations, dtype=float)[first], np.inf)
 
 
+def coco_runtimes(dat: str, targets: np.ndarray = TARGETS) -> np.ndarray:
+    """FEs to reach each target precision (``inf`` where never reached), from COCO's ``.dat`` log
+    of one run: its first column counts f-evaluations, its third is COCO's best precision
+    (``f − f_opt`` on bbob; ``f − f_opt + Σ max(0, g_j)`` on bbob-constrained). The log holds a
+    row for each target COCO's logger passes, so a runtime here is exact."""
+    rows = [line.split() for line in dat.splitlines() if line.strip() and not line.startswith("%")]
+    if not rows:
+        return np.full(targets.shape, np.inf)
+    evaluations = np.array([float(r[0]) for r in rows])
+    precision = np.minimum.accumulate(np.array([float(r[2]) for r in rows]))
+    return runtimes(evaluations, precision, 0.0, targets)
+
+
 @dataclass
 class RunRuntimes:
     """The runtimes of one run to every target, and what it was."""

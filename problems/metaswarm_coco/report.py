@@ -1,6 +1,12 @@
 """The report of a bbob suite run: ``REPORT.md``, ``summary.json``, runtime ECDF figures per
 dimension and function group for all algorithms side by side, COCO's data folders and, when
-``cocopp`` is installed, its own post-processing (``cocopp/index.html``)."""
+``cocopp`` is installed, its own post-processing (``cocopp/index.html``).
+
+On bbob-constrained the groups are the nine objectives, and the runtimes come from COCO's own
+log of each run (its ``.dat`` file, :func:`metaswarm_coco.ecdf.coco_runtimes`): COCO's
+precision of a run there is its best ``f − f_opt + Σ max(0, g_j)`` (Dufossé et al. 2022), which
+metaswarm's best-so-far history (one row per iteration, ranked by the run's method) does not hold.
+"""
 
 from __future__ import annotations
 
@@ -18,27 +24,42 @@ from metaswarm.experiments.store import Store, Task, plain
 from metaswarm.base.io import write_text_atomic
 
 from .bbob import FUNCTION_GROUPS, function_group
-from .ecdf import RunRuntimes, TARGETS, plot_ecdfs, runtimes, solved_share
+from .constrained import CONSTRAINT_VARIANTS, OBJECTIVES, objective_of
+from .ecdf import RunRuntimes, TARGETS, coco_runtimes, plot_ecdfs, runtimes, solved_share
 from .suite import CocoSuite, export_coco_data
 
 GROUPS = tuple(FUNCTION_GROUPS)
+
+#: bbob-constrained's groups: its objectives, each with its six functions.
+CONSTRAINED_GROUPS = {name: tuple(range(CONSTRAINT_VARIANTS * k + 1, CONSTRAINT_VARIANTS * (k + 1) + 1))
+                      for k, name in enumerate(OBJECTIVES)}
 
 
 def collect(tasks: Sequence[Task], store: Store) -> tuple[list[RunRuntimes], dict[str, Any]]:
     """The runtimes of every run, and the FE accounting totals (metaswarm's and COCO's)."""
     runs = []
     ours = coco = 0
+    constraint_evaluations = None
     for task in tasks:
         record = store.load(task)
         r, m = record["result"], record["metrics"]
         p = task.run_spec["problem"]["params"]
-        best = np.asarray([float(v) for v in r["history_best"]])
-        rt = runtimes(np.asarray(r["history_evaluations"]), best, float(m["f_opt"]))
+        if "coco_constraint_evaluations" in m:
+            dat = next(text for name, text in m["coco_data"].items() if name.endswith(".dat"))
+            rt, group = coco_runtimes(dat), objective_of(p["function"])
+            constraint_evaluations = (constraint_evaluations or 0) + int(m["coco_constraint_evaluations"])
+        else:
+            best = np.asarray([float(v) for v in r["history_best"]])
+            rt = runtimes(np.asarray(r["history_evaluations"]), best, float(m["f_opt"]))
+            group = function_group(p["function"])
         runs.append(RunRuntimes(task.algorithm_label, p["function"], p["dim"], p["instance"],
-                                function_group(p["function"]), int(task.run_spec["termination"]["evaluations"]), rt))
+                                group, int(task.run_spec["termination"]["evaluations"]), rt))
         ours += int(r["evaluations"])
         coco += int(m["coco_evaluations"])
-    return runs, {"metaswarm_evaluations": ours, "coco_evaluations": coco}
+    accounting = {"metaswarm_evaluations": ours, "coco_evaluations": coco}
+    if constraint_evaluations is not None:
+        accounting["coco_constraint_evaluations"] = constraint_evaluations
+    return runs, accounting
 
 
 def _select(runs, **where) -> list[RunRuntimes]:
@@ -74,11 +95,13 @@ def write_coco_report(suite: CocoSuite, tasks: Sequence[Task], store: Store, out
     folders = export_coco_data(tasks, store, out / "coco")
     labels = suite.labels
     figures = out / "figures"
+    group_members = CONSTRAINED_GROUPS if suite.constrained else FUNCTION_GROUPS
+    groups = tuple(group_members)
     lines = [f"# {suite.title}", ""]
     if suite.description:
         lines += [suite.description.strip(), ""]
     lines += [
-        f"COCO bbob suite: algorithms {', '.join(labels)}; dimensions {', '.join(map(str, suite.dims))}; "
+        f"COCO {suite.suite} suite: algorithms {', '.join(labels)}; dimensions {', '.join(map(str, suite.dims))}; "
         f"functions {_ranges(suite.functions)}; instances {_ranges(suite.instances)} (one run each); "
         f"budget {suite.budget_multiplier:g} × d FEs; a run stops at f_opt + {suite.precision:g}.",
         "",
@@ -89,6 +112,18 @@ def write_coco_report(suite: CocoSuite, tasks: Sequence[Task], store: Store, out
         f"{accounting['coco_evaluations']} "
         + ("(equal)." if accounting["metaswarm_evaluations"] == accounting["coco_evaluations"] else "(DIFFERENT)."),
         "",
+    ]
+    if "coco_constraint_evaluations" in accounting:
+        n = accounting["coco_constraint_evaluations"]
+        lines += [f"Constraint evaluations (COCO's count): {n} "
+                  + ("(one per FE)." if n == accounting["metaswarm_evaluations"] else "(DIFFERENT from the FEs)."), "",
+                  "Methods: " + "; ".join(f"{label}: {suite.handling_of(label).get('constraint_handling', 'feasibility')}"
+                                          + (f" {suite.handling_of(label)['constraint_params']}"
+                                             if suite.handling_of(label).get("constraint_params") else "")
+                                          for label in labels) + ".", "",
+                  "Runtimes are read from COCO's log of each run: its precision is the best f − f_opt + Σ max(0, g_j) "
+                  "(Dufossé et al. 2022); x counts FEs (cocopp's x adds the constraint evaluations, twice these).", ""]
+    lines += [
         "## Share of (run, target) pairs reached within the budget",
         "",
         f"{len(TARGETS)} targets f_opt + 10^k, k from 2 down to -8; the last value of each ECDF below.",
@@ -98,14 +133,14 @@ def write_coco_report(suite: CocoSuite, tasks: Sequence[Task], store: Store, out
                                "functions": list(suite.functions), "instances": list(suite.instances),
                                "budget_multiplier": suite.budget_multiplier, "accounting": accounting,
                                "solved_share": {}, "final_target_runs": {}}
-    headers = ["d", "algorithm", "all", *GROUPS]
+    headers = ["d", "algorithm", "all", *groups]
     rows = []
     for d in suite.dims:
         for label in labels:
             mine = _select(runs, algorithm=label, dim=d)
-            shares = [solved_share(mine)] + [solved_share([r for r in mine if r.group == g]) for g in GROUPS]
+            shares = [solved_share(mine)] + [solved_share([r for r in mine if r.group == g]) for g in groups]
             rows.append([str(d), label, *(_pct(s) for s in shares)])
-            summary["solved_share"].setdefault(str(d), {})[label] = dict(zip(["all", *GROUPS], shares))
+            summary["solved_share"].setdefault(str(d), {})[label] = dict(zip(["all", *groups], shares))
             summary["final_target_runs"].setdefault(str(d), {})[label] = int(sum(np.isfinite(r.runtimes[-1]) for r in mine))
     lines += _table(headers, rows) + [""]
     lines += ["## Runs that reached the final target f_opt + 1e-8", "",
@@ -113,20 +148,22 @@ def write_coco_report(suite: CocoSuite, tasks: Sequence[Task], store: Store, out
                       [[label, *(f"{summary['final_target_runs'][str(d)][label]}/{len(_select(runs, algorithm=label, dim=d))}"
                                  for d in suite.dims)] for label in labels]), ""]
     lines += ["## Runtime ECDFs", "",
-              "Per dimension: all functions, then the five bbob function groups; one line per algorithm. "
+              ("Per dimension: all functions, then the nine objectives (six numbers of constraints each); "
+               if suite.constrained else "Per dimension: all functions, then the five bbob function groups; ")
+              + "one line per algorithm. "
               "x: FEs / d (log); y: share of (run, target) pairs reached.", ""]
     for d in suite.dims:
         panels = {"all functions": {a: _select(runs, algorithm=a, dim=d) for a in labels}}
-        for g in GROUPS:
-            members = [f for f in FUNCTION_GROUPS[g] if f in suite.functions]
+        for g in groups:
+            members = [f for f in group_members[g] if f in suite.functions]
             if members:
                 panels[f"{g} (f{members[0]}-f{members[-1]})" if len(members) > 1 else f"{g} (f{members[0]})"] = {
                     a: [r for r in _select(runs, algorithm=a, dim=d) if r.group == g] for a in labels}
-        path = plot_ecdfs(panels, figures / f"ecdf-d{d:02d}.png", title=f"bbob, d = {d}",
+        path = plot_ecdfs(panels, figures / f"ecdf-d{d:02d}.png", title=f"{suite.suite}, d = {d}",
                           max_budget=suite.budget_multiplier)
         lines += [f"### d = {d}", "", f"![runtime ECDFs, d = {d}]({path.relative_to(out).as_posix()})", ""]
     lines += ["## COCO data", "",
-              "COCO's own data format, one folder per algorithm (written by cocoex's bbob observer during each run):",
+              f"COCO's own data format, one folder per algorithm (written by cocoex's {suite.suite} observer during each run):",
               "", *(f"- `{p.relative_to(out).as_posix()}/`" for p in folders.values()), "",
               "Post-process them with `python -m cocopp " + " ".join(p.relative_to(out).as_posix() for p in folders.values())
               + "` (run in this folder).", ""]

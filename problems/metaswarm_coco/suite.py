@@ -1,4 +1,4 @@
-"""The bbob suite as an experiment: planning, observed runs, and COCO's data folders.
+"""The bbob suites as experiments: planning, observed runs, and COCO's data folders.
 
 A suite is algorithms × dimensions × functions × instances; each combination is one run (COCO
 uses instances, not repetitions, as its independent trials), with the budget
@@ -11,6 +11,12 @@ it writes travel back inside the run's record (``metrics.coco_data``). COCO's da
 every algorithm (``coco/<algorithm>/``) is then assembled from the records, instance by
 instance, as the observer would have written a sequential run of the suite, so a killed run
 never leaves half a data set behind and ``cocopp`` reads the folder unchanged.
+
+A suite file's ``suite`` field names COCO's suite: ``"bbob"`` (the default) or
+``"bbob-constrained"`` (functions 1–54, spec "Benchmarks"), whose runs compare rows by the
+constraint-handling method of their algorithm's table (``constraint_handling``,
+``constraint_params``, as in experiment files; spec C5–C9; default ``feasibility``) and whose
+observer is COCO's ``bbob-constrained`` logger (it records f- and constraint evaluations).
 """
 
 from __future__ import annotations
@@ -33,10 +39,17 @@ from metaswarm.experiments.store import Store, Task, plain, slug, task_key
 from metaswarm.base.io import read_mapping, write_text_atomic
 
 from .bbob import BBOB_DIMENSIONS, optimum
+from .constrained import FUNCTIONS as CONSTRAINED_FUNCTIONS, SUITE_NAME as CONSTRAINED, constrained_optimum
 
 SECTION = "coco"
 SUITE_KEYS = {"title", "description", "seed", "dims", "functions", "instances", "budget_multiplier", "precision",
-              "algorithms"}
+              "algorithms", "suite"}
+
+#: COCO's suites a suite file may name, and the number of functions of each.
+COCO_SUITES = {"bbob": 24, CONSTRAINED: len(CONSTRAINED_FUNCTIONS)}
+
+#: Keys of an algorithm's table that say how its runs compare rows (bbob-constrained only).
+HANDLING_KEYS = ("constraint_handling", "constraint_params")
 
 
 @dataclass(frozen=True)
@@ -53,6 +66,10 @@ class CocoSuite:
     title: str = "bbob"
     description: str = ""
     source: str = ""
+    #: COCO's suite: "bbob" or "bbob-constrained"
+    suite: str = "bbob"
+    #: label -> (constraint_handling, constraint_params) of the algorithms whose table names one
+    handling: tuple[tuple[str, str, tuple[tuple[str, Any], ...]], ...] = ()
 
     def budget(self, dim: int) -> int:
         return max(1, int(self.budget_multiplier * dim))
@@ -60,6 +77,17 @@ class CocoSuite:
     @property
     def labels(self) -> list[str]:
         return [label for label, _ in self.algorithms]
+
+    @property
+    def constrained(self) -> bool:
+        return self.suite == CONSTRAINED
+
+    def handling_of(self, label: str) -> dict[str, Any]:
+        """The ``constraint_handling``/``constraint_params`` fields of a run of ``label`` (empty: the default)."""
+        for name, method, params in self.handling:
+            if name == label:
+                return {"constraint_handling": method, "constraint_params": dict(params)}
+        return {}
 
 
 def parse_indices(text: Any, what: str, allowed: Iterable[int] | None = None, low: int = 1, high: int | None = None) -> tuple[int, ...]:
@@ -98,13 +126,29 @@ def parse_indices(text: Any, what: str, allowed: Iterable[int] | None = None, lo
 
 def parse_algorithms(items: Sequence[Any], where: str) -> tuple[tuple[str, AnyAlgorithmSpec], ...]:
     """Algorithm names or tables (``{name = "pso", label = "PSO", population_size = 40}``)."""
+    return parse_algorithm_tables(items, where, allow_handling=False)[0]
+
+
+def parse_algorithm_tables(items: Sequence[Any], where: str, *, allow_handling: bool = True
+                           ) -> tuple[tuple[tuple[str, AnyAlgorithmSpec], ...], tuple]:
+    """Algorithm names or tables, and the constraint handling of those that name one
+    (``{name = "jade", constraint_handling = "epsilon", constraint_params = { cp = 3.0 }}``),
+    each method checked against the registry before any run."""
+    from metaswarm.experiments.spec.items import check_constraint_handling
+
     out: list[tuple[str, AnyAlgorithmSpec]] = []
+    handling = []
     for i, item in enumerate(items):
         data = {"name": item} if isinstance(item, str) else item
         if not isinstance(data, dict):
             raise ConfigError(f"{where}: algorithms[{i}] must be a name or a table with 'name'")
         data = dict(data)
         label = data.pop("label", None)
+        method, params = data.pop("constraint_handling", None), data.pop("constraint_params", None)
+        if (method is not None or params is not None) and not allow_handling:
+            raise ConfigError(f"{where}: algorithms[{i}]: constraint_handling is set in a suite file's algorithm "
+                              f"table (suite = \"bbob-constrained\")")
+        check_constraint_handling(method, {} if params is None else params, f"{where}: algorithms[{i}]")
         try:
             spec = algorithm_spec(data)
         except ConfigError as exc:
@@ -114,13 +158,15 @@ def parse_algorithms(items: Sequence[Any], where: str) -> tuple[tuple[str, AnyAl
             raise ConfigError(f"{where}: algorithms[{i}]: label = {label!r} is invalid: use letters, digits, "
                               f"'_', '-', '+' and '.' (it names COCO's data folder)")
         out.append((label, spec))
+        if method is not None:
+            handling.append((label, method, tuple(sorted(dict(params or {}).items()))))
     if not out:
         raise ConfigError(f"{where}: no algorithm given")
     labels = [label for label, _ in out]
     for label in labels:
         if labels.count(label) > 1 or [l.lower() for l in labels].count(label.lower()) > 1:
             raise ConfigError(f"{where}: algorithm label '{label}' appears twice; give each a distinct label")
-    return tuple(out)
+    return tuple(out), tuple(handling)
 
 
 def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> CocoSuite:
@@ -129,15 +175,25 @@ def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> Co
     if unknown:
         raise ConfigError(f"{where}: unknown field(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(SUITE_KEYS))}")
     kwargs: dict[str, Any] = {"source": source}
+    name = data.get("suite", "bbob")
+    if name not in COCO_SUITES:
+        raise ConfigError(f"{where}: suite = {name!r} is invalid: choose from {', '.join(map(repr, COCO_SUITES))}")
+    kwargs["suite"] = name
     if "algorithms" in data:
         algs = data["algorithms"]
-        kwargs["algorithms"] = parse_algorithms(algs if isinstance(algs, list) else [algs], where)
+        kwargs["algorithms"], handling = parse_algorithm_tables(algs if isinstance(algs, list) else [algs], where)
+        if handling and name != CONSTRAINED:
+            raise ConfigError(f"{where}: constraint_handling applies to suite = \"{CONSTRAINED}\"; "
+                              f"the {name} suite has no constraints")
+        kwargs["handling"] = handling
     else:
         raise ConfigError(f"{where}: missing 'algorithms' (names or [[algorithms]] tables)")
     if "dims" in data:
         kwargs["dims"] = parse_indices(data["dims"], f"{where}: dims", BBOB_DIMENSIONS)
     if "functions" in data:
-        kwargs["functions"] = parse_indices(data["functions"], f"{where}: functions", high=24)
+        kwargs["functions"] = parse_indices(data["functions"], f"{where}: functions", high=COCO_SUITES[name])
+    elif name == CONSTRAINED:
+        kwargs["functions"] = CONSTRAINED_FUNCTIONS
     if "instances" in data:
         kwargs["instances"] = parse_indices(data["instances"], f"{where}: instances", high=10_000)
     for key, kind in (("budget_multiplier", float), ("precision", float), ("seed", int)):
@@ -160,30 +216,48 @@ def load_suite(path: str | Path) -> CocoSuite:
     return suite_from_mapping(read_mapping(path), str(path), source=str(path))
 
 
+def bundled_suites() -> dict[str, str]:
+    """The suite files shipped in ``experiments/``: name (the file's stem) → file name."""
+    from importlib import resources
+
+    folder = resources.files(__package__).joinpath("experiments")
+    return {Path(item.name).stem: item.name for item in folder.iterdir() if item.name.endswith(".toml")}
+
+
 # ------------------------------------------------------------------------------------- planning
-def problem_id(function: int, instance: int, dim: int) -> str:
-    """COCO's id of a bbob problem, ``bbob_f008_i03_d05``."""
-    return f"bbob_f{function:03d}_i{instance:02d}_d{dim:02d}"
+def problem_id(function: int, instance: int, dim: int, suite: str = "bbob") -> str:
+    """COCO's id of a problem, ``bbob_f008_i03_d05`` (``bbob-constrained_f008_i03_d05``)."""
+    return f"{suite}_f{function:03d}_i{instance:02d}_d{dim:02d}"
 
 
 def plan_suite(suite: CocoSuite) -> list[Task]:
-    """One task per algorithm × dimension × function × instance, with the target ``f_opt + precision``."""
+    """One task per algorithm × dimension × function × instance, with the target ``f_opt + precision``
+    (on bbob-constrained, met only by a feasible row) and the algorithm's constraint handling."""
+    if suite.suite not in COCO_SUITES:
+        raise ConfigError(f"suite {suite.suite!r} is not one of {', '.join(COCO_SUITES)}")
+    if suite.handling and not suite.constrained:
+        raise ConfigError(f"constraint_handling applies to the {CONSTRAINED} suite only")
+    bad = [f for f in suite.functions if f > COCO_SUITES[suite.suite]]
+    if bad:
+        raise ConfigError(f"{suite.suite} has functions 1-{COCO_SUITES[suite.suite]}; {bad[0]} does not exist")
+    solution = constrained_optimum if suite.constrained else optimum
     tasks = []
     targets = {}
     for d in suite.dims:
         for f in suite.functions:
             for i in suite.instances:
-                targets[(f, i, d)] = optimum(f, i, d)[1] + suite.precision
+                targets[(f, i, d)] = solution(f, i, d)[1] + suite.precision
     for label, spec in suite.algorithms:
+        handling = suite.handling_of(label)
         for d in suite.dims:
             for f in suite.functions:
                 for i in suite.instances:
-                    pid = problem_id(f, i, d)
+                    pid = problem_id(f, i, d, suite.suite)
                     seed = run_seed(suite.seed, pid, label, 0)
-                    run = RunSpec(problem=ProblemSpec(name="bbob", params={"function": f, "instance": i, "dim": d}),
+                    run = RunSpec(problem=ProblemSpec(name=suite.suite, params={"function": f, "instance": i, "dim": d}),
                                   algorithm=spec,
                                   termination=TerminationSpec(evaluations=suite.budget(d), target=targets[(f, i, d)]),
-                                  seed=seed)
+                                  seed=seed, **handling)
                     run_spec = run.model_dump(mode="json")
                     path = f"records/{SECTION}/{slug(label)}/{pid}/run-0000.json"
                     tasks.append(Task(SECTION, pid, label, 0, seed, run_spec, task_key(run_spec), path))
@@ -195,8 +269,10 @@ def execute_coco_run(task: Task) -> dict[str, Any]:
     """One observed run: the payload of :func:`metaswarm.experiments.runner.execute_run`, whose
     ``metrics`` also hold COCO's evaluation count and the files its observer wrote.
 
-    The observer writes below the working directory, so the run changes into a temporary one
-    while it lasts. A difference between metaswarm's FE count and COCO's is an error.
+    The observer (COCO's logger of the problem's suite) writes below the working directory, so
+    the run changes into a temporary one while it lasts. A difference between metaswarm's FE
+    count and COCO's is an error; on bbob-constrained, so is one between metaswarm's FE count
+    and COCO's count of constraint evaluations (each row evaluates both once).
     """
     import cocoex
 
@@ -213,12 +289,13 @@ def execute_coco_run(task: Task) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="metaswarm-coco-") as tmp:
         os.chdir(tmp)
         try:
-            observer = cocoex.Observer("bbob", f'result_folder: run algorithm_name: {task.algorithm_label} '
-                                               f'algorithm_info: "{info}"')
+            observer = cocoex.Observer(spec.problem.name, f'result_folder: run algorithm_name: {task.algorithm_label} '
+                                                          f'algorithm_info: "{info}"')
             problem.observe(observer)
             result = spec.execute(registry, problem=problem, optimizer=optimizer)
             metrics = dict(registry.solution_metrics(problem, result.best_x) or {})
             coco_evaluations = int(problem.coco.evaluations)
+            constraint_evaluations = int(problem.coco.evaluations_constraints) if problem.n_ieq else None
             problem.free()
         finally:
             os.chdir(cwd)
@@ -228,6 +305,11 @@ def execute_coco_run(task: Task) -> dict[str, Any]:
     if coco_evaluations != result.evaluations:
         raise MetaswarmError(f"{task.problem_label}: metaswarm counted {result.evaluations} FEs, COCO counted "
                              f"{coco_evaluations}")
+    if constraint_evaluations is not None:
+        if constraint_evaluations != result.evaluations:
+            raise MetaswarmError(f"{task.problem_label}: metaswarm counted {result.evaluations} FEs, COCO counted "
+                                 f"{constraint_evaluations} constraint evaluations")
+        metrics.update(coco_constraint_evaluations=constraint_evaluations)
     metrics.update(coco_evaluations=coco_evaluations, coco_data=files)
     return {"key": task.key, "result": plain(result.to_dict()), "metrics": plain(metrics),
             "cpu_s": time.process_time() - cpu0}
