@@ -153,9 +153,12 @@ def main(argv=None) -> int:
 
     t1 = time.time()
     problems = [(f, i, d) for d in suite.dims for f in suite.functions for i in suite.instances]
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        payloads = list(pool.map(pycma_al_run, *zip(*[(f, i, d, suite.budget(d), 7919 * f + 104729 * i + d)
-                                                      for f, i, d in problems])))
+    jobs = list(zip(*[(f, i, d, suite.budget(d), 7919 * f + 104729 * i + d) for f, i, d in problems]))
+    if args.workers == 1:
+        payloads = list(map(pycma_al_run, *jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            payloads = list(pool.map(pycma_al_run, *jobs))
     baseline_tasks, by_key = [], {}
     for k, pl in enumerate(payloads):
         key = f"{BASELINE}-{k}"
