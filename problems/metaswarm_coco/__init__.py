@@ -73,6 +73,7 @@ def metaswarm_solution_metrics(problem, x):
 METASWARM_MANIFEST = {
     "problems": {
         'bbob': 'COCO bbob suite: function 1-24, instance, dim in 2,3,5,10,20,40 (cocoex; target f_opt)',
+        'bbob-constrained': 'COCO bbob-constrained suite: function 1-54 (9 objectives x 6 numbers of linear constraints), instance, dim in 2,3,5,10,20,40 (cocoex; target f_opt)',
     },
     "commands": {
         'coco': "run COCO's bbob suite: runtime ECDFs, COCO's data format, cocopp",

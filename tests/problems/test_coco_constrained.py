@@ -21,7 +21,7 @@ from metaswarm_coco.suite import (CocoSuite, bundled_suites, execute_coco_run, l
 
 cocoex = pytest.importorskip("cocoex")
 
-SUITE_FILE = Path(__file__).parents[1] / "problems" / "metaswarm_coco" / "experiments" / "bbob-constrained.toml"
+SUITE_FILE = Path(__file__).resolve().parents[2] / "problems" / "metaswarm_coco" / "experiments" / "bbob-constrained.toml"
 
 
 def tiny_suite(algorithms=("cmaes",), handling=(), **kw):
@@ -230,7 +230,7 @@ def test_benchmark_sets_pycma_beside_metaswarm(tmp_path, capsys):
     import importlib.util
 
     pytest.importorskip("cma")
-    path = Path(__file__).parents[1] / "benchmarks" / "bench_coco_constrained.py"
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_coco_constrained.py"
     spec = importlib.util.spec_from_file_location("bench_coco_constrained", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
