@@ -12,8 +12,9 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm.base.errors import ConfigError
 from metaswarm.core.operator import Operator
 
@@ -55,8 +56,7 @@ def reset_velocity(V: np.ndarray, moved: np.ndarray, velocity: str) -> np.ndarra
     return np.where(moved, 0.0 if velocity == "zero" else -V, V)
 
 
-class BoundaryParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class BoundaryParams(Params):
     velocity: VelocityReset = Field(
         "keep", description="velocity of a component the operator moved: keep, zero or reverse (A19c)"
     )

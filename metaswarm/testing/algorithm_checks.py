@@ -17,6 +17,7 @@ import numpy as np
 
 from metaswarm.registry.entries import AlgorithmEntry
 from metaswarm.base.errors import ConfigError
+from metaswarm.base.params import Params
 from metaswarm.core.optimizer import Optimizer
 from metaswarm.core.termination import MaxEvaluations, MaxIterations, Termination
 from metaswarm.testing._checks import conformance_check
@@ -284,6 +285,17 @@ def check_progress_on_shifted_sphere(name, algorithm, params=None, convergence_e
 
 
 # ------------------------------------------------------------------------------------- the parameter model
+@conformance_check("algorithm")
+def check_params_model_is_params(name, algorithm, params=None):
+    """An entry's parameter model inherits :class:`metaswarm.Params` (a bare factory has none)."""
+    model = algorithm_model(algorithm)
+    if model is None:
+        return
+    assert isinstance(model, type) and issubclass(model, Params), (
+        f"algorithm '{name}': its parameter model {getattr(model, '__name__', model)!r} does not inherit metaswarm.Params"
+    )
+
+
 @conformance_check("algorithm", needs=("reading_sets",))
 def check_reading_sets_name_model_fields(name, algorithm, params=None):
     """Every reading set (spec A19a–A19i) names only fields of the algorithm's parameter model, with

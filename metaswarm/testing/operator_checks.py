@@ -16,6 +16,7 @@ from typing import Any, Literal
 import numpy as np
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.base.params import Params
 from metaswarm.core.operator import Operator
 from metaswarm.blocks.swarm import SwarmParams
 from metaswarm.core.state import RunContext, SwarmState
@@ -53,6 +54,16 @@ def _outputs_equal(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
 
 
 # ------------------------------------------------------------------------------------- parameters
+@conformance_check("operator")
+def check_params_model_is_params(name, operator_cls, params=None, providers=()):
+    """Its ``Params`` inherits :class:`metaswarm.Params`: unknown fields, NaN and inf refused, values
+    frozen, by the one validation every parameter model shares."""
+    model = operator_cls.Params
+    assert isinstance(model, type) and issubclass(model, Params), (
+        f"operator '{name}': its Params {getattr(model, '__name__', model)!r} does not inherit metaswarm.Params"
+    )
+
+
 @conformance_check("operator")
 def check_rejects_unknown_params(name, operator_cls, params=None, providers=()):
     """Building it with a hyperparameter its ``Params`` lacks raises ``ConfigError``."""

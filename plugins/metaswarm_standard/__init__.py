@@ -7,8 +7,9 @@ methods: ``penalty`` (C5), ``feasibility`` (C6), ``epsilon`` (C7), ``stochastic_
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm import EVALUATE, AlgorithmEntry, Clip, Operator, Optimizer, Pipeline, RandomReinit, Reflect, UniformInit
 from metaswarm import hookimpl
 from metaswarm.blocks.selection import GreedySelection
@@ -25,8 +26,7 @@ class UniformSample(Operator):
         return {"X": ctx.lower + ctx.rng.random(state.X.shape) * ctx.span}
 
 
-class RandomSearchParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class RandomSearchParams(Params):
     population_size: int = Field(50, ge=1, description="points drawn per iteration")
 
 

@@ -10,17 +10,17 @@ from __future__ import annotations
 from functools import partial
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from metaswarm.base.params import Params
 from metaswarm import Problem, ProblemEntry, hookimpl
 
 from .functions import CATALOGUE
 
 
-class BenchmarkParams(BaseModel):
+class BenchmarkParams(Params):
     """Parameters of every benchmark problem."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     dim: int = Field(30, ge=1, le=100_000, description="dimension d")
     shift: float | list[float] | None = Field(
         None, description="move the optimum by this vector (or scalar in every dimension)"

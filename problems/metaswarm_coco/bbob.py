@@ -15,8 +15,9 @@ import threading
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm import ConfigError, Problem
 
 #: The dimensions ``cocoex`` provides for bbob.
@@ -50,10 +51,9 @@ def function_group(function: int) -> str:
     raise ConfigError(f"bbob function {function!r} does not exist: bbob has functions 1-24")
 
 
-class BbobParams(BaseModel):
+class BbobParams(Params):
     """Parameters of the ``bbob`` problem."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     function: int = Field(1, ge=1, le=24, description="bbob function index, 1-24")
     instance: int = Field(1, ge=1, le=10_000, description="instance (a random rotation, shift and f_opt)")
     dim: Literal[2, 3, 5, 10, 20, 40] = Field(10, description="dimension d (the dimensions cocoex provides)")

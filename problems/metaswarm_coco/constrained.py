@@ -18,8 +18,9 @@ import tempfile
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm import ConfigError, Problem
 from metaswarm.constraints import Evaluation
 
@@ -44,10 +45,9 @@ def objective_of(function: int) -> str:
     return OBJECTIVES[(function - 1) // CONSTRAINT_VARIANTS]
 
 
-class BbobConstrainedParams(BaseModel):
+class BbobConstrainedParams(Params):
     """Parameters of the ``bbob-constrained`` problem."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     function: int = Field(1, ge=1, le=54, description="bbob-constrained function index, 1-54")
     instance: int = Field(1, ge=1, le=10_000, description="instance (a random rotation, shift, f_opt and constraints)")
     dim: Literal[2, 3, 5, 10, 20, 40] = Field(10, description="dimension d (the dimensions cocoex provides)")

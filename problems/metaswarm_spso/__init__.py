@@ -11,8 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm import ExperimentEntry, ProblemEntry, hookimpl
 
 from .benchmark import TERM_KEYS, SpsoCost, SpsoProblem, SpsoScenario, bundled_terrain_path
@@ -22,10 +23,9 @@ __all__ = ["SpsoCost", "SpsoParams", "SpsoProblem", "SpsoScenario", "TERM_KEYS",
 EXPERIMENTS = Path(__file__).resolve().parent / "experiments"
 
 
-class SpsoParams(BaseModel):
+class SpsoParams(Params):
     """Parameters of the problem ``spso``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     representation: Literal["spherical", "cartesian"] = Field(
         "spherical", description="decision vector: (r, ψ, φ) per node (theirs for SPSO) or (x, y, z) per node")
     interpolation: Literal["bilinear", "nearest"] = Field(

@@ -38,8 +38,9 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from metaswarm.base.params import Params
 from metaswarm import ProblemEntry, hookimpl
 
 from .cost import DEFAULT_SAMPLE_STEP, RECHECK_SAMPLE_STEP, TERM_KEYS, CostTerms, evaluate_polylines
@@ -55,10 +56,9 @@ __all__ = [
 ]
 
 
-class CaseParams(BaseModel):
+class CaseParams(Params):
     """Parameters of ``ucav-case1`` … ``ucav-case3``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     sample_step: float = Field(DEFAULT_SAMPLE_STEP, gt=0, le=100, description="step of the collision sampling (U12)")
     waypoints: int | None = Field(None, ge=1, le=1000, description="D, interior waypoints (default: the scenario's, 10)")
 

@@ -342,3 +342,18 @@ def test_pio_and_pso_declare_the_predator_prey_plugin_they_build_on(registry):
     assert metaswarm_pio.METASWARM_REQUIRES == metaswarm_pso.METASWARM_REQUIRES == ("predator-prey",)
     assert registry.operators["predator_prey"].provider == "predator-prey"
     assert registry.operators["prey_selection"].provider == "predator-prey"
+
+
+def test_every_registered_parameter_model_inherits_params(registry):
+    """Operators, algorithms, problems, constraint methods and run kinds: one base, one validation."""
+    from metaswarm.base.params import Params
+
+    models = {}
+    for kind in ("operators", "algorithms", "problems", "constraint_methods", "run_kinds"):
+        for name, registered in getattr(registry, kind).items():
+            obj = registered.obj
+            model = obj.Params if isinstance(obj, type) else obj.params
+            models[f"{kind[:-1]} {name}"] = model
+    assert len(models) > 40
+    outside = sorted(label for label, model in models.items() if not issubclass(model, Params))
+    assert outside == []

@@ -258,3 +258,37 @@ def test_the_guide_lists_every_check_once_by_kind():
     for kind, checks in all_checks().items():
         listed = re.findall(r"^- `(check_\w+)`", parts[kind], re.M)
         assert listed == [c.name for c in checks], kind
+
+
+# ------------------------------------------------------------------------------------- a plain pydantic model
+def test_a_parameter_model_that_does_not_inherit_params_is_named():
+    """A plain ``BaseModel`` accepts NaN and inf and is not frozen; the suite names the model."""
+    from pydantic import BaseModel
+
+    class LooseParams(BaseModel):
+        step_size: float = Field(0.5, gt=0)
+
+    class LooseStep(Operator):
+        name = "loose_step"
+        deterministic = True
+        Params = LooseParams
+
+        def step(self, state, ctx):
+            return {"X": state.X}
+
+    with pytest.raises(AssertionError, match=r"^check_params_model_is_params: operator 'loose_step': its Params "
+                                             r"'LooseParams' does not inherit metaswarm.Params"):
+        run(params_of([LooseStep])["loose_step-check_params_model_is_params"])
+
+    def build(p):
+        return Optimizer(Pipeline(LooseStep(), EVALUATE))
+
+    loose = AlgorithmEntry("loose", build, LooseParams, "a loose model")
+    with pytest.raises(AssertionError, match=r"^check_params_model_is_params: algorithm 'loose': its parameter model "
+                                             r"'LooseParams' does not inherit metaswarm.Params"):
+        run(params_of([loose])["loose-check_params_model_is_params"])
+
+    class TightParams(Params):
+        step_size: float = Field(0.5, gt=0)
+
+    run(params_of([AlgorithmEntry("tight", build, TightParams, "")])["tight-check_params_model_is_params"])

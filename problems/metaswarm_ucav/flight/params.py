@@ -4,16 +4,17 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
+
+from metaswarm.base.params import Params
 
 
-class FlightParams(BaseModel):
+class FlightParams(Params):
     """How a flight is flown and replanned. Every reading of the closed loop is a field here.
 
     ``replan_every = None`` is the open loop: one plan at take-off, flown to the end.
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     replan_every: float | None = Field(10.0, gt=0, description="time between periodic replans; None: plan once (open loop)")
     budget: int | None = Field(5000, ge=1, description="function evaluations per plan")
     initial_budget: int | None = Field(None, ge=1, description="function evaluations of the take-off plan; None: budget")
