@@ -6,6 +6,8 @@ Every error caused by user input (a bad name, value or file) derives from
 
 from __future__ import annotations
 
+import re
+
 from collections.abc import Iterable
 
 
@@ -101,7 +103,21 @@ def format_validation_error(owner: str, error, fields=None) -> str:
     With ``fields`` (the model's field names, or the model class), an unknown field gets the
     closest valid names and the list of valid ones."""
     parts = []
+    non_finite = {}  # a field given NaN or inf: one line for it, not one per member type of a union
     for item in error.errors():
+        if item.get("type") == "finite_number":
+            union, shown = _union_field(item.get("loc", ()))
+            non_finite.setdefault(union, (shown, item.get("input")))
+    reported = set()
+    for item in error.errors():
+        union, _ = _union_field(item.get("loc", ()))
+        if union in non_finite:
+            if union not in reported:
+                reported.add(union)
+                shown, given = non_finite[union]
+                parts.append(f"{owner}: {shorten('.'.join(map(str, shown)) or '(value)')} = {_as_number(given)} "
+                             f"is invalid: numbers must be finite")
+            continue
         field = shorten(".".join(str(p) for p in item.get("loc", ())) or "(value)")
         value = shorten(repr(item.get("input")))
         msg = shorten(str(item.get("msg", "invalid")).removeprefix("Value error, "))
@@ -122,6 +138,25 @@ def format_validation_error(owner: str, error, fields=None) -> str:
         else:
             parts.append(f"{owner}: {field} = {value} is invalid: {msg}")
     return "; ".join(parts)
+
+
+_UNION_MEMBER = re.compile(r"^(?:int|float|str|bool|none|[a-z_]+\[.*\]|function-[a-z]+\[.*\])$")
+
+
+def _union_field(loc) -> tuple[tuple, tuple]:
+    """A pydantic error location as ``(the field up to its first union member tag, the location
+    without member tags)``: ``('shift', 'list[float]', 1)`` → ``(('shift',), ('shift', 1))``."""
+    loc = tuple(loc)
+    tags = [i for i, part in enumerate(loc) if isinstance(part, str) and _UNION_MEMBER.match(part)]
+    union = loc[:tags[0]] if tags else loc
+    return union, tuple(part for i, part in enumerate(loc) if i not in tags)
+
+
+def _as_number(value) -> str:
+    try:
+        return repr(float(value))
+    except (TypeError, ValueError, OverflowError):
+        return shorten(repr(value))
 
 
 def config_error(owner: str, error, fields=None) -> ConfigError:

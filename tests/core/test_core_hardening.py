@@ -289,3 +289,18 @@ def test_true_and_false_are_refused_for_number_fields_of_every_shape():
         assert bool_problem(annotation, [1.0, 2.0]) is None
     for annotation in (bool, bool | None, int | bool, str, list[str], list[bool]):
         assert bool_problem(annotation, True) is None and bool_problem(annotation, [True]) is None, annotation
+
+
+@pytest.mark.parametrize("value, message", [
+    ("nan", "shift = nan is invalid: numbers must be finite"),
+    (float("-inf"), "shift = -inf is invalid: numbers must be finite"),
+    ([0.0, float("nan")], "shift.1 = nan is invalid: numbers must be finite"),
+])
+def test_a_non_finite_value_of_a_union_field_is_one_line_naming_the_field(value, message):
+    """``shift: float | list[float] | None``: pydantic reports each member type; the message names the field once."""
+    from metaswarm import ConfigError
+    from metaswarm.registry import get_registry
+
+    with pytest.raises(ConfigError) as info:
+        get_registry().make_problem("sphere", shift=value)
+    assert str(info.value) == f"problem 'sphere': {message}"

@@ -180,11 +180,12 @@ def test_log_runtimes_are_first_hits(log_precisions):
     dat = "% header\n" + "".join(f"{e} {e} {p:.12e} 0 0 0\n" for e, p in zip(evaluations, precision))
     rt = coco_runtimes(dat)
     for t, r in zip(TARGETS, rt):
-        hits = evaluations[precision <= t * (1 + 1e-11)]
         if np.isinf(r):
             assert not np.any(precision <= t * (1 - 1e-11))
-        else:
-            assert r == hits[0] or np.isclose(precision[list(evaluations).index(int(r))], t, rtol=1e-10)
+        else:  # r is a first hit: reached at r, not before (up to a rounding of the target itself)
+            at = list(evaluations).index(int(r))
+            assert precision[at] <= t * (1 + 1e-11)
+            assert np.all(precision[:at] > t * (1 - 1e-11))
 
 
 def test_coco_command_runs_the_bundled_constrained_suite_and_cocopp_reads_it(tmp_path, capsys):

@@ -6,19 +6,18 @@ import numpy as np
 import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
-from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, Problem, UniformInit
+from metaswarm import EVALUATE, Operator, Optimizer, Params, Pipeline, Problem, UniformInit
 from metaswarm.blocks.boundary import Clip
 from metaswarm.testing import check_algorithm, check_operator, check_problem
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class StepParams(Params):
     step: float = Field(0.1, gt=0)
 
 
 class GoodOp(Operator):
     name = "good"
-    Params = Params
+    Params = StepParams
 
     def step(self, state, ctx):
         return {"X": state.X + self.params.step * ctx.rng.standard_normal(state.X.shape)}
@@ -39,7 +38,8 @@ class GlobalRandomOp(GoodOp):
         return {"X": state.X + np.random.standard_normal(state.X.shape)}
 
 
-class LaxParams(BaseModel):
+class LaxParams(Params):
+    model_config = ConfigDict(extra="ignore")
     step: float = 0.1  # no range declared, extra keys ignored
 
 

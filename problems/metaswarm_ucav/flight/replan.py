@@ -31,9 +31,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Pipeline, Problem
-from pydantic import BaseModel, ConfigDict, Field
+from metaswarm.base.params import Params
 
 from ..cost import cost_model
 from ..problem import Polyline, UcavProblem
@@ -241,8 +242,7 @@ def waypoints_for(scenario: Scenario, remaining_horizontal: float) -> int:
     return max(1, math.ceil(scenario.waypoints * share))
 
 
-class _SeedRowsParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _SeedRowsParams(Params):
     rows: tuple[tuple[float, ...], ...] = Field(description="the positions to start from")
     jitter: float = Field(0.02, ge=0, description="std of the copies, as a share of the box span")
     share: float = Field(0.2, gt=0, le=1, description="share of the population started near the rows")
