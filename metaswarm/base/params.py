@@ -8,7 +8,7 @@ command line).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -43,3 +43,33 @@ def validate_params(model: type[BaseModel], values: Any, owner: str) -> BaseMode
         raise config_error(owner, exc, model.model_fields) from None
     check_plain_data(validated.model_dump(), owner)
     return validated
+
+
+class Configured:
+    """Base of objects built from validated hyperparameters (operators, constraint-handling methods).
+
+    Subclasses set ``name`` (registry name), ``description`` (one line) and ``Params`` (a
+    :class:`Params` model of the hyperparameters with their defaults and allowed ranges).
+    ``Subclass(**hyperparameters)`` validates them once, here, through :func:`validate_params`, and
+    keeps the validated model as ``self.params``; two objects of one class with equal ``params``
+    are equal and hash alike, and the ``repr`` shows the values.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    Params: ClassVar[type[BaseModel]] = NoParams
+    #: What an error message calls it: ``operator 'pso_velocity': ...``.
+    configured_as: ClassVar[str] = "object"
+
+    def __init__(self, **params: Any):
+        self.params = validate_params(self.Params, params, f"{self.configured_as} '{self.name or type(self).__name__}'")
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self), tuple(self.params.model_dump().items())))

@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from metaswarm.base.params import NoParams, validate_params
+from metaswarm.base.params import Configured
 
 
 class ComparisonRule:
@@ -102,7 +102,7 @@ def row_violation(state: Any) -> np.ndarray | None:
     return getattr(state, "violation", None)
 
 
-class ConstraintMethod:
+class ConstraintMethod(Configured):
     """A constraint-handling method: its hyperparameters, and the rule it makes for one run.
 
     Subclasses set ``name``, ``description`` and ``Params`` (a pydantic model, as operators do)
@@ -110,12 +110,7 @@ class ConstraintMethod:
     ``metaswarm_constraint_methods`` hook.
     """
 
-    name: ClassVar[str] = ""
-    description: ClassVar[str] = ""
-    Params: ClassVar[type] = NoParams
-
-    def __init__(self, **params: Any):
-        self.params = validate_params(self.Params, params, f"constraint handling '{self.name}'")
+    configured_as: ClassVar[str] = "constraint handling"
 
     def rule(self, problem: Any, rng: np.random.Generator) -> ComparisonRule:
         """The rule of one run on ``problem``: :class:`ComparisonRule` for an unconstrained problem,
@@ -126,13 +121,3 @@ class ConstraintMethod:
 
     def make_rule(self, problem: Any, rng: np.random.Generator) -> ComparisonRule:
         raise NotImplementedError
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
-        return f"{type(self).__name__}({args})"
-
-    def __eq__(self, other: object) -> bool:
-        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
-
-    def __hash__(self) -> int:
-        return hash((type(self), tuple(self.params.model_dump().items())))

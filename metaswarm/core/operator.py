@@ -7,13 +7,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from pydantic import BaseModel
-
-from metaswarm.base.params import NoParams, validate_params
+from metaswarm.base.params import Configured
 from metaswarm.core.state import RunContext, SwarmState
 
 
-class Operator:
+class Operator(Configured):
     """Base class of operators.
 
     Subclasses set ``name`` (registry name), ``description`` (one line) and ``Params`` (a
@@ -31,9 +29,7 @@ class Operator:
     the hot path also use no per-individual Python loop (a review matter: no test can see it).
     """
 
-    name: ClassVar[str] = ""
-    description: ClassVar[str] = ""
-    Params: ClassVar[type[BaseModel]] = NoParams
+    configured_as: ClassVar[str] = "operator"
     #: State fields this operator reads beyond the standard ones (``X``, ``costs``, ``best_x``,
     #: ``best_cost``, ``iteration``, ``evaluations``). A pipeline in which no earlier step (or
     #: any operator's ``setup``) provides them is rejected when it is built.
@@ -62,9 +58,6 @@ class Operator:
     #: State fields ``setup`` returns (available from the first iteration on).
     setup_provides: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, **params: Any):
-        self.params = validate_params(self.Params, params, f"operator '{self.name or type(self).__name__}'")
-
     def setup(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any] | None:
         """Fields to add once, after the initial population is evaluated (e.g. personal bests)."""
         return None
@@ -72,13 +65,3 @@ class Operator:
     def step(self, state: SwarmState, ctx: RunContext) -> Mapping[str, Any]:
         """Return the new values of the fields this step changes (e.g. ``{"X": ..., "V": ...}``)."""
         raise NotImplementedError
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
-        return f"{type(self).__name__}({args})"
-
-    def __eq__(self, other: object) -> bool:
-        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
-
-    def __hash__(self) -> int:
-        return hash((type(self), tuple(self.params.model_dump().items())))
