@@ -141,7 +141,7 @@ def test_warm_start_puts_the_previous_plan_into_the_first_population():
     assert np.allclose(first[0], row) and np.allclose(first[:3], row)   # ceil(0.3 · 10) rows, no jitter
     assert not np.allclose(first[3], row)
     r = warm_started(ALG.build(), row, share=0.3, jitter=0.0).run(p, None, 1)
-    assert r.best_cost <= p.evaluate(row[None])[0]
+    assert r.best_cost <= p.total(row[None])[0]
 
 
 # ------------------------------------------------------------------------------------- the loop

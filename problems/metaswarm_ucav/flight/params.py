@@ -32,6 +32,7 @@ class FlightParams(Params):
     certify_flown: bool = Field(True, description="the plans' cost also counts the fillet arcs the UCAV flies below the terrain (flight/clearance.py)")
     adopt: Literal["rule", "always"] = Field("rule", description="rule: a replan is flown only when the constraint method judges it better than the current route; always: every replan is flown")
     adopt_method: str = Field("feasibility", description="constraint method of that judgement (metaswarm.constraints: feasibility, penalty, epsilon, stochastic_ranking)")
+    constraint_handling: str | None = Field(None, description="constraint method of each plan's search (feasibility, penalty, epsilon, stochastic_ranking; C5-C8); None: the paper's penalty in its per-constraint form (C4)")
     lead_halvings: int = Field(3, ge=0, le=20, description="the lead ℓ is halved up to this many times until Q → H is certified clear of the terrain")
     seed_raises: int = Field(6, ge=0, le=64, description="warm-start seed repair: altitudes raised by k·(z_max − z_min)/16, k = 1 … this, the best by the constraint method kept")
     uavs: int = Field(1, ge=1, le=16, description="UCAVs in the same world, planned by priority (flight/team.py)")
@@ -52,13 +53,13 @@ class FlightParams(Params):
             raise ValueError("give a budget per plan: budget (evaluations) or budget_ms (milliseconds), or both")
         return self
 
-    @field_validator("adopt_method")
+    @field_validator("adopt_method", "constraint_handling")
     @classmethod
-    def _known_method(cls, v: str) -> str:
+    def _known_method(cls, v: str | None) -> str | None:
         from metaswarm.constraints import BUILTIN_METHODS
 
         names = [m.name for m in BUILTIN_METHODS]
-        if v not in names:
+        if v is not None and v not in names:
             raise ValueError(f"unknown constraint method '{v}'; known: {', '.join(names)}")
         return v
 

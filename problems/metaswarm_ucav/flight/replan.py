@@ -16,7 +16,10 @@ and if it is still not clear the cost counts it below the terrain, as any other 
 **What is flown.** With ``certify_flown`` the plan's cost also counts the fillet arcs of its
 smoothed path below the terrain (:mod:`.clearance`), in the form of ``C_collision`` (Eq. 11):
 ``P + L_under,arcs / L_traj`` when ``L_under,arcs > 0`` (:func:`flown_penalty`), so that the
-planner's certificate covers what the UCAV flies. :func:`verdicts` gives each row the
+planner's certificate covers what the UCAV flies. Like the scenario's own three terms, it is an
+inequality constraint of the plan (:func:`flown_constraints`, spec C4), with a team's separation
+and the vehicle limits: the paper's penalty ranks plans by default, and a flight's
+``constraint_handling`` may name another method. :func:`verdicts` gives each row the
 ``(objective, violation)`` pair by which a flight compares plans under its constraint method.
 
 **The decision vector** of :class:`ReplanProblem` is that of Section 2.3 on the segment
@@ -35,6 +38,7 @@ from pydantic import Field
 
 from metaswarm import EVALUATE, Operator, Pipeline, Problem
 from metaswarm.base.params import Params
+from metaswarm.constraints import Evaluation, Penalty
 
 from ..cost import cost_model
 from ..problem import Polyline, UcavProblem
@@ -145,21 +149,54 @@ def separation_penalty(scenario: Scenario, separation, W: np.ndarray) -> np.ndar
     return np.where(short > 0, scenario.penalty + short, 0.0)
 
 
-class FlownUcavProblem(UcavProblem):
-    """The take-off plan: :class:`UcavProblem` whose cost also counts the fillet arcs below the
-    terrain (:func:`flown_penalty`) with ``certify_flown``, and a team's separation (``separation``)."""
+#: The constraints a plan adds to the three of the scenario (C4), in this order: the fillet arcs
+#: below the terrain (or below ``min_height``), a team's separation, the climb and dive limits.
+FLOWN_CONSTRAINT_KEYS = ("arcs_under", "separation", "climb")
 
-    certify_flown = True
-    separation = None
-    limits = None        # the flight's FlightParams: min_height, max_climb, max_dive
-    #: the flown terms (arcs, separation, vehicle limits) are folded into the cost in the paper's
-    #: penalty form, so this problem's batch is plain costs (C1: no constraint values)
-    n_ieq = 0
-    n_eq = 0
-    constraint_handling = None
 
-    def evaluate(self, X: np.ndarray) -> np.ndarray:
+def flown_constraints(scenario: Scenario, W: np.ndarray, sample_step: float, *, certify_flown: bool,
+                      separation=None, limits=None) -> np.ndarray:
+    """``(n, 3)`` constraint values (met when ``<= 0``) of the polylines ``W``, columns
+    :data:`FLOWN_CONSTRAINT_KEYS`: ``L_under,arcs / L_traj`` (with ``certify_flown`` or
+    ``min_height > 0``), the separation shortfall, the climb/dive excess. Added to the cost in the
+    paper's penalty form, ``P + g_j`` per violated column, they are :func:`flown_penalty`,
+    :func:`separation_penalty` and :func:`vehicle_penalty`."""
+    n = W.shape[0]
+    G = np.zeros((n, 3))
+    h = 0.0 if limits is None else limits.min_height
+    if certify_flown or h > 0:
+        under = arcs_under(scenario, W, sample_step, h)
+        L = np.linalg.norm(np.diff(W, axis=1), axis=2).sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            G[:, 0] = np.where(under > 0, under / L, 0.0)
+    if separation is not None:
+        G[:, 1] = np.maximum(separation.shortfall(W), 0.0)
+    if limits is not None and (limits.max_climb is not None or limits.max_dive is not None):
+        G[:, 2] = climb_violation(W, limits.max_climb, limits.max_dive)
+    return G
+
+
+class _FlownConstraints:
+    """The constrained form (C1, C4) of a plan's problem: the objective ``C_length + C_altitude +
+    C_danger`` and six inequality constraints, the scenario's three
+    (:data:`~metaswarm_ucav.cost.CONSTRAINT_KEYS`) then :data:`FLOWN_CONSTRAINT_KEYS`. The default
+    method is the paper's penalty in its per-constraint form, so a plan ranks by
+    :meth:`total` bit for bit unless the flight names another method (``constraint_handling``)."""
+
+    n_ieq = 6
+    penalty_form = "constraint"
+
+    def evaluate(self, X: np.ndarray) -> Evaluation:
         W = self.polylines(X)
+        objective, G = self.cost.constrained(W, self.sample_step)
+        flown = flown_constraints(self.scenario, W, self.sample_step, certify_flown=self.certify_flown,
+                                  separation=self.separation, limits=self.limits)
+        return Evaluation(objective, np.concatenate([G, flown], axis=1))
+
+    def total(self, X) -> np.ndarray:
+        """The penalised cost of each row: Eq. (2) plus :func:`flown_penalty`,
+        :func:`separation_penalty` and :func:`vehicle_penalty`."""
+        W = self.polylines(np.atleast_2d(np.asarray(X, dtype=float)))
         F = self.cost.total(W, self.sample_step)
         h = 0.0 if self.limits is None else self.limits.min_height
         if self.certify_flown or h > 0:
@@ -167,7 +204,17 @@ class FlownUcavProblem(UcavProblem):
         return F + separation_penalty(self.scenario, self.separation, W) + vehicle_penalty(self.scenario, W, self.limits)
 
 
-class ReplanProblem(Problem):
+class FlownUcavProblem(_FlownConstraints, UcavProblem):
+    """The take-off plan: :class:`UcavProblem` whose constraints also hold the fillet arcs below
+    the terrain with ``certify_flown``, a team's separation (``separation``) and the vehicle
+    limits (``limits``, the flight's FlightParams: min_height, max_climb, max_dive)."""
+
+    certify_flown = True
+    separation = None
+    limits = None
+
+
+class ReplanProblem(_FlownConstraints, Problem):
     """The rest of the route from ``Q`` with heading ``h`` (see the module docstring).
 
     ``lead`` decodes the decision vector (a :class:`UcavProblem` from ``H``); ``cost`` is the
@@ -193,6 +240,8 @@ class ReplanProblem(Problem):
         self.scenario = belief
         self.sample_step = float(sample_step)
         self.cost = cost_model(belief)
+        self.penalty_factor = float(belief.penalty)
+        self.constraint_handling = Penalty()
 
     @property
     def waypoint_count(self) -> int:
@@ -207,14 +256,6 @@ class ReplanProblem(Problem):
 
     def decode(self, x) -> Polyline:
         return Polyline(self.polylines(np.asarray(x, dtype=float).reshape(1, -1))[0])
-
-    def evaluate(self, X: np.ndarray) -> np.ndarray:
-        W = self.polylines(X)
-        F = self.cost.total(W, self.sample_step)
-        h = 0.0 if self.limits is None else self.limits.min_height
-        if self.certify_flown or h > 0:
-            F = F + flown_penalty(self.scenario, W, self.sample_step, h)
-        return F + separation_penalty(self.scenario, self.separation, W) + vehicle_penalty(self.scenario, W, self.limits)
 
     def terms(self, X):
         return self.cost.terms(self.polylines(np.atleast_2d(np.asarray(X, dtype=float))), self.sample_step)

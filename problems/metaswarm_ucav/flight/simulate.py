@@ -204,6 +204,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
     termination = TerminationSpec(evaluations=params.budget, seconds=seconds).build()
     take_off = TerminationSpec(evaluations=params.initial_budget or params.budget, seconds=seconds).build()
     T = scenario.target_point
+    plan_method = None if params.constraint_handling is None else method_named(params.constraint_handling)
     rule = method_named(params.adopt_method).make_rule(
         _RuleContext(scenario.penalty), np.random.default_rng(np.random.SeedSequence([int(seed), 2**31 - 1])))
 
@@ -214,7 +215,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         problem = plan_problem(scenario, zones, scenario.start_point, None, 0.0, params)
         optimizer = algorithm.build(registry)
         try:
-            optimizer.run(problem, TerminationSpec(evaluations=1).build(), 0)
+            optimizer.run(problem, TerminationSpec(evaluations=1).build(), 0, constraint_handling=plan_method)
         except ConfigError:
             pass
         problem.terms(0.5 * (problem.lower + problem.upper))
@@ -260,12 +261,15 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
             rows, seed_info, extra = seed_rows(problem, previous)
             warm_started(optimizer, rows[:1], share=params.warm_share, jitter=params.warm_jitter)
         t0 = time.perf_counter()
-        result = optimizer.run(problem, termination if k else take_off, plan_seed(seed, k))
+        result = optimizer.run(problem, termination if k else take_off, plan_seed(seed, k),
+                               constraint_handling=plan_method)
         wall_ms = 1000.0 * (time.perf_counter() - t0)
         W = problem.decode(result.best_x).waypoints
         sm = smooth_path(W, min_turn_radius=scenario.ucav.min_turn_radius, speed=speed, spacing=0.25)
         terms = problem.terms(result.best_x)
-        plan = Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), float(result.best_cost),
+        # the predicted cost is the paper's penalised cost (Eq. 2 with the flown terms) under every method
+        cost = float(result.best_cost) if plan_method is None else float(problem.total(result.best_x)[0])
+        plan = Plan(k, t, reason, Q.copy(), W, result.best_x.copy(), cost,
                     float(terms.L_inside[0]), int(result.evaluations) + extra, wall_ms, zones, sm,
                     None if heading is None else np.asarray(heading, dtype=float), float(flown),
                     lead=getattr(problem, "lead_distance", None), seed=seed_info)
