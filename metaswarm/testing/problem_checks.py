@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from metaswarm.constraints.model import Evaluation, as_evaluation
+from metaswarm.constraints.model import Evaluation, as_evaluation, violation
 from metaswarm.core.problem import Problem
 from metaswarm.testing._checks import conformance_check
 from metaswarm.testing._support import _sample_and_polish
@@ -132,6 +132,33 @@ def check_batch_order(name, problem, n: int = 16, seed: int = 0, batch: int = 30
     )
 
 
+#: A constrained problem's point is feasible for the optimum checks when its violation (C2) is at most this.
+FEASIBILITY_TOLERANCE = 1e-8
+
+
+def _feasible_costs(problem: Problem, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(costs, violation)`` of the rows of ``X``: for a problem that declares constraints (C1) the
+    objective and the violation of C2, else the costs and zeros."""
+    value = problem.evaluate(X)
+    if not (problem.n_ieq or problem.n_eq):
+        f = np.asarray(value, dtype=float)
+        return f, np.zeros(f.shape)
+    ev = as_evaluation(value, X.shape[0], problem.n_ieq, problem.n_eq, where=f"problem '{problem.name}': evaluate")
+    return np.asarray(ev.costs, dtype=float), violation(ev)
+
+
+class _FeasibleView:
+    """A problem's box and, as its cost, the objective of the feasible rows (``inf`` elsewhere):
+    what a constrained optimum must not be beaten on."""
+
+    def __init__(self, problem: Problem):
+        self.problem, self.lower, self.upper = problem, problem.lower, problem.upper
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        f, v = _feasible_costs(self.problem, X)
+        return np.where(v <= FEASIBILITY_TOLERANCE, f, np.inf)
+
+
 def _tolerance(problem) -> float:
     """One millionth of the cost scale (at least 1e-6)."""
     return 1e-6 * max(1.0, abs(problem.optimum_cost))
@@ -139,12 +166,17 @@ def _tolerance(problem) -> float:
 
 @conformance_check("problem", needs=("known_optimum",))
 def check_optimum_has_stated_cost(name, problem):
-    """The stated optimum lies in the box and costs the stated optimum cost (within a millionth of the scale)."""
+    """The stated optimum lies in the box and costs the stated optimum cost (within a millionth of the
+    scale); for a problem that declares constraints it is feasible and its objective is that cost."""
     lo, hi = _box(problem)
     x_opt = np.asarray(problem.optimum_x, dtype=float)
     assert x_opt.shape == (problem.dimension,), f"problem '{name}': optimum_x has shape {x_opt.shape}"
     assert np.all((x_opt >= lo) & (x_opt <= hi)), f"problem '{name}': the known optimum lies outside the bounds"
-    value = float(problem.evaluate(x_opt[None])[0])
+    f, v = _feasible_costs(problem, x_opt[None])
+    assert v[0] <= FEASIBILITY_TOLERANCE, (
+        f"problem '{name}': the known optimum is infeasible (violation {float(v[0])!r})"
+    )
+    value = float(f[0])
     assert abs(value - problem.optimum_cost) <= _tolerance(problem), (
         f"problem '{name}': cost at the known optimum is {value!r}, expected {problem.optimum_cost!r}"
     )
@@ -152,7 +184,8 @@ def check_optimum_has_stated_cost(name, problem):
 
 @conformance_check("problem", needs=("known_optimum",))
 def check_optimum_not_beaten(name, problem, n: int = 16, seed: int = 0):
-    """No point of a seeded search of the box beats the stated optimum cost by more than the tolerance.
+    """No point of a seeded search of the box beats the stated optimum cost by more than the tolerance
+    (no feasible point, for a problem that declares constraints).
 
     The search: ``n`` uniform points, then a few hundred to a few thousand more, and a pattern
     search (vectorised, a few dozen rounds) from the best of them and from the stated optimum
@@ -160,11 +193,12 @@ def check_optimum_not_beaten(name, problem, n: int = 16, seed: int = 0):
     """
     tol = _tolerance(problem)
     rng = np.random.default_rng(seed)
-    f = problem.evaluate(_uniform(problem, rng, n))
+    feasible = _FeasibleView(problem)
+    f = feasible.evaluate(_uniform(problem, rng, n))
     assert np.all(np.nan_to_num(f, nan=np.inf) >= problem.optimum_cost - tol), (
-        f"problem '{name}': a random point beats the known optimum"
+        f"problem '{name}': a random {'feasible ' if problem.n_ieq or problem.n_eq else ''}point beats the known optimum"
     )
-    x_found, f_found = _sample_and_polish(problem, rng, extra_starts=np.asarray(problem.optimum_x, dtype=float)[None])
+    x_found, f_found = _sample_and_polish(feasible, rng, extra_starts=np.asarray(problem.optimum_x, dtype=float)[None])
     assert f_found >= problem.optimum_cost - tol, (
         f"problem '{name}': the stated optimum {problem.optimum_cost!r} is not the minimum: sampling and a "
         f"local search found {f_found!r} (at {np.array2string(x_found, precision=4, threshold=8)})"

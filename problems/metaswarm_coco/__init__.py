@@ -41,9 +41,7 @@ def metaswarm_problems():
             "bbob-constrained", _build_constrained, BbobConstrainedParams,
             "COCO bbob-constrained suite: function 1-54 (9 objectives x 6 numbers of linear constraints), "
             "instance, dim in 2,3,5,10,20,40 (cocoex; target f_opt)",
-            # no examples for metaswarm.testing's problem checks: they compare plain costs and do not take a
-            # constrained Evaluation yet; tests/test_coco_constrained.py checks the same properties
-            examples=(),
+            examples=({"function": 1, "dim": 2}, {"function": 20, "instance": 2, "dim": 3}),
         ),
     ]
 

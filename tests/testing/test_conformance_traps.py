@@ -196,6 +196,38 @@ def test_trap_e_stated_optimum_that_is_not_the_best_point_fails():
         run(params["two_wells-check_optimum_not_beaten"])
 
 
+class HalfPlaneSphere(Problem):
+    """``min |x|²`` subject to ``x_1 ≥ 1`` (``g = 1 − x_1 ≤ 0``): the constrained optimum is
+    ``(1, 0, …)`` with cost 1; the unconstrained one, the origin, is infeasible."""
+
+    name = "half_plane_sphere"
+    n_ieq = 1
+
+    def __init__(self, optimum_x, optimum_cost, d=3):
+        super().__init__([-2.0] * d, [2.0] * d, optimum_cost=optimum_cost, optimum_x=optimum_x)
+
+    def evaluate(self, X):
+        from metaswarm.constraints import Evaluation
+
+        return Evaluation(np.sum(X**2, axis=1), (1.0 - X[:, :1]))
+
+
+def test_a_constrained_problem_is_checked_on_its_feasible_points():
+    right = params_of([HalfPlaneSphere([1.0, 0.0, 0.0], 1.0)])
+    for check in ("check_optimum_has_stated_cost", "check_optimum_not_beaten", "check_costs_shape_and_dtype",
+                  "check_batch_matches_rows"):
+        run(right[f"half_plane_sphere-{check}"])
+    infeasible = params_of([HalfPlaneSphere([0.0, 0.0, 0.0], 0.0)])
+    with pytest.raises(AssertionError, match=r"^check_optimum_has_stated_cost: problem 'half_plane_sphere': the known "
+                                             r"optimum is infeasible \(violation 1.0\)"):
+        run(infeasible["half_plane_sphere-check_optimum_has_stated_cost"])
+    beaten = params_of([HalfPlaneSphere([1.5, 0.0, 0.0], 2.25)])
+    run(beaten["half_plane_sphere-check_optimum_has_stated_cost"])
+    with pytest.raises(AssertionError, match=r"^check_optimum_not_beaten: problem 'half_plane_sphere': the stated "
+                                             r"optimum 2.25 is not the minimum"):
+        run(beaten["half_plane_sphere-check_optimum_not_beaten"])
+
+
 # ------------------------------------------------------------------------------------- the layout
 def test_ids_name_the_object_and_the_check_and_tags_choose_the_checks():
     ids = set(params_of(["pso", "clip", "sphere"]))
