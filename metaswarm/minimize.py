@@ -338,8 +338,9 @@ def default_algorithm(dimension: int, constrained: bool = False) -> str:
     """The algorithm ``minimize`` picks when none is named: ``cmaes`` (IPOP-CMA-ES with pycma's
     bound handling) up to :data:`CMAES_MAX_DIMENSION`, ``jade`` above it (a generation costs
     ``O(n d)`` there, against CMA-ES's ``O(d²)`` sampling and ``O(d³)`` eigendecompositions),
-    and ``jade`` under constraints, whose selection ranks rows by the run's comparison rule (C9)
-    where ``cmaes`` ranks offspring by cost alone."""
+    and ``jade`` under constraints: both rank rows by the run's comparison rule (C9), but with an
+    optimum on a constraint's boundary IPOP-CMA-ES's restarts do not meet the convergence test
+    and spend the whole budget (``benchmarks/bench_minimize_constrained.py``), where JADE converges."""
     if constrained or dimension > CMAES_MAX_DIMENSION:
         return "jade"
     return "cmaes"
