@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 from pydantic import ValidationError
 
-from metaswarm.base.errors import MAX_ECHO, MetaswarmError, format_validation_error, shorten
+from metaswarm.base.errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
 from metaswarm.registry.entries import Command
 from metaswarm.registry.manager import CORE_PLUGIN, DeclaredEntry
 from metaswarm.tools.cliargs import SuggestingArgumentParser, closest, print_interrupt
@@ -73,12 +73,34 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
     return parser
 
 
+def check_command_environment() -> None:
+    """Refuse, before any command starts, an invalid ``METASWARM_*`` variable
+    (:func:`~metaswarm.base.limits.check_environment`) and a name in ``METASWARM_DISABLE_PLUGINS``
+    that is no installed plugin's (a typo there would disable nothing; the library only warns)."""
+    from metaswarm.base.limits import check_environment
+    from metaswarm.registry.manager import ENTRY_POINT_GROUP, SKIP_VARIABLE, unknown_skipped_plugins
+
+    check_environment()
+    if not os.environ.get(SKIP_VARIABLE, "").strip():
+        return
+    from importlib.metadata import entry_points
+
+    installed = sorted({ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)})
+    unknown = unknown_skipped_plugins(installed)
+    if unknown:
+        names = ", ".join(repr(shorten(n, 40)) for n in unknown[:10])
+        raise ConfigError(f"environment variable {SKIP_VARIABLE} names {names}, which "
+                          f"{'is no installed plugin' if len(unknown) == 1 else 'are no installed plugins'}; "
+                          f"installed: {', '.join(installed)}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``metaswarm`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         from metaswarm.registry import get_registry
 
+        check_command_environment()
         parser = build_parser(commands_for(get_registry(), argv))
         try:
             args = parser.parse_args(argv)

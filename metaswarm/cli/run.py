@@ -12,10 +12,11 @@ from pydantic import ValidationError
 
 from metaswarm.registry.entries import Command
 from metaswarm.tools.cliargs import (
-    InterruptSummary, UsageError, add_out_options, add_quiet_option, add_seed_option, add_set_option, assignments,
+    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, add_seed_option, add_set_option, assignments,
     check_out_dir, command_line, on_interrupt, positive_int, resolve_seed, seed_note,
 )
 from metaswarm.tools.progress import end_run, iteration_log, run_progress
+from metaswarm.tools.sizing import run_work
 from metaswarm.base.errors import ConfigError, format_validation_error
 
 
@@ -23,6 +24,7 @@ PROG = "metaswarm"
 
 def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, metavar="FILE", help="run file (TOML or JSON): problem, algorithm (named or composed), termination, seed; the options below override it")
+    add_allow_module_option(p)
     p.add_argument("--problem", metavar="NAME", help="registered problem (see 'metaswarm list'), or your function as module:function (with --problem-set bounds=...)")
     p.add_argument("--algorithm", metavar="NAME", help="registered algorithm (see 'metaswarm list')")
     p.add_argument("--problem-set", action="append", metavar="K=V", help="problem parameter, e.g. dim=10 (repeatable)")
@@ -54,7 +56,7 @@ def run_spec_from_args(args: argparse.Namespace):
     from metaswarm.tools.config import RunSpec, algorithm_spec, load_run_spec
 
     if args.config is not None:
-        base = load_run_spec(args.config).model_dump(mode="python")
+        base = load_run_spec(args.config, allowed_modules=args.allow_module or ()).model_dump(mode="python")
         algorithm = base["algorithm"]
         problem = base["problem"]
         term = base["termination"]
@@ -105,6 +107,7 @@ def _run_run(args: argparse.Namespace) -> int:
     problem = spec.problem.build(registry)
     optimizer = spec.algorithm.build(registry)
     termination = spec.termination.build()
+    run_work(optimizer, problem, args.eval_workers, termination)  # sized before any work (metaswarm.tools.sizing)
     if args.out is not None:
         check_out_dir(args.out, ["result.json"], args.overwrite)
 

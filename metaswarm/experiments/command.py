@@ -13,7 +13,9 @@ import argparse
 import shlex
 from pathlib import Path
 
-from metaswarm.tools.cliargs import InterruptSummary, UsageError, add_out_options, add_quiet_option, on_interrupt
+from metaswarm.tools.cliargs import (
+    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, on_interrupt,
+)
 from metaswarm.tools.cliargs import positive_int as _positive_int
 from metaswarm.registry.entries import Command
 from metaswarm.base.errors import ConfigError
@@ -28,6 +30,7 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
                    help="run on Dask distributed: a scheduler address (tcp://host:8786) or 'local' for a LocalCluster")
     p.add_argument("--resume", action="store_true",
                    help="keep the sound records already in --out and do only the missing or corrupt runs")
+    add_allow_module_option(p)
     add_quiet_option(p)
 
 
@@ -58,8 +61,12 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     """Load, validate, run (what is missing), and report. Shared by both commands."""
     from metaswarm.experiments import run_and_report
     from metaswarm.experiments.spec import load_experiment
+    from metaswarm.tools.sizing import count_work, experiment_work
 
-    experiment = load_experiment(spec_path)
+    experiment = load_experiment(spec_path, allowed_modules=args.allow_module or ())
+    experiment_work(experiment, quick=quick, runs=args.runs)  # sized before any run is planned
+    if args.workers is not None:
+        count_work(args.workers, "--workers", "the experiment")
     if args.dask is not None and not args.dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     out = args.out if args.out is not None else default_out
@@ -92,6 +99,8 @@ def _command_line(name: str, target: str | None, args: argparse.Namespace, extra
         value = getattr(args, flag, None)
         if value is not None:
             parts += [f"--{flag}", str(value)]
+    for name in getattr(args, "allow_module", None) or ():
+        parts += ["--allow-module", name]
     if args.resume:
         parts.append("--resume")
     return shlex.join(parts)

@@ -3,17 +3,19 @@
 Every command that runs something (``run``, ``experiment``, ``reproduce``, ``coco``, ``fly``)
 builds its command line from these helpers, so that one flag means one thing everywhere:
 
-========================  =========================================================================
-:func:`add_set_option`    ``--set K=V`` (repeatable): an algorithm hyperparameter
-:func:`add_out_options`   ``--out DIR`` and ``--overwrite``; :func:`check_out_dir` refuses to replace
-                          an earlier run's files unless ``--overwrite`` is given
-:func:`add_seed_option`   ``--seed S``; :func:`resolve_seed` draws one when none is given, and
-                          :func:`seed_note` is the sentence that reports it
-:func:`add_quiet_option`  ``--quiet``: no progress report on stderr (``--verbose`` where a command
-                          has a per-iteration log)
-:func:`on_interrupt`      Ctrl-C: what was reached, what was kept, the command that continues;
-                          the ``metaswarm`` entry point prints it and exits with code 130
-========================  =========================================================================
+================================  =========================================================================
+:func:`add_set_option`            ``--set K=V`` (repeatable): an algorithm hyperparameter
+:func:`add_out_options`           ``--out DIR`` and ``--overwrite``; :func:`check_out_dir` refuses to replace
+                                  an earlier run's files unless ``--overwrite`` is given
+:func:`add_seed_option`           ``--seed S``; :func:`resolve_seed` draws one when none is given, and
+                                  :func:`seed_note` is the sentence that reports it
+:func:`add_quiet_option`          ``--quiet``: no progress report on stderr (``--verbose`` where a command
+                                  has a per-iteration log)
+:func:`add_allow_module_option`   ``--allow-module NAME`` (repeatable): a module whose functions the
+                                  run or experiment file may name (the trust model of docs/experiments.md)
+:func:`on_interrupt`              Ctrl-C: what was reached, what was kept, the command that continues;
+                                  the ``metaswarm`` entry point prints it and exits with code 130
+================================  =========================================================================
 
 :class:`SuggestingArgumentParser` is the parser of every command: abbreviations of long options
 are refused (``--iter`` is not ``--iterations``), and a misspelled subcommand, option or choice
@@ -36,8 +38,9 @@ from typing import Any
 from metaswarm.base.errors import UsageError  # also the CLI's: an inconsistent command line (neither --config nor --problem)
 
 __all__ = [
-    "EXIT_INTERRUPTED", "Interrupted", "InterruptSummary", "SuggestingArgumentParser", "UsageError", "add_out_options",
-    "add_quiet_option", "add_seed_option", "add_set_option", "assignments", "check_out_dir", "closest",
+    "EXIT_INTERRUPTED", "Interrupted", "InterruptSummary", "SuggestingArgumentParser", "UsageError",
+    "add_allow_module_option", "add_out_options", "add_quiet_option", "add_seed_option", "add_set_option",
+    "assignments", "check_out_dir", "closest",
     "command_line", "nonnegative_int", "on_interrupt", "positive_int", "print_interrupt", "resolve_seed", "seed_note",
 ]
 
@@ -154,6 +157,17 @@ def add_quiet_option(parser: argparse.ArgumentParser, *, verbose: str | None = N
     if verbose:
         group.add_argument("--verbose", action="store_true", help=verbose)
     group.add_argument("--quiet", action="store_true", help="no progress report on stderr")
+
+
+def add_allow_module_option(parser: argparse.ArgumentParser) -> None:
+    """``--allow-module NAME`` (repeatable; ``args.allow_module``, a list of names or ``None``): the
+    modules besides those next to the file whose ``module:function`` a run or experiment file may
+    name; pass them as ``allowed_modules=`` to :func:`~metaswarm.tools.config.load_run_spec` or
+    :func:`~metaswarm.experiments.spec.loading.load_experiment` (``METASWARM_ALLOW_MODULES`` adds to them)."""
+    parser.add_argument("--allow-module", action="append", metavar="NAME", dest="allow_module",
+                        help="let the file name functions of module (or package) NAME, repeatable: a run or "
+                             "experiment file is data, and names only registered plugins and modules in its own "
+                             "folder unless a module is allowed here or in METASWARM_ALLOW_MODULES (docs/experiments.md)")
 
 
 def resolve_seed(seed: int | None) -> tuple[int, bool]:

@@ -11,7 +11,8 @@ it; a value that is no size at all (zero, negative, NaN, inf) is a
 command                    call before any work
 =========================  =====================================================================
 every command              :func:`metaswarm.base.limits.check_environment`
-``run``                    :func:`run_work` (with ``--eval-workers``: ``workers``)
+``run``                    :func:`run_work` (with ``--eval-workers``: ``workers``; with the
+                           termination: the convergence history, :func:`history_work`)
 ``experiment``,            :func:`experiment_work` (after loading the file, with ``--runs`` and
 ``reproduce``              ``--quick``)
 ``coco``                   :func:`index_ranges` for ``--dims``/``--functions``/``--instances``,
@@ -29,7 +30,11 @@ import re
 from typing import Any
 
 from metaswarm.base.errors import ConfigError, LimitError, shorten
-from metaswarm.base.limits import check_memory, check_run_memory, check_runs, limit
+from metaswarm.base.limits import check_memory, check_run_memory, check_runs, limit, population_size_of
+
+#: Bytes one iteration adds to a run's convergence history (iteration, evaluations and best cost,
+#: each a Python object in a list: :class:`~metaswarm.core.ledger.Ledger`), counted generously.
+HISTORY_BYTES_PER_ITERATION = 96
 
 
 def _positive(value: Any, option: str) -> float:
@@ -85,9 +90,34 @@ def experiment_work(experiment, *, quick: bool = False, runs: int | None = None)
     return total
 
 
-def run_work(optimizer, problem, workers: int | None = None) -> None:
-    """A run's swarm must fit in memory (``METASWARM_MAX_MEMORY_MB``), once per evaluation worker too."""
+def history_work(iterations: int | None, evaluations: int | None, population_size: int | None = None, *,
+                 options: tuple[str, str] = ("--iterations", "--evaluations"), what: str = "the run") -> float:
+    """Estimated bytes of a run's convergence history (one point per iteration), at most
+    ``METASWARM_MAX_MEMORY_MB``: ``iterations`` points, or under an evaluation budget about
+    ``evaluations / population_size`` (one point per evaluation when the population is unknown).
+    A budget of 10**12 iterations is refused here, before the run starts, not hours later.
+    ``options`` name the two budgets in the message."""
+    per_iteration = population_size if isinstance(population_size, int) and population_size > 0 else 1
+    counts = [float(n) for n in (iterations,) if n is not None]
+    counts += [math.ceil(float(evaluations) / per_iteration)] if evaluations is not None else []
+    if not counts:
+        return 0.0
+    points = min(counts)
+    by_iterations = iterations is not None and points == float(iterations)
+    option, budget = (options[0], iterations) if by_iterations else (options[1], evaluations)
+    nbytes = points * HISTORY_BYTES_PER_ITERATION
+    check_memory(nbytes, f"{option} {budget:,}: the convergence history of {what} ({points:,.0f} iterations)")
+    return nbytes
+
+
+def run_work(optimizer, problem, workers: int | None = None, termination=None) -> None:
+    """A run's swarm must fit in memory (``METASWARM_MAX_MEMORY_MB``), and its convergence history
+    under ``termination`` (:func:`history_work`); ``workers`` (``--eval-workers``) is a count of work."""
     check_run_memory(optimizer, problem)
+    if termination is not None:
+        from metaswarm.core.termination import limits
+
+        history_work(*limits(termination), population_size_of(optimizer))
     if workers is not None:
         count_work(workers, "--eval-workers", "the run")
 
@@ -99,7 +129,11 @@ def interval_work(interval: Any, option: str, *, span: float, what: str = "the c
     steps = max(1, math.ceil(float(span) / step)) if math.isfinite(span / step) else math.inf
     if steps == math.inf:
         raise ConfigError(f"{option} {interval!r} is invalid: too small for a span of {span:g}")
-    return count_work(int(steps), option, what)
+    cap = limit("METASWARM_MAX_RUNS")
+    if steps > cap:
+        raise LimitError(f"{option} {step:g}: {what} would take {steps:,} steps of {step:g} over {span:g}, over the "
+                         f"limit of {cap:,}; give a longer interval, or set METASWARM_MAX_RUNS to allow more")
+    return int(steps)
 
 
 def sample_work(step: Any, option: str, *, length: float, bytes_per_sample: float = 64.0,

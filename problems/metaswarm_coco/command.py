@@ -21,6 +21,8 @@ from .suite import CocoSuite, load_suite, parse_algorithms, parse_indices
 
 #: Suite files shipped with the plugin, run by name: ``metaswarm coco --suite bbob-paper``.
 BUNDLED = {"bbob-paper": "bbob-paper.toml"}
+#: The highest instance number ``--instances`` accepts.
+MAX_INSTANCE = 10_000
 
 
 def bundled_suite_path(name: str):
@@ -73,13 +75,17 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
         if not args.algorithms:
             raise ConfigError("give at least one ALGORITHM (e.g. metaswarm coco cmaes) or --suite FILE")
         suite = CocoSuite(algorithms=parse_algorithms(named, "command line"))
+    from metaswarm.tools.sizing import coco_work, index_ranges
+
     changes = {}
+    # index_ranges checks each range against its bounds before expanding it (1-10**12 is refused at once)
     if args.dims is not None:
-        changes["dims"] = parse_indices(args.dims, "--dims", BBOB_DIMENSIONS)
+        dims = index_ranges(args.dims, "--dims", high=max(BBOB_DIMENSIONS))
+        changes["dims"] = parse_indices(list(dims), "--dims", BBOB_DIMENSIONS)
     if args.functions is not None:
-        changes["functions"] = parse_indices(args.functions, "--functions", high=24)
+        changes["functions"] = index_ranges(args.functions, "--functions", high=24)
     if args.instances is not None:
-        changes["instances"] = parse_indices(args.instances, "--instances", high=10_000)
+        changes["instances"] = index_ranges(args.instances, "--instances", high=MAX_INSTANCE)
     if args.budget_multiplier is not None:
         if not (args.budget_multiplier > 0 and args.budget_multiplier < 1e9):
             raise ConfigError(f"--budget-multiplier {args.budget_multiplier:g} is invalid: must be > 0")
@@ -88,7 +94,9 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
         if args.seed < 0:
             raise ConfigError(f"--seed {args.seed} is invalid: must be >= 0")
         changes["seed"] = args.seed
-    return dataclasses.replace(suite, **changes)
+    suite = dataclasses.replace(suite, **changes)
+    coco_work(len(suite.algorithms), suite.dims, suite.functions, suite.instances)
+    return suite
 
 
 def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=False, cocopp=True,
@@ -142,6 +150,10 @@ def _run(args: argparse.Namespace) -> int:
     from metaswarm.tools.cliargs import InterruptSummary, on_interrupt
 
     suite = suite_from_args(args)
+    if args.workers is not None:
+        from metaswarm.tools.sizing import count_work
+
+        count_work(args.workers, "--workers", "the coco suite")
     out = args.out if args.out is not None else Path("results") / ("coco-" + "-".join(slug(l) for l in suite.labels))
     parts = ["metaswarm", "coco", *args.algorithms]
     for flag in ("suite", "dims", "functions", "instances", "budget_multiplier", "seed", "out", "workers", "dask"):

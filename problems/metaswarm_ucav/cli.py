@@ -133,6 +133,11 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError(f"evaluate: problem '{args.problem}' is not a UCAV problem (use ucav-case1, ucav-case2, ucav-case3 or ucav)")
     step = problem.sample_step if args.sample_step is None else args.sample_step
     W = path_from_mapping(problem, read_mapping(args.path), str(args.path))
+    from metaswarm.tools.sizing import sample_work
+
+    length = float(np.sum(np.linalg.norm(np.diff(W, axis=0), axis=1)))
+    sample_work(step, "--sample-step" if args.sample_step is not None else "sample_step", length=length,
+                what="the collision samples of the path")  # sized before the path is sampled
     terms = evaluate_polylines(problem.scenario, W, step).row(0)
     if args.json:
         print(json.dumps({k: json_number(terms[k]) for k in TERM_KEYS}, allow_nan=False))

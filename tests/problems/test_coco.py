@@ -84,7 +84,7 @@ def test_parse_indices(text, expected):
 
 @pytest.mark.parametrize("argv, message", [
     (["coco", "cmaes", "--dims", "7"], "--dims: 7 is not available"),
-    (["coco", "cmaes", "--functions", "0-3"], "out of range"),
+    (["coco", "cmaes", "--functions", "0-3"], "0-3 is outside 1-24"),
     (["coco", "no_such_algorithm"], "no_such_algorithm"),
     (["coco"], "give at least one ALGORITHM"),
     (["coco", "cmaes", "cmaes"], "appears twice"),

@@ -53,6 +53,29 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the measured quantities as one JSON object")
 
 
+def size_flight(problem, optimizer, params, frames: int) -> None:
+    """The work of a flight sized from its options before it starts (:mod:`metaswarm.tools.sizing`):
+    every time step (``--replan-every``, ``check_every``, ``measure_step``, ``separation_step``)
+    against the longest flight :func:`.simulate.fly` allows, ``4 · max_length / speed``; the
+    frames and the UCAVs as counts; and each plan's convergence history under its budget."""
+    from metaswarm.base.limits import population_size_of
+    from metaswarm.tools.sizing import count_work, history_work, interval_work
+
+    horizon = 4.0 * problem.scenario.max_length / problem.scenario.ucav.speed
+    steps = [("--replan-every", params.replan_every), ("--flight-set check_every", params.check_every),
+             ("--flight-set measure_step", params.measure_step),
+             ("--flight-set separation_step", params.separation_step)]
+    for option, step in steps:
+        if step is not None:
+            interval_work(step, option, span=horizon, what="the flight")
+    count_work(frames, "--frames", "the flight's animation")
+    count_work(params.uavs, "--uavs", "the flight")
+    population = population_size_of(optimizer)
+    for option, budget in (("--budget", params.budget), ("--flight-set initial_budget", params.initial_budget)):
+        if budget is not None:
+            history_work(None, budget, population, options=("", option), what="a plan")
+
+
 def _run(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
@@ -84,6 +107,7 @@ def _run(args: argparse.Namespace) -> int:
         params = FlightParams(**values)
     except ValidationError as exc:
         raise ConfigError(format_validation_error("fly", exc)) from None
+    size_flight(problem, algorithm.build(registry), params, args.frames)
     if args.out is not None:
         from metaswarm.tools.cliargs import check_out_dir
 
