@@ -12,7 +12,8 @@ from pydantic import ValidationError
 
 from metaswarm.registry.entries import Command
 from metaswarm.tools.cliargs import (
-    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, add_seed_option, add_set_option, assignments,
+    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, add_seed_option, add_set_option,
+    allowed_modules_of, assignments,
     check_out_dir, command_line, on_interrupt, positive_int, resolve_seed, seed_note,
 )
 from metaswarm.tools.progress import end_run, iteration_log, run_progress
@@ -55,8 +56,9 @@ def run_spec_from_args(args: argparse.Namespace):
     """The :class:`~metaswarm.tools.config.RunSpec` a ``run`` command line describes (all validation here)."""
     from metaswarm.tools.config import RunSpec, algorithm_spec, load_run_spec
 
+    allowed = allowed_modules_of(args)
     if args.config is not None:
-        base = load_run_spec(args.config, allowed_modules=args.allow_module or ()).model_dump(mode="python")
+        base = load_run_spec(args.config, allowed_modules=allowed).model_dump(mode="python")
         algorithm = base["algorithm"]
         problem = base["problem"]
         term = base["termination"]

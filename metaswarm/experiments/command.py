@@ -14,7 +14,8 @@ import shlex
 from pathlib import Path
 
 from metaswarm.tools.cliargs import (
-    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, on_interrupt,
+    InterruptSummary, UsageError, add_allow_module_option, add_out_options, add_quiet_option, allowed_modules_of,
+    on_interrupt,
 )
 from metaswarm.tools.cliargs import positive_int as _positive_int
 from metaswarm.registry.entries import Command
@@ -63,7 +64,7 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     from metaswarm.experiments.spec import load_experiment
     from metaswarm.tools.sizing import count_work, experiment_work
 
-    experiment = load_experiment(spec_path, allowed_modules=args.allow_module or ())
+    experiment = load_experiment(spec_path, allowed_modules=allowed_modules_of(args))
     experiment_work(experiment, quick=quick, runs=args.runs)  # sized before any run is planned
     if args.workers is not None:
         count_work(args.workers, "--workers", "the experiment")

@@ -39,7 +39,7 @@ from metaswarm.base.errors import UsageError  # also the CLI's: an inconsistent 
 
 __all__ = [
     "EXIT_INTERRUPTED", "Interrupted", "InterruptSummary", "SuggestingArgumentParser", "UsageError",
-    "add_allow_module_option", "add_out_options", "add_quiet_option", "add_seed_option", "add_set_option",
+    "add_allow_module_option", "add_out_options", "allowed_modules_of", "add_quiet_option", "add_seed_option", "add_set_option",
     "assignments", "check_out_dir", "closest",
     "command_line", "nonnegative_int", "on_interrupt", "positive_int", "print_interrupt", "resolve_seed", "seed_note",
 ]
@@ -168,6 +168,16 @@ def add_allow_module_option(parser: argparse.ArgumentParser) -> None:
                         help="let the file name functions of module (or package) NAME, repeatable: a run or "
                              "experiment file is data, and names only registered plugins and modules in its own "
                              "folder unless a module is allowed here or in METASWARM_ALLOW_MODULES (docs/experiments.md)")
+
+
+def allowed_modules_of(args: argparse.Namespace) -> tuple[str, ...]:
+    """The names of ``--allow-module`` (:func:`add_allow_module_option`), each checked to be a module
+    name even when the file names no module, so that a typo is never ignored silently."""
+    from metaswarm.core.problem import allowed_modules
+
+    names = tuple(getattr(args, "allow_module", None) or ())
+    allowed_modules(names)
+    return names
 
 
 def resolve_seed(seed: int | None) -> tuple[int, bool]:
