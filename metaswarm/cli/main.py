@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 from pydantic import ValidationError
 
-from metaswarm.base.errors import MAX_ECHO, ConfigError, MetaswarmError, format_validation_error, shorten
+from metaswarm.base.errors import MAX_ECHO, ConfigError, MetaswarmError, UsageError, format_validation_error, shorten
 from metaswarm.registry.entries import Command
 from metaswarm.registry.manager import CORE_PLUGIN, DeclaredEntry
 from metaswarm.tools.cliargs import SuggestingArgumentParser, closest, print_interrupt
@@ -73,6 +73,12 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
     return parser
 
 
+def one_line(message: str) -> str:
+    """``message`` with every character that is not printable escaped (``\\x1e``, ``\\n``), so that a
+    value echoed from the input cannot break the one line of an error message or forge another."""
+    return message if message.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+
+
 def check_command_environment() -> None:
     """Refuse, before any command starts, an invalid ``METASWARM_*`` variable
     (:func:`~metaswarm.base.limits.check_environment`) and a name in ``METASWARM_DISABLE_PLUGINS``
@@ -101,6 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         from metaswarm.registry import get_registry
 
         check_command_environment()
+        for position, word in enumerate(argv, 1):
+            if "\x00" in word:  # no shell can pass one; a path or name holding it is refused by the OS mid-command
+                raise UsageError(f"argument {position} ({shorten(repr(word), 60)}) contains a NUL character")
         parser = build_parser(commands_for(get_registry(), argv))
         try:
             args = parser.parse_args(argv)
@@ -112,13 +121,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.argv = argv  # the command line as given: what an interruption message repeats
         return int(args._command.run(args) or 0)
     except MetaswarmError as exc:
-        print(f"{PROG}: error: {shorten(str(exc), 4 * MAX_ECHO)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(shorten(str(exc), 4 * MAX_ECHO))}", file=sys.stderr)
         return 2
     except MemoryError:
         print(f"{PROG}: error: out of memory; see METASWARM_MAX_MEMORY_MB in docs/experiments.md", file=sys.stderr)
         return 2
     except ValidationError as exc:
-        print(f"{PROG}: error: {format_validation_error('input', exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(format_validation_error('input', exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         return print_interrupt(exc, PROG)
@@ -126,6 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    except OSError as exc:  # a path the operating system refuses (too long, not permitted) that no check named first
+        where = f"{shorten(str(exc.filename), MAX_ECHO)}: " if exc.filename is not None else ""
+        print(f"{PROG}: error: {one_line(where + (exc.strerror or str(exc)))}", file=sys.stderr)
+        return 2
 
 
 def console_main() -> None:

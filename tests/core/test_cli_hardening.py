@@ -16,8 +16,8 @@ EXPERIMENT = ('runs = 2\nseed = 1\n[[problems]]\nname = "{name}"\n{params}\n[[al
               'population_size = 4\n[termination]\niterations = 2\n')
 
 
-class Hung(Exception):
-    pass
+class Hung(BaseException):
+    """Not an Exception, so that no containment of user code (callbacks, plugins) can swallow it."""
 
 
 @contextmanager
@@ -202,3 +202,20 @@ def test_experiment_and_reproduce_are_sized_after_loading(command, tmp_path, cap
         assert "plans 4 runs, over the limit of 3" in refused([command, *target, "--out", str(out), "--runs", "4",
                                                                "--quiet"], capsys)
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------------------- found by the hostile options
+def test_an_echoed_control_character_cannot_break_or_forge_the_error_line(capsys):
+    line = refused(["run", "--problem", "bad\x1e\nmetaswarm ok", "--algorithm", "random_search", "--iterations", "2"],
+                   capsys)
+    assert "unknown problem 'bad\\x1e\\nmetaswarm ok'" in line
+
+
+def test_a_nul_character_in_an_argument_is_refused_before_any_path_is_opened(capsys):
+    line = refused(["run", "--config", "a\x00b.toml"], capsys)
+    assert line == "metaswarm: error: argument 3 ('a\\x00b.toml') contains a NUL character"
+
+
+def test_a_path_the_operating_system_refuses_is_one_line(capsys):
+    line = refused(["fly", "--problem", "ucav-case1", "--algorithm", "de", "--truth", "t" * 5000], capsys)
+    assert line.startswith("metaswarm: error: ttttt") and line.endswith("File name too long")
