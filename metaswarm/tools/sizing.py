@@ -17,8 +17,10 @@ every command              :func:`metaswarm.base.limits.check_environment`
 ``reproduce``              ``--quick``)
 ``coco``                   :func:`index_ranges` for ``--dims``/``--functions``/``--instances``,
                            then :func:`coco_work`
-``fly``                    :func:`interval_work` for ``--replan-every`` against the flight's
-                           horizon, :func:`count_work` for ``--frames``
+``fly``                    :func:`interval_work` for ``--replan-every`` (and ``check_every``,
+                           ``measure_step``, ``separation_step``) against the flight's horizon,
+                           :func:`count_work` for ``--frames`` and ``--uavs``,
+                           :func:`history_work` for each plan's budget
 ``evaluate``               :func:`sample_work` for ``--sample-step`` against the path's length
 =========================  =====================================================================
 """

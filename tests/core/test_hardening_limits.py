@@ -81,3 +81,18 @@ def test_valid_environments_pass():
     check_environment({"METASWARM_MAX_RUNS": "10", "METASWARM_PROGRESS_SECONDS": "0.5", "PATH": "/bin",
                        "METASWARM_ALLOW_MODULES": "mymodel, pkg.models", "METASWARM_DISABLE_PLUGINS": "pso,metaswarm-x",
                        "METASWARM_MAX_INPUT_MB": ""})
+
+
+def test_a_run_history_is_sized_from_its_budget(monkeypatch):
+    from metaswarm.tools.sizing import HISTORY_BYTES_PER_ITERATION, history_work
+
+    monkeypatch.setenv("METASWARM_MAX_MEMORY_MB", "1")
+    assert history_work(None, None) == 0.0
+    assert history_work(100, None) == 100 * HISTORY_BYTES_PER_ITERATION
+    assert history_work(None, 4000, population_size=40) == 100 * HISTORY_BYTES_PER_ITERATION  # one point per 40 FEs
+    assert history_work(50, 4000, population_size=40) == 50 * HISTORY_BYTES_PER_ITERATION    # the tighter budget
+    with pytest.raises(LimitError, match=r"--iterations 20,000: the convergence history of the run \(20,000 "
+                                         r"iterations\) needs about 1.83 MB of memory, over the limit of 1 MB"):
+        history_work(20_000, 10**9, population_size=10)
+    with pytest.raises(LimitError, match=r"--budget 100,000: the convergence history of a plan \(100,000 iterations\)"):
+        history_work(None, 100_000, options=("", "--budget"), what="a plan")  # population unknown: one point per FE
