@@ -135,6 +135,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    except ValueError as exc:
+        if str(exc) != "embedded null byte":  # what the OS layer raises for a path holding NUL, e.g. read from a file
+            raise
+        print(f"{PROG}: error: a path given in the input contains a NUL character", file=sys.stderr)
+        return 2
     except OSError as exc:  # a path the operating system refuses (too long, not permitted) that no check named first
         where = f"{shorten(str(exc.filename), MAX_ECHO)}: " if exc.filename is not None else ""
         print(f"{PROG}: error: {one_line(where + (exc.strerror or str(exc)))}", file=sys.stderr)

@@ -219,3 +219,11 @@ def test_a_nul_character_in_an_argument_is_refused_before_any_path_is_opened(cap
 def test_a_path_the_operating_system_refuses_is_one_line(capsys):
     line = refused(["fly", "--problem", "ucav-case1", "--algorithm", "de", "--truth", "t" * 5000], capsys)
     assert line.startswith("metaswarm: error: ttttt") and line.endswith("File name too long")
+
+
+def test_a_nul_character_in_a_path_inside_a_file_is_one_line(tmp_path, capsys):
+    spec = tmp_path / "run.toml"
+    spec.write_text('[problem]\nname = "ucav"\nscenario = "a\\u0000b.toml"\n[algorithm]\nname = "de"\n'
+                    '[termination]\niterations = 2\n')
+    line = refused(["run", "--config", str(spec), "--quiet"], capsys)
+    assert line == "metaswarm: error: a path given in the input contains a NUL character"
