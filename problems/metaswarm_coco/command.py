@@ -17,7 +17,7 @@ from pathlib import Path
 from metaswarm import Command, ConfigError
 
 from .bbob import BBOB_DIMENSIONS
-from .suite import CocoSuite, load_suite, parse_algorithms, parse_indices
+from .suite import COCO_SUITES, CONSTRAINED, CocoSuite, load_suite, parse_algorithms, parse_indices
 
 #: Suite files shipped with the plugin, run by name: ``metaswarm coco --suite bbob-paper``.
 BUNDLED = {"bbob-paper": "bbob-paper.toml"}
@@ -41,6 +41,10 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--functions", metavar="LIST", help="bbob functions, e.g. 1-24 or 1,8,15 (default: 1-24)")
     p.add_argument("--instances", metavar="LIST", help="instances, one run each (default: 1-15)")
     p.add_argument("--budget-multiplier", type=float, metavar="B", help="budget B x d FEs per run (default: 1e4)")
+    p.add_argument("--constraint-handling", metavar="NAME",
+                   help="with --suite bbob-constrained: the constraint method of every algorithm (feasibility, epsilon, "
+                        "stochastic_ranking, penalty, or a plugin's), over the suite file's; default: the file's, else "
+                        "feasibility")
     add_set_option(p, what="hyperparameter of every ALGORITHM named on the command line, e.g. population_size=40")
     add_seed_option(p, default_text="the suite file's, else 2009; every run's seed derives from it")
     add_out_options(p, default="results/coco-<algorithms>", writes="the run records, COCO's data and the report")
@@ -83,7 +87,15 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
         dims = index_ranges(args.dims, "--dims", high=max(BBOB_DIMENSIONS))
         changes["dims"] = parse_indices(list(dims), "--dims", BBOB_DIMENSIONS)
     if args.functions is not None:
-        changes["functions"] = index_ranges(args.functions, "--functions", high=24)
+        changes["functions"] = index_ranges(args.functions, "--functions", high=COCO_SUITES[suite.suite])
+    if getattr(args, "constraint_handling", None) is not None:
+        from metaswarm.experiments.spec.items import check_constraint_handling
+
+        if not suite.constrained:
+            raise ConfigError(f"--constraint-handling applies to a constrained suite (--suite {CONSTRAINED}); "
+                              f"the {suite.suite} suite has no constraints")
+        check_constraint_handling(args.constraint_handling, {}, "--constraint-handling")
+        changes["handling"] = tuple((label, args.constraint_handling, ()) for label in suite.labels)
     if args.instances is not None:
         changes["instances"] = index_ranges(args.instances, "--instances", high=MAX_INSTANCE)
     if args.budget_multiplier is not None:

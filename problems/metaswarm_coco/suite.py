@@ -92,6 +92,7 @@ class CocoSuite:
 
 def parse_indices(text: Any, what: str, allowed: Iterable[int] | None = None, low: int = 1, high: int | None = None) -> tuple[int, ...]:
     """``"1-5,8"``, ``"2,3,5"``, ``[1, 2]`` or ``3`` → sorted unique indices; errors name ``what``."""
+    allowed = tuple(allowed) if allowed is not None else None
     if isinstance(text, bool):
         raise ConfigError(f"{what} = {text!r} is invalid: give numbers such as 1-5,8")
     if isinstance(text, int):
@@ -109,13 +110,15 @@ def parse_indices(text: Any, what: str, allowed: Iterable[int] | None = None, lo
             a, b = int(m.group(1)), int(m.group(2) or m.group(1))
             if b < a:
                 raise ConfigError(f"{what} = {text!r} is invalid: the range {part} is empty")
+            top = high if high is not None else (max(allowed) if allowed is not None else None)
+            if a < low or (top is not None and b > top):   # checked before the range is expanded
+                raise ConfigError(f"{what}: {part} is out of range {low}-{top}")
             items += range(a, b + 1)
     else:
         raise ConfigError(f"{what} = {text!r} is invalid: give numbers such as 1-5,8")
     out = tuple(sorted(set(items)))
     if not out:
         raise ConfigError(f"{what} is empty")
-    allowed = tuple(allowed) if allowed is not None else None
     for v in out:
         if allowed is not None and v not in allowed:
             raise ConfigError(f"{what}: {v} is not available; choose from {', '.join(map(str, allowed))}")

@@ -47,3 +47,8 @@ def test_evaluate_refuses_a_sample_step_too_fine_for_the_path(tmp_path, capsys, 
     with deadline(60):
         assert main(["evaluate", "--problem", "ucav-case1", "--path", str(path), "--sample-step", "0.5", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["L_traj"] > 0
+
+
+def test_fly_names_an_unknown_constraint_method(capsys):
+    line = refused([*FLY, "--constraint-handling", "no_such"], capsys, seconds=20)
+    assert "fly: constraint_handling = 'no_such' is invalid: unknown constraint method 'no_such'; known: " in line

@@ -41,6 +41,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget-ms", type=positive_step, metavar="MS", help="milliseconds per plan (machine-dependent)")
     p.add_argument("--truth", metavar="FILE",
                    help="how the zones really move (TOML/JSON) or a bundled truth name; default: the scenario's [truth]")
+    p.add_argument("--constraint-handling", metavar="NAME",
+                   help="constraint method of every plan's search: feasibility, epsilon, stochastic_ranking or penalty "
+                        "(default: the paper's penalty, per constraint); replans are adopted by --flight-set adopt_method")
     p.add_argument("--flight-set", action="append", metavar="K=V", dest="flight_set",
                    help="another flight parameter, e.g. initial_budget=30000 or check_every=0.5 (docs/flight.md)")
     p.add_argument("--uavs", type=positive_int, metavar="N", help="fly N UCAVs in the same world, deconflicted by priority")
@@ -56,12 +59,14 @@ def _configure(p: argparse.ArgumentParser) -> None:
 def size_flight(problem, optimizer, params, frames: int) -> None:
     """The work of a flight sized from its options before it starts (:mod:`metaswarm.tools.sizing`):
     every time step (``--replan-every``, ``check_every``, ``measure_step``, ``separation_step``)
-    against the longest flight :func:`.simulate.fly` allows, ``4 · max_length / speed``; the
+    against the longest flight :func:`.simulate.fly` allows (:func:`.simulate.max_flight_time`); the
     frames and the UCAVs as counts; and each plan's convergence history under its budget."""
     from metaswarm.base.limits import population_size_of
     from metaswarm.tools.sizing import count_work, history_work, interval_work
 
-    horizon = 4.0 * problem.scenario.max_length / problem.scenario.ucav.speed
+    from .simulate import max_flight_time
+
+    horizon = max_flight_time(problem.scenario)
     steps = [("--replan-every", params.replan_every), ("--flight-set check_every", params.check_every),
              ("--flight-set measure_step", params.measure_step),
              ("--flight-set separation_step", params.separation_step)]
@@ -98,7 +103,8 @@ def _run(args: argparse.Namespace) -> int:
     algorithm = algorithm_spec({"name": args.algorithm, "params": assignments(args.algorithm_set)})
     values = assignments(args.flight_set)
     for key, value in (("replan_every", args.replan_every), ("budget", args.budget), ("budget_ms", args.budget_ms),
-                       ("uavs", args.uavs), ("separation", args.separation)):
+                       ("uavs", args.uavs), ("separation", args.separation),
+                       ("constraint_handling", args.constraint_handling)):
         if value is not None:
             values[key] = value
     if args.open_loop:

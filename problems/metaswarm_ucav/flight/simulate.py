@@ -182,6 +182,12 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
 
 
 
+def max_flight_time(scenario: Scenario) -> float:
+    """The longest flight :func:`fly` simulates, ``4 · max_length / speed``: a UCAV that has not
+    reached T by then is reported as lost (the bound every time step of a flight is sized against)."""
+    return 4.0 * scenario.max_length / scenario.ucav.speed
+
+
 def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams, seed: int, registry=None,
         world: World | None = None, others: list | None = None) -> Flight:
     """Fly ``scenario`` in the world of ``truth`` (``None``: the world is the model), planning
@@ -288,7 +294,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
     last_attempt = 0.0
     t = last_seen = 0.0
     arrived = None
-    max_time = 4.0 * scenario.max_length / speed
+    max_time = max_flight_time(scenario)
     while arrived is None:
         plan = plans[-1]
         t_next = t + params.check_every
