@@ -65,6 +65,17 @@ def rank_sum(a: Sequence[float], b: Sequence[float]) -> float:
     return float(mannwhitneyu(a, b, alternative="two-sided", method=method).pvalue)
 
 
+def smallest_rank_sum_p(n_a: int, n_b: int) -> float:
+    """The smallest two-sided p the exact rank-sum test can give samples of ``n_a`` and ``n_b``
+    runs (no ties, every run of one sample below every run of the other): ``2 / C(n_a + n_b, n_a)``.
+    NaN when a sample has fewer than 2 runs (:func:`rank_sum` does not test it). Above
+    :data:`EXACT_UP_TO` runs the approximation can go lower still; the bound is then far below
+    any significance level anyway."""
+    if n_a < 2 or n_b < 2:
+        return math.nan
+    return min(1.0, 2.0 / math.comb(n_a + n_b, n_a))
+
+
 def vd_a12(a: Sequence[float], b: Sequence[float]) -> float:
     """Vargha–Delaney effect size: the probability that a run of ``a`` ends lower (better) than
     a run of ``b``, ties counting half. 0.5: no effect; 1: every run of ``a`` beats every run of

@@ -69,14 +69,14 @@ def test_the_claim_holds_in_part_or_not_by_the_tests(tmp_path):
     assert set(facts["problems"]["a"]["higher"]) == {"RS on a", "PSO on b"}
     assert "**PSO on a** ranks 1 of 4 cells" in "\n".join(md)
     text = "\n".join(md)
-    assert "- no significant difference at 0.05: RS on b (mean 3.5, rank-sum p = 0.690)" in text
-    assert "- significantly higher: " in text and "RS on a (mean 12)" in text and "PSO on b (mean 12)" in text
+    assert "- no significant difference at 0.05: RS on b (median 3.5, rank-sum p = 0.690)" in text
+    assert "- significantly higher: " in text and "RS on a (median 12)" in text and "PSO on b (median 12)" in text
     assert facts["problems"]["a"]["lower"] == [] and facts["problems"]["a"]["cells"] == 4
     groups[1].rows[0] = row("RS", [0.1, 0.2, 0.3, 0.4, 0.5])
     md, facts = claim_markdown(section, groups)
     assert facts["problems"]["a"]["verdict"] == "does not hold" and facts["problems"]["a"]["rank"] == 2
     assert facts["problems"]["a"]["lower"] == ["RS on b"]
-    assert "- significantly lower: RS on b (mean 0.3, rank-sum p = " in "\n".join(md)
+    assert "- significantly lower: RS on b (median 0.3, rank-sum p = " in "\n".join(md)
     groups[1].rows[0] = row("RS", high)
     _, facts = claim_markdown(section, groups)
     assert facts["problems"]["a"]["verdict"] == "holds"
@@ -88,5 +88,5 @@ def test_share_columns_show_boolean_metrics_as_percentages(tmp_path):
     a.shares, b.shares = {"cuts_terrain": 1 / 3}, {"cuts_terrain": None}
     md = "\n".join(_group_markdown(section, GroupReport("a", "a", [a, b], "RS"), False, False))
     assert "| cuts_terrain |" in md
-    lines = [line for line in md.splitlines() if line.startswith("| **RS**") or line.startswith("| PSO")]
+    lines = [line for line in md.splitlines() if line.startswith("| RS") or line.startswith("| PSO")]
     assert "| 33% |" in lines[0] and "| – |" in lines[1]

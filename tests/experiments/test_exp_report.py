@@ -90,7 +90,7 @@ def test_orderings_in_plain_words():
     assert facts["identical"] and facts["pairs_agreeing"] == 3
     lines, facts = compare_orderings({"A": 0.3, "B": 0.2, "C": 0.1}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05, "Table 1")
     text = "\n".join(lines)
-    assert "Table 1 finds C best; we find A best" in text and "Both find" not in text
+    assert "Table 1 has C lowest; our lowest is A" in text and "Both have" not in text
     assert "0 of 3 pairs are ordered as in Table 1." in text
     assert "- C vs A: Table 1 has C lower (0.1 vs 0.3); we find A lower (1.1 vs 3.1" in text
     # every p in the words is Holm-corrected over the pairs they test, and returned for a table
@@ -109,7 +109,7 @@ def test_orderings_in_plain_words():
     assert "Holm-corrected rank-sum p = –, untested" in text and "p = 0.500, not significant" in text
     assert "p = 0.010, significant" in text
     lines, facts = compare_orderings({"A": 0.1, "B": 0.3, "C": 0.2}, {"A": 1.1, "B": 2.1, "C": 3.1}, costs, 0.05)
-    assert "Both find A best." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
+    assert "Both have A lowest." in lines and facts["pairs_agreeing"] == 2 and not facts["same_worst"]
     # our order sorted by our values, whatever the order of the labels
     lines, facts = compare_orderings({"A": 0.3, "B": 0.1, "C": 0.2}, {"A": 3.1, "B": 1.1, "C": 2.1}, costs, 0.05)
     assert lines == ["The paper: B < C < A; ours: B < C < A.", "The ordering agrees fully."]
@@ -118,7 +118,7 @@ def test_orderings_in_plain_words():
     lines, facts = compare_orderings({"A": 0.1, "B": 0.2, "C": 0.3}, {"A": 2.1, "B": 1.1, "C": 3.1}, costs, 0.05)
     assert facts["our_order"] == ["B", "A", "C"] and facts["same_worst"] and not facts["same_best"]
     assert {tuple(t["pair"]) for t in facts["extra_tests"]} == {("A", "B")}
-    assert "Both find C worst." in lines
+    assert "Both have C highest." in lines
 
 
 SWEEP = """
@@ -150,12 +150,15 @@ def test_sweep_report_and_termination_override(tmp_path):
     assert {t.run_spec["termination"]["iterations"] for t in tasks} == {10}  # the algorithm's own cap
     report = run_experiment(spec, tmp_path / "out", workers=1, progress=False).read_text()
     assert "#### population_size (algorithm parameter)" in report and "#### dim (problem parameter)" in report
-    assert "population_size=10 (base)" in report and "| **population_size=40**" in report
+    # 3 runs per cell against 2 other rows: no Holm-corrected test can reach 0.05, so no winner is named
+    assert "population_size=10 (base)" in report and "| population_size=40 |" in report and "**population_size" not in report
+    assert report.count("**Verdict: no winner is named.** At these numbers of runs no test can reach significance") == 2
     assert "RS: iterations = 10" in report
     data = json.loads((tmp_path / "out" / "summary.json").read_text())
     groups = {g["name"]: g for g in data["sections"][0]["groups"]}
     assert [r["row"] for r in groups["algorithm.population_size"]["rows"]] == ["population_size=2", "population_size=10", "population_size=40"]
     assert groups["algorithm.population_size"]["best"] == "population_size=40"
+    assert groups["algorithm.population_size"]["winner"] is None
     fes = [r["mean_fes"] for r in groups["algorithm.population_size"]["rows"]]
     assert fes == [2 * 11, 10 * 11, 40 * 11]
     base = [g["rows"][i] for g, i in ((groups["algorithm.population_size"], 1), (groups["problem.dim"], 1))]
@@ -185,7 +188,7 @@ def test_ucav_report_has_feasibility_and_path_figures(tmp_path, registry):
     """))
     out = tmp_path / "out"
     report = run_experiment(load_experiment(path), out, workers=1, progress=False).read_text()
-    assert "| feasible (95% CI) | re-check | p feasible (Fisher vs best, Holm) |" in report and "Vargha–Delaney A12 vs best" in report
+    assert "| feasible (95% CI) | re-check | p feasible (Fisher vs leader, Holm) |" in report and "Vargha–Delaney A12 vs leader" in report
     data = json.loads((out / "summary.json").read_text())
     rows = data["sections"][0]["groups"][0]["rows"]
     records = sorted((out / "records").rglob("run-*.json"))
@@ -358,7 +361,7 @@ def test_an_in_process_report_has_every_section_and_agrees_with_its_json(tmp_pat
         mean = {r["row"]: float(r["mean"]) for r in rows if r["group"] == p_label}
         assert f"|  | ours (mean of 4 runs) | {' | '.join(_fmt(mean[a]) for a in ('RS', 'PSO', 'PSO small'))} |" in text
     for r in rows:
-        best = r["rank"] == "1.0"
+        best = r["winner"] == "True"
         name = (f"**{r['row']}**" if best else r["row"]) + (" (baseline)" if r["row"] == "RS" else "")
         stats = " | ".join(_fmt(float(r[k]), 3 if k == "std" else 4) for k in ("mean", "std", "median", "best", "worst"))
         line = f"| {name} | {r['n']} | {stats} | {float(r['mean_fes']):,.0f} |"

@@ -1,6 +1,7 @@
 """Comparisons with what was published, computed (their words are in :mod:`.markdown`):
 our ordering of each ``[reference]`` row against the published one, repeated with each variant
-in a stand-in's place, and a ``[claim]`` that an algorithm has the lowest mean final cost."""
+in a stand-in's place, and a ``[claim]`` that an algorithm is best: checked by the rank-sum
+test against every other cell and ranked by feasible share, then median, never by a mean."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from typing import Any
 
 from metaswarm.experiments.spec import SectionSpec
 from metaswarm.experiments.stats import vd_a12, holm, rank_sum
+from metaswarm.experiments.report.verdicts import standing
 from metaswarm.experiments.report.model import (ClaimCheck, ClaimOnProblem, ExtraTest, GroupReport, OrderingComparison, ReferenceComparison,
                     StandInComparison)
 
@@ -91,27 +93,28 @@ def _stand_in(ref, by_name: dict[str, GroupReport], ours_by_problem: dict[str, d
 
 
 def check_claim(section: SectionSpec, groups: list[GroupReport]) -> ClaimCheck:
-    """Whether ``best`` has the lowest mean final cost on each of its problems, against every
-    other cell of the section (all problems share one cost), by mean final cost and the
-    two-sided rank-sum test (not corrected; one verdict per comparison)."""
+    """Whether ``best`` is best on each of its problems, against every other cell of the
+    section (all problems share one cost): the two-sided rank-sum test (not corrected; one
+    verdict per comparison) decides, the direction is that of the medians, and the rank is by
+    feasible share, then median final cost (:func:`.verdicts.standing`)."""
     claim, alpha = section.claim, section.reports.alpha
     rows = [(g.name, r) for g in groups for r in g.rows]
     mine = [(p, r) for p, r in rows if r.row == claim.best and (claim.problem is None or p == claim.problem)]
     problems = {}
     for p_label, r in mine:
-        others = sorted(((q, o) for q, o in rows if (q, o.row) != (p_label, r.row)), key=lambda qo: qo[1].stats["mean"])
+        others = sorted(((q, o) for q, o in rows if (q, o.row) != (p_label, r.row)), key=lambda qo: standing(qo[1]))
         lower, worse, tied = [], [], []
         for q, o in others:
             p = rank_sum(r.costs, o.costs)
-            entry = (f"{o.row} on {q}", o.stats["mean"], p)
+            entry = (f"{o.row} on {q}", o.stats["median"], p)
             if not (p < alpha):
                 tied.append(entry)
             elif o.stats["median"] < r.stats["median"]:
                 lower.append(entry)
             else:
                 worse.append(entry)
-        rank = 1 + sum(1 for _, o in others if o.stats["mean"] < r.stats["mean"])
+        rank = 1 + sum(1 for _, o in others if standing(o) < standing(r))
         verdict = "holds" if not lower and not tied else "holds in part" if not lower else "does not hold"
-        problems[p_label] = ClaimOnProblem(f"{claim.best} on {p_label}", r.stats["mean"], rank, len(others) + 1,
+        problems[p_label] = ClaimOnProblem(f"{claim.best} on {p_label}", r.stats["median"], rank, len(others) + 1,
                                            verdict, lower, tied, worse)
     return ClaimCheck(claim.title, claim.source, claim.best, alpha, problems)

@@ -4,11 +4,14 @@ Per group of cells: runs, mean, std, median, best, worst of the final cost (or o
 ``[reports] measure``), mean FEs, times, the share of runs whose best solution is feasible
 (``feasible`` from the problem's ``metaswarm_solution_metrics`` hook; ``feasible_recheck``,
 where given, as a second share, and ``feasible_note``) with its Wilson 95 % interval, and
-against the group's baseline (``[reports] baseline``, else the best one by mean) the two-sided
+against the group's baseline (``[reports] baseline``, else the leader) the two-sided
 rank-sum test of the final costs (exact, :mod:`..stats`) and Fisher's exact test of the
 feasible shares, both Holm-corrected over the group, with the Vargha–Delaney effect size beside
-them. Per section: ranks and average ranks, the Friedman test with the Nemenyi critical
-difference, ``[reports] pairs`` per problem and pooled, and the comparisons of
+them. Rows are ordered by feasible share (where known), then by median final cost, never by a
+mean that one infeasible run can decide (:func:`.verdicts.standing`); the first is the group's leader, and
+it is named the winner only when it is significantly better than every other row
+(:func:`.verdicts.compare_leader`, Holm-corrected). Per section: ranks and average ranks, the Friedman test
+with the Nemenyi critical difference, ``[reports] pairs`` per problem and pooled, and the comparisons of
 :mod:`.comparisons`.
 
 Records are read one cell at a time, so the memory is that of one cell's histories; the groups
@@ -27,10 +30,11 @@ from typing import Any
 import numpy as np
 
 from metaswarm.experiments.spec import Cell, ExperimentSpec, SectionSpec
-from metaswarm.experiments.stats import vd_a12, average_ranks, fisher_share, friedman, holm, rank_sum, ranks, summarize, wilson_interval
+from metaswarm.experiments.stats import vd_a12, average_ranks, fisher_share, friedman, holm, rank_sum, summarize, wilson_interval
 from metaswarm.experiments.store import Store, Task
 from metaswarm.experiments.report.comparisons import check_claim, compare_reference
 from metaswarm.experiments.report.model import ExperimentReport, FriedmanResult, GroupReport, PairComparison, RowStats, SectionReport
+from metaswarm.experiments.report.verdicts import compare_leader, link_shared_cells, standing, standing_ranks
 
 
 def _cost(v) -> float:
@@ -151,16 +155,20 @@ def compute_group(section: SectionSpec, name: str, cells: list[Cell], by_cell, s
             bands_fe[cell.row] = convergence_band(data.curves_fe)
         del data
 
-    means = {r.row: r.stats["mean"] for r in rows}
-    finite = {k: v for k, v in means.items() if math.isfinite(v)}
-    best = min(finite, key=finite.get) if finite else None
-    baseline = section.reports.baseline if section.reports.baseline in means else best
+    alpha = section.reports.alpha
+    ranked = [r for r in sorted(rows, key=standing) if r.stats["n"] > 0]
+    best = ranked[0].row if ranked else None
+    labels = {r.row for r in rows}
+    baseline = section.reports.baseline if section.reports.baseline in labels else best
     report = GroupReport(name, group_title(section, name), rows, best, baseline if section.reports.tests else None,
-                         bands_iterations=bands_it, bands_evaluations=bands_fe)
+                         bands_iterations=bands_it, bands_evaluations=bands_fe, alpha=alpha)
     if baseline is not None and section.reports.tests and len(rows) > 1:
-        test_against(rows, baseline, section.reports.alpha, named=section.reports.baseline is not None)
+        test_against(rows, baseline, alpha, named=section.reports.baseline is not None)
+    if best is not None and len(rows) > 1:
+        report.leader_tests, report.smallest_p = compare_leader(rows, best, alpha)
+        report.winner = best if all(t.beats for t in report.leader_tests) else None
     report.pairs = group_pairs(section, rows)
-    report.ranks = ranks(means)
+    report.ranks = standing_ranks(rows)
     return report
 
 
@@ -184,7 +192,7 @@ def test_against(rows: list[RowStats], baseline: str, alpha: float, named: bool 
             r.verdict = "lower cost" if r.vd_a12 > 0.5 else "higher cost"
         else:
             r.verdict = "no significant difference"
-    base.verdict = "baseline" if named else "best (lowest mean)"
+    base.verdict = "baseline" if named else "leader (lowest median)"
 
 
 def _holm_verdicts(pairs: list[PairComparison], alpha: float) -> list[PairComparison]:
@@ -210,7 +218,8 @@ def group_pairs(section: SectionSpec, rows: list[RowStats]) -> list[PairComparis
 
 def pooled_pairs(section: SectionSpec, groups: list[GroupReport]) -> list[PairComparison]:
     """``[reports] pairs`` over the runs of every problem together: pooled means and margins, the
-    rank-sum p (Holm over the pairs), and in how many problems B's mean is lower."""
+    rank-sum p (Holm over the pairs), and in how many problems B stands before A (:func:`.verdicts.standing`:
+    feasible share, then median)."""
     out = []
     for a, b in section.reports.pairs:
         runs_a, runs_b, lower = [], [], 0
@@ -219,7 +228,7 @@ def pooled_pairs(section: SectionSpec, groups: list[GroupReport]) -> list[PairCo
             if a in by_row and b in by_row:
                 runs_a += by_row[a].costs
                 runs_b += by_row[b].costs
-                lower += by_row[b].stats["mean"] < by_row[a].stats["mean"]
+                lower += standing(by_row[b]) < standing(by_row[a])
         if not runs_a:
             continue
         sa, sb = summarize(runs_a), summarize(runs_b)
@@ -229,10 +238,10 @@ def pooled_pairs(section: SectionSpec, groups: list[GroupReport]) -> list[PairCo
 
 
 def compute_friedman(section: SectionSpec, groups: list[GroupReport]) -> FriedmanResult | None:
-    """The Friedman test of the rows' mean costs over the problems, with the cliques of the diagram."""
+    """The Friedman test of the rows' ranks (:func:`.verdicts.standing`) over the problems, with the cliques of the diagram."""
     from metaswarm.experiments.critical_difference import cliques
 
-    fried = friedman({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups}, section.reports.alpha)
+    fried = friedman({g.name: dict(g.ranks) for g in groups}, section.reports.alpha)
     if fried is None:
         return None
     return FriedmanResult(fried["labels"], fried["average_ranks"], fried["statistic"], fried["p"], fried["cd"],
@@ -249,12 +258,12 @@ def compute_section(section: SectionSpec, groups: list[GroupReport], runs_per_ce
         show_feasible=any(r.feasible_share is not None for r in rows),
         show_unspent=any((r.unspent_fes or 0) > 0 for r in rows),
         feasible_notes=list(dict.fromkeys(r.feasible_note for r in rows if r.feasible_note)),
-        average_ranks=(average_ranks({g.name: {r.row: r.stats["mean"] for r in g.rows} for g in groups})
-                       if comparison else {}),
+        average_ranks=average_ranks({g.name: dict(g.ranks) for g in groups}) if comparison else {},
         pairs_across=pooled_pairs(section, groups) if section.reports.pairs and len(groups) > 1 else [],
         friedman=compute_friedman(section, groups) if comparison else None,
         reference=compare_reference(section, groups) if section.reference is not None else None,
         claim=check_claim(section, groups) if section.claim is not None else None,
+        full_runs=section.runs,
     )
 
 
@@ -316,4 +325,6 @@ def compute_report(experiment: ExperimentSpec, tasks: Sequence[Task], out: Path,
         report = compute_section(section, groups, runs_per_section.get(section.name, 0))
         section_figures(report, out)
         sections.append(report)
+    link_shared_cells(sections, by_cell)
     return ExperimentReport(experiment.name, experiment.title, experiment.description, invocation, sections)
+

@@ -10,8 +10,8 @@ import json
 import math
 from typing import Any
 
-from metaswarm.experiments.report.model import (ClaimCheck, ExperimentReport, FriedmanResult, GroupReport, OrderingComparison, PairComparison,
-                    ReferenceComparison, RowStats, SectionReport)
+from metaswarm.experiments.report.model import (ClaimCheck, ExperimentReport, FriedmanResult, GroupReport, LeaderTest, OrderingComparison,
+                                                PairComparison, ReferenceComparison, RowStats, SectionReport, SharedCells)
 
 #: Fields of summary.json/summary.csv that depend on the machine, not on the seeds.
 TIMING_FIELDS = ("mean_time_s", "total_time_s", "mean_cpu_s", "total_cpu_s")
@@ -50,7 +50,8 @@ def row_json(section_name: str, group: GroupReport, r: RowStats) -> dict[str, An
         "baseline": group.baseline, "p_value": _num(r.p_value), "p_holm": _num(r.p_holm), "vd_a12": _num(r.vd_a12),
         "p_feasible": _num(r.p_feasible), "p_feasible_holm": _num(r.p_feasible_holm),
         **{f"{k}_share": v for k, v in r.shares.items()},
-        "verdict": r.verdict, "rank": group.ranks[r.row], "best_run_seed": r.best_seed, "best_run_record": r.best_record,
+        "verdict": r.verdict, "rank": group.ranks[r.row], "winner": r.row == group.winner,
+        "best_run_seed": r.best_seed, "best_run_record": r.best_record,
         "final_costs": [c if math.isfinite(c) else str(c) for c in r.costs],
     }
 
@@ -94,13 +95,32 @@ def claim_json(claim: ClaimCheck) -> dict[str, Any]:
         for p, c in claim.problems.items()}}
 
 
+def leader_test_json(t: LeaderTest) -> dict[str, Any]:
+    return {"row": t.row, "p_holm": _num(t.p_holm), "p_feasible_holm": _num(t.p_feasible_holm),
+            "vd_a12": _num(t.vd_a12), "beats": t.beats, "loses": t.loses}
+
+
+def shared_json(sh: SharedCells) -> dict[str, Any]:
+    return {"section": sh.section, "group": sh.group, "rows": sh.rows, "runs_here": sh.runs_here,
+            "runs_there": sh.runs_there, "runs_in_common": sh.runs_in_common, "winner_there": sh.winner_there,
+            "other_rows_there": sh.other_rows_there}
+
+
+def group_json(section_name: str, g: GroupReport) -> dict[str, Any]:
+    """One table: its rows, its leader (``best``: first by feasible share, then median), its winner
+    (``None`` unless significantly better than every other row), the tests that decide it."""
+    return {"name": g.name, "best": g.best, "winner": g.winner, "smallest_possible_p_holm": _num(g.smallest_p),
+            "leader_tests": [leader_test_json(t) for t in g.leader_tests], "figures": g.figures,
+            "rows": [row_json(section_name, g, r) for r in g.rows],
+            "pairs": [pair_json(p) for p in g.pairs], "shared_cells": [shared_json(sh) for sh in g.shared]}
+
+
 def section_json(s: SectionReport) -> dict[str, Any]:
     section = s.section
     return {"name": section.name, "title": section.title, "runs_per_cell": s.runs_per_cell,
+            "full_runs_per_cell": s.full_runs, "quick": s.quick, "can_name_winners": s.can_name_winners,
             "budget": section.termination.model_dump(), "seed": section.seed,
-            "groups": [{"name": g.name, "best": g.best, "figures": g.figures,
-                        "rows": [row_json(section.name, g, r) for r in g.rows],
-                        "pairs": [pair_json(p) for p in g.pairs]} for g in s.groups],
+            "groups": [group_json(section.name, g) for g in s.groups],
             "average_ranks": s.average_ranks, "friedman": None if s.friedman is None else friedman_json(s.friedman),
             "reference": None if s.reference is None else reference_json(s.reference),
             "claim": None if s.claim is None else claim_json(s.claim),
@@ -109,7 +129,7 @@ def section_json(s: SectionReport) -> dict[str, Any]:
 
 def summary_data(report: ExperimentReport) -> dict[str, Any]:
     """The content of summary.json."""
-    return _finite_or_none({"experiment": report.name, "title": report.title,
+    return _finite_or_none({"experiment": report.name, "title": report.title, "mode": report.mode,
                             "sections": [section_json(s) for s in report.sections], "invocation": report.invocation})
 
 

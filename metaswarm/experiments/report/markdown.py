@@ -55,7 +55,7 @@ def _table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 # ------------------------------------------------------------------------------------- the experiment
 def render_markdown(report: ExperimentReport) -> str:
     """The text of ``REPORT.md``."""
-    md: list[str] = [f"# {report.title}", ""]
+    md: list[str] = [f"# {report.title}", "", *_mode_markdown(report)]
     if report.description:
         md += [report.description.strip(), ""]
     md += _invocation_markdown(report.invocation)
@@ -65,6 +65,32 @@ def render_markdown(report: ExperimentReport) -> str:
         md += _section_markdown(report, s)
     md += _reproduce_markdown()
     return "\n".join(md).rstrip() + "\n"
+
+
+def _mode_markdown(report: ExperimentReport) -> list[str]:
+    """The banner at the top: a quick or a full report, what a quick one cannot show, and when a
+    winner is named."""
+    runs = "; ".join(f"{s.section.title}: {s.runs_per_cell}" + (f" of {s.full_runs}" if s.quick else "")
+                     for s in report.sections)
+    if not report.quick:
+        md = [f"**Full report**: every section ran its full number of runs per cell ({runs})."]
+    else:
+        md = [f"**Quick report**: fewer runs per cell than the full report ({runs}). It shows whether "
+              f"everything runs and roughly where the costs lie; it cannot show which algorithm is best "
+              f"unless the difference is large."]
+        blind = [s for s in report.sections if s.groups and not s.can_name_winners]
+        for n in sorted({s.runs_per_cell for s in blind}):
+            titles = [s.section.title for s in blind if s.runs_per_cell == n]
+            alpha = ", ".join(dict.fromkeys(f"{s.section.reports.alpha:g}" for s in blind if s.runs_per_cell == n))
+            where = "anywhere" if len(titles) == len(report.sections) else "in " + "; ".join(titles)
+            md.append(f"With {n} runs per cell no test can reach significance at {alpha}: no winner is named {where}.")
+        if any(s.can_name_winners for s in report.sections if s.quick):
+            md.append("Where a test can reach significance, a table that names no winner may still have one "
+                      "that the full number of runs would show.")
+    md.append("A winner is named only where it is significantly better than every other row of its table "
+              "(Holm-corrected rank-sum test of the final costs, or Fisher's exact test of the feasible shares). "
+              "Rows are ordered by feasible share, then by median final cost, never by a mean.")
+    return md + [""]
 
 
 def _invocation_markdown(inv: dict[str, Any]) -> list[str]:
@@ -88,13 +114,15 @@ def _invocation_markdown(inv: dict[str, Any]) -> list[str]:
 
 def _summary_line(s: SectionReport) -> str:
     section, groups = s.section, s.groups
-    if section.is_sweep:
-        best = ", ".join(g.best for g in groups if g.best is not None)
-    else:
-        best = "; ".join(f"{g.title}: {g.best}" for g in groups if g.best is not None)
-    line = f"- **{section.title}** ({s.runs_per_cell} runs per cell). Lowest mean {section.reports.measure_label}: {best}."
+    runs = f"{s.runs_per_cell} runs per cell" + (f", quick: the full report has {s.full_runs}" if s.quick else "")
+    line = f"- **{section.title}** ({runs})."
+    compared = [g for g in groups if len(g.rows) > 1]
+    if compared and not s.can_name_winners:
+        line += " No winner named: no test can reach significance at these numbers of runs."
+    elif compared:
+        line += " Winner: " + "; ".join(f"{g.title}: {g.winner or 'none'}" for g in compared) + "."
     if s.average_ranks:
-        line += " Average ranks: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(s.average_ranks.items(),
+        line += " Average ranks (feasible share, then median): " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(s.average_ranks.items(),
                                                                                  key=lambda kv: kv[1])) + "."
     summary = s.reference.summary if s.reference is not None else None
     if summary:
@@ -134,7 +162,7 @@ def _section_markdown(report: ExperimentReport, s: SectionReport) -> list[str]:
     for g in groups:
         md += _group_markdown(section, g, s.show_feasible, s.show_unspent)
     if s.average_ranks:
-        md += [f"#### Average rank across problems (1 = lowest mean {section.reports.measure_label})", ""]
+        md += [f"#### Average rank across problems (1 = first by {_criterion(section, s.show_feasible)})", ""]
         md += [_table(["algorithm", "average rank"] + [g.name for g in groups],
                       [[k, f"{v:.2f}"] + [f"{g.ranks[k]:g}" for g in groups]
                        for k, v in sorted(s.average_ranks.items(), key=lambda kv: kv[1])]), ""]
@@ -170,7 +198,7 @@ def _tests_sentence(section: SectionSpec) -> str:
     if not section.reports.tests:
         return ""
     what = "algorithm" if not section.is_sweep else "value"
-    against = f"{section.reports.baseline} (the baseline)" if section.reports.baseline else "the best (lowest mean)"
+    against = f"{section.reports.baseline} (the baseline)" if section.reports.baseline else "the leader (lowest median)"
     return (f"Tests of each {what} against {against}: two-sided Wilcoxon rank-sum of the final costs (exact "
             f"up to {EXACT_UP_TO} runs) and, for the feasible shares, Fisher's exact test, each Holm-corrected "
             f"over the group, significance level {section.reports.alpha:g}; the Vargha–Delaney A12 (VD A12) is the probability that a run "
@@ -187,7 +215,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
         head.append("unspent FEs")
     head += ["mean time (s)", "mean CPU (s)"]
     tests = section.reports.tests and len(g.rows) > 1 and g.baseline is not None
-    against = "baseline" if section.reports.baseline is not None else "best"
+    against = "baseline" if section.reports.baseline is not None else "leader"
     show_recheck = show_feasible and any(r.recheck_share is not None for r in g.rows)
     if show_feasible:
         head.append("feasible (95% CI)")
@@ -205,6 +233,7 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
                f"pairs):", "",
                _table(["A", "B", "mean A", "mean B", "margin (means)", "margin (medians)", "p", "p (Holm)", "verdict"],
                       [_pair_cells(p) for p in g.pairs]), ""]
+    md += _verdict_lines(section, g, show_feasible)
     for fig in g.figures:
         md.append(f"![{Path(fig).stem}]({fig})")
     if g.figures:
@@ -215,9 +244,63 @@ def _group_markdown(section: SectionSpec, g: GroupReport, show_feasible: bool, s
     return md
 
 
+def _criterion(section: SectionSpec, show_feasible: bool) -> str:
+    median = f"median {section.reports.measure_label}"
+    return f"feasible share, then {median}" if show_feasible else median
+
+
+def _verdict_lines(section: SectionSpec, g: GroupReport, show_feasible: bool) -> list[str]:
+    """The table's one verdict: its winner, or why none is named; then the same cells elsewhere."""
+    if len(g.rows) < 2 or g.best is None:
+        return []
+    criterion, alpha = _criterion(section, show_feasible), g.alpha
+    if g.winner is not None:
+        line = (f"**Verdict: {g.winner} is best** (first by {criterion}, and significantly better than every "
+                f"other row: Holm-corrected, at {alpha:g}).")
+    elif not g.smallest_p < alpha:
+        line = (f"**Verdict: no winner is named.** At these numbers of runs no test can reach significance at "
+                f"{alpha:g} (the smallest Holm-corrected p possible is {_fmt_p(g.smallest_p)}). "
+                f"First by {criterion}: {g.best}, which these runs cannot tell from chance.")
+    else:
+        untold = [t.row for t in g.leader_tests if not t.beats]
+        worse = [t.row for t in g.leader_tests if t.loses]
+        line = (f"**Verdict: no winner is named.** {g.best} is first by {criterion} but does not differ "
+                f"significantly in its favour from {', '.join(untold)} (Holm-corrected, at {alpha:g})"
+                + (f"; it is significantly worse than {', '.join(worse)} on the other measure" if worse else "") + ".")
+    return [line, "", *_shared_lines(g)]
+
+
+def _shared_lines(g: GroupReport) -> list[str]:
+    """Whether the verdict of a group that runs the same cells agrees, and why not if not."""
+    md = []
+    for sh in g.shared:
+        back = {there: here for here, there in sh.rows.items()}
+        there_winner = None if sh.winner_there is None else back.get(sh.winner_there, sh.winner_there)
+        cells = ", ".join(here if here == there else f"{here} ({there} there)" for here, there in sh.rows.items())
+        line = (f"The cells {cells} are also in {sh.section}, {sh.group}, with {sh.runs_there} runs per cell "
+                f"({sh.runs_in_common} of them the same runs as here).")
+        said = {None: "no winner"}
+        if there_winner == g.winner:
+            line += f" Its verdict is the same: {said.get(g.winner, g.winner)}."
+        else:
+            reasons = []
+            if sh.runs_there != sh.runs_here:
+                reasons.append(f"{sh.runs_there} runs per cell there against {sh.runs_here} here")
+            if sh.other_rows_there:
+                reasons.append(f"it also compares {', '.join(sh.other_rows_there)}")
+            mine = [r.row for r in g.rows if r.row not in sh.rows]
+            if mine:
+                reasons.append(f"this table also compares {', '.join(mine)}")
+            line += (f" Its verdict ({said.get(there_winner, there_winner)}) differs from this one "
+                     f"({said.get(g.winner, g.winner)}) because the two rest on different data: "
+                     f"{'; '.join(reasons) or 'a different significance level'}.")
+        md += [line, ""]
+    return md
+
+
 def _row_cells(section: SectionSpec, g: GroupReport, r: RowStats, show_feasible: bool, show_unspent: bool,
                show_recheck: bool, tests: bool) -> list[str]:
-    name = f"**{r.row}**" if r.row == g.best else r.row
+    name = f"**{r.row}**" if r.row == g.winner else r.row
     if r.row == g.baseline and section.reports.baseline is not None:
         name += " (baseline)"
     if section.is_sweep:
@@ -313,7 +396,8 @@ def _friedman_markdown(section: SectionSpec, fried: FriedmanResult) -> list[str]
     """The Friedman test over the section's problems and the critical-difference diagram."""
     apart = "; ".join(", ".join(g) for g in fried.cliques) if fried.cliques else "none"
     sig = "differ" if fried.p < section.reports.alpha else "do not differ significantly"
-    return [f"Friedman test over the {fried.problems} problems (mean final cost ranked within each problem): "
+    return [f"Friedman test over the {fried.problems} problems (rows ranked within each problem by feasible "
+            f"share, then median): "
             f"χ² = {_fmt(fried.statistic)}, {_p_is(fried.p)}: the algorithms {sig} at {section.reports.alpha:g}. "
             f"Nemenyi critical difference of the average ranks: CD = {fried.cd:.2f}; groups the test cannot "
             f"tell apart (joined by a bar): {apart}. With few problems the CD is wide: an honest limit of "
@@ -336,14 +420,14 @@ def ordering_lines(c: OrderingComparison) -> list[str]:
         lines.append("The ordering agrees fully.")
         return lines
     if c.same_best:
-        lines.append(f"Both find {ref_order[0]} best.")
+        lines.append(f"Both have {ref_order[0]} lowest.")
     else:
-        lines.append(f"{_upper_first(ref_name)} finds {ref_order[0]} best; we find {our_order[0]} best "
+        lines.append(f"{_upper_first(ref_name)} has {ref_order[0]} lowest; our lowest is {our_order[0]} "
                      f"({sig(our_order[0], ref_order[0])} at {alpha:g}).")
     if c.same_worst:
-        lines.append(f"Both find {ref_order[-1]} worst.")
+        lines.append(f"Both have {ref_order[-1]} highest.")
     else:
-        lines.append(f"{_upper_first(ref_name)} finds {ref_order[-1]} worst; we find {our_order[-1]} worst.")
+        lines.append(f"{_upper_first(ref_name)} has {ref_order[-1]} highest; our highest is {our_order[-1]}.")
     lines.append(f"{c.pairs_agreeing} of {c.pairs} pairs are ordered as in {ref_name}.")
     for lo, hi in c.disagree:
         lines.append(f"- {lo} vs {hi}: {ref_name} has {lo} lower ({_fmt(c.reference[lo])} vs {_fmt(c.reference[hi])}); "
@@ -402,15 +486,15 @@ def claim_lines(claim: ClaimCheck) -> list[str]:
     if claim.source:
         md += [f"Source: {claim.source}.", ""]
     for c in claim.problems.values():
-        md += [f"**{c.name}** ranks {c.rank} of {c.cells} cells by mean final cost ({_fmt(c.mean)}): "
-               f"the claim {c.verdict}.", ""]
+        md += [f"**{c.name}** ranks {c.rank} of {c.cells} cells by feasible share, then median final cost "
+               f"(median {_fmt(c.median)}): the claim {c.verdict}.", ""]
         if c.lower:
-            md.append("- significantly lower: " + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})"
+            md.append("- significantly lower: " + "; ".join(f"{n} (median {_fmt(m)}, rank-sum {_p_is(p)})"
                                                              for n, m, p in c.lower))
         if c.tied:
             md.append(f"- no significant difference at {claim.alpha:g}: "
-                      + "; ".join(f"{n} (mean {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in c.tied))
+                      + "; ".join(f"{n} (median {_fmt(m)}, rank-sum {_p_is(p)})" for n, m, p in c.tied))
         if c.higher:
-            md.append("- significantly higher: " + "; ".join(f"{n} (mean {_fmt(m)})" for n, m, _ in c.higher))
+            md.append("- significantly higher: " + "; ".join(f"{n} (median {_fmt(m)})" for n, m, _ in c.higher))
         md.append("")
     return md

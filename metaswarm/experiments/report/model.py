@@ -79,19 +79,65 @@ class PairComparison:
 
 
 @dataclass
+class LeaderTest:
+    """The group's leader against one other row: the rank-sum p of the final costs and Fisher's p
+    of the feasible shares, each Holm-corrected over the other rows of the group, the
+    Vargha–Delaney effect size (leader vs row), and whether the leader is significantly better
+    (``beats``) or significantly worse (``loses``) on either."""
+
+    row: str
+    p_holm: float
+    p_feasible_holm: float
+    vd_a12: float
+    beats: bool
+    loses: bool
+
+
+@dataclass
+class SharedCells:
+    """Cells of a group that a group of another section runs too (the same run keys): the rows
+    in common (``rows`` maps this group's label to that group's), the runs per cell on each side
+    and the other group's verdict."""
+
+    section: str
+    group: str
+    rows: dict[str, str]
+    runs_here: int
+    runs_there: int
+    winner_there: str | None
+    other_rows_there: list[str]
+
+    @property
+    def runs_in_common(self) -> int:
+        return min(self.runs_here, self.runs_there)
+
+
+@dataclass
 class GroupReport:
-    """One table: the rows of a group, its best row (lowest mean), the row tested against."""
+    """One table: the rows of a group, its leader (highest feasible share, then lowest median
+    final cost), its winner (the leader, if it is significantly better than every other row;
+    else ``None``), the row tested against."""
 
     name: str
     title: str
     rows: list[RowStats]
+    #: the leader: first by feasible share (where known), then by median final cost; never by a mean
     best: str | None
     baseline: str | None = None
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     pairs: list[PairComparison] = field(default_factory=list)
-    #: rank of every row by mean (1 = lowest), as the average-rank table shows them
+    #: rank of every row by feasible share, then median (1 = first), as the average-rank table shows them
     ranks: dict[str, float] = field(default_factory=dict)
+    #: the leader, when it is significantly better than every other row (Holm-corrected); else None
+    winner: str | None = None
+    #: the leader against every other row, the tests the winner is named by
+    leader_tests: list[LeaderTest] = field(default_factory=list)
+    #: the smallest Holm-corrected p the leader's tests could reach at these numbers of runs
+    smallest_p: float = math.nan
+    alpha: float = 0.05
+    #: the same cells in groups of other sections
+    shared: list[SharedCells] = field(default_factory=list)
     #: convergence bands (median and quartiles over runs) against iterations and against FEs
     bands_iterations: dict[str, Any] = field(default_factory=dict, repr=False)
     bands_evaluations: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -194,10 +240,11 @@ class ReferenceComparison:
 @dataclass
 class ClaimOnProblem:
     """The claimed best cell on one problem against every other cell of the section:
-    ``lower``/``tied``/``higher`` hold ``(cell, mean, rank-sum p)``."""
+    ``lower``/``tied``/``higher`` hold ``(cell, median, rank-sum p)``; ``rank`` is by feasible
+    share, then median."""
 
     name: str
-    mean: float
+    median: float
     rank: int
     cells: int
     verdict: str
@@ -230,6 +277,17 @@ class SectionReport:
     friedman: FriedmanResult | None
     reference: ReferenceComparison | None
     claim: ClaimCheck | None
+    #: the section's full number of runs per cell (its ``runs``); fewer were run in a quick report
+    full_runs: int = 0
+
+    @property
+    def quick(self) -> bool:
+        return self.runs_per_cell < self.full_runs
+
+    @property
+    def can_name_winners(self) -> bool:
+        """Whether any group's tests can reach significance at these numbers of runs."""
+        return any(g.smallest_p < self.section.reports.alpha for g in self.groups)
 
 
 @dataclass
@@ -240,6 +298,15 @@ class ExperimentReport:
     #: how the report was made: the command, runs executed and reused, executor, wall time
     invocation: dict[str, Any]
     sections: list[SectionReport]
+
+    @property
+    def quick(self) -> bool:
+        """A quick report: some section ran fewer runs per cell than its full number."""
+        return any(s.quick for s in self.sections)
+
+    @property
+    def mode(self) -> str:
+        return "quick" if self.quick else "full"
 
     @property
     def show_summary(self) -> bool:
