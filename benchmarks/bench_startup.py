@@ -6,7 +6,9 @@
 Each round starts a fresh interpreter for every command, in rotating order, and measures its
 wall time. Beside the absolute medians the table shows the ratio to the floor every metaswarm
 command pays, ``import numpy, pluggy; from pydantic import BaseModel`` (the core's three dependencies),
-measured in the same rounds: on a loaded machine both grow, the ratio much less. The row
+measured in the same rounds: on a loaded machine both grow, the ratio much less. The CPU time
+(user + system) of each interpreter is shown too: waiting for a core on a busy machine adds
+to the wall time, not to it, so its ratio is the steadier of the two. The row
 ``import metaswarm`` is the package alone, which every command imports first: the commands'
 own share is their distance to it (plugins are listed from their manifests and imported only
 when used, :mod:`metaswarm.registry.manifest`). The run also checks that none of the heavy
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -55,16 +58,20 @@ def main() -> int:
     args = parser.parse_args()
     names = list(COMMANDS)
     times: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
     for r in range(args.rounds):
         for name in names[r % len(names):] + names[: r % len(names)]:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             subprocess.run([sys.executable, *COMMANDS[name]], stdout=subprocess.DEVNULL, check=True)
             times[name].append(time.perf_counter() - t0)
-    floor = statistics.median(times[names[0]])
-    print(f"{'command':<34} {'median s':>9} {'x floor':>8}")
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    floor, cpu_floor = statistics.median(times[names[0]]), statistics.median(cpu[names[0]])
+    print(f"{'command':<40} {'median s':>9} {'x floor':>8} {'CPU s':>7} {'x floor':>8}")
     for name in names:
-        median = statistics.median(times[name])
-        print(f"{name:<34} {median:>9.3f} {median / floor:>8.2f}")
+        median, cpu_median = statistics.median(times[name]), statistics.median(cpu[name])
+        print(f"{name:<40} {median:>9.3f} {median / floor:>8.2f} {cpu_median:>7.3f} {cpu_median / cpu_floor:>8.2f}")
     print()
     ok = True
     for argv in (["list"], ["--help"], ["describe", "pppio"]):
