@@ -142,3 +142,11 @@ def test_parts_that_run_the_same_cells_say_whether_their_verdicts_agree(tmp_path
     assert ("The cells RS, DE are also in six runs, sphere, with 6 runs per cell (2 of them the same runs as here). "
             "Its verdict (DE) differs from this one (no winner)") in text
     assert data["invocation"]["shared"] == 2 * 2  # the two-run part's runs are the six-run part's first two
+
+
+def test_a_quick_report_of_one_row_per_table_does_not_talk_of_significance(tmp_path):
+    one = CLEAR.split("[[algorithms]]")[0] + "[[algorithms]]" + CLEAR.split("[[algorithms]]")[1]
+    text, data = run_report(tmp_path, one, quick=True)
+    assert "**Quick report**: fewer runs per cell than the full report (clear: 2 of 6)." in text
+    assert "no test can reach significance" not in text and "Verdict" not in text
+    assert data["sections"][0]["groups"][0]["winner"] is None

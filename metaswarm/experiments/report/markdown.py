@@ -78,7 +78,7 @@ def _mode_markdown(report: ExperimentReport) -> list[str]:
         md = [f"**Quick report**: fewer runs per cell than the full report ({runs}). It shows whether "
               f"everything runs and roughly where the costs lie; it cannot show which algorithm is best "
               f"unless the difference is large."]
-        blind = [s for s in report.sections if s.groups and not s.can_name_winners]
+        blind = [s for s in report.sections if s.compares and not s.can_name_winners]
         for n in sorted({s.runs_per_cell for s in blind}):
             titles = [s.section.title for s in blind if s.runs_per_cell == n]
             alpha = ", ".join(dict.fromkeys(f"{s.section.reports.alpha:g}" for s in blind if s.runs_per_cell == n))
@@ -117,7 +117,7 @@ def _summary_line(s: SectionReport) -> str:
     runs = f"{s.runs_per_cell} runs per cell" + (f", quick: the full report has {s.full_runs}" if s.quick else "")
     line = f"- **{section.title}** ({runs})."
     compared = [g for g in groups if len(g.rows) > 1]
-    if compared and not s.can_name_winners:
+    if s.compares and not s.can_name_winners:
         line += " No winner named: no test can reach significance at these numbers of runs."
     elif compared:
         line += " Winner: " + "; ".join(f"{g.title}: {g.winner or 'none'}" for g in compared) + "."

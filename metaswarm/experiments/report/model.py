@@ -285,6 +285,11 @@ class SectionReport:
         return self.runs_per_cell < self.full_runs
 
     @property
+    def compares(self) -> bool:
+        """Whether any group has two or more rows to compare."""
+        return any(len(g.rows) > 1 for g in self.groups)
+
+    @property
     def can_name_winners(self) -> bool:
         """Whether any group's tests can reach significance at these numbers of runs."""
         return any(g.smallest_p < self.section.reports.alpha for g in self.groups)
