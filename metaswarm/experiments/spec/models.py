@@ -44,7 +44,7 @@ class ReportSpec(_Model):
     solutions: bool = True
     tests: bool = True
     alpha: float = Field(0.05, gt=0, lt=1)
-    #: the algorithm label every other row is tested against; default: the best (lowest mean) of each group
+    #: the algorithm label every other row is tested against; default: the leader of each group (feasible share, then median)
     baseline: str | None = None
     #: an algorithm label whose best solution per group also gets a solution report of its own
     #: (for a UCAV case: the smoothing, terrain and the animation of its flight)
@@ -75,7 +75,7 @@ class ReferenceSpec(_Model):
 
 class ClaimSpec(_Model):
     """A published claim to check: ``best`` (an algorithm label), run on ``problem`` (a problem
-    label; default: each problem), has the lowest mean final cost of all cells of the section."""
+    label; default: each problem), stands first (feasible share, then median final cost) of all cells of the section."""
 
     title: str = "the claim"
     source: str = ""
