@@ -31,8 +31,8 @@ from metaswarm.blocks.swarm import configured
 
 from .kernels import default_population_size, strategy
 from .operators import (
-    OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaMean, CmaMeanParams, CmaRestart, CmaRestartParams,
-    CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams, CmaStrategyParams,
+    OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaDistributionParams, CmaMean, CmaMeanParams,
+    CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams, CmaStrategyParams,
 )
 
 __all__ = [
@@ -46,7 +46,7 @@ __all__ = [
 CmaBoundary = Literal["transform", "penalty", "reflect", "clip", "random_reinit"]
 
 
-class CmaesParams(CmaRestartParams, CmaStepSizeParams, CmaMeanParams):
+class CmaesParams(CmaStartParams, CmaRestartParams, CmaStepSizeParams, CmaMeanParams):
     """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``,
     pycma's strategy parameters; offspring evaluated at their image under pycma's box
     transformation."""
@@ -80,7 +80,7 @@ def build_cmaes(p: CmaesParams) -> Optimizer:
     # and every update reads the same strategy parameters
     start, mean, step_size, update, penalty, restart = configured(
         p, CmaStart, CmaMean, CmaStepSize, CmaCovariance, CmaBoundPenalty, CmaRestart,
-        shared=tuple(CmaStartParams.model_fields) + ("strategy_parameters",),
+        shared=tuple(CmaDistributionParams.model_fields) + ("strategy_parameters",),
     )
     steps = [mean, step_size, update]
     if p.boundary == "penalty":

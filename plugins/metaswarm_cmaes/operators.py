@@ -30,12 +30,15 @@ from .kernels import default_population_size, strategy
 DISTRIBUTION = ("cma_mean", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_p_sigma", "cma_p_c")
 COUNTERS = ("cma_lambda", "cma_generation", "cma_restarts", "cma_recent_best", "cma_flat", "cma_stop",
             "cma_bound_weights", "cma_bound_history")
+#: What the history criteria of :class:`CmaRestart` keep of the current run (``tolstagnation``,
+#: ``tolxstagnation``).
+HISTORY = ("cma_best_history", "cma_median_history", "cma_run_best", "cma_run_best_generation", "cma_anchor",
+           "cma_anchor_generation")
 
 
-class CmaStartParams(Params):
-    population_size: int | None = Field(
-        None, ge=2, description="offspring per generation λ (of the first run); None: 4 + floor(3 ln d)"
-    )
+class CmaDistributionParams(Params):
+    """What a fresh distribution needs besides ``λ``: its ``σ₀`` and where its mean may start."""
+
     initial_sigma: float = Field(
         0.2, gt=0, le=1, description="σ₀ as a share of the box width (0.2: σ₀ = 2 on bbob's [-5, 5], COCO's usual)"
     )
@@ -44,9 +47,17 @@ class CmaStartParams(Params):
     )
 
 
-def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int, u: np.ndarray | None = None) -> dict:
+class CmaStartParams(CmaDistributionParams):
+    population_size: int | None = Field(
+        None, ge=2, description="offspring per generation λ (of the first run); None: 4 + floor(3 ln d)"
+    )
+
+
+def initial_distribution(ctx, lam: int, params: CmaDistributionParams, restarts: int,
+                         u: np.ndarray | None = None) -> dict:
     """A fresh distribution: mean uniform in the inner box (``u ~ U(0, 1)^d``, drawn from ``ctx.rng``
-    if not given), ``σ = σ₀``, ``C = I``, zero paths, bound-penalty weights not yet set."""
+    if not given), ``σ = σ₀``, ``C = I``, zero paths, bound-penalty weights not yet set, and an
+    empty history for the restart criteria."""
     d = ctx.dimension
     low = ctx.lower + params.init_margin * ctx.span
     u = ctx.rng.random(d) if u is None else u
@@ -56,10 +67,12 @@ def initial_distribution(ctx, lam: int, params: CmaStartParams, restarts: int, u
         "cma_D": np.ones(d), "cma_p_sigma": np.zeros(d), "cma_p_c": np.zeros(d), "cma_lambda": int(lam),
         "cma_generation": 0, "cma_restarts": restarts, "cma_recent_best": (), "cma_flat": 0, "cma_stop": "",
         "cma_bound_weights": np.zeros(0), "cma_bound_history": (),
+        "cma_best_history": (), "cma_median_history": (), "cma_run_best": math.inf,
+        "cma_run_best_generation": 0, "cma_anchor": mean.copy(), "cma_anchor_generation": 0,
     }
 
 
-def initial_sigma(ctx, params: CmaStartParams) -> float:
+def initial_sigma(ctx, params: CmaDistributionParams) -> float:
     return float(params.initial_sigma * ctx.span.mean())
 
 
@@ -75,7 +88,7 @@ class CmaStart(Operator):
     swarm_parameters = ("population_size",)
     description = "CMA-ES: initial distribution, mean uniform in the inner box, sigma0 a share of its width"
     Params = CmaStartParams
-    provides = DISTRIBUTION + COUNTERS + ("cma_offspring",)
+    provides = DISTRIBUTION + COUNTERS + HISTORY + ("cma_offspring",)
 
     def step(self, state, ctx):
         lam = self.params.population_size or default_population_size(ctx.dimension)
@@ -117,7 +130,7 @@ class CmaStrategyParams(Params):
     )
 
 
-class CmaMeanParams(CmaStrategyParams):
+class CmaMeanParams(Params):
     learn_from: Literal["evaluated", "samples"] = Field(
         "evaluated", description="steps of offspring moved into the box: from the evaluated point, length-limited "
                                  "as an injected solution (Hansen 2011), or from the sample"
@@ -133,6 +146,10 @@ class CmaMean(Operator):
     has it (:class:`CmaBoundPenalty`). With ``learn_from = "evaluated"``, an offspring the
     boundary step moved counts where it was evaluated (see :func:`~metaswarm_cmaes.kernels.recombine`);
     with ``"samples"``, where it was sampled.
+
+    The recombination weights and ``μ`` are the same in both readings of
+    :func:`~metaswarm_cmaes.kernels.strategy` (they differ in the learning rates only), so this
+    step has no ``strategy_parameters``.
     """
 
     name = "cma_mean"
@@ -145,7 +162,7 @@ class CmaMean(Operator):
     compares_rows = True  # the ranking of Eq. 41, through ctx.rule (C9)
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
+        s = strategy(state.X.shape[0], ctx.dimension)  # weights and μ: the same in every reading
         X = state.X if self.params.learn_from == "evaluated" else None
         order = kernels.rank_offspring(state.costs, getattr(state, "cma_penalty", None), ctx.rule,
                                        row_violation(state))
@@ -204,7 +221,7 @@ class CmaCovariance(Operator):
         return {"cma_C": C, "cma_B": B, "cma_D": D, "cma_p_c": p_c}
 
 
-class CmaRestartParams(CmaStartParams):
+class CmaRestartParams(CmaDistributionParams):
     population_increase: float = Field(
         2.0, ge=1, le=10, description="IPOP: factor on lambda at every restart (Auger & Hansen 2005: 2)"
     )
@@ -213,6 +230,22 @@ class CmaRestartParams(CmaStartParams):
     tol_x: float = Field(1e-11, gt=0, description="restart when every step is below tol_x * sigma0")
     max_condition: float = Field(1e14, gt=1, description="restart when the condition number of C exceeds this")
     tol_flat: int = Field(1, ge=0, description="restart after more than this many generations of flat ranking in a row")
+    tol_fac_up_x: float = Field(
+        1e3, gt=0, description="restart when a coordinate's standard deviation exceeds this times sigma0 (pycma's "
+                               "tolfacupx; inert while max_std keeps it within the box)"
+    )
+    tol_up_sigma: float = Field(
+        1e20, gt=1, description="restart when sigma / (sigma0 * max sqrt(eig C)) exceeds this (pycma's tolupsigma)"
+    )
+    tol_stagnation_factor: float = Field(
+        1.0, ge=0, le=1e6, description="restart when neither the median nor the best cost has improved over the last "
+                                      "20% of this many times pycma's 100 + 100 d^1.5/lambda generations "
+                                      "(tolstagnation); 0: never"
+    )
+    tol_x_stagnation: float = Field(
+        1e-9, ge=0, description="restart when the mean has moved less than this for 20 + 0.1 g generations "
+                                "(pycma's tolxstagnation); 0: never"
+    )
 
 
 class CmaRestart(Operator):
@@ -221,35 +254,65 @@ class CmaRestart(Operator):
     :func:`~metaswarm_cmaes.kernels.should_restart` is met, start a fresh distribution (mean
     uniform in the inner box, ``σ₀``, ``C = I``) with ``λ`` multiplied by ``population_increase``.
 
-    Keeps the recent best costs (``cma_recent_best``, ``10 + ⌈30 d/λ⌉`` generations) and the
-    count of flat generations in a row (``cma_flat``) the criteria use, and names the criterion that ended the last run in ``cma_stop``.
+    The new ``λ`` is the state's ``cma_lambda`` times ``population_increase`` (the first run's
+    ``λ`` is :class:`CmaStart`'s ``population_size``; this step has none of its own).
+
+    Keeps what the criteria read of the run: the recent best costs (``cma_recent_best``,
+    :func:`~metaswarm_cmaes.kernels.history_length` generations), the count of flat generations
+    in a row (``cma_flat``), the best and median costs of every 5th generation
+    (``cma_best_history``, ``cma_median_history``), the run's best cost and the generation it
+    was found in (``cma_run_best``, ``cma_run_best_generation``) for ``tolstagnation``
+    (:func:`~metaswarm_cmaes.kernels.stagnated`), and the point the mean has stayed near
+    (``cma_anchor``, ``cma_anchor_generation``) for ``tolxstagnation``
+    (:func:`~metaswarm_cmaes.kernels.mean_stalled`); names the criterion that ended the last
+    run in ``cma_stop``.
     """
 
     name = "cma_restart"
     description = "CMA-ES: IPOP restart with a larger population when a stopping criterion is met"
     Params = CmaRestartParams
-    requires = DISTRIBUTION + COUNTERS
-    provides = DISTRIBUTION + COUNTERS
+    requires = DISTRIBUTION + COUNTERS + HISTORY
+    provides = DISTRIBUTION + COUNTERS + HISTORY
 
     compares_rows = True  # the generation's best row, for the history criteria (C9)
 
     def step(self, state, ctx):
         p = self.params
         costs = state.costs
-        d = ctx.dimension
+        d, lam, generation = ctx.dimension, max(1, costs.shape[0]), state.cma_generation
         u = ctx.rng.random(d)  # a restart's new mean, drawn every call: the stream does not depend on when restarts come
-        keep = 10 + math.ceil(30 * d / max(1, costs.shape[0]))
-        best = float(costs[ctx.rule.best(costs, row_violation(state))]) if costs.size else math.inf  # C9
-        recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-keep:]
+        ranked = costs[ctx.rule.order(costs, row_violation(state))] if costs.size else np.full(1, np.inf)  # C9
+        middle = ranked.size // 2  # pycma's median: the middle one, or the mean of the middle two
+        best = float(ranked[0])
+        median = float(ranked[middle] if ranked.size % 2 else (ranked[middle - 1] + ranked[middle]) / 2)
+        recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-kernels.history_length(d, lam):]
         flat = state.cma_flat + 1 if kernels.is_flat(costs) else 0
+        run_best, run_best_generation = state.cma_run_best, state.cma_run_best_generation
+        if best < run_best:
+            run_best, run_best_generation = best, generation
+        best_history = kernels.record_costs(state.cma_best_history, best, generation)
+        median_history = kernels.record_costs(state.cma_median_history, median, generation)
+        anchor, anchor_generation, stalled = kernels.mean_stalled(
+            state.cma_anchor, state.cma_anchor_generation, state.cma_mean, generation, p.tol_x_stagnation
+        )
         why = kernels.should_restart(
             costs, recent, state.cma_mean, state.cma_sigma, initial_sigma(ctx, p), state.cma_C, state.cma_B,
-            state.cma_D, state.cma_p_c, state.cma_generation, flat,
+            state.cma_D, state.cma_p_c, generation, flat,
             tol_fun=p.tol_fun, tol_fun_hist=p.tol_fun_hist, tol_x=p.tol_x, max_condition=p.max_condition,
-            tol_flat=p.tol_flat,
+            tol_flat=p.tol_flat, tol_fac_up_x=p.tol_fac_up_x, tol_up_sigma=p.tol_up_sigma,
         )
+        if why is None and math.isfinite(best) and kernels.stagnated(
+            best_history, median_history, generation, generation - run_best_generation, lam, d,
+            kernels.stagnation_window(d, lam, p.tol_stagnation_factor),
+        ):
+            why = "tolstagnation"
+        if why is None and stalled:
+            why = "tolxstagnation"
         if why is None and np.all(np.isfinite(state.cma_C)) and state.cma_sigma > 0 and math.isfinite(state.cma_sigma):
-            return {"cma_recent_best": recent, "cma_flat": flat}
+            return {"cma_recent_best": recent, "cma_flat": flat, "cma_best_history": best_history,
+                    "cma_median_history": median_history, "cma_run_best": run_best,
+                    "cma_run_best_generation": run_best_generation, "cma_anchor": anchor,
+                    "cma_anchor_generation": anchor_generation}
         lam = math.ceil(state.cma_lambda * p.population_increase)
         fresh = initial_distribution(ctx, lam, p, state.cma_restarts + 1, u)
         fresh["cma_stop"] = why or "numerics"
@@ -285,19 +348,19 @@ class CmaBoundPenalty(Operator):
 
     Put it first in the generation, before ``cma_mean``, which ranks by ``cma_penalty`` and
     learns from the samples (``learn_from = "samples"``): no repaired step enters the update.
+    The weights' damping reads ``μ_eff``, the same in both readings of the strategy parameters.
     """
 
     name = "cma_bound_penalty"
     description = "CMA-ES: bound penalty on the clipped distance, with adaptive coordinate weights"
     deterministic = True
-    Params = CmaStrategyParams
     requires = ("cma_offspring", "cma_mean", "cma_sigma", "cma_C", "cma_generation", "cma_bound_weights",
                 "cma_bound_history")
     provides = ("cma_penalty", "cma_bound_weights", "cma_bound_history")
     per_individual = ("cma_penalty",)
 
     def step(self, state, ctx):
-        s = strategy(state.X.shape[0], ctx.dimension, self.params.strategy_parameters)
+        s = strategy(state.X.shape[0], ctx.dimension)  # μ_eff: the same in every reading
         weights, history = kernels.bound_penalty_weights(
             state.cma_bound_weights, state.cma_bound_history, state.costs, state.cma_mean, state.cma_sigma,
             state.cma_C, ctx.lower, ctx.upper, state.cma_generation == 1, s,

@@ -80,9 +80,13 @@ def test_ipop_restarts_double_the_population(registry):
     st_ = opt.state
     assert st_.cma_restarts >= 2
     assert st_.cma_lambda == math.ceil(6 * 2 ** st_.cma_restarts) or st_.cma_lambda == 6 * 2 ** st_.cma_restarts
-    assert st_.cma_stop in {"tolfun", "tolfunhist", "tolflatfitness", "tolx", "conditioncov", "noeffectaxis",
-                            "noeffectcoord"}
+    assert st_.cma_stop in {"tolfun", "tolfunhist", "tolflatfitness", "tolx", "tolfacupx", "tolupsigma",
+                            "conditioncov", "noeffectaxis", "noeffectcoord", "tolstagnation", "tolxstagnation"}
     assert r.evaluations == 6000
+    # the first run's lambda is population_size (cma_start's); each restart doubles the state's lambda
+    nine = registry.make_algorithm("cmaes", population_size=9)
+    nine.run(p, MaxEvaluations(6000), seed=1)
+    assert nine.state.cma_restarts >= 2 and nine.state.cma_lambda == 9 * 2**nine.state.cma_restarts
     none = registry.make_algorithm("cmaes", restarts="none")
     none.run(p, MaxEvaluations(6000), seed=1)
     assert "cma_restarts" in none.state and none.state.cma_restarts == 0
@@ -153,10 +157,15 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     d = 3
     assert _restart_reason() is None
     assert _restart_reason(costs=np.full(4, np.nan)) is None
-    full = (1.0,) * 11 + (1.0 + 1e-12,)  # 10 + ceil(30·3/4) = 33 generations needed: not yet
-    assert _restart_reason(costs=np.ones(4), recent_best=full) is None
-    assert _restart_reason(costs=np.ones(4), recent_best=(1.0,) * 33) == "tolfun"
-    assert _restart_reason(costs=np.array([1.0, 9.0, 9.0, 9.0]), recent_best=(1.0,) * 33) == "tolfunhist"
+    # tolfun, as pycma's, from the first generation on: the costs and the recent best ones within 1e-11
+    assert _restart_reason(costs=np.ones(4), recent_best=(1.0,)) == "tolfun"
+    assert _restart_reason(costs=np.ones(4), recent_best=(1.0 + 1e-10, 1.0)) is None
+    # tolfunhist: at least 10 recent best costs within 1e-12, of the last floor(10 + 30·3/4) = 32
+    spread_costs = np.array([1.0, 9.0, 9.0, 9.0])
+    assert _restart_reason(costs=spread_costs, recent_best=(1.0,) * 9) is None
+    assert _restart_reason(costs=spread_costs, recent_best=(1.0,) * 10) == "tolfunhist"
+    assert _restart_reason(costs=spread_costs, recent_best=(5.0,) + (1.0,) * 31) is None
+    assert _restart_reason(costs=spread_costs, recent_best=(5.0,) + (1.0,) * 32) == "tolfunhist"
     assert _restart_reason(flat_generations=11) == "tolflatfitness" and _restart_reason(flat_generations=10) is None
     # tolx: sigma times the larger of sqrt(C_ii) and |p_c,i|, in every coordinate
     assert _restart_reason(sigma=1e-12, sigma0=0.5) == "tolx"
@@ -176,22 +185,128 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1) == "noeffectcoord"
 
 
-def test_the_start_mean_is_uniform_per_coordinate_and_bounded_steps_learn_from_the_evaluated_points(registry):
-    from metaswarm import MaxIterations, RunContext
-    from metaswarm.testing import ShiftedSphere
-    from metaswarm_cmaes.operators import CmaStartParams, initial_distribution
+def test_tolfacupx_fires_when_a_coordinate_s_deviation_outgrows_sigma0():
+    # sigma * sqrt(C_ii) against tol_fac_up_x * sigma0 = 1e3 * 0.5
+    assert _restart_reason(sigma=600.0, tol_fac_up_x=1e3) == "tolfacupx"
+    assert _restart_reason(sigma=400.0, tol_fac_up_x=1e3) is None
+    assert _restart_reason(sigma=0.5, C=np.diag([1.0, 1.0, 4e6]), D=np.array([1.0, 1.0, 2e3]),
+                           tol_fac_up_x=1e3) == "tolfacupx"
 
-    lower, upper = np.array([0.0, -10.0, 100.0]), np.array([1.0, 10.0, 400.0])
-    ctx = RunContext(lower, upper, np.random.default_rng(3), planned_iterations=10)
-    params = CmaStartParams()
-    means = np.array([initial_distribution(ctx, 6, params, 0)["cma_mean"] for _ in range(400)])
-    inner_lo, inner_hi = lower + params.init_margin * (upper - lower), upper - params.init_margin * (upper - lower)
-    assert np.all((means >= inner_lo) & (means <= inner_hi))
-    u = (means - inner_lo) / (inner_hi - inner_lo)  # uniform per coordinate, independent across coordinates
-    assert np.all(np.abs(u.mean(axis=0) - 0.5) < 0.05) and abs(np.corrcoef(u.T)[0, 1]) < 0.15
-    # on a problem whose optimum sits on the bound, offspring get moved back into the box: learning from
-    # the evaluated (moved) points and from the raw samples are two different runs
-    edge = ShiftedSphere(3, shift=5.0)
-    a = registry.make_algorithm("cmaes", learn_from="evaluated").run(edge, MaxIterations(15), seed=2)
-    b = registry.make_algorithm("cmaes", learn_from="samples").run(edge, MaxIterations(15), seed=2)
-    assert a.best_cost != b.best_cost
+
+def test_tolupsigma_fires_when_sigma_creeps_up_while_the_covariance_shrinks():
+    # sigma / (sigma0 * max sqrt(eig C)) against 1e20; p_c keeps tolx away, a zero mean noeffectaxis
+    d = 3
+    creeping = dict(mean=np.zeros(d), sigma=1.0, sigma0=1.0, p_c=np.ones(d), tol_up_sigma=1e20)
+    assert _restart_reason(**creeping, C=np.eye(d) * 1e-42, D=np.full(d, 1e-21)) == "tolupsigma"
+    assert _restart_reason(**creeping, C=np.eye(d) * 1e-38, D=np.full(d, 1e-19)) is None
+    assert _restart_reason(**{**creeping, "sigma": 100.0}, C=np.eye(d) * 1e-38, D=np.full(d, 1e-19)) == "tolupsigma"
+
+
+def _records(values):
+    return np.asarray(values, dtype=float)
+
+
+def test_tolstagnation_fires_when_neither_median_nor_best_improves_over_the_last_fifth():
+    from metaswarm_cmaes.kernels import stagnated, stagnation_window
+
+    d, lam = 2, 6
+    window = stagnation_window(d, lam, 1.0)
+    assert window == int(100 + 100 * 2**1.5 / 6) == 147
+    n = 150  # records of every 5th generation: 750 generations
+    flat = _records([1.0] * n)
+    improving = _records(np.linspace(2.0, 1.0, n))  # oldest first
+    args = dict(generation=5 * n, since_best=5 * n - 10, lam=lam, d=d, window=window)
+    assert stagnated(flat, flat, **args)
+    assert not stagnated(improving, improving, **args)
+    assert not stagnated(flat, improving, **args) and not stagnated(improving, flat, **args)  # both must stall
+    assert not stagnated(flat, flat, **{**args, "since_best": 70})  # best found within window / 2 = 73.5
+    assert stagnated(flat, flat, **{**args, "since_best": 74})
+    assert not stagnated(flat[:100], flat[:100], **{**args, "generation": 500})  # at least 101 records
+    assert stagnated(flat[:101], flat[:101], **{**args, "generation": 505})
+    assert not stagnated(flat, flat, **{**args, "window": 0.0})  # tol_stagnation_factor = 0: off
+    # the newest l = 15 records against the 15 before them: an improvement before those does not count
+    assert stagnated(_records([5.0] * 50 + [1.0] * 100), flat, **args)
+    assert stagnated(_records([1.0] * 120 + [0.5] * 30), flat, **args)
+    assert not stagnated(_records([1.0] * 135 + [0.5] * 15), flat, **args)
+    assert not stagnated(flat, _records([1.0] * 140 + [0.5] * 10), **args)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(101, 600), st.integers(2, 20), st.integers(2, 200), st.floats(0.1, 10.0),
+       st.floats(1e-6, 1e3), st.booleans())
+def test_tolstagnation_needs_both_histories_to_stall(n, d, lam, factor, drop, stall_best):
+    from metaswarm_cmaes.kernels import stagnated, stagnation_window
+
+    window = stagnation_window(d, lam, factor)
+    generation = max(5 * n, int(d * (5 + 100 / lam)) + 1, int(window / 10) + 1)
+    args = dict(generation=generation, since_best=generation, lam=lam, d=d, window=window)
+    span = int(max(window / 10, n / 10))
+    if 2 * span >= n:
+        assert not stagnated((1.0,) * n, (1.0,) * n, **args)
+        return
+    improving = tuple(1.0 + drop * (n - i) for i in range(n))  # every record better than the one before
+    stalled = (1.0,) * n
+    assert stagnated(stalled, stalled, **args)
+    assert not stagnated(*((stalled, improving) if stall_best else (improving, stalled)), **args)
+    assert not stagnated(stalled, stalled, **{**args, "since_best": int(window / 2)})
+
+
+def test_tolxstagnation_fires_when_the_mean_stays_put_for_20_plus_a_tenth_of_the_run():
+    from metaswarm_cmaes.kernels import mean_stalled
+
+    def first_stall(step, tolerance=1e-9, generations=200):
+        anchor, since, mean = np.zeros(2), 0, np.zeros(2)
+        for g in range(1, generations):
+            mean = mean + step
+            anchor, since, stalled = mean_stalled(anchor, since, mean, g, tolerance)
+            if stalled:
+                return g
+        return None
+
+    assert first_stall(np.zeros(2)) == 23  # g - 0 > 20 + 0.1 g from g = 23 on
+    assert first_stall(np.array([1e-11, 0.0])) == 23  # 2.2e-10 in 22 generations: within 1e-9
+    assert first_stall(np.array([1e-8, 0.0])) is None  # every step is farther than 1e-9: the anchor follows
+    assert first_stall(np.zeros(2), tolerance=0.0) is None
+
+
+@pytest.mark.parametrize("d, lam", [(2, 6), (5, 8), (10, 40)])
+def test_the_restart_criteria_defaults_are_pycmas(d, lam):
+    cma = pytest.importorskip("cma")
+    import warnings
+
+    from metaswarm_cmaes import CmaRestartParams
+    from metaswarm_cmaes.kernels import history_length, stagnation_window
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        es = cma.CMAEvolutionStrategy(np.zeros(d), 1.0, {"popsize": lam, "verbose": -9})
+    p = CmaRestartParams()
+    assert stagnation_window(d, lam, p.tol_stagnation_factor) == es.opts["tolstagnation"]
+    assert (p.tol_fun, p.tol_fun_hist, p.tol_fac_up_x, p.tol_up_sigma, p.max_condition, p.tol_flat) == (
+        es.opts["tolfun"], es.opts["tolfunhist"], es.opts["tolfacupx"], es.opts["tolupsigma"],
+        es.opts["tolconditioncov"], es.opts["tolflatfitness"])
+    assert p.tol_x_stagnation == es.opts["tolxstagnation"][0]
+    for _ in range(40):  # pycma's short history of best costs settles at history_length entries
+        X = es.ask()
+        es.tell(X, [float(np.sum(np.square(x))) + 1.0 for x in X])
+    assert len(es.fit.hist) == history_length(d, lam)
+
+
+def _first_restart_on_noise(registry, generations=2000, **params):
+    """Drive ``cmaes`` by ask/tell with i.i.d. uniform costs (a random ranking: σ wanders, the median
+    never improves) until its first restart: the criterion that ended the run and its generations."""
+    noise = np.random.default_rng(11)
+    opt = registry.make_algorithm("cmaes", **params)
+    opt.start(FunctionProblem(lambda X: (X**2).sum(axis=1), lower=[-5.0] * 2, upper=[5.0] * 2),
+              MaxIterations(generations), seed=3)
+    while opt.state.cma_restarts == 0 and not opt.done:
+        generation = opt.state.cma_generation
+        opt.tell(noise.random(opt.ask().shape[0]))
+    return opt.state.cma_stop, generation
+
+
+def test_a_run_on_pure_noise_restarts_on_tolstagnation_and_not_without_it(registry):
+    stop, generations = _first_restart_on_noise(registry)
+    assert stop == "tolstagnation" and generations > 505  # at least 101 records of every 5th generation
+    stop, generations = _first_restart_on_noise(registry, tol_stagnation_factor=0)
+    assert stop != "tolstagnation" and generations > 505

@@ -15,25 +15,7 @@ PLUGINS = (
     + [REGISTRY.problem(name) for name in sorted(REGISTRY.problems)]
 )
 
-TAKES_NP = (
-    "its population_size is meant to be the algorithm's Np, but the class does not declare "
-    "swarm_parameters = ('population_size',)"
-)
-STRATEGY_UNSEEN = (
-    "strategy_parameters ('pycma' or 'tutorial') changes no output of this step on the suite's example "
-    "states; whether the two readings differ only where those states do not reach is not settled yet"
-)
-EXPECTED_FAILED_CHECKS = {
-    "cma_mean": {"check_switches_change_the_step": STRATEGY_UNSEEN},
-    "cma_bound_penalty": {"check_switches_change_the_step": STRATEGY_UNSEEN},
-    "cma_restart": {
-        "check_no_swarm_field_names": TAKES_NP,
-        "check_switches_change_the_step": (
-            "population_size, inherited from CmaStartParams, changes nothing a restart returns: the new "
-            "lambda comes from the state's cma_lambda times population_increase"
-        ),
-    },
-}
+EXPECTED_FAILED_CHECKS = {}
 
 
 @parametrize_with_checks(PLUGINS, expected_failed_checks=EXPECTED_FAILED_CHECKS)
