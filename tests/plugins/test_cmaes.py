@@ -140,6 +140,38 @@ def test_runtime_matches_pycma_on_bbob_d10(registry, function):
     assert rank_sum(ours, ref) > 0.005, (ours, ref)
 
 
+@pytest.mark.parametrize("d, lam", [(2, 6), (5, 8), (10, 20)])
+def test_the_update_follows_pycmas_generation_by_generation(d, lam):
+    """pycma's offspring and costs (Rastrigin, unbounded) fed to the kernels: the mean is pycma's, and
+    σ and C stay within a few per mille of pycma's (which starts from a C perturbed by 1e-4)."""
+    cma = pytest.importorskip("cma")
+    import warnings
+
+    from metaswarm_cmaes import kernels
+
+    def rastrigin(X):
+        return 10 * d + (X**2 - 10 * np.cos(2 * np.pi * X)).sum(axis=1)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        es = cma.CMAEvolutionStrategy(np.full(d, 3.0), 2.0, {"popsize": lam, "verbose": -9, "seed": 5})
+    s = kernels.strategy(lam, d)
+    mean, sigma, C, B, D = es.mean.copy(), es.sigma, np.eye(d), np.eye(d), np.ones(d)
+    p_sigma, p_c, sigmas = np.zeros(d), np.zeros(d), []
+    for generation in range(1, 61):
+        X = np.asarray(es.ask())
+        costs = rastrigin(X)
+        es.tell(list(X), costs.tolist())
+        mean, y, y_w = kernels.recombine(X, None, kernels.rank_offspring(costs), mean, sigma, B, D, s)
+        p_sigma, sigma = kernels.step_size(p_sigma, sigma, B, D, y_w, s, max_log_change=1.0)
+        C, B, D, p_c = kernels.covariance(C, B, D, p_c, p_sigma, y, y_w, generation, s)
+        assert np.allclose(mean, es.mean, rtol=1e-9, atol=1e-12 * es.sigma)
+        assert sigma == pytest.approx(es.sigma, rel=0.01)
+        assert np.abs(C - es.C).max() < 0.02 * np.abs(es.C).max()
+        sigmas.append(sigma)
+    assert max(sigmas) / min(sigmas) > 1.5  # σ adapted: the comparison is not of a standing distribution
+
+
 def _restart_reason(**changes):
     from metaswarm_cmaes.kernels import should_restart
 
