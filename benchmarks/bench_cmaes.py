@@ -3,6 +3,7 @@
     python benchmarks/bench_cmaes.py overhead [--rounds 7] [--dim 10] [--generations 1000]
     python benchmarks/bench_cmaes.py runtimes [--dim 2,5,10] [--instances 5] [--budget-multiplier 1e4] [--functions 1-24]
                                               [--pycma-bounds transform|penalty] [--unbounded] [--set NAME=VALUE]
+    python benchmarks/bench_cmaes.py first-runs [--function 15] [--dim 2] [--runs 200] [--population-size 6]
 
 ``overhead``: both run ``--generations`` generations of their default ``λ`` on a vectorised
 sphere (so the function costs next to nothing), with restarts off; interleaved rounds (pycma
@@ -17,6 +18,12 @@ IPOP-restarted from the same start distribution, pycma in the same box
 Markdown tables of ``docs/cmaes.md``, with the ERT ratio metaswarm / pycma in the box and the
 two-sided rank-sum p-value over the runtimes (unsolved runs rank last), and the CPU seconds
 each dimension took.
+
+``first-runs``: the first local run only (one ``λ``, no restart), ``--runs`` times on the bbob
+function (instances 1–15 in turn), for both in the same box: how many reach ``f_opt + 1e-8``,
+the median and mean length in generations, and the criteria that ended the others (pycma's
+``es.stop()``, several where several hold). It tells the restart timing (how long a local run
+lasts) from the success of one run.
 """
 
 from __future__ import annotations
@@ -123,6 +130,52 @@ def runtimes(args) -> None:
         print(f"\n(d = {d}: {time.process_time() - t0:.0f} CPU-s)", flush=True)
 
 
+def first_runs(args) -> None:
+    import collections
+
+    import cma
+
+    registry = get_registry()
+    d, lam = args.dim, args.population_size
+    outcomes = {"metaswarm cmaes": [], f"pycma {cma.__version__}": []}
+    for k in range(args.runs):
+        p = registry.make_problem("bbob", function=args.function, instance=1 + k % 15, dim=d)
+        target = p.optimum_cost + 1e-8
+        opt = registry.make_algorithm("cmaes", population_size=lam)
+        opt.start(p, MaxIterations(10**6), seed=50_000 + k)
+        best, generations = math.inf, 0
+        while best > target and opt.state.cma_restarts == 0:
+            costs = p.evaluate(opt.ask())
+            best, generations = min(best, float(costs.min())), generations + 1
+            opt.tell(costs)
+        outcomes["metaswarm cmaes"].append((generations, best <= target, "target" if best <= target else opt.state.cma_stop))
+        rng = np.random.default_rng(70_000 + k)
+        lower, upper = np.asarray(p.lower), np.asarray(p.upper)
+        x0 = lower + 0.1 * (upper - lower) + rng.random(d) * 0.8 * (upper - lower)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            es = cma.CMAEvolutionStrategy(x0, float(0.2 * (upper - lower).mean()),
+                                          {"popsize": lam, "verbose": -9, "seed": k + 1, "ftarget": target,
+                                           "bounds": [lower.tolist(), upper.tolist()]})
+            best = math.inf
+            while not es.stop():
+                X = es.ask()
+                costs = p.evaluate(np.asarray(X))
+                best = min(best, float(costs.min()))
+                if best <= target:
+                    break
+                es.tell(X, costs.tolist())
+        solved = best <= target
+        outcomes[f"pycma {cma.__version__}"].append((es.countiter + solved, solved,
+                                                     "target" if solved else ",".join(es.stop())))
+    print(f"first local runs on bbob f{args.function}, d = {d}, lambda = {lam}, {args.runs} runs:")
+    for name, runs in outcomes.items():
+        lengths = [g for g, _, _ in runs]
+        ends = ", ".join(f"{why} {n}" for why, n in collections.Counter(w for _, _, w in runs).most_common())
+        print(f"  {name:<16} solved {sum(ok for _, ok, _ in runs)}/{args.runs}, generations median "
+              f"{statistics.median(lengths):.0f} mean {statistics.mean(lengths):.1f}; ended by {ends}")
+
+
 def _setting(text: str) -> tuple[str, object]:
     name, sep, value = text.partition("=")
     if not sep:
@@ -152,10 +205,15 @@ def main(argv=None) -> int:
     r.add_argument("--unbounded", action="store_true", help="also pycma without bounds")
     r.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter of cmaes (e.g. boundary=penalty)")
+    f = sub.add_parser("first-runs")
+    f.add_argument("--function", type=int, default=15, choices=range(1, 25), metavar="1..24")
+    f.add_argument("--dim", type=int, default=2)
+    f.add_argument("--runs", type=int, default=200)
+    f.add_argument("--population-size", type=int, default=6)
     args = ap.parse_args(argv)
     if args.what == "runtimes":
         args.set = dict(args.set)
-    (overhead if args.what == "overhead" else runtimes)(args)
+    {"overhead": overhead, "runtimes": runtimes, "first-runs": first_runs}[args.what](args)
     return 0
 
 

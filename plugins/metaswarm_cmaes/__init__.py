@@ -32,7 +32,8 @@ from metaswarm.blocks.swarm import configured
 from .kernels import default_population_size, strategy
 from .operators import (
     OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaDistributionParams, CmaMean, CmaMeanParams,
-    CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams, CmaStrategyParams,
+    CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams,
+    CmaStrategyParams,
 )
 
 __all__ = [

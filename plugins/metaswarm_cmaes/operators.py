@@ -24,7 +24,7 @@ from metaswarm import Operator
 from metaswarm.base.params import Params
 from metaswarm.constraints.rule import row_violation
 
-from . import kernels
+from . import kernels, restarts
 from .kernels import default_population_size, strategy
 
 DISTRIBUTION = ("cma_mean", "cma_sigma", "cma_C", "cma_B", "cma_D", "cma_p_sigma", "cma_p_c")
@@ -251,20 +251,20 @@ class CmaRestartParams(CmaDistributionParams):
 class CmaRestart(Operator):
     """IPOP-CMA-ES restarts (Auger & Hansen 2005, "A restart CMA evolution strategy with
     increasing population size", CEC 2005): when a stopping criterion of
-    :func:`~metaswarm_cmaes.kernels.should_restart` is met, start a fresh distribution (mean
+    :func:`~metaswarm_cmaes.restarts.should_restart` is met, start a fresh distribution (mean
     uniform in the inner box, ``σ₀``, ``C = I``) with ``λ`` multiplied by ``population_increase``.
 
     The new ``λ`` is the state's ``cma_lambda`` times ``population_increase`` (the first run's
     ``λ`` is :class:`CmaStart`'s ``population_size``; this step has none of its own).
 
     Keeps what the criteria read of the run: the recent best costs (``cma_recent_best``,
-    :func:`~metaswarm_cmaes.kernels.history_length` generations), the count of flat generations
+    :func:`~metaswarm_cmaes.restarts.history_length` generations), the count of flat generations
     in a row (``cma_flat``), the best and median costs of every 5th generation
     (``cma_best_history``, ``cma_median_history``), the run's best cost and the generation it
     was found in (``cma_run_best``, ``cma_run_best_generation``) for ``tolstagnation``
-    (:func:`~metaswarm_cmaes.kernels.stagnated`), and the point the mean has stayed near
+    (:func:`~metaswarm_cmaes.restarts.stagnated`), and the point the mean has stayed near
     (``cma_anchor``, ``cma_anchor_generation``) for ``tolxstagnation``
-    (:func:`~metaswarm_cmaes.kernels.mean_stalled`); names the criterion that ended the last
+    (:func:`~metaswarm_cmaes.restarts.mean_stalled`); names the criterion that ended the last
     run in ``cma_stop``.
     """
 
@@ -285,25 +285,26 @@ class CmaRestart(Operator):
         middle = ranked.size // 2  # pycma's median: the middle one, or the mean of the middle two
         best = float(ranked[0])
         median = float(ranked[middle] if ranked.size % 2 else (ranked[middle - 1] + ranked[middle]) / 2)
-        recent = (state.cma_recent_best + ((best,) if math.isfinite(best) else ()))[-kernels.history_length(d, lam):]
-        flat = state.cma_flat + 1 if kernels.is_flat(costs) else 0
+        recent = state.cma_recent_best + ((best,) if math.isfinite(best) else ())
+        recent = recent[-restarts.history_length(d, lam):]
+        flat = state.cma_flat + 1 if restarts.is_flat(costs) else 0
         run_best, run_best_generation = state.cma_run_best, state.cma_run_best_generation
         if best < run_best:
             run_best, run_best_generation = best, generation
-        best_history = kernels.record_costs(state.cma_best_history, best, generation)
-        median_history = kernels.record_costs(state.cma_median_history, median, generation)
-        anchor, anchor_generation, stalled = kernels.mean_stalled(
+        best_history = restarts.record_costs(state.cma_best_history, best, generation)
+        median_history = restarts.record_costs(state.cma_median_history, median, generation)
+        anchor, anchor_generation, stalled = restarts.mean_stalled(
             state.cma_anchor, state.cma_anchor_generation, state.cma_mean, generation, p.tol_x_stagnation
         )
-        why = kernels.should_restart(
+        why = restarts.should_restart(
             costs, recent, state.cma_mean, state.cma_sigma, initial_sigma(ctx, p), state.cma_C, state.cma_B,
             state.cma_D, state.cma_p_c, generation, flat,
             tol_fun=p.tol_fun, tol_fun_hist=p.tol_fun_hist, tol_x=p.tol_x, max_condition=p.max_condition,
             tol_flat=p.tol_flat, tol_fac_up_x=p.tol_fac_up_x, tol_up_sigma=p.tol_up_sigma,
         )
-        if why is None and math.isfinite(best) and kernels.stagnated(
+        if why is None and math.isfinite(best) and restarts.stagnated(
             best_history, median_history, generation, generation - run_best_generation, lam, d,
-            kernels.stagnation_window(d, lam, p.tol_stagnation_factor),
+            restarts.stagnation_window(d, lam, p.tol_stagnation_factor),
         ):
             why = "tolstagnation"
         if why is None and stalled:

@@ -173,7 +173,7 @@ def test_the_update_follows_pycmas_generation_by_generation(d, lam):
 
 
 def _restart_reason(**changes):
-    from metaswarm_cmaes.kernels import should_restart
+    from metaswarm_cmaes.restarts import should_restart
 
     d = 3
     base = dict(costs=np.array([1.0, 2.0, 3.0, 4.0]), recent_best=(1.0, 5.0), mean=np.full(d, 1.0), sigma=0.5,
@@ -239,7 +239,7 @@ def _records(values):
 
 
 def test_tolstagnation_fires_when_neither_median_nor_best_improves_over_the_last_fifth():
-    from metaswarm_cmaes.kernels import stagnated, stagnation_window
+    from metaswarm_cmaes.restarts import stagnated, stagnation_window
 
     d, lam = 2, 6
     window = stagnation_window(d, lam, 1.0)
@@ -267,7 +267,7 @@ def test_tolstagnation_fires_when_neither_median_nor_best_improves_over_the_last
 @given(st.integers(101, 600), st.integers(2, 20), st.integers(2, 200), st.floats(0.1, 10.0),
        st.floats(1e-6, 1e3), st.booleans())
 def test_tolstagnation_needs_both_histories_to_stall(n, d, lam, factor, drop, stall_best):
-    from metaswarm_cmaes.kernels import stagnated, stagnation_window
+    from metaswarm_cmaes.restarts import stagnated, stagnation_window
 
     window = stagnation_window(d, lam, factor)
     generation = max(5 * n, int(d * (5 + 100 / lam)) + 1, int(window / 10) + 1)
@@ -284,7 +284,7 @@ def test_tolstagnation_needs_both_histories_to_stall(n, d, lam, factor, drop, st
 
 
 def test_tolxstagnation_fires_when_the_mean_stays_put_for_20_plus_a_tenth_of_the_run():
-    from metaswarm_cmaes.kernels import mean_stalled
+    from metaswarm_cmaes.restarts import mean_stalled
 
     def first_stall(step, tolerance=1e-9, generations=200):
         anchor, since, mean = np.zeros(2), 0, np.zeros(2)
@@ -307,7 +307,7 @@ def test_the_restart_criteria_defaults_are_pycmas(d, lam):
     import warnings
 
     from metaswarm_cmaes import CmaRestartParams
-    from metaswarm_cmaes.kernels import history_length, stagnation_window
+    from metaswarm_cmaes.restarts import history_length, stagnation_window
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
