@@ -4,6 +4,7 @@
     python benchmarks/bench_cmaes.py runtimes [--dim 2,5,10] [--instances 5] [--budget-multiplier 1e4] [--functions 1-24]
                                               [--pycma-bounds transform|penalty] [--unbounded] [--set NAME=VALUE]
     python benchmarks/bench_cmaes.py first-runs [--function 15] [--dim 2] [--runs 200] [--population-size 6]
+                                                [--set NAME=VALUE]
 
 ``overhead``: both run ``--generations`` generations of their default ``λ`` on a vectorised
 sphere (so the function costs next to nothing), with restarts off; interleaved rounds (pycma
@@ -141,7 +142,7 @@ def first_runs(args) -> None:
     for k in range(args.runs):
         p = registry.make_problem("bbob", function=args.function, instance=1 + k % 15, dim=d)
         target = p.optimum_cost + 1e-8
-        opt = registry.make_algorithm("cmaes", population_size=lam)
+        opt = registry.make_algorithm("cmaes", **{**args.set, "population_size": lam})
         opt.start(p, MaxIterations(10**6), seed=50_000 + k)
         best, generations = math.inf, 0
         while best > target and opt.state.cma_restarts == 0:
@@ -210,8 +211,10 @@ def main(argv=None) -> int:
     f.add_argument("--dim", type=int, default=2)
     f.add_argument("--runs", type=int, default=200)
     f.add_argument("--population-size", type=int, default=6)
+    f.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter of cmaes (e.g. max_std=1e6)")
     args = ap.parse_args(argv)
-    if args.what == "runtimes":
+    if args.what in ("runtimes", "first-runs"):
         args.set = dict(args.set)
     {"overhead": overhead, "runtimes": runtimes, "first-runs": first_runs}[args.what](args)
     return 0
