@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from metaswarm import MaxIterations, RunContext, get_registry, termination
@@ -119,6 +119,7 @@ extreme = st.one_of(st.floats(-1e300, 1e300, allow_nan=False), st.sampled_from([
 @given(st.lists(extreme, min_size=3, max_size=3), st.lists(extreme, min_size=3, max_size=3),
        st.one_of(st.floats(0, 1e308), st.sampled_from([np.inf, np.nan, 0.0, 5e-324])),
        st.floats(1e-300, 1e300), st.floats(0.01, 10.0))
+@example([0.0, 0.0, 0.0], [0.0, 0.0, 2.0], 2.255796364348037e-213, 1.0, 0.015625)  # a tiny σ: ln σ rounds
 def test_the_step_size_stays_finite_and_bounded_for_every_input(p_sigma, y_w, sigma, max_sigma, max_log_change):
     s = strategy(7, 3)
     with np.errstate(over="raise", invalid="raise", divide="raise"):  # no floating-point error either
@@ -127,7 +128,8 @@ def test_the_step_size_stays_finite_and_bounded_for_every_input(p_sigma, y_w, si
     assert math.isfinite(new_sigma) and SIGMA_FLOOR <= new_sigma <= max(max_sigma, SIGMA_FLOOR)
     assert np.all(np.isfinite(new_path))
     if SIGMA_FLOOR * math.exp(max_log_change) < sigma < max_sigma * math.exp(-max_log_change):
-        assert abs(math.log(new_sigma / sigma)) <= max_log_change * (1 + 1e-12)
+        # exp(ln σ + change) rounds with an error of about |ln σ| ulps of the exponent
+        assert abs(math.log(new_sigma / sigma)) <= max_log_change * (1 + 1e-12) + 4e-16 * abs(math.log(sigma))
 
 
 def test_a_long_path_grows_sigma_by_at_most_the_limit_and_never_beyond_the_coordinate_std():
