@@ -289,8 +289,8 @@ def bound_penalty_weights(weights: np.ndarray, history: tuple[float, ...], costs
     off_box = (mean - np.minimum(np.maximum(mean, lower), upper)) / np.sqrt(variances)
     ranked = np.sort(costs)
     n = ranked.size
-    span = ranked[min(n - 1, 3 * (n + 1) // 4)] - ranked[min(n - 1, (n + 1) // 4)]
-    with np.errstate(invalid="ignore", over="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):  # inf - inf: a spread that is not finite, dropped below
+        span = ranked[min(n - 1, 3 * (n + 1) // 4)] - ranked[min(n - 1, (n + 1) // 4)]
         spread = float(span / variances.mean())
     if math.isfinite(spread) and spread > 0:
         history = (spread,) + history
@@ -308,51 +308,3 @@ def bound_penalty_weights(weights: np.ndarray, history: tuple[float, ...], costs
         weights = weights * np.exp((excess > 0) * np.tanh(excess / 3) / 2) ** damp
         weights = np.where(weights > 5 * delta_f, weights * math.exp(-1 / 3) ** damp, weights)
     return np.minimum(weights, PENALTY_WEIGHT_CEILING), history
-
-
-def is_flat(costs: np.ndarray) -> bool:
-    """The best cost equals the 75th-percentile one (pycma's flat-fitness test)."""
-    ranked = np.sort(costs)
-    return bool(ranked.size > 1 and ranked[0] >= ranked[int(0.75 * ranked.size)])
-
-
-def should_restart(
-    costs: np.ndarray, recent_best: tuple[float, ...], mean, sigma: float, sigma0: float, C, B, D, p_c,
-    generation: int, flat_generations: int, *, tol_fun: float, tol_fun_hist: float, tol_x: float,
-    max_condition: float, tol_flat: int,
-) -> str | None:
-    """The stopping criteria of a CMA-ES run that IPOP restarts on (Hansen 2009, "Benchmarking a
-    BI-population CMA-ES on the BBOB-2009 function testbed"; pycma's defaults): the name of the
-    first one met, or ``None``.
-
-    ``tolfun``: the current and recent best costs within ``tol_fun``; ``tolfunhist``: the
-    recent best costs within ``tol_fun_hist``; ``tolflatfitness``: more than ``tol_flat``
-    generations in a row with a flat ranking (:func:`is_flat`);
-    ``tolx``: every step ``σ·max(√C_ii, |p_c,i|)`` below ``tol_x · σ₀``; ``conditioncov``:
-    condition number of ``C`` above ``max_condition``; ``noeffectaxis``/``noeffectcoord``: a
-    step of ``0.1 σ`` along a principal axis / ``0.2 σ`` along a coordinate leaves the mean
-    unchanged.
-    """
-    finite = costs[np.isfinite(costs)]
-    if finite.size == 0:
-        return None
-    d = mean.shape[0]
-    full = len(recent_best) >= 10 + math.ceil(30 * d / costs.shape[0])
-    if full:
-        spread = max(max(recent_best), finite.max()) - min(min(recent_best), finite.min())
-        if spread < tol_fun:
-            return "tolfun"
-        if max(recent_best) - min(recent_best) < tol_fun_hist:
-            return "tolfunhist"
-    if flat_generations > tol_flat:
-        return "tolflatfitness"
-    if np.all(sigma * np.maximum(np.sqrt(np.diag(C)), np.abs(p_c)) < tol_x * sigma0):
-        return "tolx"
-    if (D.max() / D.min()) ** 2 > max_condition:
-        return "conditioncov"
-    axis = generation % d
-    if np.all(mean == mean + 0.1 * sigma * D[axis] * B[:, axis]):
-        return "noeffectaxis"
-    if np.any(mean == mean + 0.2 * sigma * np.sqrt(np.diag(C))):
-        return "noeffectcoord"
-    return None
