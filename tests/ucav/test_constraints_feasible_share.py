@@ -64,6 +64,7 @@ def test_the_page_table_is_the_stored_summaries_and_its_intervals_follow_from_th
         assert abs(low - float(row["feasible_ci_low"])) < 1e-12 and abs(high - float(row["feasible_ci_high"])) < 1e-12
         assert interval == f"{100 * low:.1f}–{100 * high:.1f}", key
         assert median == f"{float(row['median']):.4f}", key
+        assert float(row["feasible_recheck_share"]) == float(row["feasible_share"]), key  # the page says they agree
 
 
 @pytest.mark.parametrize("spec", sorted(STUDIES))
