@@ -1,9 +1,9 @@
 """Checks on input data that parsers and pydantic's lax mode let through.
 
-* :func:`check_plain_data`: nesting deeper than :data:`~metaswarm.base.limits.MAX_DEPTH` and
-  non-finite numbers (``nan``, ``inf``) anywhere in data read from a file or a command line;
-  a NaN would otherwise become ``null`` when a run spec is saved, so the report and the runs
-  would disagree.
+* :func:`check_plain_data`: nesting deeper than :data:`~metaswarm.base.limits.MAX_DEPTH`,
+  non-finite numbers (``nan``, ``inf``) and text holding a NUL character anywhere in data read
+  from a file or a command line; a NaN would otherwise become ``null`` when a run spec is saved,
+  so the report and the runs would disagree, and a NUL cannot be part of any name or path.
 * :func:`reject_bools`: ``true``/``false`` given for a number (pydantic reads ``true`` as 1).
 """
 
@@ -26,13 +26,20 @@ def _key_path(parts: list) -> str:
 
 
 def check_plain_data(data: Any, where: str) -> None:
-    """Refuse nesting deeper than ``MAX_DEPTH`` and NaN/inf numbers; the message names the key."""
+    """Refuse nesting deeper than ``MAX_DEPTH``, NaN/inf numbers and text with a NUL character;
+    the message names the key."""
     stack: list[tuple[Any, list, int]] = [(data, [], 0)]
     while stack:
         value, path, depth = stack.pop()
         if isinstance(value, float) and not math.isfinite(value):
             named = f"{_key_path(path)} = " if path else ""
             raise ConfigError(f"{where}: {named}{value} is invalid: numbers must be finite")
+        if isinstance(value, str) and "\x00" in value:
+            named = f"{_key_path(path)} " if path else "a text "
+            raise ConfigError(f"{where}: {named}holds a NUL character (\\x00), which no name or path may hold")
+        if isinstance(value, dict) and any(isinstance(k, str) and "\x00" in k for k in value):
+            named = f"{_key_path(path)}: a key" if path else "a key"
+            raise ConfigError(f"{where}: {named} holds a NUL character (\\x00), which no name or path may hold")
         if isinstance(value, dict):
             items = value.items()
         elif isinstance(value, (list, tuple)):

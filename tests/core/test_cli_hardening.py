@@ -226,4 +226,5 @@ def test_a_nul_character_in_a_path_inside_a_file_is_one_line(tmp_path, capsys):
     spec.write_text('[problem]\nname = "ucav"\nscenario = "a\\u0000b.toml"\n[algorithm]\nname = "de"\n'
                     '[termination]\niterations = 2\n')
     line = refused(["run", "--config", str(spec), "--quiet"], capsys)
-    assert line == "metaswarm: error: a path given in the input contains a NUL character"
+    assert line == (f"metaswarm: error: {spec}: problem.scenario holds a NUL character (\\x00), which no name or path "
+                    f"may hold")

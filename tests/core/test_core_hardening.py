@@ -304,3 +304,15 @@ def test_a_non_finite_value_of_a_union_field_is_one_line_naming_the_field(value,
     with pytest.raises(ConfigError) as info:
         get_registry().make_problem("sphere", shift=value)
     assert str(info.value) == f"problem 'sphere': {message}"
+
+
+def test_a_nul_character_in_a_data_file_is_refused_where_it_is_read(tmp_path, capsys):
+    """The reader of every data file names the key; nothing reaches the OS layer with a NUL in a path."""
+    from metaswarm.cli.main import main
+
+    spec = tmp_path / "nul.toml"
+    spec.write_text('[problem]\nname = "ucav"\n[problem.params]\nscenario = "a\\u0000b"\n[algorithm]\nname = "de"\n')
+    assert main(["run", "--config", str(spec)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"metaswarm: error: {spec}: problem.params.scenario holds a NUL character (\\x00), which no name "
+                   f"or path may hold"]

@@ -333,23 +333,25 @@ def test_slugs_of_ordinary_and_empty_labels():
 @given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner, max_size=3),
                     max_leaves=20))
-def test_non_finite_numbers_are_found_wherever_they_are(data):
+def test_non_finite_numbers_and_nul_characters_are_found_wherever_they_are(data):
     import math
 
     from metaswarm.base.errors import ConfigError
     from metaswarm.base.validation import check_plain_data
 
-    def has_non_finite(v):
+    def bad(v):
         if isinstance(v, float):
             return not math.isfinite(v)
+        if isinstance(v, str):
+            return "\x00" in v
         if isinstance(v, dict):
-            return any(has_non_finite(x) for x in v.values())
+            return any(bad(k) or bad(x) for k, x in v.items())
         if isinstance(v, list):
-            return any(has_non_finite(x) for x in v)
+            return any(bad(x) for x in v)
         return False
 
-    if has_non_finite(data):
-        with pytest.raises(ConfigError, match="numbers must be finite"):
+    if bad(data):
+        with pytest.raises(ConfigError, match="numbers must be finite|holds a NUL character"):
             check_plain_data(data, "f")
     else:
         check_plain_data(data, "f")
