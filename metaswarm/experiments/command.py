@@ -65,7 +65,9 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     from metaswarm.tools.sizing import count_work, experiment_work
 
     experiment = load_experiment(spec_path, allowed_modules=allowed_modules_of(args))
-    experiment_work(experiment, quick=quick, runs=args.runs)  # sized before any run is planned
+    from metaswarm.registry import get_registry
+
+    experiment_work(experiment, quick=quick, runs=args.runs, registry=get_registry())  # sized before any run is planned
     if args.workers is not None:
         count_work(args.workers, "--workers", "the experiment")
     if args.dask is not None and not args.dask.strip():

@@ -82,13 +82,25 @@ def coco_work(algorithms: int, dims, functions, instances) -> int:
     return total
 
 
-def experiment_work(experiment, *, quick: bool = False, runs: int | None = None) -> int:
-    """Runs an experiment plans (counted without planning them), at most ``METASWARM_MAX_RUNS``."""
+def experiment_work(experiment, *, quick: bool = False, runs: int | None = None, registry=None) -> int:
+    """Runs an experiment plans (counted without planning them), at most ``METASWARM_MAX_RUNS``;
+    with ``registry``, also each optimisation cell's run length (:func:`run_length_work`)."""
     total = 0
     for section in experiment.sections:  # as metaswarm.experiments.runner.planned_runs counts them
         cells = {(c.problem.label, c.algorithm.label) for c in section.cells()}
         total += len(cells) * section.runs_for(quick=quick, override=runs)
     check_runs(total, f"experiment '{shorten(getattr(experiment, 'name', ''), 60)}'")
+    if registry is not None:  # each optimisation cell's run length, as its runs will build it
+        for section in experiment.sections:
+            for cell in section.cells():
+                if section.run_for(cell):
+                    continue  # another run kind (a flight...) sizes its own work
+                try:
+                    optimizer = cell.algorithm.spec.build(registry)
+                except ConfigError as exc:  # named as the runs name it
+                    raise ConfigError(f"algorithm '{cell.algorithm.label}': {exc}") from None
+                run_length_work(optimizer, section.termination_for(cell).build(),
+                                what=f"a run of '{shorten(cell.algorithm.label, 40)}' on '{shorten(cell.problem.label, 40)}'")
     return total
 
 
@@ -112,14 +124,27 @@ def history_work(iterations: int | None, evaluations: int | None, population_siz
     return nbytes
 
 
+def run_length_work(optimizer, termination=None, *, what: str = "the run") -> float:
+    """The convergence history of one run (:func:`history_work`) under the iteration and FE limits
+    of ``termination``, or, with none, under the optimizer's planned length (``planned_iterations``,
+    what :meth:`~metaswarm.core.optimizer.Optimizer.start` runs without a termination)."""
+    from metaswarm.core.termination import limits
+
+    iterations, evaluations = limits(termination) if termination is not None else (None, None)
+    if iterations is None and evaluations is None:
+        planned = getattr(optimizer, "planned_iterations", None)
+        if isinstance(planned, int) and termination is None:
+            return history_work(planned, None, options=("planned_iterations", ""), what=f"{what} (its planned length)")
+        return 0.0
+    return history_work(iterations, evaluations, population_size_of(optimizer), what=what)
+
+
 def run_work(optimizer, problem, workers: int | None = None, termination=None) -> None:
     """A run's swarm must fit in memory (``METASWARM_MAX_MEMORY_MB``), and its convergence history
-    under ``termination`` (:func:`history_work`); ``workers`` (``--eval-workers``) is a count of work."""
+    under ``termination`` or its planned length (:func:`run_length_work`); ``workers``
+    (``--eval-workers``) is a count of work."""
     check_run_memory(optimizer, problem)
-    if termination is not None:
-        from metaswarm.core.termination import limits
-
-        history_work(*limits(termination), population_size_of(optimizer))
+    run_length_work(optimizer, termination)
     if workers is not None:
         count_work(workers, "--eval-workers", "the run")
 

@@ -228,3 +228,19 @@ def test_a_nul_character_in_a_path_inside_a_file_is_one_line(tmp_path, capsys):
     line = refused(["run", "--config", str(spec), "--quiet"], capsys)
     assert line == (f"metaswarm: error: {spec}: problem.scenario holds a NUL character (\\x00), which no name or path "
                     f"may hold")
+
+
+def test_a_planned_length_too_long_to_record_is_refused_at_once(capsys, tmp_path):
+    """Without a budget a run lasts its algorithm's planned length: that is sized too, in a run and in each
+    cell of an experiment."""
+    words = "planned_iterations 1,000,000,000,000: the convergence history of "
+    line = refused(["run", "--problem", "sphere", "--algorithm", "pso", "--set", "planned_iterations=1000000000000",
+                    "--quiet"], capsys, seconds=10)
+    assert words + "the run (its planned length)" in line and "METASWARM_MAX_MEMORY_MB" in line
+    spec = tmp_path / "e.toml"
+    spec.write_text('name = "t"\nruns = 1\n[[problems]]\nname = "sphere"\n[[algorithms]]\nname = "pso"\n'
+                    'planned_iterations = 1000000000000\n')
+    out = tmp_path / "out"
+    line = refused(["experiment", str(spec), "--out", str(out)], capsys, seconds=10)
+    assert words + "a run of 'pso' on 'sphere' (its planned length)" in line
+    assert not out.exists()
