@@ -165,21 +165,31 @@ class Run:
         return self.state.evaluations >= self.max_fe
 
     def _pass(self, steps):
-        """Run ``steps`` once, yielding at every EVALUATE; returns True when the FE budget is spent."""
+        """Run ``steps`` once, yielding at every EVALUATE; returns True when the FE budget is spent.
+
+        The per-step work is inlined (no call per step beyond the operator's own ``step``): with
+        a swarm of tens of rows, it is a visible share of a generation."""
         st, ctx = self.state, self.ctx
+        update = st.update
         for step in steps:
             if type(step) is Evaluate:
                 if self.x0 is not None:  # the first evaluation of a run given start points
                     st.X = self._with_start_points(st.X)
                 X = st.X
-                k = self._rows_to_evaluate(X)
-                value = yield (X if k == X.shape[0] else X[:k])
+                n = X.shape[0]
+                remaining = self.max_fe - st.evaluations
+                if remaining >= n:
+                    value = yield X
+                    k = n
+                else:
+                    k = int(remaining)
+                    value = yield X[:k]
                 if self.book(X, k, value):
                     self.stop_reason = "max_evaluations"
                     self.ledger.record(st)
                     return True
             else:
-                st.update(step.step(st, ctx))
+                update(step.step(st, ctx))
         return False
 
     def _with_start_points(self, X: np.ndarray) -> np.ndarray:
@@ -235,23 +245,47 @@ class Run:
             if stop is not None:
                 self.stop_reason = stop
                 return
+        record, callbacks, advance, update = self.ledger.record, self.callbacks, ctx.rule.advance, st.update
+        max_iterations, other_criteria = self.max_iterations, self.other_criteria
         while True:
             t += 1
             st.iteration = t
-            ctx.rule.advance(t)
+            advance(t)
             while phase_index < len(ends) and t > ends[phase_index]:
                 phase_index += 1
                 steps = phases[phase_index].pipeline.steps
-            if (yield from self._pass(steps)):
-                return
-            self.ledger.record(st)
+            # one pass of the phase's pipeline: _pass, inlined in the hot loop (no generator per iteration)
+            for step in steps:
+                if type(step) is Evaluate:
+                    if self.x0 is not None:
+                        st.X = self._with_start_points(st.X)
+                    X = st.X
+                    n = X.shape[0]
+                    remaining = self.max_fe - st.evaluations
+                    if remaining >= n:
+                        value = yield X
+                        k = n
+                    else:
+                        k = int(remaining)
+                        value = yield X[:k]
+                    if self.book(X, k, value):
+                        self.stop_reason = "max_evaluations"
+                        record(st)
+                        return
+                else:
+                    update(step.step(st, ctx))
+            record(st)
             stop = None
-            self.at_boundary = True
-            for callback in self.callbacks:
-                if callback(st, ctx):
-                    stop = "callback"
-            self.at_boundary = False
-            stop = self._criteria_stop(t, schedule_end) or stop
+            if callbacks:
+                self.at_boundary = True
+                for callback in callbacks:
+                    if callback(st, ctx):
+                        stop = "callback"
+                self.at_boundary = False
+            if max_iterations is not None and t >= max_iterations:
+                stop = "max_iterations"
+            elif schedule_end is not None or other_criteria:
+                stop = self._criteria_stop(t, schedule_end) or stop
             if stop is not None:
                 self.stop_reason = stop
                 return

@@ -43,6 +43,8 @@ def ranked_center(X: np.ndarray, costs: np.ndarray, violation: np.ndarray | None
     within ``ε(t)`` under ``epsilon``): if some of ``X`` are such rows, the centre is theirs; if
     none is, the rule ranks by violation, and the centre weighs each row by ``1/(v + ε)``.
     """
+    if violation is None:  # an unconstrained run: its rule compares every row by cost (C9, row_violation)
+        return weighted_center(X, costs)
     by_cost = rule.compares_by_cost(costs, violation)
     if by_cost.all():
         return weighted_center(X, costs)
