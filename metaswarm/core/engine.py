@@ -247,6 +247,7 @@ class Run:
                 return
         record, callbacks, advance, update = self.ledger.record, self.callbacks, ctx.rule.advance, st.update
         max_iterations, other_criteria = self.max_iterations, self.other_criteria
+        constrained, account, max_fe = self.constrained, self.ledger.account, self.max_fe
         while True:
             t += 1
             st.iteration = t
@@ -261,14 +262,19 @@ class Run:
                         st.X = self._with_start_points(st.X)
                     X = st.X
                     n = X.shape[0]
-                    remaining = self.max_fe - st.evaluations
+                    remaining = max_fe - st.evaluations
                     if remaining >= n:
                         value = yield X
                         k = n
                     else:
                         k = int(remaining)
                         value = yield X[:k]
-                    if self.book(X, k, value):
+                    if constrained:
+                        spent = self.book(X, k, value)
+                    else:  # book(), unconstrained
+                        account(st, X, k, value)
+                        spent = st.evaluations >= max_fe
+                    if spent:
                         self.stop_reason = "max_evaluations"
                         record(st)
                         return
