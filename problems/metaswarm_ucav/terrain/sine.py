@@ -150,25 +150,70 @@ class SineTerrain(Terrain):
         starts = np.ascontiguousarray(starts, dtype=float)
         D = ends - starts
         steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
-        fast, error = self.sample_clearance(starts, steps, counts)
         no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
-        under = under_lengths(starts, steps, counts, pieces, fast, float(error),
-                              no if exclude_start is None else exclude_start, no if exclude_end is None else exclude_end,
-                              float(tolerance), float(self.curvature_bound), self.a, self.b)
+        exclude_start = no if exclude_start is None else exclude_start
+        exclude_end = no if exclude_end is None else exclude_end
+        under = np.empty(counts.size)
+        for lo, hi in sample_blocks(counts):  # the result of a segment does not depend on its block's error
+            fast, error = self.sample_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+            under[lo:hi] = under_lengths(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, float(error),
+                                         exclude_start[lo:hi], exclude_end[lo:hi], float(tolerance),
+                                         float(self.curvature_bound), self.a, self.b)
         return under, None
 
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
         of :func:`fast_error_bound` for points formed as ``start + i·step`` in float32; in
-        double precision (error 0) for coordinates too large for that to help."""
+        double precision (error 0) for coordinates too large for that to help.
+
+        The samples are formed and evaluated in blocks of whole segments of about
+        :data:`SAMPLE_BLOCK` samples, so that the scratch arrays of :func:`height_f32` stay in
+        the processor's cache whatever the batch size: the time per sample then does not grow
+        with the number of samples of a call. Every value is computed elementwise, and the bound
+        from the largest coordinates of the whole batch, so the blocks change no bit of the result.
+        """
         from .sine_kernel import sample_points32
 
+        blocks = sample_blocks(counts)
+        fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
+        reach = np.zeros(3, dtype=np.float32)
+        o = 0
         with np.errstate(over="ignore", invalid="ignore"):
-            x, y, z, reach = sample_points32(starts, steps, counts)
-        if not reach.max() < _FLOAT32_REACH:               # (also when it overflowed)
-            return super().sample_clearance(starts, steps, counts)
-        z -= height_f32(x, y, self.a, self.b)
-        return z, fast_error_bound(*reach.tolist(), self.a, self.b)
+            for lo, hi in blocks:
+                x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+                if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
+                    return super().sample_clearance(starts, steps, counts)
+                np.maximum(reach, part, out=reach)
+                if fast is None:
+                    z -= height_f32(x, y, self.a, self.b)
+                    fast = z
+                else:
+                    np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
+                o += z.shape[0]
+        return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
+
+
+#: Samples per block of :meth:`SineTerrain.sample_clearance` and of the compiled ``under_length``: the
+#: five float32 scratch arrays of a block (640 KiB) fit in a core's level-2 cache (1 MiB here).
+SAMPLE_BLOCK = 1 << 15
+
+
+def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[int, int]]:
+    """Ranges ``[lo, hi)`` of whole segments (segment ``j`` has ``counts[j] + 1`` samples), in
+    order: each as many segments as hold at most ``block`` (default :data:`SAMPLE_BLOCK`) samples,
+    and at least one."""
+    block = SAMPLE_BLOCK if block is None else block
+    k = counts.shape[0]
+    ends = np.cumsum(counts + 1)
+    if k == 0 or ends[-1] <= block:
+        return [(0, k)]
+    blocks, lo = [], 0
+    while lo < k:
+        before = int(ends[lo - 1]) if lo else 0
+        hi = min(max(int(np.searchsorted(ends, before + block, side="right")), lo + 1), k)
+        blocks.append((lo, hi))
+        lo = hi
+    return blocks
 
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
