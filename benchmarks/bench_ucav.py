@@ -24,6 +24,17 @@ compare them: the per-path throughput at Np = 10 (PIO's landmark phase; at least
 sampled one) and the fixed cost of one ``evaluate`` call (the intercept of CPU time against the
 number of paths, fitted on batches of 1 to 150 converged paths; at most 100 µs).
 
+Growth with the number of waypoints: ``D = 10, 20, 40, 80`` on ``ucav-case1``, a random and a
+converged population of 150 at each (converged: 1% normal offsets around a smooth path at 60%
+of the altitude range, the same shape at every ``D``), timed in interleaved rounds. For each ``D``
+the table shows the CPU time per path relative to ``D = 10``, the collision samples per path
+(``Σ max(1, ceil(L/step)) + 1``) relative to ``D = 10``, and their quotient: the cost per sample
+relative to ``D = 10``. Target (issue 23): at most 1.2 at ``D = 80`` on the random population,
+i.e. the cost per path within 1.2× of (samples at 80 / samples at 10) × the cost at 10. On the
+converged population the samples hardly grow with ``D`` while the segments do, so its quotient
+shows the per-segment work (zone intersections, connections, segment set-up); it has no target.
+``--waypoints-only`` runs this part alone.
+
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
 Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads are pinned to 1.
@@ -32,11 +43,13 @@ Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -56,6 +69,8 @@ TARGET_VS_SAMPLED = 1.1
 TARGET_SMALL_SPEEDUP = 2.0
 TARGET_FIXED_US = 100.0
 FIT_SIZES = (1, 2, 5, 10, 20, 50, 100, 150)
+TARGET_PER_SAMPLE_GROWTH = 1.2
+WAYPOINT_COUNTS = (10, 20, 40, 80)
 
 MEMORY_SCRIPT = r"""
 import resource, sys, tracemalloc
@@ -207,16 +222,89 @@ def small_batches(problem, sampled, converged, rounds: int):
     return med["sampled", 10] / med["batch", 10], fixed
 
 
+def growth_populations(problem, size: int, seed: int = 7) -> dict[str, np.ndarray]:
+    """``random`` and ``converged`` populations of ``size`` for a problem of any ``D``: converged
+    is 1% normal offsets around a smooth path (lateral ``0.25·max·sin(πs)``, altitude at 60% of
+    the range), so that its shape, and its length, hardly depend on ``D``."""
+    rng = np.random.default_rng(seed)
+    lo, hi, D = problem.lower, problem.upper, problem.waypoint_count
+    s = (np.arange(D) + 1) / (D + 1)
+    centre = np.concatenate([0.25 * hi[:D] * np.sin(np.pi * s), lo[D:] + 0.6 * (hi[D:] - lo[D:])])
+    random = lo + rng.random((size, problem.dimension)) * (hi - lo)
+    converged = np.clip(centre + rng.normal(0.0, 0.01, (size, problem.dimension)) * (hi - lo), lo, hi)
+    return {"random": random, "converged": converged}
+
+
+def samples_per_path(problem, X: np.ndarray) -> float:
+    """Mean number of collision samples per path: ``Σ_segments max(1, ceil(L/step)) + 1``."""
+    W = problem.polylines(X)
+    D = W[:, 1:] - W[:, :-1]
+    L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+    return float((np.maximum(1.0, np.ceil(L / problem.sample_step)).sum(axis=1) + 1).mean())
+
+
+def waypoint_growth(rounds: int, size: int) -> tuple[bool, list[dict]]:
+    """CPU time per path and samples per path at ``D`` in :data:`WAYPOINT_COUNTS`, relative to the
+    first; prints the table and returns whether the random population meets the target."""
+    registry = ms.get_registry()
+    problems = {D: registry.make_problem("ucav-case1", waypoints=D) for D in WAYPOINT_COUNTS}
+    pops = {D: growth_populations(problems[D], size) for D in WAYPOINT_COUNTS}
+    kinds = ("random", "converged")
+    reps = 3
+    for D, problem in problems.items():                   # first calls, outside the measurement
+        for kind in kinds:
+            problem.total(pops[D][kind])
+    per = {(kind, D): [] for kind in kinds for D in WAYPOINT_COUNTS}
+    for r in range(rounds):
+        order = WAYPOINT_COUNTS if r % 2 == 0 else WAYPOINT_COUNTS[::-1]
+        for D in order:
+            for kind in kinds:
+                X, problem = pops[D][kind], problems[D]
+                per[kind, D].append(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / (reps * size))
+    base = WAYPOINT_COUNTS[0]
+    print(f"\ngrowth with the waypoints D (ucav-case1, populations of {size}), median CPU time over {rounds} "
+          f"interleaved rounds, relative to D = {base}\n")
+    header = f"{'population':<11} {'D':>4} {'µs/path':>9} {'samples/path':>13} {'time ×':>8} {'samples ×':>10} {'per sample ×':>13}"
+    print(header)
+    print("-" * len(header))
+    rows, ok = [], True
+    for kind in kinds:
+        t0 = statistics.median(per[kind, base])
+        s0 = samples_per_path(problems[base], pops[base][kind])
+        for D in WAYPOINT_COUNTS:
+            t = statistics.median(per[kind, D])
+            samples = samples_per_path(problems[D], pops[D][kind])
+            growth = (t / t0) / (samples / s0)
+            rows.append({"population": kind, "D": D, "us_per_path": 1e6 * t, "samples_per_path": samples,
+                         "time_ratio": t / t0, "samples_ratio": samples / s0, "per_sample_ratio": growth})
+            print(f"{kind:<11} {D:>4} {1e6 * t:>9.1f} {samples:>13.0f} {t / t0:>7.2f}× {samples / s0:>9.2f}× "
+                  f"{growth:>12.2f}×")
+        if kind == "random":
+            last = rows[-1]["per_sample_ratio"]
+            ok = last <= TARGET_PER_SAMPLE_GROWTH
+    print(f"\ntarget: cost per path at D = {WAYPOINT_COUNTS[-1]} within {TARGET_PER_SAMPLE_GROWTH}× of (samples ratio) × "
+          f"the cost at D = {base} (random): {rows[len(WAYPOINT_COUNTS) - 1]['per_sample_ratio']:.2f}×  "
+          f"{'ok' if ok else 'MISSED'}")
+    return ok, rows
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="5 rounds and a 20,000-path memory run")
     parser.add_argument("--rounds", type=int, help="rounds (default 9, quick 5; at least 5)")
     parser.add_argument("--size", type=int, default=150, help="population size (default 150)")
     parser.add_argument("--memory-paths", type=int, help="paths in the memory run (default 100,000; 0: skip)")
+    parser.add_argument("--waypoints-only", action="store_true",
+                        help="only the growth with the number of waypoints (D = 10, 20, 40, 80)")
+    parser.add_argument("--json", type=Path, default=None, help="also write the waypoint-growth figures to this file")
     args = parser.parse_args(argv)
     rounds = max(5, args.rounds or (5 if args.quick else 9))
     memory = args.memory_paths if args.memory_paths is not None else (20_000 if args.quick else 100_000)
-    return run(rounds, args.size, memory)
+    code = 0 if args.waypoints_only else run(rounds, args.size, memory)
+    ok, rows = waypoint_growth(rounds, args.size)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return code or (0 if ok else 1)
 
 
 if __name__ == "__main__":
