@@ -85,7 +85,7 @@ class MapCompass(VelocityOperator):
     def step(self, state, ctx):
         X, p, t = state.X, self.params, state.iteration
         r = draw_rand(ctx, X.shape[0], p.rand)
-        decay = velocity_decay(p.R, t, ctx.progress(t), p.decay)
+        decay = velocity_decay(p.R, t, ctx.progress(t) if p.decay == "progress" else 0.0, p.decay)
         X_new, V_new = map_compass(X, state.V, state.global_best(), decay, r)
         return {"X": X_new, "V": V_new}
 
