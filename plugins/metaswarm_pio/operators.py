@@ -43,6 +43,8 @@ def ranked_center(X: np.ndarray, costs: np.ndarray, violation: np.ndarray | None
     within ``ε(t)`` under ``epsilon``): if some of ``X`` are such rows, the centre is theirs; if
     none is, the rule ranks by violation, and the centre weighs each row by ``1/(v + ε)``.
     """
+    if violation is None:  # an unconstrained run: its rule compares every row by cost (C9, row_violation)
+        return weighted_center(X, costs)
     by_cost = rule.compares_by_cost(costs, violation)
     if by_cost.all():
         return weighted_center(X, costs)
@@ -83,7 +85,7 @@ class MapCompass(VelocityOperator):
     def step(self, state, ctx):
         X, p, t = state.X, self.params, state.iteration
         r = draw_rand(ctx, X.shape[0], p.rand)
-        decay = velocity_decay(p.R, t, ctx.progress(t), p.decay)
+        decay = velocity_decay(p.R, t, ctx.progress(t) if p.decay == "progress" else 0.0, p.decay)
         X_new, V_new = map_compass(X, state.V, state.global_best(), decay, r)
         return {"X": X_new, "V": V_new}
 
