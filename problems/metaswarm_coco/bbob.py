@@ -73,13 +73,16 @@ def coco_problem(function: int, instance: int, dim: int):
 
 
 def optimum(function: int, instance: int, dim: int) -> tuple[np.ndarray, float]:
-    """``(x_opt, f_opt)`` of an instance, from ``cocoex`` (on a separate, unobserved problem).
+    """``(x_opt, f_opt)`` of an instance, from ``cocoex`` (on a separate, unobserved problem)."""
+    return best_parameter(*coco_problem(function, instance, dim))
+
+
+def best_parameter(suite, problem) -> tuple[np.ndarray, float]:
+    """``(x_opt, f_opt)`` of a ``cocoex`` problem of ``suite``, which are freed afterwards.
 
     ``cocoex`` exposes ``x_opt`` only as a file written into the working directory, so it is
-    written into a temporary one; ``f_opt`` is the value there.
-    """
-    suite, problem = coco_problem(function, instance, dim)
-    with _CWD_LOCK, tempfile.TemporaryDirectory(prefix="metaswarm-bbob-") as tmp:
+    written into a temporary one (under a lock: the working directory is the process's)."""
+    with _CWD_LOCK, tempfile.TemporaryDirectory(prefix="metaswarm-coco-") as tmp:
         cwd = os.getcwd()
         os.chdir(tmp)
         try:

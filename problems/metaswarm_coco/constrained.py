@@ -13,8 +13,6 @@ so that an attached observer sees every evaluation of both kinds in COCO's order
 
 from __future__ import annotations
 
-import os
-import tempfile
 from typing import Literal
 
 import numpy as np
@@ -24,7 +22,7 @@ from metaswarm.base.params import Params
 from metaswarm import ConfigError, Problem
 from metaswarm.constraints import Evaluation
 
-from .bbob import _CWD_LOCK
+from .bbob import best_parameter
 
 SUITE_NAME = "bbob-constrained"
 
@@ -66,19 +64,7 @@ def coco_constrained_problem(function: int, instance: int, dim: int):
 
 def constrained_optimum(function: int, instance: int, dim: int) -> tuple[np.ndarray, float]:
     """``(x_opt, f_opt)`` of an instance, from ``cocoex`` (on a separate, unobserved problem)."""
-    suite, problem = coco_constrained_problem(function, instance, dim)
-    with _CWD_LOCK, tempfile.TemporaryDirectory(prefix="metaswarm-bbobc-") as tmp:
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            problem._best_parameter("print")
-            x_opt = np.loadtxt(os.path.join(tmp, "._bbob_problem_best_parameter.txt"), ndmin=1)
-        finally:
-            os.chdir(cwd)
-    f_opt = float(problem(x_opt))
-    problem.free()
-    del suite
-    return x_opt, f_opt
+    return best_parameter(*coco_constrained_problem(function, instance, dim))
 
 
 class BbobConstrainedProblem(Problem):

@@ -127,9 +127,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**metrics, "seed": seed}))
     else:
-        print(f"{problem.name}, truth {flight.truth.name}: {algorithm.label}, "
-              f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
-              + ("" if args.seed is not None else " (drawn)"))
+        print(_headline(args, problem, flight.truth.name, algorithm, params, seed))
         for k, p in enumerate(flight.attempts):
             print(f"  plan {k + 1:>2} at t = {p.time:6.1f} ({p.reason}): predicted cost {p.predicted_cost:.4f}, "
                   f"{p.evaluations} FEs, {p.wall_ms:.0f} ms; {p.decision}")
@@ -142,6 +140,14 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _headline(args, problem, truth_name: str, algorithm, params, seed: int) -> str:
+    """``ucav-case1, truth T: de, 3 UCAVs, closed loop, seed 5`` (the team size only for a team)."""
+    team = f"{params.uavs} UCAVs, " if params.uavs > 1 else ""
+    return (f"{problem.name}, truth {truth_name}: {algorithm.label}, {team}"
+            f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
+            + ("" if args.seed is not None else " (drawn)"))
+
+
 def _run_team(args, problem, truth, algorithm, params, seed, registry) -> int:
     from .output import write_team
     from .team import fly_team, team_metrics
@@ -151,9 +157,7 @@ def _run_team(args, problem, truth, algorithm, params, seed, registry) -> int:
     if args.json:
         print(json.dumps({**metrics, "seed": seed}))
     else:
-        print(f"{problem.name}, truth {team.flights[0].truth.name}: {algorithm.label}, {params.uavs} UCAVs, "
-              f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
-              + ("" if args.seed is not None else " (drawn)"))
+        print(_headline(args, problem, team.flights[0].truth.name, algorithm, params, seed))
         for k, m in enumerate(metrics["uavs"]):
             print(f"  UCAV {k + 1}: time_inside {m['time_inside']:.4g}, under_length {m['under_length']:.4g}, "
                   f"flight_time {m['flight_time']:.4g}, plans {m['plans']}, rejected {m['rejected']}, "

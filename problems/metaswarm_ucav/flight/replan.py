@@ -194,14 +194,11 @@ class _FlownConstraints:
         return Evaluation(objective, np.concatenate([G, flown], axis=1))
 
     def total(self, X) -> np.ndarray:
-        """The penalised cost of each row: Eq. (2) plus :func:`flown_penalty`,
-        :func:`separation_penalty` and :func:`vehicle_penalty`."""
-        W = self.polylines(np.atleast_2d(np.asarray(X, dtype=float)))
-        F = self.cost.total(W, self.sample_step)
-        h = 0.0 if self.limits is None else self.limits.min_height
-        if self.certify_flown or h > 0:
-            F = F + flown_penalty(self.scenario, W, self.sample_step, h)
-        return F + separation_penalty(self.scenario, self.separation, W) + vehicle_penalty(self.scenario, W, self.limits)
+        """The penalised cost of each row, ``P + g_j`` added for each violated constraint in their
+        order: Eq. (2) plus :func:`flown_penalty`, :func:`separation_penalty` and
+        :func:`vehicle_penalty`, bit for bit."""
+        ev = self.evaluate(np.atleast_2d(np.asarray(X, dtype=float)))
+        return self.cost.penalised(ev.costs, ev.ineq)
 
 
 class FlownUcavProblem(_FlownConstraints, UcavProblem):

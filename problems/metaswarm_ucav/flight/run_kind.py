@@ -89,15 +89,7 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     elapsed = time.perf_counter() - t0
     metrics = flight_metrics(flight)
     plans = flight.attempts
-    result = Result(
-        best_x=np.asarray(plans[0].x, dtype=float), best_cost=metrics["true_cost"],
-        evaluations=metrics["evaluations"], iterations=len(plans), stop_reason="arrived",
-        seed=spec.seed, elapsed_s=elapsed,
-        history_iterations=np.arange(len(plans), dtype=np.int64),
-        history_evaluations=np.cumsum([p.evaluations for p in plans]).astype(np.int64),
-        history_best=np.asarray([p.predicted_cost for p in plans], dtype=float),
-        algorithm=spec.algorithm.label, problem=problem.name, params=dict(getattr(spec.algorithm, "params", {})),
-    )
+    result = _flight_result(spec, problem, plans[0].x, plans, metrics, elapsed)
     metrics["truth"] = flight.truth.name
     metrics["plan_times"] = [p.time for p in plans]
     metrics["plan_reasons"] = [p.reason for p in plans]
@@ -123,8 +115,14 @@ def _execute_team(spec, problem, scenario, truth, flight_params, seed, registry,
     metrics.update(min_separation=tm["min_separation"], separation_kept=tm["separation_kept"], uavs=per,
                    truth=team.flights[0].truth.name)
     attempts = [p for f in team.flights for p in f.attempts]
-    result = Result(
-        best_x=np.asarray(team.flights[0].plans[0].x, dtype=float), best_cost=metrics["true_cost"],
+    return _flight_result(spec, problem, team.flights[0].plans[0].x, attempts, metrics, elapsed), metrics
+
+
+def _flight_result(spec, problem, first_x, attempts, metrics, elapsed) -> Result:
+    """The :class:`~metaswarm.Result` of a flight's run: the take-off plan's ``x``, the true cost,
+    and one history point per plan made (its FEs and predicted cost)."""
+    return Result(
+        best_x=np.asarray(first_x, dtype=float), best_cost=metrics["true_cost"],
         evaluations=metrics["evaluations"], iterations=len(attempts), stop_reason="arrived",
         seed=spec.seed, elapsed_s=elapsed,
         history_iterations=np.arange(len(attempts), dtype=np.int64),
@@ -132,7 +130,6 @@ def _execute_team(spec, problem, scenario, truth, flight_params, seed, registry,
         history_best=np.asarray([p.predicted_cost for p in attempts], dtype=float),
         algorithm=spec.algorithm.label, problem=problem.name, params=dict(getattr(spec.algorithm, "params", {})),
     )
-    return result, metrics
 
 
 FLIGHT = RunKind("flight", FlightRunParams, execute_flight,
