@@ -47,7 +47,8 @@ def metaswarm_experiments():
             "flight",
             EXPERIMENTS / "flight.toml",
             "closed-loop replanning against the open loop on the three cases, each in a world where "
-            "zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)",
+            "zones turn and one pops up (PPPIO, PSO, DE; plans searched with the paper's penalty and with "
+            "the feasibility rules; measure: true time inside zones)",
         ),
     ]
 
@@ -60,6 +61,6 @@ METASWARM_MANIFEST = {
         'pppio-feasibility': "PPPIO's feasible share on the three cases at the paper's setting, with 100 runs per cell (--full): the default readings and the readings that raised it in the readings study",
         'constraints': "every built-in algorithm with each constraint-handling method (penalty, feasibility, epsilon, stochastic ranking) on the three cases and the real terrain, at the paper's setting",
         'spso-terrain': "our UCAV cost on the SPSO benchmark's real elevation model with moving zones: PPPIO, PIO, PSO, DE, SPSO",
-        'flight': 'closed-loop replanning against the open loop on the three cases, each in a world where zones turn and one pops up (PPPIO, PSO, DE; measure: true time inside zones)',
+        'flight': "closed-loop replanning against the open loop on the three cases, each in a world where zones turn and one pops up (PPPIO, PSO, DE; plans searched with the paper's penalty and with the feasibility rules; measure: true time inside zones)",
     },
 }
