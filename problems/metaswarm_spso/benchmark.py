@@ -37,7 +37,9 @@ terrain costs ``inf`` like their other collisions; off by default, so that the c
   (``heading = "theirs"``, default) with their ``sin``/``cos`` order points the middle of the
   ``φ`` range 90° − φ_0 from the x axis (40.6° here; the direction of T is 49.4°, inside the
   range, so decoded paths still head towards T); ``heading = "target"`` uses
-  ``φ_0 = atan2(dx, dy)``, which puts T's direction in the middle.
+  ``φ_0 = atan2(dx, dy)``, which puts T's direction in the middle. The decoding and its inverse
+  are :func:`spherical_nodes` and :func:`spherical_vector` (also the ``encoding = "spherical"``
+  of ``metaswarm fly``, ``metaswarm_ucav.flight.encoding``).
 """
 
 from __future__ import annotations
@@ -188,6 +190,44 @@ class SpsoCost:
         return (np.where(turn > s.turning_max, turn, 0.0) + np.where(dclimb > s.climb_max, dclimb, 0.0)).sum(axis=1)
 
 
+def spherical_nodes(X: np.ndarray, start, lower, upper) -> np.ndarray:
+    """The nodes ``(k, n, 3)`` of a batch of spherical vectors ``X (k, 3n) = [r_1 … r_n, ψ_1 … ψ_n,
+    φ_1 … φ_n]`` from ``start``: ``x_k = x_{k−1} + r cosψ sinφ``, ``y_k = y_{k−1} + r cosψ cosφ``,
+    ``z_k = z_{k−1} + r sinψ`` (their ``sin``/``cos`` order), each coordinate clipped to
+    ``[lower, upper]`` after each step."""
+    X = np.asarray(X, dtype=float)
+    k, n = X.shape[0], X.shape[1] // 3
+    r, psi, phi = X[:, :n], X[:, n:2 * n], X[:, 2 * n:]
+    step = np.stack([r * np.cos(psi) * np.sin(phi), r * np.cos(psi) * np.cos(phi), r * np.sin(psi)], axis=2)
+    nodes = np.empty((k, n, 3))
+    pos = np.broadcast_to(np.asarray(start, dtype=float), (k, 3))
+    for j in range(n):   # sequential in the nodes (each clipped after its step), vectorised over paths
+        pos = np.clip(pos + step[:, j], lower, upper)
+        nodes[:, j] = pos
+    return nodes
+
+
+def spherical_vector(nodes, start, lower, upper) -> np.ndarray:
+    """The spherical vector ``[r…, ψ…, φ…]`` of the nodes ``(n, 3)`` reached from ``start`` (the
+    inverse of :func:`spherical_nodes` within the bounds): per step ``r`` its length, ``ψ`` its
+    elevation, ``φ = atan2(dx, dy)`` moved by whole turns to the nearest of the middle of the
+    ``φ`` bounds, each clipped to ``[lower, upper] (3n,)``; a step of length 0 keeps ``ψ`` and ``φ``
+    at the middle of their bounds."""
+    P = np.asarray(nodes, dtype=float).reshape(-1, 3)
+    n = P.shape[0]
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    D = np.diff(np.concatenate([np.asarray(start, dtype=float)[None], P]), axis=0)
+    r = np.linalg.norm(D, axis=1)
+    mid_psi = 0.5 * (lower[n:2 * n] + upper[n:2 * n])
+    mid_phi = 0.5 * (lower[2 * n:] + upper[2 * n:])
+    moving = r > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        psi = np.where(moving, np.arcsin(np.clip(D[:, 2] / r, -1.0, 1.0)), mid_psi)
+    phi = np.where(moving, np.arctan2(D[:, 0], D[:, 1]), mid_phi)
+    phi = phi + 2 * np.pi * np.round((mid_phi - phi) / (2 * np.pi))
+    return np.clip(np.concatenate([r, psi, phi]), lower, upper)
+
+
 class SpsoProblem(Problem):
     """Minimise the SPSO cost over the Cartesian or the spherical vector (module docstring)."""
 
@@ -232,12 +272,7 @@ class SpsoProblem(Problem):
         if self.representation == "cartesian":
             W[:, 1:-1] = X.reshape(k, 3, n).transpose(0, 2, 1)
             return W
-        r, psi, phi = X[:, :n], X[:, n:2 * n], X[:, 2 * n:]
-        step = np.stack([r * np.cos(psi) * np.sin(phi), r * np.cos(psi) * np.cos(phi), r * np.sin(psi)], axis=2)
-        pos = np.broadcast_to(np.asarray(self.scenario.start, dtype=float), (k, 3))
-        for j in range(n):   # sequential in the nodes (each clipped after its step), vectorised over paths
-            pos = np.clip(pos + step[:, j], self.map_lower, self.map_upper)
-            W[:, j + 1] = pos
+        W[:, 1:-1] = spherical_nodes(X, self.scenario.start, self.map_lower, self.map_upper)
         return W
 
     def decode(self, x) -> np.ndarray:

@@ -2,7 +2,7 @@
 
     metaswarm fly --problem ucav-case1 --algorithm pppio --replan-every 10 --budget 5000
                   [--truth FILE] [--seed S] [--out DIR [--overwrite]] [--open-loop] [--uavs N]
-                  [--set K=V ...] [--flight-set K=V ...]
+                  [--encoding cartesian|spherical] [--set K=V ...] [--flight-set K=V ...]
 
 ``--set`` (or ``--algorithm-set``) sets an algorithm hyperparameter, ``--flight-set`` a flight
 parameter (:class:`~.params.FlightParams`). Without ``--seed`` a seed is drawn and printed.
@@ -44,6 +44,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--constraint-handling", metavar="NAME",
                    help="constraint method of every plan's search: feasibility, epsilon, stochastic_ranking or penalty "
                         "(default: the paper's penalty, per constraint); replans are adopted by --flight-set adopt_method")
+    p.add_argument("--encoding", choices=("cartesian", "spherical"), metavar="NAME",
+                   help="decision vector of every plan: cartesian (offsets and altitudes on the planes of Section 2.3, "
+                        "default) or spherical ((magnitude, elevation, azimuth) per segment, the SPSO benchmark's)")
     p.add_argument("--flight-set", action="append", metavar="K=V", dest="flight_set",
                    help="another flight parameter, e.g. initial_budget=30000 or check_every=0.5 (docs/flight.md)")
     p.add_argument("--uavs", type=positive_int, metavar="N", help="fly N UCAVs in the same world, deconflicted by priority")
@@ -104,7 +107,7 @@ def _run(args: argparse.Namespace) -> int:
     values = assignments(args.flight_set)
     for key, value in (("replan_every", args.replan_every), ("budget", args.budget), ("budget_ms", args.budget_ms),
                        ("uavs", args.uavs), ("separation", args.separation),
-                       ("constraint_handling", args.constraint_handling)):
+                       ("constraint_handling", args.constraint_handling), ("encoding", args.encoding)):
         if value is not None:
             values[key] = value
     if args.open_loop:

@@ -261,17 +261,33 @@ class ReplanProblem(_FlownConstraints, Problem):
         """The decision vector nearest a route ``points (m, 3)`` that runs towards T: each waypoint
         is where the route crosses its plane ``x'_k`` (linear between points; the route's progress
         along ``H'T'`` is made monotone first), clipped to the bounds."""
-        lead = self.lead.scenario
-        P = np.asarray(points, dtype=float)
-        c, s = math.cos(lead.heading), math.sin(lead.heading)
-        dx, dy = P[:, 0] - lead.start[0], P[:, 1] - lead.start[1]
-        progress = np.maximum.accumulate(c * dx + s * dy)
-        lateral = -s * dx + c * dy
-        keep = np.concatenate([[True], np.diff(progress) > 1e-12])
-        planes = np.arange(1, lead.waypoints + 1) * (lead.horizontal_length / (lead.waypoints + 1))
-        lat = np.interp(planes, progress[keep], lateral[keep])
-        z = np.interp(planes, progress[keep], P[keep, 2])
+        lat, z = plane_crossings(self.lead.scenario, points)
         return np.clip(np.concatenate([lat, z]), self.lower, self.upper)
+
+    def raised_seeds(self, x0: np.ndarray, raises: int) -> tuple[np.ndarray, float]:
+        """``x0`` and ``raises`` copies with every altitude raised by ``k·dz``, ``dz = (z_max −
+        z_min)/16`` of the bounds, ``k = 1 … raises``, clipped to the bounds; and ``dz``."""
+        D = self.waypoint_count
+        dz = (self.upper[D] - self.lower[D]) / 16.0
+        X = np.repeat(np.asarray(x0, dtype=float)[None], raises + 1, axis=0)
+        X[:, D:] += (np.arange(raises + 1) * dz)[:, None]
+        return np.clip(X, self.lower, self.upper), dz
+
+
+def plane_crossings(scenario: Scenario, points) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral offsets and altitudes where a route ``points (m, 3)`` that runs towards T crosses
+    the planes ``x'_k = k·L'/(D+1)`` of ``scenario`` (Section 2.3, from its start): linear between
+    points, the route's progress along ``S'T'`` made monotone first; not clipped."""
+    P = np.asarray(points, dtype=float)
+    c, s = math.cos(scenario.heading), math.sin(scenario.heading)
+    dx, dy = P[:, 0] - scenario.start[0], P[:, 1] - scenario.start[1]
+    progress = np.maximum.accumulate(c * dx + s * dy)
+    lateral = -s * dx + c * dy
+    keep = np.concatenate([[True], np.diff(progress) > 1e-12])
+    planes = np.arange(1, scenario.waypoints + 1) * (scenario.horizontal_length / (scenario.waypoints + 1))
+    lat = np.interp(planes, progress[keep], lateral[keep])
+    z = np.interp(planes, progress[keep], P[keep, 2])
+    return lat, z
 
 
 def waypoints_for(scenario: Scenario, remaining_horizontal: float) -> int:

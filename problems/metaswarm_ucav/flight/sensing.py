@@ -62,3 +62,12 @@ def _propagated(zones: list[Zone], dt: float) -> list[Zone]:
     """The zones as a plan assumed them ``dt`` after it was made."""
     return [Zone.model_construct(center=tuple((np.asarray(z.center) + dt * np.asarray(z.velocity)).tolist()),
                                  radius=z.radius, velocity=z.velocity) for z in zones]
+
+
+def with_margin(zones: list[Zone], margin: float) -> list[Zone]:
+    """The zones as the planner models them with a safety ``margin``: each radius ``+ margin``
+    (centers and velocities unchanged); ``zones`` themselves when ``margin = 0``."""
+    if margin == 0:
+        return zones
+    return [Zone.model_construct(center=z.center, radius=float(z.radius) + float(margin), velocity=z.velocity)
+            for z in zones]

@@ -22,6 +22,8 @@ then.
 kept that far above the terrain), ``max_climb`` and ``max_dive`` (flight-path angles of the
 segments, degrees) are constraints of every plan: ``P + excess`` in the planner's cost and a
 part of the violation by which plans are judged (:func:`~.replan.verdicts`, :func:`judge_route`).
+With ``zone_margin = m`` the planner models every zone as its radius ``+ m`` (:func:`~.sensing.with_margin`:
+its plans, their adoption and the conflict check); the track is measured on the true radii.
 
 **Adoption.** A replan is flown only when it is predicted better than the rest of the current
 route (``adopt = "rule"``): both are judged as they would be flown (the smoothed path, sampled,
@@ -41,8 +43,9 @@ its velocity from the last observed displacement: ``(c(t) − c(t − w)) / w`` 
 estimator_window``, over a shorter window after a pop-up appears (zero at its first sight).
 
 Every plan is a fresh optimizer of the chosen algorithm (any registered one) with the budget per
-plan; a replan starts ``warm_share`` of its population at the rest of the previous plan
-re-encoded on the new planes (:func:`~.replan.warm_started`). The seed of plan ``k`` derives
+plan, on the decision vector of ``encoding`` (Section 2.3's, or the spherical vector of
+:mod:`.encoding`); a replan starts ``warm_share`` of its population at the rest of the previous
+plan re-encoded on the new planes (:func:`~.replan.warm_started`). The seed of plan ``k`` derives
 from the flight's seed and ``k``, so a flight is deterministic for a seed under an FE budget.
 """
 
@@ -65,7 +68,7 @@ from .params import FlightParams
 from .replan import (FlownUcavProblem, ReplanProblem, arcs_under, belief_scenario, lead_distance, verdicts,
                      waypoints_for, warm_started)
 from .routes import _decision, _fillets_ahead, _flown_fillets, _flown_route, _position, _track, judge_route, route_ahead
-from .sensing import _propagated, observe
+from .sensing import _propagated, observe, with_margin
 
 
 @dataclass
@@ -162,9 +165,14 @@ def plan_problem(scenario: Scenario, zones: list[Zone], start, heading, flown: f
                  separation=None):
     """The problem of a plan from ``start``: the scenario's own encoding at take-off (``heading``
     ``None``), else a :class:`~.replan.ReplanProblem` with ``D'`` waypoints; zones as believed,
-    the range left after ``flown``; ``separation``: a team's :class:`~.team.SeparationCheck`."""
+    the range left after ``flown``; ``separation``: a team's :class:`~.team.SeparationCheck`.
+    With ``encoding = "spherical"`` the same routes in the spherical vector (:mod:`.encoding`)."""
     start = np.asarray(start, dtype=float)
     T = scenario.target_point
+    if params.encoding == "spherical":
+        from .encoding import spherical_plan_problem
+
+        return spherical_plan_problem(scenario, zones, start, heading, flown, params, separation)
     if heading is None:
         belief = belief_scenario(scenario, start, zones, scenario.max_length - flown, scenario.waypoints)
         problem = FlownUcavProblem(belief, params.sample_step, name=f"ucav-{scenario.name}")
@@ -228,12 +236,7 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
 
     def seed_rows(problem, previous: tuple[np.ndarray, np.ndarray]):
         """The warm-start seed and its raised copies, judged by the rule; the best first."""
-        x0 = problem.encode_route(previous[0])
-        D = problem.waypoint_count
-        dz = (problem.upper[D] - problem.lower[D]) / 16.0
-        X = np.repeat(x0[None], params.seed_raises + 1, axis=0)
-        X[:, D:] += (np.arange(params.seed_raises + 1) * dz)[:, None]
-        X = np.clip(X, problem.lower, problem.upper)
+        X, dz = problem.raised_seeds(problem.encode_route(previous[0]), params.seed_raises)
         W = problem.polylines(X)
         certify = params.certify_flown or params.min_height > 0
         arcs = arcs_under(problem.scenario, W, params.sample_step, params.min_height) if certify else None
@@ -250,8 +253,10 @@ def fly(scenario: Scenario, truth: Truth | None, algorithm, params: FlightParams
         return SeparationCheck(others, params.separation, speed, t, params.separation_step)
 
     def seen(t: float, Q) -> list[Zone]:
-        return observe(world, t, params.estimator_window, prior=scenario, position=Q,
-                       sensing_range=params.sensing_range, noise=params.position_noise, seed=seed)
+        """The zones as the planner models them at ``t``: as observed, each radius ``+ zone_margin``."""
+        return with_margin(observe(world, t, params.estimator_window, prior=scenario, position=Q,
+                                   sensing_range=params.sensing_range, noise=params.position_noise, seed=seed),
+                           params.zone_margin)
 
     def make_plan(k: int, t: float, Q: np.ndarray, heading, previous, reason: str, flown: float,
                   observed_at: float | None = None) -> Plan:
