@@ -3,6 +3,7 @@ decoding inverts encoding, warm starts re-encode the route, a flight flies and c
 track with either encoding, and ``fly --encoding`` checks its value."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -17,7 +18,8 @@ from metaswarm_ucav.flight import FlightParams, flight_metrics, fly, observe
 from metaswarm_ucav.flight.encoding import SphericalPlanProblem
 from metaswarm_ucav.flight.replan import belief_scenario
 from metaswarm_ucav.flight.simulate import plan_problem
-from metaswarm_ucav.flight.run_kind import bundled_truth
+from metaswarm_ucav.flight.run_kind import bundled_truth, take_off_x
+from metaswarm_ucav.problem import UcavProblem
 from metaswarm_ucav.truth import World
 
 SMALL = dict(budget=150, initial_budget=300, check_every=2.0, measure_step=0.2, sample_step=1.0, replan_every=10.0)
@@ -131,3 +133,58 @@ def test_bad_encoding_or_margin_exits_2_with_a_clear_message(argv, message, caps
     assert _exit_code(["fly", "--problem", "ucav-case1", "--algorithm", "de"] + argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+SPHERICAL_EXPERIMENT = """
+title = "spherical flights"
+seed = 3
+runs = 1
+[run]
+kind = "flight"
+budget = 150
+initial_budget = 300
+check_every = 3.0
+measure_step = 0.5
+sample_step = 1.0
+replan_every = 30.0
+encoding = "spherical"
+zone_margin = 1.0
+[reports]
+measure = "time_inside"
+convergence = false
+[[problems]]
+name = "ucav-case1"
+run = { truth = "case1-turn-popup" }
+[[algorithms]]
+name = "de"
+population_size = 10
+"""
+
+
+def test_a_spherical_flight_in_an_experiment_reports_the_take_off_route_in_the_problems_vector(tmp_path, capsys):
+    from metaswarm.experiments import load_experiment, read_record, run_experiment
+
+    spec = tmp_path / "flights.toml"
+    spec.write_text(SPHERICAL_EXPERIMENT)
+    run_experiment(load_experiment(spec), tmp_path / "out", workers=1, progress=False)
+    assert "failed" not in capsys.readouterr().err
+    assert "solution figures" not in (tmp_path / "out" / "REPORT.md").read_text()   # the notes of a failed figure
+    (path,) = (tmp_path / "out" / "records").rglob("run-*.json")
+    record = read_record(path)
+    assert record["run_spec"]["run"]["encoding"] == "spherical" and record["run_spec"]["run"]["zone_margin"] == 1.0
+    x = np.asarray(record["result"]["best_x"])
+    problem = bundled_scenario("case1")
+    assert x.shape == (2 * problem.waypoints,)
+    params = FlightParams(**SMALL, encoding="spherical")
+    S, T = problem.start_point, problem.target_point
+    route = np.linspace(S, T, 40)
+    route[1:-1, 2] += 1.5 * np.sin(np.linspace(0, math.pi, 40))[1:-1]
+    plan = SimpleNamespace(x=np.zeros(3 * problem.waypoints), waypoints=route)
+    ucav = UcavProblem(problem)
+    on_planes = ucav.decode(take_off_x(ucav, params, plan)).waypoints[1:-1]
+    for w in on_planes:     # where the take-off route crosses the planes x'_k
+        a, b = route[:-1], route[1:]
+        t = np.clip(((w - a) * (b - a)).sum(1) / ((b - a) ** 2).sum(1), 0, 1)
+        assert np.min(np.linalg.norm(a + t[:, None] * (b - a) - w, axis=1)) < 1e-6
+    cartesian = SimpleNamespace(x=np.arange(2.0 * problem.waypoints), waypoints=route)
+    assert take_off_x(ucav, FlightParams(**SMALL), cartesian) is cartesian.x

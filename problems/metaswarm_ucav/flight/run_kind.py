@@ -14,7 +14,7 @@ In an experiment section::
     run = { replan_every = "none" }   # the open loop
 
 The run's :class:`~metaswarm.Result` holds the flight: ``best_cost`` is ``true_cost`` (Eq. 2 of
-the flown track against the true world), ``best_x`` the take-off plan, ``evaluations`` the FEs
+the flown track against the true world), ``best_x`` the take-off plan (:func:`take_off_x`), ``evaluations`` the FEs
 of all plans, ``iterations`` the number of plans, and the history one entry per plan (its time
 as the iteration, cumulative FEs, its predicted cost). The metrics are
 :func:`~.measure.flight_metrics`; ``[reports] measure = "time_inside"`` compares one of them.
@@ -89,7 +89,7 @@ def execute_flight(spec, params: FlightRunParams, problem, registry):
     elapsed = time.perf_counter() - t0
     metrics = flight_metrics(flight)
     plans = flight.attempts
-    result = _flight_result(spec, problem, plans[0].x, plans, metrics, elapsed)
+    result = _flight_result(spec, problem, take_off_x(problem, flight_params, plans[0]), plans, metrics, elapsed)
     metrics["truth"] = flight.truth.name
     metrics["plan_times"] = [p.time for p in plans]
     metrics["plan_reasons"] = [p.reason for p in plans]
@@ -115,7 +115,21 @@ def _execute_team(spec, problem, scenario, truth, flight_params, seed, registry,
     metrics.update(min_separation=tm["min_separation"], separation_kept=tm["separation_kept"], uavs=per,
                    truth=team.flights[0].truth.name)
     attempts = [p for f in team.flights for p in f.attempts]
-    return _flight_result(spec, problem, team.flights[0].plans[0].x, attempts, metrics, elapsed), metrics
+    first = take_off_x(problem, flight_params, team.flights[0].plans[0])
+    return _flight_result(spec, problem, first, attempts, metrics, elapsed), metrics
+
+
+def take_off_x(problem, params: FlightParams, plan) -> np.ndarray:
+    """The take-off plan as the problem's decision vector (Section 2.3): its own with the Cartesian
+    encoding; with the spherical one (whose waypoints need not lie on the planes ``x'_k``) where
+    its route crosses the planes, clipped to the bounds (the re-encoding of a warm start). The
+    spherical vector itself stays in the flight's plans."""
+    if params.encoding == "cartesian":
+        return plan.x
+    from .replan import plane_crossings
+
+    lat, z = plane_crossings(problem.scenario, plan.waypoints)
+    return np.clip(np.concatenate([lat, z]), problem.lower, problem.upper)
 
 
 def _flight_result(spec, problem, first_x, attempts, metrics, elapsed) -> Result:
