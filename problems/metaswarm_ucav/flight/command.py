@@ -144,10 +144,13 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _headline(args, problem, truth_name: str, algorithm, params, seed: int) -> str:
-    """``ucav-case1, truth T: de, 3 UCAVs, closed loop, seed 5`` (the team size only for a team)."""
+    """``ucav-case1, truth T: de, 3 UCAVs, closed loop, seed 5`` (the team size only for a team; the
+    encoding and the zone margin only when they are not the defaults)."""
     team = f"{params.uavs} UCAVs, " if params.uavs > 1 else ""
+    options = ("" if params.encoding == "cartesian" else f", {params.encoding} vector") + \
+        ("" if params.zone_margin == 0 else f", zone margin {params.zone_margin:g}")
     return (f"{problem.name}, truth {truth_name}: {algorithm.label}, {team}"
-            f"{'closed loop' if params.closed_loop else 'open loop'}, seed {seed}"
+            f"{'closed loop' if params.closed_loop else 'open loop'}{options}, seed {seed}"
             + ("" if args.seed is not None else " (drawn)"))
 
 
