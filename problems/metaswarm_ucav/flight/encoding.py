@@ -37,10 +37,6 @@ from ..problem import Polyline
 from ..scenario import Scenario
 from .replan import _FlownConstraints, belief_scenario, lead_distance, plane_crossings, waypoints_for
 
-#: The encodings of a flight's plans (``FlightParams.encoding``).
-ENCODINGS = ("cartesian", "spherical")
-
-
 @dataclass(frozen=True)
 class SphericalBounds:
     """The box of the spherical vector: ``r ∈ [0, magnitude_factor·|w_0 T|/D]``, ``|ψ| ≤
