@@ -12,9 +12,12 @@ to the wall time, not to it, so its ratio is the steadier of the two. The row
 ``import metaswarm`` is the package alone, which every command imports first: the commands'
 own share is their distance to it (plugins are listed from their manifests and imported only
 when used, :mod:`metaswarm.registry.manifest`). The run also checks that none of the heavy
-optional modules (scipy, matplotlib, tqdm, distributed, PIL) is imported by these commands.
+optional modules (scipy, matplotlib, tqdm, distributed, PIL) is imported by these commands, nor
+the engine (``describe`` imports the plugin's parameter models, not its builders:
+:class:`~metaswarm.registry.entries.DeferredBuild`).
 
-Targets: ``list`` and ``--help`` under 0.5 s on an idle machine, and at most 1.6 times the floor.
+Targets: ``list`` and ``--help`` under 0.5 s on an idle machine; ``list``, ``--help`` and
+``describe`` at most 1.6 times the floor.
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ import sys
 import time
 
 HEAVY = ("scipy", "matplotlib", "tqdm", "distributed", "dask", "PIL")
+#: The engine's modules, which none of these commands needs.
+ENGINE = ("metaswarm.core.engine", "metaswarm.core.optimizer", "metaswarm.core.checkpoint")
 
 COMMANDS = {
     "floor (numpy, pydantic models, pluggy)": ["-c", "import numpy, pluggy; from pydantic import BaseModel, Field"],
@@ -42,12 +47,12 @@ import contextlib, io, json, sys
 from metaswarm.cli.main import main
 with contextlib.redirect_stdout(io.StringIO()):
     main(sys.argv[1:])
-print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & set(%r))))
-""" % (HEAVY,)
+print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & set(%r)) + sorted(set(sys.modules) & set(%r))))
+""" % (HEAVY, ENGINE)
 
 
 def heavy_modules(argv: list[str]) -> list[str]:
-    """The heavy modules a command imports (run in a fresh interpreter)."""
+    """The heavy modules and the engine's modules a command imports (run in a fresh interpreter)."""
     out = subprocess.run([sys.executable, "-c", PROBE, *argv], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -77,7 +82,8 @@ def main() -> int:
     for argv in (["list"], ["--help"], ["describe", "pppio"]):
         heavy = heavy_modules(argv)
         ok &= not heavy
-        print(f"metaswarm {' '.join(argv):<20} imports {', '.join(heavy) if heavy else 'none of ' + ', '.join(HEAVY)}")
+        print(f"metaswarm {' '.join(argv):<20} imports {', '.join(heavy) if heavy else 'none of ' + ', '.join(HEAVY)}"
+              f"{'' if heavy else ', nor the engine'}")
     return 0 if ok else 1
 
 

@@ -18,6 +18,11 @@ they show. A plugin without a manifest, or whose manifest is not a plain literal
 is imported at start as before. A name the manifest declares and the plugin does not register
 is an error when it is used; a name the plugin registers beyond its manifest is added when the
 plugin loads.
+
+``describe NAME`` loads the plugin, since it shows the parameter model; a plugin keeps that light
+by registering its algorithms with a :class:`~metaswarm.registry.entries.DeferredBuild` (the
+builder's module and name): the module that composes the engine's pipelines is then imported on
+the first build, and the builder's docstring is read from its source.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ MANIFEST_KINDS = ("operators", "algorithms", "problems", "commands", "experiment
                   "constraint_methods")
 
 
-def _module_source(module: str) -> Path | None:
+def module_source(module: str) -> Path | None:
     """The source file of ``module`` (``a.b.c``), found without importing it or its packages."""
     top, *rest = module.split(".")
     try:
@@ -60,7 +65,7 @@ def read_manifest(entry_point) -> dict[str, dict[str, str]] | None:
     value = str(getattr(entry_point, "value", "") or "")
     if ":" in value or "[" in value or not value.strip():  # an attribute, not a module: no manifest
         return None
-    path = _module_source(value.strip())
+    path = module_source(value.strip())
     if path is None:
         return None
     try:

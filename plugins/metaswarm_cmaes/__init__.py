@@ -22,77 +22,31 @@ operator keeps anything between steps.
 
 from __future__ import annotations
 
-from typing import Literal
-
-from pydantic import Field
-
-from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, boundary_operator, hookimpl
-from metaswarm.blocks.swarm import configured
+from metaswarm import AlgorithmEntry, hookimpl
+from metaswarm.registry.entries import DeferredBuild
 
 from .kernels import default_population_size, strategy
 from .operators import (
-    OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaDistributionParams, CmaMean, CmaMeanParams,
-    CmaRestart, CmaRestartParams, CmaSample, CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams,
-    CmaStrategyParams,
+    OPERATORS, CmaBoundPenalty, CmaBoundTransform, CmaCovariance, CmaMean, CmaRestart, CmaRestartParams, CmaSample,
+    CmaStart, CmaStartParams, CmaStepSize, CmaStepSizeParams, CmaStrategyParams,
 )
+from .params import CmaesParams
 
 __all__ = [
     "CmaBoundPenalty", "CmaBoundTransform", "CmaCovariance", "CmaMean", "CmaRestart", "CmaRestartParams", "CmaSample",
-    "CmaStart", "CmaStartParams", "CmaStepSize", "CmaStepSizeParams", "CmaStrategyParams", "CmaesParams", "build_cmaes",
+    "CmaStart", "CmaStartParams", "CmaStepSize", "CmaStepSizeParams", "CmaStrategyParams", "CmaesParams",
     "default_population_size", "strategy",
 ]
 
-#: The boundary handlings of ``cmaes``: pycma's two (the distribution stays unbounded; the
-#: update learns from the samples) and the core's repairs (spec A2).
-CmaBoundary = Literal["transform", "penalty", "reflect", "clip", "random_reinit"]
 
+def __getattr__(name: str):
+    # the builder composes the engine's pipelines: imported on first use, not with the plugin
+    # (so not in __all__)
+    if name == "build_cmaes":
+        from .algorithms import build_cmaes
 
-class CmaesParams(CmaStartParams, CmaRestartParams, CmaStepSizeParams, CmaMeanParams):
-    """CMA-ES with IPOP restarts by default; ``λ = 4 + ⌊3 ln d⌋``, ``σ₀ = 0.2 × box width``,
-    pycma's strategy parameters; offspring evaluated at their image under pycma's box
-    transformation."""
-
-    restarts: Literal["ipop", "none"] = Field(
-        "ipop", description="ipop: restart with lambda x population_increase when a stopping criterion is met"
-    )
-    boundary: CmaBoundary = Field(
-        "transform", description="offspring outside the box: transform (evaluate at pycma's periodic lin-quad image, "
-                                 "default), penalty (evaluate clipped, rank with pycma's adaptive penalty), or "
-                                 "repair by reflect, clip, random_reinit (A2)"
-    )
-    learn_from: Literal["evaluated", "samples"] | None = Field(
-        None, description="steps of offspring moved into the box: from the evaluated point, length-limited as an "
-                          "injected solution (Hansen 2011), or from the sample; None: samples with transform and "
-                          "penalty, evaluated with the repairs"
-    )
-    planned_iterations: int = Field(200, ge=1, description="Nc, only used without an iteration or FE budget (A17)")
-
-
-def build_cmaes(p: CmaesParams) -> Optimizer:
-    pycma_handling = p.boundary in ("transform", "penalty")
-    if p.learn_from is None:
-        p = p.model_copy(update={"learn_from": "samples" if pycma_handling else "evaluated"})
-    if p.boundary == "transform":
-        bound = CmaBoundTransform()
-    else:
-        bound = boundary_operator("clip" if p.boundary == "penalty" else p.boundary)
-    sample = CmaSample()
-    # a restart draws a fresh distribution as the start does: they share its parameters
-    # and every update reads the same strategy parameters
-    start, mean, step_size, update, penalty, restart = configured(
-        p, CmaStart, CmaMean, CmaStepSize, CmaCovariance, CmaBoundPenalty, CmaRestart,
-        shared=tuple(CmaDistributionParams.model_fields) + ("strategy_parameters",),
-    )
-    steps = [mean, step_size, update]
-    if p.boundary == "penalty":
-        steps.insert(0, penalty)
-    if p.restarts == "ipop":
-        steps.append(restart)
-    return Optimizer(
-        Pipeline(*steps, sample, bound, EVALUATE),
-        init=Pipeline(start, sample, bound, EVALUATE),
-        planned_iterations=p.planned_iterations,
-    )
+        return build_cmaes
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl
@@ -102,7 +56,7 @@ def metaswarm_operators():
 
 @hookimpl
 def metaswarm_algorithms():
-    return [AlgorithmEntry("cmaes", build_cmaes, CmaesParams,
+    return [AlgorithmEntry("cmaes", DeferredBuild("metaswarm_cmaes.algorithms", "build_cmaes"), CmaesParams,
                            "CMA-ES (Hansen 2016) with active covariance update and IPOP restarts")]
 
 #: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',

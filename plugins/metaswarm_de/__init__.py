@@ -13,13 +13,14 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from metaswarm import EVALUATE, AlgorithmEntry, Optimizer, Pipeline, UniformInit, hookimpl
-from metaswarm.blocks.swarm import SwarmParams, configured
+from metaswarm import AlgorithmEntry, hookimpl
+from metaswarm.blocks.swarm import SwarmParams
+from metaswarm.registry.entries import DeferredBuild
 
-from .jade import JADE_OPERATORS, JadeParams, build_jade
+from .jade import JADE_OPERATORS, JadeParams
 from .operators import OPERATORS, DeSelection, DeTrial, DeTrialParams
 
-__all__ = ["DeParams", "JadeParams", "build_jade", "DeSelection", "DeTrial", "DeTrialParams", "build_de"]
+__all__ = ["DeParams", "JadeParams", "DeSelection", "DeTrial", "DeTrialParams"]
 
 
 class DeParams(DeTrialParams, SwarmParams):
@@ -32,14 +33,14 @@ class DeParams(DeTrialParams, SwarmParams):
     population_size: int = Field(150, ge=4, description="population size Np (DE/rand/1 needs at least 4)")
 
 
-def build_de(p: DeParams) -> Optimizer:
-    """DE/rand/1/bin with greedy one-to-one selection; ``Np`` FEs per iteration; no velocities."""
-    (trial,) = configured(p, DeTrial)
-    return Optimizer(
-        Pipeline(trial, p.bound(), EVALUATE, DeSelection()),
-        init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
-    )
+def __getattr__(name: str):
+    # the builders compose the engine's pipelines: imported on first use, not with the plugin
+    # (so not in __all__)
+    if name in ("build_de", "build_jade"):
+        from . import algorithms
+
+        return getattr(algorithms, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl
@@ -49,8 +50,9 @@ def metaswarm_operators():
 
 @hookimpl
 def metaswarm_algorithms():
-    return [AlgorithmEntry("de", build_de, DeParams, "differential evolution, DE/rand/1/bin"),
-            AlgorithmEntry("jade", build_jade, JadeParams,
+    return [AlgorithmEntry("de", DeferredBuild("metaswarm_de.algorithms", "build_de"), DeParams,
+                           "differential evolution, DE/rand/1/bin"),
+            AlgorithmEntry("jade", DeferredBuild("metaswarm_de.algorithms", "build_jade"), JadeParams,
                            "JADE, adaptive DE/current-to-pbest/1 with archive (Zhang & Sanderson 2009)")]
 
 #: The names this plugin registers, read from this file without importing it, so that 'metaswarm list',

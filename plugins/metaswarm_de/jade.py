@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from metaswarm import EVALUATE, Operator, Optimizer, Pipeline, UniformInit
+from metaswarm import Operator
 from metaswarm.base.params import Params
 from metaswarm.blocks.selection import greedy_take, survivors
 from metaswarm.constraints.rule import row_violation
-from metaswarm.blocks.swarm import SwarmParams, configured
+from metaswarm.blocks.swarm import SwarmParams
 
 
 # ------------------------------------------------------------------------------------- kernels
@@ -188,18 +188,8 @@ class JadeSelection(Operator):
 JADE_OPERATORS = (JadeTrial, JadeSelection)
 
 
-# ------------------------------------------------------------------------------------- algorithm
+# ------------------------------------------------------------------ the algorithm's parameters
 class JadeParams(JadeTrialParams, JadeSelectionParams, SwarmParams):
     """JADE with archive, the paper's defaults: ``p = 0.05``, ``c = 0.1``, ``μ_CR = μ_F = 0.5`` at the start."""
 
     population_size: int = Field(100, ge=4, description="population size Np (the paper: 30 for d = 30, 100 for d = 100)")
-
-
-def build_jade(p: JadeParams) -> Optimizer:
-    """JADE; ``Np`` FEs per iteration."""
-    trial, selection = configured(p, JadeTrial, JadeSelection)
-    return Optimizer(
-        Pipeline(trial, p.bound(), EVALUATE, selection),
-        init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
-        population_size=p.population_size, planned_iterations=p.planned_iterations,
-    )

@@ -11,11 +11,23 @@ Equations are those of the PPPIO paper (Zhang & Duan); the readings A1–A19 are
 from __future__ import annotations
 
 from metaswarm import AlgorithmEntry, hookimpl
+from metaswarm.registry.entries import DeferredBuild
 
-from .algorithms import PioParams, PppioParams, build_pio, build_pppio
 from .operators import OPERATORS, LandmarkHalving, MapCompass, ParallelLandmark
+from .params import PioParams, PppioParams
 
-__all__ = ["LandmarkHalving", "MapCompass", "ParallelLandmark", "PioParams", "PppioParams", "build_pio", "build_pppio"]
+__all__ = ["LandmarkHalving", "MapCompass", "ParallelLandmark", "PioParams", "PppioParams"]
+
+
+def __getattr__(name: str):
+    # the builders compose the engine's pipelines: imported on first use, not with the plugin
+    # (so not in __all__)
+    if name in ("build_pio", "build_pppio"):
+        from . import algorithms
+
+        return getattr(algorithms, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: The plugins this one builds on (entry-point names): pppio composes the predator-prey operators.
 METASWARM_REQUIRES = ("predator-prey",)
@@ -29,9 +41,10 @@ def metaswarm_operators():
 @hookimpl
 def metaswarm_algorithms():
     return [
-        AlgorithmEntry("pio", build_pio, PioParams, "basic pigeon-inspired optimisation: map and compass, then landmark"),
+        AlgorithmEntry("pio", DeferredBuild("metaswarm_pio.algorithms", "build_pio"), PioParams,
+                       "basic pigeon-inspired optimisation: map and compass, then landmark"),
         AlgorithmEntry(
-            "pppio", build_pppio, PppioParams,
+            "pppio", DeferredBuild("metaswarm_pio.algorithms", "build_pppio"), PppioParams,
             "predator-prey PIO: map and compass, parallel landmark and predator-prey at every iteration",
         ),
     ]

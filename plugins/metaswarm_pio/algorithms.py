@@ -14,37 +14,15 @@ selects the first readings: one ``rand`` per pigeon and clipping (A2, A3).
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
-
-from pydantic import Field
-
 from metaswarm import EVALUATE, Optimizer, Phase, Pipeline, Schedule
-from metaswarm.blocks.swarm import VelocitySwarmParams, configured
+from metaswarm.blocks.swarm import configured
 
-from metaswarm_predator_prey import PredatorPrey, PredatorPreyParams, PreySelection
+from metaswarm_predator_prey import PredatorPrey, PreySelection
 
-from .operators import (
-    LandmarkHalving, LandmarkHalvingParams, MapCompass, MapCompassParams, ParallelLandmark, ParallelLandmarkParams,
-)
+from .operators import LandmarkHalving, MapCompass, ParallelLandmark
+from .params import LITERAL, PioParams, PppioParams
 
-#: The first readings of the paper (spec A2, A3): scalar ``rand`` per pigeon, clipping.
-LITERAL = {"boundary": "clip", "rand": "per_individual"}
-
-
-class PioParams(MapCompassParams, LandmarkHalvingParams, VelocitySwarmParams):
-    """Basic PIO: ``Np = 150``, ``R = 0.2``, ``Nc1 : Nc2 = 150 : 50`` of ``Nc = 200`` (A7, A18)."""
-
-    reading_sets: ClassVar[dict[str, dict[str, Any]]] = {"default": {}, "literal": LITERAL}
-
-    map_compass_share: float = Field(
-        0.75, gt=0, lt=1, description="share of the planned iterations Nc spent in the map and compass phase (A18)"
-    )
-
-
-class PppioParams(MapCompassParams, ParallelLandmarkParams, PredatorPreyParams, VelocitySwarmParams):
-    """PPPIO: ``Np = 150``, ``R = 0.2``, ``c = 0.5``, ``s = 0.2``, ``ρ = 0.05``, ``Nc = 200`` (A8, A14)."""
-
-    reading_sets: ClassVar[dict[str, dict[str, Any]]] = {"default": {}, "literal": LITERAL}
+__all__ = ["LITERAL", "PioParams", "PppioParams", "build_pio", "build_pppio"]
 
 
 def build_pio(p: PioParams) -> Optimizer:

@@ -9,16 +9,27 @@ damping, clamp, velocity mirroring and initialisation), compositions of register
 from __future__ import annotations
 
 from metaswarm import AlgorithmEntry, hookimpl
+from metaswarm.registry.entries import DeferredBuild
 
-from .algorithms import PpPsoParams, PsoParams, build_pp_pso, build_pso
 from .operators import OPERATORS, PersonalBest, PsoUpdate, PsoUpdateParams
+from .params import PpPsoParams, PsoParams
 from .spso import OPERATORS as SPSO_OPERATORS
-from .spso import SpsoParams, build_spso
+from .spso import SpsoParams
 
 #: The plugins this one builds on (entry-point names): pp-pso composes the predator-prey operators.
 METASWARM_REQUIRES = ("predator-prey",)
 
-__all__ = ["PersonalBest", "PpPsoParams", "PsoParams", "PsoUpdate", "PsoUpdateParams", "build_pp_pso", "build_pso"]
+__all__ = ["PersonalBest", "PpPsoParams", "PsoParams", "PsoUpdate", "PsoUpdateParams"]
+
+
+def __getattr__(name: str):
+    # the builders compose the engine's pipelines: imported on first use, not with the plugin
+    # (so not in __all__)
+    if name in ("build_pso", "build_pp_pso", "build_spso"):
+        from . import algorithms
+
+        return getattr(algorithms, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl
@@ -29,12 +40,13 @@ def metaswarm_operators():
 @hookimpl
 def metaswarm_algorithms():
     return [
-        AlgorithmEntry("pso", build_pso, PsoParams, "particle swarm optimisation, global best, constriction form"),
+        AlgorithmEntry("pso", DeferredBuild("metaswarm_pso.algorithms", "build_pso"), PsoParams,
+                       "particle swarm optimisation, global best, constriction form"),
         AlgorithmEntry(
-            "pp-pso", build_pp_pso, PpPsoParams,
+            "pp-pso", DeferredBuild("metaswarm_pso.algorithms", "build_pp_pso"), PpPsoParams,
             "PSO with PPPIO's predator-prey step after every move (a composition of registered operators)",
         ),
-        AlgorithmEntry("spso", build_spso, SpsoParams,
+        AlgorithmEntry("spso", DeferredBuild("metaswarm_pso.algorithms", "build_spso"), SpsoParams,
                        "SPSO (Phung & Ha 2021): PSO with damped inertia, velocity mirroring, redrawn initialisation"),
     ]
 

@@ -1,4 +1,4 @@
-"""The algorithms ``pso`` and ``pp-pso``, compositions of the PSO operators (and predator-prey).
+"""The algorithms ``pso``, ``pp-pso`` and ``spso``, compositions of the PSO operators (and predator-prey).
 
 ::
 
@@ -8,28 +8,21 @@
 
 ``pp-pso`` is PSO with PPPIO's predator-prey step (Eqs. 21–22) after every move: nothing but
 a different composition of registered operators, the same one ``examples/pp-pso.toml``
-assembles in a run file.
+assembles in a run file. ``spso`` is composed of SPSO's operators (:mod:`metaswarm_pso.spso`).
 """
 
 from __future__ import annotations
 
 from metaswarm import EVALUATE, Optimizer, Pipeline
-from metaswarm.blocks.swarm import VelocitySwarmParams, configured
-from metaswarm_predator_prey import PredatorPrey, PredatorPreyParams, PreySelection
+from metaswarm.blocks.swarm import configured
+from metaswarm.core.initialization import UniformInit
+from metaswarm_predator_prey import PredatorPrey, PreySelection
 
-from .operators import PersonalBest, PsoUpdate, PsoUpdateParams
+from .operators import PersonalBest, PsoUpdate
+from .params import PpPsoParams, PsoParams
+from .spso import MirrorVelocity, RedrawIfNoneFinite, SpsoParams, SpsoUpdate
 
-
-class PsoParams(PsoUpdateParams, VelocitySwarmParams):
-    """Global-best PSO (A15): ``w = 0.7298``, ``c1 = c2 = 1.49618``, clamp ``0.2·(ub − lb)``; ``Np = 150``.
-
-    Boundary handling as for every algorithm (A2 revised: random re-initialisation);
-    ``readings = "literal"`` clips.
-    """
-
-
-class PpPsoParams(PsoUpdateParams, PredatorPreyParams, VelocitySwarmParams):
-    """PSO with predator-prey: the PSO defaults and ``ρ = 0.05`` (A14)."""
+__all__ = ["PpPsoParams", "PsoParams", "build_pp_pso", "build_pso", "build_spso"]
 
 
 def build_pso(p: PsoParams) -> Optimizer:
@@ -53,4 +46,15 @@ def build_pp_pso(p: PpPsoParams) -> Optimizer:
             predator, bound, EVALUATE, *accept, best,
         ),
         init=p.initialization(), population_size=p.population_size, planned_iterations=p.planned_iterations,
+    )
+
+
+def build_spso(p: SpsoParams) -> Optimizer:
+    """SPSO: ``spso_update → mirror_velocity → EVALUATE → personal_best``; ``Np`` FEs per iteration."""
+    init = Pipeline(UniformInit(population_size=p.population_size, velocity_scale=0.0), EVALUATE,
+                    *[Pipeline(RedrawIfNoneFinite(), EVALUATE) for _ in range(p.init_rounds)])
+    (update,) = configured(p, SpsoUpdate)
+    return Optimizer(
+        Pipeline(update, MirrorVelocity(), EVALUATE, PersonalBest()),
+        init=init, population_size=p.population_size, planned_iterations=p.planned_iterations,
     )

@@ -10,7 +10,7 @@ SPSO is PSO run on the spherical vector of the problem (``spso`` with
 ``representation = "spherical"``, :mod:`metaswarm_spso`); the operators here know no problem.
 Their settings (``SPSO_MAIN.m``): ``w = 1`` damped by ``0.98`` per iteration, ``c1 = c2 = 1.5``,
 ``r1``, ``r2`` drawn per component, velocity clamp ``±0.5·(ub − lb)``, ``Np = 500``,
-``MaxIt = 200``. Docs: ``docs/spso.md``.
+``MaxIt = 200``. The builder is :func:`metaswarm_pso.algorithms.build_spso`. Docs: ``docs/spso.md``.
 """
 
 from __future__ import annotations
@@ -18,12 +18,10 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from metaswarm import EVALUATE, Operator, Optimizer, Pipeline
-from metaswarm.core.initialization import UniformInit
+from metaswarm import Operator
 from metaswarm.base.params import Params
-from metaswarm.blocks.swarm import configured
 
-from .operators import PersonalBest, PsoUpdate
+from .operators import PsoUpdate
 
 
 class SpsoUpdateParams(Params):
@@ -98,17 +96,6 @@ class SpsoParams(SpsoUpdateParams):
         3, ge=0, le=20,
         description="redraws of an initial population without a finite cost (theirs: until one is; each round "
                     "is one population evaluation, counted)",
-    )
-
-
-def build_spso(p: SpsoParams) -> Optimizer:
-    """SPSO: ``spso_update → mirror_velocity → EVALUATE → personal_best``; ``Np`` FEs per iteration."""
-    init = Pipeline(UniformInit(population_size=p.population_size, velocity_scale=0.0), EVALUATE,
-                    *[Pipeline(RedrawIfNoneFinite(), EVALUATE) for _ in range(p.init_rounds)])
-    (update,) = configured(p, SpsoUpdate)
-    return Optimizer(
-        Pipeline(update, MirrorVelocity(), EVALUATE, PersonalBest()),
-        init=init, population_size=p.population_size, planned_iterations=p.planned_iterations,
     )
 
 

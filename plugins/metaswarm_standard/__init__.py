@@ -10,10 +10,11 @@ from __future__ import annotations
 from pydantic import Field
 
 from metaswarm.base.params import Params
-from metaswarm import EVALUATE, AlgorithmEntry, Clip, Operator, Optimizer, Pipeline, RandomReinit, Reflect, UniformInit
+from metaswarm import AlgorithmEntry, Clip, Operator, RandomReinit, Reflect, UniformInit
 from metaswarm import hookimpl
 from metaswarm.blocks.selection import GreedySelection
 from metaswarm.constraints.methods import BUILTIN_METHODS
+from metaswarm.registry.entries import DeferredBuild
 
 
 class UniformSample(Operator):
@@ -30,12 +31,13 @@ class RandomSearchParams(Params):
     population_size: int = Field(50, ge=1, description="points drawn per iteration")
 
 
-def build_random_search(p: RandomSearchParams) -> Optimizer:
-    """Uniform random sampling of the box, ``population_size`` points per iteration."""
-    return Optimizer(
-        Pipeline(UniformSample(), EVALUATE),
-        init=Pipeline(UniformInit(population_size=p.population_size, velocity_scale=None), EVALUATE),
-    )
+def __getattr__(name: str):
+    # the builder composes the engine's pipelines: imported on first use, not with the plugin
+    if name == "build_random_search":
+        from .algorithms import build_random_search
+
+        return build_random_search
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl
@@ -47,7 +49,7 @@ def metaswarm_operators():
 def metaswarm_algorithms():
     return [
         AlgorithmEntry(
-            "random_search", build_random_search, RandomSearchParams,
+            "random_search", DeferredBuild("metaswarm_standard.algorithms", "build_random_search"), RandomSearchParams,
             "baseline: uniform random sampling of the box",
         )
     ]

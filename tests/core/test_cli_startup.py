@@ -176,3 +176,89 @@ def test_the_help_lists_every_command_with_its_help():
     for ep in BUILT_IN:
         for name, help_text in (read_manifest(ep) or {}).get("commands", {}).items():
             assert f"{name} {' '.join(help_text.split())}" in shown
+
+
+ENGINE = ("metaswarm.core.engine", "metaswarm.core.optimizer", "metaswarm.core.checkpoint")
+
+DESCRIBE_PROBE = textwrap.dedent("""
+    import contextlib, io, json, sys
+    from metaswarm.cli.main import main
+    codes = {}
+    for name in sys.argv[1:]:
+        with contextlib.redirect_stdout(io.StringIO()):
+            codes[name] = main(["describe", name])
+    print(json.dumps([codes, sorted(m for m in sys.modules if m in %r)]))
+""" % (ENGINE,))
+
+
+def _describe_in_a_fresh_interpreter(*names):
+    out = subprocess.run([sys.executable, "-c", DESCRIBE_PROBE, *names], capture_output=True, text=True, timeout=300,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_describe_pppio_does_not_import_the_engine():
+    codes, engine = _describe_in_a_fresh_interpreter("pppio")
+    assert codes == {"pppio": 0} and engine == []
+
+
+def _algorithm_plugins():
+    """The plugins of plugins/ (algorithms, operators, constraint methods), by entry-point name."""
+    return [ep for ep in BUILT_IN if ep.value.split(".")[0] in
+            {"metaswarm_standard", "metaswarm_predator_prey", "metaswarm_pio", "metaswarm_pso", "metaswarm_de",
+             "metaswarm_cmaes"}]
+
+
+def test_describing_every_name_of_the_algorithm_plugins_imports_no_engine():
+    names = sorted(name for ep in _algorithm_plugins()
+                   for kind in ("algorithms", "operators", "constraint_methods")
+                   for name in (read_manifest(ep) or {}).get(kind, {}))
+    assert {"pppio", "pio", "pso", "pp-pso", "spso", "de", "jade", "cmaes", "random_search", "clip"} <= set(names)
+    codes, engine = _describe_in_a_fresh_interpreter(*names)
+    assert codes == {name: 0 for name in names} and engine == []
+
+
+def test_a_deferred_builder_reads_its_docstring_without_importing_and_builds_as_the_function():
+    from metaswarm.registry.entries import DeferredBuild
+
+    registry = Registry.from_entry_points()
+    deferred = {name: r.obj.build for name, r in registry.algorithms.items()
+                if isinstance(r.obj.build, DeferredBuild)}
+    assert {"pppio", "pio", "pso", "pp-pso", "spso", "de", "jade", "cmaes", "random_search"} <= set(deferred)
+    for name, build in deferred.items():
+        fresh = DeferredBuild(build.module, build.function)
+        source_doc = fresh.__doc__  # read from the source
+        function = fresh.resolve()
+        assert source_doc == function.__doc__, name
+        assert fresh == build and hash(fresh) == hash(build)
+    optimizer = registry.make_algorithm("de", population_size=8)
+    assert optimizer.name == "de" and type(optimizer).__name__ == "Optimizer"
+    assert registry.algorithm("de").build.resolve() is sys.modules["metaswarm_de.algorithms"].build_de
+
+
+def test_a_deferred_builder_that_cannot_be_loaded_is_a_plugin_error(tmp_path, monkeypatch):
+    from metaswarm.registry.entries import DeferredBuild
+
+    with pytest.raises(PluginError, match=r"the builder no_such_module_here\.build cannot be loaded: "
+                                          r"ModuleNotFoundError"):
+        DeferredBuild("no_such_module_here", "build")(None)
+    (tmp_path / "third_builders.py").write_text("NOT_A_FUNCTION = 3\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(PluginError, match=r"third_builders\.missing cannot be loaded: AttributeError"):
+        DeferredBuild("third_builders", "missing").resolve()
+    with pytest.raises(PluginError, match=r"third_builders\.NOT_A_FUNCTION is not a function"):
+        DeferredBuild("third_builders", "NOT_A_FUNCTION").resolve()
+
+
+def test_a_deferred_builder_without_readable_source_takes_the_docstring_from_the_import(tmp_path, monkeypatch):
+    from metaswarm.registry.entries import DeferredBuild
+
+    (tmp_path / "third_docs.py").write_text('def build(p):\n    """Cites A8."""\n    return p\n\n'
+                                            'def bare(p):\n    return p\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sys.modules.pop("third_docs", None)
+    assert DeferredBuild("third_docs", "build").__doc__ == "Cites A8." and "third_docs" not in sys.modules
+    assert DeferredBuild("third_docs", "bare").__doc__ is None and "third_docs" not in sys.modules
+    monkeypatch.setattr("metaswarm.registry.entries.module_source", lambda module: None)
+    assert DeferredBuild("third_docs", "build").__doc__ == "Cites A8." and "third_docs" in sys.modules
+    assert DeferredBuild("third_docs", "build")(7) == 7
