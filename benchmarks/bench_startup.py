@@ -6,7 +6,10 @@
 Each round starts a fresh interpreter for every command, in rotating order, and measures its
 wall time. Beside the absolute medians the table shows the ratio to the floor every metaswarm
 command pays, ``import numpy, pluggy; from pydantic import BaseModel`` (the core's three dependencies),
-measured in the same rounds: on a loaded machine both grow, the ratio much less. The CPU time
+measured in the same rounds: on a loaded machine both grow, the ratio much less. The table's
+first line says whether Python caches bytecode (``PYTHONDONTWRITEBYTECODE`` unset): without the
+cache every metaswarm module is compiled from source at each start, the floor's modules (installed
+with their bytecode) are not, and the ratios are higher than an installed package's. The CPU time
 (user + system) of each interpreter is shown too: waiting for a core on a busy machine adds
 to the wall time, not to it, so its ratio is the steadier of the two. The row
 ``import metaswarm`` is the package alone, which every command imports first: the commands'
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import statistics
 import subprocess
@@ -73,6 +77,8 @@ def main() -> int:
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpu[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
     floor, cpu_floor = statistics.median(times[names[0]]), statistics.median(cpu[names[0]])
+    cached = not os.environ.get("PYTHONDONTWRITEBYTECODE")
+    print(f"bytecode cache: {'on' if cached else 'off (PYTHONDONTWRITEBYTECODE is set)'}; {args.rounds} rounds")
     print(f"{'command':<40} {'median s':>9} {'x floor':>8} {'CPU s':>7} {'x floor':>8}")
     for name in names:
         median, cpu_median = statistics.median(times[name]), statistics.median(cpu[name])
