@@ -17,9 +17,12 @@ from metaswarm.base.validation import check_plain_data, reject_bools
 
 
 class Params(BaseModel):
-    """Base of hyperparameter models: unknown fields, NaN and inf are rejected; values are frozen."""
+    """Base of hyperparameter models: unknown fields, NaN and inf are rejected; values are frozen.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    The validators are built on first use (``defer_build``), so that listing and describing the
+    registered names builds none of the models it does not validate."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
 
 
 class NoParams(Params):
