@@ -20,6 +20,7 @@ import numpy as np
 from metaswarm.base.errors import ConfigError, shorten
 from metaswarm.base.limits import population_size_of
 from metaswarm.constraints.model import as_evaluation, violation as violation_of
+from metaswarm.constraints.rule import ComparisonRule
 from metaswarm.core.checkpoint import COST_RTOL, Checkpoint, evaluate_objective, fingerprint, remove_stale_temporaries
 from metaswarm.core.ledger import RunLedger
 from metaswarm.core.pipeline import Evaluate, Pipeline, Schedule
@@ -28,6 +29,14 @@ from metaswarm.core.termination import Progress, Termination, limits
 
 #: ``callback(state, ctx)`` is called after every iteration; returning ``True`` stops the run.
 Callback = Callable[[SwarmState, RunContext], "bool | None"]
+
+
+def read_only(batch: np.ndarray) -> np.ndarray:
+    """``batch`` (a view of the swarm's positions) made read-only, as every batch is handed out:
+    a problem that writes into its input gets numpy's ``ValueError`` instead of silently
+    changing the swarm, at the price of no copy."""
+    batch.flags.writeable = False
+    return batch
 
 
 class Run:
@@ -179,11 +188,11 @@ class Run:
                 n = X.shape[0]
                 remaining = self.max_fe - st.evaluations
                 if remaining >= n:
-                    value = yield X
+                    value = yield read_only(X.view())
                     k = n
                 else:
                     k = int(remaining)
-                    value = yield X[:k]
+                    value = yield read_only(X[:k])
                 if self.book(X, k, value):
                     self.stop_reason = "max_evaluations"
                     self.ledger.record(st)
@@ -245,13 +254,21 @@ class Run:
             if stop is not None:
                 self.stop_reason = stop
                 return
-        record, callbacks, advance, update = self.ledger.record, self.callbacks, ctx.rule.advance, st.update
+        record, callbacks, advance = self.ledger.record, self.callbacks, ctx.rule.advance
+        if type(ctx.rule).advance is ComparisonRule.advance:  # a rule without a schedule: nothing to advance
+            advance = None
+        update = st.__dict__.update  # SwarmState.update, without its frame
         max_iterations, other_criteria = self.max_iterations, self.other_criteria
         constrained, account, max_fe = self.constrained, self.ledger.account, self.max_fe
+        checkpoint_to = self.checkpoint_to
+        ledger = self.ledger  # record(), inlined below
+        record_iteration, record_evaluations, record_best = (
+            ledger.history_iterations.append, ledger.history_evaluations.append, ledger.history_best.append)
         while True:
             t += 1
             st.iteration = t
-            advance(t)
+            if advance is not None:
+                advance(t)
             while phase_index < len(ends) and t > ends[phase_index]:
                 phase_index += 1
                 steps = phases[phase_index].pipeline.steps
@@ -264,11 +281,13 @@ class Run:
                     n = X.shape[0]
                     remaining = max_fe - st.evaluations
                     if remaining >= n:
-                        value = yield X
+                        batch = X.view()
+                        batch.flags.writeable = False  # read_only(), inlined
+                        value = yield batch
                         k = n
                     else:
                         k = int(remaining)
-                        value = yield X[:k]
+                        value = yield read_only(X[:k])
                     if constrained:
                         spent = self.book(X, k, value)
                     else:  # book(), unconstrained
@@ -280,7 +299,9 @@ class Run:
                         return
                 else:
                     update(step.step(st, ctx))
-            record(st)
+            record_iteration(st.iteration)
+            record_evaluations(st.evaluations)
+            record_best(st.best_cost)
             stop = None
             if callbacks:
                 self.at_boundary = True
@@ -290,13 +311,15 @@ class Run:
                 self.at_boundary = False
             if max_iterations is not None and t >= max_iterations:
                 stop = "max_iterations"
-            elif schedule_end is not None or other_criteria:
+            elif schedule_end is not None and t >= schedule_end:  # _criteria_stop(), its cheap part inlined
+                stop = "schedule_complete"
+            elif other_criteria:
                 stop = self._criteria_stop(t, schedule_end) or stop
             if stop is not None:
                 self.stop_reason = stop
                 return
-            if self.checkpoint_to is not None and t % self.checkpoint_to[1] == 0:
-                self.checkpoint().save(self.checkpoint_to[0])
+            if checkpoint_to is not None and t % checkpoint_to[1] == 0:
+                self.checkpoint().save(checkpoint_to[0])
 
     def _progress(self, t: int) -> Progress:
         st = self.state

@@ -17,6 +17,8 @@ import numpy as np
 from metaswarm.constraints.rule import ComparisonRule
 from metaswarm.core.state import SwarmState
 
+INF = math.inf
+
 
 @dataclass
 class RunLedger:
@@ -35,14 +37,14 @@ class RunLedger:
 
     def account(self, state: SwarmState, X: np.ndarray, k: int, costs: np.ndarray) -> None:
         """Book the costs of the first ``k`` rows of ``X`` (an unconstrained problem's)."""
-        i = int(costs.argmin())
-        c, worst = costs[i], costs[costs.argmax()]
-        if not (-math.inf < c and worst < math.inf):  # a NaN fails both comparisons
+        i = costs.argmin()
+        c = costs.item(i)  # a Python float: the comparisons below cost less than on a numpy scalar
+        if not (-INF < c and costs.item(costs.argmax()) < INF):  # a NaN fails both comparisons
             bad = ~np.isfinite(costs)
             self.invalid += int(bad.sum())
             costs = np.where(bad, math.inf, costs)
-            i = int(costs.argmin())
-            c = costs[i]
+            i = costs.argmin()
+            c = costs.item(i)
         n = X.shape[0]
         if k < n:  # rows past the FE budget were not evaluated
             full = np.full(n, math.inf)

@@ -4,6 +4,10 @@
 One code path serves both modes: :meth:`Optimizer.run` is ``ask``/evaluate/``tell`` in a loop
 over the engine's batches (:class:`~metaswarm.core.engine.Run`), so driving an optimizer by hand
 gives exactly the result of ``run`` for the same seed.
+
+One module because ``run``'s loop and ``ask``/``tell`` share their checks of what is handed
+in and out (the read-only batches and callbacks, the costs, the constraint method): in two
+modules, the one code path would be two.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.engine import Callback, Run
-from metaswarm.base.errors import ConfigError, MetaswarmError, UsageError
+from metaswarm.base.errors import ConfigError, MetaswarmError, UsageError, shorten
 from metaswarm.core.initialization import UniformInit
 from metaswarm.core.pipeline import EVALUATE, Pipeline, Schedule, check_fields, per_individual_fields
 from metaswarm.core.problem import Problem, box_bounds, start_points
@@ -27,6 +31,8 @@ from metaswarm.core.result import Result
 from metaswarm.core.state import RunContext, SwarmState
 from metaswarm.core.termination import MaxIterations, Termination
 
+#: The dtype of a cost array that needs no conversion (the fast path of :meth:`Optimizer.tell`).
+FLOAT = np.dtype(float)
 
 
 class Optimizer:
@@ -190,12 +196,13 @@ class Optimizer:
         return self._run.state
 
     def ask(self) -> np.ndarray:
-        """Positions to evaluate next, shape ``(k, d)``: a copy, so writing to it leaves the swarm
-        as it is. Evaluate them and pass the costs to :meth:`tell`."""
+        """Positions to evaluate next, shape ``(k, d)``: a read-only view of the swarm's rows, so
+        that writing into it raises numpy's ``ValueError`` instead of changing the run (copy it,
+        ``X.copy()``, to get an array of your own). Evaluate them and pass the costs to :meth:`tell`."""
         if self._pending is None:
             raise UsageError("nothing to ask: " + ("the run is over" if self.done else "call start() first"))
         self._asked = True
-        return self._pending.copy()
+        return self._pending
 
     def tell(self, costs) -> None:
         """Report the evaluation of the positions from the last :meth:`ask`: their costs, one per
@@ -206,14 +213,22 @@ class Optimizer:
                 raise UsageError("tell() without a run: " + ("the run is over" if self.done else "call start() first"))
             raise UsageError("tell() without ask(): call ask() for the positions, then tell() their costs once")
         if not self._run.constrained:
-            try:
-                costs = np.asarray(costs, dtype=float)
-            except (TypeError, ValueError):
-                raise UsageError(f"tell() expects {self._pending.shape[0]} numbers, got {type(costs).__name__}") from None
-            if costs.shape != (self._pending.shape[0],):
-                raise UsageError(f"tell() expects {self._pending.shape[0]} costs, got an array of shape {costs.shape}")
+            costs = self._checked_costs(costs)
         self._asked = False
         self._advance(costs)
+
+    def _checked_costs(self, costs) -> np.ndarray:
+        """``costs`` as the float array of shape ``(k,)`` the pending batch needs, or a :class:`UsageError`."""
+        n = self._pending.shape[0]
+        if type(costs) is np.ndarray and costs.dtype is FLOAT and costs.shape == (n,):
+            return costs
+        try:
+            costs = np.asarray(costs, dtype=float)
+        except (TypeError, ValueError):
+            raise UsageError(f"tell() expects {n} numbers, got {type(costs).__name__}") from None
+        if costs.shape != (n,):
+            raise UsageError(f"tell() expects {n} costs, got an array of shape {costs.shape}")
+        return costs
 
     def _advance(self, costs) -> None:
         try:
@@ -289,13 +304,44 @@ class Optimizer:
         try:
             self.start(problem, termination, seed, callbacks, x0=x0, checkpoint=checkpoint,
                        checkpoint_every=checkpoint_every, resume=resume, constraint_handling=constraint_handling)
-            evaluate = evaluator if evaluator is not None else problem.evaluate
-            while self._pending is not None:
-                self.tell(evaluate(self.ask()))
+            self._drive(evaluator if evaluator is not None else problem.evaluate, problem)
         finally:
             if evaluator is not None:
                 evaluator.close()
         return self.result()
+
+    def _drive(self, evaluate, problem) -> None:
+        """``tell(evaluate(ask()))`` until the run ends, with the checks of :meth:`ask` and
+        :meth:`tell` that a loop of its own makes needless left out: the same batches, the same
+        costs, the same result as the loop written with the methods."""
+        if self._gen is None:  # e.g. resumed from a checkpoint of the run's last iteration
+            return
+        send = self._gen.send
+        X = self._pending
+        constrained = self._run.constrained
+        try:
+            while True:
+                try:
+                    value = evaluate(X)
+                except BaseException as exc:
+                    self._asked = True  # the batch was handed out and not told
+                    if isinstance(exc, ValueError) and wrote_into_positions(exc):
+                        raise ConfigError(
+                            f"problem {getattr(problem, 'name', type(problem).__name__)!r}: its evaluate() wrote "
+                            f"into the positions it was given ({shorten(str(exc), 120)}); they are the swarm's own "
+                            f"rows, read-only: copy them first (X = X.copy()) and change the copy"
+                        ) from exc
+                    raise
+                if not constrained and not (type(value) is np.ndarray and value.dtype is FLOAT
+                                            and value.shape == (X.shape[0],)):
+                    self._asked = True
+                    value = self._checked_costs(value)
+                    self._asked = False
+                X = self._pending = send(value)
+        except StopIteration:
+            self._pending = None
+            self._gen = None
+            self._elapsed = time.perf_counter() - self._run.t0
 
     # ------------------------------------------------------------------ misc
     def __getstate__(self):
@@ -361,6 +407,16 @@ def read_only_callbacks(callbacks: Iterable[Callback]) -> tuple[ReadOnlyCallback
             raise ConfigError(f"callbacks[{number}] = {callback!r:.60} is not callable: a callback is a function "
                               f"callback(state, ctx)")
     return tuple(c if isinstance(c, ReadOnlyCallback) else ReadOnlyCallback(c) for c in items)
+
+
+def wrote_into_positions(exc: BaseException) -> bool:
+    """True if ``exc`` (or the exception it was raised from) is numpy's refusal to write into a
+    read-only array, which is what a problem that writes into its batch of positions gets."""
+    while exc is not None:
+        if isinstance(exc, ValueError) and not isinstance(exc, MetaswarmError) and "read-only" in str(exc):
+            return True
+        exc = exc.__cause__
+    return False
 
 
 def constraint_method_for(space: Any, method: ConstraintMethod | None) -> ConstraintMethod:

@@ -104,13 +104,17 @@ def test_run_with_a_number_for_termination(termination):
 
 
 # ------------------------------------------------------------------------------ copies
-def test_ask_returns_a_copy():
+def test_ask_hands_out_positions_that_cannot_be_written_to():
     opt = make().start(sphere(), MaxIterations(2), seed=0)
     X = opt.ask()
     kept = opt.state.X.copy()
-    X[:] = 123.0
+    with pytest.raises(ValueError, match="read-only"):
+        X[:] = 123.0
     assert np.array_equal(opt.state.X, kept)
     assert np.array_equal(opt.ask(), kept)
+    mine = X.copy()  # a copy is the caller's own
+    mine[:] = 123.0
+    assert np.array_equal(opt.state.X, kept)
 
 
 class EditsInPlace(Problem):
@@ -127,11 +131,54 @@ class EditsInPlace(Problem):
         return f
 
 
-def test_a_problem_that_edits_its_input_cannot_corrupt_best_x():
-    p = EditsInPlace()
-    r = make(6).run(p, MaxIterations(5), seed=2)
+class EditsACopy(EditsInPlace):
+    """Clips a copy of its input in place before scoring it (a careful problem)."""
+
+    name = "edits_a_copy"
+
+    def evaluate(self, X):
+        X = X.copy()
+        np.clip(X, -1.0, 1.0, out=X)
+        return np.sum(X * X, axis=1)
+
+
+def test_a_problem_that_writes_into_its_input_gets_an_error_naming_it():
+    with pytest.raises(ConfigError, match=r"problem 'edits_in_place': its evaluate\(\) wrote into the positions it "
+                                          r"was given \(assignment destination is read-only\).*X = X.copy\(\)"):
+        make(6).run(EditsInPlace(), MaxIterations(5), seed=2)
+
+
+def test_a_problem_that_writes_into_a_copy_runs_as_before():
+    r = make(6).run(EditsACopy(), MaxIterations(5), seed=2)
+    assert r.iterations == 5
     assert np.all(np.abs(r.best_x) <= 5)
-    assert float(np.sum(r.best_x**2)) == r.best_cost
+    assert float(np.sum(np.clip(r.best_x, -1, 1) ** 2)) == r.best_cost
+
+
+def test_a_function_that_writes_into_its_point_gets_an_error_naming_it():
+    def scribble(x):
+        x[0] = 0.0
+        return float(x @ x)
+
+    problem = FunctionProblem(scribble, [-5] * 2, [5] * 2, vectorized=False)
+    with pytest.raises(ConfigError, match=r"wrote into the positions it was given.*read-only"):
+        make(6).run(problem, MaxIterations(5), seed=2)
+
+
+def test_a_problem_that_writes_into_its_input_fails_the_same_on_a_thread_pool():
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool, pytest.raises(ConfigError, match="'edits_in_place': its evaluate"):
+        make(6).run(EditsInPlace(), MaxIterations(5), seed=2, workers=pool)
+
+
+def test_a_batch_the_run_hands_out_stays_as_it_was_after_the_run_moves_on():
+    opt = make().start(sphere(), MaxIterations(3), seed=0)
+    first = opt.ask()
+    kept = first.copy()
+    opt.tell(sphere().evaluate(first))
+    opt.tell(sphere().evaluate(opt.ask()))
+    assert np.array_equal(first, kept)
 
 
 # ------------------------------------------------------------------------------ bounds
