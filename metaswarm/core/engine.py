@@ -35,7 +35,7 @@ def read_only(batch: np.ndarray) -> np.ndarray:
     """``batch`` (a view of the swarm's positions) made read-only, as every batch is handed out:
     a problem that writes into its input gets numpy's ``ValueError`` instead of silently
     changing the swarm, at the price of no copy."""
-    batch.flags.writeable = False
+    batch.setflags(write=False)
     return batch
 
 
@@ -282,7 +282,7 @@ class Run:
                     remaining = max_fe - st.evaluations
                     if remaining >= n:
                         batch = X.view()
-                        batch.flags.writeable = False  # read_only(), inlined
+                        batch.setflags(write=False)  # read_only(), inlined
                         value = yield batch
                         k = n
                     else:

@@ -121,9 +121,10 @@ class LandmarkHalving(Operator):
         x_c = ranked_center(X_kept, costs_kept, None if violation is None else violation[keep], ctx.rule)
         r = draw_rand(ctx, keep.shape[0], self.params.rand)
         out = {"X": landmark_move(X_kept, x_c, r), "costs": costs_kept}
+        fields = state.__dict__  # the state's fields, without a call of SwarmState.__contains__ per name
         for field in ctx.per_individual:
-            if field not in out and field in state:
-                out[field] = getattr(state, field)[keep]
+            if field not in out and field in fields:
+                out[field] = fields[field][keep]
         return out
 
 
