@@ -167,22 +167,25 @@ class CostModel:
         order of :meth:`terms` (the ``penalty`` method's ``"constraint"`` form, C4)."""
         P = self.penalty
         F = np.array(objective, dtype=float, copy=True)
-        for j in range(G.shape[1]):
-            violated = G[:, j] > 0
-            if violated.any():
-                F += np.where(violated, P + G[:, j], 0.0)
+        violated = G > 0
+        if violated.any():  # one test of the whole batch: a feasible batch adds nothing
+            for j in np.flatnonzero(violated.any(axis=0)).tolist():
+                F += np.where(violated[:, j], P + G[:, j], 0.0)
         return F
 
     def _evaluate(self, W, D, L, step, with_error: bool):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
         N_impossible`` of a batch, chunk by chunk."""
         n = W.shape[0]
+        L_traj = L.sum(axis=1)
+        if self._one_chunk(L_traj, L.shape[1], step):
+            return self._chunk(W, D, L, step, with_error, L_traj)
         chunks = list(self._chunks(L, step))
         if len(chunks) == 1:
-            return self._chunk(W, D, L, step, with_error)
+            return self._chunk(W, D, L, step, with_error, L_traj)
         out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
         for lo, hi in chunks:
-            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error)):
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi])):
                 if part is not None:
                     out[k][lo:hi] = part
         if not with_error:
@@ -199,6 +202,17 @@ class CostModel:
             full[finite] = part
             values[f.name] = full
         return CostTerms(**values)
+
+    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float) -> bool:
+        """True if the batch is one chunk of :meth:`_chunks` with no path over
+        :data:`MAX_SAMPLES_PER_PATH`, told from an upper bound of the samples without counting
+        them: a path of ``m`` segments has at most ``L_traj/step + m + 1`` (``max(1, ceil(v)) <= v + 1``);
+        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`)."""
+        n = L_traj.shape[0]
+        if n > self.chunk_paths:
+            return False
+        bound = L_traj / step * (1 + 1e-9) + (m + 2)
+        return bool(bound.max() <= MAX_SAMPLES_PER_PATH and (n <= 1 or bound.sum() <= self.chunk_points))
 
     def _chunks(self, L: np.ndarray, step: float):
         """Path ranges ``[lo, hi)`` of at most :attr:`chunk_points` samples (at least one path)."""
@@ -241,8 +255,7 @@ class CostModel:
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step, with_error: bool) -> tuple:
-        L_traj = L.sum(axis=1)
+    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray) -> tuple:
         z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
         if W.shape[1] > 2:

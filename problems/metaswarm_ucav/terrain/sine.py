@@ -155,7 +155,7 @@ class SineTerrain(Terrain):
         exclude_end = no if exclude_end is None else exclude_end
         under = np.empty(counts.size)
         for lo, hi in sample_blocks(counts):  # the result of a segment does not depend on its block's error
-            fast, error = self.sample_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+            fast, error = self._blocks_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi], [(0, hi - lo)])
             under[lo:hi] = under_lengths(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, float(error),
                                          exclude_start[lo:hi], exclude_end[lo:hi], float(tolerance),
                                          float(self.curvature_bound), self.a, self.b)
@@ -172,9 +172,13 @@ class SineTerrain(Terrain):
         with the number of samples of a call. Every value is computed elementwise, and the bound
         from the largest coordinates of the whole batch, so the blocks change no bit of the result.
         """
+        return self._blocks_clearance(starts, steps, counts, sample_blocks(counts))
+
+    def _blocks_clearance(self, starts, steps, counts, blocks: list[tuple[int, int]]) -> tuple[np.ndarray, float]:
+        """:meth:`sample_clearance` over the given :func:`sample_blocks` of the segments (those of
+        one block of :meth:`under_length`: no need to find them again)."""
         from .sine_kernel import sample_points32
 
-        blocks = sample_blocks(counts)
         fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
         reach = np.zeros(3, dtype=np.float32)
         o = 0
