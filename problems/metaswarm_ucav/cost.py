@@ -263,7 +263,7 @@ class CostModel:
             n_impossible = possible.shape[1] - possible.sum(axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-        L_under, L_under_error = self._under(W, step, with_error)
+        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
@@ -275,15 +275,18 @@ class CostModel:
 
         return inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
 
-    def _under(self, W, step, with_error: bool):
+    def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
-        of all segments, S excluded from the first and T from the last (Eq. 11)."""
+        of all segments, S excluded from the first and T from the last (Eq. 11); ``vectors``, the
+        segments' vectors and lengths ``(k, 3), (k,)`` as :meth:`terms` computed them, are handed
+        on (the values the terrain would compute)."""
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
         under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
                                                  exclude_start=exclude_start, exclude_end=exclude_end,
-                                                 tolerance=self.tolerance, with_error=with_error)
+                                                 tolerance=self.tolerance, with_error=with_error,
+                                                 vectors=vectors)
         return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 

@@ -167,7 +167,7 @@ class GridTerrain(Terrain):
         return float(allv.min()), float(allv.max())
 
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
-                     tolerance: float = 1e-9, with_error: bool = True):
+                     tolerance: float = 1e-9, with_error: bool = True, vectors=None):
         starts = np.asarray(starts, dtype=float)
         ends = np.asarray(ends, dtype=float)
         if tolerance:

@@ -92,9 +92,14 @@ class Terrain(ABC):
 
     def under_length(self, starts: np.ndarray, ends: np.ndarray, step: float, *,
                      exclude_start: np.ndarray | None = None, exclude_end: np.ndarray | None = None,
-                     tolerance: float = 1e-9, with_error: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+                     tolerance: float = 1e-9, with_error: bool = True,
+                     vectors: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
         """Length of each straight segment ``starts[j] → ends[j]`` (``(k, 3)`` each) below the
         terrain, and a bound of its error (``None`` when ``with_error`` is false).
+
+        ``vectors``: the caller's ``(ends − starts, their lengths)``, ``(k, 3)`` and ``(k,)``, when
+        it has them already (the cost model does), computed as
+        ``sqrt(einsum("kc,kc->k", D, D))``; a terrain may use them instead of computing them again.
 
         ``step`` is the base sampling resolution; ``exclude_start[j]`` / ``exclude_end[j]``
         (boolean ``(k,)``) exclude that end of segment ``j`` itself (S and T of Eq. 11: its

@@ -138,7 +138,7 @@ class SineTerrain(Terrain):
         return np.full(k, self.curvature_bound), upper
 
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
-                     tolerance: float = 1e-9, with_error: bool = True):
+                     tolerance: float = 1e-9, with_error: bool = True, vectors=None):
         """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
         path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
         the same lengths and verdicts."""
@@ -148,14 +148,25 @@ class SineTerrain(Terrain):
         from .sine_kernel import segment_pieces, under_lengths
 
         starts = np.ascontiguousarray(starts, dtype=float)
-        D = ends - starts
-        steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
+        if vectors is None:
+            D = ends - starts
+            vectors = D, np.sqrt(np.einsum("kc,kc->k", D, D))
+        steps, counts, pieces = segment_pieces(*vectors, float(step))
         no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
+        blocks = sample_blocks(counts)
+        clearance = self._blocks_clearance
+        if type(self).sample_clearance is not SineTerrain.sample_clearance:  # a subclass's own sampling
+            def clearance(starts, steps, counts, _blocks):
+                return self.sample_clearance(starts, steps, counts)
+        if len(blocks) == 1:  # the common case, without slicing every argument
+            fast, error = clearance(starts, steps, counts, blocks)
+            return under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start, exclude_end,
+                                 float(tolerance), float(self.curvature_bound), self.a, self.b), None
         under = np.empty(counts.size)
-        for lo, hi in sample_blocks(counts):  # the result of a segment does not depend on its block's error
-            fast, error = self._blocks_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi], [(0, hi - lo)])
+        for lo, hi in blocks:  # the result of a segment does not depend on its block's error
+            fast, error = clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi], [(0, hi - lo)])
             under[lo:hi] = under_lengths(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, float(error),
                                          exclude_start[lo:hi], exclude_end[lo:hi], float(tolerance),
                                          float(self.curvature_bound), self.a, self.b)
@@ -182,18 +193,19 @@ class SineTerrain(Terrain):
         fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
         reach = np.zeros(3, dtype=np.float32)
         o = 0
-        with np.errstate(over="ignore", invalid="ignore"):
-            for lo, hi in blocks:
-                x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
-                if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
+        # below _FLOAT32_REACH nothing overflows float32 (|x|² < 1e12): no np.errstate needed here
+        for lo, hi in blocks:
+            x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+            if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
+                with np.errstate(over="ignore", invalid="ignore"):
                     return super().sample_clearance(starts, steps, counts)
-                np.maximum(reach, part, out=reach)
-                if fast is None:
-                    z -= height_f32(x, y, self.a, self.b)
-                    fast = z
-                else:
-                    np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
-                o += z.shape[0]
+            np.maximum(reach, part, out=reach)
+            if fast is None:
+                z -= height_f32(x, y, self.a, self.b)
+                fast = z
+            else:
+                np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
+            o += z.shape[0]
         return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
