@@ -133,8 +133,8 @@ class CostModel:
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
         """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked): the same value as
         ``terms(W).total``, without the other terms and the error bound of ``L_under``."""
-        objective, G = self.constrained(W, sample_step)
-        return self.penalised(objective, G)
+        objective, G, F = self._constrained(W, sample_step, True)
+        return self.penalised(objective, G) if F is None else F
 
     def constrained(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> tuple[np.ndarray, np.ndarray]:
         """The constrained form of Eq. (2) (spec C4) of the batch ``W (n, p, 3)`` (unchecked):
@@ -142,6 +142,12 @@ class CostModel:
         ``G (n, 3)``, columns :data:`CONSTRAINT_KEYS` (``L_nf/L_traj``, U6; ``L_under/L_traj``,
         certified, U12; ``N_impossible/N_total``, U11), each met when ``≤ 0`` (they are never
         negative). :meth:`penalised` gives back ``F``."""
+        objective, G, _ = self._constrained(W, sample_step, False)
+        return objective, G
+
+    def _constrained(self, W: np.ndarray, sample_step: float, with_total: bool):
+        """:meth:`constrained`, and ``F`` of :meth:`penalised` when ``with_total`` (else, or for a
+        batch the compiled stage does not take, ``None``)."""
         n, p, _ = W.shape
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
@@ -149,17 +155,13 @@ class CostModel:
             t = self.terms(W, sample_step)
             objective = t.length + t.altitude + t.danger
             return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
-                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3)
+                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
-        objective = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
-        objective += (A_traj - self.z_min) / (self.z_max - self.z_min)
-        if self.diameter_sum > 0:
-            objective += np.minimum(1.0, L_inside / self.diameter_sum)
-        G = np.empty((n, 3))
-        G[:, 0] = np.maximum(0.0, L_traj - self.max_length) / L_traj
-        G[:, 1] = L_under / L_traj
-        G[:, 2] = n_impossible / max(p - 2, 1)
-        return objective, G
+        objective, G, F = _cost_kernel().objective_and_constraints(
+            L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
+            float(self.z_max - self.z_min), self.diameter_sum, float(self.max_length), max(p - 2, 1),
+            float(self.penalty), with_total)
+        return objective, G, (F if with_total else None)
 
     def penalised(self, objective: np.ndarray, G: np.ndarray) -> np.ndarray:
         """``F`` of Eq. (2) from :meth:`constrained`: ``P + g_j`` added onto the objective for each
@@ -271,9 +273,7 @@ class CostModel:
         (:func:`.inside_kernel.inside_lengths`)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        from .inside_kernel import inside_lengths
-
-        return inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
+        return _inside_kernel().inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
 
     def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
@@ -302,6 +302,28 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
+
+
+_kernels: dict = {}
+
+
+def _cost_kernel():
+    """:mod:`.cost_kernel`, imported on first use (numba loads only when a cost is computed;
+    then a dictionary look-up per call instead of an import statement)."""
+    if "cost" not in _kernels:
+        from . import cost_kernel
+
+        _kernels["cost"] = cost_kernel
+    return _kernels["cost"]
+
+
+def _inside_kernel():
+    """:mod:`.inside_kernel`, imported on first use (as :func:`_cost_kernel`)."""
+    if "inside" not in _kernels:
+        from . import inside_kernel
+
+        _kernels["inside"] = inside_kernel
+    return _kernels["inside"]
 
 
 @lru_cache(maxsize=16)

@@ -111,3 +111,54 @@ def test_the_totals_only_path_uses_a_subclass_own_sampling():
     got, _ = counting.under_length(A, B, 0.5, exclude_start=start, exclude_end=end, with_error=False)
     assert _CountingSineTerrain.calls == 1
     assert np.array_equal(got, want)
+
+
+def numpy_objective_and_constraints(model, L_traj, A_traj, L_inside, L_under, n_impossible, n_total):
+    """The numpy form of the last stage of :meth:`CostModel.constrained` and :meth:`CostModel.penalised`."""
+    objective = np.maximum(0.0, 1.0 - model.L_ST / L_traj)
+    objective += (A_traj - model.z_min) / (model.z_max - model.z_min)
+    if model.diameter_sum > 0:
+        objective += np.minimum(1.0, L_inside / model.diameter_sum)
+    G = np.empty((L_traj.shape[0], 3))
+    G[:, 0] = np.maximum(0.0, L_traj - model.max_length) / L_traj
+    G[:, 1] = L_under / L_traj
+    G[:, 2] = n_impossible / n_total
+    F = objective.copy()
+    for j in range(3):
+        violated = G[:, j] > 0
+        if violated.any():
+            F += np.where(violated, model.penalty + G[:, j], 0.0)
+    return objective, G, F
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 50), n_total=st.integers(1, 80),
+       case=st.sampled_from(["case1", "case2", "case3"]), over=st.booleans())
+def test_the_compiled_last_stage_gives_numpy_s_values_bit_for_bit(seed, n, n_total, case, over):
+    from metaswarm_ucav.cost_kernel import objective_and_constraints
+
+    model = CostModel(bundled_scenario(case))
+    rng = np.random.default_rng(seed)
+    L_traj = model.L_ST * (1 + rng.random(n) * (3.0 if over else 0.2))   # some beyond the power limit
+    L_traj[rng.random(n) < 0.2] = model.L_ST                             # 1 − L_ST/L_traj = +0
+    A_traj = model.z_min + rng.random(n) * (model.z_max - model.z_min)
+    L_inside = rng.random(n) * 2 * model.diameter_sum * (rng.random(n) < 0.6)
+    L_under = rng.random(n) * (rng.random(n) < 0.3)
+    n_impossible = rng.integers(0, n_total + 1, n) * (rng.random(n) < 0.3)
+    want = numpy_objective_and_constraints(model, L_traj, A_traj, L_inside, L_under, n_impossible, n_total)
+    got = objective_and_constraints(L_traj, A_traj, L_inside, L_under, n_impossible, float(model.L_ST),
+                                    float(model.z_min), float(model.z_max - model.z_min), model.diameter_sum,
+                                    float(model.max_length), n_total, float(model.penalty), True)
+    for a, b in zip(got, want):
+        assert a.shape == b.shape and np.array_equal(a, b)
+        assert np.array_equal(np.signbit(a), np.signbit(b))
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 40), waypoints=st.integers(0, 12))
+def test_total_is_the_penalised_constrained_form(seed, n, waypoints):
+    model = CostModel(CASE1)
+    W = random_paths(seed, n, waypoints)
+    objective, G = model.constrained(W)
+    assert np.array_equal(model.total(W), model.penalised(objective, G))
+    assert np.array_equal(model.total(W), model.terms(W).total)

@@ -145,8 +145,8 @@ class SineTerrain(Terrain):
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        from .sine_kernel import segment_pieces, under_lengths
-
+        kernel = _sine_kernel()
+        segment_pieces, under_lengths = kernel.segment_pieces, kernel.under_lengths
         starts = np.ascontiguousarray(starts, dtype=float)
         if vectors is None:
             D = ends - starts
@@ -188,8 +188,7 @@ class SineTerrain(Terrain):
     def _blocks_clearance(self, starts, steps, counts, blocks: list[tuple[int, int]]) -> tuple[np.ndarray, float]:
         """:meth:`sample_clearance` over the given :func:`sample_blocks` of the segments (those of
         one block of :meth:`under_length`: no need to find them again)."""
-        from .sine_kernel import sample_points32
-
+        sample_points32 = _sine_kernel().sample_points32
         fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
         reach = np.zeros(3, dtype=np.float32)
         o = 0
@@ -207,6 +206,19 @@ class SineTerrain(Terrain):
                 np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
             o += z.shape[0]
         return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
+
+
+_kernel: list = []
+
+
+def _sine_kernel():
+    """:mod:`.sine_kernel`, imported on first use (numba loads only when a cost is computed;
+    then a list look-up per call instead of an import statement)."""
+    if not _kernel:
+        from . import sine_kernel
+
+        _kernel.append(sine_kernel)
+    return _kernel[0]
 
 
 #: Samples per block of :meth:`SineTerrain.sample_clearance` and of the compiled ``under_length``: the
