@@ -20,6 +20,7 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
@@ -151,12 +152,13 @@ class CostModel:
         n, p, _ = W.shape
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
-        if n == 0 or not np.isfinite(L).all():
+        L_traj = L.sum(axis=1)
+        if n == 0 or not math.isfinite(L_traj.sum()):  # a NaN or inf length makes the sum NaN or inf
             t = self.terms(W, sample_step)
             objective = t.length + t.altitude + t.danger
             return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
                                         t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
-        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
         objective, G, F = _cost_kernel().objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), self.diameter_sum, float(self.max_length), max(p - 2, 1),
@@ -175,11 +177,12 @@ class CostModel:
                 F += np.where(violated[:, j], P + G[:, j], 0.0)
         return F
 
-    def _evaluate(self, W, D, L, step, with_error: bool):
+    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
-        N_impossible`` of a batch, chunk by chunk."""
+        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, if the caller has it)."""
         n = W.shape[0]
-        L_traj = L.sum(axis=1)
+        if L_traj is None:
+            L_traj = L.sum(axis=1)
         if self._one_chunk(L_traj, L.shape[1], step):
             return self._chunk(W, D, L, step, with_error, L_traj)
         chunks = list(self._chunks(L, step))
@@ -213,8 +216,9 @@ class CostModel:
         n = L_traj.shape[0]
         if n > self.chunk_paths:
             return False
-        bound = L_traj / step * (1 + 1e-9) + (m + 2)
-        return bool(bound.max() <= MAX_SAMPLES_PER_PATH and (n <= 1 or bound.sum() <= self.chunk_points))
+        # the bound of the whole batch bounds each path's too: one sum, no array of bounds
+        bound = float(L_traj.sum()) / step * (1 + 1e-9) + n * (m + 2)
+        return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
         """Path ranges ``[lo, hi)`` of at most :attr:`chunk_points` samples (at least one path)."""

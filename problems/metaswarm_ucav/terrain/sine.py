@@ -189,21 +189,25 @@ class SineTerrain(Terrain):
         """:meth:`sample_clearance` over the given :func:`sample_blocks` of the segments (those of
         one block of :meth:`under_length`: no need to find them again)."""
         sample_points32 = _sine_kernel().sample_points32
-        fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
+        # below _FLOAT32_REACH nothing overflows float32 (|x|² < 1e12): no np.errstate needed here
+        if len(blocks) == 1:  # one block: its reach is the batch's (a maximum with zeros changes no bit)
+            x, y, z, part = sample_points32(starts, steps, counts)
+            reach = part.tolist()
+            if not (reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH):
+                with np.errstate(over="ignore", invalid="ignore"):
+                    return super().sample_clearance(starts, steps, counts)
+            z -= height_f32(x, y, self.a, self.b)
+            return z, fast_error_bound(*reach, self.a, self.b)
+        fast = np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
         reach = np.zeros(3, dtype=np.float32)
         o = 0
-        # below _FLOAT32_REACH nothing overflows float32 (|x|² < 1e12): no np.errstate needed here
         for lo, hi in blocks:
             x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
             if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
                 with np.errstate(over="ignore", invalid="ignore"):
                     return super().sample_clearance(starts, steps, counts)
             np.maximum(reach, part, out=reach)
-            if fast is None:
-                z -= height_f32(x, y, self.a, self.b)
-                fast = z
-            else:
-                np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
+            np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
             o += z.shape[0]
         return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
 
@@ -232,9 +236,9 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
     and at least one."""
     block = SAMPLE_BLOCK if block is None else block
     k = counts.shape[0]
-    ends = np.cumsum(counts + 1)
-    if k == 0 or ends[-1] <= block:
+    if k == 0 or int(counts.sum()) + k <= block:  # the last of the ends below, without the cumulative sum
         return [(0, k)]
+    ends = np.cumsum(counts + 1)
     blocks, lo = [], 0
     while lo < k:
         before = int(ends[lo - 1]) if lo else 0
