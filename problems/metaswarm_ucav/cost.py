@@ -32,6 +32,9 @@ from .scenario import Scenario
 from .smoothing import connections_possible
 
 DEFAULT_SAMPLE_STEP = 0.5
+#: ``x.sum(...)`` is this reduction behind a Python wrapper: called directly, on arrays of one
+#: value per path, it saves the wrapper's share of a small call.
+_add = np.add.reduce
 RECHECK_SAMPLE_STEP = 0.01
 #: Sample indices are exact in float32 below 2**24.
 MAX_SAMPLES_PER_PATH = 2**24 - 1
@@ -152,8 +155,8 @@ class CostModel:
         n, p, _ = W.shape
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
-        L_traj = L.sum(axis=1)
-        if n == 0 or not math.isfinite(L_traj.sum()):  # a NaN or inf length makes the sum NaN or inf
+        L_traj = _add(L, axis=1)  # L.sum(axis=1), without the method's Python wrapper
+        if n == 0 or not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
             t = self.terms(W, sample_step)
             objective = t.length + t.altitude + t.danger
             return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
@@ -161,7 +164,7 @@ class CostModel:
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
         objective, G, F = _cost_kernel().objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
-            float(self.z_max - self.z_min), self.diameter_sum, float(self.max_length), max(p - 2, 1),
+            float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
             float(self.penalty), with_total)
         return objective, G, (F if with_total else None)
 
@@ -182,7 +185,7 @@ class CostModel:
         N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, if the caller has it)."""
         n = W.shape[0]
         if L_traj is None:
-            L_traj = L.sum(axis=1)
+            L_traj = _add(L, axis=1)
         if self._one_chunk(L_traj, L.shape[1], step):
             return self._chunk(W, D, L, step, with_error, L_traj)
         chunks = list(self._chunks(L, step))
@@ -217,7 +220,7 @@ class CostModel:
         if n > self.chunk_paths:
             return False
         # the bound of the whole batch bounds each path's too: one sum, no array of bounds
-        bound = float(L_traj.sum()) / step * (1 + 1e-9) + n * (m + 2)
+        bound = float(_add(L_traj)) / step * (1 + 1e-9) + n * (m + 2)
         return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
@@ -266,7 +269,7 @@ class CostModel:
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
         if W.shape[1] > 2:
             possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], self.min_radius)
-            n_impossible = possible.shape[1] - possible.sum(axis=1)
+            n_impossible = possible.shape[1] - _add(possible, axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
         L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
@@ -277,7 +280,7 @@ class CostModel:
         (:func:`.inside_kernel.inside_lengths`)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        return _inside_kernel().inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
+        return _add(_inside_kernel().inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
 
     def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
@@ -291,7 +294,7 @@ class CostModel:
                                                  exclude_start=exclude_start, exclude_end=exclude_end,
                                                  tolerance=self.tolerance, with_error=with_error,
                                                  vectors=vectors)
-        return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
+        return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
     def _excluded(self, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
