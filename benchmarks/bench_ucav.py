@@ -35,6 +35,11 @@ converged population the samples hardly grow with ``D`` while the segments do, s
 shows the per-segment work (zone intersections, connections, segment set-up); it has no target.
 ``--waypoints-only`` runs this part alone.
 
+``--against TREE`` measures the fixed cost per call side by side with another checkout of the
+project (e.g. ``git worktree add /tmp/base main``): alternated processes of ``--fixed-only`` in
+each tree (``--runs`` of each, default 6), the median of the per-pair ratios, and a check that
+both trees give the same costs bit for bit.
+
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
 Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads are pinned to 1.
@@ -222,6 +227,55 @@ def small_batches(problem, sampled, converged, rounds: int):
     return med["sampled", 10] / med["batch", 10], fixed
 
 
+def fixed_costs(rounds: int) -> dict[str, float]:
+    """The fixed cost of one ``CostModel.total`` call (µs, the intercept of the fastest of
+    ``rounds`` timings of each batch size of :data:`FIT_SIZES`, against the size) on a converged
+    and a random population of ``ucav-case1``, and a checksum of their costs (equal in two trees
+    that compute the same costs)."""
+    problem = ms.get_registry().make_problem("ucav-case1")
+    pops, _ = populations(problem, max(FIT_SIZES))
+    step, out = problem.sample_step, {}
+    for label in ("converged", "random"):
+        batches = {n: problem.polylines(pops[label][:n]) for n in FIT_SIZES}
+        out[f"{label} checksum"] = float(problem.cost.total(batches[max(FIT_SIZES)], step).sum())
+        per = {n: [] for n in FIT_SIZES}
+        for _ in range(rounds):
+            for n, W in batches.items():
+                reps = max(2, 100 // n)
+                per[n].append(time_once(lambda: [problem.cost.total(W, step) for _ in range(reps)])[0] / reps)
+        fastest = [min(per[n]) for n in FIT_SIZES]
+        out[label] = 1e6 * float(np.polyfit(np.array(FIT_SIZES, dtype=float), fastest, 1)[1])
+    return out
+
+
+def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
+    """``--fixed-only`` on this tree's package and on that of ``other`` (another checkout, put first
+    on the path), alternated processes (``runs`` each): the median of the per-pair ratios
+    this / other of the fixed cost per call."""
+    here = Path(__file__).resolve().parent.parent
+    results: dict[str, list[dict]] = {"this": [], "other": []}
+    for r in range(runs):
+        for label in (("this", "other") if r % 2 == 0 else ("other", "this")):
+            root = here if label == "this" else other.resolve()
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
+            # this benchmark's code times the other tree's package (first on the path)
+            done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--fixed-only", "--rounds", str(rounds)],
+                                  capture_output=True, text=True, cwd=root, env=env, check=True)
+            results[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
+    print(f"fixed cost per call (µs), {runs} alternated runs of each tree, {rounds} rounds per run; "
+          f"this tree: {here}, other: {other}")
+    same = True
+    for pop in ("converged", "random"):
+        a = [x[pop] for x in results["this"]]
+        b = [x[pop] for x in results["other"]]
+        ratios = [x / y for x, y in zip(a, b)]
+        same &= all(x[f"{pop} checksum"] == y[f"{pop} checksum"] for x, y in zip(results["this"], results["other"]))
+        print(f"{pop:<10} this {statistics.median(a):7.1f}  other {statistics.median(b):7.1f}  "
+              f"this / other {statistics.median(ratios):.2f}× (per run {min(ratios):.2f}–{max(ratios):.2f}×)")
+    print("the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS")
+    return 0 if same else 1
+
+
 def growth_populations(problem, size: int, seed: int = 7) -> dict[str, np.ndarray]:
     """``random`` and ``converged`` populations of ``size`` for a problem of any ``D``: converged
     is 1% normal offsets around a smooth path (lateral ``0.25·max·sin(πs)``, altitude at 60% of
@@ -297,7 +351,21 @@ def main(argv=None) -> int:
     parser.add_argument("--waypoints-only", action="store_true",
                         help="only the growth with the number of waypoints (D = 10, 20, 40, 80)")
     parser.add_argument("--json", type=Path, default=None, help="also write the waypoint-growth figures to this file")
+    parser.add_argument("--fixed-only", action="store_true",
+                        help="only the fixed cost per call (µs) on a converged and a random population, as JSON")
+    parser.add_argument("--against", type=Path, default=None, metavar="TREE",
+                        help="the fixed cost per call side by side with another checkout TREE (alternated processes)")
+    parser.add_argument("--runs", type=int, default=6, help="processes per tree with --against (default 6)")
     args = parser.parse_args(argv)
+    if args.against is not None:
+        return fixed_side_by_side(args.against, args.runs, max(5, args.rounds or 8))
+    if args.fixed_only:
+        text = json.dumps(fixed_costs(max(5, args.rounds or 8)))
+        if args.json:
+            args.json.write_text(text)
+        else:
+            print(text)
+        return 0
     rounds = max(5, args.rounds or (5 if args.quick else 9))
     memory = args.memory_paths if args.memory_paths is not None else (20_000 if args.quick else 100_000)
     code = 0 if args.waypoints_only else run(rounds, args.size, memory)
