@@ -10,6 +10,10 @@ give the same best cost (checked every round). Runs are interleaved (bare first 
 rounds, framework first in odd ones), one seed per round; the table shows the median time per
 generation of each and the median of the per-round ratios framework / bare.
 
+``--against TREE`` runs the same benchmark on this tree and on another checkout of the project
+(e.g. ``git worktree add /tmp/base main``), in alternated processes (``--runs`` of each), and
+shows each tree's median ratio side by side.
+
 mealpy 3.0.3 pins numpy <= 1.26, so it cannot share this environment (numpy 2): with
 ``--mealpy-python`` (or ``METASWARM_MEALPY_PYTHON``) naming the Python of another virtual
 environment that has mealpy, its PSO and DE are timed there, in a subprocess, once per round.
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -87,6 +92,47 @@ def time_mealpy(python: str, args, seed: int) -> dict[str, float]:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def strip_option(argv: list[str], name: str) -> list[str]:
+    """``argv`` without ``name VALUE`` (or ``name=VALUE``)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == name:
+            skip = True
+        elif not a.startswith(name + "="):
+            out.append(a)
+    return out
+
+
+def side_by_side(other: Path, runs: int, forwarded: list[str]) -> int:
+    """This benchmark (with the ``forwarded`` options) on this tree's package and on that of
+    ``other`` (put first on the path), ``runs`` alternated processes each: per algorithm and
+    problem, the median over the runs of each tree's median ratio framework / bare."""
+    import tempfile
+
+    here = Path(__file__).resolve().parent.parent
+    ratios: dict[str, dict[tuple[str, str], list[float]]] = {"this": {}, "other": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "figures.json"
+        for r in range(runs):
+            for label in (("this", "other") if r % 2 == 0 else ("other", "this")):
+                root = here if label == "this" else other.resolve()
+                env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
+                subprocess.run([sys.executable, str(Path(__file__).resolve()), *strip_option(forwarded, "--json"),
+                                "--json", str(out)], capture_output=True, text=True, cwd=root, env=env, check=True)
+                for row in json.loads(out.read_text()):
+                    ratios[label].setdefault((row["algorithm"], row["problem"]), []).append(row["ratio"])
+    med = statistics.median
+    print(f"framework / bare, median over {runs} alternated runs of each tree (per run: {' '.join(forwarded)}); "
+          f"this tree: {here}, other: {other}")
+    print(f"{'algorithm':<10}{'problem':<11}{'this':>8}{'other':>8}   runs of this")
+    for (alg, prob), mine in ratios["this"].items():
+        theirs = ratios["other"].get((alg, prob), [math.nan])
+        print(f"{alg:<10}{prob:<11}{med(mine):>7.2f}×{med(theirs):>7.2f}×   {min(mine):.2f}–{max(mine):.2f}×")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--algorithms", type=lambda s: s.split(","), default=list(bare.LOOPS))
@@ -102,7 +148,13 @@ def main(argv=None) -> int:
     parser.add_argument("--max-ratio", type=float, default=None,
                         help="exit with status 1 if a median ratio framework/bare exceeds this")
     parser.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
+    parser.add_argument("--against", type=Path, default=None, metavar="TREE",
+                        help="the same benchmark on this tree and on another checkout TREE, in alternated processes")
+    parser.add_argument("--runs", type=int, default=6, help="processes per tree with --against (default 6)")
     args = parser.parse_args(argv)
+    if args.against is not None:
+        forwarded = [a for a in (argv if argv is not None else sys.argv[1:])]
+        return side_by_side(args.against, args.runs, strip_option(strip_option(forwarded, "--against"), "--runs"))
     global clock
     clock = CLOCKS[args.clock]
 
