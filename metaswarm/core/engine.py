@@ -247,7 +247,11 @@ class Run:
                         st.update(extra)
 
         phase_index = 0
-        steps = phases[0].pipeline.steps
+        # each phase's steps as their bound step methods, None for EVALUATE: no type test and no
+        # attribute look-up per step in the loop
+        bound_steps = [tuple(None if type(step) is Evaluate else step.step for step in ph.pipeline.steps)
+                       for ph in phases]
+        steps = bound_steps[0]
         t = st.iteration
         if resumed:  # a checkpoint taken in a callback may be at the run's last iteration
             stop = "max_evaluations" if st.evaluations >= self.max_fe else self._criteria_stop(t, schedule_end)
@@ -271,10 +275,10 @@ class Run:
                 advance(t)
             while phase_index < len(ends) and t > ends[phase_index]:
                 phase_index += 1
-                steps = phases[phase_index].pipeline.steps
+                steps = bound_steps[phase_index]
             # one pass of the phase's pipeline: _pass, inlined in the hot loop (no generator per iteration)
             for step in steps:
-                if type(step) is Evaluate:
+                if step is None:  # EVALUATE
                     if self.x0 is not None:
                         st.X = self._with_start_points(st.X)
                     X = st.X
@@ -298,7 +302,7 @@ class Run:
                         record(st)
                         return
                 else:
-                    update(step.step(st, ctx))
+                    update(step(st, ctx))
             record_iteration(st.iteration)
             record_evaluations(st.evaluations)
             record_best(st.best_cost)

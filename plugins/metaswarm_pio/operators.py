@@ -86,7 +86,8 @@ class MapCompass(VelocityOperator):
         X, p, t = state.X, self.params, state.iteration
         r = draw_rand(ctx, X.shape[0], p.rand)
         decay = velocity_decay(p.R, t, ctx.progress(t) if p.decay == "progress" else 0.0, p.decay)
-        X_new, V_new = map_compass(X, state.V, state.global_best(), decay, r)
+        x_g = state.best_x  # state.global_best(), without its call once a best exists
+        X_new, V_new = map_compass(X, state.V, x_g if x_g is not None else state.global_best(), decay, r)
         return {"X": X_new, "V": V_new}
 
 
