@@ -20,6 +20,7 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
@@ -110,6 +111,8 @@ class CostModel:
         self.min_radius = scenario.ucav.min_turn_radius
         self.speed = scenario.ucav.speed
         self.terrain = scenario.terrain_model
+        #: a terrain written before ``under_length`` took ``vectors=`` is called without it
+        self._terrain_takes_vectors = takes_vectors(self.terrain)
         self.tolerance = scenario.terrain.clearance_tolerance
         self._masks: dict = {}
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
@@ -290,10 +293,15 @@ class CostModel:
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
-        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
-                                                 exclude_start=exclude_start, exclude_end=exclude_end,
-                                                 tolerance=self.tolerance, with_error=with_error,
-                                                 vectors=vectors)
+        starts, ends = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+        if self._terrain_takes_vectors:
+            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
+                                                     exclude_end=exclude_end, tolerance=self.tolerance,
+                                                     with_error=with_error, vectors=vectors)
+        else:
+            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
+                                                     exclude_end=exclude_end, tolerance=self.tolerance,
+                                                     with_error=with_error)
         return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
@@ -309,6 +317,13 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
+
+
+def takes_vectors(terrain) -> bool:
+    """Whether ``terrain.under_length`` takes the ``vectors=`` the cost model can hand it (a
+    terrain written before it existed does not)."""
+    parameters = inspect.signature(terrain.under_length).parameters
+    return "vectors" in parameters or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
 
 
 _kernels: dict = {}

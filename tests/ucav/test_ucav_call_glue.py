@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm_ucav.cost import MAX_SAMPLES_PER_PATH, CostModel
+from metaswarm_ucav.cost import MAX_SAMPLES_PER_PATH, CostModel, takes_vectors
 from metaswarm_ucav.scenario import bundled_scenario
 from metaswarm_ucav.terrain import SineTerrain
 
@@ -162,3 +162,23 @@ def test_total_is_the_penalised_constrained_form(seed, n, waypoints):
     objective, G = model.constrained(W)
     assert np.array_equal(model.total(W), model.penalised(objective, G))
     assert np.array_equal(model.total(W), model.terms(W).total)
+
+
+class _OlderSineTerrain(SineTerrain):
+    """A terrain whose ``under_length`` predates ``vectors=`` (a third party's override)."""
+
+    def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None, tolerance=1e-9,
+                     with_error=True):
+        return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                    tolerance=tolerance, with_error=with_error)
+
+
+def test_a_terrain_without_the_vectors_keyword_still_serves_the_cost_model():
+    W = random_paths(11, 20, 6)
+    model = CostModel(CASE1)
+    older = CostModel(CASE1)
+    older.terrain = _OlderSineTerrain(CASE1.terrain.a, CASE1.terrain.b)
+    assert not takes_vectors(older.terrain) and takes_vectors(model.terrain)
+    older._terrain_takes_vectors = takes_vectors(older.terrain)  # what __init__ sets for the scenario's terrain
+    assert np.array_equal(older.total(W), model.total(W))
+    assert np.array_equal(older.terms(W).L_under, model.terms(W).L_under)
