@@ -86,7 +86,8 @@ class MapCompass(VelocityOperator):
         X, p, t = state.X, self.params, state.iteration
         r = draw_rand(ctx, X.shape[0], p.rand)
         decay = velocity_decay(p.R, t, ctx.progress(t) if p.decay == "progress" else 0.0, p.decay)
-        X_new, V_new = map_compass(X, state.V, state.global_best(), decay, r)
+        x_g = state.best_x  # state.global_best(), without its call once a best exists
+        X_new, V_new = map_compass(X, state.V, x_g if x_g is not None else state.global_best(), decay, r)
         return {"X": X_new, "V": V_new}
 
 
@@ -121,9 +122,10 @@ class LandmarkHalving(Operator):
         x_c = ranked_center(X_kept, costs_kept, None if violation is None else violation[keep], ctx.rule)
         r = draw_rand(ctx, keep.shape[0], self.params.rand)
         out = {"X": landmark_move(X_kept, x_c, r), "costs": costs_kept}
+        fields = state.__dict__  # the state's fields, without a call of SwarmState.__contains__ per name
         for field in ctx.per_individual:
-            if field not in out and field in state:
-                out[field] = getattr(state, field)[keep]
+            if field not in out and field in fields:
+                out[field] = fields[field][keep]
         return out
 
 

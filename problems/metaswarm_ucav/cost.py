@@ -20,6 +20,8 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
 
 from __future__ import annotations
 
+import inspect
+import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
@@ -31,6 +33,9 @@ from .scenario import Scenario
 from .smoothing import connections_possible
 
 DEFAULT_SAMPLE_STEP = 0.5
+#: ``x.sum(...)`` is this reduction behind a Python wrapper: called directly, on arrays of one
+#: value per path, it saves the wrapper's share of a small call.
+_add = np.add.reduce
 RECHECK_SAMPLE_STEP = 0.01
 #: Sample indices are exact in float32 below 2**24.
 MAX_SAMPLES_PER_PATH = 2**24 - 1
@@ -106,6 +111,8 @@ class CostModel:
         self.min_radius = scenario.ucav.min_turn_radius
         self.speed = scenario.ucav.speed
         self.terrain = scenario.terrain_model
+        #: a terrain written before ``under_length`` took ``vectors=`` is called without it
+        self._terrain_takes_vectors = takes_vectors(self.terrain)
         self.tolerance = scenario.terrain.clearance_tolerance
         self._masks: dict = {}
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
@@ -133,8 +140,8 @@ class CostModel:
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
         """``F`` of every path of the batch ``W (n, p, 3)`` (unchecked): the same value as
         ``terms(W).total``, without the other terms and the error bound of ``L_under``."""
-        objective, G = self.constrained(W, sample_step)
-        return self.penalised(objective, G)
+        objective, G, F = self._constrained(W, sample_step, True)
+        return self.penalised(objective, G) if F is None else F
 
     def constrained(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> tuple[np.ndarray, np.ndarray]:
         """The constrained form of Eq. (2) (spec C4) of the batch ``W (n, p, 3)`` (unchecked):
@@ -142,24 +149,27 @@ class CostModel:
         ``G (n, 3)``, columns :data:`CONSTRAINT_KEYS` (``L_nf/L_traj``, U6; ``L_under/L_traj``,
         certified, U12; ``N_impossible/N_total``, U11), each met when ``≤ 0`` (they are never
         negative). :meth:`penalised` gives back ``F``."""
+        objective, G, _ = self._constrained(W, sample_step, False)
+        return objective, G
+
+    def _constrained(self, W: np.ndarray, sample_step: float, with_total: bool):
+        """:meth:`constrained`, and ``F`` of :meth:`penalised` when ``with_total`` (else, or for a
+        batch the compiled stage does not take, ``None``)."""
         n, p, _ = W.shape
         D = W[:, 1:] - W[:, :-1]
         L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
-        if n == 0 or not np.isfinite(L).all():
+        L_traj = _add(L, axis=1)  # L.sum(axis=1), without the method's Python wrapper
+        if n == 0 or not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
             t = self.terms(W, sample_step)
             objective = t.length + t.altitude + t.danger
             return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
-                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3)
-        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False)
-        objective = np.maximum(0.0, 1.0 - self.L_ST / L_traj)
-        objective += (A_traj - self.z_min) / (self.z_max - self.z_min)
-        if self.diameter_sum > 0:
-            objective += np.minimum(1.0, L_inside / self.diameter_sum)
-        G = np.empty((n, 3))
-        G[:, 0] = np.maximum(0.0, L_traj - self.max_length) / L_traj
-        G[:, 1] = L_under / L_traj
-        G[:, 2] = n_impossible / max(p - 2, 1)
-        return objective, G
+                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
+        objective, G, F = _cost_kernel().objective_and_constraints(
+            L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
+            float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
+            float(self.penalty), with_total)
+        return objective, G, (F if with_total else None)
 
     def penalised(self, objective: np.ndarray, G: np.ndarray) -> np.ndarray:
         """``F`` of Eq. (2) from :meth:`constrained`: ``P + g_j`` added onto the objective for each
@@ -167,22 +177,26 @@ class CostModel:
         order of :meth:`terms` (the ``penalty`` method's ``"constraint"`` form, C4)."""
         P = self.penalty
         F = np.array(objective, dtype=float, copy=True)
-        for j in range(G.shape[1]):
-            violated = G[:, j] > 0
-            if violated.any():
-                F += np.where(violated, P + G[:, j], 0.0)
+        violated = G > 0
+        if violated.any():  # one test of the whole batch: a feasible batch adds nothing
+            for j in np.flatnonzero(violated.any(axis=0)).tolist():
+                F += np.where(violated[:, j], P + G[:, j], 0.0)
         return F
 
-    def _evaluate(self, W, D, L, step, with_error: bool):
+    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
-        N_impossible`` of a batch, chunk by chunk."""
+        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, if the caller has it)."""
         n = W.shape[0]
+        if L_traj is None:
+            L_traj = _add(L, axis=1)
+        if self._one_chunk(L_traj, L.shape[1], step):
+            return self._chunk(W, D, L, step, with_error, L_traj)
         chunks = list(self._chunks(L, step))
         if len(chunks) == 1:
-            return self._chunk(W, D, L, step, with_error)
+            return self._chunk(W, D, L, step, with_error, L_traj)
         out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
         for lo, hi in chunks:
-            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error)):
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi])):
                 if part is not None:
                     out[k][lo:hi] = part
         if not with_error:
@@ -199,6 +213,18 @@ class CostModel:
             full[finite] = part
             values[f.name] = full
         return CostTerms(**values)
+
+    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float) -> bool:
+        """True if the batch is one chunk of :meth:`_chunks` with no path over
+        :data:`MAX_SAMPLES_PER_PATH`, told from an upper bound of the samples without counting
+        them: a path of ``m`` segments has at most ``L_traj/step + m + 1`` (``max(1, ceil(v)) <= v + 1``);
+        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`)."""
+        n = L_traj.shape[0]
+        if n > self.chunk_paths:
+            return False
+        # the bound of the whole batch bounds each path's too: one sum, no array of bounds
+        bound = float(_add(L_traj)) / step * (1 + 1e-9) + n * (m + 2)
+        return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
         """Path ranges ``[lo, hi)`` of at most :attr:`chunk_points` samples (at least one path)."""
@@ -241,16 +267,15 @@ class CostModel:
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step, with_error: bool) -> tuple:
-        L_traj = L.sum(axis=1)
+    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray) -> tuple:
         z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
         A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
         if W.shape[1] > 2:
             possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], self.min_radius)
-            n_impossible = possible.shape[1] - possible.sum(axis=1)
+            n_impossible = possible.shape[1] - _add(possible, axis=1)
         else:
             n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-        L_under, L_under_error = self._under(W, step, with_error)
+        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
@@ -258,20 +283,26 @@ class CostModel:
         (:func:`.inside_kernel.inside_lengths`)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        from .inside_kernel import inside_lengths
+        return _add(_inside_kernel().inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
 
-        return inside_lengths(W, D, L, *self._zones, self.speed).sum(axis=1)
-
-    def _under(self, W, step, with_error: bool):
+    def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
-        of all segments, S excluded from the first and T from the last (Eq. 11)."""
+        of all segments, S excluded from the first and T from the last (Eq. 11); ``vectors``, the
+        segments' vectors and lengths ``(k, 3), (k,)`` as :meth:`terms` computed them, are handed
+        on (the values the terrain would compute)."""
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
-        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
-                                                 exclude_start=exclude_start, exclude_end=exclude_end,
-                                                 tolerance=self.tolerance, with_error=with_error)
-        return under.reshape(n, m).sum(axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
+        starts, ends = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+        if self._terrain_takes_vectors:
+            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
+                                                     exclude_end=exclude_end, tolerance=self.tolerance,
+                                                     with_error=with_error, vectors=vectors)
+        else:
+            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
+                                                     exclude_end=exclude_end, tolerance=self.tolerance,
+                                                     with_error=with_error)
+        return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
     def _excluded(self, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -286,6 +317,35 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
+
+
+def takes_vectors(terrain) -> bool:
+    """Whether ``terrain.under_length`` takes the ``vectors=`` the cost model can hand it (a
+    terrain written before it existed does not)."""
+    parameters = inspect.signature(terrain.under_length).parameters
+    return "vectors" in parameters or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
+
+
+_kernels: dict = {}
+
+
+def _cost_kernel():
+    """:mod:`.cost_kernel`, imported on first use (numba loads only when a cost is computed;
+    then a dictionary look-up per call instead of an import statement)."""
+    if "cost" not in _kernels:
+        from . import cost_kernel
+
+        _kernels["cost"] = cost_kernel
+    return _kernels["cost"]
+
+
+def _inside_kernel():
+    """:mod:`.inside_kernel`, imported on first use (as :func:`_cost_kernel`)."""
+    if "inside" not in _kernels:
+        from . import inside_kernel
+
+        _kernels["inside"] = inside_kernel
+    return _kernels["inside"]
 
 
 @lru_cache(maxsize=16)

@@ -138,24 +138,35 @@ class SineTerrain(Terrain):
         return np.full(k, self.curvature_bound), upper
 
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
-                     tolerance: float = 1e-9, with_error: bool = True):
+                     tolerance: float = 1e-9, with_error: bool = True, vectors=None):
         """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
         path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
         the same lengths and verdicts."""
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        from .sine_kernel import segment_pieces, under_lengths
-
+        kernel = _sine_kernel()
+        segment_pieces, under_lengths = kernel.segment_pieces, kernel.under_lengths
         starts = np.ascontiguousarray(starts, dtype=float)
-        D = ends - starts
-        steps, counts, pieces = segment_pieces(D, np.sqrt(np.einsum("kc,kc->k", D, D)), float(step))
+        if vectors is None:
+            D = ends - starts
+            vectors = D, np.sqrt(np.einsum("kc,kc->k", D, D))
+        steps, counts, pieces = segment_pieces(*vectors, float(step))
         no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
+        blocks = sample_blocks(counts)
+        clearance = self._blocks_clearance
+        if type(self).sample_clearance is not SineTerrain.sample_clearance:  # a subclass's own sampling
+            def clearance(starts, steps, counts, _blocks):
+                return self.sample_clearance(starts, steps, counts)
+        if len(blocks) == 1:  # the common case, without slicing every argument
+            fast, error = clearance(starts, steps, counts, blocks)
+            return under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start, exclude_end,
+                                 float(tolerance), float(self.curvature_bound), self.a, self.b), None
         under = np.empty(counts.size)
-        for lo, hi in sample_blocks(counts):  # the result of a segment does not depend on its block's error
-            fast, error = self.sample_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+        for lo, hi in blocks:  # the result of a segment does not depend on its block's error
+            fast, error = clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi], [(0, hi - lo)])
             under[lo:hi] = under_lengths(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, float(error),
                                          exclude_start[lo:hi], exclude_end[lo:hi], float(tolerance),
                                          float(self.curvature_bound), self.a, self.b)
@@ -172,25 +183,46 @@ class SineTerrain(Terrain):
         with the number of samples of a call. Every value is computed elementwise, and the bound
         from the largest coordinates of the whole batch, so the blocks change no bit of the result.
         """
-        from .sine_kernel import sample_points32
+        return self._blocks_clearance(starts, steps, counts, sample_blocks(counts))
 
-        blocks = sample_blocks(counts)
-        fast = None if len(blocks) == 1 else np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
+    def _blocks_clearance(self, starts, steps, counts, blocks: list[tuple[int, int]]) -> tuple[np.ndarray, float]:
+        """:meth:`sample_clearance` over the given :func:`sample_blocks` of the segments (those of
+        one block of :meth:`under_length`: no need to find them again)."""
+        sample_points32 = _sine_kernel().sample_points32
+        # below _FLOAT32_REACH nothing overflows float32 (|x|² < 1e12): no np.errstate needed here
+        if len(blocks) == 1:  # one block: its reach is the batch's (a maximum with zeros changes no bit)
+            x, y, z, part = sample_points32(starts, steps, counts)
+            reach = part.tolist()
+            if not (reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH):
+                with np.errstate(over="ignore", invalid="ignore"):
+                    return super().sample_clearance(starts, steps, counts)
+            z -= height_f32(x, y, self.a, self.b)
+            return z, fast_error_bound(*reach, self.a, self.b)
+        fast = np.empty(int(counts.sum()) + counts.shape[0], dtype=np.float32)
         reach = np.zeros(3, dtype=np.float32)
         o = 0
-        with np.errstate(over="ignore", invalid="ignore"):
-            for lo, hi in blocks:
-                x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
-                if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
+        for lo, hi in blocks:
+            x, y, z, part = sample_points32(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+            if not part.max() < _FLOAT32_REACH:            # (also when it overflowed)
+                with np.errstate(over="ignore", invalid="ignore"):
                     return super().sample_clearance(starts, steps, counts)
-                np.maximum(reach, part, out=reach)
-                if fast is None:
-                    z -= height_f32(x, y, self.a, self.b)
-                    fast = z
-                else:
-                    np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
-                o += z.shape[0]
+            np.maximum(reach, part, out=reach)
+            np.subtract(z, height_f32(x, y, self.a, self.b), out=fast[o:o + z.shape[0]])
+            o += z.shape[0]
         return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
+
+
+_kernel: list = []
+
+
+def _sine_kernel():
+    """:mod:`.sine_kernel`, imported on first use (numba loads only when a cost is computed;
+    then a list look-up per call instead of an import statement)."""
+    if not _kernel:
+        from . import sine_kernel
+
+        _kernel.append(sine_kernel)
+    return _kernel[0]
 
 
 #: Samples per block of :meth:`SineTerrain.sample_clearance` and of the compiled ``under_length``: the
@@ -204,9 +236,9 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
     and at least one."""
     block = SAMPLE_BLOCK if block is None else block
     k = counts.shape[0]
-    ends = np.cumsum(counts + 1)
-    if k == 0 or ends[-1] <= block:
+    if k == 0 or int(counts.sum()) + k <= block:  # the last of the ends below, without the cumulative sum
         return [(0, k)]
+    ends = np.cumsum(counts + 1)
     blocks, lo = [], 0
     while lo < k:
         before = int(ends[lo - 1]) if lo else 0
