@@ -49,6 +49,9 @@ def _evaluate_installed(X: np.ndarray):
 
 
 def _evaluate_with(problem, X: np.ndarray):
+    """``problem.evaluate(X)`` on a read-only ``X``, as in a serial run: a block that reached a
+    worker process as a writeable copy refuses writes there too."""
+    X.flags.writeable = False
     value = problem.evaluate(X)
     return value if isinstance(value, Evaluation) else np.asarray(value, dtype=float)
 

@@ -172,6 +172,12 @@ def test_a_problem_that_writes_into_its_input_fails_the_same_on_a_thread_pool():
         make(6).run(EditsInPlace(), MaxIterations(5), seed=2, workers=pool)
 
 
+def test_a_problem_that_writes_into_its_input_fails_the_same_on_worker_processes():
+    # each worker gets its block as a copy of its own; it is read-only there too
+    with pytest.raises(ConfigError, match="'edits_in_place': its evaluate"):
+        make(6).run(EditsInPlace(), MaxIterations(5), seed=2, workers=2)
+
+
 def test_a_batch_the_run_hands_out_stays_as_it_was_after_the_run_moves_on():
     opt = make().start(sphere(), MaxIterations(3), seed=0)
     first = opt.ask()
