@@ -206,7 +206,8 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(D=np.array([1.0, 1.0, 1e8])) == "conditioncov"
     # a step of 0.1 sigma along the principal axis of this generation leaves the mean unchanged
     tiny = 1e-18
-    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny) == "noeffectaxis"
+    # (tol_x relative to a tiny sigma0 keeps tolx out of the way)
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny, tol_x_scale="sigma0") == "noeffectaxis"
     axis_only = np.array([1e-8, 1.0, 1.0])  # only axis 0 is short: it matters in generation 0, not 1
     C = np.diag(axis_only**2)
     assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only) in ("noeffectaxis", "conditioncov")
@@ -214,7 +215,48 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only, max_condition=1e20,
                            generation=1) == "noeffectcoord"
     # noeffectcoord: one coordinate whose step of 0.2 sigma sqrt(C_ii) is lost in the mean
-    assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1) == "noeffectcoord"
+    assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1,
+                           tol_x_scale="sigma0") == "noeffectcoord"
+
+
+def test_tolx_is_in_the_problems_units_by_default_as_pycmas():
+    """pycma's tolx compares each step with 1e-11 itself; the ``sigma0`` reading with 1e-11 · σ₀."""
+    from metaswarm_cmaes import CmaRestartParams
+
+    assert CmaRestartParams().tol_x_scale == "absolute"
+    # sigma0 = 2 as on bbob's [-5, 5]: steps of 1.5e-11 are above pycma's 1e-11, below 1e-11 * sigma0
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x_scale="absolute") is None
+    assert _restart_reason(sigma=0.9e-11, sigma0=2.0, tol_x_scale="absolute") == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x_scale="sigma0") == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=0.5, tol_x_scale="sigma0") is None
+    with pytest.raises(ValueError, match="tol_x_scale"):
+        _restart_reason(tol_x_scale="relative")
+
+
+def _first_run_on_a_kink(registry, **params):
+    """The generations and the ending criterion of the first local run of ``cmaes`` on
+    ``10⁶ ||x − c||`` in [-5, 5]² (σ₀ = 2): a kink, as bbob's Katsuura near its optimum, whose
+    costs keep a range far above tol_fun while the steps shrink to tolx."""
+    centre = np.array([1.3, -0.7])
+    problem = FunctionProblem(lambda X: 1e6 * np.sqrt(((X - centre) ** 2).sum(axis=1)), lower=[-5.0] * 2,
+                              upper=[5.0] * 2)
+    opt = registry.make_algorithm("cmaes", **params)
+    opt.start(problem, MaxIterations(5000), seed=4)
+    while opt.state.cma_restarts == 0 and not opt.done:
+        generation = opt.state.cma_generation
+        opt.tell(problem.evaluate(opt.ask()))
+    return generation, opt.state.cma_stop
+
+
+def test_a_local_run_ends_on_tolx_where_pycmas_would(registry):
+    """With tol_x in the problem's units (the default) a run goes on until its steps are below
+    1e-11, the same run as the ``sigma0`` reading with tol_x = 1e-11/σ₀; with 1e-11 · σ₀ it ends
+    sooner (on bbob f23 at d = 2 that last stretch decides about one run in twenty, docs/cmaes.md)."""
+    absolute = _first_run_on_a_kink(registry)
+    assert absolute[1] == "tolx"
+    assert _first_run_on_a_kink(registry, tol_x_scale="sigma0", tol_x=0.5e-11) == absolute
+    relative = _first_run_on_a_kink(registry, tol_x_scale="sigma0")
+    assert relative[1] == "tolx" and relative[0] < absolute[0]
 
 
 def test_tolfacupx_fires_when_a_coordinate_s_deviation_outgrows_sigma0():
