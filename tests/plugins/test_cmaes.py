@@ -172,6 +172,39 @@ def test_the_update_follows_pycmas_generation_by_generation(d, lam):
     assert max(sigmas) / min(sigmas) > 1.5  # σ adapted: the comparison is not of a standing distribution
 
 
+def test_a_run_on_katsuura_is_its_kernels_generation_by_generation(registry):
+    """A run of ``cmaes`` in the box (bbob f23, d = 2, restarts off), its own offspring and costs
+    replayed through the kernels: the same mean, σ (with the ``max_std`` bound), paths and C, to
+    the last bit, for 200 generations."""
+    from metaswarm_cmaes import kernels
+
+    problem = registry.make_problem("bbob", function=23, instance=1, dim=2)
+    width = np.asarray(problem.upper) - np.asarray(problem.lower)
+    opt = registry.make_algorithm("cmaes", restarts="none")
+    opt.start(problem, MaxIterations(10**6), seed=50_001)
+    s = strategy(opt.state.cma_lambda, 2)
+    bounded = 0
+    for generation in range(1, 201):
+        st = opt.state
+        before = {k: np.copy(getattr(st, k)) for k in ("cma_offspring", "cma_mean", "cma_C", "cma_B", "cma_D",
+                                                         "cma_p_sigma", "cma_p_c")}
+        sigma = float(st.cma_sigma)
+        costs = problem.evaluate(opt.ask())
+        opt.tell(costs)
+        mean, y, y_w = kernels.recombine(before["cma_offspring"], None, kernels.rank_offspring(costs),
+                                         before["cma_mean"], sigma, before["cma_B"], before["cma_D"], s)
+        limit = kernels.largest_sigma(before["cma_C"], width, 1 / 3)
+        p_sigma, new_sigma = kernels.step_size(before["cma_p_sigma"], sigma, before["cma_B"], before["cma_D"], y_w,
+                                               s, max_log_change=1.0, max_sigma=limit)
+        bounded += new_sigma == limit
+        C, B, D, p_c = kernels.covariance(before["cma_C"], before["cma_B"], before["cma_D"], before["cma_p_c"],
+                                          p_sigma, y, y_w, generation, s)
+        st = opt.state
+        assert st.cma_sigma == new_sigma and np.array_equal(st.cma_mean, mean)
+        assert np.array_equal(st.cma_C, C) and np.array_equal(st.cma_p_sigma, p_sigma) and np.array_equal(st.cma_p_c, p_c)
+    assert bounded > 0 and opt.state.cma_sigma < 1e-3  # the bound acted, and the run converged
+
+
 def _restart_reason(**changes):
     from metaswarm_cmaes.restarts import should_restart
 
