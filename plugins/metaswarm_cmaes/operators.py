@@ -227,9 +227,11 @@ class CmaRestartParams(CmaDistributionParams):
     )
     tol_fun: float = Field(1e-11, gt=0, description="restart when recent and current costs lie within this range")
     tol_fun_hist: float = Field(1e-12, gt=0, description="restart when the recent best costs lie within this range")
-    tol_x: float = Field(1e-11, gt=0, description="restart when every step is below tol_x (see tol_x_scale)")
-    tol_x_scale: Literal["absolute", "sigma0"] = Field(
-        "absolute", description="reading of tol_x: in the problem's units (pycma's tolx) or a multiple of sigma0"
+    tol_x: float = Field(1e-11, gt=0, description="restart when every step is below tol_x, in the problem's units "
+                                                  "(pycma's tolx)")
+    tol_x_sigma0: float = Field(
+        0.0, ge=0, description="restart also when every step is below this times sigma0 (the reading of tolx "
+                               "relative to sigma0; 0: none)"
     )
     max_condition: float = Field(1e14, gt=1, description="restart when the condition number of C exceeds this")
     tol_flat: int = Field(1, ge=0, description="restart after more than this many generations of flat ranking in a row")
@@ -303,7 +305,7 @@ class CmaRestart(Operator):
             costs, recent, state.cma_mean, state.cma_sigma, initial_sigma(ctx, p), state.cma_C, state.cma_B,
             state.cma_D, state.cma_p_c, generation, flat,
             tol_fun=p.tol_fun, tol_fun_hist=p.tol_fun_hist, tol_x=p.tol_x, max_condition=p.max_condition,
-            tol_flat=p.tol_flat, tol_fac_up_x=p.tol_fac_up_x, tol_up_sigma=p.tol_up_sigma, tol_x_scale=p.tol_x_scale,
+            tol_flat=p.tol_flat, tol_fac_up_x=p.tol_fac_up_x, tol_up_sigma=p.tol_up_sigma, tol_x_sigma0=p.tol_x_sigma0,
         )
         if why is None and math.isfinite(best) and restarts.stagnated(
             best_history, median_history, generation, generation - run_best_generation, lam, d,

@@ -26,16 +26,11 @@ def history_length(d: int, lam: int) -> int:
     return int(10 + 30 * d / lam)
 
 
-#: The readings of ``tolx``'s threshold: ``tol_x`` in the problem's units (pycma's), or a
-#: multiple of ``σ₀``.
-TOL_X_SCALES = ("absolute", "sigma0")
-
-
 def should_restart(
     costs: np.ndarray, recent_best: tuple[float, ...], mean, sigma: float, sigma0: float, C, B, D, p_c,
     generation: int, flat_generations: int, *, tol_fun: float, tol_fun_hist: float, tol_x: float,
     max_condition: float, tol_flat: int, tol_fac_up_x: float = math.inf, tol_up_sigma: float = math.inf,
-    tol_x_scale: str = "absolute",
+    tol_x_sigma0: float = 0.0,
 ) -> str | None:
     """The stopping criteria of a CMA-ES run that IPOP restarts on, read from the current state
     (Hansen 2009, "Benchmarking a BI-population CMA-ES on the BBOB-2009 function testbed";
@@ -46,8 +41,8 @@ def should_restart(
     generations, however many there are yet) within ``tol_fun``; ``tolfunhist``: at least 10
     recent best costs, within ``tol_fun_hist``; ``tolflatfitness``: more than ``tol_flat``
     generations in a row with a flat ranking (:func:`is_flat`);
-    ``tolx``: every step ``σ·max(√C_ii, |p_c,i|)`` below ``tol_x`` (``tol_x_scale = "absolute"``,
-    pycma's reading: in the problem's units) or below ``tol_x · σ₀`` (``"sigma0"``); ``tolfacupx``: a
+    ``tolx``: every step ``σ·max(√C_ii, |p_c,i|)`` below ``tol_x`` (in the problem's units, as
+    pycma's) or below ``tol_x_sigma0 · σ₀`` (0: not relative to ``σ₀``); ``tolfacupx``: a
     coordinate's standard deviation ``σ √C_ii`` above ``tol_fac_up_x · σ₀`` (diverging);
     ``tolupsigma``: ``σ / (σ₀ max √eig(C)) > tol_up_sigma`` (``σ`` creeps up while ``C`` shrinks);
     ``conditioncov``: condition number of ``C`` above ``max_condition``;
@@ -69,9 +64,7 @@ def should_restart(
     if flat_generations > tol_flat:
         return "tolflatfitness"
     deviations = sigma * np.sqrt(np.maximum(np.diag(C), 0.0))
-    if tol_x_scale not in TOL_X_SCALES:
-        raise ValueError(f"tol_x_scale = {tol_x_scale!r} is invalid: choose one of {', '.join(TOL_X_SCALES)}")
-    if np.all(np.maximum(deviations, sigma * np.abs(p_c)) < tol_x * (sigma0 if tol_x_scale == "sigma0" else 1.0)):
+    if np.all(np.maximum(deviations, sigma * np.abs(p_c)) < max(tol_x, tol_x_sigma0 * sigma0)):
         return "tolx"
     if np.any(deviations > tol_fac_up_x * sigma0):
         return "tolfacupx"

@@ -239,8 +239,8 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(D=np.array([1.0, 1.0, 1e8])) == "conditioncov"
     # a step of 0.1 sigma along the principal axis of this generation leaves the mean unchanged
     tiny = 1e-18
-    # (tol_x relative to a tiny sigma0 keeps tolx out of the way)
-    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny, tol_x_scale="sigma0") == "noeffectaxis"
+    # (a tol_x of 1e-300 keeps tolx out of the way)
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny, tol_x=1e-300) == "noeffectaxis"
     axis_only = np.array([1e-8, 1.0, 1.0])  # only axis 0 is short: it matters in generation 0, not 1
     C = np.diag(axis_only**2)
     assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only) in ("noeffectaxis", "conditioncov")
@@ -249,21 +249,19 @@ def test_each_restart_criterion_fires_on_its_own_condition():
                            generation=1) == "noeffectcoord"
     # noeffectcoord: one coordinate whose step of 0.2 sigma sqrt(C_ii) is lost in the mean
     assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1,
-                           tol_x_scale="sigma0") == "noeffectcoord"
+                           tol_x=1e-300) == "noeffectcoord"
 
 
 def test_tolx_is_in_the_problems_units_by_default_as_pycmas():
-    """pycma's tolx compares each step with 1e-11 itself; the ``sigma0`` reading with 1e-11 · σ₀."""
+    """pycma's tolx compares each step with 1e-11 itself; the reading relative to σ₀ with 1e-11 · σ₀."""
     from metaswarm_cmaes import CmaRestartParams
 
-    assert CmaRestartParams().tol_x_scale == "absolute"
+    assert (CmaRestartParams().tol_x, CmaRestartParams().tol_x_sigma0) == (1e-11, 0.0)
     # sigma0 = 2 as on bbob's [-5, 5]: steps of 1.5e-11 are above pycma's 1e-11, below 1e-11 * sigma0
-    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x_scale="absolute") is None
-    assert _restart_reason(sigma=0.9e-11, sigma0=2.0, tol_x_scale="absolute") == "tolx"
-    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x_scale="sigma0") == "tolx"
-    assert _restart_reason(sigma=1.5e-11, sigma0=0.5, tol_x_scale="sigma0") is None
-    with pytest.raises(ValueError, match="tol_x_scale"):
-        _restart_reason(tol_x_scale="relative")
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0) is None
+    assert _restart_reason(sigma=0.9e-11, sigma0=2.0) == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x=1e-300, tol_x_sigma0=1e-11) == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=0.5, tol_x=1e-300, tol_x_sigma0=1e-11) is None
 
 
 def _first_run_on_a_kink(registry, **params):
@@ -283,12 +281,11 @@ def _first_run_on_a_kink(registry, **params):
 
 def test_a_local_run_ends_on_tolx_where_pycmas_would(registry):
     """With tol_x in the problem's units (the default) a run goes on until its steps are below
-    1e-11, the same run as the ``sigma0`` reading with tol_x = 1e-11/σ₀; with 1e-11 · σ₀ it ends
-    sooner (on bbob f23 at d = 2 that last stretch decides about one run in twenty, docs/cmaes.md)."""
+    1e-11, the same run as with the threshold 0.5e-11 · σ₀; with 1e-11 · σ₀ it ends sooner (on bbob f23 at d = 2 that last stretch decides about one run in twenty, docs/cmaes.md)."""
     absolute = _first_run_on_a_kink(registry)
     assert absolute[1] == "tolx"
-    assert _first_run_on_a_kink(registry, tol_x_scale="sigma0", tol_x=0.5e-11) == absolute
-    relative = _first_run_on_a_kink(registry, tol_x_scale="sigma0")
+    assert _first_run_on_a_kink(registry, tol_x=1e-300, tol_x_sigma0=0.5e-11) == absolute
+    relative = _first_run_on_a_kink(registry, tol_x=1e-300, tol_x_sigma0=1e-11)
     assert relative[1] == "tolx" and relative[0] < absolute[0]
 
 
