@@ -172,6 +172,39 @@ def test_the_update_follows_pycmas_generation_by_generation(d, lam):
     assert max(sigmas) / min(sigmas) > 1.5  # σ adapted: the comparison is not of a standing distribution
 
 
+def test_a_run_on_katsuura_is_its_kernels_generation_by_generation(registry):
+    """A run of ``cmaes`` in the box (bbob f23, d = 2, restarts off), its own offspring and costs
+    replayed through the kernels: the same mean, σ (with the ``max_std`` bound), paths and C, to
+    the last bit, for 200 generations."""
+    from metaswarm_cmaes import kernels
+
+    problem = registry.make_problem("bbob", function=23, instance=1, dim=2)
+    width = np.asarray(problem.upper) - np.asarray(problem.lower)
+    opt = registry.make_algorithm("cmaes", restarts="none")
+    opt.start(problem, MaxIterations(10**6), seed=50_001)
+    s = strategy(opt.state.cma_lambda, 2)
+    bounded = 0
+    for generation in range(1, 201):
+        st = opt.state
+        before = {k: np.copy(getattr(st, k)) for k in ("cma_offspring", "cma_mean", "cma_C", "cma_B", "cma_D",
+                                                         "cma_p_sigma", "cma_p_c")}
+        sigma = float(st.cma_sigma)
+        costs = problem.evaluate(opt.ask())
+        opt.tell(costs)
+        mean, y, y_w = kernels.recombine(before["cma_offspring"], None, kernels.rank_offspring(costs),
+                                         before["cma_mean"], sigma, before["cma_B"], before["cma_D"], s)
+        limit = kernels.largest_sigma(before["cma_C"], width, 1 / 3)
+        p_sigma, new_sigma = kernels.step_size(before["cma_p_sigma"], sigma, before["cma_B"], before["cma_D"], y_w,
+                                               s, max_log_change=1.0, max_sigma=limit)
+        bounded += new_sigma == limit
+        C, B, D, p_c = kernels.covariance(before["cma_C"], before["cma_B"], before["cma_D"], before["cma_p_c"],
+                                          p_sigma, y, y_w, generation, s)
+        st = opt.state
+        assert st.cma_sigma == new_sigma and np.array_equal(st.cma_mean, mean)
+        assert np.array_equal(st.cma_C, C) and np.array_equal(st.cma_p_sigma, p_sigma) and np.array_equal(st.cma_p_c, p_c)
+    assert bounded > 0 and opt.state.cma_sigma < 1e-3  # the bound acted, and the run converged
+
+
 def _restart_reason(**changes):
     from metaswarm_cmaes.restarts import should_restart
 
@@ -206,7 +239,8 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(D=np.array([1.0, 1.0, 1e8])) == "conditioncov"
     # a step of 0.1 sigma along the principal axis of this generation leaves the mean unchanged
     tiny = 1e-18
-    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny) == "noeffectaxis"
+    # (a tol_x of 1e-300 keeps tolx out of the way)
+    assert _restart_reason(mean=np.full(d, 1e3), sigma=tiny, sigma0=tiny, tol_x=1e-300) == "noeffectaxis"
     axis_only = np.array([1e-8, 1.0, 1.0])  # only axis 0 is short: it matters in generation 0, not 1
     C = np.diag(axis_only**2)
     assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only) in ("noeffectaxis", "conditioncov")
@@ -214,7 +248,45 @@ def test_each_restart_criterion_fires_on_its_own_condition():
     assert _restart_reason(mean=np.full(d, 1e3), sigma=1e-6, C=C, D=axis_only, max_condition=1e20,
                            generation=1) == "noeffectcoord"
     # noeffectcoord: one coordinate whose step of 0.2 sigma sqrt(C_ii) is lost in the mean
-    assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1) == "noeffectcoord"
+    assert _restart_reason(mean=np.array([1e3, 1.0, 1.0]), sigma=1e-14, sigma0=1e-14, generation=1,
+                           tol_x=1e-300) == "noeffectcoord"
+
+
+def test_tolx_is_in_the_problems_units_by_default_as_pycmas():
+    """pycma's tolx compares each step with 1e-11 itself; the reading relative to σ₀ with 1e-11 · σ₀."""
+    from metaswarm_cmaes import CmaRestartParams
+
+    assert (CmaRestartParams().tol_x, CmaRestartParams().tol_x_sigma0) == (1e-11, 0.0)
+    # sigma0 = 2 as on bbob's [-5, 5]: steps of 1.5e-11 are above pycma's 1e-11, below 1e-11 * sigma0
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0) is None
+    assert _restart_reason(sigma=0.9e-11, sigma0=2.0) == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=2.0, tol_x=1e-300, tol_x_sigma0=1e-11) == "tolx"
+    assert _restart_reason(sigma=1.5e-11, sigma0=0.5, tol_x=1e-300, tol_x_sigma0=1e-11) is None
+
+
+def _first_run_on_a_kink(registry, **params):
+    """The generations and the ending criterion of the first local run of ``cmaes`` on
+    ``10⁶ ||x − c||`` in [-5, 5]² (σ₀ = 2): a kink, as bbob's Katsuura near its optimum, whose
+    costs keep a range far above tol_fun while the steps shrink to tolx."""
+    centre = np.array([1.3, -0.7])
+    problem = FunctionProblem(lambda X: 1e6 * np.sqrt(((X - centre) ** 2).sum(axis=1)), lower=[-5.0] * 2,
+                              upper=[5.0] * 2)
+    opt = registry.make_algorithm("cmaes", **params)
+    opt.start(problem, MaxIterations(5000), seed=4)
+    while opt.state.cma_restarts == 0 and not opt.done:
+        generation = opt.state.cma_generation
+        opt.tell(problem.evaluate(opt.ask()))
+    return generation, opt.state.cma_stop
+
+
+def test_a_local_run_ends_on_tolx_where_pycmas_would(registry):
+    """With tol_x in the problem's units (the default) a run goes on until its steps are below
+    1e-11, the same run as with the threshold 0.5e-11 · σ₀; with 1e-11 · σ₀ it ends sooner (on bbob f23 at d = 2 that last stretch decides about one run in twenty, docs/cmaes.md)."""
+    absolute = _first_run_on_a_kink(registry)
+    assert absolute[1] == "tolx"
+    assert _first_run_on_a_kink(registry, tol_x=1e-300, tol_x_sigma0=0.5e-11) == absolute
+    relative = _first_run_on_a_kink(registry, tol_x=1e-300, tol_x_sigma0=1e-11)
+    assert relative[1] == "tolx" and relative[0] < absolute[0]
 
 
 def test_tolfacupx_fires_when_a_coordinate_s_deviation_outgrows_sigma0():
