@@ -37,11 +37,12 @@ from metaswarm.tools.progress import end_run, run_progress
 EVALUATIONS_PER_DIMENSION = 20_000
 MIN_DEFAULT_EVALUATIONS = 50_000
 
-#: The default algorithm's CMA-ES stopping tolerances of a local run, tighter than pycma's
-#: (``tolfun`` 1e-11, ``tolx`` 1e-11 · σ₀): with those, a local run on Ackley's function stops
-#: at an error of about 1e-10, where the function is not smooth enough for the polish to go
-#: further (measured in ``benchmarks/bench_minimize.py``: 4e-15 at d = 2 with these).
-DEFAULT_CMAES_PARAMS = {"tol_fun": 1e-15, "tol_fun_hist": 1e-16, "tol_x": 1e-16}
+#: The default algorithm's CMA-ES stopping tolerances of a local run, in the problem's units and
+#: tighter than pycma's (``tolfun`` 1e-11, ``tolx`` 1e-11, ``tolxstagnation`` 1e-9): with those, a
+#: local run on Ackley's function stops at an error of about 1e-12 to 1e-10, where the function
+#: is not smooth enough for the polish to go further (measured in ``benchmarks/bench_minimize.py``:
+#: 4e-15 at d = 2, 5, 10 with these).
+DEFAULT_CMAES_PARAMS = {"tol_fun": 1e-15, "tol_fun_hist": 1e-16, "tol_x": 1e-16, "tol_x_stagnation": 1e-16}
 
 #: Local runs that must end at the best local run's point before the run has converged.
 AGREEMENTS = 2
