@@ -19,10 +19,10 @@ STUDY = ROOT / "problems" / "metaswarm_ucav" / "experiments" / "constraints"
 #: the subset experiment files and the one method each runs
 SPECS = {"feasible-share.toml": "feasibility", "feasible-share-epsilon.toml": "epsilon"}
 #: experiment file measured on the page -> the summary.csv its page command wrote, stored under RESULTS
-STUDIES = {"feasible-share.toml": "feasibility.csv"}
+STUDIES = {"feasible-share.toml": "feasibility.csv", "feasible-share-epsilon.toml": "epsilon.csv"}
 HEADER = "| case | algorithm | runs | feasible runs | feasible share (%) | Wilson 95 % interval (%) | median final cost |"
 COMMAND = re.compile(r"\$ metaswarm experiment problems/metaswarm_ucav/experiments/constraints/(feasible-share\S*\.toml) "
-                     r"--runs (\d+) --workers 2 --out \S+")
+                     r"--runs (\d+) --workers \d --out \S+")
 
 
 def page_table() -> dict[tuple[str, str], list[str]]:
