@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from metaswarm.experiments import load_experiment
+from tests.ucav.page_tables import shown_p, table_rows
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "constraints.md"
@@ -15,12 +16,6 @@ SPEC = ROOT / "problems" / "metaswarm_ucav" / "experiments" / "constraints" / "f
 HEADER = ("| case | plans searched with | time inside zones: mean (median) | feasible flights "
           "| against penalty: rank-sum p | Holm-corrected p | verdict |")
 BASELINE = "PPPIO penalty"
-
-
-def shown_p(p) -> str:
-    if p is None:
-        return ""
-    return f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}"
 
 
 def expected_rows(summary: dict) -> list[str]:
@@ -34,25 +29,14 @@ def expected_rows(summary: dict) -> list[str]:
             rows.append(
                 f"| {group['name']} | {row['algorithm'].removeprefix('PPPIO ')} "
                 f"| {row['mean']:.2f} ({row['median']:.2f}) | {k}/{row['n']} "
-                f"| {shown_p(pair and pair['p'])} | {shown_p(pair and pair['p_holm'])} "
+                f"| {shown_p(pair['p']) if pair else ''} | {shown_p(pair['p_holm']) if pair else ''} "
                 f"| {pair['verdict'] if pair else 'baseline'} |"
             )
     return rows
 
 
-def page_rows() -> list[str]:
-    lines = PAGE.read_text().splitlines()
-    start = lines.index(HEADER) + 2
-    rows = []
-    for line in lines[start:]:
-        if not line.startswith("|"):
-            break
-        rows.append(line)
-    return rows
-
-
 def test_the_page_table_is_the_stored_summary():
-    assert page_rows() == expected_rows(json.loads(SUMMARY.read_text()))
+    assert table_rows(PAGE, HEADER) == expected_rows(json.loads(SUMMARY.read_text()))
 
 
 def test_the_stored_summary_holds_every_cell_of_the_experiment_file_at_its_full_runs():

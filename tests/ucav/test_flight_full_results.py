@@ -8,6 +8,7 @@ from pathlib import Path
 
 from metaswarm.experiments import load_experiment
 from metaswarm.registry import get_registry
+from tests.ucav.page_tables import shown_p, table_rows
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "flight.md"
@@ -20,12 +21,6 @@ PARTS = {"flight-penalty": "the paper's penalty", "flight-feasibility": "the fea
 
 def number(value: float) -> str:
     return f"{value:.2f}"
-
-
-def shown_p(p) -> str:
-    if p is None:
-        return "–"
-    return f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}"
 
 
 def expected_rows(summary: dict) -> list[str]:
@@ -48,20 +43,9 @@ def expected_rows(summary: dict) -> list[str]:
     return rows
 
 
-def page_rows() -> list[str]:
-    lines = PAGE.read_text().splitlines()
-    start = lines.index(HEADER) + 2
-    rows = []
-    for line in lines[start:]:
-        if not line.startswith("|"):
-            break
-        rows.append(line)
-    return rows
-
-
 def test_the_page_table_is_the_stored_full_summary():
     summary = json.loads(SUMMARY.read_text())
-    assert page_rows() == expected_rows(summary)
+    assert table_rows(PAGE, HEADER) == expected_rows(summary)
 
 
 def test_the_stored_summary_is_the_full_run_of_the_bundled_experiment():

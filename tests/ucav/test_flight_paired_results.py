@@ -14,6 +14,7 @@ import pytest
 from scipy import stats
 
 from metaswarm.experiments.stats import holm
+from tests.ucav.page_tables import shown_p
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "flight.md"
@@ -42,11 +43,6 @@ def holm_by_row() -> dict[tuple[str, str], float]:
     """Holm–Bonferroni over the six (case, algorithm) signed-rank p-values of the table."""
     raw = [signed_rank_p(read_stored(STORED[row])[0]) for row in ROWS]
     return dict(zip(ROWS, holm(raw)))
-
-
-def shown_p(p: float) -> str:
-    """A p-value as the page shows it: four decimals, or two significant digits below 0.0001."""
-    return f"{p:.4f}" if p >= 1e-4 else f"{p:.1e}"
 
 
 def table_row(case: str, algorithm: str, seeds: list[dict], p_holm: float) -> str:
