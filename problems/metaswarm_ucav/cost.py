@@ -20,6 +20,7 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import math
 from dataclasses import dataclass, fields
@@ -165,7 +166,7 @@ class CostModel:
             return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
                                         t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
-        objective, G, F = _cost_kernel().objective_and_constraints(
+        objective, G, F = _kernel("cost_kernel").objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
             float(self.penalty), with_total)
@@ -283,7 +284,7 @@ class CostModel:
         (:func:`.inside_kernel.inside_lengths`)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        return _add(_inside_kernel().inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
+        return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
 
     def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
@@ -293,15 +294,10 @@ class CostModel:
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
-        starts, ends = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
-        if self._terrain_takes_vectors:
-            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
-                                                     exclude_end=exclude_end, tolerance=self.tolerance,
-                                                     with_error=with_error, vectors=vectors)
-        else:
-            under, error = self.terrain.under_length(starts, ends, step, exclude_start=exclude_start,
-                                                     exclude_end=exclude_end, tolerance=self.tolerance,
-                                                     with_error=with_error)
+        extra = {"vectors": vectors} if self._terrain_takes_vectors else {}
+        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+                                                 exclude_start=exclude_start, exclude_end=exclude_end,
+                                                 tolerance=self.tolerance, with_error=with_error, **extra)
         return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
 
 
@@ -329,23 +325,14 @@ def takes_vectors(terrain) -> bool:
 _kernels: dict = {}
 
 
-def _cost_kernel():
-    """:mod:`.cost_kernel`, imported on first use (numba loads only when a cost is computed;
-    then a dictionary look-up per call instead of an import statement)."""
-    if "cost" not in _kernels:
-        from . import cost_kernel
-
-        _kernels["cost"] = cost_kernel
-    return _kernels["cost"]
-
-
-def _inside_kernel():
-    """:mod:`.inside_kernel`, imported on first use (as :func:`_cost_kernel`)."""
-    if "inside" not in _kernels:
-        from . import inside_kernel
-
-        _kernels["inside"] = inside_kernel
-    return _kernels["inside"]
+def _kernel(name: str):
+    """The compiled module ``name`` of this package (``cost_kernel``, ``inside_kernel``), imported
+    on first use: numba loads only when a cost is computed, then a dictionary look-up per call
+    instead of an import statement."""
+    module = _kernels.get(name)
+    if module is None:
+        module = _kernels[name] = importlib.import_module(f".{name}", __package__)
+    return module
 
 
 @lru_cache(maxsize=16)
