@@ -1,6 +1,8 @@
 """Gridded terrain: a height grid with an origin and a cell size (:class:`ElevationGrid`), and the
 grid as the cost model's terrain (:class:`GridTerrain`). Files are read by :mod:`.grid_io`; the
-exact length under the terrain is computed by :mod:`.grid_kernel`.
+exact length under the terrain is described and formulated in numpy by :mod:`.grid_kernel`
+(:func:`~.grid_kernel.segment_under_length`) and computed by its compiled walk, :mod:`.grid_walk`
+(:func:`~.grid_walk.under_lengths`, the same lengths bit for bit, one call per batch).
 
 Heights ``H[row, col]`` sit on the grid nodes ``(x, y) = (x_0 + col·c_x, y_0 + row·c_y)`` (rows
 are ``y``, columns ``x``, as in the SPSO benchmark's elevation model). Between the nodes the
@@ -59,6 +61,11 @@ class ElevationGrid:
         self.max_height = float(H.max())
         self._blocks = block_bounds(H)
         self._coefficients = cell_coefficients(H) if interpolation == "bilinear" else None
+        self._walk_arguments = (
+            H, self._coefficients if self._coefficients is not None else np.zeros((1, 6)), interpolation == "nearest",
+            self.max_height, *self.origin, *self.cell_size)
+        self._walk_levels = (np.array([b for b, _, _ in self._blocks], dtype=np.int64),
+                             tuple(top for _, top, _ in self._blocks), tuple(bottom for _, _, bottom in self._blocks))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -79,11 +86,25 @@ class ElevationGrid:
         return (x - self.origin[0]) / self.cell_size[0], (y - self.origin[1]) / self.cell_size[1]
 
     # ------------------------------------------------------------------ segments
-    def under_length(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """Exact length of each segment ``A[k] → B[k]`` (arrays ``(k, 3)``) that lies strictly below the
-        terrain (:func:`.grid_kernel.segment_under_length`)."""
+    def under_length(self, A: np.ndarray, B: np.ndarray, z_shift: float = 0.0) -> np.ndarray:
+        """Exact length of each segment ``A[k] → B[k]`` (arrays ``(k, 3)``, altitudes raised by
+        ``z_shift``) that lies strictly below the terrain: one call of the compiled
+        :func:`.grid_walk.under_lengths`, the lengths of :meth:`reference_under_length` bit for bit."""
+        A = np.ascontiguousarray(A, dtype=float)
+        B = np.ascontiguousarray(B, dtype=float)
+        if A.ndim != 2 or A.shape[1:] != (3,) or B.shape != A.shape:
+            raise ValueError(f"terrain grid: segment ends must be two (k, 3) arrays, got {A.shape} and {B.shape}")
+        return _grid_walk().under_lengths(*self._walk_arguments, A, B, float(z_shift), *self._walk_levels)
+
+    def reference_under_length(self, A: np.ndarray, B: np.ndarray, z_shift: float = 0.0) -> np.ndarray:
+        """:meth:`under_length` by the vectorised numpy formulation,
+        :func:`.grid_kernel.segment_under_length` (altitudes raised by ``z_shift`` first, as
+        ``A + [0, 0, z_shift]``, when it is not 0)."""
         A = np.asarray(A, dtype=float)
         B = np.asarray(B, dtype=float)
+        if z_shift:
+            A = A + [0.0, 0.0, z_shift]
+            B = B + [0.0, 0.0, z_shift]
         return segment_under_length(self.heights, self.origin, self.cell_size, A, B, self.interpolation,
                                     self._blocks, self._coefficients)
 
@@ -168,11 +189,19 @@ class GridTerrain(Terrain):
 
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
                      tolerance: float = 1e-9, with_error: bool = True, vectors=None):
-        starts = np.asarray(starts, dtype=float)
-        ends = np.asarray(ends, dtype=float)
-        if tolerance:
-            starts = starts + [0.0, 0.0, tolerance]
-            ends = ends + [0.0, 0.0, tolerance]
-        under = self.grid.under_length(starts, ends)
+        under = self.grid.under_length(starts, ends, tolerance)
         return under, (np.zeros(under.shape[0]) if with_error else None)
+
+
+_walk: list = []
+
+
+def _grid_walk():
+    """:mod:`.grid_walk`, imported on first use (numba loads only when a length is computed; then a
+    list look-up per call instead of an import statement)."""
+    if not _walk:
+        from . import grid_walk
+
+        _walk.append(grid_walk)
+    return _walk[0]
 

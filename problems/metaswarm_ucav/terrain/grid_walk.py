@@ -1,0 +1,289 @@
+"""The exact length of straight segments under a gridded terrain, compiled: one pass over all segments.
+
+:func:`under_lengths` computes what :func:`.grid_kernel.segment_under_length` computes (the
+module docstring of :mod:`.grid_kernel` describes the method: split at the block lines of each
+coarse level, decide a piece from its block's highest and lowest node, split what is left at
+the cell lines, solve the quadratic clearance on each cell piece), with the same floating-point
+operations in the same order, so its lengths are the same bit for bit. The vectorised
+formulation builds every list of crossings and pieces of every level in flat arrays; this one
+walks each segment in turn through the levels, keeping only the pieces of one segment and the
+sub-segments it hands to the next level, so that one call does the whole batch with no
+temporaries of the batch's size.
+
+Two details of the vectorised formulation are reproduced on purpose, since they decide the last
+bits: the crossings of the ``u`` lines and of the ``v`` lines of a (sub-)segment are merged on
+the key ``index + s/2``, where ``index`` is the (sub-)segment's rank in its level's list (ties:
+the ``u`` crossing first), and each level's lengths are added up separately and then in the
+order coarsest, …, cells.
+
+Compiled with numba on first use and cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Fields of a sub-segment handed from one level to the next: grid coordinates of both ends and
+#: the length it stands for.
+_U0, _V0, _Z0, _U1, _V1, _Z1, _LENGTH = range(7)
+
+
+@njit(cache=True, nogil=True)
+def _crossing_range(u0, u1, first_line, last_line, step):
+    """``(a, b, count)`` of the lines ``first_line + k·step``, ``k = a … b``, crossed by ``u0 → u1``
+    (as :func:`.grid_kernel._crossings` computes them)."""
+    du = u1 - u0
+    lo = min(u0, u1)
+    hi = max(u0, u1)
+    a = max(np.ceil((lo - first_line) / step), 0.0)
+    b = min(np.floor((hi - first_line) / step), np.floor((last_line - first_line) / step + 1e-9))
+    count = 0
+    if du != 0:
+        c = b - a + 1
+        if c > 0:
+            count = int(c)
+    return a, b, count
+
+
+@njit(cache=True, nogil=True)
+def _crossing(u0, du, a, b, m, first_line, step):
+    """Parameter ``s`` of the ``m``-th crossing in the direction of travel."""
+    k = a + m if du > 0 else b - m
+    return (first_line + k * step - u0) / du
+
+
+@njit(cache=True, nogil=True)
+def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, starts, ends):
+    """Pieces ``[starts[p], ends[p]]`` of the (sub-)segment of rank ``index``, split at the ``u``
+    and ``v`` lines, in the order of :func:`.grid_kernel._pieces`; returns their number."""
+    du = u1 - u0
+    dv = v1 - v0
+    au, bu, cu = _crossing_range(u0, u1, first_u, last_u, step)
+    av, bv, cv = _crossing_range(v0, v1, first_v, last_v, step)
+    nu = cu + 2
+    iu = 0
+    iv = 0
+    n = 0
+    prev = 0.0
+    su = 0.0
+    sv = 0.0
+    for t in range(nu + cv):
+        if iu < nu:
+            if iu == 0:
+                su = 0.0
+            elif iu == nu - 1:
+                su = 1.0
+            else:
+                su = _crossing(u0, du, au, bu, iu - 1, first_u, step)
+        if iv < cv:
+            sv = _crossing(v0, dv, av, bv, iv, first_v, step)
+        if iv >= cv or (iu < nu and index + 0.5 * su <= index + 0.5 * sv):
+            s = su
+            iu += 1
+        else:
+            s = sv
+            iv += 1
+        if t > 0:
+            starts[n] = prev
+            ends[n] = max(s, prev)
+            n += 1
+        prev = s
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _negative_measure(c2, c1, c0):
+    """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` (:func:`.grid_kernel._negative_measure`)."""
+    disc = c1 * c1 - 4.0 * c2 * c0
+    real = disc >= 0
+    root = math.sqrt(disc) if real else 0.0
+    q = -0.5 * (c1 + math.copysign(root, c1))
+    if c2 != 0:
+        r1 = q / c2
+    elif c1 != 0:
+        r1 = -c0 / c1
+    else:
+        r1 = 0.0
+    r2 = c0 / q if q != 0 else r1
+    r1 = min(max(r1, 0.0), 1.0) if real and math.isfinite(r1) else 0.0
+    r2 = min(max(r2, 0.0), 1.0) if real and math.isfinite(r2) else 0.0
+    lo = min(r1, r2)
+    hi = max(r1, r2)
+    out = 0.0
+    m = 0.5 * (0.0 + lo)
+    out += lo - 0.0 if (c2 * m + c1) * m + c0 < 0 else 0.0
+    m = 0.5 * (lo + hi)
+    out += hi - lo if (c2 * m + c1) * m + c0 < 0 else 0.0
+    m = 0.5 * (hi + 1.0)
+    out += 1.0 - hi if (c2 * m + c1) * m + c0 < 0 else 0.0
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _cell_share(H, C, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
+    """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
+    piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`)."""
+    ny, nx = H.shape
+    off = 0.5 if nearest else 0.0
+    n = _pieces(u0, v0, u1, v1, off, nx - 1.0 - off, off, ny - 1.0 - off, 1.0, index, starts, ends)
+    du = u1 - u0
+    dv = v1 - v0
+    dz = z1 - z0
+    share = 0.0
+    for p in range(n):
+        sa = starts[p]
+        sb = ends[p]
+        ua = min(max(u0 + sa * du, 0.0), nx - 1.0)
+        ub = min(max(u0 + sb * du, 0.0), nx - 1.0)
+        va = min(max(v0 + sa * dv, 0.0), ny - 1.0)
+        vb = min(max(v0 + sb * dv, 0.0), ny - 1.0)
+        za = z0 + sa * dz
+        zb = z0 + sb * dz
+        width = sb - sa
+        if nearest:
+            h = H[int(np.floor(0.5 * (va + vb) + 0.5)), int(np.floor(0.5 * (ua + ub) + 0.5))]
+            share += _negative_measure(0.0, zb - za, za - h) * width
+            continue
+        i = min(int(0.5 * (ua + ub)), nx - 2)
+        j = min(int(0.5 * (va + vb)), ny - 2)
+        cell = j * (nx - 1) + i
+        low = C[cell, 4]
+        high = C[cell, 5]
+        z_lo = min(za, zb)
+        z_hi = max(za, zb)
+        if z_hi < low:                                       # under all along
+            share += width
+        elif z_lo < high:
+            h00 = C[cell, 0]
+            ex = C[cell, 1]
+            ey = C[cell, 2]
+            kk = C[cell, 3]
+            px = ua - i
+            qx = ub - ua
+            py = va - j
+            qy = vb - va
+            c2 = -kk * qx * qy
+            c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
+            c0 = za - (h00 + ex * px + ey * py + kk * px * py)
+            share += _negative_measure(c2, c1, c0) * width
+    return share
+
+
+@njit(cache=True, nogil=True)
+def _append(buffer, count, u0, v0, z0, u1, v1, z1, length):
+    """``buffer`` with the sub-segment appended at row ``count`` (grown when full)."""
+    if count == buffer.shape[0]:
+        grown = np.empty((2 * buffer.shape[0], buffer.shape[1]))
+        grown[:count] = buffer[:count]
+        buffer = grown
+    buffer[count, _U0] = u0
+    buffer[count, _V0] = v0
+    buffer[count, _Z0] = z0
+    buffer[count, _U1] = u1
+    buffer[count, _V1] = v1
+    buffer[count, _Z1] = z1
+    buffer[count, _LENGTH] = length
+    return buffer
+
+
+@njit(cache=True, nogil=True)
+def under_lengths(H, C, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A, B, z_shift,
+                  block_sizes, tops, bottoms):
+    """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``, map coordinates, altitudes raised
+    by ``z_shift`` when it is not 0) strictly below the grid terrain ``H``: NaN for a segment with a
+    non-finite coordinate. ``C``: :func:`.grid_kernel.cell_coefficients` of ``H`` (bilinear; any
+    ``(1, 6)`` array for ``nearest``); ``top_height``: the highest node; ``tops[L]``,
+    ``bottoms[L]``: block maxima and minima of blocks of ``block_sizes[L]`` cells
+    (:func:`.grid_kernel.block_bounds`), coarsest first (``block_sizes`` may be empty).
+
+    The same lengths, bit for bit, as :func:`.grid_kernel.segment_under_length` with the same
+    blocks (module docstring)."""
+    k = A.shape[0]
+    ny, nx = H.shape
+    levels = block_sizes.shape[0]
+    out = np.zeros(k)
+    room = nx + ny + 4
+    starts = np.empty(room)
+    ends = np.empty(room)
+    ranks = np.zeros(levels + 1, dtype=np.int64)            # rank of the next input of each level
+    current = np.empty((16, 7))
+    following = np.empty((16, 7))
+    sums = np.zeros(levels + 1)
+    for seg in range(k):
+        ax, ay, az = A[seg, 0], A[seg, 1], A[seg, 2]
+        bx, by, bz = B[seg, 0], B[seg, 1], B[seg, 2]
+        if z_shift != 0.0:
+            az = az + z_shift
+            bz = bz + z_shift
+        if not (math.isfinite(ax) and math.isfinite(ay) and math.isfinite(az)
+                and math.isfinite(bx) and math.isfinite(by) and math.isfinite(bz)):
+            out[seg] = np.nan
+            continue
+        if not min(az, bz) < top_height:
+            continue
+        dx = bx - ax
+        dy = by - ay
+        dz = bz - az
+        scale = max(max(abs(dx), abs(dy)), abs(dz))
+        length = 0.0
+        if scale > 0:
+            qx = dx / scale
+            qy = dy / scale
+            qz = dz / scale
+            length = scale * math.sqrt(qx * qx + qy * qy + qz * qz)
+        current = _append(current, 0, (ax - origin_x) / cell_x, (ay - origin_y) / cell_y, az,
+                          (bx - origin_x) / cell_x, (by - origin_y) / cell_y, bz, length)
+        count = 1
+        for level in range(levels):
+            b = block_sizes[level]
+            top = tops[level]
+            bottom = bottoms[level]
+            rows, cols = top.shape
+            under = 0.0
+            handed = 0
+            for r in range(count):
+                u0, v0, z0 = current[r, _U0], current[r, _V0], current[r, _Z0]
+                u1, v1, z1 = current[r, _U1], current[r, _V1], current[r, _Z1]
+                sub_length = current[r, _LENGTH]
+                cu0, cv0, cu1, cv1 = u0 / b, v0 / b, u1 / b, v1 / b
+                n = _pieces(cu0, cv0, cu1, cv1, 1.0, cols - 1.0, 1.0, rows - 1.0, 1.0, float(ranks[level]),
+                            starts, ends)
+                ranks[level] += 1
+                du = u1 - u0
+                dv = v1 - v0
+                dz = z1 - z0
+                for p in range(n):
+                    sa = starts[p]
+                    sb = ends[p]
+                    width = sb - sa
+                    if not width > 0:
+                        continue
+                    mid = 0.5 * (sa + sb)
+                    mu = int(min(max(cu0 + mid * (cu1 - cu0), 0.0), cols - 1e-9))
+                    mv = int(min(max(cv0 + mid * (cv1 - cv0), 0.0), rows - 1e-9))
+                    za = z0 + sa * dz
+                    zb = z0 + sb * dz
+                    if max(za, zb) < bottom[mv, mu]:
+                        under += width * sub_length
+                    elif min(za, zb) < top[mv, mu]:
+                        following = _append(following, handed, u0 + sa * du, v0 + sa * dv, z0 + sa * dz,
+                                            u0 + sb * du, v0 + sb * dv, z0 + sb * dz, sub_length * (sb - sa))
+                        handed += 1
+            sums[level] = under
+            current, following = following, current
+            count = handed
+        fine = 0.0
+        for r in range(count):
+            share = _cell_share(H, C, nearest, current[r, _U0], current[r, _V0], current[r, _Z0],
+                                current[r, _U1], current[r, _V1], current[r, _Z1], float(ranks[levels]),
+                                starts, ends)
+            ranks[levels] += 1
+            fine += share * current[r, _LENGTH]
+        total = 0.0
+        for level in range(levels):
+            total += sums[level]
+        out[seg] = total + fine
+    return out
