@@ -64,32 +64,30 @@ def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, start
     au, bu, cu = _crossing_range(u0, u1, first_u, last_u, step)
     av, bv, cv = _crossing_range(v0, v1, first_v, last_v, step)
     nu = cu + 2
-    iu = 0
+    iu = 1
     iv = 0
+    su = 1.0 if nu == 2 else _crossing(u0, du, au, bu, 0, first_u, step)
+    sv = _crossing(v0, dv, av, bv, 0, first_v, step) if cv > 0 else 0.0
+    key_u = index + 0.5 * su
+    key_v = index + 0.5 * sv
+    prev = 0.0                                               # the u list starts at s = 0
     n = 0
-    prev = 0.0
-    su = 0.0
-    sv = 0.0
-    for t in range(nu + cv):
-        if iu < nu:
-            if iu == 0:
-                su = 0.0
-            elif iu == nu - 1:
-                su = 1.0
-            else:
-                su = _crossing(u0, du, au, bu, iu - 1, first_u, step)
-        if iv < cv:
-            sv = _crossing(v0, dv, av, bv, iv, first_v, step)
-        if iv >= cv or (iu < nu and index + 0.5 * su <= index + 0.5 * sv):
+    for t in range(nu + cv - 1):
+        if iv >= cv or (iu < nu and key_u <= key_v):
             s = su
             iu += 1
+            if iu < nu:
+                su = 1.0 if iu == nu - 1 else _crossing(u0, du, au, bu, iu - 1, first_u, step)
+                key_u = index + 0.5 * su
         else:
             s = sv
             iv += 1
-        if t > 0:
-            starts[n] = prev
-            ends[n] = max(s, prev)
-            n += 1
+            if iv < cv:
+                sv = _crossing(v0, dv, av, bv, iv, first_v, step)
+                key_v = index + 0.5 * sv
+        starts[n] = prev
+        ends[n] = max(s, prev)
+        n += 1
         prev = s
     return n
 
@@ -149,18 +147,20 @@ def _cell_share(H, C, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
             continue
         i = min(int(0.5 * (ua + ub)), nx - 2)
         j = min(int(0.5 * (va + vb)), ny - 2)
-        cell = j * (nx - 1) + i
-        low = C[cell, 4]
-        high = C[cell, 5]
+        h00 = H[j, i]
+        h10 = H[j, i + 1]
+        h01 = H[j + 1, i]
+        h11 = H[j + 1, i + 1]
+        low = min(min(h00, h10), min(h01, h11))
+        high = max(max(h00, h10), max(h01, h11))
         z_lo = min(za, zb)
         z_hi = max(za, zb)
         if z_hi < low:                                       # under all along
             share += width
         elif z_lo < high:
-            h00 = C[cell, 0]
-            ex = C[cell, 1]
-            ey = C[cell, 2]
-            kk = C[cell, 3]
+            ex = h10 - h00
+            ey = h01 - h00
+            kk = h00 - h10 - h01 + h11
             px = ua - i
             qx = ub - ua
             py = va - j

@@ -1,0 +1,203 @@
+"""The compiled exact ``L_under`` of the gridded terrain (:mod:`metaswarm_ucav.terrain.grid_walk`) gives
+the lengths of the vectorised formulation (:func:`~metaswarm_ucav.terrain.segment_under_length`) bit
+for bit: on generated segments over small random grids (any block levels, both interpolations) and
+over the SPSO elevation model (above, below, crossing, along cell edges, through nodes, vertical,
+zero-length, outside the grid), and on UCAV populations of ``ucav-spso-terrain``, down to the cost
+and its verdicts."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds, cell_coefficients
+from metaswarm_ucav.terrain.grid_kernel import segment_under_length
+from metaswarm_ucav.terrain.grid_walk import under_lengths
+
+
+def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
+    """The compiled walk with the block levels ``levels`` (any, coarsest first)."""
+    blocks = block_bounds(grid.heights, levels)
+    H = grid.heights
+    nearest = grid.interpolation == "nearest"
+    C = np.zeros((1, 6)) if nearest else cell_coefficients(H)
+    tops = tuple(top for _, top, _ in blocks) or (np.zeros((1, 1)),)
+    bottoms = tuple(bottom for _, _, bottom in blocks) or (np.zeros((1, 1)),)
+    return under_lengths(H, C, nearest, grid.max_height, *grid.origin, *grid.cell_size,
+                         np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), z_shift,
+                         np.array(levels, dtype=np.int64), tops, bottoms)
+
+
+def reference(grid: ElevationGrid, A, B, levels) -> np.ndarray:
+    return segment_under_length(grid.heights, grid.origin, grid.cell_size, np.asarray(A, dtype=float),
+                                np.asarray(B, dtype=float), grid.interpolation, block_bounds(grid.heights, levels))
+
+
+# ------------------------------------------------------------------------------ segment strategies
+def segments(grid: ElevationGrid, count: int):
+    """``count`` segments over ``grid`` (map coordinates), each of one kind: anywhere (ends up to
+    three cells outside the grid), along a grid line, from node to node, vertical, zero-length, with
+    coordinates on half-way lines; altitudes about the terrain's range, exactly at a node's height,
+    or far above or below."""
+    (x0, x1), (y0, y1) = grid.x_range, grid.y_range
+    cx, cy = grid.cell_size
+    ny, nx = grid.shape
+    lo, hi = grid.min_height, grid.max_height
+    span = hi - lo + 1.0
+    coordinate_x = st.one_of(st.floats(x0 - 3 * cx, x1 + 3 * cx),
+                             st.integers(-2, nx + 1).map(lambda i: x0 + i * cx),
+                             st.integers(-1, nx).map(lambda i: x0 + (i + 0.5) * cx))
+    coordinate_y = st.one_of(st.floats(y0 - 3 * cy, y1 + 3 * cy),
+                             st.integers(-2, ny + 1).map(lambda j: y0 + j * cy),
+                             st.integers(-1, ny).map(lambda j: y0 + (j + 0.5) * cy))
+    node = st.tuples(st.integers(0, nx - 1), st.integers(0, ny - 1))
+    altitude = st.one_of(st.floats(lo - 0.5 * span, hi + 0.5 * span), st.sampled_from([lo, hi, lo - 1e3, hi + 1e3]),
+                         node.map(lambda ij: float(grid.heights[ij[1], ij[0]])))
+    point = st.tuples(coordinate_x, coordinate_y, altitude)
+
+    @st.composite
+    def one(draw):
+        kind = draw(st.sampled_from(["any", "along x line", "along y line", "node to node", "vertical", "zero length"]))
+        a = list(draw(point))
+        b = list(draw(point))
+        if kind == "along x line":
+            b[1] = a[1] = y0 + draw(st.integers(0, ny - 1)) * cy
+        elif kind == "along y line":
+            b[0] = a[0] = x0 + draw(st.integers(0, nx - 1)) * cx
+        elif kind == "node to node":
+            (i, j), (k, m) = draw(node), draw(node)
+            a[:2] = [x0 + i * cx, y0 + j * cy]
+            b[:2] = [x0 + k * cx, y0 + m * cy]
+        elif kind == "vertical":
+            b[:2] = a[:2]
+        elif kind == "zero length":
+            b = list(a)
+        return a, b
+
+    return st.lists(one(), min_size=1, max_size=count).map(
+        lambda pairs: (np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])))
+
+
+@st.composite
+def small_grids(draw):
+    ny, nx = draw(st.integers(2, 40)), draw(st.integers(2, 40))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    flavour = draw(st.sampled_from(["smooth", "rough", "terraces"]))
+    H = rng.normal(0.0, 10.0, (ny, nx))
+    if flavour == "smooth":
+        H = np.cumsum(np.cumsum(H, axis=0), axis=1) / 10.0
+    elif flavour == "terraces":                    # equal heights: flat cells and ties with the altitude
+        H = np.round(H / 5.0) * 5.0
+    origin = draw(st.sampled_from([(0.0, 0.0), (1.0, 1.0), (-12.5, 3.25)]))
+    cell = draw(st.sampled_from([1.0, (2.0, 0.5), (0.3, 0.7)]))
+    return ElevationGrid(H, origin=origin, cell_size=cell, interpolation=draw(st.sampled_from(["bilinear", "nearest"])))
+
+
+LEVEL_SETS = [(), (4,), (16, 4), (3, 2), (8, 4, 2)]
+
+
+# ------------------------------------------------------------------------------ small random grids
+@settings(max_examples=150)
+@given(data=st.data(), grid=small_grids(), levels=st.sampled_from(LEVEL_SETS))
+def test_the_walk_gives_the_vectorised_lengths_bit_for_bit_on_small_grids(data, grid, levels):
+    A, B = data.draw(segments(grid, 40))
+    expected = reference(grid, A, B, levels)
+    np.testing.assert_array_equal(walk(grid, A, B, levels), expected)
+    if levels == (16, 4):                          # the grid's own entry, which takes the default levels
+        np.testing.assert_array_equal(grid.under_length(A, B), expected)
+
+
+@settings(max_examples=40)
+@given(data=st.data(), grid=small_grids(), shift=st.sampled_from([0.0, 1e-9, 0.25]))
+def test_the_altitude_shift_is_the_one_of_the_vectorised_entry(data, grid, shift):
+    A, B = data.draw(segments(grid, 20))
+    np.testing.assert_array_equal(grid.under_length(A, B, shift), grid.reference_under_length(A, B, shift))
+
+
+def test_non_finite_segments_get_nan_and_leave_the_others_unchanged():
+    grid = ElevationGrid(np.array([[0.0, 2.0, 1.0], [1.0, 3.0, 0.0], [2.0, 0.0, 1.0]]))
+    A = np.array([[0.0, 0.0, 1.0], [np.nan, 0.0, 1.0], [0.1, 0.2, 0.5], [0.0, np.inf, 1.0]])
+    B = np.array([[2.0, 2.0, 1.0], [1.0, 1.0, 1.0], [1.9, 1.7, 1.5], [1.0, 1.0, 1.0]])
+    out = grid.under_length(A, B)
+    assert np.isnan(out[[1, 3]]).all() and np.isfinite(out[[0, 2]]).all() and out[0] > 0
+    np.testing.assert_array_equal(out, grid.reference_under_length(A, B))
+    np.testing.assert_array_equal(out[[0, 2]], grid.under_length(A[[0, 2]], B[[0, 2]]))
+
+
+def test_no_segments_and_misshapen_segments():
+    grid = ElevationGrid(np.zeros((3, 3)))
+    assert grid.under_length(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)
+    with pytest.raises(ValueError, match=r"\(k, 3\)"):
+        grid.under_length(np.zeros((2, 3)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"\(k, 3\)"):
+        grid.under_length(np.zeros((2, 2)), np.zeros((2, 2)))
+
+
+# ------------------------------------------------------------------------------ the SPSO grid
+@pytest.fixture(scope="module")
+def spso_problem(registry):
+    return registry.make_problem("ucav-spso-terrain")
+
+
+@pytest.fixture(scope="module")
+def spso_grid(spso_problem) -> ElevationGrid:
+    return spso_problem.cost.terrain.grid
+
+
+@settings(max_examples=60)
+@given(data=st.data())
+def test_the_walk_gives_the_vectorised_lengths_bit_for_bit_on_the_spso_grid(spso_grid, data):
+    A, B = data.draw(segments(spso_grid, 60))
+    out = spso_grid.under_length(A, B)
+    np.testing.assert_array_equal(out, spso_grid.reference_under_length(A, B))
+
+
+@settings(max_examples=30)
+@given(seed=st.integers(0, 2**32 - 1), reach=st.sampled_from([3.0, 30.0, 300.0]))
+def test_segments_close_to_the_spso_terrain_get_the_vectorised_lengths(spso_grid, seed, reach):
+    # ends a few metres above or below the surface: most segments cross it, many several times
+    rng = np.random.default_rng(seed)
+    (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
+    A = np.column_stack([rng.uniform(x0, x1, 200), rng.uniform(y0, y1, 200), np.zeros(200)])
+    B = A + np.column_stack([rng.normal(0.0, reach, (200, 2)), np.zeros(200)])
+    for P in (A, B):
+        P[:, 2] = spso_grid.height(P[:, 0], P[:, 1]) + rng.normal(0.0, 5.0, 200)
+    out = spso_grid.under_length(A, B)
+    np.testing.assert_array_equal(out, spso_grid.reference_under_length(A, B))
+    assert (out > 0).any() and (out == 0).any()
+
+
+# ------------------------------------------------------------------------------ UCAV populations
+def ucav_populations(problem, seed: int, size: int = 150):
+    """A random population, one of paths 1 % apart around one random path, and one pressed down onto
+    the floor of the altitude bounds (most of its paths under the terrain somewhere)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.lower, problem.upper
+    centre = lo + rng.random(problem.dimension) * (hi - lo)
+    random = lo + rng.random((size, problem.dimension)) * (hi - lo)
+    close = np.clip(centre + rng.normal(0.0, 0.01, (size, problem.dimension)) * (hi - lo), lo, hi)
+    low = lo + rng.random((size, problem.dimension)) ** 4 * (hi - lo)
+    return {"random": random, "close": close, "low": low}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_ucav_populations_get_the_vectorised_lengths_and_the_same_costs_and_verdicts(spso_problem, seed, monkeypatch):
+    terrain = spso_problem.cost.terrain
+    assert isinstance(terrain, GridTerrain)
+    tolerance = spso_problem.cost.tolerance
+    populations = ucav_populations(spso_problem, seed)
+    walked = {kind: spso_problem.evaluate(X) for kind, X in populations.items()}
+    under = {}
+    for kind, X in populations.items():
+        W = spso_problem.polylines(X)
+        A, B = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+        under[kind] = terrain.under_length(A, B, 0.5, tolerance=tolerance)[0]
+        np.testing.assert_array_equal(under[kind], terrain.grid.reference_under_length(A, B, tolerance))
+    both = np.concatenate(list(under.values()))
+    assert (both > 0).sum() > 100 and (both == 0).sum() > 100
+
+    monkeypatch.setattr(type(terrain.grid), "under_length", type(terrain.grid).reference_under_length)
+    for kind, X in populations.items():
+        vectorised = spso_problem.evaluate(X)
+        np.testing.assert_array_equal(walked[kind].costs, vectorised.costs)
+        np.testing.assert_array_equal(walked[kind].ineq, vectorised.ineq)
