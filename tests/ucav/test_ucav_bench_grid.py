@@ -1,0 +1,49 @@
+"""``benchmarks/bench_grid.py``: its three costs (the vectorised one gives the compiled one's costs
+bit for bit) and a tiny run of its table (the figures themselves are timings, not checked here)."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def _bench():
+    if str(BENCHMARKS) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS))
+    spec = importlib.util.spec_from_file_location("bench_grid", BENCHMARKS / "bench_grid.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+bench = _bench()
+
+
+def test_the_vectorised_cost_is_the_compiled_one_on_its_own_cost_model():
+    costs = bench.problems()
+    grid, vectorised = costs["grid"], costs["vectorised"]
+    assert vectorised.cost is not grid.cost and type(vectorised.cost.terrain) is bench.VectorisedGridTerrain
+    assert type(grid.cost.terrain) is bench.GridTerrain
+    rng = np.random.default_rng(5)
+    X = grid.lower + rng.random((60, grid.dimension)) * (grid.upper - grid.lower)
+    D = grid.dimension // 2
+    X[30:, D:] = grid.upper[D:] - rng.random((30, D)) * 0.05 * (grid.upper[D:] - grid.lower[D:])   # high paths
+    a, b = grid.evaluate(X), vectorised.evaluate(X)
+    np.testing.assert_array_equal(a.costs, b.costs)
+    np.testing.assert_array_equal(a.ineq, b.ineq)
+    assert (a.ineq[:, 1] > 0).any() and (a.ineq[:, 1] == 0).any()      # under the terrain and clear
+
+
+def test_the_table_has_a_row_per_population(capsys, monkeypatch):
+    monkeypatch.setattr(bench, "CONVERGE_ITERATIONS", 2)
+    rows = bench.measure(size=4, rounds=1)
+    assert [r["population"] for r in rows] == ["random", "converged"]
+    for r in rows:
+        assert r["grid_over_eq1"] == r["grid_ms"] / r["eq1_ms"] and r["vectorised_over_grid"] > 0
+        assert r["grid_paths_per_s"] > 0
+    assert bench.main(["--quick", "--size", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("population 3, 3 rounds") and [l.split()[0] for l in lines[2:]] == ["random", "converged"]
