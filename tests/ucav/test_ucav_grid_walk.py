@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds, cell_coefficients
+from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
 from metaswarm_ucav.terrain.grid_kernel import segment_under_length
 from metaswarm_ucav.terrain.grid_walk import under_lengths
 
@@ -20,10 +20,9 @@ def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
     blocks = block_bounds(grid.heights, levels)
     H = grid.heights
     nearest = grid.interpolation == "nearest"
-    C = np.zeros((1, 6)) if nearest else cell_coefficients(H)
     tops = tuple(top for _, top, _ in blocks) or (np.zeros((1, 1)),)
     bottoms = tuple(bottom for _, _, bottom in blocks) or (np.zeros((1, 1)),)
-    return under_lengths(H, C, nearest, grid.max_height, *grid.origin, *grid.cell_size,
+    return under_lengths(H, nearest, grid.max_height, *grid.origin, *grid.cell_size,
                          np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), z_shift,
                          np.array(levels, dtype=np.int64), tops, bottoms)
 

@@ -60,10 +60,8 @@ class ElevationGrid:
         self.min_height = float(H.min())
         self.max_height = float(H.max())
         self._blocks = block_bounds(H)
-        self._coefficients = cell_coefficients(H) if interpolation == "bilinear" else None
-        self._walk_arguments = (
-            H, self._coefficients if self._coefficients is not None else np.zeros((1, 6)), interpolation == "nearest",
-            self.max_height, *self.origin, *self.cell_size)
+        self._coefficients: np.ndarray | None = None            # of the vectorised formulation, when first asked
+        self._walk_arguments = (H, interpolation == "nearest", self.max_height, *self.origin, *self.cell_size)
         self._walk_levels = (np.array([b for b, _, _ in self._blocks], dtype=np.int64),
                              tuple(top for _, top, _ in self._blocks), tuple(bottom for _, _, bottom in self._blocks))
 
@@ -105,6 +103,8 @@ class ElevationGrid:
         if z_shift:
             A = A + [0.0, 0.0, z_shift]
             B = B + [0.0, 0.0, z_shift]
+        if self._coefficients is None and self.interpolation == "bilinear":
+            self._coefficients = cell_coefficients(self.heights)
         return segment_under_length(self.heights, self.origin, self.cell_size, A, B, self.interpolation,
                                     self._blocks, self._coefficients)
 

@@ -16,7 +16,9 @@ the key ``index + s/2``, where ``index`` is the (sub-)segment's rank in its leve
 the ``u`` crossing first), and each level's lengths are added up separately and then in the
 order coarsest, …, cells.
 
-Compiled with numba on first use and cached on disk (``cache=True``).
+Compiled with numba on first use and cached on disk (``cache=True``), with numpy's error model
+(no test for a zero divisor: every division here has one that is not zero, as in the vectorised
+formulation, where a zero divisor's result is never used).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from numba import njit
 _U0, _V0, _Z0, _U1, _V1, _Z1, _LENGTH = range(7)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _crossing_range(u0, u1, first_line, last_line, step):
     """``(a, b, count)`` of the lines ``first_line + k·step``, ``k = a … b``, crossed by ``u0 → u1``
     (as :func:`.grid_kernel._crossings` computes them)."""
@@ -48,14 +50,14 @@ def _crossing_range(u0, u1, first_line, last_line, step):
     return a, b, count
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _crossing(u0, du, a, b, m, first_line, step):
     """Parameter ``s`` of the ``m``-th crossing in the direction of travel."""
     k = a + m if du > 0 else b - m
     return (first_line + k * step - u0) / du
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, starts, ends):
     """Pieces ``[starts[p], ends[p]]`` of the (sub-)segment of rank ``index``, split at the ``u``
     and ``v`` lines, in the order of :func:`.grid_kernel._pieces`; returns their number."""
@@ -92,7 +94,7 @@ def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, start
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _negative_measure(c2, c1, c0):
     """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` (:func:`.grid_kernel._negative_measure`)."""
     disc = c1 * c1 - 4.0 * c2 * c0
@@ -120,10 +122,12 @@ def _negative_measure(c2, c1, c0):
     return out
 
 
-@njit(cache=True, nogil=True)
-def _cell_share(H, C, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
+@njit(cache=True, nogil=True, error_model="numpy")
+def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
-    piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`)."""
+    piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
+    cell's form and its lowest and highest corner from its four heights, as
+    :func:`.grid_kernel.cell_coefficients` computes them)."""
     ny, nx = H.shape
     off = 0.5 if nearest else 0.0
     n = _pieces(u0, v0, u1, v1, off, nx - 1.0 - off, off, ny - 1.0 - off, 1.0, index, starts, ends)
@@ -172,7 +176,7 @@ def _cell_share(H, C, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
     return share
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _append(buffer, count, u0, v0, z0, u1, v1, z1, length):
     """``buffer`` with the sub-segment appended at row ``count`` (grown when full)."""
     if count == buffer.shape[0]:
@@ -189,13 +193,12 @@ def _append(buffer, count, u0, v0, z0, u1, v1, z1, length):
     return buffer
 
 
-@njit(cache=True, nogil=True)
-def under_lengths(H, C, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A, B, z_shift,
+@njit(cache=True, nogil=True, error_model="numpy")
+def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A, B, z_shift,
                   block_sizes, tops, bottoms):
     """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``, map coordinates, altitudes raised
     by ``z_shift`` when it is not 0) strictly below the grid terrain ``H``: NaN for a segment with a
-    non-finite coordinate. ``C``: :func:`.grid_kernel.cell_coefficients` of ``H`` (bilinear; any
-    ``(1, 6)`` array for ``nearest``); ``top_height``: the highest node; ``tops[L]``,
+    non-finite coordinate. ``top_height``: the highest node; ``tops[L]``,
     ``bottoms[L]``: block maxima and minima of blocks of ``block_sizes[L]`` cells
     (:func:`.grid_kernel.block_bounds`), coarsest first (``block_sizes`` may be empty).
 
@@ -277,7 +280,7 @@ def under_lengths(H, C, nearest, top_height, origin_x, origin_y, cell_x, cell_y,
             count = handed
         fine = 0.0
         for r in range(count):
-            share = _cell_share(H, C, nearest, current[r, _U0], current[r, _V0], current[r, _Z0],
+            share = _cell_share(H, nearest, current[r, _U0], current[r, _V0], current[r, _Z0],
                                 current[r, _U1], current[r, _V1], current[r, _Z1], float(ranks[levels]),
                                 starts, ends)
             ranks[levels] += 1
