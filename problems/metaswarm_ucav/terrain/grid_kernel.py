@@ -1,5 +1,9 @@
 """The exact length of straight segments under a gridded terrain, vectorised over all segments.
 
+This is the method and its numpy formulation, kept as the reference: :class:`.grid.ElevationGrid`
+computes the same lengths, bit for bit, by the compiled walk of :mod:`.grid_walk`, one segment at
+a time (``ElevationGrid.reference_under_length`` calls :func:`segment_under_length`).
+
 **Exact length under the terrain.** On a straight segment ``A + s·(B − A)``, ``s ∈ [0, 1]``, both
 local cell coordinates are linear in ``s`` and the altitude is linear in ``s``, so inside one
 cell the clearance ``g(s) = z(s) − h(s)`` is a polynomial of degree two (bilinear: the ``f_x f_y``
