@@ -18,9 +18,9 @@ Subpackages, and what may import what:
 
 - :mod:`.terrain` (the terrains): ``interface`` (:class:`~.terrain.Terrain`, what a terrain must
   provide), ``certified`` (the certified clearance of U12: pieces proven clear or a point below
-  found), ``sine`` and ``sine_kernel`` (Eq. 1 and its compiled pass), ``grid``, ``grid_io`` and
-  ``grid_kernel`` (the gridded terrain: its types, its GeoTIFF/``.npy``/``.npz`` readers, its
-  exact length under the terrain). The terrain imports nothing of the rest of this package:
+  found), ``sine`` and ``sine_kernel`` (Eq. 1 and its compiled pass), ``grid``, ``grid_io``,
+  ``grid_walk`` and ``grid_kernel`` (the gridded terrain: its types, its GeoTIFF/``.npy``/``.npz``
+  readers, the compiled exact length under the terrain and its vectorised reference). The terrain imports nothing of the rest of this package:
   neither the problem (scenario, cost, problem) nor the output.
 - The problem, flat in this package: ``scenario`` (the scenario file, U1–U13), ``cost`` (Eq. 2
   vectorised, with ``inside_kernel``, the compiled exact ``L_inside``), ``problem`` (the decision

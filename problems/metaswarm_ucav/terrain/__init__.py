@@ -11,8 +11,12 @@ Modules (each imports only those above it in this list, and nothing of the rest 
 - :mod:`.sine_kernel`: the compiled (numba) single pass of the certified clearance on Eq. (1).
 - :mod:`.sine`: :class:`SineTerrain`, the terrain of Eq. (1), with :func:`height` (double
   precision), :func:`height_f32` and :func:`fast_error_bound` (single precision and its bound).
-- :mod:`.grid_kernel`: the exact length of segments under a gridded terrain
-  (:func:`segment_under_length`) and the grid's interpolation (:func:`grid_height`).
+- :mod:`.grid_walk`: the compiled (numba) exact length of segments under a gridded terrain, one
+  walk of each segment through the block levels and cells for a whole batch; what
+  :meth:`ElevationGrid.under_length` runs.
+- :mod:`.grid_kernel`: the grid's interpolation (:func:`grid_height`), its block bounds and the
+  vectorised formulation of the exact length under it (:func:`segment_under_length`), the
+  reference the compiled walk is tested against bit for bit.
 - :mod:`.grid`: :class:`ElevationGrid` (heights, origin, cell size, interpolation) and
   :class:`GridTerrain` (a grid as a :class:`Terrain`).
 - :mod:`.grid_io`: reading grids from GeoTIFF, ``.npy`` and ``.npz`` files (:func:`read_heights`,
