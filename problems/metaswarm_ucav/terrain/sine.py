@@ -145,8 +145,7 @@ class SineTerrain(Terrain):
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        kernel = _sine_kernel()
-        segment_pieces, under_lengths = kernel.segment_pieces, kernel.under_lengths
+        segment_pieces = _sine_kernel().segment_pieces
         starts = np.ascontiguousarray(starts, dtype=float)
         if vectors is None:
             D = ends - starts
@@ -155,22 +154,55 @@ class SineTerrain(Terrain):
         no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
-        blocks = sample_blocks(counts)
-        clearance = self._blocks_clearance
-        if type(self).sample_clearance is not SineTerrain.sample_clearance:  # a subclass's own sampling
-            def clearance(starts, steps, counts, _blocks):
-                return self.sample_clearance(starts, steps, counts)
+        stride = COARSE_STRIDE if self._coarse_applies(counts.shape[0]) else 1
+        blocks = sample_blocks(counts, SAMPLE_BLOCK * stride)
+        D = vectors[0]
+        args = (float(tolerance), float(self.curvature_bound), self.a, self.b, stride)
         if len(blocks) == 1:  # the common case, without slicing every argument
-            fast, error = clearance(starts, steps, counts, blocks)
-            return under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start, exclude_end,
-                                 float(tolerance), float(self.curvature_bound), self.a, self.b), None
+            return self._block_under(starts, steps, counts, pieces, D, exclude_start, exclude_end, *args), None
         under = np.empty(counts.size)
         for lo, hi in blocks:  # the result of a segment does not depend on its block's error
-            fast, error = clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi], [(0, hi - lo)])
-            under[lo:hi] = under_lengths(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, float(error),
-                                         exclude_start[lo:hi], exclude_end[lo:hi], float(tolerance),
-                                         float(self.curvature_bound), self.a, self.b)
+            under[lo:hi] = self._block_under(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], D[lo:hi],
+                                             exclude_start[lo:hi], exclude_end[lo:hi], *args)
         return under, None
+
+    def _coarse_applies(self, segments: int) -> bool:
+        """Whether the compiled ``under_length`` of ``segments`` segments runs coarse to fine: with
+        :data:`COARSE_STRIDE` above 1, at least :data:`COARSE_MIN_SEGMENTS` segments, and this
+        class's own sampling and curvature bounds (which the coarse pass assumes)."""
+        return (COARSE_STRIDE > 1 and segments >= COARSE_MIN_SEGMENTS
+                and type(self).sample_clearance is SineTerrain.sample_clearance
+                and type(self).segment_curvature_bounds is SineTerrain.segment_curvature_bounds)
+
+    def _block_under(self, starts, steps, counts, pieces, D, exclude_start, exclude_end, tolerance, curvature, a, b,
+                     stride):
+        """``L_under`` of the segments of one block of :meth:`under_length`, without its error bound:
+        coarse to fine with ``stride > 1`` (:func:`.sine_kernel.coarse_intervals`, then
+        :func:`.sine_kernel.coarse_under_lengths` over the intervals left undecided), else the plain
+        pass over every piece (:func:`.sine_kernel.under_lengths`); the two give the same bits."""
+        kernel = _sine_kernel()
+        if stride > 1:
+            x, y, z, part = kernel.coarse_points32(starts, steps, counts, stride)
+            reach = part.tolist()
+            if reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH:
+                z -= height_f32(x, y, self.a, self.b)
+                error = fast_error_bound(*reach, self.a, self.b)
+                below, runs, x, y, fine = kernel.coarse_intervals(starts, steps, counts, D, z, error, exclude_start,
+                                                                  exclude_end, tolerance, curvature, a, b, stride)
+                fine -= height_f32(x, y, self.a, self.b)
+                return kernel.coarse_under_lengths(starts, steps, counts, pieces, below, runs, fine, error,
+                                                   exclude_start, exclude_end, tolerance, curvature, a, b)
+            blocks = sample_blocks(counts)                  # far out: double precision, block by block
+            if len(blocks) > 1:
+                return np.concatenate([self._block_under(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi],
+                                                         D[lo:hi], exclude_start[lo:hi], exclude_end[lo:hi],
+                                                         tolerance, curvature, a, b, 1) for lo, hi in blocks])
+        if type(self).sample_clearance is not SineTerrain.sample_clearance:
+            fast, error = self.sample_clearance(starts, steps, counts)   # a subclass's own sampling
+        else:
+            fast, error = self._blocks_clearance(starts, steps, counts, [(0, counts.shape[0])])
+        return kernel.under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start, exclude_end,
+                                    tolerance, curvature, a, b)
 
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
@@ -247,6 +279,12 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
         lo = hi
     return blocks
 
+
+#: Stride of the coarse samples of the compiled ``under_length`` (every ``COARSE_STRIDE``-th sample of a
+#: segment and its last one decide the intervals between them when they can; 1: the plain pass).
+COARSE_STRIDE = 8
+#: Fewer segments than this in a call: the plain pass (the coarse one's extra calls cost more than it saves).
+COARSE_MIN_SEGMENTS = 0
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6
