@@ -1,0 +1,264 @@
+"""The coarse-to-fine ``L_under`` of the terrain of Eq. (1) (``SineTerrain.under_length`` without
+the error bound, ``sine.COARSE_STRIDE > 1``) against the plain pass over every piece (stride 1):
+the same lengths and the same costs bit for bit, on segments built near, above, below and across
+the terrain, grazing it at the tolerance, long and short, through the cone point ``r = 0``, with
+excluded ends, and on random and converged UCAV populations; and the coarse decisions themselves
+(intervals certified clear or below) checked against exact clearances."""
+
+import math
+from contextlib import contextmanager
+from unittest import mock
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import metaswarm as ms
+import metaswarm_ucav.terrain.sine as sine
+from metaswarm_ucav.cost import cost_model
+from metaswarm_ucav.scenario import bundled_scenario
+from metaswarm_ucav.terrain import Terrain
+from metaswarm_ucav.terrain import sine_kernel as kernel
+from metaswarm_ucav.terrain.sine import SineTerrain, fast_error_bound, height, height_f32
+
+from test_ucav_certified import crest_path
+
+CASE1 = bundled_scenario("case1")
+MODEL = cost_model(CASE1)
+TERRAIN = SineTerrain()
+TOL = 1e-9
+STRIDES = (2, 3, 4, 8, 16)
+
+
+@contextmanager
+def stride(k: int, min_segments: int = 0):
+    """The compiled ``under_length`` with coarse stride ``k`` (1: the plain pass) from any batch size."""
+    with mock.patch.object(sine, "COARSE_STRIDE", k), mock.patch.object(sine, "COARSE_MIN_SEGMENTS", min_segments):
+        yield
+
+
+def under(starts, ends, step, exclude_start, exclude_end, k):
+    with stride(k):
+        out, error = TERRAIN.under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
+                                          tolerance=TOL, with_error=False)
+    assert error is None
+    return out
+
+
+# an end's height relative to the terrain: far, near, at the tolerance, on it
+offsets = st.one_of(
+    st.floats(-4.0, 4.0),
+    st.floats(-1e-3, 1e-3),
+    st.sampled_from([0.0, TOL, -TOL, 0.5 * TOL, -0.5 * TOL, 2 * TOL, -2 * TOL, 1e-6, -1e-6]),
+)
+lengths = st.one_of(st.floats(1e-3, 1.0), st.floats(1.0, 20.0), st.floats(20.0, 150.0))
+origins = st.one_of(st.tuples(st.floats(-5, 110), st.floats(-5, 110)),
+                    st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)))     # near the cone point
+
+
+@st.composite
+def segments(draw):
+    """Segments from ``(x, y)`` along an angle, each end ``offset`` above the terrain (below if
+    negative); some through the cone point ``r = 0`` exactly, some vertical."""
+    count = draw(st.integers(1, 12))
+    starts, ends = np.empty((count, 3)), np.empty((count, 3))
+    for j in range(count):
+        x, y = draw(origins)
+        angle, length = draw(st.floats(0, 2 * math.pi)), draw(lengths)
+        kind = draw(st.sampled_from(["any", "any", "cone", "vertical"]))
+        if kind == "cone":                              # the horizontal line passes through the origin
+            x, y = -0.5 * length * math.cos(angle), -0.5 * length * math.sin(angle)
+        ex, ey = (x, y) if kind == "vertical" else (x + length * math.cos(angle), y + length * math.sin(angle))
+        z0 = float(height(x, y)) + draw(offsets)
+        z1 = (z0 + draw(st.floats(-3, 3))) if kind == "vertical" else float(height(ex, ey)) + draw(offsets)
+        starts[j], ends[j] = (x, y, z0), (ex, ey, z1)
+    exclude_start = np.array(draw(st.lists(st.booleans(), min_size=count, max_size=count)))
+    exclude_end = np.array(draw(st.lists(st.booleans(), min_size=count, max_size=count)))
+    return starts, ends, exclude_start, exclude_end
+
+
+@settings(max_examples=150)
+@given(batch=segments(), step=st.sampled_from([0.5, 0.1, 0.37, 2.0]), k=st.sampled_from(STRIDES))
+def test_coarse_to_fine_gives_the_plain_pass_bits_on_any_segments(batch, step, k):
+    starts, ends, exclude_start, exclude_end = batch
+    plain = under(starts, ends, step, exclude_start, exclude_end, 1)
+    coarse = under(starts, ends, step, exclude_start, exclude_end, k)
+    assert np.array_equal(coarse, plain), (coarse, plain)
+    general, _ = Terrain.under_length(TERRAIN, starts, ends, step, exclude_start=exclude_start,
+                                      exclude_end=exclude_end, tolerance=TOL, with_error=False)
+    assert np.array_equal(coarse, general)
+
+
+def ucav_populations(n: int = 150, seed: int = 3):
+    """A random population of ``ucav-case1`` (uniform in the bounds) and a converged one (1 % normal
+    offsets around the best path of a short PSO run), as polylines."""
+    problem = ms.get_registry().make_problem("ucav-case1")
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.lower, problem.upper
+    good = ms.minimize(problem, "pso", iterations=40, seed=seed, population_size=30).best_x
+    random = lo + rng.random((n, problem.dimension)) * (hi - lo)
+    converged = np.clip(good + rng.normal(0.0, 0.01, (n, problem.dimension)) * (hi - lo), lo, hi)
+    return problem, {"random": problem.polylines(random), "converged": problem.polylines(converged)}
+
+
+@pytest.fixture(scope="module")
+def populations():
+    return ucav_populations()
+
+
+@pytest.mark.parametrize("kind", ["random", "converged"])
+@pytest.mark.parametrize("k", [4, 8, 16])
+def test_ucav_populations_get_the_same_costs_and_lengths_bit_for_bit(populations, kind, k):
+    problem, pops = populations
+    W = pops[kind]
+    for step in (problem.sample_step, 0.1):
+        with stride(1):
+            plain_total, plain_under = MODEL.total(W, step), MODEL._under(W, step, False)[0]
+        with stride(k):
+            coarse_total, coarse_under = MODEL.total(W, step), MODEL._under(W, step, False)[0]
+        assert np.array_equal(coarse_total, plain_total)
+        assert np.array_equal(coarse_under, plain_under)
+        assert np.array_equal(coarse_total, MODEL.terms(W, step).total)   # the general method's terms
+    assert (plain_under > 0).any()
+    if kind == "converged":                                             # both verdicts occur
+        assert (plain_under == 0).any()
+
+
+@pytest.mark.parametrize("kind", ["random", "converged"])
+def test_the_default_settings_give_the_plain_bits_at_every_batch_size(populations, kind):
+    """The shipped stride and batch-size threshold, on batches of 1 … 150 paths and in small sample
+    blocks: the plain pass's bits."""
+    problem, pops = populations
+    W = pops[kind]
+    for n in (1, 2, 7, 20, 150):
+        with stride(1):
+            plain = MODEL.total(W[:n], problem.sample_step)
+        assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
+        with mock.patch.object(sine, "SAMPLE_BLOCK", 97):
+            assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
+
+
+crest_legs = st.tuples(st.floats(5, 95), st.floats(5, 105), st.floats(0, 2 * math.pi), st.floats(4, 25))
+
+
+@settings(max_examples=25)
+@given(spec=crest_legs, depth=st.sampled_from([1e-10, 5e-10, 1e-9, 2e-9, 1e-8, 1e-6, 1e-3]),
+       sign=st.sampled_from([-1.0, 1.0]), k=st.sampled_from(STRIDES))
+def test_paths_grazing_a_crest_at_the_tolerance_get_the_same_bits(spec, depth, sign, k):
+    x, y, angle, length = spec
+    A = np.array([x, y])
+    B = A + length * np.array([math.cos(angle), math.sin(angle)])
+    W = crest_path(CASE1, A, B, sign * depth)[0][None]
+    for step in (0.5, 0.1):
+        with stride(1):
+            plain = MODEL.total(W, step), MODEL._under(W, step, False)[0]
+        with stride(k):
+            coarse = MODEL.total(W, step), MODEL._under(W, step, False)[0]
+        assert np.array_equal(coarse[0], plain[0]) and np.array_equal(coarse[1], plain[1])
+
+
+def test_an_excluded_end_is_never_inside_an_interval_decided_below():
+    """A segment deep below the terrain: with its start (or end) excluded, the piece at that end is
+    a crossing piece, not one with both ends below; the coarse pass must leave it to the fine one."""
+    starts = np.array([[30.0, 40.0, float(height(30.0, 40.0)) - 3.0]] * 4)
+    ends = np.array([[45.0, 52.0, float(height(45.0, 52.0)) - 3.0]] * 4)
+    exclude_start = np.array([False, True, False, True])
+    exclude_end = np.array([False, False, True, True])
+    plain = under(starts, ends, 0.5, exclude_start, exclude_end, 1)
+    for k in STRIDES:
+        assert np.array_equal(under(starts, ends, 0.5, exclude_start, exclude_end, k), plain)
+    L = float(np.linalg.norm(ends[0] - starts[0]))
+    assert plain == pytest.approx(L, rel=1e-12)                   # all of it below (an excluded end counts 0)
+    _, counts, below, _, _, _ = decide(starts, ends, 0.5, 8, exclude_start, exclude_end)
+    assert below[0] == counts[0]
+    n = int(counts[0])
+    last = n - 8 * ((n - 1) // 8)                                   # pieces of the last interval
+    assert (below[1], below[2], below[3]) == (n - 8, n - last, n - 8 - last)
+
+
+def decide(starts, ends, step, k, exclude_start=None, exclude_end=None):
+    """The coarse pass on one batch: ``(steps, counts, below, runs, fine x, y)``."""
+    D = ends - starts
+    steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
+    x, y, z, reach = kernel.coarse_points32(starts, steps, counts, k)
+    error = fast_error_bound(*reach.tolist(), TERRAIN.a, TERRAIN.b)
+    z -= height_f32(x, y, TERRAIN.a, TERRAIN.b)
+    no = np.zeros(counts.size, dtype=bool)
+    below, runs, fx, fy, _ = kernel.coarse_intervals(
+        starts, steps, counts, D, z, error, no if exclude_start is None else exclude_start,
+        no if exclude_end is None else exclude_end, TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b, k)
+    return steps, counts, below, runs, fx, fy
+
+
+@pytest.mark.parametrize("kind", ["random", "converged"])
+def test_coarse_decisions_hold_on_the_exact_clearance_and_the_runs_are_the_fine_samples(populations, kind):
+    """Every sample of an interval decided below is more than the tolerance below the terrain, every
+    sample of one decided clear is above it (exact double-precision clearances at all fine samples);
+    the runs are the undecided intervals, in order, and their float32 samples are those of the plain
+    sampling; and the coarse pass decides most pieces (it saves work on both populations)."""
+    _, pops = populations
+    W = pops[kind]
+    starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
+    k = 8
+    steps, counts, below, runs, fx, fy = decide(starts, ends, 0.5, k)
+    px, py, _, _ = kernel.sample_points32(starts, steps, counts)
+    first = np.concatenate([[0], np.cumsum(counts + 1)])
+    by_segment = {}
+    for j, lo, hi, offset in runs.tolist():
+        by_segment.setdefault(j, []).append((lo, hi, offset))
+    undecided_pieces = 0
+    for j in range(counts.size):
+        n = int(counts[j])
+        i = np.arange(n + 1)
+        g = (starts[j, 2] + i * steps[j, 2]) - height(starts[j, 0] + i * steps[j, 0], starts[j, 1] + i * steps[j, 1])
+        in_run = np.zeros(n, dtype=bool)
+        previous_hi = -1
+        for lo, hi, offset in by_segment.get(j, []):
+            assert lo % k == 0 and (hi % k == 0 or hi == n) and lo < hi and lo > previous_hi
+            previous_hi = hi
+            in_run[lo:hi] = True
+            assert np.array_equal(fx[offset:offset + hi - lo + 1], px[first[j] + lo:first[j] + hi + 1])
+            assert np.array_equal(fy[offset:offset + hi - lo + 1], py[first[j] + lo:first[j] + hi + 1])
+        undecided_pieces += int(in_run.sum())
+        decided = ~in_run
+        # a decided piece has both ends decided the same way: surely below or surely clear
+        ends_below = (g[:-1] < -TOL) & (g[1:] < -TOL)
+        ends_clear = (g[:-1] > TOL) & (g[1:] > TOL)
+        assert np.all(ends_below[decided] | ends_clear[decided])
+        assert int(below[j]) == int((decided & ends_below).sum())
+    share = undecided_pieces / int(counts.sum())
+    assert share < 0.5, share
+    if kind == "random":
+        assert below.sum() > 0.2 * counts.sum()
+
+
+@settings(max_examples=60)
+@given(batch=segments(), step=st.sampled_from([0.5, 0.1]), k=st.sampled_from(STRIDES))
+def test_the_coarse_samples_are_the_fine_ones_at_their_indices(batch, step, k):
+    starts, ends, _, _ = batch
+    D = ends - starts
+    steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
+    cx, cy, cz, creach = kernel.coarse_points32(starts, steps, counts, k)
+    px, py, pz, preach = kernel.sample_points32(starts, steps, counts)
+    first = np.concatenate([[0], np.cumsum(counts + 1)])
+    picks = np.concatenate([first[j] + np.unique(np.append(np.arange(0, counts[j] + 1, k), counts[j]))
+                            for j in range(counts.size)])
+    assert np.array_equal(cx, px[picks]) and np.array_equal(cy, py[picks]) and np.array_equal(cz, pz[picks])
+    assert np.array_equal(creach, preach)
+
+
+def test_upper_curvature_is_that_of_the_terrain_interface():
+    rng = np.random.default_rng(5)
+    starts = rng.uniform(-20, 110, (200, 3))
+    ends = rng.uniform(-20, 110, (200, 3))
+    ends[:20, :2] = starts[:20, :2]                                    # vertical segments
+    ends[20:30, :2] = -starts[20:30, :2]                               # through the origin
+    starts[30:35, :2] = 0.0
+    ends[30:35, :2] = 0.0                                              # on the cone point
+    _, upper = TERRAIN.segment_curvature_bounds(starts, ends)
+    D = ends - starts
+    mine = np.array([kernel._upper_curvature(starts[j, 0], starts[j, 1], D[j, 0], D[j, 1], TERRAIN.a, TERRAIN.b)
+                     for j in range(200)])
+    assert np.array_equal(mine, upper)
+    assert np.isinf(mine[30:35]).all()
