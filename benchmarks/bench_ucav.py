@@ -35,10 +35,12 @@ converged population the samples hardly grow with ``D`` while the segments do, s
 shows the per-segment work (zone intersections, connections, segment set-up); it has no target.
 ``--waypoints-only`` runs this part alone.
 
-``--against TREE`` measures the fixed cost per call side by side with another checkout of the
-project (e.g. ``git worktree add /tmp/base main``): alternated processes of ``--fixed-only`` in
-each tree (``--runs`` of each, default 6), the median of the per-pair ratios, and a check that
-both trees give the same costs bit for bit.
+``--against TREE`` measures side by side with another checkout of the project (e.g. ``git
+worktree add /tmp/base main``): alternated processes of ``--fixed-only`` and of
+``--throughput-only`` in each tree (``--runs`` of each, default 6), the median of the per-pair
+ratios of the fixed cost per call and of the paths/s (``UcavProblem.total``, CPU time) on random
+and converged populations of :data:`THROUGHPUT_SIZES` paths, and a check that both trees give
+the same costs bit for bit (a digest of every cost array).
 
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
@@ -48,6 +50,7 @@ Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
@@ -74,6 +77,7 @@ TARGET_VS_SAMPLED = 1.1
 TARGET_SMALL_SPEEDUP = 2.0
 TARGET_FIXED_US = 100.0
 FIT_SIZES = (1, 2, 5, 10, 20, 50, 100, 150)
+THROUGHPUT_SIZES = (10, 150, 1000)
 TARGET_PER_SAMPLE_GROWTH = 1.2
 WAYPOINT_COUNTS = (10, 20, 40, 80)
 
@@ -248,10 +252,30 @@ def fixed_costs(rounds: int) -> dict[str, float]:
     return out
 
 
-def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
-    """``--fixed-only`` on this tree's package and on that of ``other`` (another checkout, put first
-    on the path), alternated processes (``runs`` each): the median of the per-pair ratios
-    this / other of the fixed cost per call."""
+def throughputs(rounds: int) -> dict[str, float | str]:
+    """Paths per CPU second of ``UcavProblem.total`` on the random and converged populations of
+    ``ucav-case1`` at each size of :data:`THROUGHPUT_SIZES` (the median of ``rounds`` interleaved
+    timings), and a digest of the costs of each (equal in two trees that compute the same bits)."""
+    problem = ms.get_registry().make_problem("ucav-case1")
+    pops, _ = populations(problem, max(THROUGHPUT_SIZES))
+    cases = {(label, n): pops[label][:n] for label in pops for n in THROUGHPUT_SIZES}
+    out: dict[str, float | str] = {}
+    per = {case: [] for case in cases}
+    for (label, n), X in cases.items():
+        out[f"{label} {n} digest"] = hashlib.sha256(problem.total(X).tobytes()).hexdigest()
+    for r in range(rounds):
+        for case in (list(cases) if r % 2 == 0 else list(cases)[::-1]):
+            X = cases[case]
+            reps = max(2, 1500 // case[1])
+            per[case].append(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / reps)
+    for (label, n), times in per.items():
+        out[f"{label} {n}"] = n / statistics.median(times)
+    return out
+
+
+def _alternated(other: Path, runs: int, mode: str, rounds: int) -> tuple[list[dict], list[dict]]:
+    """``runs`` processes of this benchmark with ``mode`` on this tree's package and on that of
+    ``other`` (put first on the path), alternated: their JSON results, this tree's and the other's."""
     here = Path(__file__).resolve().parent.parent
     results: dict[str, list[dict]] = {"this": [], "other": []}
     for r in range(runs):
@@ -259,19 +283,40 @@ def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
             root = here if label == "this" else other.resolve()
             env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
             # this benchmark's code times the other tree's package (first on the path)
-            done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--fixed-only", "--rounds", str(rounds)],
+            done = subprocess.run([sys.executable, str(Path(__file__).resolve()), mode, "--rounds", str(rounds)],
                                   capture_output=True, text=True, cwd=root, env=env, check=True)
             results[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
+    return results["this"], results["other"]
+
+
+def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
+    """``--fixed-only`` and ``--throughput-only`` on this tree's package and on that of ``other``
+    (another checkout), alternated processes (``runs`` of each per tree): the medians of the
+    per-pair ratios this / other of the fixed cost per call and of the paths/s."""
+    here = Path(__file__).resolve().parent.parent
+    this, that = _alternated(other, runs, "--fixed-only", rounds)
     print(f"fixed cost per call (µs), {runs} alternated runs of each tree, {rounds} rounds per run; "
           f"this tree: {here}, other: {other}")
     same = True
     for pop in ("converged", "random"):
-        a = [x[pop] for x in results["this"]]
-        b = [x[pop] for x in results["other"]]
+        a = [x[pop] for x in this]
+        b = [x[pop] for x in that]
         ratios = [x / y for x, y in zip(a, b)]
-        same &= all(x[f"{pop} checksum"] == y[f"{pop} checksum"] for x, y in zip(results["this"], results["other"]))
+        same &= all(x[f"{pop} checksum"] == y[f"{pop} checksum"] for x, y in zip(this, that))
         print(f"{pop:<10} this {statistics.median(a):7.1f}  other {statistics.median(b):7.1f}  "
               f"this / other {statistics.median(ratios):.2f}× (per run {min(ratios):.2f}–{max(ratios):.2f}×)")
+    this, that = _alternated(other, runs, "--throughput-only", max(3, rounds // 2))
+    print(f"\npaths/s of UcavProblem.total (CPU time), {runs} alternated runs of each tree, "
+          f"{max(3, rounds // 2)} rounds per run\n")
+    print(f"{'population':<11} {'paths':>6} {'this':>10} {'other':>10} {'this / other':>13} {'per run':>13}")
+    for pop in ("random", "converged"):
+        for n in THROUGHPUT_SIZES:
+            a = [x[f"{pop} {n}"] for x in this]
+            b = [x[f"{pop} {n}"] for x in that]
+            ratios = [x / y for x, y in zip(a, b)]
+            same &= all(x[f"{pop} {n} digest"] == y[f"{pop} {n} digest"] for x, y in zip(this, that))
+            print(f"{pop:<11} {n:>6} {statistics.median(a):>10,.0f} {statistics.median(b):>10,.0f} "
+                  f"{statistics.median(ratios):>12.2f}× {min(ratios):>6.2f}–{max(ratios):.2f}×")
     print("the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS")
     return 0 if same else 1
 
@@ -353,14 +398,18 @@ def main(argv=None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="also write the waypoint-growth figures to this file")
     parser.add_argument("--fixed-only", action="store_true",
                         help="only the fixed cost per call (µs) on a converged and a random population, as JSON")
+    parser.add_argument("--throughput-only", action="store_true",
+                        help="only the paths/s at Np = 10, 150, 1000 (random, converged) and digests of the costs, as JSON")
     parser.add_argument("--against", type=Path, default=None, metavar="TREE",
-                        help="the fixed cost per call side by side with another checkout TREE (alternated processes)")
+                        help="the fixed cost per call and the paths/s side by side with another checkout TREE "
+                             "(alternated processes)")
     parser.add_argument("--runs", type=int, default=6, help="processes per tree with --against (default 6)")
     args = parser.parse_args(argv)
     if args.against is not None:
         return fixed_side_by_side(args.against, args.runs, max(5, args.rounds or 8))
-    if args.fixed_only:
-        text = json.dumps(fixed_costs(max(5, args.rounds or 8)))
+    if args.fixed_only or args.throughput_only:
+        text = json.dumps(fixed_costs(max(5, args.rounds or 8)) if args.fixed_only
+                          else throughputs(max(3, args.rounds or 5)))
         if args.json:
             args.json.write_text(text)
         else:

@@ -155,7 +155,7 @@ class SineTerrain(Terrain):
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
         stride = COARSE_STRIDE if self._coarse_applies(counts.shape[0]) else 1
-        blocks = sample_blocks(counts, SAMPLE_BLOCK * stride)
+        blocks = sample_blocks(counts, SAMPLE_BLOCK * (COARSE_BLOCKS if stride > 1 else 1))
         D = vectors[0]
         args = (float(tolerance), float(self.curvature_bound), self.a, self.b, stride)
         if len(blocks) == 1:  # the common case, without slicing every argument
@@ -282,9 +282,11 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
 
 #: Stride of the coarse samples of the compiled ``under_length`` (every ``COARSE_STRIDE``-th sample of a
 #: segment and its last one decide the intervals between them when they can; 1: the plain pass).
-COARSE_STRIDE = 8
+COARSE_STRIDE = 4
 #: Fewer segments than this in a call: the plain pass (the coarse one's extra calls cost more than it saves).
-COARSE_MIN_SEGMENTS = 0
+COARSE_MIN_SEGMENTS = 120
+#: Blocks of the coarse pass: this many times :data:`SAMPLE_BLOCK` samples (its arrays hold a fraction of them).
+COARSE_BLOCKS = 4
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6
