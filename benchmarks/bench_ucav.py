@@ -234,8 +234,8 @@ def small_batches(problem, sampled, converged, rounds: int):
 def fixed_costs(rounds: int) -> dict[str, float]:
     """The fixed cost of one ``CostModel.total`` call (µs, the intercept of the fastest of
     ``rounds`` timings of each batch size of :data:`FIT_SIZES`, against the size) on a converged
-    and a random population of ``ucav-case1``, and a checksum of their costs (equal in two trees
-    that compute the same costs)."""
+    and a random population of ``ucav-case1``, those fastest timings (µs per call, ``"<population>
+    <size> µs"``), and a checksum of their costs (equal in two trees that compute the same costs)."""
     problem = ms.get_registry().make_problem("ucav-case1")
     pops, _ = populations(problem, max(FIT_SIZES))
     step, out = problem.sample_step, {}
@@ -249,6 +249,7 @@ def fixed_costs(rounds: int) -> dict[str, float]:
                 per[n].append(time_once(lambda: [problem.cost.total(W, step) for _ in range(reps)])[0] / reps)
         fastest = [min(per[n]) for n in FIT_SIZES]
         out[label] = 1e6 * float(np.polyfit(np.array(FIT_SIZES, dtype=float), fastest, 1)[1])
+        out.update({f"{label} {n} µs": 1e6 * t for n, t in zip(FIT_SIZES, fastest)})
     return out
 
 
@@ -305,6 +306,15 @@ def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
         same &= all(x[f"{pop} checksum"] == y[f"{pop} checksum"] for x, y in zip(this, that))
         print(f"{pop:<10} this {statistics.median(a):7.1f}  other {statistics.median(b):7.1f}  "
               f"this / other {statistics.median(ratios):.2f}× (per run {min(ratios):.2f}–{max(ratios):.2f}×)")
+    # the intercept assumes a straight line; the time per call at each size shows where it bends
+    print(f"\nCPU µs per call (fastest of the rounds), median over the runs; this / other\n")
+    print(f"{'population':<11} " + " ".join(f"{n:>11}" for n in FIT_SIZES))
+    for pop in ("converged", "random"):
+        cells = []
+        for n in FIT_SIZES:
+            ratios = [x[f"{pop} {n} µs"] / y[f"{pop} {n} µs"] for x, y in zip(this, that)]
+            cells.append(f"{statistics.median(x[f'{pop} {n} µs'] for x in this):>5.0f} {statistics.median(ratios):>4.2f}×")
+        print(f"{pop:<11} " + " ".join(f"{c:>11}" for c in cells))
     this, that = _alternated(other, runs, "--throughput-only", max(3, rounds // 2))
     print(f"\npaths/s of UcavProblem.total (CPU time), {runs} alternated runs of each tree, "
           f"{max(3, rounds // 2)} rounds per run\n")

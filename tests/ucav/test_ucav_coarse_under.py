@@ -233,6 +233,20 @@ def test_coarse_decisions_hold_on_the_exact_clearance_and_the_runs_are_the_fine_
         assert below.sum() > 0.2 * counts.sum()
 
 
+@pytest.mark.parametrize("kind", ["random", "converged"])
+def test_the_shipped_stride_evaluates_about_a_third_of_the_samples(populations, kind):
+    """``docs/ucav.md`` (Performance, *Coarse to fine*): at ``COARSE_STRIDE`` the coarse samples
+    and those of the undecided intervals are at most 0.4× of all the samples, on both populations."""
+    _, pops = populations
+    W = pops[kind]
+    starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
+    k = sine.COARSE_STRIDE
+    _, counts, _, _, fine_x, _ = decide(starts, ends, 0.5, k)
+    coarse = int(((counts + k - 1) // k + 1).sum())
+    share = (coarse + fine_x.size) / int((counts + 1).sum())
+    assert 0.2 < share < 0.4, share
+
+
 @settings(max_examples=60)
 @given(batch=segments(), step=st.sampled_from([0.5, 0.1]), k=st.sampled_from(STRIDES))
 def test_the_coarse_samples_are_the_fine_ones_at_their_indices(batch, step, k):

@@ -417,27 +417,35 @@ def coarse_intervals(starts, steps, counts, vectors, coarse, error, exclude_star
         n = counts[j]
         span = steps[j, 0] * steps[j, 0] + steps[j, 1] * steps[j, 1]
         root_dip = math.sqrt((0.5 * curvature) * span)
-        root_rise = math.sqrt((0.5 * _upper_curvature(starts[j, 0], starts[j, 1], vectors[j, 0], vectors[j, 1], a, b))
-                              * span)
+        root_rise = -1.0                              # computed when an interval first needs it
         lo = 0
         f1 = np.float64(coarse[c])
+        above1 = -1.0                                 # √lb of the interval's right end, if computed
+        under1 = -1.0                                 # √−ub of it, if computed
         previous = False                              # the interval before was undecided
         while lo < n:
             hi = min(lo + stride, n)
             f0 = f1
             f1 = np.float64(coarse[c + 1])
+            above0, under0 = above1, under1
+            above1 = under1 = -1.0
             p = hi - lo
             decided = False
             lb0, lb1 = f0 - wide, f1 - wide
             if lb0 >= 0.0 and lb1 >= 0.0:
-                decided = math.sqrt(lb0) + math.sqrt(lb1) >= root_dip * p
+                above1 = math.sqrt(lb1)
+                decided = (math.sqrt(lb0) if above0 < 0.0 else above0) + above1 >= root_dip * p
             else:
                 ub0, ub1 = f0 + wide, f1 + wide
                 if (ub0 < 0.0 and ub1 < 0.0 and not (lo == 0 and exclude_start[j])
-                        and not (hi == n and exclude_end[j])
-                        and math.sqrt(-ub0) + math.sqrt(-ub1) >= root_rise * p):
-                    below[j] += p
-                    decided = True
+                        and not (hi == n and exclude_end[j])):
+                    if root_rise < 0.0:
+                        rise = _upper_curvature(starts[j, 0], starts[j, 1], vectors[j, 0], vectors[j, 1], a, b)
+                        root_rise = math.sqrt((0.5 * rise) * span)
+                    under1 = math.sqrt(-ub1)
+                    if (math.sqrt(-ub0) if under0 < 0.0 else under0) + under1 >= root_rise * p:
+                        below[j] += p
+                        decided = True
             if not decided:
                 undecided[c] = True
                 n_fine += p if previous else p + 1
