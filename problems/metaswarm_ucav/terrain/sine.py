@@ -286,7 +286,7 @@ COARSE_STRIDE = 4
 #: Fewer segments than this in a call: the plain pass (the coarse one's extra calls cost more than it saves).
 COARSE_MIN_SEGMENTS = 120
 #: Blocks of the coarse pass: this many times :data:`SAMPLE_BLOCK` samples (its arrays hold a fraction of them).
-COARSE_BLOCKS = 4
+COARSE_BLOCKS = 2
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6
