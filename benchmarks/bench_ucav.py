@@ -313,7 +313,8 @@ def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
         cells = []
         for n in FIT_SIZES:
             ratios = [x[f"{pop} {n} µs"] / y[f"{pop} {n} µs"] for x, y in zip(this, that)]
-            cells.append(f"{statistics.median(x[f'{pop} {n} µs'] for x in this):>5.0f} {statistics.median(ratios):>4.2f}×")
+            here_us = statistics.median(x[f"{pop} {n} µs"] for x in this)
+            cells.append(f"{here_us:>5.0f} {statistics.median(ratios):>4.2f}×")
         print(f"{pop:<11} " + " ".join(f"{c:>11}" for c in cells))
     this, that = _alternated(other, runs, "--throughput-only", max(3, rounds // 2))
     print(f"\npaths/s of UcavProblem.total (CPU time), {runs} alternated runs of each tree, "
@@ -409,7 +410,8 @@ def main(argv=None) -> int:
     parser.add_argument("--fixed-only", action="store_true",
                         help="only the fixed cost per call (µs) on a converged and a random population, as JSON")
     parser.add_argument("--throughput-only", action="store_true",
-                        help="only the paths/s at Np = 10, 150, 1000 (random, converged) and digests of the costs, as JSON")
+                        help="only the paths/s at Np = 10, 150, 1000 (random, converged) and digests of the "
+                             "costs, as JSON")
     parser.add_argument("--against", type=Path, default=None, metavar="TREE",
                         help="the fixed cost per call and the paths/s side by side with another checkout TREE "
                              "(alternated processes)")

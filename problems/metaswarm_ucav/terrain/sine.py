@@ -13,7 +13,10 @@ with ``r = sqrt(x² + y²)`` (U1). Two evaluations of it are provided:
 
 With the error bound, :meth:`SineTerrain.under_length` is the certified clearance of U12
 (:mod:`.certified`); without it (the search's totals), the same algorithm runs as one compiled
-pass per segment (:mod:`.sine_kernel`), with the same results.
+pass per segment (:mod:`.sine_kernel`), with the same results. For a batch of at least
+:data:`COARSE_MIN_SEGMENTS` segments that pass is coarse to fine: every :data:`COARSE_STRIDE`-th
+sample decides the intervals between them that U12's certificate can settle (clear, or surely
+below), and only the samples of the others are evaluated and walked; the same bits again.
 """
 
 from __future__ import annotations
@@ -154,8 +157,14 @@ class SineTerrain(Terrain):
         no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
-        stride = COARSE_STRIDE if self._coarse_applies(counts.shape[0]) else 1
+        stride = COARSE_STRIDE if counts.shape[0] >= COARSE_MIN_SEGMENTS and self._coarse_applies() else 1
         blocks = sample_blocks(counts, SAMPLE_BLOCK * (COARSE_BLOCKS if stride > 1 else 1))
+        if stride == 1 and len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
+            # a small batch: the plain pass, one block, without slicing every argument
+            fast, error = self._blocks_clearance(starts, steps, counts, blocks)
+            return _sine_kernel().under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start,
+                                                exclude_end, float(tolerance), float(self.curvature_bound),
+                                                self.a, self.b), None
         D = vectors[0]
         args = (float(tolerance), float(self.curvature_bound), self.a, self.b, stride)
         if len(blocks) == 1:  # the common case, without slicing every argument
@@ -166,11 +175,11 @@ class SineTerrain(Terrain):
                                              exclude_start[lo:hi], exclude_end[lo:hi], *args)
         return under, None
 
-    def _coarse_applies(self, segments: int) -> bool:
-        """Whether the compiled ``under_length`` of ``segments`` segments runs coarse to fine: with
-        :data:`COARSE_STRIDE` above 1, at least :data:`COARSE_MIN_SEGMENTS` segments, and this
-        class's own sampling and curvature bounds (which the coarse pass assumes)."""
-        return (COARSE_STRIDE > 1 and segments >= COARSE_MIN_SEGMENTS
+    def _coarse_applies(self) -> bool:
+        """Whether the compiled ``under_length`` of a batch of at least :data:`COARSE_MIN_SEGMENTS`
+        segments runs coarse to fine: with :data:`COARSE_STRIDE` above 1 and this class's own
+        sampling and curvature bounds (which the coarse pass assumes)."""
+        return (COARSE_STRIDE > 1
                 and type(self).sample_clearance is SineTerrain.sample_clearance
                 and type(self).segment_curvature_bounds is SineTerrain.segment_curvature_bounds)
 
@@ -286,7 +295,7 @@ COARSE_STRIDE = 4
 #: Fewer segments than this in a call: the plain pass (the coarse one's extra calls cost more than it saves).
 COARSE_MIN_SEGMENTS = 120
 #: Blocks of the coarse pass: this many times :data:`SAMPLE_BLOCK` samples (its arrays hold a fraction of them).
-COARSE_BLOCKS = 2
+COARSE_BLOCKS = 3
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6

@@ -10,6 +10,11 @@ precision and recomputes the uncertain ones, which gives the same verdicts and l
 ``docs/ucav.md``, Performance). One loop over the samples of each segment replaces some 150
 numpy calls per evaluation, which is what the fixed cost of a call was made of.
 
+Coarse to fine (:func:`coarse_points32`, :func:`coarse_intervals`, :func:`coarse_under_lengths`):
+the float32 samples at every ``stride``-th index of each segment decide the intervals between them
+that they certify clear or below; the pass above runs over the others only, and gives the same
+lengths bit for bit (``docs/ucav.md``, Performance, *Coarse to fine*).
+
 Compiled with numba on first use and cached on disk (``cache=True``): the first call in a fresh
 environment compiles for a few seconds; later processes load the cached machine code.
 """
@@ -235,10 +240,11 @@ def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, excl
             tolerance, a, b, crossing, n_levels, levels, stack, children):
     """The pieces ``[i, i + 1]``, ``i = lo … hi − 1``, of one segment of ``n`` pieces (samples
     ``(x0, y0, z0) + i·(sx, sy, sz)``), left to right, as :func:`under_lengths` treats them (the
-    same statements; a separate copy keeps the plain pass as fast as it was); ``fast[base + i − lo]``
-    is the fast clearance of sample ``i``. Adds to ``crossing`` (the shares of the pieces with one end
-    below) and to ``levels`` (per refinement level), in this order; returns ``(pieces with both ends
-    below, crossing, n_levels, levels, stack)`` (``levels`` and ``stack`` grown if they had to)."""
+    same statements; a separate copy keeps the plain pass as fast as it was);
+    ``fast[base + i − lo]`` is the fast clearance of sample ``i``. Adds to ``crossing`` (the shares
+    of the pieces with one end below) and to ``levels`` (per refinement level), in this order;
+    returns ``(pieces with both ends below, crossing, n_levels, levels, stack)`` (``levels`` and
+    ``stack`` grown if they had to)."""
     n_both = 0                                        # pieces with both ends below
     # sample i: fast value e1, exact value x1 (computed when needed: known1), sure sign
     e1 = fast[base]
@@ -515,9 +521,9 @@ def coarse_under_lengths(starts, steps, counts, pieces, below, runs, fast, error
             levels[:] = 0.0
             while r < n_runs and runs[r, 0] == j:
                 both, crossing, n_levels, levels, stack = _pieces(
-                    starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], n, pieces[j], root_dip, runs[r, 1], runs[r, 2], fast, runs[r, 3],
-                    exclude_start[j], exclude_end[j], margin, tolerance, a, b, crossing, n_levels, levels, stack,
-                    children)
+                    starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], n, pieces[j],
+                    root_dip, runs[r, 1], runs[r, 2], fast, runs[r, 3], exclude_start[j], exclude_end[j], margin,
+                    tolerance, a, b, crossing, n_levels, levels, stack, children)
                 n_both += both
                 r += 1
         refined = 0.0
