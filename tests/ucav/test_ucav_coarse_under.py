@@ -19,6 +19,7 @@ import metaswarm_ucav.terrain.sine as sine
 from metaswarm_ucav.cost import cost_model
 from metaswarm_ucav.scenario import bundled_scenario
 from metaswarm_ucav.terrain import Terrain
+from metaswarm_ucav.terrain import sine_coarse as coarse_kernel
 from metaswarm_ucav.terrain import sine_kernel as kernel
 from metaswarm_ucav.terrain.sine import SineTerrain, fast_error_bound, height, height_f32
 
@@ -181,11 +182,11 @@ def decide(starts, ends, step, k, exclude_start=None, exclude_end=None):
     """The coarse pass on one batch: ``(steps, counts, below, runs, fine x, y)``."""
     D = ends - starts
     steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
-    x, y, z, reach = kernel.coarse_points32(starts, steps, counts, k)
+    x, y, z, reach = coarse_kernel.coarse_points32(starts, steps, counts, k)
     error = fast_error_bound(*reach.tolist(), TERRAIN.a, TERRAIN.b)
     z -= height_f32(x, y, TERRAIN.a, TERRAIN.b)
     no = np.zeros(counts.size, dtype=bool)
-    below, runs, fx, fy, _ = kernel.coarse_intervals(
+    below, runs, fx, fy, _ = coarse_kernel.coarse_intervals(
         starts, steps, counts, D, z, error, no if exclude_start is None else exclude_start,
         no if exclude_end is None else exclude_end, TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b, k)
     return steps, counts, below, runs, fx, fy
@@ -253,7 +254,7 @@ def test_the_coarse_samples_are_the_fine_ones_at_their_indices(batch, step, k):
     starts, ends, _, _ = batch
     D = ends - starts
     steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
-    cx, cy, cz, creach = kernel.coarse_points32(starts, steps, counts, k)
+    cx, cy, cz, creach = coarse_kernel.coarse_points32(starts, steps, counts, k)
     px, py, pz, preach = kernel.sample_points32(starts, steps, counts)
     first = np.concatenate([[0], np.cumsum(counts + 1)])
     picks = np.concatenate([first[j] + np.unique(np.append(np.arange(0, counts[j] + 1, k), counts[j]))
@@ -272,7 +273,62 @@ def test_upper_curvature_is_that_of_the_terrain_interface():
     ends[30:35, :2] = 0.0                                              # on the cone point
     _, upper = TERRAIN.segment_curvature_bounds(starts, ends)
     D = ends - starts
-    mine = np.array([kernel._upper_curvature(starts[j, 0], starts[j, 1], D[j, 0], D[j, 1], TERRAIN.a, TERRAIN.b)
+    mine = np.array([coarse_kernel._upper_curvature(starts[j, 0], starts[j, 1], D[j, 0], D[j, 1], TERRAIN.a, TERRAIN.b)
                      for j in range(200)])
     assert np.array_equal(mine, upper)
     assert np.isinf(mine[30:35]).all()
+
+
+@pytest.mark.parametrize("kind", ["random", "converged"])
+def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_keep_theirs(populations, kind,
+                                                                                         monkeypatch):
+    """``docs/ucav.md`` (*Coarse to fine*): the float64 clearances are counted (the pure-Python form of
+    both passes with a counting clearance). The coarse pass computes at most as many as the plain one,
+    and at least the two of every piece crossing the surface, which no bound can stand in for."""
+    _, pops = populations
+    W = pops[kind]
+    starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
+    D = ends - starts
+    steps, counts, pieces = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), 0.5)
+    x, y, z, reach = kernel.sample_points32(starts, steps, counts)
+    fast = z - height_f32(x, y, TERRAIN.a, TERRAIN.b)
+    error = fast_error_bound(*reach.tolist(), TERRAIN.a, TERRAIN.b)
+    m = W.shape[1] - 1
+    exclude_start = np.zeros((W.shape[0], m), dtype=bool)
+    exclude_start[:, 0] = True
+    exclude_end = np.zeros_like(exclude_start)
+    exclude_end[:, -1] = True
+    exclude_start, exclude_end = exclude_start.ravel(), exclude_end.ravel()
+    constants = (TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b)
+    plain_args = (starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, *constants)
+    k = sine.COARSE_STRIDE
+    cx, cy, cz, _ = coarse_kernel.coarse_points32(starts, steps, counts, k)
+    cz -= height_f32(cx, cy, TERRAIN.a, TERRAIN.b)
+    below, runs, fx, fy, fine = coarse_kernel.coarse_intervals(starts, steps, counts, D, cz, error, exclude_start,
+                                                        exclude_end, *constants, k)
+    fine -= height_f32(fx, fy, TERRAIN.a, TERRAIN.b)
+    coarse_args = (starts, steps, counts, pieces, below, runs, fine, error, exclude_start, exclude_end, *constants)
+    calls = {"plain": 0, "coarse": 0}
+    exact = kernel._clearance
+
+    def counted(name, compiled, args):
+        def counting(*point):
+            calls[name] += 1
+            return exact(*point)
+        with mock.patch.object(kernel, "_clearance", counting), \
+                mock.patch.object(coarse_kernel, "_clearance", counting), \
+                mock.patch.object(coarse_kernel, "_pieces", coarse_kernel._pieces.py_func):
+            out = compiled.py_func(*args)
+        assert np.array_equal(out, compiled(*args))
+        return out
+
+    plain = counted("plain", kernel.under_lengths, plain_args)
+    coarse = counted("coarse", coarse_kernel.coarse_under_lengths, coarse_args)
+    assert np.array_equal(coarse, plain)
+    first = np.concatenate([[0], np.cumsum(counts + 1)])
+    crossing = 0
+    for j in range(counts.size):
+        sign = fast[first[j]:first[j + 1]] < 0
+        crossing += int(np.count_nonzero(sign[1:] != sign[:-1]))
+    assert crossing > 100
+    assert 1.8 * crossing <= calls["coarse"] <= calls["plain"], (calls, crossing)

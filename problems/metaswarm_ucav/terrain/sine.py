@@ -16,7 +16,8 @@ With the error bound, :meth:`SineTerrain.under_length` is the certified clearanc
 pass per segment (:mod:`.sine_kernel`), with the same results. For a batch of at least
 :data:`COARSE_MIN_SEGMENTS` segments that pass is coarse to fine: every :data:`COARSE_STRIDE`-th
 sample decides the intervals between them that U12's certificate can settle (clear, or surely
-below), and only the samples of the others are evaluated and walked; the same bits again.
+below), and only the samples of the others are evaluated and walked (:mod:`.sine_coarse`); the
+same bits again.
 """
 
 from __future__ import annotations
@@ -186,20 +187,21 @@ class SineTerrain(Terrain):
     def _block_under(self, starts, steps, counts, pieces, D, exclude_start, exclude_end, tolerance, curvature, a, b,
                      stride):
         """``L_under`` of the segments of one block of :meth:`under_length`, without its error bound:
-        coarse to fine with ``stride > 1`` (:func:`.sine_kernel.coarse_intervals`, then
-        :func:`.sine_kernel.coarse_under_lengths` over the intervals left undecided), else the plain
+        coarse to fine with ``stride > 1`` (:func:`.sine_coarse.coarse_intervals`, then
+        :func:`.sine_coarse.coarse_under_lengths` over the intervals left undecided), else the plain
         pass over every piece (:func:`.sine_kernel.under_lengths`); the two give the same bits."""
         kernel = _sine_kernel()
         if stride > 1:
-            x, y, z, part = kernel.coarse_points32(starts, steps, counts, stride)
+            coarse = _sine_coarse()
+            x, y, z, part = coarse.coarse_points32(starts, steps, counts, stride)
             reach = part.tolist()
             if reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH:
                 z -= height_f32(x, y, self.a, self.b)
                 error = fast_error_bound(*reach, self.a, self.b)
-                below, runs, x, y, fine = kernel.coarse_intervals(starts, steps, counts, D, z, error, exclude_start,
+                below, runs, x, y, fine = coarse.coarse_intervals(starts, steps, counts, D, z, error, exclude_start,
                                                                   exclude_end, tolerance, curvature, a, b, stride)
                 fine -= height_f32(x, y, self.a, self.b)
-                return kernel.coarse_under_lengths(starts, steps, counts, pieces, below, runs, fine, error,
+                return coarse.coarse_under_lengths(starts, steps, counts, pieces, below, runs, fine, error,
                                                    exclude_start, exclude_end, tolerance, curvature, a, b)
             blocks = sample_blocks(counts)                  # far out: double precision, block by block
             if len(blocks) > 1:
@@ -254,6 +256,7 @@ class SineTerrain(Terrain):
 
 
 _kernel: list = []
+_coarse: list = []
 
 
 def _sine_kernel():
@@ -264,6 +267,15 @@ def _sine_kernel():
 
         _kernel.append(sine_kernel)
     return _kernel[0]
+
+
+def _sine_coarse():
+    """:mod:`.sine_coarse`, imported on first use, as :func:`_sine_kernel`."""
+    if not _coarse:
+        from . import sine_coarse
+
+        _coarse.append(sine_coarse)
+    return _coarse[0]
 
 
 #: Samples per block of :meth:`SineTerrain.sample_clearance` and of the compiled ``under_length``: the
