@@ -10,6 +10,9 @@ precision and recomputes the uncertain ones, which gives the same verdicts and l
 ``docs/ucav.md``, Performance). One loop over the samples of each segment replaces some 150
 numpy calls per evaluation, which is what the fixed cost of a call was made of.
 
+The coarse-to-fine form of the pass, which gives the same lengths bit for bit, is
+:mod:`.sine_coarse`.
+
 Compiled with numba on first use and cached on disk (``cache=True``): the first call in a fresh
 environment compiles for a few seconds; later processes load the cached machine code.
 """
@@ -109,7 +112,9 @@ def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exc
     ``fast`` only decides what it decides surely (a sample more than ``error + tolerance``
     from the surface; a piece certified by the lower bounds ``fast − error − tolerance``); every
     length and every other decision comes from exact clearances, so the result does not
-    depend on ``error``.
+    depend on ``error``. This is the plain pass over every piece;
+    :func:`.sine_coarse.coarse_under_lengths` gives the same bits after skipping the pieces a
+    coarse bound decides, with the same loop (:func:`.sine_coarse._pieces`).
     """
     k = starts.shape[0]
     out = np.zeros(k)
