@@ -9,6 +9,8 @@ Modules (each imports only those above it in this list, and nothing of the rest 
   bound of U12) and the defaults built on it (range over the map rectangle, clearance,
   ``under_length``); :func:`grid_axis` (U13).
 - :mod:`.sine_kernel`: the compiled (numba) single pass of the certified clearance on Eq. (1).
+- :mod:`.sine_coarse`: its coarse-to-fine form (every fourth sample decides the intervals it
+  can certify clear or below; the single pass's loop runs over the others), the same bits.
 - :mod:`.sine`: :class:`SineTerrain`, the terrain of Eq. (1), with :func:`height` (double
   precision), :func:`height_f32` and :func:`fast_error_bound` (single precision and its bound).
 - :mod:`.grid_walk`: the compiled (numba) exact length of segments under a gridded terrain, one

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from metaswarm_ucav.terrain.sine_kernel import _PARTS, _STACK, _clearance, _share
+from .sine_kernel import _PARTS, _STACK, _clearance, _share
 
 
 @njit(cache=True, nogil=True, inline="always")
