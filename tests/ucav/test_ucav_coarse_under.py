@@ -315,9 +315,9 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
         def counting(*point):
             calls[name] += 1
             return exact(*point)
+        loop = kernel._pieces.py_func  # the loop both passes share, in Python, calling the counting clearance
         with mock.patch.object(kernel, "_clearance", counting), \
-                mock.patch.object(coarse_kernel, "_clearance", counting), \
-                mock.patch.object(coarse_kernel, "_pieces", coarse_kernel._pieces.py_func):
+                mock.patch.object(kernel, "_pieces", loop), mock.patch.object(coarse_kernel, "_pieces", loop):
             out = compiled.py_func(*args)
         assert np.array_equal(out, compiled(*args))
         return out

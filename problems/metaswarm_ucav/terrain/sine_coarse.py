@@ -20,113 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .sine_kernel import _PARTS, _STACK, _clearance, _share
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, exclude_start, exclude_end, margin,
-            tolerance, a, b, crossing, n_levels, levels, stack, children):
-    """The pieces ``[i, i + 1]``, ``i = lo … hi − 1``, of one segment of ``n`` pieces (samples
-    ``(x0, y0, z0) + i·(sx, sy, sz)``), left to right, as :func:`under_lengths` treats them (the
-    same statements; a separate copy keeps the plain pass as fast as it was);
-    ``fast[base + i − lo]`` is the fast clearance of sample ``i``. Adds to ``crossing`` (the shares
-    of the pieces with one end below) and to ``levels`` (per refinement level), in this order;
-    returns ``(pieces with both ends below, crossing, n_levels, levels, stack)`` (``levels`` and
-    ``stack`` grown if they had to)."""
-    n_both = 0                                        # pieces with both ends below
-    # sample i: fast value e1, exact value x1 (computed when needed: known1), sure sign
-    e1 = fast[base]
-    known1 = False
-    x1 = 0.0
-    excl1 = (lo == 0) and exclude_start
-    for i in range(lo, hi):
-        e0, known0, x0v, excl0 = e1, known1, x1, excl1
-        e1 = fast[base + i - lo + 1]
-        known1 = False
-        excl1 = (i == n - 1) and exclude_end
-        # signs: sure from the fast value, else from the exact one
-        if excl0 or e0 > margin:
-            neg0 = False
-        elif e0 < -margin:
-            neg0 = True
-        else:
-            if not known0:
-                x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
-                known0 = True
-            neg0 = x0v < 0.0
-        if excl1 or e1 > margin:
-            neg1 = False
-        elif e1 < -margin:
-            neg1 = True
-        else:
-            s = i + 1.0
-            x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
-            if excl1:
-                x1 = max(x1, 0.0)
-            known1 = True
-            neg1 = x1 < 0.0
-        if neg0 and neg1:
-            n_both += 1
-            continue
-        if not (neg0 or neg1):
-            lb0 = e0 - margin
-            lb1 = e1 - margin
-            if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
-                continue                            # certified clear from the fast values
-        if not known0:
-            x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
-            if excl0:
-                x0v = max(x0v, 0.0)
-        if not known1:
-            s = i + 1.0
-            x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
-            if excl1:
-                x1 = max(x1, 0.0)
-            known1 = True
-        g0, g1 = x0v, x1
-        if neg0 or neg1:
-            crossing += _share(g0, g1) * piece
-            continue
-        if math.sqrt(g0) + math.sqrt(g1) >= root_dip:
-            continue                                # certified clear
-        # refine [i, i + 1] depth first, children left to right (so each level's shares are
-        # summed in the order of the level-by-level general method: the same floating-point sums)
-        stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3], stack[0, 4] = float(i), 1.0, g0, g1, 0.0
-        top = 1
-        while top:
-            top -= 1
-            pa, w, p0, p1, d = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], int(stack[top, 4])
-            rc = root_dip * w
-            if math.sqrt(p0) + math.sqrt(p1) >= rc or rc * rc <= 4 * tolerance:
-                continue                            # certified, or touching at most
-            w /= _PARTS
-            d += 1
-            if d >= levels.shape[0]:
-                levels = np.concatenate((levels, np.zeros(levels.shape[0])))
-            if top + _PARTS > stack.shape[0]:
-                bigger = np.empty((2 * stack.shape[0], 5))
-                bigger[:top] = stack[:top]
-                stack = bigger
-            n_levels = max(n_levels, d + 1)
-            prev = p0
-            pushed = 0
-            for q in range(1, _PARTS + 1):
-                if q < _PARTS:
-                    t = pa + w * q
-                    cur = _clearance(x0 + t * sx, y0 + t * sy, z0 + t * sz, a, b, tolerance)
-                else:
-                    cur = p1
-                if prev < 0.0 or cur < 0.0:
-                    levels[d] += _share(prev, cur) * (w * piece)
-                else:
-                    children[pushed, 0], children[pushed, 1], children[pushed, 2] = pa + w * (q - 1), prev, cur
-                    pushed += 1
-                prev = cur
-            for c in range(pushed - 1, -1, -1):
-                stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], stack[top, 4] = (
-                    children[c, 0], w, children[c, 1], children[c, 2], float(d))
-                top += 1
-    return n_both, crossing, n_levels, levels, stack
+from .sine_kernel import _PARTS, _STACK, _pieces
 
 
 @njit(cache=True, nogil=True)
@@ -287,7 +181,7 @@ def coarse_under_lengths(starts, steps, counts, pieces, below, runs, fast, error
     """:func:`under_lengths` after :func:`coarse_intervals`: the same result bit for bit.
 
     Segment ``j`` counts ``below[j]`` pieces with both ends below, then runs the fine pass
-    (:func:`_pieces`) over its undecided runs left to right (``fast`` the clearances of their
+    (:func:`.sine_kernel._pieces`) over its undecided runs left to right (``fast`` the clearances of their
     samples); the intervals decided clear add nothing there, so ``crossing`` and each refinement
     level are the same sums of the same terms in the same order, and the final sum is the same.
     """

@@ -99,6 +99,112 @@ def _share(g0, g1):
     return (max(-g0, 0.0) + max(-g1, 0.0)) / (abs(g0) + abs(g1))
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, exclude_start, exclude_end, margin,
+            tolerance, a, b, crossing, n_levels, levels, stack, children):
+    """The pieces ``[i, i + 1]``, ``i = lo … hi − 1``, of one segment of ``n`` pieces (samples
+    ``(x0, y0, z0) + i·(sx, sy, sz)``), left to right, the loop of :func:`under_lengths` (which runs it over
+    every piece) and of :func:`.sine_coarse.coarse_under_lengths` (over the undecided ones);
+    ``fast[base + i − lo]`` is the fast clearance of sample ``i``. Adds to ``crossing`` (the shares
+    of the pieces with one end below) and to ``levels`` (per refinement level), in this order;
+    returns ``(pieces with both ends below, crossing, n_levels, levels, stack)`` (``levels`` and
+    ``stack`` grown if they had to)."""
+    n_both = 0                                        # pieces with both ends below
+    # sample i: fast value e1, exact value x1 (computed when needed: known1), sure sign
+    e1 = fast[base]
+    known1 = False
+    x1 = 0.0
+    excl1 = (lo == 0) and exclude_start
+    for i in range(lo, hi):
+        e0, known0, x0v, excl0 = e1, known1, x1, excl1
+        e1 = fast[base + i - lo + 1]
+        known1 = False
+        excl1 = (i == n - 1) and exclude_end
+        # signs: sure from the fast value, else from the exact one
+        if excl0 or e0 > margin:
+            neg0 = False
+        elif e0 < -margin:
+            neg0 = True
+        else:
+            if not known0:
+                x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
+                known0 = True
+            neg0 = x0v < 0.0
+        if excl1 or e1 > margin:
+            neg1 = False
+        elif e1 < -margin:
+            neg1 = True
+        else:
+            s = i + 1.0
+            x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
+            if excl1:
+                x1 = max(x1, 0.0)
+            known1 = True
+            neg1 = x1 < 0.0
+        if neg0 and neg1:
+            n_both += 1
+            continue
+        if not (neg0 or neg1):
+            lb0 = e0 - margin
+            lb1 = e1 - margin
+            if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
+                continue                            # certified clear from the fast values
+        if not known0:
+            x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
+            if excl0:
+                x0v = max(x0v, 0.0)
+        if not known1:
+            s = i + 1.0
+            x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
+            if excl1:
+                x1 = max(x1, 0.0)
+            known1 = True
+        g0, g1 = x0v, x1
+        if neg0 or neg1:
+            crossing += _share(g0, g1) * piece
+            continue
+        if math.sqrt(g0) + math.sqrt(g1) >= root_dip:
+            continue                                # certified clear
+        # refine [i, i + 1] depth first, children left to right (so each level's shares are
+        # summed in the order of the level-by-level general method: the same floating-point sums)
+        stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3], stack[0, 4] = float(i), 1.0, g0, g1, 0.0
+        top = 1
+        while top:
+            top -= 1
+            pa, w, p0, p1, d = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], int(stack[top, 4])
+            rc = root_dip * w
+            if math.sqrt(p0) + math.sqrt(p1) >= rc or rc * rc <= 4 * tolerance:
+                continue                            # certified, or touching at most
+            w /= _PARTS
+            d += 1
+            if d >= levels.shape[0]:
+                levels = np.concatenate((levels, np.zeros(levels.shape[0])))
+            if top + _PARTS > stack.shape[0]:
+                bigger = np.empty((2 * stack.shape[0], 5))
+                bigger[:top] = stack[:top]
+                stack = bigger
+            n_levels = max(n_levels, d + 1)
+            prev = p0
+            pushed = 0
+            for q in range(1, _PARTS + 1):
+                if q < _PARTS:
+                    t = pa + w * q
+                    cur = _clearance(x0 + t * sx, y0 + t * sy, z0 + t * sz, a, b, tolerance)
+                else:
+                    cur = p1
+                if prev < 0.0 or cur < 0.0:
+                    levels[d] += _share(prev, cur) * (w * piece)
+                else:
+                    children[pushed, 0], children[pushed, 1], children[pushed, 2] = pa + w * (q - 1), prev, cur
+                    pushed += 1
+                prev = cur
+            for c in range(pushed - 1, -1, -1):
+                stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], stack[top, 4] = (
+                    children[c, 0], w, children[c, 1], children[c, 2], float(d))
+                top += 1
+    return n_both, crossing, n_levels, levels, stack
+
+
 @njit(cache=True, nogil=True)
 def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance, curvature, a, b):
     """Certified length below the terrain of each segment ``j`` of a batch (U12, Eq. 11).
@@ -114,7 +220,7 @@ def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exc
     length and every other decision comes from exact clearances, so the result does not
     depend on ``error``. This is the plain pass over every piece;
     :func:`.sine_coarse.coarse_under_lengths` gives the same bits after skipping the pieces a
-    coarse bound decides, with the same loop (:func:`.sine_coarse._pieces`).
+    coarse bound decides, with the same loop (:func:`_pieces`).
     """
     k = starts.shape[0]
     out = np.zeros(k)
@@ -129,102 +235,10 @@ def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exc
         n = counts[j]
         piece = pieces[j]
         root_dip = math.sqrt((0.5 * curvature) * (sx * sx + sy * sy))
-        n_both = 0                                    # pieces with both ends below
-        crossing = 0.0                                # shares of the pieces with one end below
-        n_levels = 1
         levels[:] = 0.0
-        # sample i: fast value e1, exact value x1 (computed when needed: known1), sure sign
-        e1 = fast[first]
-        known1 = False
-        x1 = 0.0
-        excl1 = exclude_start[j]
-        for i in range(n):
-            e0, known0, x0v, excl0 = e1, known1, x1, excl1
-            e1 = fast[first + i + 1]
-            known1 = False
-            excl1 = (i == n - 1) and exclude_end[j]
-            # signs: sure from the fast value, else from the exact one
-            if excl0 or e0 > margin:
-                neg0 = False
-            elif e0 < -margin:
-                neg0 = True
-            else:
-                if not known0:
-                    x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
-                    known0 = True
-                neg0 = x0v < 0.0
-            if excl1 or e1 > margin:
-                neg1 = False
-            elif e1 < -margin:
-                neg1 = True
-            else:
-                s = i + 1.0
-                x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
-                if excl1:
-                    x1 = max(x1, 0.0)
-                known1 = True
-                neg1 = x1 < 0.0
-            if neg0 and neg1:
-                n_both += 1
-                continue
-            if not (neg0 or neg1):
-                lb0 = e0 - margin
-                lb1 = e1 - margin
-                if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
-                    continue                            # certified clear from the fast values
-            if not known0:
-                x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
-                if excl0:
-                    x0v = max(x0v, 0.0)
-            if not known1:
-                s = i + 1.0
-                x1 = _clearance(x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b, tolerance)
-                if excl1:
-                    x1 = max(x1, 0.0)
-                known1 = True
-            g0, g1 = x0v, x1
-            if neg0 or neg1:
-                crossing += _share(g0, g1) * piece
-                continue
-            if math.sqrt(g0) + math.sqrt(g1) >= root_dip:
-                continue                                # certified clear
-            # refine [i, i + 1] depth first, children left to right (so each level's shares are
-            # summed in the order of the level-by-level general method: the same floating-point sums)
-            stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3], stack[0, 4] = float(i), 1.0, g0, g1, 0.0
-            top = 1
-            while top:
-                top -= 1
-                pa, w, p0, p1, d = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], int(stack[top, 4])
-                rc = root_dip * w
-                if math.sqrt(p0) + math.sqrt(p1) >= rc or rc * rc <= 4 * tolerance:
-                    continue                            # certified, or touching at most
-                w /= _PARTS
-                d += 1
-                if d >= levels.shape[0]:
-                    levels = np.concatenate((levels, np.zeros(levels.shape[0])))
-                if top + _PARTS > stack.shape[0]:
-                    bigger = np.empty((2 * stack.shape[0], 5))
-                    bigger[:top] = stack[:top]
-                    stack = bigger
-                n_levels = max(n_levels, d + 1)
-                prev = p0
-                pushed = 0
-                for q in range(1, _PARTS + 1):
-                    if q < _PARTS:
-                        t = pa + w * q
-                        cur = _clearance(x0 + t * sx, y0 + t * sy, z0 + t * sz, a, b, tolerance)
-                    else:
-                        cur = p1
-                    if prev < 0.0 or cur < 0.0:
-                        levels[d] += _share(prev, cur) * (w * piece)
-                    else:
-                        children[pushed, 0], children[pushed, 1], children[pushed, 2] = pa + w * (q - 1), prev, cur
-                        pushed += 1
-                    prev = cur
-                for c in range(pushed - 1, -1, -1):
-                    stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3], stack[top, 4] = (
-                        children[c, 0], w, children[c, 1], children[c, 2], float(d))
-                    top += 1
+        n_both, crossing, n_levels, levels, stack = _pieces(
+            x0, y0, z0, sx, sy, sz, n, piece, root_dip, 0, n, fast, first, exclude_start[j], exclude_end[j], margin,
+            tolerance, a, b, 0.0, 1, levels, stack, children)
         refined = 0.0
         for d in range(1, n_levels):
             refined += levels[d]
