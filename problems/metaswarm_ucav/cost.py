@@ -120,6 +120,8 @@ class CostModel:
         self.zone_count = zx.size
         self._zones = tuple(np.ascontiguousarray(v, dtype=float) for v in
                             (zx, zy, zr * zr, zvx, zvy, zvx / self.speed, zvy / self.speed))
+        #: the same zone arrays as rows of one table, for the compiled pass (one argument, not seven)
+        self._zone_table = np.ascontiguousarray(np.stack(self._zones).reshape(7, self.zone_count))
         self.diameter_sum = float(2 * zr.sum())
 
     # ------------------------------------------------------------------ batch
@@ -130,12 +132,11 @@ class CostModel:
         if n == 0:
             empty = np.zeros(0)
             return self._assemble(empty, empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
-        D = W[:, 1:] - W[:, :-1]
-        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+        D, L, L_traj, A_traj, n_impossible = self.geometry(W)
         finite = np.isfinite(L).all(axis=1)
         if not finite.all():
             return self._with_invalid_rows(W, finite, sample_step)
-        parts = self._evaluate(W, D, L, sample_step, True)
+        parts = self._evaluate(W, D, L, sample_step, True, L_traj, (A_traj, n_impossible))
         return self._assemble(*parts, p - 2)
 
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
@@ -157,20 +158,27 @@ class CostModel:
         """:meth:`constrained`, and ``F`` of :meth:`penalised` when ``with_total`` (else, or for a
         batch the compiled stage does not take, ``None``)."""
         n, p, _ = W.shape
-        D = W[:, 1:] - W[:, :-1]
-        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
-        L_traj = _add(L, axis=1)  # L.sum(axis=1), without the method's Python wrapper
-        if n == 0 or not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
-            t = self.terms(W, sample_step)
-            objective = t.length + t.altitude + t.danger
-            return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
-                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
-        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
+        if n == 0:
+            return self._constrained_from_terms(W, sample_step)
+        D, L, L_traj, A_traj, n_impossible = self.geometry(W)
+        if not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
+            return self._constrained_from_terms(W, sample_step)
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj,
+                                                                            (A_traj, n_impossible))
         objective, G, F = _kernel("cost_kernel").objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
             float(self.penalty), with_total)
         return objective, G, (F if with_total else None)
+
+    def _constrained_from_terms(self, W: np.ndarray, sample_step: float):
+        """:meth:`_constrained` of an empty batch or of one with a NaN or infinite length, from
+        :meth:`terms` (which gives such rows NaN costs)."""
+        n, p, _ = W.shape
+        t = self.terms(W, sample_step)
+        objective = t.length + t.altitude + t.danger
+        return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
+                                    t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
 
     def penalised(self, objective: np.ndarray, G: np.ndarray) -> np.ndarray:
         """``F`` of Eq. (2) from :meth:`constrained`: ``P + g_j`` added onto the objective for each
@@ -184,20 +192,33 @@ class CostModel:
                 F += np.where(violated[:, j], P + G[:, j], 0.0)
         return F
 
-    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None):
+    def geometry(self, W: np.ndarray) -> tuple:
+        """``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,))`` of the batch
+        ``W (n, p, 3)``: segment vectors and lengths, Eq. (3)'s length, Eq. (5)'s mean altitude
+        and U11's impossible connections, in one compiled pass per path
+        (:func:`.cost_kernel.path_geometry`) that gives the bits of :func:`geometry_numpy`; a batch
+        of another dtype than float64 goes through :func:`geometry_numpy` itself."""
+        if W.dtype != np.float64:
+            return geometry_numpy(W, self.min_radius)
+        return _kernel("cost_kernel").path_geometry(W, float(self.min_radius), W.shape[1] > 2)
+
+    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None, per_path=None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
-        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, if the caller has it)."""
+        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, and ``per_path``:
+        ``(A_traj, N_impossible)``, if the caller has them)."""
         n = W.shape[0]
         if L_traj is None:
             L_traj = _add(L, axis=1)
         if self._one_chunk(L_traj, L.shape[1], step):
-            return self._chunk(W, D, L, step, with_error, L_traj)
+            return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         chunks = list(self._chunks(L, step))
         if len(chunks) == 1:
-            return self._chunk(W, D, L, step, with_error, L_traj)
+            return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
         for lo, hi in chunks:
-            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi])):
+            part_per_path = None if per_path is None else (per_path[0][lo:hi], per_path[1][lo:hi])
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi],
+                                                 part_per_path)):
                 if part is not None:
                     out[k][lo:hi] = part
         if not with_error:
@@ -268,23 +289,23 @@ class CostModel:
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray) -> tuple:
-        z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
-        A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
-        if W.shape[1] > 2:
-            possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], self.min_radius)
-            n_impossible = possible.shape[1] - _add(possible, axis=1)
+    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray, per_path=None) -> tuple:
+        if per_path is None:
+            _, _, _, A_traj, n_impossible = geometry_numpy(W, self.min_radius, D, L, L_traj)
         else:
-            n_impossible = np.zeros(W.shape[0], dtype=np.int64)
+            A_traj, n_impossible = per_path
         L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk
-        (:func:`.inside_kernel.inside_lengths`)."""
+        (:func:`.inside_kernel.inside_totals`: the sum over segments of
+        :func:`.inside_kernel.inside_lengths`, numpy's ``sum(axis=1)`` bit for bit)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
+        if W.dtype != np.float64:
+            return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
+        return _kernel("inside_kernel").inside_totals(W, D, L, self._zone_table, self.speed)
 
     def _under(self, W, step, with_error: bool, vectors=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
@@ -313,6 +334,28 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
+
+
+def geometry_numpy(W: np.ndarray, min_radius: float, D=None, L=None, L_traj=None) -> tuple:
+    """:meth:`CostModel.geometry` in numpy (the reference its compiled pass reproduces):
+    ``D = W[:, 1:] − W[:, :-1]``, ``L = sqrt(einsum(D, D))``, ``L_traj = L.sum(axis=1)``,
+    ``A_traj = einsum(L, z_mid)/L_traj`` (Eq. 5, ``z_mid`` the segments' mid altitudes) and
+    ``N_impossible``, the connections :func:`.smoothing.connections_possible` refuses (U11);
+    ``D``, ``L``, ``L_traj`` are computed unless given."""
+    if D is None:
+        D = W[:, 1:] - W[:, :-1]
+    if L is None:
+        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+    if L_traj is None:
+        L_traj = _add(L, axis=1)
+    z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
+    A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
+    if W.shape[1] > 2:
+        possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], min_radius)
+        n_impossible = possible.shape[1] - _add(possible, axis=1)
+    else:
+        n_impossible = np.zeros(W.shape[0], dtype=np.int64)
+    return D, L, L_traj, A_traj, n_impossible
 
 
 def takes_vectors(terrain) -> bool:

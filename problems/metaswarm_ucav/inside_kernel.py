@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .cost_kernel import pairwise_sum
+
 
 @njit(cache=True, nogil=True)
 def inside_lengths(W, D, L, zx, zy, zr2, zvx, zvy, zux, zuy, speed):
@@ -77,4 +79,19 @@ def inside_lengths(W, D, L, zx, zy, zr2, zvx, zvy, zux, zuy, speed):
                     total += max(0.0, hi[p] - max(lo[p], reach))
                     reach = max(reach, hi[p])
             out[k, j] = total
+    return out
+
+
+@njit(cache=True, nogil=True)
+def inside_totals(W, D, L, zones, speed):
+    """``L_inside`` of each path (U10–U13): the sum over its segments of :func:`inside_lengths`
+    (zones as the rows ``zx, zy, zr2, zvx, zvy, zux, zuy`` of ``zones (7, z)``), in the order of
+    numpy's ``sum(axis=1)`` (:func:`.cost_kernel.pairwise_sum`), so the same bits."""
+    per_segment = inside_lengths(W, D, L, zones[0], zones[1], zones[2], zones[3], zones[4], zones[5], zones[6],
+                                 speed)
+    n, m = per_segment.shape
+    flat = per_segment.reshape(n * m)
+    out = np.empty(n)
+    for k in range(n):
+        out[k] = pairwise_sum(flat, k * m, m)
     return out

@@ -19,7 +19,7 @@ import numpy as np
 from metaswarm import ConfigError, Problem
 from metaswarm.constraints import Evaluation, Penalty
 
-from .cost import DEFAULT_SAMPLE_STEP, MAX_SAMPLES_PER_PATH, CostTerms, cost_model
+from .cost import DEFAULT_SAMPLE_STEP, MAX_SAMPLES_PER_PATH, CostTerms, _kernel, cost_model
 from .scenario import Scenario
 from .smoothing import SmoothedPath, fillet_radii, smooth_path
 
@@ -92,7 +92,17 @@ class UcavProblem(Problem):
 
     # ------------------------------------------------------------------ encoding
     def polylines(self, X: np.ndarray) -> np.ndarray:
-        """Decode a batch ``X (n, 2D)`` into polylines ``(n, D+2, 3)`` (inverse of Eq. 15)."""
+        """Decode a batch ``X (n, 2D)`` into polylines ``(n, D+2, 3)`` (inverse of Eq. 15), in one
+        compiled pass (:func:`.cost_kernel.decode_polylines`, the bits of :meth:`polylines_numpy`)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 2 and X.shape[1] == 2 * self.waypoint_count:
+            return _kernel("cost_kernel").decode_polylines(X, self._along, self._cos, self._sin, self.cost.start,
+                                                           self.cost.target)
+        return self.polylines_numpy(X)
+
+    def polylines_numpy(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`polylines` in numpy: ``x = x_S + x'_k cos θ − y'_k sin θ``,
+        ``y = y_S + x'_k sin θ + y'_k cos θ``, ``z = z_k``, S first and T last."""
         X = np.asarray(X, dtype=float)
         n, D = X.shape[0], self.waypoint_count
         lateral, z = X[:, :D], X[:, D:]
