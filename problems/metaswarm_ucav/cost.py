@@ -132,11 +132,11 @@ class CostModel:
         if n == 0:
             empty = np.zeros(0)
             return self._assemble(empty, empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
-        D, L, L_traj, A_traj, n_impossible = self.geometry(W)
+        D, L, L_traj, *per_path = self.geometry(W)
         finite = np.isfinite(L).all(axis=1)
         if not finite.all():
             return self._with_invalid_rows(W, finite, sample_step)
-        parts = self._evaluate(W, D, L, sample_step, True, L_traj, (A_traj, n_impossible))
+        parts = self._evaluate(W, D, L, sample_step, True, L_traj, per_path)
         return self._assemble(*parts, p - 2)
 
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
@@ -160,11 +160,11 @@ class CostModel:
         n, p, _ = W.shape
         if n == 0:
             return self._constrained_from_terms(W, sample_step)
-        D, L, L_traj, A_traj, n_impossible = self.geometry(W)
+        D, L, L_traj, *per_path = self.geometry(W)
         if not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
             return self._constrained_from_terms(W, sample_step)
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj,
-                                                                            (A_traj, n_impossible))
+                                                                            per_path)
         objective, G, F = _kernel("cost_kernel").objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
@@ -193,9 +193,10 @@ class CostModel:
         return F
 
     def geometry(self, W: np.ndarray) -> tuple:
-        """``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,))`` of the batch
-        ``W (n, p, 3)``: segment vectors and lengths, Eq. (3)'s length, Eq. (5)'s mean altitude
-        and U11's impossible connections, in one compiled pass per path
+        """``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,), starts (n·m, 3),
+        ends (n·m, 3))`` of the batch ``W (n, p, 3)``: segment vectors and lengths, Eq. (3)'s
+        length, Eq. (5)'s mean altitude, U11's impossible connections and the segments' end
+        points, in one compiled pass per path
         (:func:`.cost_kernel.path_geometry`) that gives the bits of :func:`geometry_numpy`; a batch
         of another dtype than float64 goes through :func:`geometry_numpy` itself."""
         if W.dtype != np.float64:
@@ -205,7 +206,7 @@ class CostModel:
     def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None, per_path=None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
         N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, and ``per_path``:
-        ``(A_traj, N_impossible)``, if the caller has them)."""
+        ``(A_traj, N_impossible, starts, ends)`` of :meth:`geometry`, if the caller has them)."""
         n = W.shape[0]
         if L_traj is None:
             L_traj = _add(L, axis=1)
@@ -216,7 +217,9 @@ class CostModel:
             return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
         for lo, hi in chunks:
-            part_per_path = None if per_path is None else (per_path[0][lo:hi], per_path[1][lo:hi])
+            m = L.shape[1]
+            part_per_path = None if per_path is None else (per_path[0][lo:hi], per_path[1][lo:hi],
+                                                           per_path[2][lo * m:hi * m], per_path[3][lo * m:hi * m])
             for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi],
                                                  part_per_path)):
                 if part is not None:
@@ -291,10 +294,9 @@ class CostModel:
     # ------------------------------------------------------------------ one chunk
     def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray, per_path=None) -> tuple:
         if per_path is None:
-            _, _, _, A_traj, n_impossible = geometry_numpy(W, self.min_radius, D, L, L_traj)
-        else:
-            A_traj, n_impossible = per_path
-        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
+            per_path = geometry_numpy(W, self.min_radius, D, L, L_traj)[3:]
+        A_traj, n_impossible, starts, ends = per_path
+        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)), starts, ends)
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
@@ -307,16 +309,19 @@ class CostModel:
             return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
         return _kernel("inside_kernel").inside_totals(W, D, L, self._zone_table, self.speed)
 
-    def _under(self, W, step, with_error: bool, vectors=None):
+    def _under(self, W, step, with_error: bool, vectors=None, starts=None, ends=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
         of all segments, S excluded from the first and T from the last (Eq. 11); ``vectors``, the
         segments' vectors and lengths ``(k, 3), (k,)`` as :meth:`terms` computed them, are handed
-        on (the values the terrain would compute)."""
+        on (the values the terrain would compute), and so are ``starts``, ``ends``, the segments'
+        end points ``(k, 3)``, when given (``W[:, :-1]`` and ``W[:, 1:]`` in one array each)."""
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
         extra = {"vectors": vectors} if self._terrain_takes_vectors else {}
-        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+        if starts is None:
+            starts, ends = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+        under, error = self.terrain.under_length(starts, ends, step,
                                                  exclude_start=exclude_start, exclude_end=exclude_end,
                                                  tolerance=self.tolerance, with_error=with_error, **extra)
         return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
@@ -340,8 +345,9 @@ def geometry_numpy(W: np.ndarray, min_radius: float, D=None, L=None, L_traj=None
     """:meth:`CostModel.geometry` in numpy (the reference its compiled pass reproduces):
     ``D = W[:, 1:] − W[:, :-1]``, ``L = sqrt(einsum(D, D))``, ``L_traj = L.sum(axis=1)``,
     ``A_traj = einsum(L, z_mid)/L_traj`` (Eq. 5, ``z_mid`` the segments' mid altitudes) and
-    ``N_impossible``, the connections :func:`.smoothing.connections_possible` refuses (U11);
-    ``D``, ``L``, ``L_traj`` are computed unless given."""
+    ``N_impossible``, the connections :func:`.smoothing.connections_possible` refuses (U11), and
+    the segments' ``starts`` and ``ends`` ``(n·m, 3)``; ``D``, ``L``, ``L_traj`` are computed
+    unless given."""
     if D is None:
         D = W[:, 1:] - W[:, :-1]
     if L is None:
@@ -355,7 +361,7 @@ def geometry_numpy(W: np.ndarray, min_radius: float, D=None, L=None, L_traj=None
         n_impossible = possible.shape[1] - _add(possible, axis=1)
     else:
         n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-    return D, L, L_traj, A_traj, n_impossible
+    return D, L, L_traj, A_traj, n_impossible, W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
 
 
 def takes_vectors(terrain) -> bool:

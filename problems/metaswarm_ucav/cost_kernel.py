@@ -164,14 +164,16 @@ def decode_polylines(X, along, cos_heading, sin_heading, start, target):
 @njit(cache=True, nogil=True, error_model="numpy")  # IEEE division, as numpy's
 def path_geometry(W, min_radius, with_connections):
     """The segment geometry of the polylines ``W (n, p, 3)`` (p >= 2) in one pass per path:
-    ``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,))`` with ``m = p − 1``,
-    each the bits of :class:`.CostModel`'s numpy expressions:
+    ``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,), starts (n·m, 3),
+    ends (n·m, 3))`` with ``m = p − 1``, each the bits of :func:`.cost.geometry_numpy`:
 
     - ``D = W[:, 1:] − W[:, :-1]``, ``L = sqrt(einsum(D, D))`` (Eq. 3's segment lengths);
     - ``L_traj = add.reduce(L, axis=1)`` and ``A_traj = einsum(L, z_mid)/L_traj`` with
       ``z_mid = 0.5 (z_{j+1} + z_j)`` (Eqs. 3, 5);
     - when ``with_connections`` (else zeros), ``N_impossible`` (U11): the interior waypoints where
-      :func:`.smoothing.connections_possible` (Eq. 32, without division) fails.
+      :func:`.smoothing.connections_possible` (Eq. 32, without division) fails;
+    - ``starts = W[:, :-1].reshape(-1, 3)``, ``ends = W[:, 1:].reshape(-1, 3)``: the segments'
+      end points as the terrain takes them.
     """
     n, p, _ = W.shape
     m = p - 1
@@ -180,16 +182,23 @@ def path_geometry(W, min_radius, with_connections):
     L_traj = np.empty(n)
     A_traj = np.empty(n)
     n_impossible = np.zeros(n, dtype=np.int64)
+    starts = np.empty((n * m, 3))
+    ends = np.empty((n * m, 3))
     z_mid = np.empty(m)
     flat = L.reshape(n * m)
     for k in range(n):
         for j in range(m):
-            dx = W[k, j + 1, 0] - W[k, j, 0]
-            dy = W[k, j + 1, 1] - W[k, j, 1]
-            dz = W[k, j + 1, 2] - W[k, j, 2]
+            ax, ay, az = W[k, j, 0], W[k, j, 1], W[k, j, 2]
+            bx, by, bz = W[k, j + 1, 0], W[k, j + 1, 1], W[k, j + 1, 2]
+            s = k * m + j
+            starts[s, 0], starts[s, 1], starts[s, 2] = ax, ay, az
+            ends[s, 0], ends[s, 1], ends[s, 2] = bx, by, bz
+            dx = bx - ax
+            dy = by - ay
+            dz = bz - az
             D[k, j, 0], D[k, j, 1], D[k, j, 2] = dx, dy, dz
             L[k, j] = math.sqrt(((dx * dx + dz * dz) + dy * dy) + 0.0)
-            z_mid[j] = 0.5 * (W[k, j + 1, 2] + W[k, j, 2])
+            z_mid[j] = 0.5 * (bz + az)
         length = pairwise_sum(flat, k * m, m)
         L_traj[k] = length
         A_traj[k] = einsum_dot(flat[k * m:(k + 1) * m], z_mid, 0, m) / length
@@ -206,4 +215,4 @@ def path_geometry(W, min_radius, with_connections):
                 if not (shorter > 0 and 0.5 * shorter * sin_half >= min_radius * cos_half):
                     impossible += 1
             n_impossible[k] = impossible
-    return D, L, L_traj, A_traj, n_impossible
+    return D, L, L_traj, A_traj, n_impossible, starts, ends
