@@ -1,12 +1,14 @@
 """The exact ``L_inside`` of U10–U13, compiled: one pass over the segment × zone pairs.
 
-:meth:`.CostModel._inside` calls :func:`inside_lengths`. On segment ``j`` at arc length ``s``
+:meth:`.CostModel._inside` calls :func:`inside_totals` (:func:`inside_lengths` summed per path). On segment ``j`` at arc length ``s``
 (time ``t_j + s/speed``) the horizontal offset of the UCAV from zone ``i`` is ``p + u·s`` with
 ``p = A_j − C_i − V_i t_j`` and ``u = (B_j − A_j)_xy / L_j − V_i / speed``; it is inside while
 ``|u|² s² + 2(p·u) s + |p|² − r_i² < 0``, between the two roots clipped to ``[0, L_j]``. The
 union over zones (U10) is taken per segment by sorting that segment's intervals. A pair whose
 discriminant is not positive (the line of relative motion misses the circle) costs six
-multiplications and no further work: that is the broad phase.
+multiplications and no further work: that is the broad phase. So does a pair outside its circle
+at the segment's start (``|p|² − r² > 0``) and moving away (``p·u > 0``): both roots are then
+negative (``w < 0``), the clipped interval empty, as the roots would have found.
 
 Compiled with numba on first use and cached on disk (``cache=True``).
 """
@@ -50,6 +52,8 @@ def inside_lengths(W, D, L, zx, zy, zr2, zvx, zvy, zux, zuy, speed):
                 qa = ux * ux + uy * uy
                 qb = px * ux + py * uy
                 qc = px * px + py * py - zr2[i]
+                if qc > 0 and qb > 0:                    # outside and moving away: both roots < 0
+                    continue
                 disc = qb * qb - qa * qc
                 if disc > 0:                             # the line of relative motion meets the circle
                     w = -(math.copysign(math.sqrt(disc), qb) + qb)   # stable roots w/a and c/w

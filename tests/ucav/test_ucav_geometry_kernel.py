@@ -192,3 +192,52 @@ def test_a_batch_of_another_dtype_takes_the_numpy_stages():
         assert got.dtype == expected.dtype and np.array_equal(got, expected, equal_nan=True)
     objective, G = model.constrained(as_float32)
     assert objective.shape == (6,) and G.shape == (6, 3) and np.isfinite(objective).all()
+
+
+def inside_segment_reference(ax, ay, dx, dy, length, t0, zones):
+    """The inside length of one segment, every zone's roots computed (no pair skipped before its
+    discriminant), union by sorting: the operations of :func:`.inside_kernel.inside_lengths`."""
+    import math
+    inv = 1.0 / length if length > 0 else 0.0
+    dxs, dys = dx * inv, dy * inv
+    intervals = []
+    for zx, zy, zr2, zvx, zvy, zux, zuy in zones.T.tolist():
+        ux, uy = dxs - zux, dys - zuy
+        px, py = ax - zx - zvx * t0, ay - zy - zvy * t0
+        qa, qb, qc = ux * ux + uy * uy, px * ux + py * uy, px * px + py * py - zr2
+        disc = qb * qb - qa * qc
+        if disc > 0:
+            w = -(math.copysign(math.sqrt(disc), qb) + qb)
+            r1, r2 = w / qa, qc / w
+            a, b = max(min(r1, r2), 0.0), min(max(r1, r2), length)
+        elif qa == 0 and qc < 0:
+            a, b = 0.0, length
+        else:
+            continue
+        if b - a > 0:
+            intervals.append((a, a + (b - a)))
+    if len(intervals) <= 1:
+        return intervals[0][1] - intervals[0][0] if intervals else 0.0
+    intervals.sort(key=lambda iv: iv[0])
+    total = reach = 0.0
+    for lo, hi in intervals:
+        total += max(0.0, hi - max(lo, reach))
+        reach = max(reach, hi)
+    return total
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 6), waypoints=st.integers(0, 12))
+def test_inside_lengths_skip_only_pairs_whose_roots_give_nothing(seed, n, waypoints):
+    model = CostModel(CASE1)
+    W = random_paths(seed, n, waypoints)
+    D, L, *_ = geometry_numpy(W, model.min_radius)
+    got = inside_kernel.inside_lengths(W, D, L, *model._zones, model.speed)
+    for k in range(n):
+        cum = 0.0
+        for j in range(L.shape[1]):
+            cum += L[k, j]
+            t0 = (cum - L[k, j]) / model.speed
+            expected = inside_segment_reference(W[k, j, 0], W[k, j, 1], D[k, j, 0], D[k, j, 1], L[k, j], t0,
+                                                model._zone_table)
+            assert got[k, j] == expected
