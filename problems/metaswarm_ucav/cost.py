@@ -161,10 +161,11 @@ class CostModel:
         if n == 0:
             return self._constrained_from_terms(W, sample_step)
         D, L, L_traj, *per_path = self.geometry(W)
-        if not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
+        length_sum = float(_add(L_traj))
+        if not math.isfinite(length_sum):  # a NaN or inf length makes the sum NaN or inf
             return self._constrained_from_terms(W, sample_step)
         L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj,
-                                                                            per_path)
+                                                                            per_path, length_sum)
         objective, G, F = _kernel("cost_kernel").objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
@@ -203,14 +204,16 @@ class CostModel:
             return geometry_numpy(W, self.min_radius)
         return _kernel("cost_kernel").path_geometry(W, float(self.min_radius), W.shape[1] > 2)
 
-    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None, per_path=None):
+    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None, per_path=None,
+                  length_sum: float | None = None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
-        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, and ``per_path``:
-        ``(A_traj, N_impossible, starts, ends)`` of :meth:`geometry`, if the caller has them)."""
+        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, ``per_path``:
+        ``(A_traj, N_impossible, starts, ends)`` of :meth:`geometry`, and ``length_sum``:
+        ``L_traj.sum()``, if the caller has them)."""
         n = W.shape[0]
         if L_traj is None:
             L_traj = _add(L, axis=1)
-        if self._one_chunk(L_traj, L.shape[1], step):
+        if self._one_chunk(L_traj, L.shape[1], step, length_sum):
             return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         chunks = list(self._chunks(L, step))
         if len(chunks) == 1:
@@ -239,16 +242,19 @@ class CostModel:
             values[f.name] = full
         return CostTerms(**values)
 
-    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float) -> bool:
+    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float, length_sum: float | None = None) -> bool:
         """True if the batch is one chunk of :meth:`_chunks` with no path over
         :data:`MAX_SAMPLES_PER_PATH`, told from an upper bound of the samples without counting
         them: a path of ``m`` segments has at most ``L_traj/step + m + 1`` (``max(1, ceil(v)) <= v + 1``);
-        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`)."""
+        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`).
+        ``length_sum`` is ``L_traj.sum()`` if the caller has it."""
         n = L_traj.shape[0]
         if n > self.chunk_paths:
             return False
         # the bound of the whole batch bounds each path's too: one sum, no array of bounds
-        bound = float(_add(L_traj)) / step * (1 + 1e-9) + n * (m + 2)
+        if length_sum is None:
+            length_sum = float(_add(L_traj))
+        bound = length_sum / step * (1 + 1e-9) + n * (m + 2)
         return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
