@@ -10,6 +10,10 @@ samples; large batches are cut into chunks of bounded size, so memory stays boun
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
   interval of each segment × zone, and the union over zones (U10) is taken per segment by
   sorting the intervals: one compiled pass, :func:`.inside_kernel.inside_lengths`.
+- The segment vectors and lengths, ``L_traj``, ``A_traj`` and the turn checks of ``C_smoothing``
+  are one compiled pass per path (:meth:`CostModel.geometry`,
+  :func:`.cost_kernel.path_geometry`) that reproduces numpy's summation orders, so the bits of
+  :func:`geometry_numpy`, the numpy expressions it replaced.
 - ``L_under`` comes from the scenario's terrain (:attr:`.Scenario.terrain_model`, a
   :class:`~.terrain.Terrain`): one call of :meth:`~.terrain.Terrain.under_length` over all
   segments of the chunk, S excluded from the first segment and T from the last, with the error
@@ -199,8 +203,9 @@ class CostModel:
         length, Eq. (5)'s mean altitude, U11's impossible connections and the segments' end
         points, in one compiled pass per path
         (:func:`.cost_kernel.path_geometry`) that gives the bits of :func:`geometry_numpy`; a batch
-        of another dtype than float64 goes through :func:`geometry_numpy` itself."""
-        if W.dtype != np.float64:
+        of another dtype than float64, or a numpy whose sums the compiled pass does not reproduce
+        (:func:`compiled_geometry_is_numpys`), goes through :func:`geometry_numpy` itself."""
+        if W.dtype != np.float64 or not compiled_geometry_is_numpys():
             return geometry_numpy(W, self.min_radius)
         return _kernel("cost_kernel").path_geometry(W, float(self.min_radius), W.shape[1] > 2)
 
@@ -368,6 +373,24 @@ def geometry_numpy(W: np.ndarray, min_radius: float, D=None, L=None, L_traj=None
     else:
         n_impossible = np.zeros(W.shape[0], dtype=np.int64)
     return D, L, L_traj, A_traj, n_impossible, W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+
+
+@lru_cache(maxsize=1)
+def compiled_geometry_is_numpys() -> bool:
+    """Whether :func:`.cost_kernel.path_geometry` gives the bits of :func:`geometry_numpy` with
+    this numpy on this CPU, checked once per process on paths whose sums round differently in
+    any other order (lengths over 16 orders of magnitude; 1 to 300 segments, through numpy's
+    blocks of 8 and 128). The compiled pass reproduces the summation orders of numpy's x86-64
+    builds (two float64 lanes, no fused multiply-add); a numpy built otherwise (another CPU,
+    another version's kernels) keeps the numpy stages, and so the same costs as before."""
+    rng = np.random.default_rng(20260101)
+    kernel = _kernel("cost_kernel")
+    for m in (1, 2, 3, 7, 8, 9, 11, 16, 17, 81, 129, 300):
+        W = np.cumsum(rng.standard_normal((4, m + 1, 3)) * 10.0 ** rng.integers(-8, 8, (4, m + 1, 1)), axis=1)
+        for expected, got in zip(geometry_numpy(W, 0.5), kernel.path_geometry(W, 0.5, m > 1)):
+            if not np.array_equal(expected, got):
+                return False
+    return True
 
 
 def takes_vectors(terrain) -> bool:

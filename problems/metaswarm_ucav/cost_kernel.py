@@ -1,5 +1,14 @@
-"""The last, elementwise stage of Eq. (2), compiled: from each path's lengths and counts to its
-objective, its constraint values and its penalised cost in one pass.
+"""The UCAV cost's own stages, compiled: the first (decoding and segment geometry) and the last,
+elementwise one of Eq. (2).
+
+- :func:`decode_polylines`: the polylines of a batch of decision vectors (Section 2.3), for
+  :meth:`.UcavProblem.polylines`;
+- :func:`path_geometry`: segment vectors and lengths, ``L_traj``, ``A_traj`` and the turn checks
+  of ``C_smoothing`` (Eqs. 3, 5, 32; U11) in one pass per path, for :meth:`.CostModel.geometry`,
+  with numpy's summation orders reproduced (:func:`pairwise_sum`, :func:`einsum_dot`), so the
+  bits of the numpy expressions they replace (:func:`.cost.geometry_numpy`);
+- :func:`objective_and_constraints`: from each path's lengths and counts to its objective, its
+  constraint values and its penalised cost in one pass.
 
 :meth:`.CostModel.constrained` and :meth:`.CostModel.total` call :func:`objective_and_constraints`
 instead of some twenty numpy calls on arrays of one value per path, which on small batches (PIO's

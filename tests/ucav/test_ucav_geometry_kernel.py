@@ -241,3 +241,21 @@ def test_inside_lengths_skip_only_pairs_whose_roots_give_nothing(seed, n, waypoi
             expected = inside_segment_reference(W[k, j, 0], W[k, j, 1], D[k, j, 0], D[k, j, 1], L[k, j], t0,
                                                 model._zone_table)
             assert got[k, j] == expected
+
+
+def test_the_compiled_geometry_is_checked_once_against_numpy_and_used_only_if_it_matches(monkeypatch):
+    from metaswarm_ucav import cost
+    assert cost.compiled_geometry_is_numpys()            # numpy's x86-64 orders, reproduced
+    exact = cost_kernel.path_geometry
+
+    def sequential_sums(W, min_radius, with_connections):   # a running sum instead of numpy's pairwise one
+        D, L, L_traj, *rest = exact(W, min_radius, with_connections)
+        return (D, L, np.array([sum(row.tolist()) for row in L]), *rest)
+
+    monkeypatch.setattr(cost_kernel, "path_geometry", sequential_sums)
+    assert not cost.compiled_geometry_is_numpys.__wrapped__()
+    monkeypatch.setattr(cost, "compiled_geometry_is_numpys", lambda: False)
+    model = CostModel(CASE1)
+    W = random_paths(9, 30, 10)
+    for got, expected in zip(model.geometry(W), geometry_numpy(W, model.min_radius)):
+        assert np.array_equal(got, expected)
