@@ -5,6 +5,9 @@ each term (Eqs. 3–13 with the readings U6, U10, U11, U13). A batch is an array
 ``(n, p, 3)``: ``n`` polylines of ``p`` points each, ``S`` first and ``T`` last; ``p − 2`` is the
 number of interior waypoints and ``N_total``. Nothing loops in Python over paths, segments or
 samples; large batches are cut into chunks of bounded size, so memory stays bounded.
+One module because the batch, its chunks and the numpy reference of its compiled stages
+(:func:`geometry_numpy`, :func:`compiled_geometry_is_numpys`) are one contract: the same bits
+whichever way a batch goes.
 
 - ``L_inside`` is exact (U12): on a segment the UCAV and every zone center move linearly in time,
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
