@@ -5,11 +5,18 @@ each term (Eqs. 3–13 with the readings U6, U10, U11, U13). A batch is an array
 ``(n, p, 3)``: ``n`` polylines of ``p`` points each, ``S`` first and ``T`` last; ``p − 2`` is the
 number of interior waypoints and ``N_total``. Nothing loops in Python over paths, segments or
 samples; large batches are cut into chunks of bounded size, so memory stays bounded.
+One module because the batch, its chunks and the numpy reference of its compiled stages
+(:func:`geometry_numpy`, :func:`compiled_geometry_is_numpys`) are one contract: the same bits
+whichever way a batch goes.
 
 - ``L_inside`` is exact (U12): on a segment the UCAV and every zone center move linearly in time,
   so the squared horizontal distance is a quadratic in the arc length; its roots give the inside
   interval of each segment × zone, and the union over zones (U10) is taken per segment by
   sorting the intervals: one compiled pass, :func:`.inside_kernel.inside_lengths`.
+- The segment vectors and lengths, ``L_traj``, ``A_traj`` and the turn checks of ``C_smoothing``
+  are one compiled pass per path (:meth:`CostModel.geometry`,
+  :func:`.cost_kernel.path_geometry`) that reproduces numpy's summation orders, so the bits of
+  :func:`geometry_numpy`, the numpy expressions it replaced.
 - ``L_under`` comes from the scenario's terrain (:attr:`.Scenario.terrain_model`, a
   :class:`~.terrain.Terrain`): one call of :meth:`~.terrain.Terrain.under_length` over all
   segments of the chunk, S excluded from the first segment and T from the last, with the error
@@ -120,6 +127,8 @@ class CostModel:
         self.zone_count = zx.size
         self._zones = tuple(np.ascontiguousarray(v, dtype=float) for v in
                             (zx, zy, zr * zr, zvx, zvy, zvx / self.speed, zvy / self.speed))
+        #: the same zone arrays as rows of one table, for the compiled pass (one argument, not seven)
+        self._zone_table = np.ascontiguousarray(np.stack(self._zones).reshape(7, self.zone_count))
         self.diameter_sum = float(2 * zr.sum())
 
     # ------------------------------------------------------------------ batch
@@ -130,12 +139,11 @@ class CostModel:
         if n == 0:
             empty = np.zeros(0)
             return self._assemble(empty, empty, empty, empty, empty, np.zeros(0, dtype=np.int64), p - 2)
-        D = W[:, 1:] - W[:, :-1]
-        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+        D, L, L_traj, *per_path = self.geometry(W)
         finite = np.isfinite(L).all(axis=1)
         if not finite.all():
             return self._with_invalid_rows(W, finite, sample_step)
-        parts = self._evaluate(W, D, L, sample_step, True)
+        parts = self._evaluate(W, D, L, sample_step, True, L_traj, per_path)
         return self._assemble(*parts, p - 2)
 
     def total(self, W: np.ndarray, sample_step: float = DEFAULT_SAMPLE_STEP) -> np.ndarray:
@@ -157,20 +165,28 @@ class CostModel:
         """:meth:`constrained`, and ``F`` of :meth:`penalised` when ``with_total`` (else, or for a
         batch the compiled stage does not take, ``None``)."""
         n, p, _ = W.shape
-        D = W[:, 1:] - W[:, :-1]
-        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
-        L_traj = _add(L, axis=1)  # L.sum(axis=1), without the method's Python wrapper
-        if n == 0 or not math.isfinite(_add(L_traj)):  # a NaN or inf length makes the sum NaN or inf
-            t = self.terms(W, sample_step)
-            objective = t.length + t.altitude + t.danger
-            return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
-                                        t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
-        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj)
+        if n == 0:
+            return self._constrained_from_terms(W, sample_step)
+        D, L, L_traj, *per_path = self.geometry(W)
+        length_sum = float(_add(L_traj))
+        if not math.isfinite(length_sum):  # a NaN or inf length makes the sum NaN or inf
+            return self._constrained_from_terms(W, sample_step)
+        L_traj, A_traj, L_inside, L_under, _, n_impossible = self._evaluate(W, D, L, sample_step, False, L_traj,
+                                                                            per_path, length_sum)
         objective, G, F = _kernel("cost_kernel").objective_and_constraints(
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
             float(self.penalty), with_total)
         return objective, G, (F if with_total else None)
+
+    def _constrained_from_terms(self, W: np.ndarray, sample_step: float):
+        """:meth:`_constrained` of an empty batch or of one with a NaN or infinite length, from
+        :meth:`terms` (which gives such rows NaN costs)."""
+        n, p, _ = W.shape
+        t = self.terms(W, sample_step)
+        objective = t.length + t.altitude + t.danger
+        return objective, np.stack([t.L_nf / t.L_traj, t.L_under / t.L_traj,
+                                    t.N_impossible / max(p - 2, 1)], axis=1).reshape(n, 3), None
 
     def penalised(self, objective: np.ndarray, G: np.ndarray) -> np.ndarray:
         """``F`` of Eq. (2) from :meth:`constrained`: ``P + g_j`` added onto the objective for each
@@ -184,20 +200,39 @@ class CostModel:
                 F += np.where(violated[:, j], P + G[:, j], 0.0)
         return F
 
-    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None):
+    def geometry(self, W: np.ndarray) -> tuple:
+        """``(D (n, m, 3), L (n, m), L_traj (n,), A_traj (n,), N_impossible (n,), starts (n·m, 3),
+        ends (n·m, 3))`` of the batch ``W (n, p, 3)``: segment vectors and lengths, Eq. (3)'s
+        length, Eq. (5)'s mean altitude, U11's impossible connections and the segments' end
+        points, in one compiled pass per path
+        (:func:`.cost_kernel.path_geometry`) that gives the bits of :func:`geometry_numpy`; a batch
+        of another dtype than float64, or a numpy whose sums the compiled pass does not reproduce
+        (:func:`compiled_geometry_is_numpys`), goes through :func:`geometry_numpy` itself."""
+        if W.dtype != np.float64 or not compiled_geometry_is_numpys():
+            return geometry_numpy(W, self.min_radius)
+        return _kernel("cost_kernel").path_geometry(W, float(self.min_radius), W.shape[1] > 2)
+
+    def _evaluate(self, W, D, L, step, with_error: bool, L_traj: np.ndarray | None = None, per_path=None,
+                  length_sum: float | None = None):
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
-        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, if the caller has it)."""
+        N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, ``per_path``:
+        ``(A_traj, N_impossible, starts, ends)`` of :meth:`geometry`, and ``length_sum``:
+        ``L_traj.sum()``, if the caller has them)."""
         n = W.shape[0]
         if L_traj is None:
             L_traj = _add(L, axis=1)
-        if self._one_chunk(L_traj, L.shape[1], step):
-            return self._chunk(W, D, L, step, with_error, L_traj)
+        if self._one_chunk(L_traj, L.shape[1], step, length_sum):
+            return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         chunks = list(self._chunks(L, step))
         if len(chunks) == 1:
-            return self._chunk(W, D, L, step, with_error, L_traj)
+            return self._chunk(W, D, L, step, with_error, L_traj, per_path)
         out = [np.empty(n) for _ in range(5)] + [np.empty(n, dtype=np.int64)]
         for lo, hi in chunks:
-            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi])):
+            m = L.shape[1]
+            part_per_path = None if per_path is None else (per_path[0][lo:hi], per_path[1][lo:hi],
+                                                           per_path[2][lo * m:hi * m], per_path[3][lo * m:hi * m])
+            for k, part in enumerate(self._chunk(W[lo:hi], D[lo:hi], L[lo:hi], step, with_error, L_traj[lo:hi],
+                                                 part_per_path)):
                 if part is not None:
                     out[k][lo:hi] = part
         if not with_error:
@@ -215,16 +250,19 @@ class CostModel:
             values[f.name] = full
         return CostTerms(**values)
 
-    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float) -> bool:
+    def _one_chunk(self, L_traj: np.ndarray, m: int, step: float, length_sum: float | None = None) -> bool:
         """True if the batch is one chunk of :meth:`_chunks` with no path over
         :data:`MAX_SAMPLES_PER_PATH`, told from an upper bound of the samples without counting
         them: a path of ``m`` segments has at most ``L_traj/step + m + 1`` (``max(1, ceil(v)) <= v + 1``);
-        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`)."""
+        the margin covers the rounding of the bound. False: count them (:meth:`_chunks`).
+        ``length_sum`` is ``L_traj.sum()`` if the caller has it."""
         n = L_traj.shape[0]
         if n > self.chunk_paths:
             return False
         # the bound of the whole batch bounds each path's too: one sum, no array of bounds
-        bound = float(_add(L_traj)) / step * (1 + 1e-9) + n * (m + 2)
+        if length_sum is None:
+            length_sum = float(_add(L_traj))
+        bound = length_sum / step * (1 + 1e-9) + n * (m + 2)
         return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
@@ -268,34 +306,36 @@ class CostModel:
         )
 
     # ------------------------------------------------------------------ one chunk
-    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray) -> tuple:
-        z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
-        A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
-        if W.shape[1] > 2:
-            possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], self.min_radius)
-            n_impossible = possible.shape[1] - _add(possible, axis=1)
-        else:
-            n_impossible = np.zeros(W.shape[0], dtype=np.int64)
-        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)))
+    def _chunk(self, W, D, L, step, with_error: bool, L_traj: np.ndarray, per_path=None) -> tuple:
+        if per_path is None:
+            per_path = geometry_numpy(W, self.min_radius, D, L, L_traj)[3:]
+        A_traj, n_impossible, starts, ends = per_path
+        L_under, L_under_error = self._under(W, step, with_error, (D.reshape(-1, 3), L.reshape(-1)), starts, ends)
         return L_traj, A_traj, self._inside(W, D, L), L_under, L_under_error, n_impossible
 
     def _inside(self, W, D, L) -> np.ndarray:
         """Exact ``L_inside`` (U10, U12, U13) of every path of the chunk
-        (:func:`.inside_kernel.inside_lengths`)."""
+        (:func:`.inside_kernel.inside_totals`: the sum over segments of
+        :func:`.inside_kernel.inside_lengths`, numpy's ``sum(axis=1)`` bit for bit)."""
         if self.zone_count == 0:
             return np.zeros(L.shape[0])
-        return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
+        if W.dtype != np.float64:
+            return _add(_kernel("inside_kernel").inside_lengths(W, D, L, *self._zones, self.speed), axis=1)
+        return _kernel("inside_kernel").inside_totals(W, D, L, self._zone_table, self.speed)
 
-    def _under(self, W, step, with_error: bool, vectors=None):
+    def _under(self, W, step, with_error: bool, vectors=None, starts=None, ends=None):
         """``L_under`` of every path of the chunk: the terrain's :meth:`~.terrain.Terrain.under_length`
         of all segments, S excluded from the first and T from the last (Eq. 11); ``vectors``, the
         segments' vectors and lengths ``(k, 3), (k,)`` as :meth:`terms` computed them, are handed
-        on (the values the terrain would compute)."""
+        on (the values the terrain would compute), and so are ``starts``, ``ends``, the segments'
+        end points ``(k, 3)``, when given (``W[:, :-1]`` and ``W[:, 1:]`` in one array each)."""
         n, p, _ = W.shape
         m = p - 1
         exclude_start, exclude_end = self._excluded(n, m)
         extra = {"vectors": vectors} if self._terrain_takes_vectors else {}
-        under, error = self.terrain.under_length(W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3), step,
+        if starts is None:
+            starts, ends = W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+        under, error = self.terrain.under_length(starts, ends, step,
                                                  exclude_start=exclude_start, exclude_end=exclude_end,
                                                  tolerance=self.tolerance, with_error=with_error, **extra)
         return _add(under.reshape(n, m), axis=1), (error.reshape(n, m).sum(axis=1) if with_error else None)
@@ -313,6 +353,47 @@ class CostModel:
             end[:, -1] = True
             self._masks[key] = (start.ravel(), end.ravel())
         return self._masks[key]
+
+
+def geometry_numpy(W: np.ndarray, min_radius: float, D=None, L=None, L_traj=None) -> tuple:
+    """:meth:`CostModel.geometry` in numpy (the reference its compiled pass reproduces):
+    ``D = W[:, 1:] − W[:, :-1]``, ``L = sqrt(einsum(D, D))``, ``L_traj = L.sum(axis=1)``,
+    ``A_traj = einsum(L, z_mid)/L_traj`` (Eq. 5, ``z_mid`` the segments' mid altitudes) and
+    ``N_impossible``, the connections :func:`.smoothing.connections_possible` refuses (U11), and
+    the segments' ``starts`` and ``ends`` ``(n·m, 3)``; ``D``, ``L``, ``L_traj`` are computed
+    unless given."""
+    if D is None:
+        D = W[:, 1:] - W[:, :-1]
+    if L is None:
+        L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+    if L_traj is None:
+        L_traj = _add(L, axis=1)
+    z_mid = 0.5 * (W[:, 1:, 2] + W[:, :-1, 2])
+    A_traj = np.einsum("nm,nm->n", L, z_mid) / L_traj
+    if W.shape[1] > 2:
+        possible = connections_possible(D[:, :-1], L[:, :-1], D[:, 1:], L[:, 1:], min_radius)
+        n_impossible = possible.shape[1] - _add(possible, axis=1)
+    else:
+        n_impossible = np.zeros(W.shape[0], dtype=np.int64)
+    return D, L, L_traj, A_traj, n_impossible, W[:, :-1].reshape(-1, 3), W[:, 1:].reshape(-1, 3)
+
+
+@lru_cache(maxsize=1)
+def compiled_geometry_is_numpys() -> bool:
+    """Whether :func:`.cost_kernel.path_geometry` gives the bits of :func:`geometry_numpy` with
+    this numpy on this CPU, checked once per process on paths whose sums round differently in
+    any other order (lengths over 16 orders of magnitude; 1 to 300 segments, through numpy's
+    blocks of 8 and 128). The compiled pass reproduces the summation orders of numpy's x86-64
+    builds (two float64 lanes, no fused multiply-add); a numpy built otherwise (another CPU,
+    another version's kernels) keeps the numpy stages, and so the same costs as before."""
+    rng = np.random.default_rng(20260101)
+    kernel = _kernel("cost_kernel")
+    for m in (1, 2, 3, 7, 8, 9, 11, 16, 17, 81, 129, 300):
+        W = np.cumsum(rng.standard_normal((4, m + 1, 3)) * 10.0 ** rng.integers(-8, 8, (4, m + 1, 1)), axis=1)
+        for expected, got in zip(geometry_numpy(W, 0.5), kernel.path_geometry(W, 0.5, m > 1)):
+            if not np.array_equal(expected, got):
+                return False
+    return True
 
 
 def takes_vectors(terrain) -> bool:
