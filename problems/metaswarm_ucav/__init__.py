@@ -23,7 +23,8 @@ Subpackages, and what may import what:
   readers, the compiled exact length under the terrain and its vectorised reference). The terrain imports nothing of the rest of this package:
   neither the problem (scenario, cost, problem) nor the output.
 - The problem, flat in this package: ``scenario`` (the scenario file, U1–U13), ``cost`` (Eq. 2
-  vectorised, with ``inside_kernel``, the compiled exact ``L_inside``), ``problem`` (the decision
+  vectorised, with ``inside_kernel``, the compiled exact ``L_inside``, and ``cost_kernel``, the
+  compiled decoding, geometry and last elementwise stage), ``problem`` (the decision
   vector), ``smoothing`` (Section 5), ``reference`` (the per-path re-check), ``truth``, ``cli``
   and ``paper_experiment``. It imports the terrain, never the output (the plugin hooks below load
   the report lazily). ``grid`` is the gridded terrain under its former module name, kept for
