@@ -18,10 +18,11 @@ Subpackages, and what may import what:
 
 - :mod:`.terrain` (the terrains): ``interface`` (:class:`~.terrain.Terrain`, what a terrain must
   provide), ``certified`` (the certified clearance of U12: pieces proven clear or a point below
-  found), ``sine``, ``sine_kernel`` and ``sine_coarse`` (Eq. 1 and its compiled passes), ``grid``, ``grid_io``,
-  ``grid_walk`` and ``grid_kernel`` (the gridded terrain: its types, its GeoTIFF/``.npy``/``.npz``
-  readers, the compiled exact length under the terrain and its vectorised reference). The terrain imports nothing of the rest of this package:
-  neither the problem (scenario, cost, problem) nor the output.
+  found), ``sine``, ``sine_kernel`` and ``sine_coarse`` (Eq. 1 and its compiled passes),
+  ``grid``, ``grid_io``, ``grid_walk`` and ``grid_kernel`` (the gridded terrain: its types, its
+  GeoTIFF/``.npy``/``.npz`` readers, the compiled exact length under the terrain and its
+  vectorised reference). The terrain imports nothing of the rest of this package: neither the
+  problem (scenario, cost, problem) nor the output.
 - The problem, flat in this package: ``scenario`` (the scenario file, U1–U13), ``cost`` (Eq. 2
   vectorised, with ``inside_kernel``, the compiled exact ``L_inside``, and ``cost_kernel``, the
   compiled decoding, geometry and last elementwise stage), ``problem`` (the decision
