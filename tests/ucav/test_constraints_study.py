@@ -20,7 +20,8 @@ STUDY = ROOT / "problems" / "metaswarm_ucav" / "experiments" / "constraints" / "
 CASES = ("case 1", "case 2", "case 3")
 FIVE = ("pppio", "pio", "pso", "de", "jade")
 #: stored summary -> (the sections, the problems) whose cells it holds
-SUMMARIES = {"study-cases.csv": (FIVE, CASES)}
+SUMMARIES = {"study-cases.csv": (FIVE, CASES), "study-cmaes.csv": (("cmaes",), CASES),
+             "study-terrain.csv": (FIVE, ("SPSO terrain",))}
 PROBLEMS = CASES + ("SPSO terrain",)
 HEADER = ("| problem | algorithm | method | feasible runs | Wilson 95 % interval (%) | median cost F "
           "| Vargha–Delaney effect against penalty | rank-sum p, Holm | Fisher p, Holm | verdict |")
