@@ -6,17 +6,14 @@ from pathlib import Path
 import pytest
 
 from metaswarm.registry import hookspecs
+from tests.scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_hook_reference_is_generated_from_the_hookspecs():
     """docs/hooks.md is what scripts/build_hooks_reference.py renders from the docstrings."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("build_hooks_reference", ROOT / "scripts" / "build_hooks_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script("scripts/build_hooks_reference.py")
     assert (ROOT / "docs" / "hooks.md").read_text(encoding="utf-8") == module.render(), (
         "docs/hooks.md is out of date: run python scripts/build_hooks_reference.py")
     for name in dir(hookspecs):
@@ -51,11 +48,7 @@ def test_docs_link_targets_exist():
 def test_api_reference_builds_for_the_core_and_every_plugin(tmp_path):
     """The rendered API reference (scripts/build_api_reference.py, pdoc) builds from the docstrings,
     with a page for the core and for every installed plugin package."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("build_api_reference", ROOT / "scripts" / "build_api_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script("scripts/build_api_reference.py")
     modules = module.build(tmp_path)
     assert modules[0] == "metaswarm" and "metaswarm_ucav" in modules and "metaswarm_pio" in modules
     for name in modules:

@@ -18,6 +18,7 @@ from metaswarm_coco.constrained import FUNCTIONS, OBJECTIVES, coco_constrained_p
 from metaswarm_coco.ecdf import TARGETS, coco_runtimes
 from metaswarm_coco.suite import (CocoSuite, bundled_suites, execute_coco_run, load_suite, parse_algorithm_tables,
                                   plan_suite, suite_from_mapping)
+from tests.scripts import load_script
 
 cocoex = pytest.importorskip("cocoex")
 
@@ -228,13 +229,8 @@ def test_coco_command_runs_any_algorithm_on_the_constrained_suite(tmp_path, caps
 
 @pytest.mark.slow
 def test_benchmark_sets_pycma_beside_metaswarm(tmp_path, capsys):
-    import importlib.util
-
     pytest.importorskip("cma")
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_coco_constrained.py"
-    spec = importlib.util.spec_from_file_location("bench_coco_constrained", path)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_script("benchmarks/bench_coco_constrained.py")
     assert bench.main(["--out", str(tmp_path / "b"), "--dims", "2", "--functions", "1,14", "--instances", "1",
                        "--budget-multiplier", "50", "--algorithms", "cmaes-epsilon", "--workers", "1"]) == 0
     printed = capsys.readouterr().out

@@ -1,25 +1,11 @@
 """``benchmarks/bench_grid.py``: its three costs (the vectorised one gives the compiled one's costs
 bit for bit) and a tiny run of its table (the figures themselves are timings, not checked here)."""
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+from tests.scripts import load_script
 
-
-def _bench():
-    if str(BENCHMARKS) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS))
-    spec = importlib.util.spec_from_file_location("bench_grid", BENCHMARKS / "bench_grid.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-bench = _bench()
+bench = load_script("benchmarks/bench_grid.py")
 
 
 def test_the_vectorised_cost_is_the_compiled_one_on_its_own_cost_model():

@@ -1,28 +1,14 @@
 """The waypoint-growth part of ``benchmarks/bench_ucav.py``: its populations, its sample count and a
 tiny run of its table (the figures themselves are timings, not checked here)."""
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 
 from metaswarm import get_registry
+from tests.scripts import load_script
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-
-
-def _bench():
-    if str(BENCHMARKS) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS))
-    spec = importlib.util.spec_from_file_location("bench_ucav", BENCHMARKS / "bench_ucav.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-bench = _bench()
+bench = load_script("benchmarks/bench_ucav.py")
 
 
 def test_growth_populations_lie_in_the_box_and_the_converged_one_keeps_its_length():
