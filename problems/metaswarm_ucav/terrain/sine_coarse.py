@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .sine_kernel import _PARTS, _STACK, _pieces
+from .sine_kernel import _PARTS, _STACK, _pieces, _segment32
 
 
 @njit(cache=True, nogil=True)
@@ -38,13 +38,8 @@ def coarse_points32(starts, steps, counts, stride):
     z = np.empty(total, dtype=np.float32)
     o = 0
     for j in range(starts.shape[0]):
-        x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
-        sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
+        x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         n = counts[j]
-        fc = np.float32(n)
-        reach[0] = max(reach[0], abs(x0) + abs(sx) * fc)
-        reach[1] = max(reach[1], abs(y0) + abs(sy) * fc)
-        reach[2] = max(reach[2], abs(z0) + abs(sz) * fc)
         i = 0
         while True:
             fi = np.float32(i)

@@ -47,6 +47,19 @@ def segment_pieces(D, L, step):
     return steps, counts, pieces
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _segment32(starts, steps, counts, j, reach):
+    """Start and step of segment ``j`` rounded to float32, as the sample points are formed from
+    them; ``reach`` raised to its largest ``|start| + |step|·counts`` per coordinate."""
+    x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
+    sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
+    fc = np.float32(counts[j])
+    reach[0] = max(reach[0], abs(x0) + abs(sx) * fc)
+    reach[1] = max(reach[1], abs(y0) + abs(sy) * fc)
+    reach[2] = max(reach[2], abs(z0) + abs(sz) * fc)
+    return x0, y0, z0, sx, sy, sz
+
+
 @njit(cache=True, nogil=True)
 def sample_points32(starts, steps, counts):
     """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
@@ -63,12 +76,7 @@ def sample_points32(starts, steps, counts):
     z = np.empty(total, dtype=np.float32)
     o = 0
     for j in range(starts.shape[0]):
-        x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
-        sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
-        fc = np.float32(counts[j])
-        reach[0] = max(reach[0], abs(x0) + abs(sx) * fc)
-        reach[1] = max(reach[1], abs(y0) + abs(sy) * fc)
-        reach[2] = max(reach[2], abs(z0) + abs(sz) * fc)
+        x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         for i in range(counts[j] + 1):
             fi = np.float32(i)
             x[o] = sx * fi + x0
