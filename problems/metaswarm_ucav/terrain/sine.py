@@ -22,6 +22,8 @@ same bits again.
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 
 from .interface import Terrain
@@ -149,7 +151,7 @@ class SineTerrain(Terrain):
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        segment_pieces = _sine_kernel().segment_pieces
+        segment_pieces = _compiled("sine_kernel").segment_pieces
         starts = np.ascontiguousarray(starts, dtype=float)
         if vectors is None:
             D = ends - starts
@@ -163,7 +165,7 @@ class SineTerrain(Terrain):
         if stride == 1 and len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
             # a small batch: the plain pass, one block, without slicing every argument
             fast, error = self._blocks_clearance(starts, steps, counts, blocks)
-            return _sine_kernel().under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start,
+            return _compiled("sine_kernel").under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start,
                                                 exclude_end, float(tolerance), float(self.curvature_bound),
                                                 self.a, self.b), None
         D = vectors[0]
@@ -190,9 +192,9 @@ class SineTerrain(Terrain):
         coarse to fine with ``stride > 1`` (:func:`.sine_coarse.coarse_intervals`, then
         :func:`.sine_coarse.coarse_under_lengths` over the intervals left undecided), else the plain
         pass over every piece (:func:`.sine_kernel.under_lengths`); the two give the same bits."""
-        kernel = _sine_kernel()
+        kernel = _compiled("sine_kernel")
         if stride > 1:
-            coarse = _sine_coarse()
+            coarse = _compiled("sine_coarse")
             x, y, z, part = coarse.coarse_points32(starts, steps, counts, stride)
             reach = part.tolist()
             if reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH:
@@ -231,7 +233,7 @@ class SineTerrain(Terrain):
     def _blocks_clearance(self, starts, steps, counts, blocks: list[tuple[int, int]]) -> tuple[np.ndarray, float]:
         """:meth:`sample_clearance` over the given :func:`sample_blocks` of the segments (those of
         one block of :meth:`under_length`: no need to find them again)."""
-        sample_points32 = _sine_kernel().sample_points32
+        sample_points32 = _compiled("sine_kernel").sample_points32
         # below _FLOAT32_REACH nothing overflows float32 (|x|² < 1e12): no np.errstate needed here
         if len(blocks) == 1:  # one block: its reach is the batch's (a maximum with zeros changes no bit)
             x, y, z, part = sample_points32(starts, steps, counts)
@@ -255,27 +257,17 @@ class SineTerrain(Terrain):
         return fast, fast_error_bound(*reach.tolist(), self.a, self.b)
 
 
-_kernel: list = []
-_coarse: list = []
+_compiled_modules: dict = {}
 
 
-def _sine_kernel():
-    """:mod:`.sine_kernel`, imported on first use (numba loads only when a cost is computed;
-    then a list look-up per call instead of an import statement)."""
-    if not _kernel:
-        from . import sine_kernel
-
-        _kernel.append(sine_kernel)
-    return _kernel[0]
-
-
-def _sine_coarse():
-    """:mod:`.sine_coarse`, imported on first use, as :func:`_sine_kernel`."""
-    if not _coarse:
-        from . import sine_coarse
-
-        _coarse.append(sine_coarse)
-    return _coarse[0]
+def _compiled(name: str):
+    """The compiled module ``name`` of this package (``sine_kernel``, ``sine_coarse``), imported on
+    first use (numba loads only when a cost is computed; then a dictionary look-up per call
+    instead of an import statement)."""
+    module = _compiled_modules.get(name)
+    if module is None:
+        module = _compiled_modules[name] = importlib.import_module(f".{name}", __package__)
+    return module
 
 
 #: Samples per block of :meth:`SineTerrain.sample_clearance` and of the compiled ``under_length``: the
