@@ -8,7 +8,9 @@ union over zones (U10) is taken per segment by sorting that segment's intervals.
 discriminant is not positive (the line of relative motion misses the circle) costs six
 multiplications and no further work: that is the broad phase. So does a pair outside its circle
 at the segment's start (``|p|² − r² > 0``) and moving away (``p·u > 0``): both roots are then
-negative (``w < 0``), the clipped interval empty, as the roots would have found.
+negative (``w < 0``), the clipped interval empty, as the roots would have found. A relative
+velocity so small that ``|u|²`` underflows to 0 counts as none (the offset is then constant to
+far below a unit over any segment), where the roots would divide by that 0.
 
 Compiled with numba on first use and cached on disk (``cache=True``).
 """
@@ -55,13 +57,14 @@ def inside_lengths(W, D, L, zx, zy, zr2, zvx, zvy, zux, zuy, speed):
                 if qc > 0 and qb > 0:                    # outside and moving away: both roots < 0
                     continue
                 disc = qb * qb - qa * qc
-                if disc > 0:                             # the line of relative motion meets the circle
+                if disc > 0 and qa > 0:                  # the line of relative motion meets the circle
                     w = -(math.copysign(math.sqrt(disc), qb) + qb)   # stable roots w/a and c/w
                     r1 = w / qa
                     r2 = qc / w
                     a = max(min(r1, r2), 0.0)
                     b = min(max(r1, r2), length)
-                elif qa == 0 and qc < 0:                 # constant offset, inside all along
+                elif qa == 0 and qc < 0:                 # constant offset (or |u|² below the smallest
+                    # double while (p·u)² is not), inside all along
                     a, b = 0.0, length
                 else:
                     continue

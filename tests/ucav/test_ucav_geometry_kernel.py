@@ -206,7 +206,7 @@ def inside_segment_reference(ax, ay, dx, dy, length, t0, zones):
         px, py = ax - zx - zvx * t0, ay - zy - zvy * t0
         qa, qb, qc = ux * ux + uy * uy, px * ux + py * uy, px * px + py * py - zr2
         disc = qb * qb - qa * qc
-        if disc > 0:
+        if disc > 0 and qa > 0:
             w = -(math.copysign(math.sqrt(disc), qb) + qb)
             r1, r2 = w / qa, qc / w
             a, b = max(min(r1, r2), 0.0), min(max(r1, r2), length)
@@ -259,3 +259,19 @@ def test_the_compiled_geometry_is_checked_once_against_numpy_and_used_only_if_it
     W = random_paths(9, 30, 10)
     for got, expected in zip(model.geometry(W), geometry_numpy(W, model.min_radius)):
         assert np.array_equal(got, expected)
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_a_relative_velocity_whose_square_underflows_counts_as_none(inside):
+    """|u|² underflows to 0 while (p·u)² does not (a zone moving at 1e-170 of the UCAV's speed, a
+    vertical segment 1e10 units away, the zone approaching): a constant offset, inside all along or not at all, where
+    the roots would divide by zero."""
+    d = 1e10
+    W = np.array([[[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]])
+    D = W[:, 1:] - W[:, :-1]
+    L = np.sqrt(np.einsum("nmc,nmc->nm", D, D))
+    radius = 2 * d if inside else d / 2
+    zones = [np.array([v]) for v in (-d, 0.0, radius * radius, 1e-170, 0.0, 1e-170, 0.0)]  # (p·u < 0)
+    got = inside_kernel.inside_lengths(W, D, L, *zones, 1.0)
+    assert got[0, 0] == (1.0 if inside else 0.0)
+    assert inside_segment_reference(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, np.array(zones)) == got[0, 0]
