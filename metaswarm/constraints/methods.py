@@ -219,23 +219,18 @@ class StochasticRankingRule(ComparisonRule):
         return np.where(by_cost, ca < cb, va < vb)
 
     def order(self, costs, violation, *, stable=True):
-        costs = np.asarray(costs, dtype=float)
-        violation = np.asarray(violation, dtype=float)
+        """At most ``N`` sweeps (:func:`.ranking_kernel.sweep`), each with ``n − 1`` draws: the
+        pairs at even positions, then those at odd ones, in order."""
+        costs = np.ascontiguousarray(costs, dtype=float)
+        violation = np.ascontiguousarray(violation, dtype=float)
         n = costs.shape[0]
         index = np.arange(n)
+        if n < 2:
+            return index
+        sweep = _ranking_kernel().sweep
+        probability = float(self.params.probability)
         for _ in range(self.params.sweeps or n):
-            swapped = False
-            for parity in (0, 1):
-                left = np.arange(parity, n - 1, 2)
-                if left.size == 0:
-                    continue
-                a, b = index[left], index[left + 1]
-                by_cost = self._by_cost(violation[a], violation[b], left.shape)
-                swap = np.where(by_cost, costs[a] > costs[b], violation[a] > violation[b])
-                if swap.any():
-                    swapped = True
-                    index[left[swap]], index[left[swap] + 1] = b[swap], a[swap]
-            if not swapped:
+            if not sweep(index, costs, violation, self.rng.random(n - 1), probability):
                 break
         return index
 
@@ -248,6 +243,18 @@ class StochasticRankingRule(ComparisonRule):
 
     def compares_by_cost(self, costs, violation):
         return np.asarray(violation) <= 0
+
+
+_kernels: list = []
+
+
+def _ranking_kernel():
+    """:mod:`.ranking_kernel`, imported on first use (numba loads only when a run ranks with
+    stochastic ranking)."""
+    if not _kernels:
+        from metaswarm.constraints import ranking_kernel
+        _kernels.append(ranking_kernel)
+    return _kernels[0]
 
 
 class StochasticRanking(ConstraintMethod):

@@ -115,6 +115,43 @@ def test_stochastic_ranking_draws_from_the_runs_generator():
     assert np.array_equal(orders[0], orders[1]) and not np.array_equal(orders[0], orders[2])
 
 
+def numpy_stochastic_ranking(costs, violation, rng, probability, sweeps):
+    """Stochastic ranking written with numpy, half-sweep by half-sweep (the form the compiled
+    sweep replaced): the reference order and draws."""
+    n = costs.shape[0]
+    index = np.arange(n)
+    for _ in range(sweeps or n):
+        swapped = False
+        for parity in (0, 1):
+            left = np.arange(parity, n - 1, 2)
+            if left.size == 0:
+                continue
+            a, b = index[left], index[left + 1]
+            by_cost = ((violation[a] <= 0) & (violation[b] <= 0)) | (rng.random(left.shape) < probability)
+            swap = np.where(by_cost, costs[a] > costs[b], violation[a] > violation[b])
+            if swap.any():
+                swapped = True
+                index[left[swap]], index[left[swap] + 1] = b[swap], a[swap]
+        if not swapped:
+            break
+    return index
+
+
+ranking_rows = st.integers(0, 40).flatmap(lambda n: st.tuples(
+    arrays(float, n, elements=st.one_of(st.floats(-1e3, 1e3), st.sampled_from([np.nan, np.inf, -np.inf, 0.0]))),
+    arrays(float, n, elements=st.one_of(st.just(0.0), st.floats(1e-6, 1e3), st.just(np.nan)))))
+
+
+@settings(max_examples=300)
+@given(ranking_rows, st.floats(0, 1), st.one_of(st.none(), st.integers(1, 50)), st.integers(0, 2**31))
+def test_stochastic_ranking_gives_the_order_and_draws_of_its_numpy_form(rows, probability, sweeps, seed):
+    f, v = rows
+    rule = StochasticRanking(probability=probability, sweeps=sweeps).rule(Constrained(), np.random.default_rng(seed))
+    reference_rng = np.random.default_rng(seed)
+    assert np.array_equal(rule.order(f, v), numpy_stochastic_ranking(f, v, reference_rng, probability, sweeps))
+    assert rule.rng.bit_generator.state == reference_rng.bit_generator.state   # the same number of draws
+
+
 @pytest.mark.parametrize("method", [Penalty(), Feasibility(), Epsilon(), StochasticRanking()])
 def test_an_unconstrained_problem_gets_the_cost_rule_under_every_method(method):
     class Plain:
