@@ -1,7 +1,8 @@
-"""docs/constraints.md's table of the constraint-handling study is the stored summaries of the
-cells of `metaswarm reproduce constraints --full` (docs/constraints-results/study-*.csv): every
+"""docs/constraints.md's table of the constraint-handling study is the stored summary of the
+cells of `metaswarm reproduce constraints --full` (docs/constraints-results/study.csv): every
 row follows from its stored row, every Wilson interval from its counts, and every stored row is a
-cell of the study's experiment files, run with the study's seeds, at the runs the page states."""
+cell of the study's experiment files, run with the study's seeds, at the runs the page states,
+which are all the runs of `--full`."""
 
 import csv
 import re
@@ -20,15 +21,14 @@ STUDY = ROOT / "problems" / "metaswarm_ucav" / "experiments" / "constraints" / "
 CASES = ("case 1", "case 2", "case 3")
 FIVE = ("pppio", "pio", "pso", "de", "jade")
 #: stored summary -> (the sections, the problems) whose cells it holds
-SUMMARIES = {"study-cases.csv": (FIVE, CASES), "study-cmaes.csv": (("cmaes",), CASES),
-             "study-terrain.csv": (FIVE, ("SPSO terrain",))}
 PROBLEMS = CASES + ("SPSO terrain",)
+SUMMARIES = {"study.csv": (FIVE + ("cmaes",), PROBLEMS)}
 HEADER = ("| problem | algorithm | method | feasible runs | Wilson 95 % interval (%) | median cost F "
           "| Vargha–Delaney effect against penalty | rank-sum p, Holm | Fisher p, Holm | verdict |")
 ALGORITHMS = ("PPPIO", "PIO", "PSO", "DE", "JADE", "CMA-ES")
 METHODS = ("penalty", "feasibility", "epsilon", "stochastic_ranking")
 #: "<runs> runs per cell" of a stored summary, as the page states it
-RUNS = re.compile(r"`(study-[a-z]+\.csv)`: (\d+) runs per cell")
+RUNS = re.compile(r"`(study[a-z-]*\.csv)`: (\d+) runs per cell")
 
 
 def stored_rows() -> list[dict[str, str]]:
@@ -93,6 +93,7 @@ def test_each_summary_holds_every_cell_of_its_problems_in_the_study_at_the_runs_
     assert len(cells) == len(sections) * len(METHODS) * len(problems)
     stated = dict(RUNS.findall(PAGE.read_text()))
     assert {int(r["n"]) for r in rows} == {int(stated[name])}
+    assert int(stated[name]) == min(s.runs for s in study.sections if s.name in sections)   # every run of --full
     assert all(s.reports.measure == "total" for s in study.sections)  # the page's "cost F"
 
 
