@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .sine_kernel import _PARTS, _STACK, _pieces, _segment32
+from .sine_kernel import _PARTS, _STACK, _pieces, _point_arrays, _put_point32, _segment32
 
 
 @njit(cache=True, nogil=True)
@@ -32,20 +32,14 @@ def coarse_points32(starts, steps, counts, stride):
     total = 0
     for j in range(counts.shape[0]):
         total += (counts[j] + stride - 1) // stride + 1
-    reach = np.zeros(3, dtype=np.float32)
-    x = np.empty(total, dtype=np.float32)
-    y = np.empty(total, dtype=np.float32)
-    z = np.empty(total, dtype=np.float32)
+    reach, x, y, z = _point_arrays(total)
     o = 0
     for j in range(starts.shape[0]):
         x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         n = counts[j]
         i = 0
         while True:
-            fi = np.float32(i)
-            x[o] = sx * fi + x0
-            y[o] = sy * fi + y0
-            z[o] = sz * fi + z0
+            _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
             o += 1
             if i == n:
                 break
@@ -138,16 +132,13 @@ def coarse_intervals(starts, steps, counts, vectors, coarse, error, exclude_star
             c += 1
         c += 1                                        # the segment's last coarse sample
     runs = np.empty((n_runs, 4), dtype=np.int64)
-    x = np.empty(n_fine, dtype=np.float32)
-    y = np.empty(n_fine, dtype=np.float32)
-    z = np.empty(n_fine, dtype=np.float32)
+    reach, x, y, z = _point_arrays(n_fine)           # (the reach of the fine samples is not needed)
     r = 0
     o = 0
     c = 0
     for j in range(k):
         n = counts[j]
-        x0, y0, z0 = np.float32(starts[j, 0]), np.float32(starts[j, 1]), np.float32(starts[j, 2])
-        sx, sy, sz = np.float32(steps[j, 0]), np.float32(steps[j, 1]), np.float32(steps[j, 2])
+        x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         lo = 0
         while lo < n:
             if undecided[c]:
@@ -158,10 +149,7 @@ def coarse_intervals(starts, steps, counts, vectors, coarse, error, exclude_star
                 runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3] = j, run_lo, lo, o
                 r += 1
                 for i in range(run_lo, lo + 1):
-                    fi = np.float32(i)
-                    x[o] = sx * fi + x0
-                    y[o] = sy * fi + y0
-                    z[o] = sz * fi + z0
+                    _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
                     o += 1
             else:
                 lo = min(lo + stride, n)

@@ -60,6 +60,24 @@ def _segment32(starts, steps, counts, j, reach):
     return x0, y0, z0, sx, sy, sz
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _point_arrays(total):
+    """``reach`` (zeros) and empty float32 ``x, y, z`` of ``total`` samples."""
+    return (np.zeros(3, dtype=np.float32), np.empty(total, dtype=np.float32), np.empty(total, dtype=np.float32),
+            np.empty(total, dtype=np.float32))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz):
+    """Sample ``i`` of a segment (float32 start and step of :func:`_segment32`) into ``x, y, z``
+    at ``o``: ``i`` rounded to float32, then one product and one sum, each rounded, as
+    :func:`.sine.fast_error_bound` assumes."""
+    fi = np.float32(i)
+    x[o] = sx * fi + x0
+    y[o] = sy * fi + y0
+    z[o] = sz * fi + z0
+
+
 @njit(cache=True, nogil=True)
 def sample_points32(starts, steps, counts):
     """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
@@ -70,18 +88,12 @@ def sample_points32(starts, steps, counts):
     total = 0
     for j in range(counts.shape[0]):
         total += counts[j] + 1
-    reach = np.zeros(3, dtype=np.float32)
-    x = np.empty(total, dtype=np.float32)
-    y = np.empty(total, dtype=np.float32)
-    z = np.empty(total, dtype=np.float32)
+    reach, x, y, z = _point_arrays(total)
     o = 0
     for j in range(starts.shape[0]):
         x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         for i in range(counts[j] + 1):
-            fi = np.float32(i)
-            x[o] = sx * fi + x0
-            y[o] = sy * fi + y0
-            z[o] = sz * fi + z0
+            _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
             o += 1
     return x, y, z, reach
 
