@@ -1,9 +1,10 @@
 """The coarse-to-fine ``L_under`` of the terrain of Eq. (1) (``SineTerrain.under_length`` without
-the error bound, ``sine.COARSE_STRIDE > 1``) against the plain pass over every piece (stride 1):
-the same lengths and the same costs bit for bit, on segments built near, above, below and across
-the terrain, grazing it at the tolerance, long and short, through the cone point ``r = 0``, with
-excluded ends, and on random and converged UCAV populations; and the coarse decisions themselves
-(intervals certified clear or below) checked against exact clearances."""
+the error bound, ``sine.COARSE_STRIDE > 1``, :func:`.sine_coarse.under_lengths`) against the plain
+pass over every piece (stride 1): the same lengths and the same costs bit for bit, on segments
+built near, above, below and across the terrain, grazing it at the tolerance, long and short,
+through the cone point ``r = 0``, far beyond the fast sine's arguments, with excluded ends, at
+every batch size and block size, and on random and converged UCAV populations; and the coarse
+decisions themselves (intervals certified clear or below) checked against exact clearances."""
 
 import math
 from contextlib import contextmanager
@@ -20,6 +21,7 @@ from metaswarm_ucav.cost import cost_model
 from metaswarm_ucav.scenario import bundled_scenario
 from metaswarm_ucav.terrain import Terrain
 from metaswarm_ucav.terrain import sine_coarse as coarse_kernel
+from metaswarm_ucav.terrain import sine_fast
 from metaswarm_ucav.terrain import sine_kernel as kernel
 from metaswarm_ucav.terrain.sine import SineTerrain, fast_error_bound, height, height_f32
 
@@ -33,9 +35,9 @@ STRIDES = (2, 3, 4, 8, 16)
 
 
 @contextmanager
-def stride(k: int, min_segments: int = 0):
-    """The compiled ``under_length`` with coarse stride ``k`` (1: the plain pass) from any batch size."""
-    with mock.patch.object(sine, "COARSE_STRIDE", k), mock.patch.object(sine, "COARSE_MIN_SEGMENTS", min_segments):
+def stride(k: int):
+    """The compiled ``under_length`` with coarse stride ``k`` (1: the plain pass)."""
+    with mock.patch.object(sine, "COARSE_STRIDE", k):
         yield
 
 
@@ -128,16 +130,19 @@ def test_ucav_populations_get_the_same_costs_and_lengths_bit_for_bit(populations
 
 @pytest.mark.parametrize("kind", ["random", "converged"])
 def test_the_default_settings_give_the_plain_bits_at_every_batch_size(populations, kind):
-    """The shipped stride and batch-size threshold, on batches of 1 … 150 paths and in small sample
-    blocks: the plain pass's bits."""
+    """The shipped stride on batches of 1 … 150 paths, in one block of segments and in blocks of a
+    few coarse samples (and the plain pass in small sample blocks): the plain pass's bits."""
     problem, pops = populations
     W = pops[kind]
     for n in (1, 2, 7, 20, 150):
         with stride(1):
             plain = MODEL.total(W[:n], problem.sample_step)
+            with mock.patch.object(sine, "SAMPLE_BLOCK", 97):
+                assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
         assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
-        with mock.patch.object(sine, "SAMPLE_BLOCK", 97):
-            assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
+        for block in (1, 5, 97):
+            with mock.patch.object(sine, "COARSE_BLOCK", block):
+                assert np.array_equal(MODEL.total(W[:n], problem.sample_step), plain)
 
 
 crest_legs = st.tuples(st.floats(5, 95), st.floats(5, 105), st.floats(0, 2 * math.pi), st.floats(4, 25))
@@ -179,31 +184,44 @@ def test_an_excluded_end_is_never_inside_an_interval_decided_below():
 
 
 def decide(starts, ends, step, k, exclude_start=None, exclude_end=None):
-    """The coarse pass on one batch: ``(steps, counts, below, runs, fine x, y)``."""
+    """The coarse pass on one batch, in one block: ``(steps, counts, below, runs, fine x, y)``."""
     D = ends - starts
     steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
-    x, y, z, reach = coarse_kernel.coarse_points32(starts, steps, counts, k)
-    error = fast_error_bound(*reach.tolist(), TERRAIN.a, TERRAIN.b)
-    z -= height_f32(x, y, TERRAIN.a, TERRAIN.b)
+    errors, _, all_fast = coarse_kernel.segment_errors(starts, steps, counts, TERRAIN.a, TERRAIN.b)
+    assert all_fast
+    n_coarse = (counts + k - 1) // k + 1
+    total = int(n_coarse.sum())
+    x, y, z = coarse_kernel.coarse_points(starts, steps, counts, n_coarse, k, 0, counts.size, total)
+    coarse = np.empty(total)
+    sine_fast.fast_clearances(x, y, z, TERRAIN.a, TERRAIN.b, coarse)
     no = np.zeros(counts.size, dtype=bool)
-    below, runs, fx, fy, _ = coarse_kernel.coarse_intervals(
-        starts, steps, counts, D, z, error, no if exclude_start is None else exclude_start,
-        no if exclude_end is None else exclude_end, TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b, k)
+    below = np.zeros(counts.size, dtype=np.int64)
+    runs, fx, fy, _ = coarse_kernel.decide_intervals(
+        starts, steps, counts, D, coarse, errors, no if exclude_start is None else exclude_start,
+        no if exclude_end is None else exclude_end, TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b, k, 0,
+        counts.size, total, int((counts + 1).sum()), below)
     return steps, counts, below, runs, fx, fy
+
+
+def sample_points(starts, steps, counts):
+    """Every sample ``start + i·step`` of every segment, as the compiled passes form them (float64)."""
+    i = np.concatenate([np.arange(n + 1) for n in counts]).astype(float)
+    j = np.repeat(np.arange(counts.size), counts + 1)
+    return [starts[j, c] + i * steps[j, c] for c in range(3)]
 
 
 @pytest.mark.parametrize("kind", ["random", "converged"])
 def test_coarse_decisions_hold_on_the_exact_clearance_and_the_runs_are_the_fine_samples(populations, kind):
     """Every sample of an interval decided below is more than the tolerance below the terrain, every
     sample of one decided clear is above it (exact double-precision clearances at all fine samples);
-    the runs are the undecided intervals, in order, and their float32 samples are those of the plain
-    sampling; and the coarse pass decides most pieces (it saves work on both populations)."""
+    the runs are the undecided intervals, in order, and their samples are those the plain pass
+    evaluates; and the coarse pass decides most pieces (it saves work on both populations)."""
     _, pops = populations
     W = pops[kind]
     starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
     k = 8
     steps, counts, below, runs, fx, fy = decide(starts, ends, 0.5, k)
-    px, py, _, _ = kernel.sample_points32(starts, steps, counts)
+    px, py, _ = sample_points(starts, steps, counts)
     first = np.concatenate([[0], np.cumsum(counts + 1)])
     by_segment = {}
     for j, lo, hi, offset in runs.tolist():
@@ -254,13 +272,14 @@ def test_the_coarse_samples_are_the_fine_ones_at_their_indices(batch, step, k):
     starts, ends, _, _ = batch
     D = ends - starts
     steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), step)
-    cx, cy, cz, creach = coarse_kernel.coarse_points32(starts, steps, counts, k)
-    px, py, pz, preach = kernel.sample_points32(starts, steps, counts)
+    n_coarse = np.array([coarse_kernel.coarse_count(n, k) for n in counts])
+    cx, cy, cz = coarse_kernel.coarse_points(starts, steps, counts, n_coarse, k, 0, counts.size, int(n_coarse.sum()))
+    px, py, pz = sample_points(starts, steps, counts)
     first = np.concatenate([[0], np.cumsum(counts + 1)])
     picks = np.concatenate([first[j] + np.unique(np.append(np.arange(0, counts[j] + 1, k), counts[j]))
                             for j in range(counts.size)])
+    assert n_coarse.sum() == picks.size
     assert np.array_equal(cx, px[picks]) and np.array_equal(cy, py[picks]) and np.array_equal(cz, pz[picks])
-    assert np.array_equal(creach, preach)
 
 
 def test_upper_curvature_is_that_of_the_terrain_interface():
@@ -282,14 +301,16 @@ def test_upper_curvature_is_that_of_the_terrain_interface():
 @pytest.mark.parametrize("kind", ["random", "converged"])
 def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_keep_theirs(populations, kind,
                                                                                          monkeypatch):
-    """``docs/ucav.md`` (*Coarse to fine*): the float64 clearances are counted (the pure-Python form of
-    both passes with a counting clearance). The coarse pass computes at most as many as the plain one,
-    and at least the two of every piece crossing the surface, which no bound can stand in for."""
+    """``docs/ucav.md`` (*Coarse to fine*): the exact float64 clearances are counted (the pure-Python
+    form of both passes with a counting clearance). The coarse pass computes at most as many as the
+    plain one, and at least the two of every piece crossing the surface, which no bound can stand
+    in for."""
     _, pops = populations
     W = pops[kind]
     starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
     D = ends - starts
-    steps, counts, pieces = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), 0.5)
+    L = np.sqrt((D * D).sum(axis=1))
+    steps, counts, pieces = kernel.segment_pieces(D, L, 0.5)
     x, y, z, reach = kernel.sample_points32(starts, steps, counts)
     fast = z - height_f32(x, y, TERRAIN.a, TERRAIN.b)
     error = fast_error_bound(*reach.tolist(), TERRAIN.a, TERRAIN.b)
@@ -301,13 +322,7 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
     exclude_start, exclude_end = exclude_start.ravel(), exclude_end.ravel()
     constants = (TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b)
     plain_args = (starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, *constants)
-    k = sine.COARSE_STRIDE
-    cx, cy, cz, _ = coarse_kernel.coarse_points32(starts, steps, counts, k)
-    cz -= height_f32(cx, cy, TERRAIN.a, TERRAIN.b)
-    below, runs, fx, fy, fine = coarse_kernel.coarse_intervals(starts, steps, counts, D, cz, error, exclude_start,
-                                                        exclude_end, *constants, k)
-    fine -= height_f32(fx, fy, TERRAIN.a, TERRAIN.b)
-    coarse_args = (starts, steps, counts, pieces, below, runs, fine, error, exclude_start, exclude_end, *constants)
+    coarse_args = (starts, D, L, 0.5, exclude_start, exclude_end, *constants, sine.COARSE_STRIDE, sine.COARSE_BLOCK)
     calls = {"plain": 0, "coarse": 0}
     exact = kernel._clearance
 
@@ -323,7 +338,7 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
         return out
 
     plain = counted("plain", kernel.under_lengths, plain_args)
-    coarse = counted("coarse", coarse_kernel.coarse_under_lengths, coarse_args)
+    coarse = counted("coarse", coarse_kernel.under_lengths, coarse_args)
     assert np.array_equal(coarse, plain)
     first = np.concatenate([[0], np.cumsum(counts + 1)])
     crossing = 0
@@ -332,3 +347,31 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
         crossing += int(np.count_nonzero(sign[1:] != sign[:-1]))
     assert crossing > 100
     assert 1.8 * crossing <= calls["coarse"] <= calls["plain"], (calls, crossing)
+
+
+def test_segments_beyond_the_fast_sines_arguments_get_the_plain_bits():
+    """Coordinates up to 1e9 map units (arguments of the sines beyond ``sine_fast.ARGUMENT_LIMIT``):
+    those segments are decided from exact clearances, the others of the same batch from fast ones;
+    the lengths are the plain pass's (which evaluates such samples in double precision)."""
+    rng = np.random.default_rng(11)
+    starts = np.empty((60, 3))
+    ends = np.empty((60, 3))
+    for j in range(60):
+        centre = rng.choice([0.0, 50.0, 3e7, -2e8, 1e9]) + rng.uniform(-5, 5, 2)
+        angle, length = rng.uniform(0, 2 * math.pi), rng.uniform(0.5, 30)
+        a, b = centre, centre + length * np.array([math.cos(angle), math.sin(angle)])
+        starts[j] = (*a, float(height(*a)) + rng.choice([-1.0, -1e-3, 0.0, 1e-3, 1.0]))
+        ends[j] = (*b, float(height(*b)) + rng.choice([-1.0, -1e-3, 0.0, 1e-3, 1.0]))
+    exclude_start = rng.random(60) < 0.3
+    exclude_end = rng.random(60) < 0.3
+    D = ends - starts
+    steps, counts, _ = kernel.segment_pieces(D, np.sqrt((D * D).sum(axis=1)), 0.5)
+    errors, fast_ok, all_fast = coarse_kernel.segment_errors(starts, steps, counts, TERRAIN.a, TERRAIN.b)
+    far = np.abs(starts[:, :2]).max(axis=1) > 1e8
+    assert not all_fast and np.array_equal(fast_ok, ~far)
+    assert (errors > 0).all()
+    for step in (0.5, 0.1):
+        plain = under(starts, ends, step, exclude_start, exclude_end, 1)
+        assert (plain > 0).any() and (plain == 0).any()
+        for k in STRIDES:
+            assert np.array_equal(under(starts, ends, step, exclude_start, exclude_end, k), plain)

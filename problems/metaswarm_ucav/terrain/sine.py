@@ -12,12 +12,13 @@ with ``r = sqrt(x² + y²)`` (U1). Two evaluations of it are provided:
   double-precision terrain gives.
 
 With the error bound, :meth:`SineTerrain.under_length` is the certified clearance of U12
-(:mod:`.certified`); without it (the search's totals), the same algorithm runs as one compiled
-pass per segment (:mod:`.sine_kernel`), with the same results. For a batch of at least
-:data:`COARSE_MIN_SEGMENTS` segments that pass is coarse to fine: every :data:`COARSE_STRIDE`-th
-sample decides the intervals between them that U12's certificate can settle (clear, or surely
-below), and only the samples of the others are evaluated and walked (:mod:`.sine_coarse`); the
-same bits again.
+(:mod:`.certified`); without it (the search's totals), the same algorithm runs compiled, with the
+same results: coarse to fine in one call per batch (:mod:`.sine_coarse`: every
+:data:`COARSE_STRIDE`-th sample decides the intervals between them that U12's certificate can
+settle, clear or surely below, and only the samples of the others are evaluated and walked; its
+clearances are float64 ones by :mod:`.sine_fast` within a bound of about 1e-10), or, for a
+subclass with its own sampling and at stride 1, the plain pass over every sample
+(:mod:`.sine_kernel`) from :meth:`SineTerrain.sample_clearance`.
 """
 
 from __future__ import annotations
@@ -146,76 +147,53 @@ class SineTerrain(Terrain):
     def under_length(self, starts, ends, step, *, exclude_start=None, exclude_end=None,
                      tolerance: float = 1e-9, with_error: bool = True, vectors=None):
         """As :meth:`Terrain.under_length`; without the error bound (the search's totals-only
-        path) by the compiled single pass of :func:`.sine_kernel.under_lengths`, which gives
-        the same lengths and verdicts."""
+        path) compiled, with the same lengths and verdicts: coarse to fine
+        (:func:`.sine_coarse.under_lengths`) where it applies (:meth:`_coarse_applies`), else the
+        plain pass of :func:`.sine_kernel.under_lengths` over every sample, block by block."""
         if with_error:
             return super().under_length(starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                         tolerance=tolerance, with_error=True)
-        segment_pieces = _compiled("sine_kernel").segment_pieces
         starts = np.ascontiguousarray(starts, dtype=float)
         if vectors is None:
             D = ends - starts
             vectors = D, np.sqrt(np.einsum("kc,kc->k", D, D))
-        steps, counts, pieces = segment_pieces(*vectors, float(step))
-        no = np.zeros(counts.size, dtype=bool) if exclude_start is None or exclude_end is None else None
+        k = starts.shape[0]
+        no = np.zeros(k, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start
         exclude_end = no if exclude_end is None else exclude_end
-        stride = COARSE_STRIDE if counts.shape[0] >= COARSE_MIN_SEGMENTS and self._coarse_applies() else 1
-        blocks = sample_blocks(counts, SAMPLE_BLOCK * (COARSE_BLOCKS if stride > 1 else 1))
-        if stride == 1 and len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
-            # a small batch: the plain pass, one block, without slicing every argument
+        if self._coarse_applies():
+            D, L = vectors
+            return _compiled("sine_coarse").under_lengths(
+                starts, np.ascontiguousarray(D, dtype=float), np.ascontiguousarray(L, dtype=float), float(step),
+                exclude_start, exclude_end, float(tolerance), float(self.curvature_bound), self.a, self.b,
+                COARSE_STRIDE, COARSE_BLOCK), None
+        steps, counts, pieces = _compiled("sine_kernel").segment_pieces(*vectors, float(step))
+        blocks = sample_blocks(counts)
+        if len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
+            # one block: the plain pass, without slicing every argument
             fast, error = self._blocks_clearance(starts, steps, counts, blocks)
-            return _compiled("sine_kernel").under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start,
-                                                exclude_end, float(tolerance), float(self.curvature_bound),
-                                                self.a, self.b), None
-        D = vectors[0]
-        args = (float(tolerance), float(self.curvature_bound), self.a, self.b, stride)
-        if len(blocks) == 1:  # the common case, without slicing every argument
-            return self._block_under(starts, steps, counts, pieces, D, exclude_start, exclude_end, *args), None
-        under = np.empty(counts.size)
+            return self._plain(starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance), None
+        under = np.empty(k)
         for lo, hi in blocks:  # the result of a segment does not depend on its block's error
-            under[lo:hi] = self._block_under(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], D[lo:hi],
-                                             exclude_start[lo:hi], exclude_end[lo:hi], *args)
+            fast, error = self.sample_clearance(starts[lo:hi], steps[lo:hi], counts[lo:hi])
+            under[lo:hi] = self._plain(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi], fast, error,
+                                       exclude_start[lo:hi], exclude_end[lo:hi], tolerance)
         return under, None
 
     def _coarse_applies(self) -> bool:
-        """Whether the compiled ``under_length`` of a batch of at least :data:`COARSE_MIN_SEGMENTS`
-        segments runs coarse to fine: with :data:`COARSE_STRIDE` above 1 and this class's own
-        sampling and curvature bounds (which the coarse pass assumes)."""
+        """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
+        with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds
+        (which the coarse pass assumes)."""
         return (COARSE_STRIDE > 1
                 and type(self).sample_clearance is SineTerrain.sample_clearance
                 and type(self).segment_curvature_bounds is SineTerrain.segment_curvature_bounds)
 
-    def _block_under(self, starts, steps, counts, pieces, D, exclude_start, exclude_end, tolerance, curvature, a, b,
-                     stride):
-        """``L_under`` of the segments of one block of :meth:`under_length`, without its error bound:
-        coarse to fine with ``stride > 1`` (:func:`.sine_coarse.coarse_intervals`, then
-        :func:`.sine_coarse.coarse_under_lengths` over the intervals left undecided), else the plain
-        pass over every piece (:func:`.sine_kernel.under_lengths`); the two give the same bits."""
-        kernel = _compiled("sine_kernel")
-        if stride > 1:
-            coarse = _compiled("sine_coarse")
-            x, y, z, part = coarse.coarse_points32(starts, steps, counts, stride)
-            reach = part.tolist()
-            if reach[0] < _FLOAT32_REACH and reach[1] < _FLOAT32_REACH and reach[2] < _FLOAT32_REACH:
-                z -= height_f32(x, y, self.a, self.b)
-                error = fast_error_bound(*reach, self.a, self.b)
-                below, runs, x, y, fine = coarse.coarse_intervals(starts, steps, counts, D, z, error, exclude_start,
-                                                                  exclude_end, tolerance, curvature, a, b, stride)
-                fine -= height_f32(x, y, self.a, self.b)
-                return coarse.coarse_under_lengths(starts, steps, counts, pieces, below, runs, fine, error,
-                                                   exclude_start, exclude_end, tolerance, curvature, a, b)
-            blocks = sample_blocks(counts)                  # far out: double precision, block by block
-            if len(blocks) > 1:
-                return np.concatenate([self._block_under(starts[lo:hi], steps[lo:hi], counts[lo:hi], pieces[lo:hi],
-                                                         D[lo:hi], exclude_start[lo:hi], exclude_end[lo:hi],
-                                                         tolerance, curvature, a, b, 1) for lo, hi in blocks])
-        if type(self).sample_clearance is not SineTerrain.sample_clearance:
-            fast, error = self.sample_clearance(starts, steps, counts)   # a subclass's own sampling
-        else:
-            fast, error = self._blocks_clearance(starts, steps, counts, [(0, counts.shape[0])])
-        return kernel.under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start, exclude_end,
-                                    tolerance, curvature, a, b)
+    def _plain(self, starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance):
+        """The plain pass over every piece (:func:`.sine_kernel.under_lengths`) from the clearances
+        ``fast`` of all samples, within ``error``."""
+        return _compiled("sine_kernel").under_lengths(starts, steps, counts, pieces, fast, float(error), exclude_start,
+                                                      exclude_end, float(tolerance), float(self.curvature_bound),
+                                                      self.a, self.b)
 
     def sample_clearance(self, starts, steps, counts) -> tuple[np.ndarray, float]:
         """Clearance of all samples in single precision (:func:`height_f32`), with the bound
@@ -296,10 +274,8 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
 #: Stride of the coarse samples of the compiled ``under_length`` (every ``COARSE_STRIDE``-th sample of a
 #: segment and its last one decide the intervals between them when they can; 1: the plain pass).
 COARSE_STRIDE = 4
-#: Fewer segments than this in a call: the plain pass (the coarse one's extra calls cost more than it saves).
-COARSE_MIN_SEGMENTS = 120
-#: Blocks of the coarse pass: this many times :data:`SAMPLE_BLOCK` samples (its arrays hold a fraction of them).
-COARSE_BLOCKS = 3
+#: Coarse samples per block of segments of the coarse pass (its float64 arrays of a block fit in the level-2 cache).
+COARSE_BLOCK = 1 << 14
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.
 _FLOAT32_REACH = 1e6

@@ -1,14 +1,15 @@
-"""The certified ``L_under`` of Eq. (11) on the terrain of Eq. (1), coarse to fine, compiled.
+"""The certified ``L_under`` of Eq. (11) on the terrain of Eq. (1), coarse to fine, in one compiled call.
 
-:meth:`.SineTerrain.under_length` (without the error bound, for a batch of at least
-:data:`.sine.COARSE_MIN_SEGMENTS` segments) calls, block by block: :func:`coarse_points32` (the
-float32 samples at every ``stride``-th index of each segment and at its last one, the values
-:func:`.sine_kernel.sample_points32` forms there), numpy's float32 heights of them,
-:func:`coarse_intervals` (the intervals between two coarse samples that U12's certificate settles
-as clear or as surely below, and the float32 samples of the others), their heights, and
-:func:`coarse_under_lengths`, the loop of :func:`.sine_kernel.under_lengths` over the undecided
-intervals only. The lengths are those of :func:`.sine_kernel.under_lengths` bit for bit
-(``docs/ucav.md``, Performance, *Coarse to fine*; ``tests/ucav/test_ucav_coarse_under.py``).
+:meth:`.SineTerrain.under_length` without the error bound (the search's totals) calls
+:func:`under_lengths` once per batch of segments. Block by block of segments, it evaluates the
+clearance at every ``stride``-th sample of each segment and at its last one (:mod:`.sine_fast`:
+float64, within a bound ``ε`` of the exact clearance, in one vectorised loop), decides the
+intervals between two of them that U12's certificate settles as clear or as surely below, then
+evaluates the samples of the other intervals the same way and runs the loop of
+:func:`.sine_kernel.under_lengths` (:func:`.sine_kernel._pieces`) over them, left to right, with
+the exact clearances where it needs them. The lengths are those of
+:func:`.sine_kernel.under_lengths` bit for bit (``docs/ucav.md``, Performance, *Coarse to fine*;
+``tests/ucav/test_ucav_coarse_under.py``).
 
 Compiled with numba on first use and cached on disk (``cache=True``), as :mod:`.sine_kernel`.
 """
@@ -20,31 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .sine_kernel import _PARTS, _STACK, _pieces, _point_arrays, _put_point32, _segment32
-
-
-@njit(cache=True, nogil=True)
-def coarse_points32(starts, steps, counts, stride):
-    """The samples of :func:`sample_points32` at the indices ``i = 0, stride, 2·stride, …`` of each
-    segment and at its last one, ``i = counts[j]``, formed the same way (the same float32 values),
-    segment after segment: ``x, y, z`` float32 arrays and the same ``reach`` as
-    :func:`sample_points32` (the bound of :func:`.sine.fast_error_bound` covers the fine samples)."""
-    total = 0
-    for j in range(counts.shape[0]):
-        total += (counts[j] + stride - 1) // stride + 1
-    reach, x, y, z = _point_arrays(total)
-    o = 0
-    for j in range(starts.shape[0]):
-        x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
-        n = counts[j]
-        i = 0
-        while True:
-            _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
-            o += 1
-            if i == n:
-                break
-            i = min(i + stride, n)
-    return x, y, z, reach
+from .sine_fast import UNIT, fast_clearances, fast_error_bound
+from .sine_kernel import _PARTS, _STACK, _clearance, _pieces, segment_pieces
 
 
 @njit(cache=True, nogil=True)
@@ -61,52 +39,117 @@ def _upper_curvature(x0, y0, dx, dy, a, b):
 
 
 @njit(cache=True, nogil=True)
-def coarse_intervals(starts, steps, counts, vectors, coarse, error, exclude_start, exclude_end, tolerance,
-                     curvature, a, b, stride):
-    """Decide the coarse intervals ``[q·stride, min((q + 1)·stride, n)]`` of each segment (``n``
-    pieces) from the fast clearances ``coarse`` of :func:`coarse_points32` (within ``error``);
-    return ``(below, runs, x, y, z)``: ``below[j]`` the pieces of segment ``j`` in intervals
-    surely below the terrain, ``runs`` rows ``(j, lo, hi, offset)`` of the consecutive undecided
-    intervals (pieces ``lo … hi − 1``), and the float32 fine samples ``i = lo … hi`` of every run
-    (at ``offset``), formed as :func:`sample_points32` forms them.
+def coarse_count(n, stride):
+    """Coarse samples of a segment of ``n`` pieces: indices ``0, stride, 2·stride, …`` and ``n``."""
+    return (n + stride - 1) // stride + 1
 
-    With the bounds ``lb = fast − m`` and ``ub = fast + m`` of an interval's end clearances
-    (``m = 2·error + tolerance``: one ``error`` more than the fine pass takes, which covers the
-    rounding of its double-precision clearances) and ``p`` pieces in the interval:
 
-    - *clear*: ``lb0, lb1 >= 0`` and ``√lb0 + √lb1 >= p·√(H/2·|step_xy|²)``, U12's certificate over
-      the interval: the clearance is at least ``tolerance + error`` along it, so every fine sample is
-      surely or exactly not below and no refinement finds a part below: the fine pass adds nothing.
-    - *below*: neither end excluded, ``ub0, ub1 < 0`` and ``√−ub0 + √−ub1 >= p·√(H+/2·|step_xy|²)``
-      with the upper bound ``H+`` (:func:`_upper_curvature`; ``inf`` on the cone point: never):
-      the clearance is at most ``−tolerance − error`` along it, so every fine sample is below and
-      every piece has both ends below: the fine pass counts ``p`` such pieces.
-    - otherwise *undecided*: the fine pass runs over it.
-    """
+@njit(cache=True, nogil=True)
+def _reach(starts, steps, counts, lo, hi):
+    """The largest ``|start| + |step|·n`` per coordinate over segments ``lo … hi − 1``, raised by
+    ``4u`` for the rounding of the samples ``start + i·step`` (a bound of their coordinates)."""
+    reach_x = reach_y = reach_z = 0.0
+    for j in range(lo, hi):
+        n = float(counts[j])
+        reach_x = max(reach_x, abs(starts[j, 0]) + abs(steps[j, 0]) * n)
+        reach_y = max(reach_y, abs(starts[j, 1]) + abs(steps[j, 1]) * n)
+        reach_z = max(reach_z, abs(starts[j, 2]) + abs(steps[j, 2]) * n)
+    grow = 1.0 + 4.0 * UNIT
+    return reach_x * grow, reach_y * grow, reach_z * grow
+
+
+@njit(cache=True, nogil=True)
+def _exact_coarse(x, y, z, out, lo, hi, n_coarse, fast_ok, a, b, tolerance):
+    """The exact clearance (:func:`.sine_kernel._clearance`) in ``out`` at the coarse samples ``x, y, z``
+    (``n_coarse[j]`` of segment ``j``) of the segments ``lo … hi − 1`` where the fast one does not
+    apply (``fast_ok``)."""
+    o = 0
+    for j in range(lo, hi):
+        m = n_coarse[j]
+        if not fast_ok[j]:
+            for q in range(o, o + m):
+                out[q] = _clearance(x[q], y[q], z[q], a, b, tolerance)
+        o += m
+
+
+@njit(cache=True, nogil=True)
+def _exact_runs(x, y, z, out, runs, fast_ok, a, b, tolerance):
+    """The same at the samples of the runs (rows ``segment, first piece, end piece, offset``)."""
+    for r in range(runs.shape[0]):
+        if not fast_ok[runs[r, 0]]:
+            o = runs[r, 3]
+            for q in range(o, o + runs[r, 2] - runs[r, 1] + 1):
+                out[q] = _clearance(x[q], y[q], z[q], a, b, tolerance)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_errors(starts, steps, counts, a, b):
+    """``(errors, fast_ok, all_fast)``: per segment the bound ``ε`` of :func:`.sine_fast.fast_error_bound`
+    and whether the fast clearance applies. The bound of the batch's largest sample coordinates
+    holds for every segment; a segment's own is computed only where some argument is too large for
+    the fast sine (there the exact clearance stands in for it; NaN coordinates too)."""
     k = counts.shape[0]
-    below = np.zeros(k, dtype=np.int64)
-    undecided = np.zeros(coarse.shape[0], dtype=np.bool_)  # interval q of a segment: at its first coarse sample
-    wide = 2.0 * error + tolerance
-    n_runs = 0
-    n_fine = 0
-    c = 0
+    errors = np.empty(k)
+    fast_ok = np.empty(k, dtype=np.bool_)
+    error, ok = fast_error_bound(*_reach(starts, steps, counts, 0, k), a, b)
     for j in range(k):
-        n = counts[j]
-        span = steps[j, 0] * steps[j, 0] + steps[j, 1] * steps[j, 1]
+        if ok:
+            errors[j], fast_ok[j] = error, True
+        else:
+            errors[j], fast_ok[j] = fast_error_bound(*_reach(starts, steps, counts, j, j + 1), a, b)
+    return errors, fast_ok, ok
+
+
+@njit(cache=True, nogil=True, inline="always")
+def coarse_points(starts, steps, counts, n_coarse, stride, lo, hi, total):
+    """``x, y, z`` of the ``total`` coarse samples of segments ``lo … hi − 1``: indices ``i = 0,
+    stride, 2·stride, …`` and ``counts[j]``, each ``start + i·step`` as :func:`.sine_kernel._pieces`
+    forms its samples (the same doubles)."""
+    x, y, z = np.empty(total), np.empty(total), np.empty(total)
+    o = 0
+    for j in range(lo, hi):
+        x0, y0, z0, sx, sy, sz, n = starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], counts[j]
+        m = n_coarse[j] - 1
+        for q in range(m):
+            i = q * stride
+            x[o + q], y[o + q], z[o + q] = x0 + i * sx, y0 + i * sy, z0 + i * sz
+        x[o + m], y[o + m], z[o + m] = x0 + n * sx, y0 + n * sy, z0 + n * sz
+        o += m + 1
+    return x, y, z
+
+
+@njit(cache=True, nogil=True, inline="always")
+def decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, exclude_end, tolerance, curvature, a, b,
+                     stride, lo, hi, total, samples, below):
+    """Decide the intervals of segments ``lo … hi − 1`` from the clearances ``coarse`` of their
+    coarse samples (:func:`under_lengths` says how); add the pieces decided below to ``below[j]``
+    and return ``(runs, x, y, z)``: rows ``(j, first piece, end piece, offset)`` of the runs of
+    consecutive undecided intervals, in order, and their samples (those of a run at its offset,
+    from its first piece's start to its end piece's end), formed as the coarse ones. ``total``
+    and ``samples``: the coarse samples and all samples of those segments (room enough)."""
+    runs = np.empty((total, 4), dtype=np.int64)
+    x, y, z = np.empty(samples), np.empty(samples), np.empty(samples)
+    n_runs = 0
+    o = 0
+    c = 0
+    for j in range(lo, hi):
+        x0, y0, z0, sx, sy, sz, n = starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], counts[j]
+        wide = 2.0 * errors[j] + tolerance
+        span = sx * sx + sy * sy
         root_dip = math.sqrt((0.5 * curvature) * span)
         root_rise = -1.0                              # computed when an interval first needs it
-        lo = 0
-        f1 = np.float64(coarse[c])
+        f1 = coarse[c]
         above1 = -1.0                                 # √lb of the interval's right end, if computed
         under1 = -1.0                                 # √−ub of it, if computed
         previous = False                              # the interval before was undecided
-        while lo < n:
-            hi = min(lo + stride, n)
+        i = 0
+        while i < n:
+            i_hi = min(i + stride, n)
             f0 = f1
-            f1 = np.float64(coarse[c + 1])
+            f1 = coarse[c + 1]
             above0, under0 = above1, under1
             above1 = under1 = -1.0
-            p = hi - lo
+            p = i_hi - i
             decided = False
             lb0, lb1 = f0 - wide, f1 - wide
             if lb0 >= 0.0 and lb1 >= 0.0:
@@ -114,85 +157,117 @@ def coarse_intervals(starts, steps, counts, vectors, coarse, error, exclude_star
                 decided = (math.sqrt(lb0) if above0 < 0.0 else above0) + above1 >= root_dip * p
             else:
                 ub0, ub1 = f0 + wide, f1 + wide
-                if (ub0 < 0.0 and ub1 < 0.0 and not (lo == 0 and exclude_start[j])
-                        and not (hi == n and exclude_end[j])):
+                if (ub0 < 0.0 and ub1 < 0.0 and not (i == 0 and exclude_start[j])
+                        and not (i_hi == n and exclude_end[j])):
                     if root_rise < 0.0:
-                        rise = _upper_curvature(starts[j, 0], starts[j, 1], vectors[j, 0], vectors[j, 1], a, b)
+                        rise = _upper_curvature(starts[j, 0], starts[j, 1], D[j, 0], D[j, 1], a, b)
                         root_rise = math.sqrt((0.5 * rise) * span)
                     under1 = math.sqrt(-ub1)
                     if (math.sqrt(-ub0) if under0 < 0.0 else under0) + under1 >= root_rise * p:
                         below[j] += p
                         decided = True
             if not decided:
-                undecided[c] = True
-                n_fine += p if previous else p + 1
-                n_runs += 0 if previous else 1
+                if previous:                          # the run goes on: its samples after its last one
+                    runs[n_runs - 1, 2] = i_hi
+                    first = i + 1
+                else:
+                    runs[n_runs, 0], runs[n_runs, 1], runs[n_runs, 2], runs[n_runs, 3] = j, i, i_hi, o
+                    n_runs += 1
+                    first = i
+                for t in range(first, i_hi + 1):
+                    x[o], y[o], z[o] = x0 + t * sx, y0 + t * sy, z0 + t * sz
+                    o += 1
             previous = not decided
-            lo = hi
+            i = i_hi
             c += 1
         c += 1                                        # the segment's last coarse sample
-    runs = np.empty((n_runs, 4), dtype=np.int64)
-    reach, x, y, z = _point_arrays(n_fine)           # (the reach of the fine samples is not needed)
-    r = 0
-    o = 0
-    c = 0
-    for j in range(k):
-        n = counts[j]
-        x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
-        lo = 0
-        while lo < n:
-            if undecided[c]:
-                run_lo = lo
-                while lo < n and undecided[c]:
-                    lo = min(lo + stride, n)
-                    c += 1
-                runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3] = j, run_lo, lo, o
-                r += 1
-                for i in range(run_lo, lo + 1):
-                    _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
-                    o += 1
-            else:
-                lo = min(lo + stride, n)
-                c += 1
-        c += 1
-    return below, runs, x, y, z
+    return runs[:n_runs], x[:o], y[:o], z[:o]
 
 
 @njit(cache=True, nogil=True)
-def coarse_under_lengths(starts, steps, counts, pieces, below, runs, fast, error, exclude_start, exclude_end,
-                         tolerance, curvature, a, b):
-    """:func:`under_lengths` after :func:`coarse_intervals`: the same result bit for bit.
+def under_lengths(starts, D, L, step, exclude_start, exclude_end, tolerance, curvature, a, b, stride, block):
+    """Certified length below the terrain of each segment ``starts[j] → starts[j] + D[j]`` (length
+    ``L[j]``) of a batch, U12 at ``step``: :func:`.sine_kernel.under_lengths` bit for bit, coarse
+    to fine at ``stride >= 2``, in blocks of segments of at most ``block`` coarse samples (at least
+    one segment each).
 
-    Segment ``j`` counts ``below[j]`` pieces with both ends below, then runs the fine pass
-    (:func:`.sine_kernel._pieces`) over its undecided runs left to right (``fast`` the clearances of their
-    samples); the intervals decided clear add nothing there, so ``crossing`` and each refinement
-    level are the same sums of the same terms in the same order, and the final sum is the same.
+    ``ε`` is :func:`.sine_fast.fast_error_bound` of the batch's largest sample coordinates (of a
+    segment's own where an argument is too large for the fast sine; NaN coordinates too).
+    An interval ``[q·stride, min((q + 1)·stride, n)]`` of ``p`` pieces between two coarse samples
+    with fast clearances ``f0, f1`` is decided with the margin ``m = 2ε + tolerance`` (one ``ε``
+    more than the fine pass takes, for the exact clearances' own rounding):
+
+    - *clear*: ``lb = f − m >= 0`` at both ends and ``√lb0 + √lb1 >= p·√(H/2·|step_xy|²)``, U12's
+      certificate over the interval: the clearance is at least ``tolerance + ε`` along it, so
+      every sample is surely not below and no refinement finds a part below: the fine pass adds
+      nothing there.
+    - *below*: neither end excluded, ``ub = f + m < 0`` at both ends and ``√−ub0 + √−ub1 >=
+      p·√(H+/2·|step_xy|²)`` with the upper bound ``H+`` (:func:`_upper_curvature`; ``inf`` on the
+      cone point: never): the clearance is at most ``−tolerance − ε`` along it, so every piece
+      has both ends below: the fine pass counts ``p`` such pieces.
+    - otherwise *undecided*: the fine pass runs over it, its samples evaluated as the coarse ones.
+
+    Segment ``j`` counts its pieces decided below, then runs :func:`.sine_kernel._pieces` over
+    its undecided runs left to right (with the margin ``ε + tolerance``); the intervals decided
+    clear add nothing there, so the shares of the crossing pieces and each refinement level are
+    the same sums of the same terms in the same order, and the result is the same.
     """
-    k = starts.shape[0]
+    steps, counts, pieces = segment_pieces(D, L, step)
+    k = counts.shape[0]
     out = np.zeros(k)
+    below = np.zeros(k, dtype=np.int64)
     stack = np.empty((_STACK, 5))
     children = np.empty((_PARTS, 3))
     levels = np.zeros(64)
-    margin = error + tolerance
-    r = 0
-    n_runs = runs.shape[0]
+    errors, fast_ok, all_fast = segment_errors(starts, steps, counts, a, b)
+    n_coarse = np.empty(k, dtype=np.int64)            # coarse samples per segment
     for j in range(k):
-        n = counts[j]
-        n_both = below[j]
-        crossing = 0.0
-        n_levels = 1
-        if r < n_runs and runs[r, 0] == j:
-            root_dip = math.sqrt((0.5 * curvature) * (steps[j, 0] * steps[j, 0] + steps[j, 1] * steps[j, 1]))
-            levels[:] = 0.0
-            while r < n_runs and runs[r, 0] == j:
-                both, crossing, n_levels, levels, stack = _pieces(
-                    starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], n, pieces[j],
-                    root_dip, runs[r, 1], runs[r, 2], fast, runs[r, 3], exclude_start[j], exclude_end[j], margin,
-                    tolerance, a, b, crossing, n_levels, levels, stack, children)
-                n_both += both
-                r += 1
-        refined = 0.0
-        for d in range(1, n_levels):
-            refined += levels[d]
-        out[j] = (n_both * pieces[j] + crossing) + refined
+        n_coarse[j] = coarse_count(counts[j], stride)
+    lo = 0
+    while lo < k:
+        hi = lo
+        total = 0
+        samples = 0
+        while hi < k:
+            c = n_coarse[hi]
+            if hi > lo and total + c > block:
+                break
+            total += c
+            samples += counts[hi] + 1
+            hi += 1
+        x, y, z = coarse_points(starts, steps, counts, n_coarse, stride, lo, hi, total)
+        coarse = np.empty(total)
+        fast_clearances(x, y, z, a, b, coarse)
+        if not all_fast:
+            _exact_coarse(x, y, z, coarse, lo, hi, n_coarse, fast_ok, a, b, tolerance)
+        runs, fx, fy, fz = decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, exclude_end,
+                                            tolerance, curvature, a, b, stride, lo, hi, total, samples, below)
+        fine = np.empty(fx.shape[0])
+        fast_clearances(fx, fy, fz, a, b, fine)
+        if not all_fast:
+            _exact_runs(fx, fy, fz, fine, runs, fast_ok, a, b, tolerance)
+        # the fine pass over the runs, segment by segment
+        r = 0
+        n_runs = runs.shape[0]
+        for j in range(lo, hi):
+            n = counts[j]
+            n_both = below[j]
+            crossing = 0.0
+            n_levels = 1
+            if r < n_runs and runs[r, 0] == j:
+                root_dip = math.sqrt((0.5 * curvature) * (steps[j, 0] * steps[j, 0] + steps[j, 1] * steps[j, 1]))
+                margin = errors[j] + tolerance
+                levels[:] = 0.0
+                while r < n_runs and runs[r, 0] == j:
+                    both, crossing, n_levels, levels, stack = _pieces(
+                        starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], n,
+                        pieces[j], root_dip, runs[r, 1], runs[r, 2], fine, runs[r, 3], exclude_start[j],
+                        exclude_end[j], margin, tolerance, a, b, crossing, n_levels, levels, stack, children)
+                    n_both += both
+                    r += 1
+            refined = 0.0
+            for d in range(1, n_levels):
+                refined += levels[d]
+            out[j] = (n_both * pieces[j] + crossing) + refined
+        lo = hi
     return out

@@ -165,8 +165,9 @@ def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, excl
             n_both += 1
             continue
         if not (neg0 or neg1):
-            lb0 = e0 - margin
-            lb1 = e1 - margin
+            # lower bounds of the clearances the certificate below would use (an excluded end's is >= 0)
+            lb0 = max(e0 - margin, 0.0) if excl0 else e0 - margin
+            lb1 = max(e1 - margin, 0.0) if excl1 else e1 - margin
             if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
                 continue                            # certified clear from the fast values
         if not known0:
