@@ -18,7 +18,7 @@ Subpackages, and what may import what:
 
 - :mod:`.terrain` (the terrains): ``interface`` (:class:`~.terrain.Terrain`, what a terrain must
   provide), ``certified`` (the certified clearance of U12: pieces proven clear or a point below
-  found), ``sine``, ``sine_kernel`` and ``sine_coarse`` (Eq. 1 and its compiled passes),
+  found), ``sine``, ``sine_kernel``, ``sine_fast`` and ``sine_coarse`` (Eq. 1 and its compiled passes),
   ``grid``, ``grid_io``, ``grid_walk`` and ``grid_kernel`` (the gridded terrain: its types, its
   GeoTIFF/``.npy``/``.npz`` readers, the compiled exact length under the terrain and its
   vectorised reference). The terrain imports nothing of the rest of this package: neither the

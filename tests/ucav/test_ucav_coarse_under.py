@@ -196,10 +196,11 @@ def decide(starts, ends, step, k, exclude_start=None, exclude_end=None):
     sine_fast.fast_clearances(x, y, z, TERRAIN.a, TERRAIN.b, coarse)
     no = np.zeros(counts.size, dtype=bool)
     below = np.zeros(counts.size, dtype=np.int64)
-    runs, fx, fy, _ = coarse_kernel.decide_intervals(
+    runs, n_points = coarse_kernel.decide_intervals(
         starts, steps, counts, D, coarse, errors, no if exclude_start is None else exclude_start,
         no if exclude_end is None else exclude_end, TOL, TERRAIN.curvature_bound, TERRAIN.a, TERRAIN.b, k, 0,
-        counts.size, total, int((counts + 1).sum()), below)
+        counts.size, below)
+    fx, fy, _ = coarse_kernel.run_points(starts, steps, runs, n_points)
     return steps, counts, below, runs, fx, fy
 
 

@@ -1,5 +1,6 @@
-"""The terrain of Eq. (1) samples a batch in blocks of whole segments (``SAMPLE_BLOCK``), so that the
-time per sample does not grow with the batch (issue 23): the blocks cover every segment once, in
+"""The terrain of Eq. (1) samples a batch in blocks of whole segments (``SAMPLE_BLOCK`` samples, and
+``COARSE_BLOCK`` coarse samples in the coarse-to-fine pass), so that the time per sample does not
+grow with the batch (issue 23): the blocks cover every segment once, in
 order, and change no bit of the clearances, of their error bound, of ``L_under`` or of the cost."""
 
 import numpy as np
@@ -42,11 +43,14 @@ def random_paths(seed: int, n: int, waypoints: int) -> np.ndarray:
 
 @pytest.fixture
 def one_block(monkeypatch):
-    """Run the body once with tiny blocks and once with a single block; return both results."""
+    """Run the body once with tiny blocks and once with a single block (of samples, and of the coarse
+    pass's coarse samples); return both results."""
     def both(compute):
         monkeypatch.setattr(sine, "SAMPLE_BLOCK", 1 << 40)
+        monkeypatch.setattr(sine, "COARSE_BLOCK", 1 << 40)
         whole = compute()
         monkeypatch.setattr(sine, "SAMPLE_BLOCK", 97)
+        monkeypatch.setattr(sine, "COARSE_BLOCK", 29)
         return whole, compute()
     return both
 

@@ -9,8 +9,11 @@ Modules (each imports only those above it in this list, and nothing of the rest 
   bound of U12) and the defaults built on it (range over the map rectangle, clearance,
   ``under_length``); :func:`grid_axis` (U13).
 - :mod:`.sine_kernel`: the compiled (numba) single pass of the certified clearance on Eq. (1).
-- :mod:`.sine_coarse`: its coarse-to-fine form (every fourth sample decides the intervals it
-  can certify clear or below; the single pass's loop runs over the others), the same bits.
+- :mod:`.sine_fast`: Eq. (1) in float64 by a polynomial sine the compiler vectorises, with a
+  bound of its error (:func:`~.sine_fast.fast_error_bound`).
+- :mod:`.sine_coarse`: the coarse-to-fine form of the single pass in one compiled call per batch
+  (every fourth sample, by :mod:`.sine_fast`, decides the intervals it can certify clear or
+  below; the single pass's loop runs over the others), the same bits.
 - :mod:`.sine`: :class:`SineTerrain`, the terrain of Eq. (1), with :func:`height` (double
   precision), :func:`height_f32` and :func:`fast_error_bound` (single precision and its bound).
 - :mod:`.grid_walk`: the compiled (numba) exact length of segments under a gridded terrain, one

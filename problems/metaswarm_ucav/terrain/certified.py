@@ -4,8 +4,8 @@
 point below it; it asks the terrain only for :meth:`~.Terrain.clearance`,
 :meth:`~.Terrain.sample_clearance`, :attr:`~.Terrain.curvature_bound` and
 :meth:`~.Terrain.segment_curvature_bounds`. The compiled single pass of the terrain of Eq. (1)
-(:mod:`.sine_kernel`, and its coarse-to-fine form :mod:`.sine_coarse` on batches of 120 segments
-or more) runs the same algorithm and gives the same lengths and verdicts.
+(:mod:`.sine_kernel`, and its coarse-to-fine form :mod:`.sine_coarse`) runs the same algorithm
+and gives the same lengths and verdicts.
 
 Certified clearance (U12, proof in ``docs/ucav.md``). Each segment of length ``L`` is
 split into ``ceil(L / step)`` equal pieces. Along the straight path the clearance

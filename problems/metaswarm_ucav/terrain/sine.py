@@ -274,7 +274,8 @@ def sample_blocks(counts: np.ndarray, block: int | None = None) -> list[tuple[in
 #: Stride of the coarse samples of the compiled ``under_length`` (every ``COARSE_STRIDE``-th sample of a
 #: segment and its last one decide the intervals between them when they can; 1: the plain pass).
 COARSE_STRIDE = 4
-#: Coarse samples per block of segments of the coarse pass (its float64 arrays of a block fit in the level-2 cache).
+#: Coarse samples per block of segments of the coarse pass (the float64 arrays of a block stay in the
+#: level-2 cache and below the size that the allocator maps anew at every call).
 COARSE_BLOCK = 1 << 14
 
 #: Beyond this many map units from the origin, samples are evaluated in double precision.

@@ -120,20 +120,20 @@ def coarse_points(starts, steps, counts, n_coarse, stride, lo, hi, total):
 
 @njit(cache=True, nogil=True, inline="always")
 def decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, exclude_end, tolerance, curvature, a, b,
-                     stride, lo, hi, total, samples, below):
+                     stride, lo, hi, below):
     """Decide the intervals of segments ``lo … hi − 1`` from the clearances ``coarse`` of their
     coarse samples (:func:`under_lengths` says how); add the pieces decided below to ``below[j]``
-    and return ``(runs, x, y, z)``: rows ``(j, first piece, end piece, offset)`` of the runs of
-    consecutive undecided intervals, in order, and their samples (those of a run at its offset,
-    from its first piece's start to its end piece's end), formed as the coarse ones. ``total``
-    and ``samples``: the coarse samples and all samples of those segments (room enough)."""
-    runs = np.empty((total, 4), dtype=np.int64)
-    x, y, z = np.empty(samples), np.empty(samples), np.empty(samples)
+    and return ``(runs, n_points)``: the runs of consecutive undecided intervals, in order, as rows
+    ``(j, first piece, end piece, offset)``, the offset of the run's samples (from its first
+    piece's start to its end piece's end) among the ``n_points`` samples of all the runs
+    (:func:`run_points`). A segment of ``q``
+    intervals has at most ``(q + 1) // 2`` runs, so ``coarse.size // 2 + hi − lo`` rows hold them."""
+    runs = np.empty((coarse.shape[0] // 2 + hi - lo + 1, 4), dtype=np.int64)
     n_runs = 0
     o = 0
     c = 0
     for j in range(lo, hi):
-        x0, y0, z0, sx, sy, sz, n = starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], counts[j]
+        sx, sy, n = steps[j, 0], steps[j, 1], counts[j]
         wide = 2.0 * errors[j] + tolerance
         span = sx * sx + sy * sy
         root_dip = math.sqrt((0.5 * curvature) * span)
@@ -167,21 +167,32 @@ def decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, ex
                         below[j] += p
                         decided = True
             if not decided:
-                if previous:                          # the run goes on: its samples after its last one
+                if previous:                          # the run goes on, one interval longer
                     runs[n_runs - 1, 2] = i_hi
-                    first = i + 1
+                    o += p
                 else:
                     runs[n_runs, 0], runs[n_runs, 1], runs[n_runs, 2], runs[n_runs, 3] = j, i, i_hi, o
                     n_runs += 1
-                    first = i
-                for t in range(first, i_hi + 1):
-                    x[o], y[o], z[o] = x0 + t * sx, y0 + t * sy, z0 + t * sz
-                    o += 1
+                    o += p + 1
             previous = not decided
             i = i_hi
             c += 1
         c += 1                                        # the segment's last coarse sample
-    return runs[:n_runs], x[:o], y[:o], z[:o]
+    return runs[:n_runs], o
+
+
+@njit(cache=True, nogil=True)
+def run_points(starts, steps, runs, n_points):
+    """``x, y, z`` of the ``n_points`` samples of the runs of :func:`decide_intervals`, run after run,
+    each ``start + i·step`` as :func:`.sine_kernel._pieces` forms its samples (the same doubles)."""
+    x, y, z = np.empty(n_points), np.empty(n_points), np.empty(n_points)
+    for r in range(runs.shape[0]):
+        j, o = runs[r, 0], runs[r, 3]
+        x0, y0, z0, sx, sy, sz = starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2]
+        for t in range(runs[r, 1], runs[r, 2] + 1):
+            x[o], y[o], z[o] = x0 + t * sx, y0 + t * sy, z0 + t * sz
+            o += 1
+    return x, y, z
 
 
 @njit(cache=True, nogil=True)
@@ -227,21 +238,20 @@ def under_lengths(starts, D, L, step, exclude_start, exclude_end, tolerance, cur
     while lo < k:
         hi = lo
         total = 0
-        samples = 0
         while hi < k:
             c = n_coarse[hi]
             if hi > lo and total + c > block:
                 break
             total += c
-            samples += counts[hi] + 1
             hi += 1
         x, y, z = coarse_points(starts, steps, counts, n_coarse, stride, lo, hi, total)
         coarse = np.empty(total)
         fast_clearances(x, y, z, a, b, coarse)
         if not all_fast:
             _exact_coarse(x, y, z, coarse, lo, hi, n_coarse, fast_ok, a, b, tolerance)
-        runs, fx, fy, fz = decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, exclude_end,
-                                            tolerance, curvature, a, b, stride, lo, hi, total, samples, below)
+        runs, n_points = decide_intervals(starts, steps, counts, D, coarse, errors, exclude_start, exclude_end,
+                                          tolerance, curvature, a, b, stride, lo, hi, below)
+        fx, fy, fz = run_points(starts, steps, runs, n_points)
         fine = np.empty(fx.shape[0])
         fast_clearances(fx, fy, fz, a, b, fine)
         if not all_fast:
