@@ -376,3 +376,32 @@ def test_segments_beyond_the_fast_sines_arguments_get_the_plain_bits():
         assert (plain > 0).any() and (plain == 0).any()
         for k in STRIDES:
             assert np.array_equal(under(starts, ends, step, exclude_start, exclude_end, k), plain)
+
+
+@pytest.mark.parametrize("k", [1, 4])
+@pytest.mark.parametrize("bad", ["nan", "inf", "far apart", "too many samples"])
+def test_segments_that_cannot_be_sampled_are_refused_before_any_allocation(k, bad):
+    """A non-finite length (a NaN or infinite coordinate, or ends beyond about 1e150 apart) or a
+    segment of more than ``MAX_SEGMENT_SAMPLES`` samples: a ``ConfigError`` naming the segment,
+    from the compiled passes and the default method alike, instead of a sample count that
+    overflows into an allocation the size of the machine's memory."""
+    from metaswarm.base.errors import ConfigError
+    from metaswarm_ucav.terrain import MAX_SEGMENT_SAMPLES
+    starts = np.array([[1.0, 2.0, 0.0], [3.0, 4.0, 1.0]])
+    ends = np.array([[5.0, 6.0, 1.0], [7.0, 8.0, 1.0]])
+    step = 0.5
+    if bad == "nan":
+        starts[1, 0] = np.nan
+    elif bad == "inf":
+        ends[1, 1] = -np.inf
+    elif bad == "far apart":
+        starts[1, 0], ends[1, 0] = -1e300, 1e300
+    else:
+        ends[1, 0] = starts[1, 0] + 0.5 * (MAX_SEGMENT_SAMPLES + 10)
+    with stride(k), pytest.raises(ConfigError, match="segment 1"):
+        TERRAIN.under_length(starts, ends, step, with_error=False)
+    with pytest.raises(ConfigError, match="segment 1"):
+        TERRAIN.under_length(starts, ends, step, with_error=True)
+    for step in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(ConfigError, match="step"):
+            TERRAIN.under_length(starts[:1], ends[:1], step, with_error=False)

@@ -32,7 +32,8 @@ Everything public is importable from here (``from metaswarm_ucav.terrain import 
 
 from __future__ import annotations
 
-from .certified import _interpolation_error, _Layout, _negative_fraction, _share_sum  # noqa: F401
+from .certified import (  # noqa: F401
+    MAX_SEGMENT_SAMPLES, _interpolation_error, _Layout, _negative_fraction, _share_sum, check_sampling)
 from .grid import ElevationGrid, GridTerrain
 from .grid_io import bundled_elevation_path, load_grid, read_heights
 from .grid_kernel import BLOCK, LEVELS, Interpolation, block_bounds, cell_coefficients, grid_height, segment_under_length
@@ -40,7 +41,7 @@ from .interface import Terrain, grid_axis
 from .sine import _EPS32, _F32, _FLOAT32_REACH, SineTerrain, fast_error_bound, height, height_f32  # noqa: F401
 
 __all__ = [
-    "BLOCK", "ElevationGrid", "GridTerrain", "Interpolation", "LEVELS", "SineTerrain", "Terrain", "block_bounds",
-    "bundled_elevation_path", "cell_coefficients", "fast_error_bound", "grid_axis", "grid_height", "height",
+    "BLOCK", "ElevationGrid", "GridTerrain", "Interpolation", "LEVELS", "MAX_SEGMENT_SAMPLES", "SineTerrain", "Terrain",
+    "block_bounds", "bundled_elevation_path", "cell_coefficients", "check_sampling", "fast_error_bound", "grid_axis", "grid_height", "height",
     "height_f32", "load_grid", "read_heights", "segment_under_length",
 ]

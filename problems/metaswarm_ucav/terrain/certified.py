@@ -33,8 +33,35 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from metaswarm.base.errors import ConfigError
+
 if TYPE_CHECKING:
     from .interface import Terrain
+
+
+#: Most samples a segment may need at the step of :meth:`Terrain.under_length` (sample indices
+#: stay exact in float32, and a segment's samples fit in memory).
+MAX_SEGMENT_SAMPLES = 2**24 - 1
+
+
+def check_sampling(lengths: np.ndarray, step: float) -> None:
+    """Raise :class:`~metaswarm.base.errors.ConfigError` unless every segment length is finite and
+    needs at most :data:`MAX_SEGMENT_SAMPLES` samples at ``step`` (a finite number > 0), before
+    anything is sized from them: one sum decides when every length is small enough."""
+    if not (isinstance(step, (int, float, np.floating)) and np.isfinite(step) and step > 0):
+        raise ConfigError(f"under_length: step = {step!r} is invalid: must be a finite number > 0")
+    total = float(np.add.reduce(lengths)) if lengths.size else 0.0
+    if total / step <= MAX_SEGMENT_SAMPLES:                 # (NaN or inf fails this)
+        return
+    bad = ~np.isfinite(lengths)
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise ConfigError(f"under_length: segment {j} has no finite length ({lengths[j]}): its end points must be "
+                          f"finite numbers less than about 1e150 apart")
+    longest = int(np.argmax(lengths))
+    if lengths[longest] / step > MAX_SEGMENT_SAMPLES:
+        raise ConfigError(f"under_length: segment {longest} needs {lengths[longest] / step:,.0f} samples at step "
+                          f"{step:g}; at most {MAX_SEGMENT_SAMPLES:,} are supported: use a larger step")
 
 
 def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarray, step: float, *,
@@ -48,6 +75,7 @@ def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarra
     k = starts.shape[0]
     D = ends - starts
     L = np.sqrt(np.einsum("kc,kc->k", D, D))
+    check_sampling(L, step)
     counts = np.maximum(1.0, np.ceil(L / step))
     steps = D / counts[:, None]
     h2 = np.einsum("kc,kc->k", steps[:, :2], steps[:, :2])

@@ -19,7 +19,6 @@ import numpy as np
 
 from .certified import certified_under_length
 
-
 def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     """Grid ``lo, lo + step, …`` that includes both ends ``lo`` and ``hi`` (U13)."""
     n = int(np.floor((hi - lo) / step + 1e-9))
@@ -110,7 +109,8 @@ class Terrain(ABC):
         ``L_under > 0`` if and only if a point of the segment was found more than ``tolerance``
         below the terrain, ``L_under = 0`` certifies that no point dips deeper than
         ``tolerance``, whatever ``step``, and the error bound encloses the exact length of
-        ``{g < 0}``.
+        ``{g < 0}``. Raises :class:`~metaswarm.base.errors.ConfigError` for a non-finite length or
+        one that needs more than :data:`.certified.MAX_SEGMENT_SAMPLES` samples (:func:`.certified.check_sampling`).
         """
         return certified_under_length(self, starts, ends, step, exclude_start=exclude_start, exclude_end=exclude_end,
                                       tolerance=tolerance, with_error=with_error)

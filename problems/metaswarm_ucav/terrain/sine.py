@@ -27,6 +27,7 @@ import importlib
 
 import numpy as np
 
+from .certified import check_sampling
 from .interface import Terrain
 
 _F32 = np.float32
@@ -157,6 +158,7 @@ class SineTerrain(Terrain):
         if vectors is None:
             D = ends - starts
             vectors = D, np.sqrt(np.einsum("kc,kc->k", D, D))
+        check_sampling(vectors[1], step)
         k = starts.shape[0]
         no = np.zeros(k, dtype=bool) if exclude_start is None or exclude_end is None else None
         exclude_start = no if exclude_start is None else exclude_start

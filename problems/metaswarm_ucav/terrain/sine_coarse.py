@@ -108,7 +108,8 @@ def coarse_points(starts, steps, counts, n_coarse, stride, lo, hi, total):
     x, y, z = np.empty(total), np.empty(total), np.empty(total)
     o = 0
     for j in range(lo, hi):
-        x0, y0, z0, sx, sy, sz, n = starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], counts[j]
+        x0, y0, z0, n = starts[j, 0], starts[j, 1], starts[j, 2], counts[j]
+        sx, sy, sz = steps[j, 0], steps[j, 1], steps[j, 2]
         m = n_coarse[j] - 1
         for q in range(m):
             i = q * stride
