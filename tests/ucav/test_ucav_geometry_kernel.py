@@ -243,6 +243,25 @@ def test_inside_lengths_skip_only_pairs_whose_roots_give_nothing(seed, n, waypoi
             assert got[k, j] == expected
 
 
+@pytest.mark.parametrize("n, waypoints", [(400, 2), (300, 10), (40, 80)])
+def test_inside_lengths_over_several_blocks_of_segments_are_the_reference(n, waypoints):
+    """Batches of more segments than one block of the compiled pass (``inside_kernel._BLOCK``), with
+    paths that cross the zones: every segment's length is the one-pair-at-a-time reference."""
+    model = CostModel(CASE1)
+    W = random_paths(n + waypoints, n, waypoints)
+    D, L, *_ = geometry_numpy(W, model.min_radius)
+    assert n * L.shape[1] > inside_kernel._BLOCK
+    got = inside_kernel.inside_lengths(W, D, L, *model._zones, model.speed)
+    assert (got > 0).sum() > 20
+    for k in range(n):
+        cum = 0.0
+        for j in range(L.shape[1]):
+            cum += L[k, j]
+            t0 = (cum - L[k, j]) / model.speed
+            assert got[k, j] == inside_segment_reference(W[k, j, 0], W[k, j, 1], D[k, j, 0], D[k, j, 1], L[k, j], t0,
+                                                         model._zone_table)
+
+
 def test_the_compiled_geometry_is_checked_once_against_numpy_and_used_only_if_it_matches(monkeypatch):
     from metaswarm_ucav import cost
     assert cost.compiled_geometry_is_numpys()            # numpy's x86-64 orders, reproduced
