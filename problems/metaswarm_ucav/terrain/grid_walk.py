@@ -33,7 +33,7 @@ from numba import njit
 _U0, _V0, _Z0, _U1, _V1, _Z1, _LENGTH = range(7)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _crossing_range(u0, u1, first_line, last_line, step):
     """``(a, b, count)`` of the lines ``first_line + k·step``, ``k = a … b``, crossed by ``u0 → u1``
     (as :func:`.grid_kernel._crossings` computes them)."""
@@ -50,14 +50,14 @@ def _crossing_range(u0, u1, first_line, last_line, step):
     return a, b, count
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _crossing(u0, du, a, b, m, first_line, step):
     """Parameter ``s`` of the ``m``-th crossing in the direction of travel."""
     k = a + m if du > 0 else b - m
     return (first_line + k * step - u0) / du
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, starts, ends):
     """Pieces ``[starts[p], ends[p]]`` of the (sub-)segment of rank ``index``, split at the ``u``
     and ``v`` lines, in the order of :func:`.grid_kernel._pieces`; returns their number."""
@@ -94,7 +94,7 @@ def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, start
     return n
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _negative_measure(c2, c1, c0):
     """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` (:func:`.grid_kernel._negative_measure`)."""
     disc = c1 * c1 - 4.0 * c2 * c0
@@ -122,7 +122,7 @@ def _negative_measure(c2, c1, c0):
     return out
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
     piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
@@ -176,7 +176,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
     return share
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _append(buffer, count, u0, v0, z0, u1, v1, z1, length):
     """``buffer`` with the sub-segment appended at row ``count`` (grown when full)."""
     if count == buffer.shape[0]:
