@@ -3,7 +3,10 @@ the lengths of the vectorised formulation (:func:`~metaswarm_ucav.terrain.segmen
 for bit: on generated segments over small random grids (any block levels, both interpolations) and
 over the SPSO elevation model (above, below, crossing, along cell edges, through nodes, vertical,
 zero-length, outside the grid), and on UCAV populations of ``ucav-spso-terrain``, down to the cost
-and its verdicts."""
+and its verdicts; and that the roots it leaves unsolved (``_surely_not_negative``) are those whose
+share below is exactly 0.0."""
+
+import math
 
 import numpy as np
 import pytest
@@ -12,7 +15,7 @@ from hypothesis import strategies as st
 
 from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
 from metaswarm_ucav.terrain.grid_kernel import segment_under_length
-from metaswarm_ucav.terrain.grid_walk import under_lengths
+from metaswarm_ucav.terrain.grid_walk import _negative_measure, _share_below, _surely_not_negative, under_lengths
 
 
 def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
@@ -200,3 +203,86 @@ def test_ucav_populations_get_the_vectorised_lengths_and_the_same_costs_and_verd
         vectorised = spso_problem.evaluate(X)
         np.testing.assert_array_equal(walked[kind].costs, vectorised.costs)
         np.testing.assert_array_equal(walked[kind].ineq, vectorised.ineq)
+
+
+def test_a_segment_handing_on_more_sub_segments_than_the_first_buffers_hold(spso_grid):
+    # along the surface over 600 cells: hundreds of 4 × 4 blocks to hand on to the cells
+    (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
+    t = np.linspace(0.0, 1.0, 7)
+    x = x0 + 200.0 + 600.0 * t
+    y = y0 + 150.0 + 500.0 * t
+    W = np.column_stack([x, y, spso_grid.height(x, y) + np.array([0.5, -0.5, 0.25, -0.25, 1.0, -1.0, 0.0])])
+    A, B = W[:-1], W[1:]
+    A = np.vstack([A, [[x[0], y[0], spso_grid.height(x[0], y[0]) - 0.2]]])
+    B = np.vstack([B, [[x[-1], y[-1], spso_grid.height(x[-1], y[-1]) + 0.2]]])
+    for levels in [(16, 4), (4,), (2,)]:
+        np.testing.assert_array_equal(walk(spso_grid, A, B, levels), reference(spso_grid, A, B, levels))
+
+
+# ------------------------------------------------------------------------------ roots that cannot matter
+def coefficients():
+    """Coefficients ``(c2, c1, c0)`` of clearance quadratics: any, with a double root, with roots at or
+    just beside 0 and 1, with a tiny quadratic term, of mixed magnitudes, subnormal, infinite, NaN."""
+    value = st.one_of(st.floats(-1e6, 1e6), st.floats(-1e-6, 1e-6), st.sampled_from([0.0, -0.0, 1.0, -1.0]),
+                      st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e-310, 1e-310))
+    near = st.one_of(st.floats(-1e-9, 1e-9), st.sampled_from([0.0, 1e-16, -1e-16, 2.0**-52, -(2.0**-52)]))
+
+    @st.composite
+    def roots(draw):                       # c2 (s − r1)(s − r2), roots at 0, 1 or ½ give or take a hair
+        a = draw(st.floats(-1e3, 1e3).filter(lambda a: a != 0.0))
+        r1 = draw(st.sampled_from([0.0, 1.0, 0.5])) + draw(near)
+        r2 = draw(st.one_of(st.just(r1), st.sampled_from([0.0, 1.0, 0.5]).map(lambda r: r + 1e-12), st.floats(-3.0, 4.0)))
+        return a, -a * (r1 + r2), a * r1 * r2
+
+    @st.composite
+    def lines(draw):                       # nearly linear: c2 tiny against c1 and c0
+        c1 = draw(st.floats(-100.0, 100.0))
+        c0 = draw(st.floats(-100.0, 100.0))
+        return draw(st.floats(-1e-12, 1e-12)), c1, c0 + draw(near)
+
+    @st.composite
+    def margins(draw):                     # lowest value over [0, 1] about the certificate's margin
+        c2 = draw(st.floats(-10.0, 10.0))
+        c1 = draw(st.floats(-10.0, 10.0))
+        lowest = min(0.0, c1 + c2, -c1 * c1 / (4 * c2) if c2 > 0 and 0 < -c1 / (2 * c2) < 1 else 0.0)
+        scale = abs(c2) + abs(c1) + 1.0
+        return c2, c1, -lowest + draw(st.sampled_from([-1.0, 0.0, 1.0, 1e-3])) * scale * 1e-12
+
+    return st.one_of(st.tuples(value, value, value), roots(), lines(), margins())
+
+
+@settings(max_examples=3000)
+@given(c=coefficients())
+def test_a_share_certified_clear_is_the_zero_the_roots_give(c):
+    c2, c1, c0 = c
+    exact = _negative_measure(c2, c1, c0)
+    if _surely_not_negative(c2, c1, c0):
+        assert exact == 0.0 and math.copysign(1.0, exact) == 1.0
+    assert np.float64(_share_below(c2, c1, c0)).tobytes() == np.float64(exact).tobytes()
+
+
+def test_the_certificate_decides_clear_quadratics_and_leaves_the_others():
+    assert _surely_not_negative(0.0, 0.0, 1.0) and _surely_not_negative(1.0, -1.0, 0.3)    # lowest 0.05 at ½
+    assert not _surely_not_negative(1.0, -1.0, 0.25)                                        # touches 0 at ½
+    assert not _surely_not_negative(0.0, -1.0, 0.5) and not _surely_not_negative(0.0, 1.0, 0.0)
+    assert not _surely_not_negative(math.nan, 0.0, 1.0) and not _surely_not_negative(0.0, 0.0, math.inf)
+    assert not _surely_not_negative(0.0, 0.0, 1e-310)                                       # below the absolute margin
+
+
+@settings(max_examples=200)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_cell_pieces_certified_clear_have_no_share_below(seed):
+    # the coefficients of real cell pieces, as the walk forms them, a few metres about the surface
+    rng = np.random.default_rng(seed)
+    h00, h10, h01, h11 = rng.normal(0.0, 5.0, 4)
+    ua, va = rng.random(2)
+    ub, vb = np.clip([ua, va] + rng.normal(0.0, 0.3, 2), 0.0, 1.0)
+    za, zb = rng.normal(0.0, 5.0, 2)
+    ex, ey, kk = h10 - h00, h01 - h00, h00 - h10 - h01 + h11
+    qx, qy = ub - ua, vb - va
+    c2 = -kk * qx * qy
+    c1 = (zb - za) - (ex * qx + ey * qy + kk * (ua * qy + va * qx))
+    c0 = za - (h00 + ex * ua + ey * va + kk * ua * va)
+    exact = _negative_measure(c2, c1, c0)
+    assert not _surely_not_negative(c2, c1, c0) or exact == 0.0
+    assert _share_below(c2, c1, c0) == exact

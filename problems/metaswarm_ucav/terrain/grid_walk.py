@@ -123,6 +123,32 @@ def _negative_measure(c2, c1, c0):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _surely_not_negative(c2, c1, c0):
+    """Whether ``(c2·m + c1)·m + c0``, rounded as :func:`_negative_measure` evaluates it at the
+    middle of each of its intervals, is ≥ 0 at every ``m ∈ [0, 1]``: then that measure is exactly
+    0.0 whatever its roots, and they need not be solved.
+
+    Certified by a margin: on ``[0, 1]`` the exact quadratic is
+    ``(1 − m)·c0 + m·(c2 + c1 + c0) − c2·m·(1 − m) ≥ min(c0, c2 + c1 + c0) − max(c2, 0)/4``; that
+    bound, computed in floating point, is off by less than ``4u·S`` and the rounded evaluation at
+    ``m`` by at most ``γ4·S`` (``u = 2⁻⁵³``, ``S = |c2| + |c1| + |c0|``, Horner's error bound for
+    ``|m| ≤ 1``), both far below the required ``10⁻¹²·S``; the absolute ``10⁻³⁰⁰`` covers
+    underflow and ``S < 10³⁰⁰`` keeps every step finite (NaN coefficients fail both tests)."""
+    size = abs(c2) + abs(c1) + abs(c0)
+    lowest = min(c0, (c2 + c1) + c0) - 0.25 * max(c2, 0.0)
+    return size < 1e300 and lowest > 1e-12 * size + 1e-300
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _share_below(c2, c1, c0):
+    """:func:`_negative_measure`, the same value bit for bit, with no roots solved when
+    :func:`_surely_not_negative` certifies it is 0.0."""
+    if _surely_not_negative(c2, c1, c0):
+        return 0.0
+    return _negative_measure(c2, c1, c0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
     piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
@@ -147,7 +173,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
         width = sb - sa
         if nearest:
             h = H[int(np.floor(0.5 * (va + vb) + 0.5)), int(np.floor(0.5 * (ua + ub) + 0.5))]
-            share += _negative_measure(0.0, zb - za, za - h) * width
+            share += _share_below(0.0, zb - za, za - h) * width
             continue
         i = min(int(0.5 * (ua + ub)), nx - 2)
         j = min(int(0.5 * (va + vb)), ny - 2)
@@ -172,25 +198,75 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
             c2 = -kk * qx * qy
             c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
             c0 = za - (h00 + ex * px + ey * py + kk * px * py)
-            share += _negative_measure(c2, c1, c0) * width
+            share += _share_below(c2, c1, c0) * width
     return share
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _append(buffer, count, u0, v0, z0, u1, v1, z1, length):
-    """``buffer`` with the sub-segment appended at row ``count`` (grown when full)."""
-    if count == buffer.shape[0]:
-        grown = np.empty((2 * buffer.shape[0], buffer.shape[1]))
-        grown[:count] = buffer[:count]
-        buffer = grown
-    buffer[count, _U0] = u0
-    buffer[count, _V0] = v0
-    buffer[count, _Z0] = z0
-    buffer[count, _U1] = u1
-    buffer[count, _V1] = v1
-    buffer[count, _Z1] = z1
-    buffer[count, _LENGTH] = length
-    return buffer
+def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums, starts, ends):
+    """The block levels (:func:`.grid_kernel._coarse`, coarsest first) on the segment in
+    ``buffers[0, 0]``: each level's length under all along goes to ``sums[level]``, the pieces it
+    cannot decide become the next level's inputs. Returns ``(count, list)``: the sub-segments left
+    for the cells are ``buffers[list, :count]``; ``count`` is -1 when a list would outgrow
+    ``buffers`` (nothing is then complete: the caller grows ``buffers`` and walks the segment again
+    from the same ``ranks``)."""
+    inputs = 0
+    count = 1
+    for level in range(block_sizes.shape[0]):
+        b = block_sizes[level]
+        top = tops[level]
+        bottom = bottoms[level]
+        rows, cols = top.shape
+        handed_on = 1 - inputs
+        under = 0.0
+        handed = 0
+        for r in range(count):
+            u0, v0, z0 = buffers[inputs, r, _U0], buffers[inputs, r, _V0], buffers[inputs, r, _Z0]
+            u1, v1, z1 = buffers[inputs, r, _U1], buffers[inputs, r, _V1], buffers[inputs, r, _Z1]
+            sub_length = buffers[inputs, r, _LENGTH]
+            cu0, cv0, cu1, cv1 = u0 / b, v0 / b, u1 / b, v1 / b
+            n = _pieces(cu0, cv0, cu1, cv1, 1.0, cols - 1.0, 1.0, rows - 1.0, 1.0, float(ranks[level]),
+                        starts, ends)
+            ranks[level] += 1
+            if handed + n > buffers.shape[1]:
+                return -1, 0
+            du = u1 - u0
+            dv = v1 - v0
+            dz = z1 - z0
+            for p in range(n):
+                sa = starts[p]
+                sb = ends[p]
+                width = sb - sa
+                if not width > 0:
+                    continue
+                mid = 0.5 * (sa + sb)
+                mu = int(min(max(cu0 + mid * (cu1 - cu0), 0.0), cols - 1e-9))
+                mv = int(min(max(cv0 + mid * (cv1 - cv0), 0.0), rows - 1e-9))
+                za = z0 + sa * dz
+                zb = z0 + sb * dz
+                if max(za, zb) < bottom[mv, mu]:
+                    under += width * sub_length
+                elif min(za, zb) < top[mv, mu]:
+                    buffers[handed_on, handed, _U0] = u0 + sa * du
+                    buffers[handed_on, handed, _V0] = v0 + sa * dv
+                    buffers[handed_on, handed, _Z0] = z0 + sa * dz
+                    buffers[handed_on, handed, _U1] = u0 + sb * du
+                    buffers[handed_on, handed, _V1] = v0 + sb * dv
+                    buffers[handed_on, handed, _Z1] = z0 + sb * dz
+                    buffers[handed_on, handed, _LENGTH] = sub_length * (sb - sa)
+                    handed += 1
+        sums[level] = under
+        inputs = handed_on
+        count = handed
+    return count, inputs
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _with_room(buffers):
+    """``buffers`` (two lists of sub-segments, ``(2, capacity, 7)``) with twice the capacity."""
+    grown = np.empty((2, 2 * buffers.shape[1], buffers.shape[2]))
+    grown[:, :buffers.shape[1]] = buffers
+    return grown
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -212,8 +288,8 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
     starts = np.empty(room)
     ends = np.empty(room)
     ranks = np.zeros(levels + 1, dtype=np.int64)            # rank of the next input of each level
-    current = np.empty((16, 7))
-    following = np.empty((16, 7))
+    first_ranks = np.empty(levels + 1, dtype=np.int64)      # their values before the current segment
+    buffers = np.empty((2, 16, 7))                          # a level's inputs and the sub-segments it hands on
     sums = np.zeros(levels + 1)
     for seg in range(k):
         ax, ay, az = A[seg, 0], A[seg, 1], A[seg, 2]
@@ -237,54 +313,31 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
             qy = dy / scale
             qz = dz / scale
             length = scale * math.sqrt(qx * qx + qy * qy + qz * qz)
-        current = _append(current, 0, (ax - origin_x) / cell_x, (ay - origin_y) / cell_y, az,
-                          (bx - origin_x) / cell_x, (by - origin_y) / cell_y, bz, length)
-        count = 1
-        for level in range(levels):
-            b = block_sizes[level]
-            top = tops[level]
-            bottom = bottoms[level]
-            rows, cols = top.shape
-            under = 0.0
-            handed = 0
-            for r in range(count):
-                u0, v0, z0 = current[r, _U0], current[r, _V0], current[r, _Z0]
-                u1, v1, z1 = current[r, _U1], current[r, _V1], current[r, _Z1]
-                sub_length = current[r, _LENGTH]
-                cu0, cv0, cu1, cv1 = u0 / b, v0 / b, u1 / b, v1 / b
-                n = _pieces(cu0, cv0, cu1, cv1, 1.0, cols - 1.0, 1.0, rows - 1.0, 1.0, float(ranks[level]),
-                            starts, ends)
-                ranks[level] += 1
-                du = u1 - u0
-                dv = v1 - v0
-                dz = z1 - z0
-                for p in range(n):
-                    sa = starts[p]
-                    sb = ends[p]
-                    width = sb - sa
-                    if not width > 0:
-                        continue
-                    mid = 0.5 * (sa + sb)
-                    mu = int(min(max(cu0 + mid * (cu1 - cu0), 0.0), cols - 1e-9))
-                    mv = int(min(max(cv0 + mid * (cv1 - cv0), 0.0), rows - 1e-9))
-                    za = z0 + sa * dz
-                    zb = z0 + sb * dz
-                    if max(za, zb) < bottom[mv, mu]:
-                        under += width * sub_length
-                    elif min(za, zb) < top[mv, mu]:
-                        following = _append(following, handed, u0 + sa * du, v0 + sa * dv, z0 + sa * dz,
-                                            u0 + sb * du, v0 + sb * dv, z0 + sb * dz, sub_length * (sb - sa))
-                        handed += 1
-            sums[level] = under
-            current, following = following, current
-            count = handed
+        u0, v0 = (ax - origin_x) / cell_x, (ay - origin_y) / cell_y
+        u1, v1 = (bx - origin_x) / cell_x, (by - origin_y) / cell_y
+        for level in range(levels + 1):
+            first_ranks[level] = ranks[level]
+        while True:
+            buffers[0, 0, _U0] = u0
+            buffers[0, 0, _V0] = v0
+            buffers[0, 0, _Z0] = az
+            buffers[0, 0, _U1] = u1
+            buffers[0, 0, _V1] = v1
+            buffers[0, 0, _Z1] = bz
+            buffers[0, 0, _LENGTH] = length
+            count, inputs = _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums, starts, ends)
+            if count >= 0:
+                break
+            buffers = _with_room(buffers)
+            for level in range(levels + 1):
+                ranks[level] = first_ranks[level]
         fine = 0.0
         for r in range(count):
-            share = _cell_share(H, nearest, current[r, _U0], current[r, _V0], current[r, _Z0],
-                                current[r, _U1], current[r, _V1], current[r, _Z1], float(ranks[levels]),
-                                starts, ends)
+            share = _cell_share(H, nearest, buffers[inputs, r, _U0], buffers[inputs, r, _V0], buffers[inputs, r, _Z0],
+                                buffers[inputs, r, _U1], buffers[inputs, r, _V1], buffers[inputs, r, _Z1],
+                                float(ranks[levels]), starts, ends)
             ranks[levels] += 1
-            fine += share * current[r, _LENGTH]
+            fine += share * buffers[inputs, r, _LENGTH]
         total = 0.0
         for level in range(levels):
             total += sums[level]
