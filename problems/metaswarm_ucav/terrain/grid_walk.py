@@ -6,9 +6,11 @@ coarse level, decide a piece from its block's highest and lowest node, split wha
 the cell lines, solve the quadratic clearance on each cell piece), with the same floating-point
 operations in the same order, so its lengths are the same bit for bit. The vectorised
 formulation builds every list of crossings and pieces of every level in flat arrays; this one
-walks each segment in turn through the levels, keeping only the pieces of one segment and the
-sub-segments it hands to the next level, so that one call does the whole batch with no
-temporaries of the batch's size.
+walks each segment in turn through the levels, deciding each piece as the merge of its crossings
+yields it and keeping only the sub-segments one level hands to the next, so that one call does
+the whole batch with no temporaries of the batch's size. Where the clearance quadratic of a cell
+piece is certified non-negative with a margin (:func:`_surely_not_negative`), its roots are not
+solved: its share below is 0.0 either way.
 
 Two details of the vectorised formulation are reproduced on purpose, since they decide the last
 bits: the crossings of the ``u`` lines and of the ``v`` lines of a (sub-)segment are merged on
@@ -58,40 +60,52 @@ def _crossing(u0, du, a, b, m, first_line, step):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _pieces(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step, index, starts, ends):
-    """Pieces ``[starts[p], ends[p]]`` of the (sub-)segment of rank ``index``, split at the ``u``
-    and ``v`` lines, in the order of :func:`.grid_kernel._pieces`; returns their number."""
+def _crossing_lists(u0, v0, u1, v1, first_u, last_u, first_v, last_v, step):
+    """The two lists whose merge cuts the (sub-)segment ``(u0, v0) → (u1, v1)`` into pieces (as
+    :func:`.grid_kernel._pieces` builds them): the ``u`` list (``s = 0``, the crossings of the
+    ``u`` lines, ``s = 1``) and the ``v`` list (the crossings of the ``v`` lines), each as
+    ``(start, step along s, first k, last k, length, first line, line step)``, and the number of
+    pieces."""
     du = u1 - u0
     dv = v1 - v0
     au, bu, cu = _crossing_range(u0, u1, first_u, last_u, step)
     av, bv, cv = _crossing_range(v0, v1, first_v, last_v, step)
-    nu = cu + 2
-    iu = 1
-    iv = 0
+    return (u0, du, au, bu, cu + 2, first_u, step), (v0, dv, av, bv, cv, first_v, step), cu + cv + 1
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _merge_start(list_u, list_v, index):
+    """State of the merge of :func:`_crossing_lists` before its first piece, for the (sub-)segment
+    of rank ``index``: the next ``u`` element, its parameter and key, the same for ``v``. The
+    ``u`` list's ``s = 0`` is the start of the first piece."""
+    u0, du, au, bu, nu, first_u, step = list_u
+    v0, dv, av, bv, cv, first_v, _ = list_v
     su = 1.0 if nu == 2 else _crossing(u0, du, au, bu, 0, first_u, step)
     sv = _crossing(v0, dv, av, bv, 0, first_v, step) if cv > 0 else 0.0
-    key_u = index + 0.5 * su
-    key_v = index + 0.5 * sv
-    prev = 0.0                                               # the u list starts at s = 0
-    n = 0
-    for t in range(nu + cv - 1):
-        if iv >= cv or (iu < nu and key_u <= key_v):
-            s = su
-            iu += 1
-            if iu < nu:
-                su = 1.0 if iu == nu - 1 else _crossing(u0, du, au, bu, iu - 1, first_u, step)
-                key_u = index + 0.5 * su
-        else:
-            s = sv
-            iv += 1
-            if iv < cv:
-                sv = _crossing(v0, dv, av, bv, iv, first_v, step)
-                key_v = index + 0.5 * sv
-        starts[n] = prev
-        ends[n] = max(s, prev)
-        n += 1
-        prev = s
-    return n
+    return 1, su, index + 0.5 * su, 0, sv, index + 0.5 * sv
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _next_crossing(list_u, list_v, index, state):
+    """The next parameter of the merge (on the key ``index + s/2``, ties: the ``u`` element first,
+    the order of :func:`.grid_kernel._pieces`) and the state after it. A piece runs from the
+    previous parameter ``prev`` to ``max(s, prev)``."""
+    u0, du, au, bu, nu, first_u, step = list_u
+    v0, dv, av, bv, cv, first_v, _ = list_v
+    iu, su, key_u, iv, sv, key_v = state
+    if iv >= cv or (iu < nu and key_u <= key_v):
+        s = su
+        iu += 1
+        if iu < nu:
+            su = 1.0 if iu == nu - 1 else _crossing(u0, du, au, bu, iu - 1, first_u, step)
+            key_u = index + 0.5 * su
+    else:
+        s = sv
+        iv += 1
+        if iv < cv:
+            sv = _crossing(v0, dv, av, bv, iv, first_v, step)
+            key_v = index + 0.5 * sv
+    return s, (iu, su, key_u, iv, sv, key_v)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -149,21 +163,25 @@ def _share_below(c2, c1, c0):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
+def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
     piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
     cell's form and its lowest and highest corner from its four heights, as
     :func:`.grid_kernel.cell_coefficients` computes them)."""
     ny, nx = H.shape
     off = 0.5 if nearest else 0.0
-    n = _pieces(u0, v0, u1, v1, off, nx - 1.0 - off, off, ny - 1.0 - off, 1.0, index, starts, ends)
+    list_u, list_v, n = _crossing_lists(u0, v0, u1, v1, off, nx - 1.0 - off, off, ny - 1.0 - off, 1.0)
+    state = _merge_start(list_u, list_v, index)
     du = u1 - u0
     dv = v1 - v0
     dz = z1 - z0
     share = 0.0
+    prev = 0.0
     for p in range(n):
-        sa = starts[p]
-        sb = ends[p]
+        s, state = _next_crossing(list_u, list_v, index, state)
+        sa = prev
+        sb = max(s, prev)
+        prev = s
         ua = min(max(u0 + sa * du, 0.0), nx - 1.0)
         ub = min(max(u0 + sb * du, 0.0), nx - 1.0)
         va = min(max(v0 + sa * dv, 0.0), ny - 1.0)
@@ -203,7 +221,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index, starts, ends):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums, starts, ends):
+def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums):
     """The block levels (:func:`.grid_kernel._coarse`, coarsest first) on the segment in
     ``buffers[0, 0]``: each level's length under all along goes to ``sums[level]``, the pieces it
     cannot decide become the next level's inputs. Returns ``(count, list)``: the sub-segments left
@@ -225,17 +243,21 @@ def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums, starts, end
             u1, v1, z1 = buffers[inputs, r, _U1], buffers[inputs, r, _V1], buffers[inputs, r, _Z1]
             sub_length = buffers[inputs, r, _LENGTH]
             cu0, cv0, cu1, cv1 = u0 / b, v0 / b, u1 / b, v1 / b
-            n = _pieces(cu0, cv0, cu1, cv1, 1.0, cols - 1.0, 1.0, rows - 1.0, 1.0, float(ranks[level]),
-                        starts, ends)
+            index = float(ranks[level])
+            list_u, list_v, n = _crossing_lists(cu0, cv0, cu1, cv1, 1.0, cols - 1.0, 1.0, rows - 1.0, 1.0)
+            state = _merge_start(list_u, list_v, index)
             ranks[level] += 1
             if handed + n > buffers.shape[1]:
                 return -1, 0
             du = u1 - u0
             dv = v1 - v0
             dz = z1 - z0
+            prev = 0.0
             for p in range(n):
-                sa = starts[p]
-                sb = ends[p]
+                s, state = _next_crossing(list_u, list_v, index, state)
+                sa = prev
+                sb = max(s, prev)
+                prev = s
                 width = sb - sa
                 if not width > 0:
                     continue
@@ -284,9 +306,6 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
     ny, nx = H.shape
     levels = block_sizes.shape[0]
     out = np.zeros(k)
-    room = nx + ny + 4
-    starts = np.empty(room)
-    ends = np.empty(room)
     ranks = np.zeros(levels + 1, dtype=np.int64)            # rank of the next input of each level
     first_ranks = np.empty(levels + 1, dtype=np.int64)      # their values before the current segment
     buffers = np.empty((2, 16, 7))                          # a level's inputs and the sub-segments it hands on
@@ -325,7 +344,7 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
             buffers[0, 0, _V1] = v1
             buffers[0, 0, _Z1] = bz
             buffers[0, 0, _LENGTH] = length
-            count, inputs = _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums, starts, ends)
+            count, inputs = _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums)
             if count >= 0:
                 break
             buffers = _with_room(buffers)
@@ -335,7 +354,7 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
         for r in range(count):
             share = _cell_share(H, nearest, buffers[inputs, r, _U0], buffers[inputs, r, _V0], buffers[inputs, r, _Z0],
                                 buffers[inputs, r, _U1], buffers[inputs, r, _V1], buffers[inputs, r, _Z1],
-                                float(ranks[levels]), starts, ends)
+                                float(ranks[levels]))
             ranks[levels] += 1
             fine += share * buffers[inputs, r, _LENGTH]
         total = 0.0
