@@ -14,20 +14,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
-from metaswarm_ucav.terrain.grid_kernel import segment_under_length
+from metaswarm_ucav.terrain.grid_kernel import segment_under_length, walk_bounds
 from metaswarm_ucav.terrain.grid_walk import _negative_measure, _share_below, _surely_not_negative, under_lengths
 
 
 def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
     """The compiled walk with the block levels ``levels`` (any, coarsest first)."""
-    blocks = block_bounds(grid.heights, levels)
     H = grid.heights
     nearest = grid.interpolation == "nearest"
-    tops = tuple(top for _, top, _ in blocks) or (np.zeros((1, 1)),)
-    bottoms = tuple(bottom for _, _, bottom in blocks) or (np.zeros((1, 1)),)
     return under_lengths(H, nearest, grid.max_height, *grid.origin, *grid.cell_size,
                          np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), z_shift,
-                         np.array(levels, dtype=np.int64), tops, bottoms)
+                         *walk_bounds(block_bounds(grid.heights, levels)))
 
 
 def reference(grid: ElevationGrid, A, B, levels) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 
 from metaswarm.base.errors import ConfigError
 
-from .grid_kernel import Interpolation, block_bounds, cell_coefficients, grid_height, segment_under_length
+from .grid_kernel import Interpolation, block_bounds, cell_coefficients, grid_height, segment_under_length, walk_bounds
 from .interface import Terrain
 
 
@@ -62,8 +62,7 @@ class ElevationGrid:
         self._blocks = block_bounds(H)
         self._coefficients: np.ndarray | None = None            # of the vectorised formulation, when first asked
         self._walk_arguments = (H, interpolation == "nearest", self.max_height, *self.origin, *self.cell_size)
-        self._walk_levels = (np.array([b for b, _, _ in self._blocks], dtype=np.int64),
-                             tuple(top for _, top, _ in self._blocks), tuple(bottom for _, _, bottom in self._blocks))
+        self._walk_levels = walk_bounds(self._blocks)
 
     @property
     def shape(self) -> tuple[int, int]:

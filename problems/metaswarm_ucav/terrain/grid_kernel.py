@@ -194,6 +194,15 @@ def block_bounds(H: np.ndarray, levels=LEVELS) -> tuple[tuple[int, np.ndarray, n
     return tuple((b, _block_max(H, b), -_block_max(-H, b)) for b in levels)
 
 
+def walk_bounds(blocks) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """The :func:`block_bounds` ``blocks`` as the compiled walk (:func:`.grid_walk.under_lengths`)
+    reads them: the block sizes, and per level the block minima and maxima side by side,
+    ``(rows, columns, 2)`` (one placeholder array when there are no levels)."""
+    sizes = np.array([b for b, _, _ in blocks], dtype=np.int64)
+    bounds = tuple(np.ascontiguousarray(np.stack([bottom, top], axis=-1)) for _, top, bottom in blocks)
+    return sizes, bounds or (np.zeros((1, 1, 2)),)
+
+
 def _coarse(level, seg, u0, v0, z0, u1, v1, z1, length, out):
     """One coarse pass: split the (sub-)segments at the block lines of ``level = (b, top, bottom)``;
     a piece at or above its block's maximum is clear, one below its block's minimum is under all

@@ -221,7 +221,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums):
+def _coarse_levels(buffers, block_sizes, bounds, ranks, sums):
     """The block levels (:func:`.grid_kernel._coarse`, coarsest first) on the segment in
     ``buffers[0, 0]``: each level's length under all along goes to ``sums[level]``, the pieces it
     cannot decide become the next level's inputs. Returns ``(count, list)``: the sub-segments left
@@ -232,9 +232,8 @@ def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums):
     count = 1
     for level in range(block_sizes.shape[0]):
         b = block_sizes[level]
-        top = tops[level]
-        bottom = bottoms[level]
-        rows, cols = top.shape
+        bound = bounds[level]
+        rows, cols, _ = bound.shape
         handed_on = 1 - inputs
         under = 0.0
         handed = 0
@@ -266,9 +265,9 @@ def _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums):
                 mv = int(min(max(cv0 + mid * (cv1 - cv0), 0.0), rows - 1e-9))
                 za = z0 + sa * dz
                 zb = z0 + sb * dz
-                if max(za, zb) < bottom[mv, mu]:
+                if max(za, zb) < bound[mv, mu, 0]:
                     under += width * sub_length
-                elif min(za, zb) < top[mv, mu]:
+                elif min(za, zb) < bound[mv, mu, 1]:
                     buffers[handed_on, handed, _U0] = u0 + sa * du
                     buffers[handed_on, handed, _V0] = v0 + sa * dv
                     buffers[handed_on, handed, _Z0] = z0 + sa * dz
@@ -293,12 +292,13 @@ def _with_room(buffers):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A, B, z_shift,
-                  block_sizes, tops, bottoms):
+                  block_sizes, bounds):
     """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``, map coordinates, altitudes raised
     by ``z_shift`` when it is not 0) strictly below the grid terrain ``H``: NaN for a segment with a
-    non-finite coordinate. ``top_height``: the highest node; ``tops[L]``,
-    ``bottoms[L]``: block maxima and minima of blocks of ``block_sizes[L]`` cells
-    (:func:`.grid_kernel.block_bounds`), coarsest first (``block_sizes`` may be empty).
+    non-finite coordinate. ``top_height``: the highest node; ``bounds[L][J, I] = (lowest, highest)``
+    node of the blocks of ``block_sizes[L]`` cells (:func:`.grid_kernel.walk_bounds`: the block
+    minima and maxima side by side, one memory access for both), coarsest first (``block_sizes``
+    may be empty; ``bounds`` then holds one unused array).
 
     The same lengths, bit for bit, as :func:`.grid_kernel.segment_under_length` with the same
     blocks (module docstring)."""
@@ -344,7 +344,7 @@ def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A,
             buffers[0, 0, _V1] = v1
             buffers[0, 0, _Z1] = bz
             buffers[0, 0, _LENGTH] = length
-            count, inputs = _coarse_levels(buffers, block_sizes, tops, bottoms, ranks, sums)
+            count, inputs = _coarse_levels(buffers, block_sizes, bounds, ranks, sums)
             if count >= 0:
                 break
             buffers = _with_room(buffers)
