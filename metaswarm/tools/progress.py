@@ -203,8 +203,11 @@ def iteration_log(stream=None):
     stream = stream if stream is not None else sys.stderr
 
     def callback(state, ctx):
-        print(f"iteration {state.iteration:>5}  evaluations {state.evaluations:>8}  best {state.best_cost:.10g}  "
-              f"population {state.X.shape[0]}", file=stream, flush=True)
+        # one write of the whole line: a Ctrl-C between a line and its newline would leave the
+        # interruption's message at the end of the line
+        stream.write(f"iteration {state.iteration:>5}  evaluations {state.evaluations:>8}  best {state.best_cost:.10g}  "
+                     f"population {state.X.shape[0]}\n")
+        stream.flush()
 
     return callback
 

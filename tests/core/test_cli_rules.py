@@ -176,21 +176,32 @@ def test_interrupt_summary_lines_and_exit_code():
     assert command_line(["run", "--resume"], add=["--resume"]) == "metaswarm run --resume"
 
 
+def _default_ctrl_c():
+    """In the child before it starts: Ctrl-C's default action, even where the suite itself runs with
+    SIGINT ignored (a background job of a shell without job control), which Python would inherit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(cmd, cwd, ready):
     """Start ``metaswarm CMD`` in ``cwd``, wait until ``ready(stderr so far)``, press Ctrl-C;
-    returns (exit code, stdout, stderr)."""
+    returns (exit code, stdout, stderr). The process is killed if it outlives the test."""
     env = dict(os.environ, METASWARM_PROGRESS_SECONDS="3600", MPLBACKEND="Agg")
     err_path = Path(cwd) / f"stderr-{time.monotonic_ns()}.txt"
     with err_path.open("w") as err_file:
         proc = subprocess.Popen([sys.executable, "-m", "metaswarm", *cmd], cwd=cwd, stdout=subprocess.PIPE,
-                                stderr=err_file, text=True, env=env)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None and not ready(err_path.read_text()):
-            time.sleep(0.05)
-        assert proc.poll() is None, err_path.read_text()[-2000:]
-        time.sleep(0.3)
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+                                stderr=err_file, text=True, env=env, preexec_fn=_default_ctrl_c)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and proc.poll() is None and not ready(err_path.read_text()):
+                time.sleep(0.05)
+            assert proc.poll() is None, err_path.read_text()[-2000:]
+            time.sleep(0.3)
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
     return proc.returncode, out, err_path.read_text()
 
 

@@ -168,6 +168,27 @@ def test_seconds_at_the_unit_boundaries_and_the_iteration_log():
     assert stream.getvalue() == "iteration     7  evaluations     1234  best 0.123456789  population 15\n"
 
 
+def test_each_iteration_line_is_one_write_with_its_newline():
+    """A Ctrl-C lands between two writes, never inside one: written with its newline in one call, a
+    line is whole before the interruption's message, which then starts a line of its own."""
+    from metaswarm.tools.progress import iteration_log
+
+    class Writes(io.StringIO):
+        def __init__(self):
+            super().__init__()
+            self.calls = []
+
+        def write(self, text):
+            self.calls.append(text)
+            return super().write(text)
+
+    stream = Writes()
+    log = iteration_log(stream)
+    for i in range(3):
+        log(types.SimpleNamespace(iteration=i, evaluations=10 * i, best_cost=1.0 / (i + 1), X=np.zeros((4, 2))), None)
+    assert len(stream.calls) == 3 and all(c.endswith("\n") and c.count("\n") == 1 for c in stream.calls)
+
+
 def test_a_run_progress_is_counted_in_iterations_or_fes_and_notes_the_best(capsys):
     from metaswarm import MaxEvaluations, MaxIterations, get_registry
     from metaswarm.tools.progress import run_progress
