@@ -109,6 +109,15 @@ def _next_crossing(list_u, list_v, index, state):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _next_piece(list_u, list_v, index, state, prev):
+    """The next piece of the merge of :func:`_crossing_lists`: ``(start, end, prev, state)``, from
+    the previous parameter ``prev`` to ``max(s, prev)`` with ``s`` the next one
+    (:func:`_next_crossing`), which becomes ``prev``."""
+    s, state = _next_crossing(list_u, list_v, index, state)
+    return prev, max(s, prev), s, state
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _negative_measure(c2, c1, c0):
     """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` (:func:`.grid_kernel._negative_measure`)."""
     disc = c1 * c1 - 4.0 * c2 * c0
@@ -178,10 +187,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
     share = 0.0
     prev = 0.0
     for p in range(n):
-        s, state = _next_crossing(list_u, list_v, index, state)
-        sa = prev
-        sb = max(s, prev)
-        prev = s
+        sa, sb, prev, state = _next_piece(list_u, list_v, index, state, prev)
         ua = min(max(u0 + sa * du, 0.0), nx - 1.0)
         ub = min(max(u0 + sb * du, 0.0), nx - 1.0)
         va = min(max(v0 + sa * dv, 0.0), ny - 1.0)
@@ -253,10 +259,7 @@ def _coarse_levels(buffers, block_sizes, bounds, ranks, sums):
             dz = z1 - z0
             prev = 0.0
             for p in range(n):
-                s, state = _next_crossing(list_u, list_v, index, state)
-                sa = prev
-                sb = max(s, prev)
-                prev = s
+                sa, sb, prev, state = _next_piece(list_u, list_v, index, state, prev)
                 width = sb - sa
                 if not width > 0:
                     continue
