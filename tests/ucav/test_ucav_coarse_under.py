@@ -405,3 +405,24 @@ def test_segments_that_cannot_be_sampled_are_refused_before_any_allocation(k, ba
     for step in (0.0, -1.0, np.nan, np.inf):
         with pytest.raises(ConfigError, match="step"):
             TERRAIN.under_length(starts[:1], ends[:1], step, with_error=False)
+
+
+@pytest.mark.parametrize("k", [1, 4])
+def test_arrays_of_the_wrong_shape_are_refused_before_the_compiled_passes(k):
+    """The compiled passes index their arrays unchecked: exclusions of another length than the
+    segments, or ends that are not ``(k, 3)``, are a ``ConfigError``, not a read past an array."""
+    from metaswarm.base.errors import ConfigError
+    starts = np.array([[1.0, 2.0, 0.0], [3.0, 4.0, 1.0]])
+    ends = np.array([[5.0, 6.0, 1.0], [7.0, 8.0, 1.0]])
+    with stride(k):
+        for exclude in ([True], np.zeros(3, dtype=bool), np.zeros((2, 1), dtype=bool)):
+            with pytest.raises(ConfigError, match="exclusions"):
+                TERRAIN.under_length(starts, ends, 0.5, exclude_start=exclude, exclude_end=np.zeros(2, bool),
+                                     with_error=False)
+        with pytest.raises(ConfigError, match="expected starts and ends"):
+            TERRAIN.under_length(starts[:, :2], ends[:, :2], 0.5, with_error=False)
+        lists = TERRAIN.under_length(starts, ends, 0.5, exclude_start=[True, False], exclude_end=[False, True],
+                                     with_error=False)[0]
+        arrays = TERRAIN.under_length(starts, ends, 0.5, exclude_start=np.array([True, False]),
+                                      exclude_end=np.array([False, True]), with_error=False)[0]
+        assert np.array_equal(lists, arrays)

@@ -27,6 +27,8 @@ import importlib
 
 import numpy as np
 
+from metaswarm.base.errors import ConfigError
+
 from .certified import check_sampling
 from .interface import Terrain
 
@@ -158,11 +160,17 @@ class SineTerrain(Terrain):
         if vectors is None:
             D = ends - starts
             vectors = D, np.sqrt(np.einsum("kc,kc->k", D, D))
-        check_sampling(vectors[1], step)
         k = starts.shape[0]
         no = np.zeros(k, dtype=bool) if exclude_start is None or exclude_end is None else None
-        exclude_start = no if exclude_start is None else exclude_start
-        exclude_end = no if exclude_end is None else exclude_end
+        exclude_start = no if exclude_start is None else np.asarray(exclude_start, dtype=bool)
+        exclude_end = no if exclude_end is None else np.asarray(exclude_end, dtype=bool)
+        if not (starts.ndim == 2 and starts.shape[1] == 3 and vectors[0].shape == starts.shape
+                and vectors[1].shape == exclude_start.shape == exclude_end.shape == (k,)):
+            # the compiled passes index these arrays unchecked
+            raise ConfigError(f"under_length: expected starts and ends (k, 3) and exclusions (k,), got starts "
+                              f"{starts.shape}, vectors {vectors[0].shape} and {vectors[1].shape}, exclusions "
+                              f"{exclude_start.shape} and {exclude_end.shape}")
+        check_sampling(vectors[1], step)
         if self._coarse_applies():
             D, L = vectors
             return _compiled("sine_coarse").under_lengths(
