@@ -29,6 +29,7 @@ the distance of the estimate to the lengths where the lower bound and the upper 
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -44,24 +45,37 @@ if TYPE_CHECKING:
 MAX_SEGMENT_SAMPLES = 2**24 - 1
 
 
-def check_sampling(lengths: np.ndarray, step: float) -> None:
-    """Raise :class:`~metaswarm.base.errors.ConfigError` unless every segment length is finite and
-    needs at most :data:`MAX_SEGMENT_SAMPLES` samples at ``step`` (a finite number > 0), before
-    anything is sized from them: one sum decides when every length is small enough."""
-    if not (isinstance(step, (int, float, np.floating)) and np.isfinite(step) and step > 0):
+def checked_step(step) -> float:
+    """``step`` as a float, or :class:`~metaswarm.base.errors.ConfigError` unless it is a finite number > 0."""
+    try:
+        value = float(step) if not isinstance(step, (str, bytes)) else math.nan
+    except (TypeError, ValueError):
+        value = math.nan
+    if not 0.0 < value < math.inf:                          # (NaN fails this)
         raise ConfigError(f"under_length: step = {step!r} is invalid: must be a finite number > 0")
+    return value
+
+
+def unsampled_message(lengths: np.ndarray, j: int, step: float) -> str:
+    """Why segment ``j`` (length ``lengths[j]``) cannot be sampled at ``step``."""
+    if not np.isfinite(lengths[j]):
+        return (f"under_length: segment {j} has no finite length ({lengths[j]}): its end points must be finite "
+                f"numbers less than about 1e150 apart")
+    return (f"under_length: segment {j} needs {lengths[j] / step:,.0f} samples at step {step:g}; at most "
+            f"{MAX_SEGMENT_SAMPLES:,} are supported: use a larger step")
+
+
+def check_sampling(lengths: np.ndarray, step: float) -> None:
+    """Raise :class:`~metaswarm.base.errors.ConfigError` unless ``step`` is a finite number > 0 and
+    every segment length is finite and needs at most :data:`MAX_SEGMENT_SAMPLES` samples at it,
+    before anything is sized from them: one sum decides when every length is small enough."""
+    step = checked_step(step)
     total = float(np.add.reduce(lengths)) if lengths.size else 0.0
     if total / step <= MAX_SEGMENT_SAMPLES:                 # (NaN or inf fails this)
         return
-    bad = ~np.isfinite(lengths)
-    if bad.any():
-        j = int(np.flatnonzero(bad)[0])
-        raise ConfigError(f"under_length: segment {j} has no finite length ({lengths[j]}): its end points must be "
-                          f"finite numbers less than about 1e150 apart")
-    longest = int(np.argmax(lengths))
-    if lengths[longest] / step > MAX_SEGMENT_SAMPLES:
-        raise ConfigError(f"under_length: segment {longest} needs {lengths[longest] / step:,.0f} samples at step "
-                          f"{step:g}; at most {MAX_SEGMENT_SAMPLES:,} are supported: use a larger step")
+    bad = np.flatnonzero(~(lengths <= MAX_SEGMENT_SAMPLES * step))
+    if bad.size:
+        raise ConfigError(unsampled_message(lengths, int(bad[0]), step))
 
 
 def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarray, step: float, *,

@@ -19,6 +19,7 @@ import numpy as np
 
 from .certified import certified_under_length
 
+
 def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     """Grid ``lo, lo + step, …`` that includes both ends ``lo`` and ``hi`` (U13)."""
     n = int(np.floor((hi - lo) / step + 1e-9))

@@ -29,7 +29,7 @@ import numpy as np
 
 from metaswarm.base.errors import ConfigError
 
-from .certified import check_sampling
+from .certified import MAX_SEGMENT_SAMPLES, checked_step, unsampled_message
 from .interface import Terrain
 
 _F32 = np.float32
@@ -170,14 +170,17 @@ class SineTerrain(Terrain):
             raise ConfigError(f"under_length: expected starts and ends (k, 3) and exclusions (k,), got starts "
                               f"{starts.shape}, vectors {vectors[0].shape} and {vectors[1].shape}, exclusions "
                               f"{exclude_start.shape} and {exclude_end.shape}")
-        check_sampling(vectors[1], step)
+        step = checked_step(step)
+        unsampled = _compiled("sine_kernel").first_unsampled(vectors[1], step, MAX_SEGMENT_SAMPLES)
+        if unsampled >= 0:
+            raise ConfigError(unsampled_message(vectors[1], unsampled, step))
         if self._coarse_applies():
             D, L = vectors
             return _compiled("sine_coarse").under_lengths(
-                starts, np.ascontiguousarray(D, dtype=float), np.ascontiguousarray(L, dtype=float), float(step),
+                starts, np.ascontiguousarray(D, dtype=float), np.ascontiguousarray(L, dtype=float), step,
                 exclude_start, exclude_end, float(tolerance), float(self.curvature_bound), self.a, self.b,
                 COARSE_STRIDE, COARSE_BLOCK), None
-        steps, counts, pieces = _compiled("sine_kernel").segment_pieces(*vectors, float(step))
+        steps, counts, pieces = _compiled("sine_kernel").segment_pieces(*vectors, step)
         blocks = sample_blocks(counts)
         if len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
             # one block: the plain pass, without slicing every argument

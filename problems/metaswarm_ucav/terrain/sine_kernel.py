@@ -47,6 +47,24 @@ def segment_pieces(D, L, step):
     return steps, counts, pieces
 
 
+@njit(cache=True, nogil=True)
+def first_unsampled(L, step, limit):
+    """The first segment whose length ``L[j]`` exceeds ``limit·step`` (more than ``limit`` samples
+    at ``step``) or is not finite (NaN fails the comparison), or −1: checked before
+    :func:`segment_pieces` turns the lengths into sample counts (one pass the compiler vectorises,
+    then a search only if something failed)."""
+    longest = limit * step
+    good = 0
+    for j in range(L.shape[0]):
+        good += L[j] <= longest
+    if good == L.shape[0]:
+        return -1
+    for j in range(L.shape[0]):
+        if not L[j] <= longest:
+            return j
+    return -1
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _segment32(starts, steps, counts, j, reach):
     """Start and step of segment ``j`` rounded to float32, as the sample points are formed from
@@ -60,24 +78,6 @@ def _segment32(starts, steps, counts, j, reach):
     return x0, y0, z0, sx, sy, sz
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _point_arrays(total):
-    """``reach`` (zeros) and empty float32 ``x, y, z`` of ``total`` samples."""
-    return (np.zeros(3, dtype=np.float32), np.empty(total, dtype=np.float32), np.empty(total, dtype=np.float32),
-            np.empty(total, dtype=np.float32))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz):
-    """Sample ``i`` of a segment (float32 start and step of :func:`_segment32`) into ``x, y, z``
-    at ``o``: ``i`` rounded to float32, then one product and one sum, each rounded, as
-    :func:`.sine.fast_error_bound` assumes."""
-    fi = np.float32(i)
-    x[o] = sx * fi + x0
-    y[o] = sy * fi + y0
-    z[o] = sz * fi + z0
-
-
 @njit(cache=True, nogil=True)
 def sample_points32(starts, steps, counts):
     """Sample points ``starts[j] + i·steps[j]``, ``i = 0 … counts[j]``, segment after segment,
@@ -88,12 +88,18 @@ def sample_points32(starts, steps, counts):
     total = 0
     for j in range(counts.shape[0]):
         total += counts[j] + 1
-    reach, x, y, z = _point_arrays(total)
+    reach = np.zeros(3, dtype=np.float32)
+    x = np.empty(total, dtype=np.float32)
+    y = np.empty(total, dtype=np.float32)
+    z = np.empty(total, dtype=np.float32)
     o = 0
     for j in range(starts.shape[0]):
         x0, y0, z0, sx, sy, sz = _segment32(starts, steps, counts, j, reach)
         for i in range(counts[j] + 1):
-            _put_point32(x, y, z, o, i, x0, y0, z0, sx, sy, sz)
+            fi = np.float32(i)
+            x[o] = sx * fi + x0
+            y[o] = sy * fi + y0
+            z[o] = sz * fi + z0
             o += 1
     return x, y, z, reach
 
