@@ -1,6 +1,6 @@
 """The polynomial sine and the fast clearance of :mod:`.sine_fast`, against libm and the exact
 clearance of :func:`.sine_kernel._clearance`: within the bounds the coarse-to-fine ``L_under``
-decides with (``SIN_ERROR``, ``fast_error_bound``), on dense grids around the reduction's
+decides with (``SIN_ERROR``, ``float64_error_bound``), on dense grids around the reduction's
 boundaries, over the whole argument range, and on hypothesis-drawn points, boxes and terrains."""
 
 import math
@@ -86,7 +86,7 @@ def test_the_fast_clearance_is_within_the_bound_of_its_box(box, terrain, seed):
     rng = np.random.default_rng(seed)
     x, y = rng.uniform(-reach, reach, (2, 2000))
     z = rng.uniform(-top, top, 2000)
-    bound, ok = sine_fast.fast_error_bound(reach, reach, top, a, b)
+    bound, ok = sine_fast.float64_error_bound(reach, reach, top, a, b)
     r = math.hypot(reach, reach)
     expected_ok = max(0.2 * reach + 1, 0.2 * reach, abs(a) * r + 2, abs(b) * r) <= sine_fast.ARGUMENT_LIMIT
     assert ok == expected_ok and bound > 0
@@ -101,7 +101,7 @@ def test_the_fast_clearance_is_within_the_bound_of_its_box(box, terrain, seed):
 
 
 def test_arguments_beyond_the_limit_or_nan_are_refused():
-    assert sine_fast.fast_error_bound(1e8, 0.0, 1.0, 0.2, 0.1)[1] is False
-    assert sine_fast.fast_error_bound(100.0, 100.0, 1.0, 1e6, 0.1)[1] is False
-    assert sine_fast.fast_error_bound(math.nan, 1.0, 1.0, 0.2, 0.1)[1] is False
-    assert sine_fast.fast_error_bound(100.0, 100.0, 10.0, 0.2, 0.1)[1] is True
+    assert sine_fast.float64_error_bound(1e8, 0.0, 1.0, 0.2, 0.1)[1] is False
+    assert sine_fast.float64_error_bound(100.0, 100.0, 1.0, 1e6, 0.1)[1] is False
+    assert sine_fast.float64_error_bound(math.nan, 1.0, 1.0, 0.2, 0.1)[1] is False
+    assert sine_fast.float64_error_bound(100.0, 100.0, 10.0, 0.2, 0.1)[1] is True

@@ -10,7 +10,7 @@ Modules (each imports only those above it in this list, and nothing of the rest 
   ``under_length``); :func:`grid_axis` (U13).
 - :mod:`.sine_kernel`: the compiled (numba) single pass of the certified clearance on Eq. (1).
 - :mod:`.sine_fast`: Eq. (1) in float64 by a polynomial sine the compiler vectorises, with a
-  bound of its error (:func:`~.sine_fast.fast_error_bound`).
+  bound of its error (:func:`~.sine_fast.float64_error_bound`).
 - :mod:`.sine_coarse`: the coarse-to-fine form of the single pass in one compiled call per batch
   (every fourth sample, by :mod:`.sine_fast`, decides the intervals it can certify clear or
   below; the single pass's loop runs over the others), the same bits.

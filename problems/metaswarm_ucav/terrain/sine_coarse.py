@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .sine_fast import UNIT, fast_clearances, fast_error_bound
+from .sine_fast import UNIT, fast_clearances, float64_error_bound
 from .sine_kernel import _PARTS, _STACK, _clearance, _pieces, segment_pieces
 
 
@@ -84,19 +84,19 @@ def _exact_runs(x, y, z, out, runs, fast_ok, a, b, tolerance):
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_errors(starts, steps, counts, a, b):
-    """``(errors, fast_ok, all_fast)``: per segment the bound ``ε`` of :func:`.sine_fast.fast_error_bound`
+    """``(errors, fast_ok, all_fast)``: per segment the bound ``ε`` of :func:`.sine_fast.float64_error_bound`
     and whether the fast clearance applies. The bound of the batch's largest sample coordinates
     holds for every segment; a segment's own is computed only where some argument is too large for
     the fast sine (there the exact clearance stands in for it; NaN coordinates too)."""
     k = counts.shape[0]
     errors = np.empty(k)
     fast_ok = np.empty(k, dtype=np.bool_)
-    error, ok = fast_error_bound(*_reach(starts, steps, counts, 0, k), a, b)
+    error, ok = float64_error_bound(*_reach(starts, steps, counts, 0, k), a, b)
     for j in range(k):
         if ok:
             errors[j], fast_ok[j] = error, True
         else:
-            errors[j], fast_ok[j] = fast_error_bound(*_reach(starts, steps, counts, j, j + 1), a, b)
+            errors[j], fast_ok[j] = float64_error_bound(*_reach(starts, steps, counts, j, j + 1), a, b)
     return errors, fast_ok, ok
 
 
@@ -203,7 +203,7 @@ def under_lengths(starts, D, L, step, exclude_start, exclude_end, tolerance, cur
     to fine at ``stride >= 2``, in blocks of segments of at most ``block`` coarse samples (at least
     one segment each).
 
-    ``ε`` is :func:`.sine_fast.fast_error_bound` of the batch's largest sample coordinates (of a
+    ``ε`` is :func:`.sine_fast.float64_error_bound` of the batch's largest sample coordinates (of a
     segment's own where an argument is too large for the fast sine; NaN coordinates too).
     An interval ``[q·stride, min((q + 1)·stride, n)]`` of ``p`` pieces between two coarse samples
     with fast clearances ``f0, f1`` is decided with the margin ``m = 2ε + tolerance`` (one ``ε``

@@ -6,7 +6,7 @@ with it only what it decides surely, and computes the lengths from the exact cle
 :func:`.sine_kernel._clearance` (libm's ``hypot``, ``sin`` and ``cos``, the bits of
 :func:`.sine.height`). libm's functions are scalar calls; :func:`fast_clearance` uses only
 arithmetic and a square root, so that a loop over samples compiles to vector instructions
-(eight lanes of float64 with AVX-512), and is within :func:`fast_error_bound` (about 1e-10
+(eight lanes of float64 with AVX-512), and is within :func:`float64_error_bound` (about 1e-10
 for the map of the bundled cases) of the exact clearance at the same point.
 
 :func:`fast_sin` reduces its argument by whole turns (Cody–Waite: ``k = round(v/2π)``,
@@ -79,7 +79,7 @@ def fast_sin(v):
 def fast_clearance(x, y, z, a, b):
     """``z − height(x, y)`` of Eq. (1) by :func:`fast_sin`: the terms of :func:`.sine_kernel._clearance`
     in its order, ``hypot`` replaced by ``sqrt(x² + y²)`` and ``cos(u)`` by ``sin(u + π/2)``; within
-    :func:`fast_error_bound` of it (before its tolerance), where the arguments are within
+    :func:`float64_error_bound` of it (before its tolerance), where the arguments are within
     :data:`ARGUMENT_LIMIT`."""
     r = math.sqrt(x * x + y * y)
     h = fast_sin(a * r + _HALF_PI)
@@ -93,13 +93,13 @@ def fast_clearance(x, y, z, a, b):
 def fast_clearances(x, y, z, a, b, out):
     """``out[i] = fast_clearance(x[i], y[i], z[i], a, b)`` for every ``i``: one loop the compiler
     vectorises, with products and sums fused where it chooses (one rounding instead of two:
-    :func:`fast_error_bound` holds either way)."""
+    :func:`float64_error_bound` holds either way)."""
     for i in range(x.shape[0]):
         out[i] = fast_clearance(x[i], y[i], z[i], a, b)
 
 
 @njit(cache=True, nogil=True)
-def fast_error_bound(x_max, y_max, z_max, a, b):
+def float64_error_bound(x_max, y_max, z_max, a, b):
     """A bound of the error of the clearances :mod:`.sine_coarse` decides from, for sample points
     ``(x, y, z)`` with ``|x| <= x_max``, ``|y| <= y_max``, ``|z| <= z_max`` formed as
     ``start + i·step`` in float64, and whether :func:`fast_clearance` applies: ``(bound, False)``
