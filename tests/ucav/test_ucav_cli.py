@@ -156,8 +156,8 @@ def test_run_out_writes_path_and_figures(tmp_path, capsys):
     assert set(TERM_KEYS) - {"L_under_error"} <= set(record["terms_recheck"])
     assert len(record["smoothed"]["points"]) == len(record["smoothed"]["time"]) > 12
     assert len(record["smoothed"]["fillets"]) == 10
-    gif = Image.open(out / "flight.gif")
-    assert 2 <= gif.n_frames <= 60
+    with Image.open(out / "flight.gif") as gif:
+        assert 2 <= gif.n_frames <= 60
     # the path file can be evaluated again
     assert main(["evaluate", "--problem", "ucav-case1", "--path", str(out / "path.json"), "--json"]) == 0
     again = json.loads(capsys.readouterr().out)
