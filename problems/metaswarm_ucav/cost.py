@@ -104,7 +104,8 @@ class CostModel:
     without checking it (the hot path); :func:`evaluate_polylines` is the checked entry point.
     """
 
-    #: A chunk holds at most this many sample points and this many paths.
+    #: A chunk holds at most this many sample points (for a terrain that samples its segments,
+    #: :attr:`.Terrain.samples_segments`) and this many paths.
     chunk_points = 1 << 18
     chunk_paths = 4096
 
@@ -121,6 +122,8 @@ class CostModel:
         self.terrain = scenario.terrain_model
         #: a terrain written before ``under_length`` took ``vectors=`` is called without it
         self._terrain_takes_vectors = takes_vectors(self.terrain)
+        #: whether chunks are bounded by samples as well as by paths (:meth:`_chunks`)
+        self._terrain_samples = bool(getattr(self.terrain, "samples_segments", True))
         self.tolerance = scenario.terrain.clearance_tolerance
         self._masks: dict = {}
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
@@ -255,10 +258,13 @@ class CostModel:
         :data:`MAX_SAMPLES_PER_PATH`, told from an upper bound of the samples without counting
         them: a path of ``m`` segments has at most ``L_traj/step + m + 1`` (``max(1, ceil(v)) <= v + 1``);
         the margin covers the rounding of the bound. False: count them (:meth:`_chunks`).
-        ``length_sum`` is ``L_traj.sum()`` if the caller has it."""
+        ``length_sum`` is ``L_traj.sum()`` if the caller has it. For a terrain that does not
+        sample its segments, one chunk is at most :attr:`chunk_paths` paths."""
         n = L_traj.shape[0]
         if n > self.chunk_paths:
             return False
+        if not self._terrain_samples:
+            return True
         # the bound of the whole batch bounds each path's too: one sum, no array of bounds
         if length_sum is None:
             length_sum = float(_add(L_traj))
@@ -266,8 +272,12 @@ class CostModel:
         return bound <= (MAX_SAMPLES_PER_PATH if n <= 1 else min(self.chunk_points, MAX_SAMPLES_PER_PATH))
 
     def _chunks(self, L: np.ndarray, step: float):
-        """Path ranges ``[lo, hi)`` of at most :attr:`chunk_points` samples (at least one path)."""
+        """Path ranges ``[lo, hi)`` of at most :attr:`chunk_paths` paths and, for a terrain that
+        samples its segments, at most :attr:`chunk_points` samples (at least one path)."""
         n = L.shape[0]
+        if not self._terrain_samples:
+            yield from ((lo, min(lo + self.chunk_paths, n)) for lo in range(0, max(n, 1), self.chunk_paths))
+            return
         points = np.maximum(1.0, np.ceil(L / step)).sum(axis=1) + 1
         if points.max(initial=0) > MAX_SAMPLES_PER_PATH:
             raise ConfigError(f"a path needs {points.max():,.0f} collision samples at sample_step {step:g}; "

@@ -191,6 +191,49 @@ def test_the_grid_cost_is_exact_whatever_the_sample_step(tmp_path):
     assert t[0]["L_under"] == pytest.approx(exact, rel=1e-9)
 
 
+def test_a_grid_batch_is_cut_by_paths_only_and_the_cut_changes_no_bit(tmp_path, monkeypatch):
+    """The grid terrain does not sample its segments (``samples_segments`` false): a batch of far
+    more samples than ``chunk_points`` is one ``under_length`` call, and chunks of a few paths
+    give the same terms bit for bit."""
+    from metaswarm_ucav.cost import CostModel
+    from metaswarm_ucav.terrain import SineTerrain
+
+    assert GridTerrain.samples_segments is False and SineTerrain.samples_segments is True
+    H = np.random.default_rng(2).uniform(0.0, 3.0, (8, 10))
+    s = _grid_scenario(tmp_path, H)
+    rng = np.random.default_rng(3)
+    n = 40
+    W = np.empty((n, 4, 3))
+    W[:, 0], W[:, -1] = s.start_point, s.target_point
+    W[:, 1:3, 0] = rng.uniform(1.0, 8.0, (n, 2))
+    W[:, 1:3, 1] = rng.uniform(1.0, 6.0, (n, 2))
+    W[:, 1:3, 2] = rng.uniform(0.0, 4.0, (n, 2))
+    step = 0.001                                         # some 13,000 samples a path at this step
+    calls = []
+    terrain = s.terrain_model
+    measured = terrain.under_length
+
+    def counted(*args, **kwargs):
+        calls.append(args[0].shape[0])
+        return measured(*args, **kwargs)
+
+    monkeypatch.setattr(terrain, "under_length", counted)
+    whole = CostModel(s)
+    whole.chunk_points = 1000                            # far below one path's samples: not used
+    a = whole.terms(W, step)
+    total = whole.total(W, step)
+    assert calls == [3 * n, 3 * n] and a.L_under.max() > 0
+    assert np.array_equal(total, a.total)
+    few = CostModel(s)
+    few.chunk_paths = 7
+    calls.clear()
+    b = few.terms(W, step)
+    assert calls == [21] * 5 + [15]
+    for key in ("total", "L_under", "L_inside", "L_traj", "feasible"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    assert np.array_equal(few.total(W, step), total)
+
+
 def test_a_path_that_starts_on_the_ground_and_climbs_is_not_under(tmp_path):
     H = np.random.default_rng(1).uniform(0, 1, (8, 10))
     s = _grid_scenario(tmp_path, H)

@@ -143,6 +143,9 @@ class GridTerrain(Terrain):
     nearest) surface takes its extremes over a cell at its nodes.
     """
 
+    #: exact cell by cell: the work follows the cells a segment crosses, not ``length / step``
+    samples_segments = False
+
     def __init__(self, grid: ElevationGrid):
         self.grid = grid
 

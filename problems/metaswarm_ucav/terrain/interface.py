@@ -40,6 +40,14 @@ class Terrain(ABC):
     method.
     """
 
+    #: Whether the work and memory of :meth:`under_length` grow with the samples of the segments
+    #: (``length / step`` each), as the default method's do. The cost model then cuts a batch
+    #: into chunks of at most :attr:`.CostModel.chunk_points` samples (and refuses a path of more
+    #: than :data:`.cost.MAX_SAMPLES_PER_PATH`); a terrain that computes its lengths without
+    #: sampling (the gridded terrain: exact, cell by cell) sets it false, and its batches are
+    #: cut by paths only (:attr:`.CostModel.chunk_paths`).
+    samples_segments: bool = True
+
     @abstractmethod
     def height(self, x, y) -> np.ndarray:
         """Terrain altitude at ``(x, y)``: float64, broadcasting like numpy, vectorised."""
