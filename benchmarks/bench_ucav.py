@@ -36,11 +36,14 @@ shows the per-segment work (zone intersections, connections, segment set-up); it
 ``--waypoints-only`` runs this part alone.
 
 ``--against TREE`` measures side by side with another checkout of the project (e.g. ``git
-worktree add /tmp/base main``): alternated processes of ``--fixed-only`` and of
-``--throughput-only`` in each tree (``--runs`` of each, default 6), the median of the per-pair
-ratios of the fixed cost per call and of the paths/s (``UcavProblem.total``, CPU time) on random
-and converged populations of :data:`THROUGHPUT_SIZES` paths, and a check that both trees give
-the same costs bit for bit (a digest of every cost array).
+worktree add /tmp/base main``): the fixed cost per call in alternated processes of
+``--fixed-only`` in each tree (``--runs`` of each, default 6; the median of the per-pair
+ratios); the paths/s (``UcavProblem.total``, CPU time) on random and converged populations of
+:data:`THROUGHPUT_SIZES` paths with one worker process per tree kept running, each case timed in
+one tree and then in the other, in alternating order, ``--throughput-rounds`` times (default
+21; the median of the per-round ratios and their interquartile range: a shared machine's slow
+drifts touch both trees alike); and a check that both trees give the same costs bit for bit (a
+digest of every cost array).
 
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
@@ -253,13 +256,24 @@ def fixed_costs(rounds: int) -> dict[str, float]:
     return out
 
 
+def _throughput_cases(problem) -> dict[tuple[str, int], np.ndarray]:
+    """The random and converged populations of ``ucav-case1`` at each size of
+    :data:`THROUGHPUT_SIZES` (the first ``n`` rows of populations drawn for the largest size)."""
+    pops, _ = populations(problem, max(THROUGHPUT_SIZES))
+    return {(label, n): pops[label][:n] for label in pops for n in THROUGHPUT_SIZES}
+
+
+def _reps(n: int) -> int:
+    """Calls per timing of a batch of ``n`` paths: some 1,500 paths, at least two calls."""
+    return max(2, 1500 // n)
+
+
 def throughputs(rounds: int) -> dict[str, float | str]:
     """Paths per CPU second of ``UcavProblem.total`` on the random and converged populations of
     ``ucav-case1`` at each size of :data:`THROUGHPUT_SIZES` (the median of ``rounds`` interleaved
     timings), and a digest of the costs of each (equal in two trees that compute the same bits)."""
     problem = ms.get_registry().make_problem("ucav-case1")
-    pops, _ = populations(problem, max(THROUGHPUT_SIZES))
-    cases = {(label, n): pops[label][:n] for label in pops for n in THROUGHPUT_SIZES}
+    cases = _throughput_cases(problem)
     out: dict[str, float | str] = {}
     per = {case: [] for case in cases}
     for (label, n), X in cases.items():
@@ -267,11 +281,82 @@ def throughputs(rounds: int) -> dict[str, float | str]:
     for r in range(rounds):
         for case in (list(cases) if r % 2 == 0 else list(cases)[::-1]):
             X = cases[case]
-            reps = max(2, 1500 // case[1])
+            reps = _reps(case[1])
             per[case].append(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / reps)
     for (label, n), times in per.items():
         out[f"{label} {n}"] = n / statistics.median(times)
     return out
+
+
+def serve_throughput() -> int:
+    """The worker of :func:`interleaved_throughputs`: prints the digests of the costs of every
+    case of :func:`_throughput_cases` as one JSON line, then, for each line ``label n`` read from
+    standard input, the CPU seconds per call of ``UcavProblem.total`` on that case (one call to
+    warm the caches, then :func:`_reps` calls timed), until standard input closes."""
+    problem = ms.get_registry().make_problem("ucav-case1")
+    cases = _throughput_cases(problem)
+    print(json.dumps({f"{label} {n}": hashlib.sha256(problem.total(X).tobytes()).hexdigest()
+                      for (label, n), X in cases.items()}), flush=True)
+    for line in sys.stdin:
+        label, n = line.split()
+        X = cases[(label, int(n))]
+        reps = _reps(int(n))
+        problem.total(X)
+        print(json.dumps(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / reps), flush=True)
+    return 0
+
+
+def _tree_environment(root: Path) -> dict[str, str]:
+    """The environment that puts the package of the checkout ``root`` first on the path."""
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
+
+
+def interleaved_throughputs(other: Path, rounds: int) -> tuple[list[str], bool]:
+    """Paths/s of ``UcavProblem.total`` in this tree and in ``other``, interleaved case by case:
+    one worker process per tree (:func:`serve_throughput`), each timing one case while the other
+    waits, in alternating order, ``rounds`` rounds over every case; the median of the per-round
+    ratios this / other and their interquartile range. Slow drifts of a shared machine then
+    touch both trees alike. Returns the table's lines and whether both trees give the same costs."""
+    here = Path(__file__).resolve().parent.parent
+    workers = {}
+    for label, root in (("this", here), ("other", other.resolve())):
+        workers[label] = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve-throughput"],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root,
+                                          env=_tree_environment(root))
+    try:
+        digests = {label: json.loads(w.stdout.readline()) for label, w in workers.items()}
+        cases = list(digests["this"])
+        times: dict[str, dict[str, list[float]]] = {label: {c: [] for c in cases} for label in workers}
+        for r in range(rounds):
+            for i, case in enumerate(cases):
+                for label in (("this", "other") if (r + i) % 2 == 0 else ("other", "this")):
+                    w = workers[label]
+                    w.stdin.write(case + "\n")
+                    w.stdin.flush()
+                    answer = w.stdout.readline()
+                    if not answer:
+                        raise RuntimeError(f"the {label} tree's worker stopped (exit {w.wait()})")
+                    times[label][case].append(json.loads(answer))
+    finally:
+        for w in workers.values():
+            if w.stdin:
+                w.stdin.close()
+            w.wait(timeout=60)
+    lines = [f"paths/s of UcavProblem.total (CPU time), one worker process per tree, {rounds} rounds, "
+             "each case timed in both trees in turn\n",
+             f"{'population':<11} {'paths':>6} {'this':>10} {'other':>10} {'this / other':>13} {'interquartile':>15} "
+             f"{'fastest':>8}"]
+    for case in cases:
+        label, n = case.split()
+        mine, theirs = times["this"][case], times["other"][case]
+        ratios = sorted(b / a for a, b in zip(mine, theirs))
+        q1, _, q3 = statistics.quantiles(ratios, n=4)
+        lines.append(f"{label:<11} {int(n):>6} {int(n) / statistics.median(mine):>10,.0f} "
+                     f"{int(n) / statistics.median(theirs):>10,.0f} "
+                     f"{statistics.median(ratios):>12.2f}× {q1:>7.2f}–{q3:.2f}× {min(theirs) / min(mine):>7.2f}×")
+    lines.append("(this / other: the median of the per-round ratios of paths/s; fastest: the fastest round of "
+                 "each tree, one over the other)")
+    return lines, digests["this"] == digests["other"]
 
 
 def _alternated(other: Path, runs: int, mode: str, rounds: int) -> tuple[list[dict], list[dict]]:
@@ -282,18 +367,18 @@ def _alternated(other: Path, runs: int, mode: str, rounds: int) -> tuple[list[di
     for r in range(runs):
         for label in (("this", "other") if r % 2 == 0 else ("other", "this")):
             root = here if label == "this" else other.resolve()
-            env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
             # this benchmark's code times the other tree's package (first on the path)
             done = subprocess.run([sys.executable, str(Path(__file__).resolve()), mode, "--rounds", str(rounds)],
-                                  capture_output=True, text=True, cwd=root, env=env, check=True)
+                                  capture_output=True, text=True, cwd=root, env=_tree_environment(root), check=True)
             results[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
     return results["this"], results["other"]
 
 
-def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
-    """``--fixed-only`` and ``--throughput-only`` on this tree's package and on that of ``other``
-    (another checkout), alternated processes (``runs`` of each per tree): the medians of the
-    per-pair ratios this / other of the fixed cost per call and of the paths/s."""
+def fixed_side_by_side(other: Path, runs: int, rounds: int, throughput_rounds: int) -> int:
+    """This tree's package against that of ``other`` (another checkout): ``--fixed-only`` in
+    alternated processes (``runs`` of each per tree), the medians of the per-pair ratios this /
+    other of the fixed cost per call; then the paths/s of :func:`interleaved_throughputs`
+    (``throughput_rounds`` rounds) and whether every cost is the same in both trees."""
     here = Path(__file__).resolve().parent.parent
     this, that = _alternated(other, runs, "--fixed-only", rounds)
     print(f"fixed cost per call (µs), {runs} alternated runs of each tree, {rounds} rounds per run; "
@@ -316,18 +401,9 @@ def fixed_side_by_side(other: Path, runs: int, rounds: int) -> int:
             here_us = statistics.median(x[f"{pop} {n} µs"] for x in this)
             cells.append(f"{here_us:>5.0f} {statistics.median(ratios):>4.2f}×")
         print(f"{pop:<11} " + " ".join(f"{c:>11}" for c in cells))
-    this, that = _alternated(other, runs, "--throughput-only", max(3, rounds // 2))
-    print(f"\npaths/s of UcavProblem.total (CPU time), {runs} alternated runs of each tree, "
-          f"{max(3, rounds // 2)} rounds per run\n")
-    print(f"{'population':<11} {'paths':>6} {'this':>10} {'other':>10} {'this / other':>13} {'per run':>13}")
-    for pop in ("random", "converged"):
-        for n in THROUGHPUT_SIZES:
-            a = [x[f"{pop} {n}"] for x in this]
-            b = [x[f"{pop} {n}"] for x in that]
-            ratios = [x / y for x, y in zip(a, b)]
-            same &= all(x[f"{pop} {n} digest"] == y[f"{pop} {n} digest"] for x, y in zip(this, that))
-            print(f"{pop:<11} {n:>6} {statistics.median(a):>10,.0f} {statistics.median(b):>10,.0f} "
-                  f"{statistics.median(ratios):>12.2f}× {min(ratios):>6.2f}–{max(ratios):.2f}×")
+    lines, same_costs = interleaved_throughputs(other, throughput_rounds)
+    same &= same_costs
+    print("\n" + "\n".join(lines))
     print("the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS")
     return 0 if same else 1
 
@@ -413,12 +489,24 @@ def main(argv=None) -> int:
                         help="only the paths/s at Np = 10, 150, 1000 (random, converged) and digests of the "
                              "costs, as JSON")
     parser.add_argument("--against", type=Path, default=None, metavar="TREE",
-                        help="the fixed cost per call and the paths/s side by side with another checkout TREE "
-                             "(alternated processes)")
-    parser.add_argument("--runs", type=int, default=6, help="processes per tree with --against (default 6)")
+                        help="the fixed cost per call (alternated processes) and the paths/s (one worker process "
+                             "per tree, interleaved case by case) side by side with another checkout TREE")
+    parser.add_argument("--runs", type=int, default=6,
+                        help="processes per tree for the fixed cost with --against (default 6)")
+    parser.add_argument("--throughput-rounds", type=int, default=21,
+                        help="rounds of the interleaved paths/s with --against (default 21)")
+    parser.add_argument("--serve-throughput", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    for name in ("rounds", "runs", "throughput_rounds", "size"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be at least 1, got {value}")
+    if args.serve_throughput:
+        return serve_throughput()
     if args.against is not None:
-        return fixed_side_by_side(args.against, args.runs, max(5, args.rounds or 8))
+        if not (args.against / "problems" / "metaswarm_ucav").is_dir():
+            parser.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
+        return fixed_side_by_side(args.against, args.runs, max(5, args.rounds or 8), max(4, args.throughput_rounds))
     if args.fixed_only or args.throughput_only:
         text = json.dumps(fixed_costs(max(5, args.rounds or 8)) if args.fixed_only
                           else throughputs(max(3, args.rounds or 5)))

@@ -2,8 +2,10 @@
 tiny run of its table (the figures themselves are timings, not checked here)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from metaswarm import get_registry
 from tests.scripts import load_script
@@ -43,3 +45,28 @@ def test_the_growth_table_has_a_row_per_population_and_waypoint_count(capsys, tm
     assert all(r["time_ratio"] == 1.0 and r["samples_ratio"] == 1.0 for r in first)
     assert all(r["us_per_path"] > 0 and r["samples_per_path"] > 0 for r in rows)
     assert ("ok" in text.splitlines()[-1]) == (code == 0)
+
+
+@pytest.mark.slow
+def test_the_interleaved_throughput_workers_answer_every_case_and_agree_on_the_costs():
+    """``--against``'s paths/s: one worker per tree, every case timed in both in turn; two workers
+    of the same tree give the same digests (the figures are timings, not checked)."""
+    here = Path(bench.__file__).resolve().parent.parent
+    lines, same = bench.interleaved_throughputs(here, 4)
+    assert same
+    rows = [line.split() for line in lines[2:-1]]
+    assert [(r[0], int(r[1])) for r in rows] == [(label, n) for label in ("random", "converged")
+                                                 for n in bench.THROUGHPUT_SIZES]
+    assert all(float(r[4].rstrip("×")) > 0 for r in rows)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--against", "/nonexistent-tree"], "not a checkout of this project"),
+    (["--rounds", "0"], "--rounds must be at least 1"),
+    (["--against", ".", "--throughput-rounds", "-3"], "--throughput-rounds must be at least 1"),
+])
+def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
+    with pytest.raises(SystemExit) as stop:
+        bench.main(argv)
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
