@@ -36,14 +36,15 @@ shows the per-segment work (zone intersections, connections, segment set-up); it
 ``--waypoints-only`` runs this part alone.
 
 ``--against TREE`` measures side by side with another checkout of the project (e.g. ``git
-worktree add /tmp/base main``): the fixed cost per call in alternated processes of
-``--fixed-only`` in each tree (``--runs`` of each, default 6; the median of the per-pair
-ratios); the paths/s (``UcavProblem.total``, CPU time) on random and converged populations of
-:data:`THROUGHPUT_SIZES` paths with one worker process per tree kept running, each case timed in
-one tree and then in the other, in alternating order, ``--throughput-rounds`` times (default
-21; the median of the per-round ratios and their interquartile range: a shared machine's slow
-drifts touch both trees alike); and a check that both trees give the same costs bit for bit (a
-digest of every cost array).
+worktree add --detach /tmp/base main``): one worker process per tree kept running, each case
+timed in one tree and then in the other, in alternating order, ``--rounds`` times (default 21):
+the batches of 1 to 150 paths of the fixed-cost fit (``CostModel.total``) and the random and
+converged populations of :data:`THROUGHPUT_SIZES` paths (``UcavProblem.total``). It reports the
+fixed cost per call of each tree (the intercept of each round's times), the time per call at
+each batch size and the paths/s, each with the median and the interquartile range of the
+per-round ratios (a shared machine's slow drifts touch both trees alike; two checkouts of the
+same code read 0.98–1.02×), and whether both trees give the same costs bit for bit (a digest of
+every cost array).
 
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
@@ -288,21 +289,36 @@ def throughputs(rounds: int) -> dict[str, float | str]:
     return out
 
 
-def serve_throughput() -> int:
-    """The worker of :func:`interleaved_throughputs`: prints the digests of the costs of every
-    case of :func:`_throughput_cases` as one JSON line, then, for each line ``label n`` read from
-    standard input, the CPU seconds per call of ``UcavProblem.total`` on that case (one call to
-    warm the caches, then :func:`_reps` calls timed), until standard input closes."""
+def side_by_side_cases(problem) -> dict[str, tuple]:
+    """What :func:`side_by_side` times, by name: ``fit <population> <n>``, ``CostModel.total`` of
+    the first ``n`` decoded paths (:data:`FIT_SIZES`, of populations drawn for 150: the batches of
+    the fixed-cost fit), and ``<population> <n>``, ``UcavProblem.total`` of the cases of
+    :func:`_throughput_cases`; each as ``(call, calls per timing)``."""
+    cases: dict[str, tuple] = {}
+    step = problem.sample_step
+    pops, _ = populations(problem, max(FIT_SIZES))
+    for label in ("converged", "random"):
+        for n in FIT_SIZES:
+            W = problem.polylines(pops[label][:n])
+            cases[f"fit {label} {n}"] = ((lambda W=W: problem.cost.total(W, step)), max(2, 100 // n))
+    for (label, n), X in _throughput_cases(problem).items():
+        cases[f"{label} {n}"] = ((lambda X=X: problem.total(X)), _reps(n))
+    return cases
+
+
+def serve_cases() -> int:
+    """The worker of :func:`side_by_side`: prints the digests of the costs of every case of
+    :func:`side_by_side_cases` as one JSON line, then, for each case name read from standard
+    input, the CPU seconds per call of that case (one call to warm the caches, then its calls
+    timed), until standard input closes."""
     problem = ms.get_registry().make_problem("ucav-case1")
-    cases = _throughput_cases(problem)
-    print(json.dumps({f"{label} {n}": hashlib.sha256(problem.total(X).tobytes()).hexdigest()
-                      for (label, n), X in cases.items()}), flush=True)
+    cases = side_by_side_cases(problem)
+    print(json.dumps({name: hashlib.sha256(call().tobytes()).hexdigest() for name, (call, _) in cases.items()}),
+          flush=True)
     for line in sys.stdin:
-        label, n = line.split()
-        X = cases[(label, int(n))]
-        reps = _reps(int(n))
-        problem.total(X)
-        print(json.dumps(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / reps), flush=True)
+        call, reps = cases[line.strip()]
+        call()
+        print(json.dumps(time_once(lambda: [call() for _ in range(reps)])[0] / reps), flush=True)
     return 0
 
 
@@ -311,22 +327,27 @@ def _tree_environment(root: Path) -> dict[str, str]:
     return dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
 
 
-def interleaved_throughputs(other: Path, rounds: int) -> tuple[list[str], bool]:
-    """Paths/s of ``UcavProblem.total`` in this tree and in ``other``, interleaved case by case:
-    one worker process per tree (:func:`serve_throughput`), each timing one case while the other
-    waits, in alternating order, ``rounds`` rounds over every case; the median of the per-round
-    ratios this / other and their interquartile range. Slow drifts of a shared machine then
-    touch both trees alike. Returns the table's lines and whether both trees give the same costs."""
+def _interleaved(other: Path, rounds: int) -> tuple[dict[str, dict[str, list[float]]], bool]:
+    """CPU seconds per call of every case of :func:`side_by_side_cases` in this tree and in
+    ``other``: one worker process per tree (:func:`serve_cases`), each case timed in one tree and
+    then in the other (in alternating order) while the other worker waits, ``rounds`` rounds over
+    every case. Returns ``{tree: {case: [seconds per round]}}`` and whether both trees give the
+    same costs (digests) in every case."""
     here = Path(__file__).resolve().parent.parent
     workers = {}
-    for label, root in (("this", here), ("other", other.resolve())):
-        workers[label] = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve-throughput"],
-                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root,
-                                          env=_tree_environment(root))
     try:
-        digests = {label: json.loads(w.stdout.readline()) for label, w in workers.items()}
+        for label, root in (("this", here), ("other", other.resolve())):
+            workers[label] = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve-cases"],
+                                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root,
+                                              env=_tree_environment(root))
+        digests = {}
+        for label, w in workers.items():
+            first = w.stdout.readline()
+            if not first:
+                raise RuntimeError(f"the {label} tree's worker stopped before it started (exit {w.wait()})")
+            digests[label] = json.loads(first)
         cases = list(digests["this"])
-        times: dict[str, dict[str, list[float]]] = {label: {c: [] for c in cases} for label in workers}
+        times = {label: {case: [] for case in cases} for label in workers}
         for r in range(rounds):
             for i, case in enumerate(cases):
                 for label in (("this", "other") if (r + i) % 2 == 0 else ("other", "this")):
@@ -339,73 +360,59 @@ def interleaved_throughputs(other: Path, rounds: int) -> tuple[list[str], bool]:
                     times[label][case].append(json.loads(answer))
     finally:
         for w in workers.values():
-            if w.stdin:
-                w.stdin.close()
+            w.stdin.close()
             w.wait(timeout=60)
-    lines = [f"paths/s of UcavProblem.total (CPU time), one worker process per tree, {rounds} rounds, "
-             "each case timed in both trees in turn\n",
-             f"{'population':<11} {'paths':>6} {'this':>10} {'other':>10} {'this / other':>13} {'interquartile':>15} "
-             f"{'fastest':>8}"]
-    for case in cases:
-        label, n = case.split()
-        mine, theirs = times["this"][case], times["other"][case]
-        ratios = sorted(b / a for a, b in zip(mine, theirs))
-        q1, _, q3 = statistics.quantiles(ratios, n=4)
-        lines.append(f"{label:<11} {int(n):>6} {int(n) / statistics.median(mine):>10,.0f} "
-                     f"{int(n) / statistics.median(theirs):>10,.0f} "
-                     f"{statistics.median(ratios):>12.2f}× {q1:>7.2f}–{q3:.2f}× {min(theirs) / min(mine):>7.2f}×")
-    lines.append("(this / other: the median of the per-round ratios of paths/s; fastest: the fastest round of "
-                 "each tree, one over the other)")
-    return lines, digests["this"] == digests["other"]
+    return times, digests["this"] == digests["other"]
 
 
-def _alternated(other: Path, runs: int, mode: str, rounds: int) -> tuple[list[dict], list[dict]]:
-    """``runs`` processes of this benchmark with ``mode`` on this tree's package and on that of
-    ``other`` (put first on the path), alternated: their JSON results, this tree's and the other's."""
-    here = Path(__file__).resolve().parent.parent
-    results: dict[str, list[dict]] = {"this": [], "other": []}
-    for r in range(runs):
-        for label in (("this", "other") if r % 2 == 0 else ("other", "this")):
-            root = here if label == "this" else other.resolve()
-            # this benchmark's code times the other tree's package (first on the path)
-            done = subprocess.run([sys.executable, str(Path(__file__).resolve()), mode, "--rounds", str(rounds)],
-                                  capture_output=True, text=True, cwd=root, env=_tree_environment(root), check=True)
-            results[label].append(json.loads(done.stdout.strip().splitlines()[-1]))
-    return results["this"], results["other"]
+def _spread(ratios: list[float]) -> str:
+    """``median×  q1–q3×`` of per-round ratios."""
+    q1, _, q3 = statistics.quantiles(sorted(ratios), n=4)
+    return f"{statistics.median(ratios):>5.2f}×  {q1:.2f}–{q3:.2f}×"
 
 
-def fixed_side_by_side(other: Path, runs: int, rounds: int, throughput_rounds: int) -> int:
-    """This tree's package against that of ``other`` (another checkout): ``--fixed-only`` in
-    alternated processes (``runs`` of each per tree), the medians of the per-pair ratios this /
-    other of the fixed cost per call; then the paths/s of :func:`interleaved_throughputs`
-    (``throughput_rounds`` rounds) and whether every cost is the same in both trees."""
-    here = Path(__file__).resolve().parent.parent
-    this, that = _alternated(other, runs, "--fixed-only", rounds)
-    print(f"fixed cost per call (µs), {runs} alternated runs of each tree, {rounds} rounds per run; "
-          f"this tree: {here}, other: {other}")
-    same = True
-    for pop in ("converged", "random"):
-        a = [x[pop] for x in this]
-        b = [x[pop] for x in that]
-        ratios = [x / y for x, y in zip(a, b)]
-        same &= all(x[f"{pop} checksum"] == y[f"{pop} checksum"] for x, y in zip(this, that))
-        print(f"{pop:<10} this {statistics.median(a):7.1f}  other {statistics.median(b):7.1f}  "
-              f"this / other {statistics.median(ratios):.2f}× (per run {min(ratios):.2f}–{max(ratios):.2f}×)")
-    # the intercept assumes a straight line; the time per call at each size shows where it bends
-    print(f"\nCPU µs per call (fastest of the rounds), median over the runs; this / other\n")
-    print(f"{'population':<11} " + " ".join(f"{n:>11}" for n in FIT_SIZES))
-    for pop in ("converged", "random"):
+def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
+    """This tree's package against that of ``other`` (another checkout), interleaved
+    (:func:`_interleaved`): the fixed cost per call (per tree, the intercept of the median times
+    against :data:`FIT_SIZES`; their ratio, and the interquartile range of the ratios of each
+    round's intercepts), the time per call at each of those sizes and the paths/s of
+    ``UcavProblem.total`` at :data:`THROUGHPUT_SIZES`, each with the median and interquartile
+    range of the per-round ratios this / other (a shared machine's slow drifts touch both trees
+    alike). Returns the report's lines and whether every cost is the same in both trees."""
+    times, same = _interleaved(other, rounds)
+    sizes = np.array(FIT_SIZES, dtype=float)
+    lines = [f"this tree: {Path(__file__).resolve().parent.parent}, other: {other}; one worker process per tree, "
+             f"{rounds} rounds, each case timed in both trees in turn; this / other: the median of the per-round "
+             "ratios and their interquartile range (CPU time)", "",
+             f"{'fixed cost per call':<22} {'this µs':>8} {'other µs':>9}   this / other"]
+    for label in ("converged", "random"):
+        def intercept(tree, pick):
+            return 1e6 * float(np.polyfit(sizes, [pick(times[tree][f"fit {label} {n}"]) for n in FIT_SIZES], 1)[1])
+
+        this_us, other_us = intercept("this", statistics.median), intercept("other", statistics.median)
+        per_round = [intercept("this", lambda v, r=r: v[r]) / intercept("other", lambda v, r=r: v[r])
+                     for r in range(rounds)]
+        q1, _, q3 = statistics.quantiles(sorted(per_round), n=4)
+        lines.append(f"{label:<22} {this_us:>8.1f} {other_us:>9.1f}   {this_us / other_us:>5.2f}×  "
+                     f"{q1:.2f}–{q3:.2f}× per round")
+    lines += ["", "CPU µs per call (CostModel.total), this, and this / other", "",
+              f"{'population':<11} " + " ".join(f"{n:>11}" for n in FIT_SIZES)]
+    for label in ("converged", "random"):
         cells = []
         for n in FIT_SIZES:
-            ratios = [x[f"{pop} {n} µs"] / y[f"{pop} {n} µs"] for x, y in zip(this, that)]
-            here_us = statistics.median(x[f"{pop} {n} µs"] for x in this)
-            cells.append(f"{here_us:>5.0f} {statistics.median(ratios):>4.2f}×")
-        print(f"{pop:<11} " + " ".join(f"{c:>11}" for c in cells))
-    lines, same_costs = interleaved_throughputs(other, throughput_rounds)
-    same &= same_costs
-    print("\n" + "\n".join(lines))
-    print("the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS")
-    return 0 if same else 1
+            mine, theirs = times["this"][f"fit {label} {n}"], times["other"][f"fit {label} {n}"]
+            ratios = [a / b for a, b in zip(mine, theirs)]
+            cells.append(f"{1e6 * statistics.median(mine):>5.0f} {statistics.median(ratios):>4.2f}×")
+        lines.append(f"{label:<11} " + " ".join(f"{c:>11}" for c in cells))
+    lines += ["", "paths/s of UcavProblem.total", "",
+              f"{'population':<11} {'paths':>6} {'this':>10} {'other':>10}   this / other"]
+    for label in ("random", "converged"):
+        for n in THROUGHPUT_SIZES:
+            mine, theirs = times["this"][f"{label} {n}"], times["other"][f"{label} {n}"]
+            lines.append(f"{label:<11} {n:>6} {n / statistics.median(mine):>10,.0f} {n / statistics.median(theirs):>10,.0f}"
+                         f"   {_spread([b / a for a, b in zip(mine, theirs)])}")
+    lines += ["", "the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS"]
+    return lines, same
 
 
 def growth_populations(problem, size: int, seed: int = 7) -> dict[str, np.ndarray]:
@@ -486,27 +493,28 @@ def main(argv=None) -> int:
     parser.add_argument("--fixed-only", action="store_true",
                         help="only the fixed cost per call (µs) on a converged and a random population, as JSON")
     parser.add_argument("--throughput-only", action="store_true",
-                        help="only the paths/s at Np = 10, 150, 1000 (random, converged) and digests of the "
-                             "costs, as JSON")
+                        help="only the paths/s at 10, 150, 1,000 and 10,000 paths (random, converged) and "
+                             "digests of the costs, as JSON")
     parser.add_argument("--against", type=Path, default=None, metavar="TREE",
-                        help="the fixed cost per call (alternated processes) and the paths/s (one worker process "
-                             "per tree, interleaved case by case) side by side with another checkout TREE")
-    parser.add_argument("--runs", type=int, default=6,
-                        help="processes per tree for the fixed cost with --against (default 6)")
-    parser.add_argument("--throughput-rounds", type=int, default=21,
-                        help="rounds of the interleaved paths/s with --against (default 21)")
-    parser.add_argument("--serve-throughput", action="store_true", help=argparse.SUPPRESS)
+                        help="the fixed cost per call and the paths/s side by side with another checkout TREE "
+                             "(one worker process per tree, every case timed in both in turn; --rounds rounds, "
+                             "default 21)")
+    parser.add_argument("--serve-cases", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    for name in ("rounds", "runs", "throughput_rounds", "size"):
+    for name in ("rounds", "size"):
         value = getattr(args, name)
         if value is not None and value < 1:
-            parser.error(f"--{name.replace('_', '-')} must be at least 1, got {value}")
-    if args.serve_throughput:
-        return serve_throughput()
+            parser.error(f"--{name} must be at least 1, got {value}")
+    if args.memory_paths is not None and args.memory_paths < 0:
+        parser.error(f"--memory-paths must be 0 (skip) or more, got {args.memory_paths}")
+    if args.serve_cases:
+        return serve_cases()
     if args.against is not None:
         if not (args.against / "problems" / "metaswarm_ucav").is_dir():
             parser.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
-        return fixed_side_by_side(args.against, args.runs, max(5, args.rounds or 8), max(4, args.throughput_rounds))
+        lines, same = side_by_side(args.against, max(4, args.rounds or 21))
+        print("\n".join(lines))
+        return 0 if same else 1
     if args.fixed_only or args.throughput_only:
         text = json.dumps(fixed_costs(max(5, args.rounds or 8)) if args.fixed_only
                           else throughputs(max(3, args.rounds or 5)))

@@ -48,13 +48,17 @@ def test_the_growth_table_has_a_row_per_population_and_waypoint_count(capsys, tm
 
 
 @pytest.mark.slow
-def test_the_interleaved_throughput_workers_answer_every_case_and_agree_on_the_costs():
-    """``--against``'s paths/s: one worker per tree, every case timed in both in turn; two workers
-    of the same tree give the same digests (the figures are timings, not checked)."""
+def test_the_side_by_side_workers_answer_every_case_and_agree_on_the_costs():
+    """``--against``: one worker per tree, every case timed in both in turn; two workers of the
+    same tree give the same digests, and the report has a row per population and size (the
+    figures are timings, not checked)."""
     here = Path(bench.__file__).resolve().parent.parent
-    lines, same = bench.interleaved_throughputs(here, 4)
-    assert same
-    rows = [line.split() for line in lines[2:-1]]
+    lines, same = bench.side_by_side(here, 4)
+    assert same and lines[-1] == "the same costs in both trees"
+    fixed = lines[lines.index(next(x for x in lines if x.startswith("fixed cost per call"))) + 1:][:2]
+    assert [row.split()[0] for row in fixed] == ["converged", "random"]
+    start = lines.index("paths/s of UcavProblem.total") + 3
+    rows = [line.split() for line in lines[start:start + 2 * len(bench.THROUGHPUT_SIZES)]]
     assert [(r[0], int(r[1])) for r in rows] == [(label, n) for label in ("random", "converged")
                                                  for n in bench.THROUGHPUT_SIZES]
     assert all(float(r[4].rstrip("×")) > 0 for r in rows)
@@ -63,7 +67,8 @@ def test_the_interleaved_throughput_workers_answer_every_case_and_agree_on_the_c
 @pytest.mark.parametrize("argv, message", [
     (["--against", "/nonexistent-tree"], "not a checkout of this project"),
     (["--rounds", "0"], "--rounds must be at least 1"),
-    (["--against", ".", "--throughput-rounds", "-3"], "--throughput-rounds must be at least 1"),
+    (["--size", "-3"], "--size must be at least 1"),
+    (["--memory-paths", "-1"], "--memory-paths must be 0 (skip) or more"),
 ])
 def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
     with pytest.raises(SystemExit) as stop:
