@@ -54,9 +54,11 @@ def run_experiment(
 
 def run_and_report(experiment: "ExperimentSpec", out: str | Path, *, workers: int | None = None,
                    dask: str | None = None, runs: int | None = None, quick: bool = False, resume: bool = False,
-                   progress: bool | None = None, command: str | None = None):
+                   progress: bool | None = None, command: str | None = None, overwrite: bool = False):
     """:func:`run_experiment`, returning ``(REPORT.md path, run summary, tasks)``; ``command`` is the
-    command line the report names. The one sequence behind ``metaswarm experiment``/``reproduce``."""
+    command line the report names; ``overwrite`` discards an earlier experiment's records and report
+    in ``out``, once everything has been checked and the directory's lock is held
+    (:func:`.store.prepare_out`). The one sequence behind ``metaswarm experiment``/``reproduce``."""
     from metaswarm.base.io import out_dir_lock, prepare_out_dir
     from metaswarm.registry import get_registry
     from metaswarm.experiments.report import write_report
@@ -69,7 +71,7 @@ def run_and_report(experiment: "ExperimentSpec", out: str | Path, *, workers: in
     tasks = plan(experiment, quick=quick, runs=runs)
     prepare_out_dir(out)
     with out_dir_lock(out):  # a second process on this --out is refused
-        prepare_out(out, resume)
+        prepare_out(out, resume, overwrite)
         store = Store(out)
         summary = run_tasks(tasks, store, resume=resume, progress=progress,
                             executor_factory=lambda: make_executor(workers, dask))

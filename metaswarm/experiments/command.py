@@ -35,22 +35,6 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
     add_quiet_option(p)
 
 
-def discard_earlier_records(out: Path) -> None:
-    """``--overwrite``: remove the run records (``records/``) and report files of an earlier experiment in ``out``."""
-    import shutil
-
-    from metaswarm.experiments.store import REPORT_FILES
-
-    records = out / "records"
-    if records.is_symlink() or records.is_file():
-        raise ConfigError(f"--out {out}: records is not a folder; remove it or choose another directory")
-    if records.is_dir():
-        shutil.rmtree(records)
-    for name in REPORT_FILES:
-        if (out / name).is_file():
-            (out / name).unlink()
-
-
 def records_kept(out: Path) -> list[str]:
     """What an interrupted experiment leaves in ``out``: the number of run records, if any."""
     root = out / "records"
@@ -75,8 +59,6 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     out = args.out if args.out is not None else default_out
     if args.overwrite and args.resume:
         raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
-    if args.overwrite:
-        discard_earlier_records(out)
     resume_line = command_line if args.resume else command_line + " --resume"
 
     def summarize() -> InterruptSummary:
@@ -87,7 +69,8 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     with on_interrupt(summarize):
         report, summary, tasks = run_and_report(experiment, out, workers=args.workers, dask=args.dask,
                                                 runs=args.runs, quick=quick, resume=args.resume,
-                                                command=command_line, progress=False if args.quiet else None)
+                                                command=command_line, progress=False if args.quiet else None,
+                                                overwrite=args.overwrite)
     done = f"{summary.executed} executed" + (f", {summary.reused} reused" if summary.reused else "") + \
         (f", {summary.shared} shared" if summary.shared else "")
     print(f"{experiment.title}: {len(tasks)} runs ({done}) in {summary.seconds:.1f} s"

@@ -330,11 +330,35 @@ class OutDirError(MetaswarmError):
 REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
 
 
-def prepare_out(out: Path, resume: bool) -> None:
-    """Fail before any work if ``out`` cannot take the records or already holds some (without --resume)."""
+def prepare_out(out: Path, resume: bool, overwrite: bool = False) -> None:
+    """Fail before any work if ``out`` cannot take the records or already holds some (without
+    ``resume``); with ``overwrite``, discard an earlier experiment's records, figures and report
+    instead (:func:`discard_records`). Call it with the output directory's lock held
+    (:func:`metaswarm.base.io.out_dir_lock`) and once everything else has been checked: nothing
+    is deleted before then."""
+    if resume and overwrite:
+        raise OutDirError("--overwrite discards the records that --resume keeps: give one of them")
     prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
     for name in REPORT_FILES:
         check_no_links(out, Path(out) / name)
-    if not resume and Store(out).has_records():
+    if overwrite:
+        discard_records(out)
+    elif not resume and Store(out).has_records():
         raise OutDirError(f"--out {out}: already holds run records; pass --resume to continue that experiment, "
-                          f"or choose another directory")
+                          f"--overwrite to discard them, or choose another directory")
+
+
+def discard_records(out: Path) -> None:
+    """Remove an earlier experiment's run records (``records/``), figures (``figures/``) and
+    report files (:data:`REPORT_FILES`) from ``out``; nothing else there is touched."""
+    import shutil
+
+    for name in ("records", "figures"):
+        folder = Path(out) / name
+        if folder.is_symlink() or folder.is_file():
+            raise OutDirError(f"--out {out}: {name} is not a folder; remove it or choose another directory")
+        if folder.is_dir():
+            shutil.rmtree(folder)
+    for name in REPORT_FILES:
+        if (Path(out) / name).is_file():
+            (Path(out) / name).unlink()

@@ -112,14 +112,17 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
 
 
 def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=False, cocopp=True,
-              progress=None, command: str = "") -> Path:
+              progress=None, command: str = "", overwrite: bool = False) -> Path:
     """Run (what is missing of) a suite into ``out`` and write its report; returns REPORT.md.
+    ``overwrite`` discards an earlier suite's records and report there, once everything has been
+    checked and the directory's lock is held (:func:`metaswarm.experiments.store.prepare_out`).
 
     Before cocopp's post-processing (minutes for a full suite) a line on stderr says that it
     starts and how to skip it, unless ``progress`` is ``False``."""
     import importlib.util
     import sys
 
+    from metaswarm.base.io import out_dir_lock, prepare_out_dir
     from metaswarm.experiments.store import prepare_out
     from metaswarm.experiments.runner import make_executor, run_tasks
     from metaswarm.experiments.store import Store
@@ -138,16 +141,18 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
     if dask is not None and not dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     tasks = plan_suite(suite)
-    prepare_out(out, resume)
-    store = Store(out)
-    summary = run_tasks(tasks, store, resume=resume, progress=progress, execute=execute_coco_run,
-                        executor_factory=lambda: make_executor(workers, dask))
-    invocation = {"command": command, "executed": summary.executed, "reused": summary.reused,
-                  "executor": summary.executor, "run_seconds": round(summary.seconds, 2)}
-    if cocopp and progress is not False and importlib.util.find_spec("cocopp") is not None:
-        print(f"running cocopp's post-processing into {out / 'cocopp'} (it can take minutes; "
-              f"--no-cocopp skips it, and the report tells how to run it later)", file=sys.stderr, flush=True)
-    report = write_coco_report(suite, tasks, store, out, invocation=invocation, cocopp=cocopp)
+    prepare_out_dir(out)
+    with out_dir_lock(out):  # a second process on this --out is refused
+        prepare_out(out, resume, overwrite)
+        store = Store(out)
+        summary = run_tasks(tasks, store, resume=resume, progress=progress, execute=execute_coco_run,
+                            executor_factory=lambda: make_executor(workers, dask))
+        invocation = {"command": command, "executed": summary.executed, "reused": summary.reused,
+                      "executor": summary.executor, "run_seconds": round(summary.seconds, 2)}
+        if cocopp and progress is not False and importlib.util.find_spec("cocopp") is not None:
+            print(f"running cocopp's post-processing into {out / 'cocopp'} (it can take minutes; "
+                  f"--no-cocopp skips it, and the report tells how to run it later)", file=sys.stderr, flush=True)
+        report = write_coco_report(suite, tasks, store, out, invocation=invocation, cocopp=cocopp)
     print(f"{suite.title}: {len(tasks)} runs ({summary.executed} executed"
           + (f", {summary.reused} reused" if summary.reused else "") + f") in {summary.seconds:.1f} s"
           + (f" on {summary.executor}" if summary.executor else ""))
@@ -157,7 +162,7 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
 
 def _run(args: argparse.Namespace) -> int:
     from metaswarm.base.errors import UsageError
-    from metaswarm.experiments.command import discard_earlier_records, records_kept
+    from metaswarm.experiments.command import records_kept
     from metaswarm.experiments.store import slug
     from metaswarm.tools.cliargs import InterruptSummary, on_interrupt
 
@@ -177,8 +182,6 @@ def _run(args: argparse.Namespace) -> int:
     parts += [f for f, on in (("--resume", args.resume), ("--no-cocopp", args.no_cocopp)) if on]
     if args.overwrite and args.resume:
         raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
-    if args.overwrite:
-        discard_earlier_records(out)
     resume_line = shlex.join(parts + ([] if args.resume else ["--resume"]))
 
     def summarize() -> InterruptSummary:
@@ -187,7 +190,7 @@ def _run(args: argparse.Namespace) -> int:
 
     with on_interrupt(summarize):
         run_suite(suite, out, workers=args.workers, dask=args.dask, resume=args.resume, cocopp=not args.no_cocopp,
-                  progress=False if args.quiet else None, command=shlex.join(parts))
+                  progress=False if args.quiet else None, command=shlex.join(parts), overwrite=args.overwrite)
     return 0
 
 

@@ -144,6 +144,35 @@ def test_experiment_out_keeps_or_discards_earlier_records_only_when_told(tmp_pat
     assert sorted(p.name for p in (out / "records").rglob("run-*.json")) == records
 
 
+def test_overwrite_deletes_nothing_before_the_checks_and_the_lock(tmp_path, capsys):
+    """``--overwrite`` discards an earlier experiment's records, figures and report only once the
+    new experiment has been checked and the output directory's lock is held: a spec that cannot
+    run, or another process on the same ``--out``, leaves the earlier results as they were."""
+    from metaswarm.base.io import out_dir_lock
+
+    spec = tmp_path / "rules.toml"
+    spec.write_text(EXPERIMENT)
+    out = tmp_path / "out"
+    base = ["--out", str(out), "--workers", "1", "--quiet"]
+    assert main(["experiment", str(spec), *base]) == 0
+    (out / "figures").mkdir(exist_ok=True)
+    (out / "figures" / "old.png").write_bytes(b"x")
+    before = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != ".metaswarm.lock")
+    assert any(name.startswith("records") for name in before) and "REPORT.md" in before
+    capsys.readouterr()
+    broken = tmp_path / "broken.toml"
+    broken.write_text(EXPERIMENT.replace('name = "random_search"', 'name = "no_such_algorithm"'))
+    assert main(["experiment", str(broken), *base, "--overwrite"]) == 2
+    assert "no_such_algorithm" in capsys.readouterr().err
+    with out_dir_lock(out):                      # another metaswarm process on this --out
+        assert main(["experiment", str(spec), *base, "--overwrite"]) == 2
+    assert "in use by another metaswarm process" in capsys.readouterr().err
+    after = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != ".metaswarm.lock")
+    assert after == before
+    assert main(["experiment", str(spec), *base, "--overwrite"]) == 0
+    assert not (out / "figures" / "old.png").exists() and (out / "REPORT.md").is_file()
+
+
 def test_coco_set_applies_to_the_named_algorithms_only():
     from metaswarm import ConfigError
     from metaswarm_coco.command import suite_from_args
