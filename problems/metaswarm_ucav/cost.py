@@ -51,6 +51,20 @@ MAX_SAMPLES_PER_PATH = 2**24 - 1
 #: their sums stay finite far beyond it.
 MAX_COORDINATE = 1e100
 
+
+def check_path_samples(longest: float, segments: int, sample_step: float, extent: str) -> None:
+    """Refuse, before any work, a scenario whose paths could need more than
+    :data:`MAX_SAMPLES_PER_PATH` collision samples: ``segments`` segments of at most ``longest``
+    each, at ``sample_step``; ``extent`` names what makes a segment that long (in the message)."""
+    if not math.isfinite(longest):
+        raise ConfigError(f"this scenario's extent overflows ({extent}): a path's length is not a finite number")
+    need = longest / sample_step
+    if not need < MAX_SAMPLES_PER_PATH or segments * math.ceil(need) + 1 > MAX_SAMPLES_PER_PATH:
+        raise ConfigError(f"sample_step = {sample_step:g} is too small for this scenario: a segment can be up to "
+                          f"{longest:.6g} long ({extent}), so a path could need more than "
+                          f"{MAX_SAMPLES_PER_PATH:,} collision samples; use a larger sample_step")
+
+
 #: The constraint values of :meth:`CostModel.constrained`, in the order their penalties are added (C4).
 CONSTRAINT_KEYS = ("L_nf/L_traj", "L_under/L_traj", "N_impossible/N_total")
 #: Keys of a cost breakdown, in the order of the CLI output.

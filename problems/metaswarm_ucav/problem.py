@@ -19,7 +19,7 @@ import numpy as np
 from metaswarm import ConfigError, Problem
 from metaswarm.constraints import Evaluation, Penalty
 
-from .cost import DEFAULT_SAMPLE_STEP, MAX_SAMPLES_PER_PATH, CostTerms, _kernel, cost_model
+from .cost import DEFAULT_SAMPLE_STEP, CostTerms, _kernel, check_path_samples, cost_model
 from .scenario import Scenario
 from .smoothing import SmoothedPath, fillet_radii, smooth_path
 
@@ -79,9 +79,8 @@ class UcavProblem(Problem):
         self.constraint_handling = Penalty()
         zs = (z_min, z_max, scenario.start_point[2], scenario.target_point[2])
         longest = math.hypot(scenario.horizontal_length / (D + 1), 2 * lat, max(zs) - min(zs))
-        if (D + 1) * math.ceil(longest / self.sample_step) + 1 > MAX_SAMPLES_PER_PATH:
-            raise ConfigError(f"sample_step = {sample_step:g} is too small for this scenario: a path could need more "
-                              f"than {MAX_SAMPLES_PER_PATH:,} collision samples")
+        check_path_samples(longest, D + 1, self.sample_step,
+                           f"lateral range ±{lat:g}, altitudes {min(zs):g} to {max(zs):g}")
         self._along = np.arange(1, D + 1) * (scenario.horizontal_length / (D + 1))   # x'_k
         self._cos, self._sin = math.cos(scenario.heading), math.sin(scenario.heading)
 

@@ -31,6 +31,9 @@ BUNDLED = ("case1", "case2", "case3")
 BUNDLED_GRID = ("spso-terrain",)
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+#: Largest magnitude of a scenario's coordinates, lengths and terrain heights: their sums,
+#: products and squares stay finite far beyond it (the cost model's ``MAX_COORDINATE``).
+MAX_EXTENT = 1e100
 
 Point2 = tuple[float, float]
 Point3 = tuple[float, float, float]
@@ -64,12 +67,22 @@ class TerrainSettings(BaseModel):
     origin: Point2 = Field((0.0, 0.0), description="grid: (x, y) of the node H[0, 0] (rows are y, columns x)")
     vertical_scale: float = Field(1.0, gt=0, description="grid: heights are multiplied by it")
     interpolation: Literal["bilinear", "nearest"] = Field("bilinear", description="grid: height between the nodes")
+    nodata: str | float = Field(
+        "refuse", description="grid: no-data cells (NaN/inf, GDAL_NODATA) refused (\"refuse\"), or filled with "
+                              "the lowest height (\"lowest\") or with the given height")
     x_range: Point2 = Field((0.0, 100.0), description="map rectangle, x")
     y_range: Point2 = Field((0.0, 110.0), description="map rectangle, y")
     grid_step: float = Field(1.0, gt=0, description="grid for Z_min/Z_max (U7)")
     altitude_margin: float = Field(0.5, ge=0, description="Z_min = grid min − margin, Z_max = grid max + margin (U7)")
     clearance_tolerance: float = Field(1e-9, gt=0, le=1e-3,
                                        description="a dip below the terrain shallower than this counts as touching (U12)")
+
+    @field_validator("nodata")
+    @classmethod
+    def _nodata(cls, v):
+        if isinstance(v, str) and v not in ("refuse", "lowest"):
+            raise ValueError(f"must be \"refuse\", \"lowest\" or a height, got {v!r}")
+        return v
 
     @field_validator("x_range", "y_range")
     @classmethod
@@ -107,6 +120,19 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _geometry(self) -> "Scenario":
+        t = self.terrain
+        sizes = [("start", self.start), ("target", self.target), ("terrain.x_range", t.x_range),
+                 ("terrain.y_range", t.y_range), ("terrain.altitude_margin", (t.altitude_margin,)),
+                 ("terrain.origin", t.origin), ("terrain.cell_size", (t.cell_size,)),
+                 ("terrain.a", (t.a,)), ("terrain.b", (t.b,)), ("terrain.vertical_scale", (t.vertical_scale,)),
+                 ("lateral_range", (self.lateral_range,))]
+        for i, zone in enumerate(self.zones, start=1):
+            sizes += [(f"zone {i} center", zone.center), (f"zone {i} radius", (zone.radius,)),
+                      (f"zone {i} velocity", zone.velocity)]
+        for label, values in sizes:
+            if any(abs(v) > MAX_EXTENT for v in values):
+                shown = tuple(values) if len(values) > 1 else values[0]
+                raise ValueError(f"{label} = {shown}: values beyond ±{MAX_EXTENT:g} are not supported")
         (xs, ys, _), (xt, yt, _) = self.start, self.target
         if xs == xt and ys == yt:
             raise ValueError(
@@ -121,8 +147,12 @@ class Scenario(BaseModel):
                         f"(distance {dist:.4g} < radius {zone.radius:g})"
                     )
         z_min, z_max = self.z_limits
+        if not (abs(z_min) <= MAX_EXTENT and abs(z_max) <= MAX_EXTENT):
+            raise ValueError(f"the terrain's heights over the map rectangle give Z_min = {z_min:g} and Z_max = "
+                             f"{z_max:g}: altitudes beyond ±{MAX_EXTENT:g} (or not numbers) are not supported")
         if not z_min < z_max:
-            raise ValueError("the terrain is flat over the map rectangle and altitude_margin = 0: Z_min = Z_max")
+            raise ValueError(f"Z_min = Z_max = {z_min:g}: the terrain is flat over the map rectangle and "
+                             f"altitude_margin = {t.altitude_margin:g} does not separate them")
         return self
 
     # ------------------------------------------------------------------ derived constants
@@ -156,7 +186,7 @@ class Scenario(BaseModel):
 
         return GridTerrain(load_grid(t.grid, origin=t.origin, cell_size=t.cell_size,
                                      vertical_scale=t.vertical_scale, interpolation=t.interpolation,
-                                     covers=(t.x_range, t.y_range)))
+                                     nodata=t.nodata, covers=(t.x_range, t.y_range)))
 
     @cached_property
     def straight_length(self) -> float:

@@ -241,6 +241,28 @@ def test_a_path_that_starts_on_the_ground_and_climbs_is_not_under(tmp_path):
     assert evaluate_polylines(s, W).row(0)["L_under"] == 0.0
 
 
+def test_a_scenario_fills_no_data_cells_as_its_nodata_says(tmp_path):
+    H = np.random.default_rng(4).uniform(1.0, 3.0, (8, 10))
+    H[2, 3] = np.nan
+    with pytest.raises(ConfigError, match=r"1 of 80 cells are no-data .*nodata = \"lowest\" or nodata = <a height> "
+                                          r"\(in the scenario's \[terrain\] table\)"):
+        _grid_scenario(tmp_path, H).z_limits
+    lowest = _grid_scenario(tmp_path, H, nodata='"lowest"').terrain_model.grid.heights
+    assert lowest[2, 3] == np.nanmin(H)
+    assert _grid_scenario(tmp_path, H, nodata=0.25).terrain_model.grid.heights[2, 3] == 0.25
+    with pytest.raises(ConfigError, match="terrain.nodata = 'zero' is invalid: must be \"refuse\", \"lowest\" or a height"):
+        _grid_scenario(tmp_path, H, nodata='"zero"')
+
+
+
+def test_a_flat_or_huge_grid_names_its_altitude_limits(tmp_path):
+    with pytest.raises(ConfigError, match="Z_min = Z_max = 2: the terrain is flat over the map rectangle and "
+                                          "altitude_margin = 0 does not separate them"):
+        _grid_scenario(tmp_path, np.full((8, 10), 2.0), altitude_margin=0.0)
+    with pytest.raises(ConfigError, match=r"Z_min = 1e\+200 and Z_max = 1e\+200: altitudes beyond ±1e\+100"):
+        _grid_scenario(tmp_path, np.full((8, 10), 1e200))
+
+
 def test_grid_scenario_errors_are_one_line(tmp_path):
     (tmp_path / "s.toml").write_text('[terrain]\ngrid = "nothing.tif"\n')
     with pytest.raises(ConfigError, match="nothing.tif: no such file"):

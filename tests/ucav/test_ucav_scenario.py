@@ -116,6 +116,11 @@ BAD = [
     ({"penalty": 3}, "penalty = 3 is invalid"),
     ({"ucav": {"max_length_factor": 0.9}}, "ucav.max_length_factor"),
     ({"terrain": {"x_range": [5, 5]}}, "terrain.x_range"),
+    ({"start": [10, 16, 1e308]}, "start = (10.0, 16.0, 1e+308): values beyond ±1e+100 are not supported"),
+    ({"lateral_range": 1e300}, "lateral_range = 1e+300: values beyond ±1e+100"),
+    ({"terrain": {"altitude_margin": 1e307}}, "terrain.altitude_margin = 1e+307: values beyond"),
+    ({"terrain": {"a": 1e308, "b": 1e308}}, "terrain.a = 1e+308: values beyond"),
+    ({"zones": [{"center": [50, 50], "radius": 3, "velocity": [1e200, 0]}]}, "zone 1 velocity = (1e+200, 0.0)"),
 ]
 
 
@@ -177,3 +182,19 @@ def test_equal_scenarios_stay_equal_once_their_constants_are_used():
     assert a == b
     assert cost_model(a) is cost_model(b)
     assert a != a.with_overrides(waypoints=11)
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"lateral_range": 1e99}, "a segment can be up to 2e+99 long (lateral range ±1e+99, altitudes"),
+    ({"terrain": {"altitude_margin": 1e90}}, "(lateral range ±30, altitudes -1e+90 to 1e+90)"),
+])
+def test_a_scenario_too_large_for_its_sample_step_names_what_makes_it_large(changes, message):
+    """The refusal of a scenario whose paths could need too many collision samples says which
+    extent makes the segments that long (it used to blame ``sample_step`` alone, and a span of
+    1e308 altitudes gave a traceback)."""
+    from metaswarm_ucav.problem import UcavProblem
+
+    with pytest.raises(ConfigError) as info:
+        UcavProblem(scenario_from_mapping(changes, "scenario test"))
+    assert "sample_step = 0.5 is too small for this scenario" in str(info.value)
+    assert message in str(info.value)

@@ -32,7 +32,7 @@ from metaswarm import Problem
 from metaswarm.base.errors import ConfigError
 from metaswarm.constraints import Penalty
 
-from ..cost import MAX_SAMPLES_PER_PATH, cost_model
+from ..cost import check_path_samples, cost_model
 from ..problem import Polyline
 from ..scenario import Scenario
 from .replan import _FlownConstraints, belief_scenario, lead_distance, plane_crossings, waypoints_for
@@ -87,9 +87,8 @@ class SphericalPlanProblem(_FlownConstraints, Problem):
         self.map_lower = np.array([terrain.x_range[0], terrain.y_range[0], z_min])
         self.map_upper = np.array([terrain.x_range[1], terrain.y_range[1], z_max])
         longest = float(np.linalg.norm(self.map_upper - self.map_lower)) + float(np.linalg.norm(self.target - self.origin))
-        if (D + 2) * math.ceil(longest / sample_step) + 1 > MAX_SAMPLES_PER_PATH:
-            raise ConfigError(f"sample_step = {sample_step:g} is too small for this scenario: a path could need more "
-                              f"than {MAX_SAMPLES_PER_PATH:,} collision samples")
+        check_path_samples(longest, D + 2, sample_step, f"map and altitudes {self.map_lower.tolist()} to "
+                                                        f"{self.map_upper.tolist()}")
         self.scenario = belief
         self.sample_step = float(sample_step)
         self.certify_flown = bool(certify_flown)

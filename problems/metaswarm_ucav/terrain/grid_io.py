@@ -122,7 +122,7 @@ def read_heights(path: str | Path, *, nodata: "str | float" = "refuse") -> np.nd
         if nodata == "refuse":
             what = "NaN/inf" if marker is None else f"NaN/inf or the GDAL_NODATA value {marker:g}"
             raise ConfigError(f"terrain grid {path}: {count:,} of {H.size:,} cells are no-data ({what}); fill them "
-                              f"with nodata = \"lowest\" or nodata = <a height>")
+                              f"with nodata = \"lowest\" or nodata = <a height> (in the scenario's [terrain] table)")
         H[missing] = H[~missing].min() if nodata == "lowest" else float(nodata)
     return H
 
