@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import re
+import sys
 import tempfile
 import tomllib
 from collections.abc import Iterable, Iterator
@@ -163,6 +164,11 @@ def read_mapping(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{where}: invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
         raise ConfigError(f"{where}: nested too deeply (more than {MAX_DEPTH} levels are refused)") from None
+    except ValueError as exc:  # an integer of more digits than Python converts
+        limit = sys.get_int_max_str_digits()
+        if "limit" in str(exc) and limit:
+            raise ConfigError(f"{where}: a number of more than {limit:,} digits is refused") from None
+        raise ConfigError(f"{where}: cannot read a number: {shorten(exc)}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a table/object at the top level, found {type(data).__name__}")
     check_plain_data(data, where)

@@ -176,6 +176,8 @@ def read_record(path: Path) -> dict[str, Any]:
         raise CorruptRecord(f"invalid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}): truncated?") from None
     except RecursionError:
         raise CorruptRecord("nested too deeply to be a record") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise CorruptRecord("a number too long to be a record's") from None
     return verify(data)
 
 

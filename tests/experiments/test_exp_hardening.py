@@ -91,6 +91,23 @@ def test_a_deeply_nested_record_is_corrupt_not_a_crash(tmp_path, capsys):
     read_record(victim)  # redone and sound
 
 
+def test_an_integer_of_thousands_of_digits_is_refused_in_a_spec_and_corrupt_in_a_record(tmp_path, capsys):
+    """Python refuses to convert integers of more than 4,300 digits (a ValueError, not a decode
+    error): one line for a spec, a corrupt record redone for a record."""
+    huge = "9" * 5000
+    fails(capsys, ["experiment", spec(tmp_path, BASE + f"extra = {huge}\n")], "a number of more than 4,300 digits is refused")
+    path = tmp_path / "j.json"
+    path.write_text('{"name": "j", "seed": ' + huge + "}")
+    fails(capsys, ["experiment", str(path)], "j.json: a number of more than 4,300 digits is refused")
+    out = tmp_path / "o"
+    run(tmp_path, capsys, spec(tmp_path), out)
+    victim = sorted((out / "records").rglob("run-*.json"))[0]
+    victim.write_text('{"a": ' + huge + "}")
+    err = run(tmp_path, capsys, spec(tmp_path), out, "--resume").err
+    assert "is corrupt (a number too long to be a record's)" in err
+    read_record(victim)  # redone and sound
+
+
 def test_memory_bomb_in_an_experiment_is_refused_before_any_run(tmp_path, capsys):
     path = spec(tmp_path, BASE.replace("population_size = 10", "population_size = 1e9"))
     fails(capsys, ["experiment", path, "--out", str(tmp_path / "o")], "section 'h', RS on sphere(dim=2)",
