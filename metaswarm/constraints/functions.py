@@ -116,7 +116,11 @@ def user_values(out: Any, where: str, X: np.ndarray | None = None) -> np.ndarray
     if isinstance(out, np.ndarray) and out.dtype.kind in "iuf":
         return out.astype(float, copy=False)
     if isinstance(out, numbers.Real) and not isinstance(out, (bool, np.bool_)):
-        return np.asarray(float(out))
+        try:
+            return np.asarray(float(out))
+        except OverflowError:
+            raise ConfigError(f"{where} returned {shorten(repr(out), 60)}: a number beyond the largest float "
+                              f"(about 1.8e308); return float('inf') for a worst value") from None
     bad = _first_non_number(out)
     if bad is None:
         try:

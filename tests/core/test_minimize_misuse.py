@@ -41,6 +41,13 @@ def test_a_cost_that_is_not_a_real_number_is_refused_with_the_function_row_and_v
         FunctionProblem(_named("bad", value), [-1, -1], [1, 1], vectorized=False).evaluate(np.zeros((1, 2)))
 
 
+@pytest.mark.parametrize("value", [10**400, -(10**400), [1.0, 10**400]])
+def test_a_cost_beyond_the_largest_float_is_refused_not_a_traceback(value):
+    with pytest.raises(ConfigError, match=r"^bad\(x\) for row 0 \(vectorized=False\) returned .*(beyond the largest "
+                                          r"float|expected real numbers \(int too large)"):
+        FunctionProblem(_named("bad", value), [-1, -1], [1, 1], vectorized=False).evaluate(np.zeros((1, 2)))
+
+
 def _named(name, value):
     def f(x):
         return value
