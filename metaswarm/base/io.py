@@ -47,6 +47,32 @@ def _write_atomic(path: Path, data: bytes, durable: bool) -> None:
         raise
 
 
+def check_writable(path: Path, what: str) -> None:
+    """Fail before any work if the file ``path`` could not be written where :func:`write_text_atomic`
+    writes it (its folder created as that would create it, a temporary file written and removed);
+    ``what`` names the option in the message (``"--checkpoint"``)."""
+    path = Path(path)
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"{what} {shorten(path)}: cannot write there: {shorten(ancestor)} is a file, not a folder")
+    created = [d for d in (path.parent, *path.parent.parents) if d not in (ancestor, *ancestor.parents)]
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise OutputError(f"{what} {shorten(path)}: cannot write there ({exc.strerror or exc})") from None
+    finally:
+        for folder in created:  # deepest first; the write itself makes them again
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+
+
 def write_text_atomic(path: Path, text: str, *, durable: bool = True) -> None:
     """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a part.
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from metaswarm.base.io import check_writable
 from metaswarm.constraints.rule import ConstraintMethod
 from metaswarm.core.checkpoint import Checkpoint
 from metaswarm.core.engine import Callback, Run
@@ -146,6 +147,8 @@ class Optimizer:
         if checkpoint is not None and (isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int)
                                        or checkpoint_every < 1):
             raise ConfigError(f"checkpoint_every = {checkpoint_every!r} is invalid: must be a whole number >= 1")
+        if checkpoint is not None:
+            check_writable(Path(checkpoint), "checkpoint")  # found now, not at the first save
         method = constraint_method_for(space, constraint_handling)
         rng = np.random.default_rng(int(seed))
         ctx = RunContext(lower, upper, rng, self.planned_iterations, per_individual_fields(self.init, self.schedule),

@@ -129,12 +129,21 @@ def test_unwritable_checkpoint_is_a_one_line_error(tmp_path, capsys):
 
     blocker = tmp_path / "file"
     blocker.write_text("")
-    with pytest.raises(OutputError, match=r"c\.ckpt: cannot write"):
-        ms.minimize("sphere", "pso", iterations=4, problem_params={"dim": 2}, checkpoint=blocker / "c.ckpt",
-                    checkpoint_every=2, population_size=8)
+    seen = []
+    with pytest.raises(OutputError, match=r"c\.ckpt: cannot write there: .*file is a file, not a folder"):
+        ms.minimize("sphere", "pso", iterations=400, problem_params={"dim": 2}, checkpoint=blocker / "sub" / "c.ckpt",
+                    checkpoint_every=399, population_size=8, callback=lambda state, ctx: seen.append(state.iteration))
+    assert seen == []                      # refused before the first iteration, not at the first save
     assert main(["run", "--problem", "sphere", "--algorithm", "pso", "--iterations", "2", "--quiet",
                  "--checkpoint", str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err
+    assert main(["run", "--problem", "sphere", "--algorithm", "pso", "--iterations", "400", "--quiet",
+                 "--checkpoint", str(blocker / "c.ckpt"), "--checkpoint-every", "399"]) == 2
+    assert "c.ckpt: cannot write there:" in capsys.readouterr().err
+    fresh = tmp_path / "new" / "deeper" / "c.ckpt"  # folders made by the save, not left by the check
+    ms.minimize("sphere", "pso", iterations=3, problem_params={"dim": 2}, checkpoint=fresh, checkpoint_every=10,
+                population_size=8)
+    assert not (tmp_path / "new").exists()
 
 
 @settings(max_examples=15)
