@@ -17,7 +17,9 @@ from pathlib import Path
 from metaswarm import Command, ConfigError
 
 from .bbob import BBOB_DIMENSIONS
-from .suite import COCO_SUITES, CONSTRAINED, CocoSuite, load_suite, parse_algorithms, parse_indices
+from .suite import (
+    COCO_SUITES, CONSTRAINED, CocoSuite, check_budget_multiplier, load_suite, parse_algorithms, parse_indices,
+)
 
 #: Suite files shipped with the plugin, run by name: ``metaswarm coco --suite bbob-paper``.
 BUNDLED = {"bbob-paper": "bbob-paper.toml"}
@@ -99,8 +101,7 @@ def suite_from_args(args: argparse.Namespace) -> CocoSuite:
     if args.instances is not None:
         changes["instances"] = index_ranges(args.instances, "--instances", high=MAX_INSTANCE)
     if args.budget_multiplier is not None:
-        if not (args.budget_multiplier > 0 and args.budget_multiplier < 1e9):
-            raise ConfigError(f"--budget-multiplier {args.budget_multiplier:g} is invalid: must be > 0")
+        check_budget_multiplier(args.budget_multiplier, "--budget-multiplier")
         changes["budget_multiplier"] = args.budget_multiplier
     if args.seed is not None:
         if args.seed < 0:

@@ -204,6 +204,8 @@ def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> Co
             v = data[key]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or (kind is int and not isinstance(v, int)):
                 raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be a number")
+            if key == "budget_multiplier":
+                check_budget_multiplier(v, f"{where}: budget_multiplier")
             if (key == "seed" and v < 0) or (key != "seed" and not (v > 0 and math.isfinite(v))):
                 raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be {'>= 0' if key == 'seed' else '> 0'}")
             kwargs[key] = kind(v)
@@ -213,6 +215,17 @@ def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> Co
                 raise ConfigError(f"{where}: {key} must be a string")
             kwargs[key] = data[key]
     return CocoSuite(**kwargs)
+
+
+#: Largest budget multiplier (``B`` of ``B × d`` FEs per run) a suite or ``--budget-multiplier`` takes.
+MAX_BUDGET_MULTIPLIER = 1e9
+
+
+def check_budget_multiplier(value: float, what: str) -> None:
+    """Refuse a budget multiplier that is not a number in ``(0, MAX_BUDGET_MULTIPLIER]``."""
+    if not (value > 0 and value <= MAX_BUDGET_MULTIPLIER):
+        raise ConfigError(f"{what} {value:g} is invalid: must be > 0 and at most {MAX_BUDGET_MULTIPLIER:g} "
+                          f"(a run's budget is that times the dimension, in FEs)")
 
 
 def load_suite(path: str | Path) -> CocoSuite:

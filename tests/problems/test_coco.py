@@ -88,6 +88,8 @@ def test_parse_indices(text, expected):
     (["coco", "no_such_algorithm"], "no_such_algorithm"),
     (["coco"], "give at least one ALGORITHM"),
     (["coco", "cmaes", "cmaes"], "appears twice"),
+    (["coco", "cmaes", "--budget-multiplier", "1e20"], "--budget-multiplier 1e+20 is invalid: must be > 0 and at most 1e+09"),
+    (["coco", "cmaes", "--budget-multiplier", "0"], "--budget-multiplier 0 is invalid: must be > 0"),
 ])
 def test_coco_command_rejects_bad_input(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path / "o")]) == 2
@@ -169,3 +171,11 @@ def test_ecdf_counts_run_target_pairs():
     a = RunRuntimes("x", 1, 2, 1, "separable", 100, np.array([2.0, 10.0, np.inf]))
     b = RunRuntimes("x", 1, 2, 2, "separable", 100, np.array([4.0, np.inf, np.inf]))
     assert ecdf([a, b], np.array([0.5, 1.0, 2.0, 5.0, 1e9])).tolist() == [0, 1 / 6, 2 / 6, 3 / 6, 3 / 6]
+
+
+def test_a_suite_file_has_the_flag_s_budget_limit(tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text('algorithms = ["cmaes"]\ndims = [2]\nfunctions = [1]\ninstances = [1]\nbudget_multiplier = 1e12\n')
+    assert main(["coco", "--suite", str(suite), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "budget_multiplier 1e+12 is invalid: must be > 0 and at most 1e+09" in err and len(err.strip().splitlines()) == 1
