@@ -154,12 +154,17 @@ def _run_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         from metaswarm.base.io import write_text_atomic
 
-        written = [args.out / "result.json"]
-        write_text_atomic(written[0], json.dumps(payload, indent=2))
-        written.append(plot_convergence({result.algorithm: [result]}, args.out / "convergence.png",
-                                        title=f"{result.algorithm} on {problem.name}"))
+        earlier = _files_of_earlier_run(args.out) if args.overwrite else []
+        written = [plot_convergence({result.algorithm: [result]}, args.out / "convergence.png",
+                                    title=f"{result.algorithm} on {problem.name}")]
         written += registry.solution_report(problem, {result.algorithm: result.best_x}, args.out)
-        payload["files"] = [str(p) for p in written]
+        files = [args.out / "result.json", *written]
+        payload["files"] = [str(p) for p in files]
+        payload["out_files"] = [Path(p).relative_to(args.out).as_posix() for p in files]
+        write_text_atomic(args.out / "result.json", json.dumps(payload, indent=2))  # last: it lists the others
+        for stale in earlier:  # what the run this one overwrites wrote and this one did not
+            if stale.relative_to(args.out).as_posix() not in payload["out_files"]:
+                stale.unlink(missing_ok=True)
 
     if args.json:
         print(json.dumps(payload))
@@ -183,6 +188,34 @@ def _run_run(args: argparse.Namespace) -> int:
         if args.out is not None:
             print(f"  wrote       {', '.join(payload['files'])}")
     return 0
+
+
+def _files_of_earlier_run(out: Path) -> list[Path]:
+    """The files an earlier ``run --out`` wrote there, as its ``result.json`` lists them
+    (``out_files``, relative to ``out``): plain files inside ``out`` only, never through a link;
+    none if there is no such list or it cannot be read."""
+    try:
+        listed = json.loads((out / "result.json").read_text(encoding="utf-8")).get("out_files", [])
+    except (OSError, ValueError, RecursionError, AttributeError):
+        return []
+    if not isinstance(listed, list):
+        return []
+    root = out.resolve()
+    files = []
+    for name in listed:
+        if not isinstance(name, str) or name == "result.json":
+            continue
+        rel = Path(name)
+        if rel.is_absolute() or ".." in rel.parts:
+            continue
+        path = out / rel
+        try:
+            direct = path.resolve() == root.joinpath(*rel.parts)  # no link on the way
+        except (OSError, ValueError):
+            continue
+        if direct and path.is_file():
+            files.append(path)
+    return files
 
 
 def _interrupt_summary(args: argparse.Namespace, seed: int, reached: dict) -> InterruptSummary:

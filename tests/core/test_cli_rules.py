@@ -109,6 +109,29 @@ def test_run_out_refuses_an_earlier_result_unless_overwrite(tmp_path, capsys):
     assert main([*base, "--overwrite"]) == 0
 
 
+def test_run_overwrite_removes_what_the_earlier_run_wrote_and_this_one_does_not(tmp_path, capsys):
+    out = tmp_path / "o"
+    ucav = ["run", "--problem", "ucav-case1", "--algorithm", "random_search", "--evaluations", "100", "--seed", "1",
+            "--quiet", "--out", str(out), "--json"]
+    assert main(ucav) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert {"path.json", "plan.png", "convergence.png"} <= set(first["out_files"])
+    (out / "notes.txt").write_text("mine")                    # not the run's: kept
+    outside = tmp_path / "outside.txt"
+    outside.write_text("keep")
+    record = json.loads((out / "result.json").read_text())
+    record["out_files"] += ["../outside.txt", str(outside)]  # a listing that points out of --out: ignored
+    (out / "result.json").write_text(json.dumps(record))
+    sphere = ["run", "--problem", "sphere", "--problem-set", "dim=2", "--algorithm", "pso", "--iterations", "3",
+              "--seed", "1", "--quiet", "--out", str(out), "--overwrite", "--json"]
+    assert main(sphere) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert sorted(p.name for p in out.iterdir() if p.name != ".metaswarm.lock") == sorted(
+        second["out_files"] + ["notes.txt"])
+    assert outside.read_text() == "keep" and "path.json" not in second["out_files"]
+    assert json.loads((out / "result.json").read_text())["out_files"] == second["out_files"]
+
+
 EXPERIMENT = """
 title = "rules"
 seed = 3
