@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from metaswarm.base.errors import ConfigError, config_error
 from metaswarm.base.io import read_mapping
@@ -79,6 +79,10 @@ class PopUpZone(BaseModel):
         return _ordered_changes(v)
 
 
+#: Largest magnitude of a truth's numbers (as :data:`.scenario.MAX_EXTENT`).
+MAX_TRUTH_VALUE = 1e100
+
+
 class Truth(BaseModel):
     """The true zone motion of a flight (see the module docstring)."""
 
@@ -97,6 +101,24 @@ class Truth(BaseModel):
         if len(set(seen)) != len(seen):
             raise ValueError(f"each zone may appear once, got zone indices {seen}")
         return v
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "Truth":
+        """Times, positions, velocities and noise beyond ±1e100 are refused, as a scenario's are
+        (their products and sums must stay finite)."""
+        def walk(value, where):
+            if isinstance(value, dict):
+                for key, item in value.items():
+                    walk(item, f"{where}.{key}" if where else key)
+            elif isinstance(value, (list, tuple)):
+                for i, item in enumerate(value):
+                    walk(item, f"{where}.{i}")
+            elif isinstance(value, (int, float)) and not isinstance(value, bool) and where != "seed":
+                if abs(value) > MAX_TRUTH_VALUE:
+                    raise ValueError(f"{where} = {value:g}: values beyond ±{MAX_TRUTH_VALUE:g} are not supported")
+
+        walk(self.model_dump(include={"zones", "popups", "noise_interval"}), "")
+        return self
 
 
 def truth_from_mapping(data: Any, source: str = "truth") -> Truth:
@@ -157,7 +179,14 @@ class World:
         """Breakpoint times ``T (k,)``, positions there ``P (k, 2)`` and velocities after them ``V (k, 2)``."""
         times = {float(t0)} | {float(c.time) for c in changes if c.time > t0}
         if noise > 0:
+            from metaswarm.base.limits import check_memory
+
             step = self.truth.noise_interval
+            count = max(self.horizon - t0, 0.0) / step + 1
+            # the breakpoints, their set, positions, velocities and noise: some 100 bytes each
+            check_memory(100.0 * count, f"truth '{self.truth.name}': the velocity noise of zone {index + 1} "
+                                        f"(noise_interval = {step:g} over a horizon of {self.horizon:g}: "
+                                        f"{count:,.0f} intervals)")
             times |= set(np.arange(np.ceil(t0 / step) * step, self.horizon, step).tolist())
         T = np.array(sorted(times))
         scheduled = np.tile(np.asarray(velocity, dtype=float), (T.size, 1))

@@ -188,3 +188,28 @@ def test_a_spherical_flight_in_an_experiment_reports_the_take_off_route_in_the_p
         assert np.min(np.linalg.norm(a + t[:, None] * (b - a) - w, axis=1)) < 1e-6
     cartesian = SimpleNamespace(x=np.arange(2.0 * problem.waypoints), waypoints=route)
     assert take_off_x(ucav, FlightParams(**SMALL), cartesian) is cartesian.x
+
+
+def test_velocity_noise_too_fine_for_the_horizon_is_refused_naming_noise_interval():
+    """A ``noise_interval`` that cuts the horizon into too many intervals is sized before any
+    allocation and refused naming the field (it was a bare out-of-memory message)."""
+    from metaswarm.base.errors import LimitError
+    from metaswarm_ucav.truth import Truth
+
+    truth = Truth.model_validate({"zones": [{"zone": 1, "noise": 0.1}], "noise_interval": 1e-12})
+    with pytest.raises(LimitError, match=r"truth 'truth': the velocity noise of zone 1 \(noise_interval = 1e-12 over "
+                                         r"a horizon of .*intervals\) needs about .* of memory"):
+        World(SC, truth)
+    assert World(SC, Truth.model_validate({"zones": [{"zone": 1, "noise": 0.1}], "noise_interval": 0.5})).zone_count
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"zones": [{"zone": 1, "noise": 1e300}]}, "zones.0.noise = 1e+300: values beyond ±1e+100 are not supported"),
+    ({"popups": [{"appears_at": 1.0, "center": [50.0, 1e200], "radius": 2.0}]}, "popups.0.center.1 = 1e+200"),
+])
+def test_truth_values_beyond_the_scenario_extent_are_refused(data, message):
+    from metaswarm.base.errors import ConfigError
+    from metaswarm_ucav.truth import truth_from_mapping
+
+    with pytest.raises(ConfigError, match=message.replace("+", r"\+").replace(".", r"\.")):
+        truth_from_mapping(data)
