@@ -44,7 +44,7 @@ class FlightParams(Params):
     min_height: float = Field(0.0, ge=0, description="height above the terrain the flown track must keep (a constraint of every plan)")
     max_climb: float | None = Field(None, gt=0, lt=90, description="largest climb angle of a segment, degrees (a constraint); None: no limit")
     max_dive: float | None = Field(None, gt=0, lt=90, description="largest dive angle of a segment, degrees (a constraint); None: no limit")
-    zone_margin: float = Field(0.0, ge=0, le=1e100, description="safety margin: the planner treats every zone as its radius + this (its plans, their adoption, the conflict check); the measured time inside zones stays on the true radii")
+    zone_margin: float = Field(0.0, ge=0, description="safety margin: the planner treats every zone as its radius + this (its plans, their adoption, the conflict check); the measured time inside zones stays on the true radii")
     encoding: Literal["cartesian", "spherical"] = Field("cartesian", description="decision vector of every plan: cartesian (lateral offsets and altitudes on the planes x'_k, Section 2.3) or spherical ((magnitude, elevation, azimuth) per segment, the SPSO benchmark's; flight/encoding.py)")
     latency: float = Field(0.0, ge=0, description="simulated time a replan takes: planned from where the UCAV will be, flown from then")
     warm_up: bool = Field(True, description="compile the cost and the algorithm on a tiny untimed run before the first timed plan")
@@ -54,6 +54,13 @@ class FlightParams(Params):
         if self.budget is None and self.budget_ms is None:
             raise ValueError("give a budget per plan: budget (evaluations) or budget_ms (milliseconds), or both")
         return self
+
+    @field_validator("zone_margin")
+    @classmethod
+    def _sized(cls, v: float) -> float:
+        if v > 1e100:
+            raise ValueError(f"must be at most 1e+100 (as a scenario's lengths), got {v:g}")
+        return v
 
     @field_validator("adopt_method", "constraint_handling")
     @classmethod
