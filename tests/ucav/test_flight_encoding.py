@@ -213,3 +213,10 @@ def test_truth_values_beyond_the_scenario_extent_are_refused(data, message):
 
     with pytest.raises(ConfigError, match=message.replace("+", r"\+").replace(".", r"\.")):
         truth_from_mapping(data)
+
+
+def test_a_zone_margin_beyond_the_scenario_extent_is_refused(capsys):
+    from metaswarm.cli.main import main
+
+    assert main(["fly", "--problem", "ucav-case1", "--algorithm", "pso", "--flight-set", "zone_margin=1e300"]) == 2
+    assert "zone_margin = 1e+300 is invalid: must be at most 1e+100" in capsys.readouterr().err
