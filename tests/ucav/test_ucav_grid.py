@@ -234,6 +234,18 @@ def test_a_grid_batch_is_cut_by_paths_only_and_the_cut_changes_no_bit(tmp_path, 
     assert np.array_equal(few.total(W, step), total)
 
 
+def test_a_grid_problem_takes_any_sample_step(tmp_path):
+    """The grid is exact: a sample step that would need billions of samples on Eq. (1) is no
+    reason to refuse a grid scenario (the Eq. (1) case is refused)."""
+    from metaswarm_ucav.problem import UcavProblem
+
+    s = _grid_scenario(tmp_path, np.random.default_rng(5).uniform(0.0, 3.0, (8, 10)))
+    X = UcavProblem(s, sample_step=1e-9).lower[None, :] * 0.5
+    assert np.array_equal(UcavProblem(s, sample_step=1e-9).total(X), UcavProblem(s, sample_step=0.5).total(X))
+    with pytest.raises(ConfigError, match="sample_step = 1e-09 is too small for this scenario"):
+        UcavProblem(bundled_scenario("case1"), sample_step=1e-9)
+
+
 def test_a_path_that_starts_on_the_ground_and_climbs_is_not_under(tmp_path):
     H = np.random.default_rng(1).uniform(0, 1, (8, 10))
     s = _grid_scenario(tmp_path, H)

@@ -87,8 +87,9 @@ class SphericalPlanProblem(_FlownConstraints, Problem):
         self.map_lower = np.array([terrain.x_range[0], terrain.y_range[0], z_min])
         self.map_upper = np.array([terrain.x_range[1], terrain.y_range[1], z_max])
         longest = float(np.linalg.norm(self.map_upper - self.map_lower)) + float(np.linalg.norm(self.target - self.origin))
-        check_path_samples(longest, D + 2, sample_step, f"map and altitudes {self.map_lower.tolist()} to "
-                                                        f"{self.map_upper.tolist()}")
+        if getattr(belief.terrain_model, "samples_segments", True):  # a gridded terrain does not sample
+            check_path_samples(longest, D + 2, sample_step, f"map and altitudes {self.map_lower.tolist()} to "
+                                                            f"{self.map_upper.tolist()}")
         self.scenario = belief
         self.sample_step = float(sample_step)
         self.certify_flown = bool(certify_flown)
