@@ -155,13 +155,14 @@ def _run_run(args: argparse.Namespace) -> int:
         from metaswarm.base.io import write_text_atomic
 
         earlier = _files_of_earlier_run(args.out) if args.overwrite else []
+        write_text_atomic(args.out / "result.json", json.dumps(payload, indent=2))  # kept if a figure fails
         written = [plot_convergence({result.algorithm: [result]}, args.out / "convergence.png",
                                     title=f"{result.algorithm} on {problem.name}")]
         written += registry.solution_report(problem, {result.algorithm: result.best_x}, args.out)
         files = [args.out / "result.json", *written]
         payload["files"] = [str(p) for p in files]
         payload["out_files"] = [Path(p).relative_to(args.out).as_posix() for p in files]
-        write_text_atomic(args.out / "result.json", json.dumps(payload, indent=2))  # last: it lists the others
+        write_text_atomic(args.out / "result.json", json.dumps(payload, indent=2))  # again, with what it wrote
         for stale in earlier:  # what the run this one overwrites wrote and this one did not
             if stale.relative_to(args.out).as_posix() not in payload["out_files"]:
                 stale.unlink(missing_ok=True)
