@@ -234,3 +234,23 @@ def test_evaluate_json_never_prints_nan(tmp_path, capsys):
     assert "NaN" not in out and "Infinity" not in out
     terms = json.loads(out)
     assert terms["L_under_error"] >= 0 and isinstance(terms["feasible"], bool)
+
+
+def test_a_vertical_segment_through_the_cone_point_has_an_exact_length_and_no_warning():
+    """Along a vertical segment the terrain height is one value, so the clearance is linear and
+    the length below is exact (error 0). On the cone point ``r = 0`` the upper curvature bound is
+    infinite; times the zero horizontal step it made NaN, a RuntimeWarning and an error bound of
+    the whole segment."""
+    import warnings
+
+    from metaswarm_ucav.terrain import SineTerrain
+
+    terrain = SineTerrain(0.2, 0.1)
+    starts = np.array([[0.0, 0.0, -5.0], [3.0, 4.0, -5.0]])
+    ends = np.array([[0.0, 0.0, 5.0], [3.0, 4.0, 5.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        under, error = terrain.under_length(starts, ends, 0.5, with_error=True)
+    heights = terrain.height(starts[:, 0], starts[:, 1])
+    assert np.allclose(under, heights + 5.0, rtol=0, atol=1e-9)
+    assert np.array_equal(error, [0.0, 0.0])
