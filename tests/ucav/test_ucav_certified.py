@@ -254,3 +254,16 @@ def test_a_vertical_segment_through_the_cone_point_has_an_exact_length_and_no_wa
     heights = terrain.height(starts[:, 0], starts[:, 1])
     assert np.allclose(under, heights + 5.0, rtol=0, atol=1e-9)
     assert np.array_equal(error, [0.0, 0.0])
+
+
+def test_the_upper_curvature_next_to_the_cone_point_is_infinite_without_a_warning():
+    """``b/ρ`` for a line a subnormal distance from ``r = 0`` overflows to inf: the bound meant."""
+    import warnings
+
+    from metaswarm_ucav.terrain import SineTerrain
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, upper = SineTerrain(0.2, 0.1).segment_curvature_bounds(np.array([[1e-310, 0.0, 0.0]]),
+                                                                   np.array([[1e-310, 5.0, 1.0]]))
+    assert np.isinf(upper).all()

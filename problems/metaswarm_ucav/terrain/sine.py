@@ -141,7 +141,7 @@ class SineTerrain(Terrain):
         k = starts.shape[0]
         dx, dy = ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1]
         h = np.hypot(dx, dy)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # b/rho beyond the floats: inf, as meant
             rho = np.where(h > 0, np.abs(starts[:, 0] * dy - starts[:, 1] * dx) / h, np.hypot(starts[:, 0], starts[:, 1]))
             cone = np.where(rho > 0, self.b / rho, np.inf) if self.b else np.zeros(k)
         upper = 1 / 25 + self.a * self.a + np.maximum(self.b * self.b, cone)
