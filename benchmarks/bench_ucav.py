@@ -40,11 +40,11 @@ worktree add --detach /tmp/base main``): one worker process per tree kept runnin
 timed in one tree and then in the other, in alternating order, ``--rounds`` times (default 21):
 the batches of 1 to 150 paths of the fixed-cost fit (``CostModel.total``) and the random and
 converged populations of :data:`THROUGHPUT_SIZES` paths (``UcavProblem.total``). It reports the
-fixed cost per call of each tree (the intercept of each round's times), the time per call at
-each batch size and the paths/s, each with the median and the interquartile range of the
-per-round ratios (a shared machine's slow drifts touch both trees alike; two checkouts of the
-same code read 0.98–1.02×), and whether both trees give the same costs bit for bit (a digest of
-every cost array).
+fixed cost per call of each tree (the intercept of its median times against the batch size),
+the time per call at each batch size and the paths/s, each with the median and the
+interquartile range of the per-round ratios (a shared machine's slow drifts touch both trees
+alike; two checkouts of the same code read 0.94–1.08× per case), and whether both trees give
+the same costs bit for bit (a digest of every cost array).
 
 The memory figure is the peak of traced allocations (``tracemalloc``) and the peak resident set
 of a fresh subprocess that evaluates 100,000 random paths in one ``evaluate`` call.
@@ -235,28 +235,6 @@ def small_batches(problem, sampled, converged, rounds: int):
     return med["sampled", 10] / med["batch", 10], fixed
 
 
-def fixed_costs(rounds: int) -> dict[str, float]:
-    """The fixed cost of one ``CostModel.total`` call (µs, the intercept of the fastest of
-    ``rounds`` timings of each batch size of :data:`FIT_SIZES`, against the size) on a converged
-    and a random population of ``ucav-case1``, those fastest timings (µs per call, ``"<population>
-    <size> µs"``), and a checksum of their costs (equal in two trees that compute the same costs)."""
-    problem = ms.get_registry().make_problem("ucav-case1")
-    pops, _ = populations(problem, max(FIT_SIZES))
-    step, out = problem.sample_step, {}
-    for label in ("converged", "random"):
-        batches = {n: problem.polylines(pops[label][:n]) for n in FIT_SIZES}
-        out[f"{label} checksum"] = float(problem.cost.total(batches[max(FIT_SIZES)], step).sum())
-        per = {n: [] for n in FIT_SIZES}
-        for _ in range(rounds):
-            for n, W in batches.items():
-                reps = max(2, 100 // n)
-                per[n].append(time_once(lambda: [problem.cost.total(W, step) for _ in range(reps)])[0] / reps)
-        fastest = [min(per[n]) for n in FIT_SIZES]
-        out[label] = 1e6 * float(np.polyfit(np.array(FIT_SIZES, dtype=float), fastest, 1)[1])
-        out.update({f"{label} {n} µs": 1e6 * t for n, t in zip(FIT_SIZES, fastest)})
-    return out
-
-
 def _throughput_cases(problem) -> dict[tuple[str, int], np.ndarray]:
     """The random and converged populations of ``ucav-case1`` at each size of
     :data:`THROUGHPUT_SIZES` (the first ``n`` rows of populations drawn for the largest size)."""
@@ -267,26 +245,6 @@ def _throughput_cases(problem) -> dict[tuple[str, int], np.ndarray]:
 def _reps(n: int) -> int:
     """Calls per timing of a batch of ``n`` paths: some 1,500 paths, at least two calls."""
     return max(2, 1500 // n)
-
-
-def throughputs(rounds: int) -> dict[str, float | str]:
-    """Paths per CPU second of ``UcavProblem.total`` on the random and converged populations of
-    ``ucav-case1`` at each size of :data:`THROUGHPUT_SIZES` (the median of ``rounds`` interleaved
-    timings), and a digest of the costs of each (equal in two trees that compute the same bits)."""
-    problem = ms.get_registry().make_problem("ucav-case1")
-    cases = _throughput_cases(problem)
-    out: dict[str, float | str] = {}
-    per = {case: [] for case in cases}
-    for (label, n), X in cases.items():
-        out[f"{label} {n} digest"] = hashlib.sha256(problem.total(X).tobytes()).hexdigest()
-    for r in range(rounds):
-        for case in (list(cases) if r % 2 == 0 else list(cases)[::-1]):
-            X = cases[case]
-            reps = _reps(case[1])
-            per[case].append(time_once(lambda: [problem.total(X) for _ in range(reps)])[0] / reps)
-    for (label, n), times in per.items():
-        out[f"{label} {n}"] = n / statistics.median(times)
-    return out
 
 
 def side_by_side_cases(problem) -> dict[str, tuple]:
@@ -490,11 +448,6 @@ def main(argv=None) -> int:
     parser.add_argument("--waypoints-only", action="store_true",
                         help="only the growth with the number of waypoints (D = 10, 20, 40, 80)")
     parser.add_argument("--json", type=Path, default=None, help="also write the waypoint-growth figures to this file")
-    parser.add_argument("--fixed-only", action="store_true",
-                        help="only the fixed cost per call (µs) on a converged and a random population, as JSON")
-    parser.add_argument("--throughput-only", action="store_true",
-                        help="only the paths/s at 10, 150, 1,000 and 10,000 paths (random, converged) and "
-                             "digests of the costs, as JSON")
     parser.add_argument("--against", type=Path, default=None, metavar="TREE",
                         help="the fixed cost per call and the paths/s side by side with another checkout TREE "
                              "(one worker process per tree, every case timed in both in turn; --rounds rounds, "
@@ -515,14 +468,6 @@ def main(argv=None) -> int:
         lines, same = side_by_side(args.against, max(4, args.rounds or 21))
         print("\n".join(lines))
         return 0 if same else 1
-    if args.fixed_only or args.throughput_only:
-        text = json.dumps(fixed_costs(max(5, args.rounds or 8)) if args.fixed_only
-                          else throughputs(max(3, args.rounds or 5)))
-        if args.json:
-            args.json.write_text(text)
-        else:
-            print(text)
-        return 0
     rounds = max(5, args.rounds or (5 if args.quick else 9))
     memory = args.memory_paths if args.memory_paths is not None else (20_000 if args.quick else 100_000)
     code = 0 if args.waypoints_only else run(rounds, args.size, memory)

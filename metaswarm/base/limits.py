@@ -32,6 +32,9 @@ from metaswarm.base.errors import ConfigError, LimitError
 
 #: Deepest nesting of tables/lists accepted in an input file.
 MAX_DEPTH = 64
+#: Largest magnitude of a coordinate, length, height or velocity an input may give (a scenario,
+#: a flight truth, a path): sums, products and squares of such numbers stay finite far beyond it.
+MAX_MAGNITUDE = 1e100
 
 _MB = 1024 * 1024
 

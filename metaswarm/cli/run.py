@@ -195,9 +195,12 @@ def _files_of_earlier_run(out: Path) -> list[Path]:
     """The files an earlier ``run --out`` wrote there, as its ``result.json`` lists them
     (``out_files``, relative to ``out``): plain files inside ``out`` only, never through a link;
     none if there is no such list or it cannot be read."""
+    from metaswarm.base.errors import MetaswarmError
+    from metaswarm.base.io import read_mapping
+
     try:
-        listed = json.loads((out / "result.json").read_text(encoding="utf-8")).get("out_files", [])
-    except (OSError, ValueError, RecursionError, AttributeError):
+        listed = read_mapping(out / "result.json").get("out_files", [])
+    except MetaswarmError:  # none, unreadable, too large or not a table: nothing is removed
         return []
     if not isinstance(listed, list):
         return []

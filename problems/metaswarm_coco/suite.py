@@ -206,7 +206,7 @@ def suite_from_mapping(data: dict[str, Any], where: str, source: str = "") -> Co
                 raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be a number")
             if key == "budget_multiplier":
                 check_budget_multiplier(v, f"{where}: budget_multiplier")
-            if (key == "seed" and v < 0) or (key != "seed" and not (v > 0 and math.isfinite(v))):
+            elif (key == "seed" and v < 0) or (key != "seed" and not (v > 0 and math.isfinite(v))):
                 raise ConfigError(f"{where}: {key} = {v!r} is invalid: must be {'>= 0' if key == 'seed' else '> 0'}")
             kwargs[key] = kind(v)
     for key in ("title", "description"):

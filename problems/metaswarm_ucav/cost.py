@@ -36,6 +36,7 @@ from functools import lru_cache
 import numpy as np
 
 from metaswarm.base.errors import ConfigError
+from metaswarm.base.limits import MAX_MAGNITUDE
 
 from .scenario import Scenario
 from .smoothing import connections_possible
@@ -47,15 +48,15 @@ _add = np.add.reduce
 RECHECK_SAMPLE_STEP = 0.01
 #: Sample indices are exact in float32 below 2**24.
 MAX_SAMPLES_PER_PATH = 2**24 - 1
-#: Largest coordinate :func:`as_polylines` accepts: lengths, their products with altitudes and
-#: their sums stay finite far beyond it.
-MAX_COORDINATE = 1e100
 
 
-def check_path_samples(longest: float, segments: int, sample_step: float, extent: str) -> None:
+def check_path_samples(terrain, longest: float, segments: int, sample_step: float, extent: str) -> None:
     """Refuse, before any work, a scenario whose paths could need more than
     :data:`MAX_SAMPLES_PER_PATH` collision samples: ``segments`` segments of at most ``longest``
-    each, at ``sample_step``; ``extent`` names what makes a segment that long (in the message)."""
+    each, at ``sample_step``; ``extent`` names what makes a segment that long (in the message).
+    Nothing to check for a terrain that does not sample its segments (:attr:`.Terrain.samples_segments`)."""
+    if not getattr(terrain, "samples_segments", True):
+        return
     if not math.isfinite(longest):
         raise ConfigError(f"this scenario's extent overflows ({extent}): a path's length is not a finite number")
     need = longest / sample_step
@@ -463,9 +464,9 @@ def as_polylines(scenario: Scenario, waypoints, *, tolerance: float = 1e-6) -> n
         raise ConfigError(f"waypoints: expected shape (p, 3) or (n, p, 3) with p >= 2 (S ... T), got {W.shape}")
     if not np.all(np.isfinite(W)):
         raise ConfigError("waypoints: every coordinate must be a finite number")
-    if np.abs(W).max() > MAX_COORDINATE:
+    if np.abs(W).max() > MAX_MAGNITUDE:
         raise ConfigError(f"waypoints: a coordinate is {np.abs(W).max():.3g} map units from the origin; "
-                          f"at most {MAX_COORDINATE:g} is supported")
+                          f"at most {MAX_MAGNITUDE:g} is supported")
     for label, idx, given, raised in (("first", 0, scenario.start, scenario.start_point),
                                       ("last", -1, scenario.target, scenario.target_point)):
         end = W[:, idx]

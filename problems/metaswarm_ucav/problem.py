@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from metaswarm import ConfigError, Problem
+from metaswarm import Problem
 from metaswarm.constraints import Evaluation, Penalty
 
 from .cost import DEFAULT_SAMPLE_STEP, CostTerms, _kernel, check_path_samples, cost_model
@@ -79,9 +79,8 @@ class UcavProblem(Problem):
         self.constraint_handling = Penalty()
         zs = (z_min, z_max, scenario.start_point[2], scenario.target_point[2])
         longest = math.hypot(scenario.horizontal_length / (D + 1), 2 * lat, max(zs) - min(zs))
-        if getattr(scenario.terrain_model, "samples_segments", True):  # a gridded terrain does not sample
-            check_path_samples(longest, D + 1, self.sample_step,
-                               f"lateral range ±{lat:g}, altitudes {min(zs):g} to {max(zs):g}")
+        check_path_samples(scenario.terrain_model, longest, D + 1, self.sample_step,
+                           f"lateral range ±{lat:g}, altitudes {min(zs):g} to {max(zs):g}")
         self._along = np.arange(1, D + 1) * (scenario.horizontal_length / (D + 1))   # x'_k
         self._cos, self._sin = math.cos(scenario.heading), math.sin(scenario.heading)
 

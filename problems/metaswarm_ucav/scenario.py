@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from metaswarm.base.errors import ConfigError, config_error
 from metaswarm.base.io import read_mapping
+from metaswarm.base.limits import MAX_MAGNITUDE
 
 from .terrain import SineTerrain, Terrain
 from .truth import Truth
@@ -31,9 +32,6 @@ BUNDLED = ("case1", "case2", "case3")
 BUNDLED_GRID = ("spso-terrain",)
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-#: Largest magnitude of a scenario's coordinates, lengths and terrain heights: their sums,
-#: products and squares stay finite far beyond it (the cost model's ``MAX_COORDINATE``).
-MAX_EXTENT = 1e100
 
 Point2 = tuple[float, float]
 Point3 = tuple[float, float, float]
@@ -130,9 +128,9 @@ class Scenario(BaseModel):
             sizes += [(f"zone {i} center", zone.center), (f"zone {i} radius", (zone.radius,)),
                       (f"zone {i} velocity", zone.velocity)]
         for label, values in sizes:
-            if any(abs(v) > MAX_EXTENT for v in values):
+            if any(abs(v) > MAX_MAGNITUDE for v in values):
                 shown = tuple(values) if len(values) > 1 else values[0]
-                raise ValueError(f"{label} = {shown}: values beyond ±{MAX_EXTENT:g} are not supported")
+                raise ValueError(f"{label} = {shown}: values beyond ±{MAX_MAGNITUDE:g} are not supported")
         (xs, ys, _), (xt, yt, _) = self.start, self.target
         if xs == xt and ys == yt:
             raise ValueError(
@@ -147,9 +145,9 @@ class Scenario(BaseModel):
                         f"(distance {dist:.4g} < radius {zone.radius:g})"
                     )
         z_min, z_max = self.z_limits
-        if not (abs(z_min) <= MAX_EXTENT and abs(z_max) <= MAX_EXTENT):
+        if not (abs(z_min) <= MAX_MAGNITUDE and abs(z_max) <= MAX_MAGNITUDE):
             raise ValueError(f"the terrain's heights over the map rectangle give Z_min = {z_min:g} and Z_max = "
-                             f"{z_max:g}: altitudes beyond ±{MAX_EXTENT:g} (or not numbers) are not supported")
+                             f"{z_max:g}: altitudes beyond ±{MAX_MAGNITUDE:g} (or not numbers) are not supported")
         if not z_min < z_max:
             raise ValueError(f"Z_min = Z_max = {z_min:g}: the terrain is flat over the map rectangle and "
                              f"altitude_margin = {t.altitude_margin:g} does not separate them")

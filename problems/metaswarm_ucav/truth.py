@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from metaswarm.base.errors import ConfigError, config_error
 from metaswarm.base.io import read_mapping
+from metaswarm.base.limits import MAX_MAGNITUDE, check_memory
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -79,10 +80,6 @@ class PopUpZone(BaseModel):
         return _ordered_changes(v)
 
 
-#: Largest magnitude of a truth's numbers (as :data:`.scenario.MAX_EXTENT`).
-MAX_TRUTH_VALUE = 1e100
-
-
 class Truth(BaseModel):
     """The true zone motion of a flight (see the module docstring)."""
 
@@ -104,8 +101,8 @@ class Truth(BaseModel):
 
     @model_validator(mode="after")
     def _sizes(self) -> "Truth":
-        """Times, positions, velocities and noise beyond ±1e100 are refused, as a scenario's are
-        (their products and sums must stay finite)."""
+        """Times, positions, velocities and noise beyond ±:data:`~metaswarm.base.limits.MAX_MAGNITUDE`
+        are refused, as a scenario's are."""
         def walk(value, where):
             if isinstance(value, dict):
                 for key, item in value.items():
@@ -114,8 +111,8 @@ class Truth(BaseModel):
                 for i, item in enumerate(value):
                     walk(item, f"{where}.{i}")
             elif isinstance(value, (int, float)) and not isinstance(value, bool) and where != "seed":
-                if abs(value) > MAX_TRUTH_VALUE:
-                    raise ValueError(f"{where} = {value:g}: values beyond ±{MAX_TRUTH_VALUE:g} are not supported")
+                if abs(value) > MAX_MAGNITUDE:
+                    raise ValueError(f"{where} = {value:g}: values beyond ±{MAX_MAGNITUDE:g} are not supported")
 
         walk(self.model_dump(include={"zones", "popups", "noise_interval"}), "")
         return self
@@ -179,8 +176,6 @@ class World:
         """Breakpoint times ``T (k,)``, positions there ``P (k, 2)`` and velocities after them ``V (k, 2)``."""
         times = {float(t0)} | {float(c.time) for c in changes if c.time > t0}
         if noise > 0:
-            from metaswarm.base.limits import check_memory
-
             step = self.truth.noise_interval
             count = max(self.horizon - t0, 0.0) / step + 1
             # the breakpoints, their set, positions, velocities and noise: some 100 bytes each

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from metaswarm import Problem
-from metaswarm.base.errors import ConfigError
 from metaswarm.constraints import Penalty
 
 from ..cost import check_path_samples, cost_model
@@ -87,9 +86,8 @@ class SphericalPlanProblem(_FlownConstraints, Problem):
         self.map_lower = np.array([terrain.x_range[0], terrain.y_range[0], z_min])
         self.map_upper = np.array([terrain.x_range[1], terrain.y_range[1], z_max])
         longest = float(np.linalg.norm(self.map_upper - self.map_lower)) + float(np.linalg.norm(self.target - self.origin))
-        if getattr(belief.terrain_model, "samples_segments", True):  # a gridded terrain does not sample
-            check_path_samples(longest, D + 2, sample_step, f"map and altitudes {self.map_lower.tolist()} to "
-                                                            f"{self.map_upper.tolist()}")
+        check_path_samples(belief.terrain_model, longest, D + 2, sample_step,
+                           f"map and altitudes {self.map_lower.tolist()} to {self.map_upper.tolist()}")
         self.scenario = belief
         self.sample_step = float(sample_step)
         self.certify_flown = bool(certify_flown)

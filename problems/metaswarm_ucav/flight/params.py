@@ -6,6 +6,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from metaswarm.base.limits import MAX_MAGNITUDE
 from metaswarm.base.params import Params
 
 
@@ -58,8 +59,8 @@ class FlightParams(Params):
     @field_validator("zone_margin")
     @classmethod
     def _sized(cls, v: float) -> float:
-        if v > 1e100:
-            raise ValueError(f"must be at most 1e+100 (as a scenario's lengths), got {v:g}")
+        if v > MAX_MAGNITUDE:
+            raise ValueError(f"must be at most {MAX_MAGNITUDE:g} (as a scenario's lengths), got {v:g}")
         return v
 
     @field_validator("adopt_method", "constraint_handling")

@@ -138,7 +138,7 @@ def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarra
     if with_error:
         upper = terrain.segment_curvature_bounds(starts, ends)[1]
         # a vertical segment (h2 = 0) does not dip, whatever the bound (infinite on the cone point)
-        dip_high = np.where(h2 > 0, 0.5 * np.where(h2 > 0, upper, 0.0) * h2, 0.0)
+        dip_high = 0.5 * np.where(h2 > 0, upper, 0.0) * h2
         err = _sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
 
     # Pieces next to a sample near the surface (within the largest dip bound of a base
