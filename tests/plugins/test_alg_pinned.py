@@ -3,7 +3,8 @@
 The kept results were computed by the operators and engine as they were before their
 per-generation overhead was cut (issue 23), so this test holds every later change of the
 engine, the PIO operators and the predator-prey kernel to the same arithmetic and the same
-random stream: the same best cost (compared as ``float.hex``), the same best position and the
+random stream (the three UCAV ones were made again when the shares of crossing pieces on
+Eq. (1) began to take fast clearances, ``docs/ucav.md``, *Crossing shares*): the same best cost (compared as ``float.hex``), the same best position and the
 same convergence history (compared by the SHA-256 of their bytes). The cases cover both
 reading sets, both phases of ``pio``, the predator-prey readings of A19f–A19h, a UCAV case and
 a constrained problem under each comparison rule (C9). Regenerate, only after a change that is

@@ -238,9 +238,10 @@ def test_evaluate_json_never_prints_nan(tmp_path, capsys):
 
 def test_a_vertical_segment_through_the_cone_point_has_an_exact_length_and_no_warning():
     """Along a vertical segment the terrain height is one value, so the clearance is linear and
-    the length below is exact (error 0). On the cone point ``r = 0`` the upper curvature bound is
-    infinite; times the zero horizontal step it made NaN, a RuntimeWarning and an error bound of
-    the whole segment."""
+    the length below is exact but for the fast clearance at the crossing piece's end of sure sign
+    (error at most ``point_gap / (|g0| + |g1|)`` of the piece, some 1e-10). On the cone point
+    ``r = 0`` the upper curvature bound is infinite; times the zero horizontal step it made NaN,
+    a RuntimeWarning and an error bound of the whole segment."""
     import warnings
 
     from metaswarm_ucav.terrain import SineTerrain
@@ -253,7 +254,7 @@ def test_a_vertical_segment_through_the_cone_point_has_an_exact_length_and_no_wa
         under, error = terrain.under_length(starts, ends, 0.5, with_error=True)
     heights = terrain.height(starts[:, 0], starts[:, 1])
     assert np.allclose(under, heights + 5.0, rtol=0, atol=1e-9)
-    assert np.array_equal(error, [0.0, 0.0])
+    assert np.all((error >= 0) & (error <= 1e-9)) and np.all(np.abs(under - (heights + 5.0)) <= error + 1e-12)
 
 
 def test_the_upper_curvature_next_to_the_cone_point_is_infinite_without_a_warning():

@@ -300,12 +300,12 @@ def test_upper_curvature_is_that_of_the_terrain_interface():
 
 
 @pytest.mark.parametrize("kind", ["random", "converged"])
-def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_keep_theirs(populations, kind,
+def test_the_coarse_pass_computes_no_more_exact_clearances_and_fast_values_stand_in_at_crossings(populations, kind,
                                                                                          monkeypatch):
     """``docs/ucav.md`` (*Coarse to fine*): the exact float64 clearances are counted (the pure-Python
     form of both passes with a counting clearance). The coarse pass computes at most as many as the
-    plain one, and at least the two of every piece crossing the surface, which no bound can stand
-    in for."""
+    plain one, and fewer than the two of every piece crossing the surface: an end of sure sign takes
+    its fast value (:func:`.sine_fast.crossing_end`)."""
     _, pops = populations
     W = pops[kind]
     starts, ends = np.ascontiguousarray(W[:, :-1].reshape(-1, 3)), np.ascontiguousarray(W[:, 1:].reshape(-1, 3))
@@ -333,6 +333,7 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
             return exact(*point)
         loop = kernel._pieces.py_func  # the loop both passes share, in Python, calling the counting clearance
         with mock.patch.object(kernel, "_clearance", counting), \
+                mock.patch.object(kernel, "_crossing_end", kernel._crossing_end.py_func), \
                 mock.patch.object(kernel, "_pieces", loop), mock.patch.object(coarse_kernel, "_pieces", loop):
             out = compiled.py_func(*args)
         assert np.array_equal(out, compiled(*args))
@@ -347,7 +348,7 @@ def test_the_coarse_pass_computes_no_more_exact_clearances_and_the_crossings_kee
         sign = fast[first[j]:first[j + 1]] < 0
         crossing += int(np.count_nonzero(sign[1:] != sign[:-1]))
     assert crossing > 100
-    assert 1.8 * crossing <= calls["coarse"] <= calls["plain"], (calls, crossing)
+    assert calls["coarse"] <= calls["plain"] and calls["coarse"] < crossing, (calls, crossing)
 
 
 def test_segments_beyond_the_fast_sines_arguments_get_the_plain_bits():

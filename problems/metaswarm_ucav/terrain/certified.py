@@ -2,8 +2,8 @@
 
 :func:`certified_under_length` proves each piece of a segment clear of the terrain or finds a
 point below it; it asks the terrain only for :meth:`~.Terrain.clearance`,
-:meth:`~.Terrain.sample_clearance`, :attr:`~.Terrain.curvature_bound` and
-:meth:`~.Terrain.segment_curvature_bounds`. The compiled single pass of the terrain of Eq. (1)
+:meth:`~.Terrain.sample_clearance`, :attr:`~.Terrain.curvature_bound`,
+:meth:`~.Terrain.segment_curvature_bounds` and :meth:`~.Terrain.crossing_clearance`. The compiled single pass of the terrain of Eq. (1)
 (:mod:`.sine_kernel`, and its coarse-to-fine form :mod:`.sine_coarse`) runs the same algorithm
 and gives the same lengths and verdicts.
 
@@ -17,14 +17,16 @@ lower bound stays ``>= 0`` (``√g0 + √g1 >= √c``) is certified clear; one w
 is split in four and the parts are checked again, until each part is certified, has an
 end below the terrain, or can dip by at most ``tolerance`` (``c/4 <= tolerance``: counts
 as touching). A piece with an end below contributes, as in plain sampling, the part of
-its length where the linear interpolation of ``g`` is negative; a clearance in
+its length where the linear interpolation of ``g`` is negative, from the end values
+:meth:`~.Terrain.crossing_clearance` gives (the exact clearances by default); a clearance in
 ``[−tolerance, 0)`` counts as 0. So ``L_under > 0`` if and only if a point of the segment
 was found more than ``tolerance`` below the terrain, and ``L_under = 0`` certifies that
 no point dips deeper than ``tolerance``, whatever ``step``.
 
 The error bound encloses the exact length of ``{g < 0}``: per piece with an end below,
 the distance of the estimate to the lengths where the lower bound and the upper bound
-(from ``H⁺_j``) are negative; per touching piece its length.
+(from ``H⁺_j``) are negative, and how far approximate end values can move its share; per
+touching piece its length.
 """
 
 from __future__ import annotations
@@ -133,13 +135,16 @@ def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarra
         cross_seg = layout.segment(cross)
         inside = cross < last[cross_seg]                # (not a "piece" joining two segments)
         cross, cross_seg = cross[inside], cross_seg[inside]
-        under += _shares(layout, cross, cross_seg, piece, k)
+        shares, share_err = _shares(layout, cross, cross_seg, piece, k)
+        under += shares
     dip_high = err = None
     if with_error:
         upper = terrain.segment_curvature_bounds(starts, ends)[1]
         # a vertical segment (h2 = 0) does not dip, whatever the bound (infinite on the cone point)
         dip_high = 0.5 * np.where(h2 > 0, upper, 0.0) * h2
         err = _sampled_error(g, error, layout, neg, last, piece, dip, dip_high)
+        if cross.size:
+            err += share_err
 
     # Pieces next to a sample near the surface (within the largest dip bound of a base
     # piece), no end below: certified when ``√g0 + √g1 >= √c`` for lower bounds ``g − error
@@ -172,10 +177,21 @@ def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarra
 
 
 def _shares(layout, idx, seg, piece, k):
-    """Per segment, the length below of the base pieces starting at samples ``idx``."""
+    """Per segment, the length below of the base pieces starting at samples ``idx`` (one end
+    below), from the clearances :meth:`.Terrain.crossing_clearance` gives at their ends, and a
+    bound of its distance from the shares of the exact clearances: a share ``|g0|/(|g0| + |g1|)``
+    (signs kept) moves by at most ``max(gap0, gap1) / (|g0| + |g1|)`` when its ends move by
+    ``gap0, gap1``."""
     m = idx.size
-    ge = layout.exact(np.concatenate([idx, idx + 1]), np.concatenate([seg, seg]))
-    return _share_sum(ge[:m], ge[m:], seg, piece, k)
+    ends, ends_seg = np.concatenate([idx, idx + 1]), np.concatenate([seg, seg])
+    exact = layout.exact(ends, ends_seg)
+    excluded = layout.excluded[ends] if layout.excluded is not None else np.zeros(2 * m, dtype=bool)
+    ge, gaps = layout.terrain.crossing_clearance(layout.points(ends, ends_seg), exact, excluded, layout.tolerance)
+    g0, g1 = ge[:m], ge[m:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        moved = np.minimum(np.maximum(gaps[:m], gaps[m:]) / (np.abs(g0) + np.abs(g1)), 1.0)
+    moved[~(gaps[:m] + gaps[m:] > 0)] = 0.0
+    return _share_sum(g0, g1, seg, piece, k), np.bincount(seg, weights=moved * piece[seg], minlength=k)
 
 
 def _refine(layout, dip, dip_high, piece, seg, a, g0, g1, tolerance, with_error, parts: int = 4):
@@ -260,6 +276,10 @@ class _Layout:
         if self.excluded is not None:
             np.maximum(g, 0.0, out=g, where=self.excluded[idx])
         return g
+
+    def points(self, idx: np.ndarray, seg: np.ndarray) -> np.ndarray:
+        """Samples ``idx`` of segments ``seg``, ``(m, 3)``, formed as :meth:`exact_at` forms them."""
+        return self.starts[seg] + (idx - self.first[seg])[:, None] * self.steps[seg]
 
     def exact_at(self, seg: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Clearance at ``starts[seg] + s·steps[seg]`` (``s`` of shape ``(m,)`` or ``(m, q)``);

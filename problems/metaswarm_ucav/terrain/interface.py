@@ -98,6 +98,18 @@ class Terrain(ABC):
         i = np.arange(int(reps.sum())) - first[seg]
         return self.clearance(starts[seg] + i[:, None] * steps[seg]), 0.0
 
+    def crossing_clearance(self, points: np.ndarray, exact: np.ndarray, excluded: np.ndarray,
+                           tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+        """The clearances the default :meth:`under_length` computes U12's share of a crossing
+        piece (one end below the terrain) from, at its ends ``points`` (``(m, 3)``), and a bound of
+        each one's distance from ``exact``, the exact clearance there (tolerance applied, clamped
+        to ``>= 0`` where ``excluded``): ``(values, gaps)``. The signs must be those of ``exact``.
+        The default is ``exact`` itself, gaps 0; a terrain whose compiled ``under_length`` takes
+        approximate values of a sure sign there (:class:`.SineTerrain`) returns those, so that its
+        ``terms()`` and ``total()`` agree, and the error bound of ``L_under`` adds
+        ``max(gaps) / (|g0| + |g1|)`` of each such piece."""
+        return exact, np.zeros(exact.shape[0])
+
     def under_length(self, starts: np.ndarray, ends: np.ndarray, step: float, *,
                      exclude_start: np.ndarray | None = None, exclude_end: np.ndarray | None = None,
                      tolerance: float = 1e-9, with_error: bool = True,

@@ -193,6 +193,15 @@ class SineTerrain(Terrain):
                                        exclude_start[lo:hi], exclude_end[lo:hi], tolerance)
         return under, None
 
+    def crossing_clearance(self, points, exact, excluded, tolerance):
+        """As :meth:`Terrain.crossing_clearance`: the fast clearance (:func:`.sine_fast.fast_clearance`)
+        at an end whose sign it decides surely, as the compiled passes take it
+        (:func:`.sine_fast.crossing_end`), so that ``terms()`` and ``total()`` give the same bits."""
+        points = np.ascontiguousarray(points, dtype=float)
+        return _compiled("sine_fast").crossing_clearances(
+            points[:, 0].copy(), points[:, 1].copy(), points[:, 2].copy(), np.ascontiguousarray(exact, dtype=float),
+            np.ascontiguousarray(excluded, dtype=bool), self.a, self.b, float(tolerance))
+
     def _coarse_applies(self) -> bool:
         """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
         with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds

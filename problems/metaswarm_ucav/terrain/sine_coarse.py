@@ -40,8 +40,11 @@ def _upper_curvature(x0, y0, dx, dy, a, b):
 
 @njit(cache=True, nogil=True)
 def coarse_count(n, stride):
-    """Coarse samples of a segment of ``n`` pieces: indices ``0, stride, 2·stride, …`` and ``n``."""
-    return (n + stride - 1) // stride + 1
+    """Coarse samples of a segment of ``n`` pieces: indices ``0, stride, 2·stride, …`` and ``n``:
+    ``ceil(n / stride) + 1``, by a float division (faster than the integer one; exact for the
+    ``n < 2²⁴`` a segment may have: a quotient that is not whole is at least ``1/stride`` from
+    the next whole number, far beyond its rounding)."""
+    return int(math.ceil(n / stride)) + 1
 
 
 @njit(cache=True, nogil=True)
@@ -272,7 +275,7 @@ def under_lengths(starts, D, L, step, exclude_start, exclude_end, tolerance, cur
                 while r < n_runs and runs[r, 0] == j:
                     both, crossing, n_levels, levels, stack = _pieces(
                         starts[j, 0], starts[j, 1], starts[j, 2], steps[j, 0], steps[j, 1], steps[j, 2], n,
-                        pieces[j], root_dip, runs[r, 1], runs[r, 2], fine, runs[r, 3], exclude_start[j],
+                        pieces[j], root_dip, runs[r, 1], runs[r, 2], fine, fast_ok[j], runs[r, 3], exclude_start[j],
                         exclude_end[j], margin, tolerance, a, b, crossing, n_levels, levels, stack, children)
                     n_both += both
                     r += 1

@@ -24,6 +24,7 @@ import math
 from decimal import Decimal, localcontext
 from math import factorial
 
+import numpy as np
 from numba import njit
 
 _TWO_PI_DIGITS = "6.28318530717958647692528676655900576839433879875021164194988918461563281257241799725606965068"
@@ -89,13 +90,76 @@ def fast_clearance(x, y, z, a, b):
     return z - h
 
 
-@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, nogil=True, error_model="numpy")
 def fast_clearances(x, y, z, a, b, out):
     """``out[i] = fast_clearance(x[i], y[i], z[i], a, b)`` for every ``i``: one loop the compiler
-    vectorises, with products and sums fused where it chooses (one rounding instead of two:
-    :func:`float64_error_bound` holds either way)."""
+    vectorises. No product is fused with a sum (no ``fastmath``), so every value is, bit for bit,
+    the scalar :func:`fast_clearance` at that point on every processor: the crossing shares that
+    use these values (:func:`crossing_end`) are the same in the compiled passes and in the general
+    method (:func:`crossing_clearances`)."""
     for i in range(x.shape[0]):
         out[i] = fast_clearance(x[i], y[i], z[i], a, b)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _clearance_gap(x_max, y_max, z_max, a, b):
+    """``(fast, exact, ok)``: the first two parts of :func:`float64_error_bound` (its docstring) for
+    points within ``x_max, y_max, z_max``, and whether every argument of a sine is within
+    :data:`ARGUMENT_LIMIT` (false for NaN)."""
+    r = math.sqrt(x_max * x_max + y_max * y_max)
+    arguments = max(0.2 * x_max + 1.0, 0.2 * y_max, abs(a) * r + 2.0, abs(b) * r)
+    aa, bb = abs(a), abs(b)
+    fast = 4.0 * (SIN_ERROR + 2.0 * UNIT) + UNIT * (9.0 * aa * r + 4.0 + 8.0 * bb * r + 0.6 * (x_max + y_max) + 2.0
+                                                + 24.0 + 2.0 * (z_max + 4.0))
+    exact = UNIT * (9.0 * aa * r + 8.0 * bb * r + 0.4 * x_max + 0.4 * y_max + 2.0 * z_max + 44.0)
+    return fast, exact, arguments <= ARGUMENT_LIMIT
+
+
+@njit(cache=True, nogil=True, inline="always")
+def point_gap(x, y, z, a, b):
+    """A bound of ``|fast_clearance(x, y, z) − exact clearance|`` at one point (before the exact
+    clearance's tolerance): twice the first two parts of :func:`float64_error_bound` at
+    ``|x|, |y|, |z|`` (the room the batch bound has), ``inf`` where the fast sine does not apply."""
+    fast, exact, ok = _clearance_gap(abs(x), abs(y), abs(z), a, b)
+    return 2.0 * (fast + exact) if ok else math.inf
+
+
+@njit(cache=True, nogil=True, inline="always")
+def crossing_end(fast, x, y, z, a, b, tolerance, excluded):
+    """The clearance an end ``(x, y, z)`` of a crossing piece (one end below the terrain) takes in
+    U12's share, if its fast value ``fast`` (:func:`fast_clearance` there) may stand in for the
+    exact one, else NaN (the caller then uses the exact clearance, clamped to ``>= 0`` at an
+    excluded end).
+
+    The fast value stands in where its sign is sure and the exact value is not one the tolerance
+    rounds to 0: ``|fast| > point_gap + tolerance``. At an excluded end surely below, the clamped
+    exact value is known without computing it: 0. The share then moves by at most
+    ``point_gap / (|g0| + |g1|)`` of the piece (:func:`crossing_clearances`); which ends use the
+    fast value depends on the point alone, not on the rest of the batch."""
+    margin = point_gap(x, y, z, a, b) + tolerance
+    if fast > margin:
+        return fast
+    if fast < -margin:
+        return 0.0 if excluded else fast
+    return math.nan
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def crossing_clearances(x, y, z, exact, excluded, a, b, tolerance):
+    """The general method's side of :func:`crossing_end` (:meth:`.SineTerrain.crossing_clearance`):
+    at the ends ``(x[i], y[i], z[i])`` of crossing pieces with exact clearances ``exact[i]``
+    (tolerance applied; clamped to ``>= 0`` where ``excluded[i]``), the values the compiled passes
+    take for the shares, and a bound of each one's distance from ``exact[i]`` (0 where it is
+    ``exact[i]``): ``(values, gaps)``."""
+    n = x.shape[0]
+    values = exact.copy()
+    gaps = np.zeros(n)
+    for i in range(n):
+        v = crossing_end(fast_clearance(x[i], y[i], z[i], a, b), x[i], y[i], z[i], a, b, tolerance, excluded[i])
+        if not math.isnan(v) and v != exact[i]:
+            values[i] = v
+            gaps[i] = point_gap(x[i], y[i], z[i], a, b)
+    return values, gaps
 
 
 @njit(cache=True, nogil=True)
@@ -122,13 +186,8 @@ def float64_error_bound(x_max, y_max, z_max, a, b):
 
     Twice that sum is returned: the second ``ε`` the coarse certificate adds to ``2ε`` covers it
     (:func:`.sine_coarse.under_lengths`)."""
-    r = math.sqrt(x_max * x_max + y_max * y_max)
-    arguments = max(0.2 * x_max + 1.0, 0.2 * y_max, abs(a) * r + 2.0, abs(b) * r)
-    aa, bb = abs(a), abs(b)
-    fast = 4.0 * (SIN_ERROR + 2.0 * UNIT) + UNIT * (9.0 * aa * r + 4.0 + 8.0 * bb * r + 0.6 * (x_max + y_max) + 2.0
-                                                + 24.0 + 2.0 * (z_max + 4.0))
-    exact = UNIT * (9.0 * aa * r + 8.0 * bb * r + 0.4 * x_max + 0.4 * y_max + 2.0 * z_max + 44.0)
-    position = 4.0 * UNIT * ((0.2 + aa + bb) * (x_max + y_max) + z_max)
-    if not arguments <= ARGUMENT_LIMIT:                    # (also NaN)
+    fast, exact, ok = _clearance_gap(x_max, y_max, z_max, a, b)
+    position = 4.0 * UNIT * ((0.2 + abs(a) + abs(b)) * (x_max + y_max) + z_max)
+    if not ok:
         return 2.0 * (exact + position), False
     return 2.0 * (fast + exact + position), True

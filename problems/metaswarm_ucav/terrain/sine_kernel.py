@@ -7,7 +7,9 @@ end below the terrain counted by linear interpolation, the others certified by `
 √c`` or split in four until certified, below, or able to dip by at most the tolerance), from
 double-precision clearances only: the general numpy method classifies samples in single
 precision and recomputes the uncertain ones, which gives the same verdicts and lengths (see
-``docs/ucav.md``, Performance). One loop over the samples of each segment replaces some 150
+``docs/ucav.md``, Performance). The end of a crossing piece whose fast float64 clearance has a
+sure sign gives that value to the piece's share (:func:`.sine_fast.crossing_end`; the general
+method takes the same through :meth:`.SineTerrain.crossing_clearance`). One loop over the samples of each segment replaces some 150
 numpy calls per evaluation, which is what the fixed cost of a call was made of.
 
 The coarse-to-fine form of the pass, which gives the same lengths bit for bit, is
@@ -23,6 +25,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from .sine_fast import crossing_end, fast_clearance
 
 #: Parts a piece is split into when it cannot be certified (as in :func:`.certified._refine`).
 _PARTS = 4
@@ -126,12 +130,32 @@ def _share(g0, g1):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, exclude_start, exclude_end, margin,
-            tolerance, a, b, crossing, n_levels, levels, stack, children):
+def _crossing_end(e, fast64, margin, known, exact, excluded, x, y, z, a, b, tolerance):
+    """The clearance an end of a crossing piece takes in its share: its fast value
+    (:func:`.sine_fast.crossing_end`; ``e`` itself when ``fast64``, else computed at the point)
+    where it may stand in, else the exact one (``exact`` if ``known``), clamped at an excluded end.
+
+    Where ``fast64``, ``margin`` (the batch's bound plus the tolerance) is at least the point's
+    ``point_gap + tolerance`` (both bounds grow with the coordinates, and the batch's covers
+    every point of it), so ``|e| > margin`` settles the rule without the point's own bound."""
+    if fast64 and abs(e) > margin:
+        return 0.0 if excluded and e < 0.0 else e
+    v = crossing_end(e if fast64 else fast_clearance(x, y, z, a, b), x, y, z, a, b, tolerance, excluded)
+    if not math.isnan(v):
+        return v
+    if not known:
+        exact = _clearance(x, y, z, a, b, tolerance)
+    return max(exact, 0.0) if excluded else exact
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, fast64, base, exclude_start, exclude_end,
+            margin, tolerance, a, b, crossing, n_levels, levels, stack, children):
     """The pieces ``[i, i + 1]``, ``i = lo … hi − 1``, of one segment of ``n`` pieces (samples
     ``(x0, y0, z0) + i·(sx, sy, sz)``), left to right, the loop of :func:`under_lengths` (which runs it over
-    every piece) and of :func:`.sine_coarse.coarse_under_lengths` (over the undecided ones);
-    ``fast[base + i − lo]`` is the fast clearance of sample ``i``. Adds to ``crossing`` (the shares
+    every piece) and of :func:`.sine_coarse.under_lengths` (over the undecided ones);
+    ``fast[base + i − lo]`` is the fast clearance of sample ``i`` within ``margin − tolerance``,
+    :func:`.sine_fast.fast_clearance` itself where ``fast64``. Adds to ``crossing`` (the shares
     of the pieces with one end below) and to ``levels`` (per refinement level), in this order;
     returns ``(pieces with both ends below, crossing, n_levels, levels, stack)`` (``levels`` and
     ``stack`` grown if they had to)."""
@@ -176,6 +200,15 @@ def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, excl
             lb1 = max(e1 - margin, 0.0) if excl1 else e1 - margin
             if lb0 >= 0.0 and lb1 >= 0.0 and math.sqrt(lb0) + math.sqrt(lb1) >= root_dip:
                 continue                            # certified clear from the fast values
+        if neg0 or neg1:
+            # one end below: the share from the ends' fast values where they may stand in (U12)
+            g0 = _crossing_end(e0, fast64, margin, known0, x0v, excl0, x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b,
+                               tolerance)
+            s = i + 1.0
+            g1 = _crossing_end(e1, fast64, margin, known1, x1, excl1, x0 + s * sx, y0 + s * sy, z0 + s * sz, a, b,
+                               tolerance)
+            crossing += _share(g0, g1) * piece
+            continue
         if not known0:
             x0v = _clearance(x0 + i * sx, y0 + i * sy, z0 + i * sz, a, b, tolerance)
             if excl0:
@@ -187,9 +220,6 @@ def _pieces(x0, y0, z0, sx, sy, sz, n, piece, root_dip, lo, hi, fast, base, excl
                 x1 = max(x1, 0.0)
             known1 = True
         g0, g1 = x0v, x1
-        if neg0 or neg1:
-            crossing += _share(g0, g1) * piece
-            continue
         if math.sqrt(g0) + math.sqrt(g1) >= root_dip:
             continue                                # certified clear
         # refine [i, i + 1] depth first, children left to right (so each level's shares are
@@ -244,9 +274,10 @@ def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exc
 
     ``fast`` only decides what it decides surely (a sample more than ``error + tolerance``
     from the surface; a piece certified by the lower bounds ``fast − error − tolerance``); every
-    length and every other decision comes from exact clearances, so the result does not
-    depend on ``error``. This is the plain pass over every piece;
-    :func:`.sine_coarse.coarse_under_lengths` gives the same bits after skipping the pieces a
+    other decision and every length comes from exact clearances, but for the crossing pieces'
+    ends of sure sign, which take :func:`.sine_fast.fast_clearance` computed at the point
+    (:func:`_crossing_end`), so the result does not depend on ``error``. This is the plain pass over every piece;
+    :func:`.sine_coarse.under_lengths` gives the same bits after skipping the pieces a
     coarse bound decides, with the same loop (:func:`_pieces`).
     """
     k = starts.shape[0]
@@ -264,7 +295,7 @@ def under_lengths(starts, steps, counts, pieces, fast, error, exclude_start, exc
         root_dip = math.sqrt((0.5 * curvature) * (sx * sx + sy * sy))
         levels[:] = 0.0
         n_both, crossing, n_levels, levels, stack = _pieces(
-            x0, y0, z0, sx, sy, sz, n, piece, root_dip, 0, n, fast, first, exclude_start[j], exclude_end[j], margin,
+            x0, y0, z0, sx, sy, sz, n, piece, root_dip, 0, n, fast, False, first, exclude_start[j], exclude_end[j], margin,
             tolerance, a, b, 0.0, 1, levels, stack, children)
         refined = 0.0
         for d in range(1, n_levels):
