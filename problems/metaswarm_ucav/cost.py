@@ -23,6 +23,10 @@ whichever way a batch goes.
   bound for :meth:`CostModel.terms` and without it for :meth:`CostModel.total` (a terrain may
   have a faster path for that case: :class:`~.terrain.SineTerrain` does). The cost model knows
   nothing of the terrain's formula.
+- :meth:`CostModel.constrained` and :meth:`CostModel.total` run every pass above in one compiled
+  call (:mod:`.call_kernel`, the same bits) when the terrain's totals-only ``under_length`` is the
+  coarse pass of :class:`~.terrain.SineTerrain` (:meth:`~.terrain.SineTerrain.coarse_settings`);
+  the call hands back to the passes one by one every batch they treat otherwise.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from metaswarm.base.errors import ConfigError
 from metaswarm.base.limits import MAX_MAGNITUDE
 
 from .scenario import Scenario
+from .terrain.certified import MAX_SEGMENT_SAMPLES, checked_step
 from .smoothing import connections_possible
 
 DEFAULT_SAMPLE_STEP = 0.5
@@ -141,6 +146,7 @@ class CostModel:
         self._terrain_samples = bool(getattr(self.terrain, "samples_segments", True))
         self.tolerance = scenario.terrain.clearance_tolerance
         self._masks: dict = {}
+        self._call_constants: np.ndarray | None = None      # of the one compiled call (:meth:`_one_call`)
         zx, zy, zr, zvx, zvy = scenario.zone_arrays
         self.zone_count = zx.size
         self._zones = tuple(np.ascontiguousarray(v, dtype=float) for v in
@@ -185,6 +191,9 @@ class CostModel:
         n, p, _ = W.shape
         if n == 0:
             return self._constrained_from_terms(W, sample_step)
+        one_call = self._one_call(W, sample_step, with_total)
+        if one_call is not None:
+            return one_call
         D, L, L_traj, *per_path = self.geometry(W)
         length_sum = float(_add(L_traj))
         if not math.isfinite(length_sum):  # a NaN or inf length makes the sum NaN or inf
@@ -195,6 +204,30 @@ class CostModel:
             L_traj, A_traj, L_inside, L_under, n_impossible, float(self.L_ST), float(self.z_min),
             float(self.z_max - self.z_min), float(self.diameter_sum), float(self.max_length), max(p - 2, 1),
             float(self.penalty), with_total)
+        return objective, G, (F if with_total else None)
+
+    def _one_call(self, W: np.ndarray, sample_step, with_total: bool):
+        """:meth:`_constrained` in one compiled call (:func:`.call_kernel.sine_constrained`) where
+        it applies: the terrain's totals are its coarse-to-fine pass (:meth:`.SineTerrain.coarse_settings`),
+        ``W`` a C-contiguous float64 batch of at least two points per path, the compiled geometry
+        numpy's (:func:`compiled_geometry_is_numpys`) and the step a number; else, or for a batch
+        the call hands back (module docstring of :mod:`.call_kernel`), ``None``."""
+        settings = getattr(self.terrain, "coarse_settings", None)
+        settings = settings() if settings is not None else None
+        if (settings is None or W.dtype != np.float64 or not W.flags.c_contiguous or W.shape[1] < 2
+                or not isinstance(sample_step, (int, float)) or not compiled_geometry_is_numpys()):
+            return None
+        if self._call_constants is None:
+            self._call_constants = np.array([
+                self.min_radius, self.tolerance, self.speed, self.L_ST, self.z_min, self.z_max - self.z_min,
+                self.diameter_sum, self.max_length, self.penalty, MAX_SAMPLES_PER_PATH, MAX_SEGMENT_SAMPLES],
+                dtype=float)
+        n, p, _ = W.shape
+        ok, objective, G, F = _kernel("call_kernel").sine_constrained(
+            W, float(sample_step), *self._excluded(n, p - 1), self._zone_table, self._call_constants, *settings,
+            self.chunk_paths, self.chunk_points, with_total)
+        if not ok:
+            return None
         return objective, G, (F if with_total else None)
 
     def _constrained_from_terms(self, W: np.ndarray, sample_step: float):
@@ -235,7 +268,9 @@ class CostModel:
         """``L_traj, A_traj, L_inside, L_under, L_under_error (None without with_error),
         N_impossible`` of a batch, chunk by chunk (``L_traj``: ``L.sum(axis=1)``, ``per_path``:
         ``(A_traj, N_impossible, starts, ends)`` of :meth:`geometry`, and ``length_sum``:
-        ``L_traj.sum()``, if the caller has them)."""
+        ``L_traj.sum()``, if the caller has them). A step that is not a finite number > 0 is a
+        :class:`~metaswarm.base.errors.ConfigError` naming it, before anything is sized from it."""
+        step = checked_step(step)
         n = W.shape[0]
         if L_traj is None:
             L_traj = _add(L, axis=1)
@@ -432,7 +467,7 @@ _kernels: dict = {}
 
 
 def _kernel(name: str):
-    """The compiled module ``name`` of this package (``cost_kernel``, ``inside_kernel``), imported
+    """The compiled module ``name`` of this package (``cost_kernel``, ``inside_kernel``, ``call_kernel``), imported
     on first use: numba loads only when a cost is computed, then a dictionary look-up per call
     instead of an import statement."""
     module = _kernels.get(name)

@@ -155,3 +155,25 @@ def test_segments_beyond_the_fast_sines_arguments_keep_their_exact_shares():
     assert (exact_under > 0).all()
     assert np.array_equal(fast_under, exact_under) and np.array_equal(fast_err, exact_err)
     assert np.array_equal(terrain.under_length(starts, ends, 0.5, tolerance=TOL, with_error=False)[0], fast_under)
+
+
+@njit(cache=False)
+def _fused(x, y, z):
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = sine_fast.fused_multiply_add(x[i], y[i], z[i])
+    return out
+
+
+def test_the_fused_multiply_add_rounds_once():
+    """``x·y + z`` rounded once, as the exact rational value rounds: where the product's rounding
+    matters (``z = −fl(x·y)``, the product's own rounding error), and on random operands."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(4)
+    x, y = rng.uniform(-4, 4, (2, 2000))
+    z = np.concatenate([-(x[:1000] * y[:1000]), rng.uniform(-4, 4, 1000)])
+    got = _fused(x, y, z)
+    exact = [float(Fraction(a) * Fraction(b) + Fraction(c)) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())]
+    assert np.array_equal(got, exact)
+    assert np.count_nonzero(got[:1000]) > 900                     # unfused, x·y − fl(x·y) would be 0

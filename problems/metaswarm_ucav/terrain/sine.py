@@ -202,6 +202,16 @@ class SineTerrain(Terrain):
             points[:, 0].copy(), points[:, 1].copy(), points[:, 2].copy(), np.ascontiguousarray(exact, dtype=float),
             np.ascontiguousarray(excluded, dtype=bool), self.a, self.b, float(tolerance))
 
+    def coarse_settings(self) -> tuple[float, float, float, int, int] | None:
+        """``(curvature_bound, a, b, COARSE_STRIDE, COARSE_BLOCK)``, the arguments of the
+        coarse-to-fine pass (:func:`.sine_coarse.under_lengths`) besides the segments, when the
+        totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, and ``under_length``
+        not overridden), else ``None``: the cost model then may run the pass inside its one
+        compiled call (:mod:`metaswarm_ucav.call_kernel`)."""
+        if type(self).under_length is not SineTerrain.under_length or not self._coarse_applies():
+            return None
+        return float(self.curvature_bound), self.a, self.b, COARSE_STRIDE, COARSE_BLOCK
+
     def _coarse_applies(self) -> bool:
         """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
         with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds

@@ -12,8 +12,12 @@ for the map of the bundled cases) of the exact clearance at the same point.
 :func:`fast_sin` reduces its argument by whole turns (Cody–Waite: ``k = round(v/2π)``,
 ``r = (v − k·P1) − k·P2`` with ``P1`` the first 31 bits of ``2π``, so that ``k·P1`` and
 ``v − k·P1`` are exact for ``|k| < 2²²``) and evaluates the Taylor polynomial of ``sin`` of
-degree 21 on ``|r| <= π``: its remainder is at most ``π²³/23! < 1.1e-11``, its rounding some
-``1e-13`` (:data:`SIN_ERROR` bounds both with room). ``cos(u)`` is ``sin(u + π/2)``.
+degree 21 on ``|r| <= π`` by Horner's rule in fused multiply-adds (:func:`fused_multiply_add`,
+one rounding a step): its remainder is at most ``π²³/23! < 1.1e-11``, its rounding some
+``1e-13`` (:data:`SIN_ERROR` bounds both with room). ``cos(u)`` is ``sin(u + π/2)``. No other
+product is fused with a sum, and the compiler fuses none at its choice (no ``fastmath``): every
+value is the same bits in the vectorised loop (:func:`fast_clearances`), in scalar code
+(:func:`crossing_end`) and on every processor.
 
 Compiled with numba on first use and cached on disk (``cache=True``), as :mod:`.sine_kernel`.
 """
@@ -25,7 +29,9 @@ from decimal import Decimal, localcontext
 from math import factorial
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core.extending import intrinsic
 
 _TWO_PI_DIGITS = "6.28318530717958647692528676655900576839433879875021164194988918461563281257241799725606965068"
 
@@ -57,22 +63,37 @@ UNIT = 2.0**-53
 SIN_ERROR = 2e-11
 
 
+@intrinsic
+def fused_multiply_add(typingctx, x, y, z):
+    """``x·y + z`` rounded once (LLVM's ``llvm.fma``: one instruction where the processor has it, a
+    correctly rounded library call where not), so the same bits on every processor, in a loop the
+    compiler vectorises and in scalar code alike."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        fma = builder.module.declare_intrinsic("llvm.fma", [double], ir.FunctionType(double, [double] * 3))
+        return builder.call(fma, args)
+
+    return signature, codegen
+
+
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def fast_sin(v):
     """``sin(v)`` within :data:`SIN_ERROR` for ``|v| <= ARGUMENT_LIMIT``, by arithmetic only (module docstring)."""
     k = (v * _INV_TWO_PI + _ROUND) - _ROUND
     r = (v - k * TWO_PI_HIGH) - k * TWO_PI_LOW
     s = r * r
-    p = _S10 * s + _S9
-    p = p * s + _S8
-    p = p * s + _S7
-    p = p * s + _S6
-    p = p * s + _S5
-    p = p * s + _S4
-    p = p * s + _S3
-    p = p * s + _S2
-    p = p * s + _S1
-    p = p * s + _S0
+    p = fused_multiply_add(_S10, s, _S9)
+    p = fused_multiply_add(p, s, _S8)
+    p = fused_multiply_add(p, s, _S7)
+    p = fused_multiply_add(p, s, _S6)
+    p = fused_multiply_add(p, s, _S5)
+    p = fused_multiply_add(p, s, _S4)
+    p = fused_multiply_add(p, s, _S3)
+    p = fused_multiply_add(p, s, _S2)
+    p = fused_multiply_add(p, s, _S1)
+    p = fused_multiply_add(p, s, _S0)
     return p * r
 
 
@@ -93,10 +114,9 @@ def fast_clearance(x, y, z, a, b):
 @njit(cache=True, nogil=True, error_model="numpy")
 def fast_clearances(x, y, z, a, b, out):
     """``out[i] = fast_clearance(x[i], y[i], z[i], a, b)`` for every ``i``: one loop the compiler
-    vectorises. No product is fused with a sum (no ``fastmath``), so every value is, bit for bit,
-    the scalar :func:`fast_clearance` at that point on every processor: the crossing shares that
-    use these values (:func:`crossing_end`) are the same in the compiled passes and in the general
-    method (:func:`crossing_clearances`)."""
+    vectorises. Its values are, bit for bit, the scalar :func:`fast_clearance` at each point on
+    every processor (module docstring): the crossing shares that use them (:func:`crossing_end`)
+    are the same in the compiled passes and in the general method (:func:`crossing_clearances`)."""
     for i in range(x.shape[0]):
         out[i] = fast_clearance(x[i], y[i], z[i], a, b)
 
@@ -176,8 +196,7 @@ def float64_error_bound(x_max, y_max, z_max, a, b):
       within :data:`SIN_ERROR` of the true one and libm's within ``2u`` (one ulp); the radius
       (``sqrt`` of a rounded sum against ``hypot``) within ``5u·R``, so the arguments ``a·r``
       (with the ``π/2`` of the cosine) and ``b·r`` within ``u·(9|a|R + 4)`` and ``8u·|b|R``, and
-      ``x·0.2 + 1``, ``y·0.2`` (the same operations, but a product and a sum may be fused into
-      one rounding) within ``u·(0.6·x_max + 2)`` and ``0.6u·y_max``; the three additions (values
+      ``x·0.2 + 1``, ``y·0.2`` (the same operations) within ``u·(0.6·x_max + 2)`` and ``0.6u·y_max``; the three additions (values
       up to 4) ``2·3·4u``; the final subtraction ``2u·(z_max + 4)``;
     - the exact clearance against Eq. (1) at that point: the same terms for one evaluation,
       ``u·(9|a|R + 8|b|R + 0.4·x_max + 0.4·y_max + 2·z_max + 44)``;
