@@ -31,19 +31,13 @@ class ExactSharesSineTerrain(SineTerrain):
 
 
 @njit(cache=False)
-def _scalar_fast(x, y, z, a, b):
-    out = np.empty(x.shape[0])
+def _scalar(x, y, z, a, b):
+    """The scalar fast clearance and its ``point_gap`` at each point."""
+    fast, gap = np.empty(x.shape[0]), np.empty(x.shape[0])
     for i in range(x.shape[0]):
-        out[i] = sine_fast.fast_clearance(x[i], y[i], z[i], a, b)
-    return out
-
-
-@njit(cache=False)
-def _gaps(x, y, z, a, b):
-    out = np.empty(x.shape[0])
-    for i in range(x.shape[0]):
-        out[i] = sine_fast.point_gap(x[i], y[i], z[i], a, b)
-    return out
+        fast[i] = sine_fast.fast_clearance(x[i], y[i], z[i], a, b)
+        gap[i] = sine_fast.point_gap(x[i], y[i], z[i], a, b)
+    return fast, gap
 
 
 @njit(cache=False)
@@ -67,14 +61,13 @@ def test_the_vectorised_fast_clearances_are_the_scalar_ones_bit_for_bit():
     x, y, z = _points(1)
     vector = np.empty(x.size)
     sine_fast.fast_clearances(x, y, z, 0.2, 0.1, vector)
-    assert np.array_equal(vector.view(np.int64), _scalar_fast(x, y, z, 0.2, 0.1).view(np.int64))
+    assert np.array_equal(vector.view(np.int64), _scalar(x, y, z, 0.2, 0.1)[0].view(np.int64))
 
 
 def test_the_point_gap_bounds_the_distance_from_the_exact_clearance():
     x, y, z = _points(2)
-    fast = _scalar_fast(x, y, z, 0.2, 0.1)
+    fast, gap = _scalar(x, y, z, 0.2, 0.1)
     exact = np.array([_clearance(*p, 0.2, 0.1, 0.0) for p in zip(x.tolist(), y.tolist(), z.tolist())])
-    gap = _gaps(x, y, z, 0.2, 0.1)
     assert np.all(np.abs(fast - exact) <= 0.5 * gap)
     assert gap.max() < 1e-9
     assert math.isinf(sine_fast.point_gap(1e9, 0.0, 0.0, 0.2, 0.1))
@@ -83,8 +76,8 @@ def test_the_point_gap_bounds_the_distance_from_the_exact_clearance():
 
 def test_a_crossing_end_takes_its_fast_value_only_where_the_sign_is_sure():
     x, y, z = _points(3)
-    fast = _scalar_fast(x, y, z, 0.2, 0.1)
-    margin = _gaps(x, y, z, 0.2, 0.1) + TOL
+    fast, gap = _scalar(x, y, z, 0.2, 0.1)
+    margin = gap + TOL
     free, excluded = _ends(fast, x, y, z, 0.2, 0.1, TOL, False), _ends(fast, x, y, z, 0.2, 0.1, TOL, True)
     sure = np.abs(fast) > margin
     assert sure.any() and (~sure).any()

@@ -179,9 +179,10 @@ def certified_under_length(terrain: Terrain, starts: np.ndarray, ends: np.ndarra
 def _shares(layout, idx, seg, piece, k):
     """Per segment, the length below of the base pieces starting at samples ``idx`` (one end
     below), from the clearances :meth:`.Terrain.crossing_clearance` gives at their ends, and a
-    bound of its distance from the shares of the exact clearances: a share ``|g0|/(|g0| + |g1|)``
-    (signs kept) moves by at most ``max(gap0, gap1) / (|g0| + |g1|)`` when its ends move by
-    ``gap0, gap1``."""
+    bound of its distance from the shares of the exact clearances ``g0, g1``: with the ends moved
+    by at most ``gap0, gap1`` and their signs kept, the share ``|g0|/(|g0| + |g1|)`` moves by
+    ``|δ0·|g1'| − δ1·|g0'|| / ((|g0'| + |g1'|)(|g0| + |g1|)) <= max(gap0, gap1) / (|g0| + |g1|)``
+    (primes: the moved values)."""
     m = idx.size
     ends, ends_seg = np.concatenate([idx, idx + 1]), np.concatenate([seg, seg])
     exact = layout.exact(ends, ends_seg)
@@ -189,7 +190,7 @@ def _shares(layout, idx, seg, piece, k):
     ge, gaps = layout.terrain.crossing_clearance(layout.points(ends, ends_seg), exact, excluded, layout.tolerance)
     g0, g1 = ge[:m], ge[m:]
     with np.errstate(divide="ignore", invalid="ignore"):
-        moved = np.minimum(np.maximum(gaps[:m], gaps[m:]) / (np.abs(g0) + np.abs(g1)), 1.0)
+        moved = np.minimum(np.maximum(gaps[:m], gaps[m:]) / (np.abs(exact[:m]) + np.abs(exact[m:])), 1.0)
     moved[~(gaps[:m] + gaps[m:] > 0)] = 0.0
     return _share_sum(g0, g1, seg, piece, k), np.bincount(seg, weights=moved * piece[seg], minlength=k)
 

@@ -107,7 +107,7 @@ class Terrain(ABC):
         The default is ``exact`` itself, gaps 0; a terrain whose compiled ``under_length`` takes
         approximate values of a sure sign there (:class:`.SineTerrain`) returns those, so that its
         ``terms()`` and ``total()`` agree, and the error bound of ``L_under`` adds
-        ``max(gaps) / (|g0| + |g1|)`` of each such piece."""
+        ``max(gaps) / (|g0| + |g1|)`` of each such piece (``g0, g1`` the exact values)."""
         return exact, np.zeros(exact.shape[0])
 
     def under_length(self, starts: np.ndarray, ends: np.ndarray, step: float, *,
