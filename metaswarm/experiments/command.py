@@ -57,8 +57,9 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     if args.dask is not None and not args.dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     out = args.out if args.out is not None else default_out
-    if args.overwrite and args.resume:
-        raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
+    from metaswarm.experiments.store import check_resume_or_overwrite
+
+    check_resume_or_overwrite(args.resume, args.overwrite, UsageError)
     resume_line = command_line if args.resume else command_line + " --resume"
 
     def summarize() -> InterruptSummary:

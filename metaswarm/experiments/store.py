@@ -332,14 +332,20 @@ class OutDirError(MetaswarmError):
 REPORT_FILES = ("REPORT.md", "summary.json", "summary.csv")
 
 
+def check_resume_or_overwrite(resume: bool, overwrite: bool, error: type[Exception] = OutDirError) -> None:
+    """Refuse ``--resume`` with ``--overwrite`` (``error``: the commands raise their usage error,
+    checked before any work; :func:`prepare_out` raises :class:`OutDirError` for callers of the API)."""
+    if resume and overwrite:
+        raise error("--overwrite discards the records that --resume keeps: give one of them")
+
+
 def prepare_out(out: Path, resume: bool, overwrite: bool = False) -> None:
     """Fail before any work if ``out`` cannot take the records or already holds some (without
     ``resume``); with ``overwrite``, discard an earlier experiment's records, figures and report
     instead (:func:`discard_records`). Call it with the output directory's lock held
     (:func:`metaswarm.base.io.out_dir_lock`) and once everything else has been checked: nothing
     is deleted before then."""
-    if resume and overwrite:
-        raise OutDirError("--overwrite discards the records that --resume keeps: give one of them")
+    check_resume_or_overwrite(resume, overwrite)
     prepare_out_dir(out, files=REPORT_FILES, dirs=("records", "figures"))
     for name in REPORT_FILES:
         check_no_links(out, Path(out) / name)

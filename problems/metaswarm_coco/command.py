@@ -164,7 +164,7 @@ def run_suite(suite: CocoSuite, out: Path, *, workers=None, dask=None, resume=Fa
 def _run(args: argparse.Namespace) -> int:
     from metaswarm.base.errors import UsageError
     from metaswarm.experiments.command import records_kept
-    from metaswarm.experiments.store import slug
+    from metaswarm.experiments.store import check_resume_or_overwrite, slug
     from metaswarm.tools.cliargs import InterruptSummary, on_interrupt
 
     suite = suite_from_args(args)
@@ -181,8 +181,7 @@ def _run(args: argparse.Namespace) -> int:
     for item in args.algorithm_set or ():
         parts += ["--set", item]
     parts += [f for f, on in (("--resume", args.resume), ("--no-cocopp", args.no_cocopp)) if on]
-    if args.overwrite and args.resume:
-        raise UsageError("--overwrite discards the records that --resume keeps: give one of them")
+    check_resume_or_overwrite(args.resume, args.overwrite, UsageError)
     resume_line = shlex.join(parts + ([] if args.resume else ["--resume"]))
 
     def summarize() -> InterruptSummary:
