@@ -24,9 +24,10 @@ whichever way a batch goes.
   have a faster path for that case: :class:`~.terrain.SineTerrain` does). The cost model knows
   nothing of the terrain's formula.
 - :meth:`CostModel.constrained` and :meth:`CostModel.total` run every pass above in one compiled
-  call (:mod:`.call_kernel`, the same bits) when the terrain's totals-only ``under_length`` is the
-  coarse pass of :class:`~.terrain.SineTerrain` (:meth:`~.terrain.SineTerrain.coarse_settings`);
-  the call hands back to the passes one by one every batch they treat otherwise.
+  call (:mod:`.call_kernel`, the same bits) when the terrain names the compiled pass of its
+  totals-only ``under_length`` (:meth:`~.terrain.Terrain.compiled_under_length`: the coarse pass
+  of :class:`~.terrain.SineTerrain`, the walk of :class:`~.terrain.GridTerrain`); the call hands
+  back to the passes one by one every batch they treat otherwise.
 """
 
 from __future__ import annotations
@@ -144,6 +145,8 @@ class CostModel:
         self._terrain_takes_vectors = takes_vectors(self.terrain)
         #: whether chunks are bounded by samples as well as by paths (:meth:`_chunks`)
         self._terrain_samples = bool(getattr(self.terrain, "samples_segments", True))
+        #: a terrain written before :meth:`~.terrain.Terrain.compiled_under_length` has none
+        self._terrain_names_its_pass = callable(getattr(self.terrain, "compiled_under_length", None))
         self.tolerance = scenario.terrain.clearance_tolerance
         self._masks: dict = {}
         self._call_constants: np.ndarray | None = None      # of the one compiled call (:meth:`_one_call`)
@@ -207,15 +210,18 @@ class CostModel:
         return objective, G, (F if with_total else None)
 
     def _one_call(self, W: np.ndarray, sample_step, with_total: bool):
-        """:meth:`_constrained` in one compiled call (:func:`.call_kernel.sine_constrained`) where
-        it applies: the terrain's totals are its coarse-to-fine pass (:meth:`.SineTerrain.coarse_settings`),
-        ``W`` a C-contiguous float64 batch of at least two points per path, the compiled geometry
+        """:meth:`_constrained` in one compiled call (:mod:`.call_kernel`) where it applies: the
+        terrain names the compiled pass of its totals (:meth:`~.terrain.Terrain.compiled_under_length`),
+        ``W`` is a C-contiguous float64 batch of at least two points per path, the compiled geometry
         numpy's (:func:`compiled_geometry_is_numpys`) and the step a number; else, or for a batch
         the call hands back (module docstring of :mod:`.call_kernel`), ``None``."""
-        settings = getattr(self.terrain, "coarse_settings", None)
-        settings = settings() if settings is not None else None
-        if (settings is None or W.dtype != np.float64 or not W.flags.c_contiguous or W.shape[1] < 2
+        compiled = self.terrain.compiled_under_length() if self._terrain_names_its_pass else None
+        if (compiled is None or W.dtype != np.float64 or not W.flags.c_contiguous or W.shape[1] < 2
                 or not isinstance(sample_step, (int, float)) or not compiled_geometry_is_numpys()):
+            return None
+        kind, arguments = compiled
+        entry = _kernel("call_kernel").ENTRIES.get(kind)
+        if entry is None:
             return None
         if self._call_constants is None:
             self._call_constants = np.array([
@@ -223,9 +229,8 @@ class CostModel:
                 self.diameter_sum, self.max_length, self.penalty, MAX_SAMPLES_PER_PATH, MAX_SEGMENT_SAMPLES],
                 dtype=float)
         n, p, _ = W.shape
-        ok, objective, G, F = _kernel("call_kernel").sine_constrained(
-            W, float(sample_step), *self._excluded(n, p - 1), self._zone_table, self._call_constants, *settings,
-            self.chunk_paths, self.chunk_points, with_total)
+        ok, objective, G, F = entry(W, float(sample_step), *self._excluded(n, p - 1), self._zone_table,
+                                    self._call_constants, self.chunk_paths, self.chunk_points, with_total, *arguments)
         if not ok:
             return None
         return objective, G, (F if with_total else None)

@@ -22,8 +22,8 @@ def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
     """The compiled walk with the block levels ``levels`` (any, coarsest first)."""
     H = grid.heights
     nearest = grid.interpolation == "nearest"
-    return under_lengths(H, nearest, grid.max_height, *grid.origin, *grid.cell_size,
-                         np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), z_shift,
+    return under_lengths(np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), z_shift,
+                         H, nearest, grid.max_height, *grid.origin, *grid.cell_size,
                          *walk_bounds(block_bounds(grid.heights, levels)))
 
 

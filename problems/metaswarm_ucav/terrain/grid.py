@@ -25,7 +25,7 @@ import numpy as np
 from metaswarm.base.errors import ConfigError
 
 from .grid_kernel import Interpolation, block_bounds, cell_coefficients, grid_height, segment_under_length, walk_bounds
-from .interface import Terrain
+from .interface import Terrain, runs_own
 
 
 class ElevationGrid:
@@ -61,8 +61,9 @@ class ElevationGrid:
         self.max_height = float(H.max())
         self._blocks = block_bounds(H)
         self._coefficients: np.ndarray | None = None            # of the vectorised formulation, when first asked
-        self._walk_arguments = (H, interpolation == "nearest", self.max_height, *self.origin, *self.cell_size)
-        self._walk_levels = walk_bounds(self._blocks)
+        #: the arguments of :func:`.grid_walk.under_lengths` after the segments and the altitude shift
+        self.walk_arguments = (H, interpolation == "nearest", self.max_height, *self.origin, *self.cell_size,
+                               *walk_bounds(self._blocks))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -91,7 +92,7 @@ class ElevationGrid:
         B = np.ascontiguousarray(B, dtype=float)
         if A.ndim != 2 or A.shape[1:] != (3,) or B.shape != A.shape:
             raise ValueError(f"terrain grid: segment ends must be two (k, 3) arrays, got {A.shape} and {B.shape}")
-        return _grid_walk().under_lengths(*self._walk_arguments, A, B, float(z_shift), *self._walk_levels)
+        return _grid_walk().under_lengths(A, B, float(z_shift), *self.walk_arguments)
 
     def reference_under_length(self, A: np.ndarray, B: np.ndarray, z_shift: float = 0.0) -> np.ndarray:
         """:meth:`under_length` by the vectorised numpy formulation,
@@ -193,6 +194,17 @@ class GridTerrain(Terrain):
                      tolerance: float = 1e-9, with_error: bool = True, vectors=None):
         under = self.grid.under_length(starts, ends, tolerance)
         return under, (np.zeros(under.shape[0]) if with_error else None)
+
+
+    def compiled_under_length(self) -> tuple[str, tuple] | None:
+        """``("walk", arguments)``: the compiled walk (:func:`.grid_walk.under_lengths`) and its
+        arguments besides the segments and the altitude shift, when :meth:`under_length` is this
+        class's and the grid's lengths those of :meth:`ElevationGrid.under_length` (neither
+        overridden nor replaced: :func:`.interface.runs_own`), else ``None``
+        (:meth:`.Terrain.compiled_under_length`)."""
+        if not (runs_own(self, "under_length", GridTerrain) and runs_own(self.grid, "under_length", ElevationGrid)):
+            return None
+        return "walk", self.grid.walk_arguments
 
 
 _walk: list = []

@@ -294,8 +294,7 @@ def _with_room(buffers):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def under_lengths(H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, A, B, z_shift,
-                  block_sizes, bounds):
+def under_lengths(A, B, z_shift, H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, block_sizes, bounds):
     """Exact length of each segment ``A[k] → B[k]`` (``(k, 3)``, map coordinates, altitudes raised
     by ``z_shift`` when it is not 0) strictly below the grid terrain ``H``: NaN for a segment with a
     non-finite coordinate. ``top_height``: the highest node; ``bounds[L][J, I] = (lowest, highest)``

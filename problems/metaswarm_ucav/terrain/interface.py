@@ -31,6 +31,12 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     return axis
 
 
+def runs_own(obj, name: str, cls: type) -> bool:
+    """Whether ``obj.name`` is the method ``cls`` defines: not overridden by a subclass and not
+    replaced on the instance (a compiled pass may then stand in for it)."""
+    return getattr(getattr(obj, name, None), "__func__", None) is getattr(cls, name)
+
+
 class Terrain(ABC):
     """A terrain ``z = height(x, y)`` as the cost model sees it.
 
@@ -109,6 +115,15 @@ class Terrain(ABC):
         ``terms()`` and ``total()`` agree, and the error bound of ``L_under`` adds
         ``max(gaps) / (|g0| + |g1|)`` of each such piece (``g0, g1`` the exact values)."""
         return exact, np.zeros(exact.shape[0])
+
+    def compiled_under_length(self) -> tuple[str, tuple] | None:
+        """The compiled pass that computes the totals-only :meth:`under_length` (``with_error``
+        false) of this terrain, for the cost model's one compiled call of an evaluation
+        (:mod:`metaswarm_ucav.call_kernel`): ``(kind, arguments)``, ``kind`` one of
+        :data:`metaswarm_ucav.call_kernel.ENTRIES` and ``arguments`` what that pass takes besides
+        the segments; ``None`` (the default, and a subclass that overrides ``under_length``) or
+        another kind: the cost model calls :meth:`under_length` itself."""
+        return None
 
     def under_length(self, starts: np.ndarray, ends: np.ndarray, step: float, *,
                      exclude_start: np.ndarray | None = None, exclude_end: np.ndarray | None = None,

@@ -30,7 +30,7 @@ import numpy as np
 from metaswarm.base.errors import ConfigError
 
 from .certified import MAX_SEGMENT_SAMPLES, checked_step, unsampled_message
-from .interface import Terrain
+from .interface import Terrain, runs_own
 
 _F32 = np.float32
 _EPS32 = float(np.finfo(np.float32).eps)  # 2**-23
@@ -182,7 +182,7 @@ class SineTerrain(Terrain):
                 COARSE_STRIDE, COARSE_BLOCK), None
         steps, counts, pieces = _compiled("sine_kernel").segment_pieces(*vectors, step)
         blocks = sample_blocks(counts)
-        if len(blocks) == 1 and type(self).sample_clearance is SineTerrain.sample_clearance:
+        if len(blocks) == 1 and runs_own(self, "sample_clearance", SineTerrain):
             # one block: the plain pass, without slicing every argument
             fast, error = self._blocks_clearance(starts, steps, counts, blocks)
             return self._plain(starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance), None
@@ -202,23 +202,22 @@ class SineTerrain(Terrain):
             points[:, 0].copy(), points[:, 1].copy(), points[:, 2].copy(), np.ascontiguousarray(exact, dtype=float),
             np.ascontiguousarray(excluded, dtype=bool), self.a, self.b, float(tolerance))
 
-    def coarse_settings(self) -> tuple[float, float, float, int, int] | None:
-        """``(curvature_bound, a, b, COARSE_STRIDE, COARSE_BLOCK)``, the arguments of the
-        coarse-to-fine pass (:func:`.sine_coarse.under_lengths`) besides the segments, when the
-        totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, and ``under_length``
-        not overridden), else ``None``: the cost model then may run the pass inside its one
-        compiled call (:mod:`metaswarm_ucav.call_kernel`)."""
-        if type(self).under_length is not SineTerrain.under_length or not self._coarse_applies():
+    def compiled_under_length(self) -> tuple[str, tuple] | None:
+        """``("coarse", (curvature_bound, a, b, COARSE_STRIDE, COARSE_BLOCK))``, the arguments of
+        the coarse-to-fine pass (:func:`.sine_coarse.under_lengths`) besides the segments, when
+        the totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, and
+        ``under_length`` not overridden), else ``None`` (:meth:`.Terrain.compiled_under_length`)."""
+        if not (runs_own(self, "under_length", SineTerrain) and self._coarse_applies()):
             return None
-        return float(self.curvature_bound), self.a, self.b, COARSE_STRIDE, COARSE_BLOCK
+        return "coarse", (float(self.curvature_bound), self.a, self.b, COARSE_STRIDE, COARSE_BLOCK)
 
     def _coarse_applies(self) -> bool:
         """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
         with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds
         (which the coarse pass assumes)."""
         return (COARSE_STRIDE > 1
-                and type(self).sample_clearance is SineTerrain.sample_clearance
-                and type(self).segment_curvature_bounds is SineTerrain.segment_curvature_bounds)
+                and runs_own(self, "sample_clearance", SineTerrain)
+                and runs_own(self, "segment_curvature_bounds", SineTerrain))
 
     def _plain(self, starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance):
         """The plain pass over every piece (:func:`.sine_kernel.under_lengths`) from the clearances
