@@ -44,6 +44,22 @@ def connections_possible(d_in: np.ndarray, L_in: np.ndarray, d_out: np.ndarray, 
     return (m > 0) & (0.5 * m * sin_half >= min_radius * cos_half)
 
 
+def vector_lengths(d: np.ndarray) -> np.ndarray:
+    """Euclidean lengths of the vectors ``d (..., 3)``: ``np.linalg.norm`` where no square can
+    underflow or overflow, and scaled by the largest component where one could (a component below
+    ``1e-150`` or above ``1e150`` in size): ``np.linalg.norm`` gives ``2.2e-162`` for
+    ``(0, 0, 1.98e-162)``, and the unit vector ``d / L`` of length 0.89 would turn a straight
+    connection into an arc of NaN points."""
+    d = np.asarray(d, dtype=float)
+    L = np.linalg.norm(d, axis=-1)
+    scale = np.max(np.abs(d), axis=-1)
+    extreme = (scale > 0) & ((scale < 1e-150) | (scale > 1e150)) & np.isfinite(scale)
+    if extreme.any():
+        q = d[extreme] / scale[extreme][..., None]
+        L[extreme] = scale[extreme] * np.sqrt(np.einsum("...c,...c->...", q, q))
+    return L
+
+
 def fillet_radii(waypoints: np.ndarray) -> np.ndarray:
     """``R_i`` of Eq. (32) at every interior waypoint of one polyline ``(p, 3)``: shape ``(p − 2,)``.
 
@@ -51,7 +67,7 @@ def fillet_radii(waypoints: np.ndarray) -> np.ndarray:
     """
     W = np.asarray(waypoints, dtype=float)
     d = np.diff(W, axis=0)
-    L = np.linalg.norm(d, axis=1)
+    L = vector_lengths(d)
     out = np.zeros(max(W.shape[0] - 2, 0))
     for i in range(out.size):
         out[i] = _fillet_geometry(W[i + 1], d[i], L[i], d[i + 1], L[i + 1])[0]
@@ -134,7 +150,7 @@ def smooth_path(waypoints, *, min_turn_radius: float = 0.0, speed: float = 1.0, 
     sampled about every ``spacing`` map units. ``min_turn_radius`` only sets ``Fillet.possible``."""
     W = np.asarray(waypoints, dtype=float)
     d = np.diff(W, axis=0)
-    L = np.linalg.norm(d, axis=1)
+    L = vector_lengths(d)
     cum = np.concatenate([[0.0], np.cumsum(L)])
     fillets = []
     for i in range(1, W.shape[0] - 1):

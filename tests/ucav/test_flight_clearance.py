@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from metaswarm import ConfigError
@@ -29,6 +29,7 @@ def _dense_arcs(W, spacing=0.01):
 
 @settings(max_examples=60, deadline=None)
 @given(polyline)
+@example(np.array([(0.0, 0.0, 0.0), (0.0, 0.0, 1.975267379678768e-162), (0.0, 0.0, 1.0)]))   # a tiny first segment
 def test_fillet_chords_lie_on_the_smoothed_path_and_the_sagitta_bounds_the_arc(W):
     P, sag = fillet_chords(W[None], chords=6)
     sm = smooth_path(W, spacing=0.002)

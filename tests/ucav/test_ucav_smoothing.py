@@ -8,7 +8,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from metaswarm_ucav.reference import _connection_possible
-from metaswarm_ucav.smoothing import connections_possible, fillet_radii, smooth_path
+from metaswarm_ucav.smoothing import connections_possible, fillet_radii, smooth_path, vector_lengths
 
 CORNER = np.array([[0.0, 0, 0], [10, 0, 0], [10, 10, 0]])
 
@@ -105,3 +105,13 @@ def test_smoothed_path_is_tangent_continuous_and_keeps_the_cost_clock(seed, k):
     radii = [f.radius for f in sm.fillets if f.center is not None]
     if radii and min(radii) > 0.5:
         assert turn.max() < 0.2               # no corner left: small steps around every arc
+
+
+def test_a_straight_path_with_a_segment_whose_square_underflows_has_no_arc():
+    """``(0, 0, 2e-162)`` squared underflows: its length, and the unit vector from it, are taken
+    scaled (:func:`vector_lengths`), so the connection is straight on, with no arc and no NaN."""
+    W = np.array([(0.0, 0.0, 0.0), (0.0, 0.0, 1.975267379678768e-162), (0.0, 0.0, 1.0)])
+    assert vector_lengths(np.diff(W, axis=0))[0] == 1.975267379678768e-162
+    sm = smooth_path(W, spacing=0.5)
+    assert np.isfinite(sm.points).all() and sm.fillets[0].center is None
+    assert np.allclose(sm.points[:, :2], 0.0) and sm.length == pytest.approx(1.0)

@@ -34,6 +34,8 @@ import numpy as np
 
 from metaswarm.base.errors import ConfigError
 
+from ..smoothing import vector_lengths
+
 #: Chords per fillet arc in the planner's check of the smoothed path.
 CHORDS_PER_ARC = 8
 
@@ -73,8 +75,8 @@ def fillet_chords(W: np.ndarray, chords: int = CHORDS_PER_ARC) -> tuple[np.ndarr
         return W.copy(), np.zeros((n, max(p - 1, 0)))
     d_in = W[:, 1:-1] - W[:, :-2]
     d_out = W[:, 2:] - W[:, 1:-1]
-    L_in = np.linalg.norm(d_in, axis=2)
-    L_out = np.linalg.norm(d_out, axis=2)
+    L_in = vector_lengths(d_in)
+    L_out = vector_lengths(d_out)
     ok = (L_in > 0) & (L_out > 0)
     with np.errstate(invalid="ignore", divide="ignore"):
         q_in = np.where(ok[..., None], d_in / L_in[..., None], 0.0)
