@@ -219,3 +219,17 @@ def test_a_grid_terrain_whose_lengths_are_its_own_keeps_the_python_path(make):
     assert model._one_call(W, 0.5, True) is None
     assert np.array_equal(model.total(W, 0.5), CostModel(SPSO).total(W, 0.5))
     assert GridTerrain(grid).compiled_under_length()[0] == "walk"
+
+
+def test_lengths_replaced_on_the_class_keep_the_python_path(monkeypatch):
+    grid = SPSO.terrain_model.grid
+    monkeypatch.setattr(ElevationGrid, "under_length", ElevationGrid.reference_under_length)
+    assert GridTerrain(grid).compiled_under_length() is None
+    own = SineTerrain.under_length
+    monkeypatch.setattr(SineTerrain, "under_length", lambda self, *args, **kwargs: own(self, *args, **kwargs))
+    assert SineTerrain().compiled_under_length() is None
+    model = CostModel(CASE1)
+    W = random_paths(13, 20, 6)
+    assert model._one_call(W, 0.5, True) is None
+    monkeypatch.undo()
+    assert model._one_call(W, 0.5, True) is not None

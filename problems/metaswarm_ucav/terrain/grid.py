@@ -195,17 +195,20 @@ class GridTerrain(Terrain):
         under = self.grid.under_length(starts, ends, tolerance)
         return under, (np.zeros(under.shape[0]) if with_error else None)
 
-
     def compiled_under_length(self) -> tuple[str, tuple] | None:
         """``("walk", arguments)``: the compiled walk (:func:`.grid_walk.under_lengths`) and its
         arguments besides the segments and the altitude shift, when :meth:`under_length` is this
         class's and the grid's lengths those of :meth:`ElevationGrid.under_length` (neither
         overridden nor replaced: :func:`.interface.runs_own`), else ``None``
         (:meth:`.Terrain.compiled_under_length`)."""
-        if not (runs_own(self, "under_length", GridTerrain) and runs_own(self.grid, "under_length", ElevationGrid)):
+        if not (runs_own(self, "under_length", _OWN_LENGTHS) and runs_own(self.grid, "under_length", _WALKED_LENGTHS)):
             return None
         return "walk", self.grid.walk_arguments
 
+
+#: the methods the one compiled call stands in for (:func:`.interface.runs_own`)
+_OWN_LENGTHS = GridTerrain.__dict__["under_length"]
+_WALKED_LENGTHS = ElevationGrid.__dict__["under_length"]
 
 _walk: list = []
 

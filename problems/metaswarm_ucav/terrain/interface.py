@@ -31,10 +31,11 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     return axis
 
 
-def runs_own(obj, name: str, cls: type) -> bool:
-    """Whether ``obj.name`` is the method ``cls`` defines: not overridden by a subclass and not
-    replaced on the instance (a compiled pass may then stand in for it)."""
-    return getattr(getattr(obj, name, None), "__func__", None) is getattr(cls, name)
+def runs_own(obj, name: str, function) -> bool:
+    """Whether ``obj.name`` is the method ``function``, as its class defined it: not overridden by
+    a subclass, not replaced on the instance or on the class (a compiled pass may then stand in
+    for it). ``function`` is the class's own function, taken when the class was defined."""
+    return getattr(getattr(obj, name, None), "__func__", None) is function
 
 
 class Terrain(ABC):
