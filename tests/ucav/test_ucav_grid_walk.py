@@ -14,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
-from metaswarm_ucav.terrain.grid_kernel import segment_under_length, walk_bounds
-from metaswarm_ucav.terrain.grid_walk import _negative_measure, _share_below, _surely_not_negative, under_lengths
+from metaswarm_ucav.terrain.grid_kernel import _coarse, segment_under_length, walk_bounds
+from metaswarm_ucav.terrain.grid_walk import (_clear_of_blocks, _negative_measure, _share_below, _surely_not_negative,
+                                             under_lengths)
 
 
 def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
@@ -283,3 +284,35 @@ def test_cell_pieces_certified_clear_have_no_share_below(seed):
     exact = _negative_measure(c2, c1, c0)
     assert not _surely_not_negative(c2, c1, c0) or exact == 0.0
     assert _share_below(c2, c1, c0) == exact
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), lift=st.sampled_from([0.0, 1e-12, 1e-6, 1.0]), reach=st.sampled_from([20.0, 200.0]))
+def test_a_segment_the_box_test_passes_over_is_clear_at_every_piece(spso_grid, seed, lift, reach):
+    """:func:`_clear_of_blocks` passes over a segment only if the coarsest level would find every
+    piece of it clear (the vectorised level, :func:`.grid_kernel._coarse`: nothing under, nothing
+    handed on); ends at the highest node of the box, raised by ``lift`` or by up to 2 m."""
+    rng = np.random.default_rng(seed)
+    b, top, _ = spso_grid._blocks[0]
+    bound = walk_bounds(spso_grid._blocks)[1][0]
+    (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
+    n = 300
+    A = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), np.zeros(n)])
+    B = A + np.column_stack([rng.normal(0.0, reach, (n, 2)), np.zeros(n)])
+    (ox, oy), (cx, cy) = spso_grid.origin, spso_grid.cell_size
+    u0, v0, u1, v1 = (A[:, 0] - ox) / cx, (A[:, 1] - oy) / cy, (B[:, 0] - ox) / cx, (B[:, 1] - oy) / cy
+    rows, cols = top.shape
+    for k in range(n):
+        i0, i1 = (np.clip(np.floor(np.array(sorted([u0[k], u1[k]])) / b), 0, cols - 1)).astype(int)
+        j0, j1 = (np.clip(np.floor(np.array(sorted([v0[k], v1[k]])) / b), 0, rows - 1)).astype(int)
+        highest = top[j0:j1 + 1, i0:i1 + 1].max()
+        A[k, 2], B[k, 2] = highest + lift + rng.choice([0.0, 2.0]) * rng.random(2)
+    passed = np.array([_clear_of_blocks(bound, u0[k] / b, v0[k] / b, u1[k] / b, v1[k] / b, A[k, 2], B[k, 2])
+                       for k in range(n)])
+    assert passed.any() and (lift > 0 or not passed.all())
+    k = np.flatnonzero(passed)
+    out = np.zeros(k.size)
+    handed = _coarse(spso_grid._blocks[0], np.arange(k.size), u0[k], v0[k], A[k, 2], u1[k], v1[k], B[k, 2],
+                     np.ones(k.size), out)
+    assert handed[0].size == 0 and not out.any()
+    np.testing.assert_array_equal(spso_grid.under_length(A, B), spso_grid.reference_under_length(A, B))

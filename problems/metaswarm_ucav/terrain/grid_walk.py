@@ -10,7 +10,9 @@ walks each segment in turn through the levels, deciding each piece as the merge 
 yields it and keeping only the sub-segments one level hands to the next, so that one call does
 the whole batch with no temporaries of the batch's size. Where the clearance quadratic of a cell
 piece is certified non-negative with a margin (:func:`_surely_not_negative`), its roots are not
-solved: its share below is 0.0 either way.
+solved: its share below is 0.0 either way. A segment at or above the highest node of every
+coarsest block of its bounding box is not walked at all (:func:`_clear_of_blocks`): every piece
+of it would be clear.
 
 Two details of the vectorised formulation are reproduced on purpose, since they decide the last
 bits: the crossings of the ``u`` lines and of the ``v`` lines of a (sub-)segment are merged on
@@ -33,6 +35,9 @@ from numba import njit
 #: Fields of a sub-segment handed from one level to the next: grid coordinates of both ends and
 #: the length it stands for.
 _U0, _V0, _Z0, _U1, _V1, _Z1, _LENGTH = range(7)
+
+#: The largest bounding box, in blocks of the coarsest level, that :func:`_clear_of_blocks` tests.
+CLEAR_BOX_BLOCKS = 64
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -230,7 +235,9 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
 def _coarse_levels(buffers, block_sizes, bounds, ranks, sums):
     """The block levels (:func:`.grid_kernel._coarse`, coarsest first) on the segment in
     ``buffers[0, 0]``: each level's length under all along goes to ``sums[level]``, the pieces it
-    cannot decide become the next level's inputs. Returns ``(count, list)``: the sub-segments left
+    cannot decide become the next level's inputs. A piece's verdict takes no branch: its length is
+    added as 0.0 unless it is under all along, and it is written to the next list in any case,
+    which keeps it only if it is handed on. Returns ``(count, list)``: the sub-segments left
     for the cells are ``buffers[list, :count]``; ``count`` is -1 when a list would outgrow
     ``buffers`` (nothing is then complete: the caller grows ``buffers`` and walks the segment again
     from the same ``ranks``)."""
@@ -268,21 +275,44 @@ def _coarse_levels(buffers, block_sizes, bounds, ranks, sums):
                 mv = int(min(max(cv0 + mid * (cv1 - cv0), 0.0), rows - 1e-9))
                 za = z0 + sa * dz
                 zb = z0 + sb * dz
-                if max(za, zb) < bound[mv, mu, 0]:
-                    under += width * sub_length
-                elif min(za, zb) < bound[mv, mu, 1]:
-                    buffers[handed_on, handed, _U0] = u0 + sa * du
-                    buffers[handed_on, handed, _V0] = v0 + sa * dv
-                    buffers[handed_on, handed, _Z0] = z0 + sa * dz
-                    buffers[handed_on, handed, _U1] = u0 + sb * du
-                    buffers[handed_on, handed, _V1] = v0 + sb * dv
-                    buffers[handed_on, handed, _Z1] = z0 + sb * dz
-                    buffers[handed_on, handed, _LENGTH] = sub_length * (sb - sa)
-                    handed += 1
+                below = max(za, zb) < bound[mv, mu, 0]
+                under += width * sub_length if below else 0.0        # + 0.0 leaves a sum >= 0 as it is
+                buffers[handed_on, handed, _U0] = u0 + sa * du       # kept only if the piece is handed on
+                buffers[handed_on, handed, _V0] = v0 + sa * dv
+                buffers[handed_on, handed, _Z0] = za
+                buffers[handed_on, handed, _U1] = u0 + sb * du
+                buffers[handed_on, handed, _V1] = v0 + sb * dv
+                buffers[handed_on, handed, _Z1] = zb
+                buffers[handed_on, handed, _LENGTH] = sub_length * (sb - sa)
+                handed += 1 if (min(za, zb) < bound[mv, mu, 1] and not below) else 0
         sums[level] = under
         inputs = handed_on
         count = handed
     return count, inputs
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _clear_of_blocks(bound, u0, v0, u1, v1, z0, z1):
+    """Whether the segment ``(u0, v0, z0) → (u1, v1, z1)`` (``u, v`` in blocks of ``bound``'s
+    level) is at or above the highest node of every block of its bounding box, widened by
+    ``10⁻⁹`` blocks, with a margin of ``10⁻¹⁴ (|z0| + |z1|)`` below its lower end: then every piece
+    the level cuts it into is clear (its block indices, from rounded midpoints, stay in the box,
+    and its altitudes, rounded, above that margin) and it adds nothing to any level. False as
+    well for a box of more than :data:`CLEAR_BOX_BLOCKS` blocks (the test would cost more than it
+    saves)."""
+    rows, cols, _ = bound.shape
+    i0 = int(min(max(min(u0, u1) - 1e-9, 0.0), cols - 1e-9))
+    i1 = int(min(max(max(u0, u1) + 1e-9, 0.0), cols - 1e-9))
+    j0 = int(min(max(min(v0, v1) - 1e-9, 0.0), rows - 1e-9))
+    j1 = int(min(max(max(v0, v1) + 1e-9, 0.0), rows - 1e-9))
+    if (i1 - i0 + 1) * (j1 - j0 + 1) > CLEAR_BOX_BLOCKS:
+        return False
+    z = min(z0, z1) - 1e-14 * (abs(z0) + abs(z1))
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            if not z >= bound[j, i, 1]:
+                return False
+    return True
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -336,6 +366,11 @@ def under_lengths(A, B, z_shift, H, nearest, top_height, origin_x, origin_y, cel
             length = scale * math.sqrt(qx * qx + qy * qy + qz * qz)
         u0, v0 = (ax - origin_x) / cell_x, (ay - origin_y) / cell_y
         u1, v1 = (bx - origin_x) / cell_x, (by - origin_y) / cell_y
+        if levels:
+            b = block_sizes[0]
+            if _clear_of_blocks(bounds[0], u0 / b, v0 / b, u1 / b, v1 / b, az, bz):
+                ranks[0] += 1                                # an input of the coarsest level, all clear
+                continue
         for level in range(levels + 1):
             first_ranks[level] = ranks[level]
         while True:
