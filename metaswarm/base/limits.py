@@ -10,8 +10,9 @@ variable                       what it limits                               defa
 =============================  ===========================================  ==========================
 ``METASWARM_MAX_INPUT_MB``     size of a file a command reads (run file,    64
                                experiment spec, scenario, path, record)
-``METASWARM_MAX_MEMORY_MB``    estimated memory of one run (swarm state)    half the physical memory
-                               or one problem (e.g. a terrain grid)         (4096 where unknown)
+``METASWARM_MAX_MEMORY_MB``    estimated memory of one run (swarm state),   half the physical memory
+                               one problem (e.g. a terrain grid) or the     (4096 where unknown)
+                               worker processes a command starts
 ``METASWARM_MAX_RUNS``         runs one experiment plans                    1,000,000
 =============================  ===========================================  ==========================
 

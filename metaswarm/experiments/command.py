@@ -46,14 +46,14 @@ def execute(spec_path: Path, args: argparse.Namespace, *, quick: bool, default_o
     """Load, validate, run (what is missing), and report. Shared by both commands."""
     from metaswarm.experiments import run_and_report
     from metaswarm.experiments.spec import load_experiment
-    from metaswarm.tools.sizing import count_work, experiment_work
+    from metaswarm.tools.sizing import experiment_work, worker_work
 
     experiment = load_experiment(spec_path, allowed_modules=allowed_modules_of(args))
     from metaswarm.registry import get_registry
 
     experiment_work(experiment, quick=quick, runs=args.runs, registry=get_registry())  # sized before any run is planned
     if args.workers is not None:
-        count_work(args.workers, "--workers", "the experiment")
+        worker_work(args.workers, "--workers", "the experiment")
     if args.dask is not None and not args.dask.strip():
         raise ConfigError("--dask: give a scheduler address (tcp://host:8786) or 'local'")
     out = args.out if args.out is not None else default_out

@@ -11,12 +11,13 @@ it; a value that is no size at all (zero, negative, NaN, inf) is a
 command                    call before any work
 =========================  =====================================================================
 every command              :func:`metaswarm.base.limits.check_environment`
-``run``                    :func:`run_work` (with ``--eval-workers``: ``workers``; with the
-                           termination: the convergence history, :func:`history_work`)
+``run``                    :func:`run_work` (with ``--eval-workers``: ``workers``, by
+                           :func:`worker_work`; with the termination: the convergence
+                           history, :func:`history_work`)
 ``experiment``,            :func:`experiment_work` (after loading the file, with ``--runs`` and
-``reproduce``              ``--quick``)
+``reproduce``              ``--quick``), :func:`worker_work` for ``--workers``
 ``coco``                   :func:`index_ranges` for ``--dims``/``--functions``/``--instances``,
-                           then :func:`coco_work`
+                           then :func:`coco_work`, :func:`worker_work` for ``--workers``
 ``fly``                    :func:`interval_work` for ``--replan-every`` (and ``check_every``,
                            ``measure_step``, ``separation_step``) against the flight's horizon,
                            :func:`count_work` for ``--frames`` and ``--uavs``,
@@ -53,6 +54,21 @@ def count_work(count: Any, option: str, what: str = "the command") -> int:
     if count > cap:
         raise LimitError(f"{option} {count:,}: {what} would do {count:,} units of work, over the limit of {cap:,}; "
                          f"lower it, or set METASWARM_MAX_RUNS to allow more")
+    return count
+
+
+#: Memory of one worker process a command starts, counted low: the interpreter with numpy,
+#: numba and a problem's compiled passes (a worker of a UCAV experiment reaches some 170 MB).
+WORKER_PROCESS_BYTES = 128 * 2**20
+
+
+def worker_work(workers: Any, option: str, what: str = "the command") -> int:
+    """A count of worker processes (``--workers``, ``--eval-workers``): a count of work
+    (:func:`count_work`) whose processes, at :data:`WORKER_PROCESS_BYTES` each, fit in
+    ``METASWARM_MAX_MEMORY_MB`` (``--workers 100000`` would start as many processes as it has
+    runs to do)."""
+    count = count_work(workers, option, what)
+    check_memory(count * WORKER_PROCESS_BYTES, f"{option} {count:,}: {what} on {count:,} worker processes")
     return count
 
 
@@ -146,7 +162,7 @@ def run_work(optimizer, problem, workers: int | None = None, termination=None) -
     check_run_memory(optimizer, problem)
     run_length_work(optimizer, termination)
     if workers is not None:
-        count_work(workers, "--eval-workers", "the run")
+        worker_work(workers, "--eval-workers", "the run")
 
 
 def interval_work(interval: Any, option: str, *, span: float, what: str = "the command") -> int:

@@ -169,9 +169,9 @@ def _run(args: argparse.Namespace) -> int:
 
     suite = suite_from_args(args)
     if args.workers is not None:
-        from metaswarm.tools.sizing import count_work
+        from metaswarm.tools.sizing import worker_work
 
-        count_work(args.workers, "--workers", "the coco suite")
+        worker_work(args.workers, "--workers", "the coco suite")
     out = args.out if args.out is not None else Path("results") / ("coco-" + "-".join(slug(l) for l in suite.labels))
     parts = ["metaswarm", "coco", *args.algorithms]
     for flag in ("suite", "dims", "functions", "instances", "budget_multiplier", "seed", "out", "workers", "dask"):

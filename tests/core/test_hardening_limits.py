@@ -7,7 +7,8 @@ import pytest
 
 from metaswarm.base.errors import ConfigError, LimitError
 from metaswarm.base.limits import check_environment
-from metaswarm.tools.sizing import coco_work, count_work, experiment_work, index_ranges, interval_work, sample_work
+from metaswarm.tools.sizing import (WORKER_PROCESS_BYTES, coco_work, count_work, experiment_work, index_ranges,
+                                   interval_work, sample_work, worker_work)
 
 
 def test_a_huge_range_is_refused_before_it_is_expanded():
@@ -96,3 +97,33 @@ def test_a_run_history_is_sized_from_its_budget(monkeypatch):
         history_work(20_000, 10**9, population_size=10)
     with pytest.raises(LimitError, match=r"--budget 100,000: the convergence history of a plan \(100,000 iterations\)"):
         history_work(None, 100_000, options=("", "--budget"), what="a plan")  # population unknown: one point per FE
+
+
+def test_worker_processes_are_sized_by_their_memory(monkeypatch):
+    monkeypatch.setenv("METASWARM_MAX_MEMORY_MB", "1024")
+    fits = 1024 * 2**20 // WORKER_PROCESS_BYTES
+    assert worker_work(fits, "--workers") == fits
+    with pytest.raises(LimitError, match=rf"--workers {fits + 1}: the experiment on {fits + 1} worker processes needs "
+                                         r"about .* over the limit of 1 GB; .*METASWARM_MAX_MEMORY_MB"):
+        worker_work(fits + 1, "--workers", "the experiment")
+    with pytest.raises(ConfigError, match="--workers 0 is invalid"):
+        worker_work(0, "--workers")
+
+
+@pytest.mark.parametrize("command", [["experiment", "{spec}"], ["reproduce"], ["coco", "pso"],
+                                     ["run", "--problem", "sphere", "--algorithm", "pso"]])
+def test_a_command_refuses_more_workers_than_memory_holds_before_any_work(command, tmp_path, capsys):
+    from metaswarm.cli import main
+
+    spec = tmp_path / "e.toml"
+    spec.write_text('name = "e"\nruns = 2\n[termination]\nevaluations = 60\n[[problems]]\nname = "sphere"\n'
+                    '[[algorithms]]\nname = "pso"\n')
+    option = "--eval-workers" if command[0] == "run" else "--workers"
+    out = tmp_path / "out"
+    args = [a.format(spec=spec) for a in command] + [option, "100000"]
+    if command[0] != "run":
+        args += ["--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert f"{option} 100,000:" in err and "worker processes" in err and err.count("\n") == 1
+    assert not out.exists()
