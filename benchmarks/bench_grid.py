@@ -1,7 +1,8 @@
 """The UCAV cost on a gridded terrain against the cost on Eq. (1), at the same population.
 
-    python benchmarks/bench_grid.py            # 7 rounds
-    python benchmarks/bench_grid.py --quick    # 3 rounds
+    python benchmarks/bench_grid.py              # 7 rounds
+    python benchmarks/bench_grid.py --rounds 21  # steadier medians
+    python benchmarks/bench_grid.py --quick      # 3 rounds
 
 Three costs, populations of 150 paths each:
 
@@ -96,10 +97,13 @@ def measure(size: int, rounds: int) -> list[dict]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--size", type=int, default=150)
+    ap.add_argument("--quick", action="store_true", help="3 rounds")
+    ap.add_argument("--rounds", type=int, default=7, metavar="N", help="interleaved rounds (default 7)")
+    ap.add_argument("--size", type=int, default=150, metavar="N", help="paths per population (default 150)")
     args = ap.parse_args(argv)
-    rounds = 3 if args.quick else 7
+    if args.rounds < 1 or args.size < 1:
+        ap.error("--rounds and --size must be at least 1")
+    rounds = 3 if args.quick else args.rounds
     rows = measure(args.size, rounds)
     print(f"population {args.size}, {rounds} rounds, median CPU time per evaluate call")
     print(f"{'population':<11} {'Eq. 1 (ms)':>11} {'grid (ms)':>10} {'grid paths/s':>13} {'grid / Eq. 1':>13} "

@@ -33,3 +33,5 @@ def test_the_table_has_a_row_per_population(capsys, monkeypatch):
     assert bench.main(["--quick", "--size", "3"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("population 3, 3 rounds") and [l.split()[0] for l in lines[2:]] == ["random", "converged"]
+    assert bench.main(["--rounds", "2", "--size", "3"]) == 0
+    assert capsys.readouterr().out.startswith("population 3, 2 rounds")
