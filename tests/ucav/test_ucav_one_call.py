@@ -74,11 +74,11 @@ def test_a_scenario_without_zones_gets_no_danger_term():
     assert_same(got, python_path(model, W, 0.5, True))
 
 
-def test_batches_the_python_path_treats_otherwise_are_handed_back():
-    model = CostModel(CASE1)
-    W = random_paths(9, 5, 4)
+def assert_hands_back_what_every_terrain_does(model, W, bad_value):
+    """A row with a coordinate ``bad_value`` (its costs NaN, the others' finite), a step that is
+    not a positive number (the Python path's error), another dtype or layout (the same costs)."""
     bad = W.copy()
-    bad[2, 3, 0] = np.nan
+    bad[2, 3, 0] = bad_value
     assert model._one_call(bad, 0.5, True) is None
     total = model.total(bad, 0.5)
     assert np.isnan(total[2]) and np.isfinite(np.delete(total, 2)).all()
@@ -86,13 +86,19 @@ def test_batches_the_python_path_treats_otherwise_are_handed_back():
         assert model._one_call(W, step, True) is None
         with pytest.raises(ConfigError, match="step"):
             model.total(W, step)
+    assert model._one_call(W.astype(np.float32), 0.5, True) is None
+    assert model._one_call(np.asfortranarray(W), 0.5, True) is None
+    assert np.array_equal(model.total(np.asfortranarray(W), 0.5), model.total(W, 0.5))
+
+
+def test_batches_the_python_path_treats_otherwise_are_handed_back():
+    model = CostModel(CASE1)
+    W = random_paths(9, 5, 4)
+    assert_hands_back_what_every_terrain_does(model, W, np.nan)
     assert model._one_call(W, 1e-9, True) is None                       # more samples than a path may have
     with pytest.raises(ConfigError, match="samples"):
         model.total(W, 1e-9)
     assert model._one_call(W, "0.5", True) is None                      # not a number: the checks of the Python path
-    assert model._one_call(W.astype(np.float32), 0.5, True) is None
-    assert model._one_call(np.asfortranarray(W), 0.5, True) is None
-    assert np.array_equal(model.total(np.asfortranarray(W), 0.5), model.total(W, 0.5))
 
 
 class _OwnSampling(SineTerrain):
@@ -175,22 +181,11 @@ def test_the_one_call_on_a_grid_gives_the_bits_of_the_passes_one_by_one(small_gr
 def test_grid_batches_the_python_path_treats_otherwise_are_handed_back():
     model = CostModel(SPSO)
     W = grid_paths(SPSO, 11, 6, 4)
-    bad = W.copy()
-    bad[2, 3, 1] = np.inf
-    assert model._one_call(bad, 0.5, True) is None
-    total = model.total(bad, 0.5)
-    assert np.isnan(total[2]) and np.isfinite(np.delete(total, 2)).all()
-    for step in (0.0, -1.0, float("nan"), float("inf")):
-        assert model._one_call(W, step, True) is None
-        with pytest.raises(ConfigError, match="step"):
-            model.total(W, step)
+    assert_hands_back_what_every_terrain_does(model, W, np.inf)
     far = W.copy()
     far[1, 2, 0] = 2e299                                  # a length whose sum with the others could overflow
     assert model._one_call(far, 0.5, True) is None
     assert np.array_equal(model.total(far, 0.5), model.terms(far, 0.5).total, equal_nan=True)
-    assert model._one_call(W.astype(np.float32), 0.5, True) is None
-    assert model._one_call(np.asfortranarray(W), 0.5, True) is None
-    assert np.array_equal(model.total(np.asfortranarray(W), 0.5), model.total(W, 0.5))
 
 
 class _ReferenceLengths(GridTerrain):
