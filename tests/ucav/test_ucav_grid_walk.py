@@ -316,3 +316,20 @@ def test_a_segment_the_box_test_passes_over_is_clear_at_every_piece(spso_grid, s
                      np.ones(k.size), out)
     assert handed[0].size == 0 and not out.any()
     np.testing.assert_array_equal(spso_grid.under_length(A, B), spso_grid.reference_under_length(A, B))
+
+
+@pytest.mark.parametrize("far", [-1e13, -1e9, 1e13])
+def test_a_segment_from_far_off_the_grid_gets_the_vectorised_lengths(spso_grid, far):
+    """One end far beyond the grid, the other on it, just above the terrain: the box test must
+    allow for the rounding of the walk's block coordinates there (errors of order ``|u0|·2⁻⁵²``)."""
+    rng = np.random.default_rng(11)
+    (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
+    n = 400
+    B = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), np.zeros(n)])
+    A = B.copy()
+    A[:, 0] = far
+    A[:, 1] = B[:, 1] + rng.normal(0.0, 1e-3, n) * abs(far) * rng.integers(0, 2, n)
+    top = spso_grid.max_height
+    B[:, 2] = spso_grid.height(B[:, 0], B[:, 1]) + rng.uniform(0.0, 2.0, n)
+    A[:, 2] = B[:, 2] + rng.uniform(0.0, 1.0, n) * (top - B[:, 2])
+    np.testing.assert_array_equal(spso_grid.under_length(A, B), spso_grid.reference_under_length(A, B))

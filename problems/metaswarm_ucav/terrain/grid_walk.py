@@ -295,16 +295,19 @@ def _coarse_levels(buffers, block_sizes, bounds, ranks, sums):
 def _clear_of_blocks(bound, u0, v0, u1, v1, z0, z1):
     """Whether the segment ``(u0, v0, z0) → (u1, v1, z1)`` (``u, v`` in blocks of ``bound``'s
     level) is at or above the highest node of every block of its bounding box, widened by
-    ``10⁻⁹`` blocks, with a margin of ``10⁻¹⁴ (|z0| + |z1|)`` below its lower end: then every piece
-    the level cuts it into is clear (its block indices, from rounded midpoints, stay in the box,
-    and its altitudes, rounded, above that margin) and it adds nothing to any level. False as
+    ``10⁻⁹ + 10⁻¹⁴ (|u0| + |u1|)`` blocks (and so in ``v``), with a margin of ``10⁻¹⁴ (|z0| + |z1|)``
+    below its lower end: then every piece the level cuts it into is clear (its block indices, from
+    midpoints ``u0 + s (u1 − u0)`` rounded within ``3·2⁻⁵³ (2|u0| + |u1|)``, stay in the box, and
+    its altitudes, rounded, above that margin) and it adds nothing to any level. False as
     well for a box of more than :data:`CLEAR_BOX_BLOCKS` blocks (the test would cost more than it
     saves)."""
     rows, cols, _ = bound.shape
-    i0 = int(min(max(min(u0, u1) - 1e-9, 0.0), cols - 1e-9))
-    i1 = int(min(max(max(u0, u1) + 1e-9, 0.0), cols - 1e-9))
-    j0 = int(min(max(min(v0, v1) - 1e-9, 0.0), rows - 1e-9))
-    j1 = int(min(max(max(v0, v1) + 1e-9, 0.0), rows - 1e-9))
+    wide_u = 1e-9 + 1e-14 * (abs(u0) + abs(u1))
+    wide_v = 1e-9 + 1e-14 * (abs(v0) + abs(v1))
+    i0 = int(min(max(min(u0, u1) - wide_u, 0.0), cols - 1e-9))
+    i1 = int(min(max(max(u0, u1) + wide_u, 0.0), cols - 1e-9))
+    j0 = int(min(max(min(v0, v1) - wide_v, 0.0), rows - 1e-9))
+    j1 = int(min(max(max(v0, v1) + wide_v, 0.0), rows - 1e-9))
     if (i1 - i0 + 1) * (j1 - j0 + 1) > CLEAR_BOX_BLOCKS:
         return False
     z = min(z0, z1) - 1e-14 * (abs(z0) + abs(z1))
