@@ -3,7 +3,7 @@ the lengths of the vectorised formulation (:func:`~metaswarm_ucav.terrain.segmen
 for bit: on generated segments over small random grids (any block levels, both interpolations) and
 over the SPSO elevation model (above, below, crossing, along cell edges, through nodes, vertical,
 zero-length, outside the grid), and on UCAV populations of ``ucav-spso-terrain``, down to the cost
-and its verdicts; and that the roots it leaves unsolved (``_surely_not_negative``) are those whose
+and its verdicts; and that the roots it leaves unsolved (``surely_not_negative``) are those whose
 share below is exactly 0.0."""
 
 import math
@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
 from metaswarm_ucav.terrain.grid_kernel import _coarse, segment_under_length, walk_bounds
-from metaswarm_ucav.terrain.grid_walk import (_clear_of_blocks, _negative_measure, _share_below, _surely_not_negative,
-                                             under_lengths)
+from metaswarm_ucav.terrain.grid_quadratic import negative_measure, share_below, surely_not_negative
+from metaswarm_ucav.terrain.grid_walk import _clear_of_blocks, under_lengths
 
 
 def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
@@ -205,7 +205,7 @@ def test_ucav_populations_get_the_vectorised_lengths_and_the_same_costs_and_verd
 
 def test_a_segment_handing_on_more_sub_segments_than_the_first_buffers_hold(spso_grid):
     # along the surface over 600 cells: hundreds of 4 × 4 blocks to hand on to the cells
-    (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
+    x0, y0 = spso_grid.x_range[0], spso_grid.y_range[0]
     t = np.linspace(0.0, 1.0, 7)
     x = x0 + 200.0 + 600.0 * t
     y = y0 + 150.0 + 500.0 * t
@@ -253,18 +253,18 @@ def coefficients():
 @given(c=coefficients())
 def test_a_share_certified_clear_is_the_zero_the_roots_give(c):
     c2, c1, c0 = c
-    exact = _negative_measure(c2, c1, c0)
-    if _surely_not_negative(c2, c1, c0):
+    exact = negative_measure(c2, c1, c0)
+    if surely_not_negative(c2, c1, c0):
         assert exact == 0.0 and math.copysign(1.0, exact) == 1.0
-    assert np.float64(_share_below(c2, c1, c0)).tobytes() == np.float64(exact).tobytes()
+    assert np.float64(share_below(c2, c1, c0)).tobytes() == np.float64(exact).tobytes()
 
 
 def test_the_certificate_decides_clear_quadratics_and_leaves_the_others():
-    assert _surely_not_negative(0.0, 0.0, 1.0) and _surely_not_negative(1.0, -1.0, 0.3)    # lowest 0.05 at ½
-    assert not _surely_not_negative(1.0, -1.0, 0.25)                                        # touches 0 at ½
-    assert not _surely_not_negative(0.0, -1.0, 0.5) and not _surely_not_negative(0.0, 1.0, 0.0)
-    assert not _surely_not_negative(math.nan, 0.0, 1.0) and not _surely_not_negative(0.0, 0.0, math.inf)
-    assert not _surely_not_negative(0.0, 0.0, 1e-310)                                       # below the absolute margin
+    assert surely_not_negative(0.0, 0.0, 1.0) and surely_not_negative(1.0, -1.0, 0.3)    # lowest 0.05 at ½
+    assert not surely_not_negative(1.0, -1.0, 0.25)                                        # touches 0 at ½
+    assert not surely_not_negative(0.0, -1.0, 0.5) and not surely_not_negative(0.0, 1.0, 0.0)
+    assert not surely_not_negative(math.nan, 0.0, 1.0) and not surely_not_negative(0.0, 0.0, math.inf)
+    assert not surely_not_negative(0.0, 0.0, 1e-310)                                       # below the absolute margin
 
 
 @settings(max_examples=200)
@@ -281,9 +281,9 @@ def test_cell_pieces_certified_clear_have_no_share_below(seed):
     c2 = -kk * qx * qy
     c1 = (zb - za) - (ex * qx + ey * qy + kk * (ua * qy + va * qx))
     c0 = za - (h00 + ex * ua + ey * va + kk * ua * va)
-    exact = _negative_measure(c2, c1, c0)
-    assert not _surely_not_negative(c2, c1, c0) or exact == 0.0
-    assert _share_below(c2, c1, c0) == exact
+    exact = negative_measure(c2, c1, c0)
+    assert not surely_not_negative(c2, c1, c0) or exact == 0.0
+    assert share_below(c2, c1, c0) == exact
 
 
 @settings(max_examples=25, deadline=None)

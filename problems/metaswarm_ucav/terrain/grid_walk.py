@@ -8,9 +8,9 @@ operations in the same order, so its lengths are the same bit for bit. The vecto
 formulation builds every list of crossings and pieces of every level in flat arrays; this one
 walks each segment in turn through the levels, deciding each piece as the merge of its crossings
 yields it and keeping only the sub-segments one level hands to the next, so that one call does
-the whole batch with no temporaries of the batch's size. Where the clearance quadratic of a cell
-piece is certified non-negative with a margin (:func:`_surely_not_negative`), its roots are not
-solved: its share below is 0.0 either way. A segment at or above the highest node of every
+the whole batch with no temporaries of the batch's size. A cell piece's share below is that of
+its clearance quadratic (:mod:`.grid_quadratic`), whose roots are not solved where it is
+certified non-negative with a margin: its share below is 0.0 either way. A segment at or above the highest node of every
 coarsest block of its bounding box is not walked at all (:func:`_clear_of_blocks`): every piece
 of it would be clear.
 
@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from .grid_quadratic import share_below
 
 #: Fields of a sub-segment handed from one level to the next: grid coordinates of both ends and
 #: the length it stands for.
@@ -123,60 +125,6 @@ def _next_piece(list_u, list_v, index, state, prev):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _negative_measure(c2, c1, c0):
-    """Measure of ``{s ∈ [0, 1] : c2 s² + c1 s + c0 < 0}`` (:func:`.grid_kernel._negative_measure`)."""
-    disc = c1 * c1 - 4.0 * c2 * c0
-    real = disc >= 0
-    root = math.sqrt(disc) if real else 0.0
-    q = -0.5 * (c1 + math.copysign(root, c1))
-    if c2 != 0:
-        r1 = q / c2
-    elif c1 != 0:
-        r1 = -c0 / c1
-    else:
-        r1 = 0.0
-    r2 = c0 / q if q != 0 else r1
-    r1 = min(max(r1, 0.0), 1.0) if real and math.isfinite(r1) else 0.0
-    r2 = min(max(r2, 0.0), 1.0) if real and math.isfinite(r2) else 0.0
-    lo = min(r1, r2)
-    hi = max(r1, r2)
-    out = 0.0
-    m = 0.5 * (0.0 + lo)
-    out += lo - 0.0 if (c2 * m + c1) * m + c0 < 0 else 0.0
-    m = 0.5 * (lo + hi)
-    out += hi - lo if (c2 * m + c1) * m + c0 < 0 else 0.0
-    m = 0.5 * (hi + 1.0)
-    out += 1.0 - hi if (c2 * m + c1) * m + c0 < 0 else 0.0
-    return out
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _surely_not_negative(c2, c1, c0):
-    """Whether ``(c2·m + c1)·m + c0``, rounded as :func:`_negative_measure` evaluates it at the
-    middle of each of its intervals, is ≥ 0 at every ``m ∈ [0, 1]``: then that measure is exactly
-    0.0 whatever its roots, and they need not be solved.
-
-    Certified by a margin: on ``[0, 1]`` the exact quadratic is
-    ``(1 − m)·c0 + m·(c2 + c1 + c0) − c2·m·(1 − m) ≥ min(c0, c2 + c1 + c0) − max(c2, 0)/4``; that
-    bound, computed in floating point, is off by less than ``4u·S`` and the rounded evaluation at
-    ``m`` by at most ``γ4·S`` (``u = 2⁻⁵³``, ``S = |c2| + |c1| + |c0|``, Horner's error bound for
-    ``|m| ≤ 1``), both far below the required ``10⁻¹²·S``; the absolute ``10⁻³⁰⁰`` covers
-    underflow and ``S < 10³⁰⁰`` keeps every step finite (NaN coefficients fail both tests)."""
-    size = abs(c2) + abs(c1) + abs(c0)
-    lowest = min(c0, (c2 + c1) + c0) - 0.25 * max(c2, 0.0)
-    return size < 1e300 and lowest > 1e-12 * size + 1e-300
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _share_below(c2, c1, c0):
-    """:func:`_negative_measure`, the same value bit for bit, with no roots solved when
-    :func:`_surely_not_negative` certifies it is 0.0."""
-    if _surely_not_negative(c2, c1, c0):
-        return 0.0
-    return _negative_measure(c2, c1, c0)
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
     piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
@@ -202,7 +150,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
         width = sb - sa
         if nearest:
             h = H[int(np.floor(0.5 * (va + vb) + 0.5)), int(np.floor(0.5 * (ua + ub) + 0.5))]
-            share += _share_below(0.0, zb - za, za - h) * width
+            share += share_below(0.0, zb - za, za - h) * width
             continue
         i = min(int(0.5 * (ua + ub)), nx - 2)
         j = min(int(0.5 * (va + vb)), ny - 2)
@@ -227,7 +175,7 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
             c2 = -kk * qx * qy
             c1 = (zb - za) - (ex * qx + ey * qy + kk * (px * qy + py * qx))
             c0 = za - (h00 + ex * px + ey * py + kk * px * py)
-            share += _share_below(c2, c1, c0) * width
+            share += share_below(c2, c1, c0) * width
     return share
 
 
