@@ -201,14 +201,14 @@ class GridTerrain(Terrain):
         class's and the grid's lengths those of :meth:`ElevationGrid.under_length` (neither
         overridden nor replaced: :func:`.interface.runs_own`), else ``None``
         (:meth:`.Terrain.compiled_under_length`)."""
-        if not (runs_own(self, "under_length", _OWN_LENGTHS) and runs_own(self.grid, "under_length", _WALKED_LENGTHS)):
+        if not (runs_own(self, _OWN_LENGTHS) and runs_own(self.grid, _WALKED_LENGTHS)):
             return None
         return "walk", self.grid.walk_arguments
 
 
 #: the methods the one compiled call stands in for (:func:`.interface.runs_own`)
-_OWN_LENGTHS = GridTerrain.__dict__["under_length"]
-_WALKED_LENGTHS = ElevationGrid.__dict__["under_length"]
+_OWN_LENGTHS = {"under_length": GridTerrain.__dict__["under_length"]}
+_WALKED_LENGTHS = {"under_length": ElevationGrid.__dict__["under_length"]}
 
 _walk: list = []
 

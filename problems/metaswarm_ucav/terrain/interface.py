@@ -31,11 +31,17 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     return axis
 
 
-def runs_own(obj, name: str, function) -> bool:
-    """Whether ``obj.name`` is the method ``function``, as its class defined it: not overridden by
-    a subclass, not replaced on the instance or on the class (a compiled pass may then stand in
-    for it). ``function`` is the class's own function, taken when the class was defined."""
-    return getattr(getattr(obj, name, None), "__func__", None) is function
+def runs_own(obj, functions: dict) -> bool:
+    """Whether each method ``obj.name`` of ``functions`` (name → function) is that function, as
+    its class defined it: not overridden by a subclass, not replaced on the class or on the
+    instance (a compiled pass may then stand in for it). The functions are the class's own, taken
+    when the class was defined."""
+    cls = type(obj)
+    own = getattr(obj, "__dict__", ())
+    for name, function in functions.items():
+        if getattr(cls, name, None) is not function or name in own:
+            return False
+    return True
 
 
 class Terrain(ABC):

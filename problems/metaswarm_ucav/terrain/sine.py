@@ -182,7 +182,7 @@ class SineTerrain(Terrain):
                 COARSE_STRIDE, COARSE_BLOCK), None
         steps, counts, pieces = _compiled("sine_kernel").segment_pieces(*vectors, step)
         blocks = sample_blocks(counts)
-        if len(blocks) == 1 and runs_own(self, "sample_clearance", _OWN["sample_clearance"]):
+        if len(blocks) == 1 and runs_own(self, _OWN_SAMPLING):
             # one block: the plain pass, without slicing every argument
             fast, error = self._blocks_clearance(starts, steps, counts, blocks)
             return self._plain(starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance), None
@@ -207,7 +207,7 @@ class SineTerrain(Terrain):
         the coarse-to-fine pass (:func:`.sine_coarse.under_lengths`) besides the segments, when
         the totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, and
         ``under_length`` not overridden), else ``None`` (:meth:`.Terrain.compiled_under_length`)."""
-        if not (runs_own(self, "under_length", _OWN["under_length"]) and self._coarse_applies()):
+        if not (COARSE_STRIDE > 1 and runs_own(self, _OWN)):
             return None
         return "coarse", (float(self.curvature_bound), self.a, self.b, COARSE_STRIDE, COARSE_BLOCK)
 
@@ -215,9 +215,7 @@ class SineTerrain(Terrain):
         """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
         with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds
         (which the coarse pass assumes)."""
-        return (COARSE_STRIDE > 1
-                and runs_own(self, "sample_clearance", _OWN["sample_clearance"])
-                and runs_own(self, "segment_curvature_bounds", _OWN["segment_curvature_bounds"]))
+        return COARSE_STRIDE > 1 and runs_own(self, _OWN_PASSES)
 
     def _plain(self, starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance):
         """The plain pass over every piece (:func:`.sine_kernel.under_lengths`) from the clearances
@@ -269,8 +267,11 @@ class SineTerrain(Terrain):
 _compiled_modules: dict = {}
 
 
-#: :class:`SineTerrain`'s own methods that its compiled passes stand in for (:func:`.interface.runs_own`)
-_OWN = {name: SineTerrain.__dict__[name] for name in ("under_length", "sample_clearance", "segment_curvature_bounds")}
+#: :class:`SineTerrain`'s own methods that its compiled passes stand in for (:func:`.interface.runs_own`):
+#: the sampling, the sampling and the curvature bounds the coarse pass assumes, and those with ``under_length``
+_OWN_SAMPLING = {"sample_clearance": SineTerrain.__dict__["sample_clearance"]}
+_OWN_PASSES = {**_OWN_SAMPLING, "segment_curvature_bounds": SineTerrain.__dict__["segment_curvature_bounds"]}
+_OWN = {**_OWN_PASSES, "under_length": SineTerrain.__dict__["under_length"]}
 
 
 def _compiled(name: str):
