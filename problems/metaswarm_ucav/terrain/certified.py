@@ -3,9 +3,9 @@
 :func:`certified_under_length` proves each piece of a segment clear of the terrain or finds a
 point below it; it asks the terrain only for :meth:`~.Terrain.clearance`,
 :meth:`~.Terrain.sample_clearance`, :attr:`~.Terrain.curvature_bound`,
-:meth:`~.Terrain.segment_curvature_bounds` and :meth:`~.Terrain.crossing_clearance`. The compiled single pass of the terrain of Eq. (1)
-(:mod:`.sine_kernel`, and its coarse-to-fine form :mod:`.sine_coarse`) runs the same algorithm
-and gives the same lengths and verdicts.
+:meth:`~.Terrain.segment_curvature_bounds` and :meth:`~.Terrain.crossing_clearance`. The
+compiled single pass of the terrain of Eq. (1) (:mod:`.sine_kernel`, and its coarse-to-fine form
+:mod:`.sine_coarse`) runs the same algorithm and gives the same lengths and verdicts.
 
 Certified clearance (U12, proof in ``docs/ucav.md``). Each segment of length ``L`` is
 split into ``ceil(L / step)`` equal pieces. Along the straight path the clearance

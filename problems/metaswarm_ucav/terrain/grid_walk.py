@@ -10,9 +10,9 @@ walks each segment in turn through the levels, deciding each piece as the merge 
 yields it and keeping only the sub-segments one level hands to the next, so that one call does
 the whole batch with no temporaries of the batch's size. A cell piece's share below is that of
 its clearance quadratic (:mod:`.grid_quadratic`), whose roots are not solved where it is
-certified non-negative with a margin: its share below is 0.0 either way. A segment at or above the highest node of every
-coarsest block of its bounding box is not walked at all (:func:`_clear_of_blocks`): every piece
-of it would be clear.
+certified non-negative with a margin: its share below is 0.0 either way. A segment at or above
+the highest node of every coarsest block of its bounding box is not walked at all
+(:func:`_clear_of_blocks`): every piece of it would be clear.
 
 Two details of the vectorised formulation are reproduced on purpose, since they decide the last
 bits: the crossings of the ``u`` lines and of the ``v`` lines of a (sub-)segment are merged on

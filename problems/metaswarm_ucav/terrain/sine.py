@@ -205,17 +205,17 @@ class SineTerrain(Terrain):
     def compiled_under_length(self) -> tuple[str, tuple] | None:
         """``("coarse", (curvature_bound, a, b, COARSE_STRIDE, COARSE_BLOCK))``, the arguments of
         the coarse-to-fine pass (:func:`.sine_coarse.under_lengths`) besides the segments, when
-        the totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, and
-        ``under_length`` not overridden), else ``None`` (:meth:`.Terrain.compiled_under_length`)."""
-        if not (COARSE_STRIDE > 1 and runs_own(self, _OWN)):
+        the totals-only ``under_length`` is that pass (:meth:`_coarse_applies`, with ``under_length``
+        not overridden or replaced either), else ``None`` (:meth:`.Terrain.compiled_under_length`)."""
+        if not self._coarse_applies(_OWN):
             return None
         return "coarse", (float(self.curvature_bound), self.a, self.b, COARSE_STRIDE, COARSE_BLOCK)
 
-    def _coarse_applies(self) -> bool:
+    def _coarse_applies(self, own: dict | None = None) -> bool:
         """Whether the compiled ``under_length`` runs coarse to fine (:func:`.sine_coarse.under_lengths`):
         with :data:`COARSE_STRIDE` above 1 and this class's own sampling and curvature bounds
-        (which the coarse pass assumes)."""
-        return COARSE_STRIDE > 1 and runs_own(self, _OWN_PASSES)
+        (which the coarse pass assumes), and its own methods ``own`` besides if given."""
+        return COARSE_STRIDE > 1 and runs_own(self, _OWN_PASSES if own is None else own)
 
     def _plain(self, starts, steps, counts, pieces, fast, error, exclude_start, exclude_end, tolerance):
         """The plain pass over every piece (:func:`.sine_kernel.under_lengths`) from the clearances
@@ -268,7 +268,7 @@ _compiled_modules: dict = {}
 
 
 #: :class:`SineTerrain`'s own methods that its compiled passes stand in for (:func:`.interface.runs_own`):
-#: the sampling, the sampling and the curvature bounds the coarse pass assumes, and those with ``under_length``
+#: the sampling; the sampling and the curvature bounds the coarse pass assumes; those and ``under_length``
 _OWN_SAMPLING = {"sample_clearance": SineTerrain.__dict__["sample_clearance"]}
 _OWN_PASSES = {**_OWN_SAMPLING, "segment_curvature_bounds": SineTerrain.__dict__["segment_curvature_bounds"]}
 _OWN = {**_OWN_PASSES, "under_length": SineTerrain.__dict__["under_length"]}

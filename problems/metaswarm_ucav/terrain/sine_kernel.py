@@ -9,8 +9,9 @@ double-precision clearances only: the general numpy method classifies samples in
 precision and recomputes the uncertain ones, which gives the same verdicts and lengths (see
 ``docs/ucav.md``, Performance). The end of a crossing piece whose fast float64 clearance has a
 sure sign gives that value to the piece's share (:func:`.sine_fast.crossing_end`; the general
-method takes the same through :meth:`.SineTerrain.crossing_clearance`). One loop over the samples of each segment replaces some 150
-numpy calls per evaluation, which is what the fixed cost of a call was made of.
+method takes the same through :meth:`.SineTerrain.crossing_clearance`). One loop over the
+samples of each segment replaces some 150 numpy calls per evaluation, which is what the fixed
+cost of a call was made of.
 
 The coarse-to-fine form of the pass, which gives the same lengths bit for bit, is
 :mod:`.sine_coarse`.
