@@ -123,7 +123,7 @@ def sine_constrained(W, step, exclude_start, exclude_end, zones, constants, chun
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def grid_constrained(W, step, exclude_start, exclude_end, zones, constants, chunk_paths, chunk_points, with_total,
-                     H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, block_sizes, bounds):
+                     H, nearest, top_height, origin_x, origin_y, cell_x, cell_y, block_sizes, bounds, shapes):
     """:func:`sine_constrained` on a gridded terrain, its exact ``L_under`` by the compiled walk
     (:func:`.grid_walk.under_lengths`, altitudes raised by the clearance tolerance, as
     :meth:`.GridTerrain.under_length` calls it), the arguments after ``with_total`` those of
@@ -146,7 +146,7 @@ def grid_constrained(W, step, exclude_start, exclude_end, zones, constants, chun
         hi = min(lo + chunk_paths, n)
         a0, a1 = lo * m, hi * m
         per_segment[a0:a1] = grid_under_lengths(starts[a0:a1], ends[a0:a1], constants[1], H, nearest, top_height,
-                                                origin_x, origin_y, cell_x, cell_y, block_sizes, bounds)
+                                                origin_x, origin_y, cell_x, cell_y, block_sizes, bounds, shapes)
         if zones.shape[1]:
             L_inside[lo:hi] = inside_totals(W[lo:hi], D[lo:hi], L[lo:hi], zones, constants[2])
     return _summed_and_costed(per_segment, L_traj, A_traj, L_inside, n_impossible, constants, p, with_total)

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from metaswarm_ucav.terrain import ElevationGrid, GridTerrain, block_bounds
 from metaswarm_ucav.terrain.grid_kernel import _coarse, segment_under_length, walk_bounds
 from metaswarm_ucav.terrain.grid_quadratic import negative_measure, share_below, surely_not_negative
-from metaswarm_ucav.terrain.grid_walk import _clear_of_blocks, under_lengths
+from metaswarm_ucav.terrain.grid_walk import _clear_of_blocks, _in_blocks, under_lengths
 
 
 def walk(grid: ElevationGrid, A, B, levels, z_shift: float = 0.0) -> np.ndarray:
@@ -217,6 +217,48 @@ def test_a_segment_handing_on_more_sub_segments_than_the_first_buffers_hold(spso
         np.testing.assert_array_equal(walk(spso_grid, A, B, levels), reference(spso_grid, A, B, levels))
 
 
+@pytest.mark.parametrize("size, levels", [(3, ()), (5, (2,))])
+def test_crossings_whose_keys_tie_at_a_high_rank_with_the_later_one_first(size, levels):
+    """Past rank 2¹⁸ the merge key ``index + s/2`` no longer tells apart two crossings 10⁻¹³ apart:
+    the ``u`` crossing, a hair after the ``v`` crossing, is taken first, so the parameter steps
+    back. The piece after it starts where no piece ended (the walk must not take over the previous
+    end's coordinates), and the lengths are still the vectorised formulation's: at a node of the
+    cells (no block level) and at a corner of the blocks (one level of 2-cell blocks)."""
+    rng = np.random.default_rng(5)
+    H = np.random.default_rng(size).uniform(0.0, 5.0, (size, size))
+    grid = ElevationGrid(H, origin=(0.0, 0.0), cell_size=1.0)
+    n = 2**18 + 2000
+    shift = rng.uniform(1e-14, 3e-13, n)              # the u crossing a hair after the v crossing
+    c = (size - 1) / 2                                # both lines through the middle node
+    A = np.column_stack([c - 0.8 * c - shift, np.full(n, c - 0.7 * c), rng.uniform(0.5, 4.5, n)])
+    B = np.column_stack([np.full(n, c + 0.8 * c), np.full(n, c + 0.7 * c), rng.uniform(0.5, 4.5, n)])
+    expected = reference(grid, A, B, levels)
+    assert ((expected > 0) & (expected < np.linalg.norm(B - A, axis=1))).sum() > n // 4   # partly under
+    np.testing.assert_array_equal(walk(grid, A, B, levels), expected)
+
+
+@given(x=st.one_of(st.floats(allow_nan=False), st.floats(-1e-300, 1e-300), st.sampled_from([-0.0, 5e-324, -5e-324])),
+       b=st.one_of(st.integers(1, 2**20), st.integers(0, 20).map(lambda k: 2**k)))
+def test_block_coordinates_by_the_reciprocal_are_the_quotient_bit_for_bit(x, b):
+    """:func:`_in_blocks` multiplies by ``1/b`` for a power of two ``b`` (subnormal and infinite
+    ``x`` included) and divides otherwise: the same number as ``x / b`` either way."""
+    got = _in_blocks(x, b, 1.0 / b)
+    assert np.float64(got).tobytes() == np.float64(x / b).tobytes()
+
+
+def test_the_walk_reads_each_block_bounds_where_walk_bounds_puts_them(spso_grid):
+    sizes, bounds, shapes = walk_bounds(spso_grid._blocks)
+    assert list(sizes) == [b for b, _, _ in spso_grid._blocks]
+    for (b, top, bottom), (first, rows, cols) in zip(spso_grid._blocks, shapes):
+        assert (rows, cols) == top.shape
+        pairs = bounds[2 * first:2 * (first + rows * cols)].reshape(rows, cols, 2)
+        np.testing.assert_array_equal(pairs[..., 0], bottom)
+        np.testing.assert_array_equal(pairs[..., 1], top)
+    assert shapes[-1, 0] + shapes[-1, 1] * shapes[-1, 2] == bounds.size // 2
+    no_levels = walk_bounds(())
+    assert no_levels[0].size == 0 and no_levels[1].shape == (2,) and no_levels[2].shape == (0, 3)
+
+
 # ------------------------------------------------------------------------------ roots that cannot matter
 def coefficients():
     """Coefficients ``(c2, c1, c0)`` of clearance quadratics: any, with a double root, with roots at or
@@ -294,7 +336,7 @@ def test_a_segment_the_box_test_passes_over_is_clear_at_every_piece(spso_grid, s
     handed on); ends at the highest node of the box, raised by ``lift`` or by up to 2 m."""
     rng = np.random.default_rng(seed)
     b, top, _ = spso_grid._blocks[0]
-    bound = walk_bounds(spso_grid._blocks)[1][0]
+    _, bounds, shapes = walk_bounds(spso_grid._blocks)
     (x0, x1), (y0, y1) = spso_grid.x_range, spso_grid.y_range
     n = 300
     A = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), np.zeros(n)])
@@ -307,7 +349,7 @@ def test_a_segment_the_box_test_passes_over_is_clear_at_every_piece(spso_grid, s
         j0, j1 = (np.clip(np.floor(np.array(sorted([v0[k], v1[k]])) / b), 0, rows - 1)).astype(int)
         highest = top[j0:j1 + 1, i0:i1 + 1].max()
         A[k, 2], B[k, 2] = highest + lift + rng.choice([0.0, 2.0]) * rng.random(2)
-    passed = np.array([_clear_of_blocks(bound, u0[k] / b, v0[k] / b, u1[k] / b, v1[k] / b, A[k, 2], B[k, 2])
+    passed = np.array([_clear_of_blocks(bounds, *shapes[0], u0[k] / b, v0[k] / b, u1[k] / b, v1[k] / b, A[k, 2], B[k, 2])
                        for k in range(n)])
     assert passed.any() and (lift > 0 or not passed.all())
     k = np.flatnonzero(passed)

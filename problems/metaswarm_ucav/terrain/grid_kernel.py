@@ -194,13 +194,21 @@ def block_bounds(H: np.ndarray, levels=LEVELS) -> tuple[tuple[int, np.ndarray, n
     return tuple((b, _block_max(H, b), -_block_max(-H, b)) for b in levels)
 
 
-def walk_bounds(blocks) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+def walk_bounds(blocks) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The :func:`block_bounds` ``blocks`` as the compiled walk (:func:`.grid_walk.under_lengths`)
-    reads them: the block sizes, and per level the block minima and maxima side by side,
-    ``(rows, columns, 2)`` (one placeholder array when there are no levels)."""
+    reads them: the block sizes; one flat table of every level's block minima and maxima, side by
+    side (``bounds[2 p]``, ``bounds[2 p + 1]`` for block ``p``, one memory access for both), the
+    levels one after the other, each row by row; and per level ``(first block, rows, columns)``."""
     sizes = np.array([b for b, _, _ in blocks], dtype=np.int64)
-    bounds = tuple(np.ascontiguousarray(np.stack([bottom, top], axis=-1)) for _, top, bottom in blocks)
-    return sizes, bounds or (np.zeros((1, 1, 2)),)
+    shapes = np.zeros((len(blocks), 3), dtype=np.int64)
+    pairs = [np.zeros((1, 2))]                              # one unused pair when there are no levels
+    first = 0
+    for level, (_, top, bottom) in enumerate(blocks):
+        shapes[level] = (first, *top.shape)
+        pairs.append(np.stack([bottom, top], axis=-1).reshape(-1, 2))
+        first += top.size
+    bounds = np.concatenate(pairs[1:] if blocks else pairs).reshape(-1)
+    return sizes, np.ascontiguousarray(bounds), shapes
 
 
 def _coarse(level, seg, u0, v0, z0, u1, v1, z1, length, out):
