@@ -63,7 +63,9 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
     """Share of the parameter range of the (sub-)segment of rank ``index`` below the terrain, cell
     piece by cell piece (:func:`.grid_kernel._fine` and :func:`.grid_kernel._under_on_pieces`; the
     cell's form and its lowest and highest corner from its four heights, as
-    :func:`.grid_kernel.cell_coefficients` computes them)."""
+    :func:`.grid_kernel.cell_coefficients` computes them). A piece of no width is skipped: its share
+    is 0.0, and a sub-segment handed on by a block level has one at each end (it starts and ends
+    on cell lines)."""
     ny, nx = H.shape
     off = 0.5 if nearest else 0.0
     list_u, list_v, n = crossing_lists(u0, v0, u1, v1, off, nx - 1.0 - off, off, ny - 1.0 - off, 1.0)
@@ -79,6 +81,8 @@ def _cell_share(H, nearest, u0, v0, z0, u1, v1, z1, index):
     zb = z0 + 0.0 * dz
     for p in range(n):
         sa, sb, prev, state = next_piece(list_u, list_v, index, state, prev)
+        if not sb > sa:                                       # adds 0.0 (as at each end of a block's piece)
+            continue
         if _same(sa, last):                                   # the previous piece's end
             ua, va, za = ub, vb, zb
         else:
