@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from metaswarm.base.errors import ConfigError
@@ -267,8 +267,12 @@ def test_batch_equals_the_per_path_reference(case, seed, k, step):
         ref = path_cost(s, W[i], step)
         got = t.row(i)
         if got["L_under"] != pytest.approx(ref["L_under"], rel=1e-9, abs=1e-9):
-            # certification found a dip between two samples that plain sampling misses (U12)
-            assert got["L_under"] > ref["L_under"] and not got["feasible"]
+            moved = _crossing_share_movement(s, W[i], step)
+            # certification found a dip between two samples that plain sampling misses (U12), or
+            # the approximate ends of crossing pieces moved their shares within their bound
+            assert (got["L_under"] > ref["L_under"] and not got["feasible"]
+                    or abs(got["L_under"] - ref["L_under"]) <= 1e-9 * (1 + ref["L_under"]) + moved)
+            assert got["feasible"] == ref["feasible"] or got["L_under"] > ref["L_under"]
             ref = {**ref, **{k: got[k] for k in ("L_under", "collision", "total", "feasible")}}
         for key in TERM_KEYS:
             if key == "L_under_error":
@@ -281,10 +285,14 @@ def test_batch_equals_the_per_path_reference(case, seed, k, step):
 
 @settings(max_examples=15)
 @given(seed=st.integers(0, 2**32 - 1))
+@example(seed=1729)
 def test_paths_grazing_the_terrain_match_the_double_precision_terrain(seed):
     """Waypoints a hair above or below the ground: the single-precision pre-check of Eq. (1)
     must not change the result, which equals that of the same certified algorithm on the
-    double-precision terrain; plain sampling (the reference) never finds more below it."""
+    double-precision terrain; plain sampling (the reference) never finds more below it, beyond
+    what the crossing pieces' approximate end values may move their shares (the bound
+    :meth:`.Terrain.crossing_clearance` documents; seed 1729: a piece from 3.8e-6 above to 1e-7
+    below, its fast ends 1e-11 off, moves by 8e-7)."""
     s = bundled_scenario("case1")
     W = random_paths(s, 10, 8, seed)
     rng = np.random.default_rng(seed)
@@ -298,8 +306,34 @@ def test_paths_grazing_the_terrain_match_the_double_precision_terrain(seed):
     assert np.allclose(t.L_under, e.L_under, rtol=1e-9, atol=1e-12)
     assert np.array_equal(t.feasible, e.feasible)
     ref = np.array([path_cost(s, w, 0.5)["L_under"] for w in W])
-    assert np.all(t.L_under >= ref - 1e-9 * (1 + ref))          # certified: sampled dips and more
+    moved = np.array([_crossing_share_movement(s, w, 0.5) for w in W])
+    assert np.all(t.L_under >= ref - 1e-9 * (1 + ref) - moved)  # certified: sampled dips and more
     assert np.all((ref > 0) <= (t.L_under > 0))
+
+
+def _crossing_share_movement(s, W, step):
+    """The bound of how far the approximate end values of a polyline's crossing pieces (one end
+    below, sampled as :func:`.reference.path_cost` samples) may move their shares of its
+    ``L_under``: ``max(gap0, gap1) / (|g0| + |g1|)`` of each such piece, with the gaps
+    :meth:`.Terrain.crossing_clearance` gives."""
+    terrain, tolerance = s.terrain_model, s.terrain.clearance_tolerance
+    moved = 0.0
+    for j in range(W.shape[0] - 1):
+        A, B = W[j], W[j + 1]
+        n = max(1, math.ceil(math.dist(A, B) / step))
+        points = A + (np.arange(n + 1) / n)[:, None] * (B - A)
+        g = points[:, 2] - terrain.height(points[:, 0], points[:, 1])
+        g[(g < 0) & (g >= -tolerance)] = 0.0
+        excluded = np.zeros(n + 1, dtype=bool)
+        excluded[0], excluded[-1] = j == 0, j == W.shape[0] - 2
+        g[excluded] = np.maximum(g[excluded], 0.0)
+        cross = np.flatnonzero((g[:-1] < 0) != (g[1:] < 0))
+        if cross.size:
+            ends = np.concatenate([cross, cross + 1])
+            _, gaps = terrain.crossing_clearance(points[ends], g[ends], excluded[ends], tolerance)
+            gap = np.maximum(gaps[:cross.size], gaps[cross.size:])
+            moved += float(np.sum(gap / (np.abs(g[cross]) + np.abs(g[cross + 1])))) * math.dist(A, B) / n
+    return moved
 
 
 class _DoubleSineTerrain(SineTerrain):
