@@ -3,6 +3,7 @@
     python benchmarks/bench_grid.py              # 7 rounds
     python benchmarks/bench_grid.py --rounds 21  # steadier medians
     python benchmarks/bench_grid.py --quick      # 3 rounds
+    python benchmarks/bench_grid.py --against /tmp/base   # side by side with another checkout
 
 Three costs, populations of 150 paths each:
 
@@ -18,15 +19,27 @@ around the best path of a short PSO run), as in ``bench_ucav.py``. Every round t
 ``evaluate`` of each of the six populations, interleaved; the table shows medians (CPU time of
 the process) as paths per second and the ratios grid / Eq. (1) and vectorised / compiled of the
 time per call. Runs on one core (BLAS threads pinned to 1).
+
+``--against TREE`` measures side by side with another checkout of the project (e.g. ``git
+worktree add --detach /tmp/base main``): one worker process per tree, each of the four costs
+(Eq. 1 and the grid, random and converged) timed in one tree and then in the other, in
+alternating order, ``--rounds`` times (default 21, at least 4). It reports per population the median times
+of both trees, each tree's grid / Eq. 1 (the median of its per-round ratios) and the grid's
+this / other (median and interquartile range of the per-round ratios), and whether both trees
+give the same costs bit for bit.
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import hashlib
+import json
 import os
 import statistics
+import sys
 import time
+from pathlib import Path
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -35,6 +48,9 @@ import numpy as np  # noqa: E402
 
 import metaswarm as ms  # noqa: E402
 from metaswarm_ucav.terrain import GridTerrain  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import side_by_side as side_by_side_timing  # noqa: E402
 
 #: Iterations of the PSO run whose best path the converged population surrounds.
 CONVERGE_ITERATIONS = 100
@@ -95,15 +111,83 @@ def measure(size: int, rounds: int) -> list[dict]:
     return rows
 
 
+def side_by_side_cases(size: int = 150) -> dict[str, tuple]:
+    """What :func:`side_by_side` times, by name ``<cost> <population>``: one ``evaluate`` of
+    Eq. (1) and of the grid on the populations of :func:`measure`, each as ``(call, calls per
+    timing)``."""
+    costs = problems()
+    cases = {}
+    for name, label in (("Eq. 1", "eq1"), ("grid", "grid")):
+        problem = costs[name]
+        for kind, X in populations(problem, size).items():
+            cases[f"{label} {kind}"] = ((lambda p=problem, X=X: p.evaluate(X).costs), 3)
+    return cases
+
+
+def serve_cases() -> int:
+    """The worker of :func:`side_by_side` (:mod:`side_by_side`'s protocol): the digests of every
+    case's costs as one JSON line, then the CPU seconds per call of each case named on standard
+    input (one call to warm the caches, then its calls timed), until standard input closes."""
+    cases = side_by_side_cases()
+    print(json.dumps({name: hashlib.sha256(call().tobytes()).hexdigest() for name, (call, _) in cases.items()}),
+          flush=True)
+    for line in sys.stdin:
+        call, reps = cases[line.strip()]
+        call()
+        c0 = time.process_time()
+        for _ in range(reps):
+            call()
+        print(json.dumps((time.process_time() - c0) / reps), flush=True)
+    return 0
+
+
+def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
+    """This tree's costs against those of ``other`` (another checkout), interleaved
+    (:func:`side_by_side.interleaved`): per population the median ms per call of Eq. (1) and of
+    the grid in both trees, each tree's grid / Eq. 1 and the grid's this / other (medians of the
+    per-round ratios; for the latter also their interquartile range). Returns the report's lines
+    and whether both trees give the same costs."""
+    times, same = side_by_side_timing.interleaved(Path(__file__), other, rounds)
+    lines = [f"this tree: {Path(__file__).resolve().parent.parent}, other: {other}; one worker process per tree, "
+             f"{rounds} rounds, each cost timed in both trees in turn (CPU time per evaluate of 150 paths)", "",
+             f"{'population':<11} {'Eq. 1 ms':>9} {'other':>7} {'grid ms':>8} {'other':>7} {'grid / Eq. 1':>13} "
+             f"{'other':>7}   grid this / other"]
+    for kind in ("random", "converged"):
+        row = {}
+        for tree in ("this", "other"):
+            eq1, grid = times[tree][f"eq1 {kind}"], times[tree][f"grid {kind}"]
+            row[tree] = (statistics.median(eq1), statistics.median(grid),
+                         statistics.median([g / e for g, e in zip(grid, eq1)]))
+        grid_ratio = [a / b for a, b in zip(times["this"][f"grid {kind}"], times["other"][f"grid {kind}"])]
+        lines.append(f"{kind:<11} {1e3 * row['this'][0]:>9.2f} {1e3 * row['other'][0]:>7.2f} "
+                     f"{1e3 * row['this'][1]:>8.2f} {1e3 * row['other'][1]:>7.2f} {row['this'][2]:>13.2f} "
+                     f"{row['other'][2]:>7.2f}   {side_by_side_timing.spread(grid_ratio)}")
+    lines += ["", "the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS"]
+    return lines, same
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 rounds")
-    ap.add_argument("--rounds", type=int, default=7, metavar="N", help="interleaved rounds (default 7)")
+    ap.add_argument("--rounds", type=int, default=None, metavar="N",
+                    help="interleaved rounds (default 7; 21 with --against)")
     ap.add_argument("--size", type=int, default=150, metavar="N", help="paths per population (default 150)")
+    ap.add_argument("--against", type=Path, default=None, metavar="TREE",
+                    help="side by side with another checkout TREE (one worker process per tree, every cost timed "
+                         "in both in turn; --rounds rounds, default 21, at least 4; populations of 150)")
+    ap.add_argument("--serve-cases", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.rounds < 1 or args.size < 1:
+    if args.rounds is not None and args.rounds < 1 or args.size < 1:
         ap.error("--rounds and --size must be at least 1")
-    rounds = 3 if args.quick else args.rounds
+    if args.serve_cases:
+        return serve_cases()
+    if args.against is not None:
+        if not side_by_side_timing.is_checkout(args.against):
+            ap.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
+        lines, same = side_by_side(args.against, max(4, args.rounds or 21))
+        print("\n".join(lines))
+        return 0 if same else 1
+    rounds = 3 if args.quick else (args.rounds or 7)
     rows = measure(args.size, rounds)
     print(f"population {args.size}, {rounds} rounds, median CPU time per evaluate call")
     print(f"{'population':<11} {'Eq. 1 (ms)':>11} {'grid (ms)':>10} {'grid paths/s':>13} {'grid / Eq. 1':>13} "

@@ -72,6 +72,7 @@ import metaswarm as ms  # noqa: E402
 from metaswarm_ucav.reference import path_cost  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import side_by_side as side_by_side_timing  # noqa: E402
 from ucav_sampled_baseline import CostModel as SampledCostModel  # noqa: E402
 
 TARGET_RATIO = 30.0
@@ -280,64 +281,15 @@ def serve_cases() -> int:
     return 0
 
 
-def _tree_environment(root: Path) -> dict[str, str]:
-    """The environment that puts the package of the checkout ``root`` first on the path."""
-    return dict(os.environ, PYTHONPATH=os.pathsep.join(str(root / d) for d in ("", "plugins", "problems")))
-
-
-def _interleaved(other: Path, rounds: int) -> tuple[dict[str, dict[str, list[float]]], bool]:
-    """CPU seconds per call of every case of :func:`side_by_side_cases` in this tree and in
-    ``other``: one worker process per tree (:func:`serve_cases`), each case timed in one tree and
-    then in the other (in alternating order) while the other worker waits, ``rounds`` rounds over
-    every case. Returns ``{tree: {case: [seconds per round]}}`` and whether both trees give the
-    same costs (digests) in every case."""
-    here = Path(__file__).resolve().parent.parent
-    workers = {}
-    try:
-        for label, root in (("this", here), ("other", other.resolve())):
-            workers[label] = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve-cases"],
-                                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root,
-                                              env=_tree_environment(root))
-        digests = {}
-        for label, w in workers.items():
-            first = w.stdout.readline()
-            if not first:
-                raise RuntimeError(f"the {label} tree's worker stopped before it started (exit {w.wait()})")
-            digests[label] = json.loads(first)
-        cases = list(digests["this"])
-        times = {label: {case: [] for case in cases} for label in workers}
-        for r in range(rounds):
-            for i, case in enumerate(cases):
-                for label in (("this", "other") if (r + i) % 2 == 0 else ("other", "this")):
-                    w = workers[label]
-                    w.stdin.write(case + "\n")
-                    w.stdin.flush()
-                    answer = w.stdout.readline()
-                    if not answer:
-                        raise RuntimeError(f"the {label} tree's worker stopped (exit {w.wait()})")
-                    times[label][case].append(json.loads(answer))
-    finally:
-        for w in workers.values():
-            w.stdin.close()
-            w.wait(timeout=60)
-    return times, digests["this"] == digests["other"]
-
-
-def _spread(ratios: list[float]) -> str:
-    """``median×  q1–q3×`` of per-round ratios."""
-    q1, _, q3 = statistics.quantiles(sorted(ratios), n=4)
-    return f"{statistics.median(ratios):>5.2f}×  {q1:.2f}–{q3:.2f}×"
-
-
 def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
     """This tree's package against that of ``other`` (another checkout), interleaved
-    (:func:`_interleaved`): the fixed cost per call (per tree, the intercept of the median times
+    (:func:`side_by_side.interleaved`): the fixed cost per call (per tree, the intercept of the median times
     against :data:`FIT_SIZES`; their ratio, and the interquartile range of the ratios of each
     round's intercepts), the time per call at each of those sizes and the paths/s of
     ``UcavProblem.total`` at :data:`THROUGHPUT_SIZES`, each with the median and interquartile
     range of the per-round ratios this / other (a shared machine's slow drifts touch both trees
     alike). Returns the report's lines and whether every cost is the same in both trees."""
-    times, same = _interleaved(other, rounds)
+    times, same = side_by_side_timing.interleaved(Path(__file__), other, rounds)
     sizes = np.array(FIT_SIZES, dtype=float)
     lines = [f"this tree: {Path(__file__).resolve().parent.parent}, other: {other}; one worker process per tree, "
              f"{rounds} rounds, each case timed in both trees in turn; this / other: the median of the per-round "
@@ -368,7 +320,7 @@ def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
         for n in THROUGHPUT_SIZES:
             mine, theirs = times["this"][f"{label} {n}"], times["other"][f"{label} {n}"]
             lines.append(f"{label:<11} {n:>6} {n / statistics.median(mine):>10,.0f} {n / statistics.median(theirs):>10,.0f}"
-                         f"   {_spread([b / a for a, b in zip(mine, theirs)])}")
+                         f"   {side_by_side_timing.spread([b / a for a, b in zip(mine, theirs)])}")
     lines += ["", "the same costs in both trees" if same else "THE TREES GIVE DIFFERENT COSTS"]
     return lines, same
 
@@ -463,7 +415,7 @@ def main(argv=None) -> int:
     if args.serve_cases:
         return serve_cases()
     if args.against is not None:
-        if not (args.against / "problems" / "metaswarm_ucav").is_dir():
+        if not side_by_side_timing.is_checkout(args.against):
             parser.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
         lines, same = side_by_side(args.against, max(4, args.rounds or 21))
         print("\n".join(lines))

@@ -1,7 +1,11 @@
 """``benchmarks/bench_grid.py``: its three costs (the vectorised one gives the compiled one's costs
-bit for bit) and a tiny run of its table (the figures themselves are timings, not checked here)."""
+bit for bit), a tiny run of its table and of its side-by-side report, and its refusals (the
+figures themselves are timings, not checked here)."""
+
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.scripts import load_script
 
@@ -35,3 +39,28 @@ def test_the_table_has_a_row_per_population(capsys, monkeypatch):
     assert lines[0].startswith("population 3, 3 rounds") and [l.split()[0] for l in lines[2:]] == ["random", "converged"]
     assert bench.main(["--rounds", "2", "--size", "3"]) == 0
     assert capsys.readouterr().out.startswith("population 3, 2 rounds")
+
+
+@pytest.mark.slow
+def test_side_by_side_with_the_same_tree_reports_both_populations_and_the_same_costs():
+    """``--against``: one worker per tree, every cost timed in both in turn; two workers of the
+    same tree give the same digests, and the report has a row per population (the figures are
+    timings, not checked)."""
+    here = Path(bench.__file__).resolve().parent.parent
+    lines, same = bench.side_by_side(here, 4)
+    assert same and lines[-1] == "the same costs in both trees"
+    rows = [line.split() for line in lines[3:5]]
+    assert [r[0] for r in rows] == ["random", "converged"]
+    assert all(float(x) > 0 for r in rows for x in r[1:7]) and all(r[7].endswith("×") for r in rows)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--against", "/nonexistent-tree"], "not a checkout of this project"),
+    (["--rounds", "0"], "--rounds and --size must be at least 1"),
+    (["--size", "-3"], "--rounds and --size must be at least 1"),
+])
+def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
+    with pytest.raises(SystemExit) as stop:
+        bench.main(argv)
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
