@@ -33,8 +33,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import hashlib
-import json
 import os
 import statistics
 import sys
@@ -125,20 +123,8 @@ def side_by_side_cases(size: int = 150) -> dict[str, tuple]:
 
 
 def serve_cases() -> int:
-    """The worker of :func:`side_by_side` (:mod:`side_by_side`'s protocol): the digests of every
-    case's costs as one JSON line, then the CPU seconds per call of each case named on standard
-    input (one call to warm the caches, then its calls timed), until standard input closes."""
-    cases = side_by_side_cases()
-    print(json.dumps({name: hashlib.sha256(call().tobytes()).hexdigest() for name, (call, _) in cases.items()}),
-          flush=True)
-    for line in sys.stdin:
-        call, reps = cases[line.strip()]
-        call()
-        c0 = time.process_time()
-        for _ in range(reps):
-            call()
-        print(json.dumps((time.process_time() - c0) / reps), flush=True)
-    return 0
+    """The worker of :func:`side_by_side` (:func:`side_by_side.serve` over :func:`side_by_side_cases`)."""
+    return side_by_side_timing.serve(side_by_side_cases())
 
 
 def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
@@ -182,11 +168,7 @@ def main(argv=None) -> int:
     if args.serve_cases:
         return serve_cases()
     if args.against is not None:
-        if not side_by_side_timing.is_checkout(args.against):
-            ap.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
-        lines, same = side_by_side(args.against, max(4, args.rounds or 21))
-        print("\n".join(lines))
-        return 0 if same else 1
+        return side_by_side_timing.against(ap, args.against, args.rounds, side_by_side)
     rounds = 3 if args.quick else (args.rounds or 7)
     rows = measure(args.size, rounds)
     print(f"population {args.size}, {rounds} rounds, median CPU time per evaluate call")

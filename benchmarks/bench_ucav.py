@@ -54,7 +54,6 @@ Runs on one core: numpy's elementwise kernels are single-threaded; BLAS threads 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import statistics
@@ -266,19 +265,9 @@ def side_by_side_cases(problem) -> dict[str, tuple]:
 
 
 def serve_cases() -> int:
-    """The worker of :func:`side_by_side`: prints the digests of the costs of every case of
-    :func:`side_by_side_cases` as one JSON line, then, for each case name read from standard
-    input, the CPU seconds per call of that case (one call to warm the caches, then its calls
-    timed), until standard input closes."""
-    problem = ms.get_registry().make_problem("ucav-case1")
-    cases = side_by_side_cases(problem)
-    print(json.dumps({name: hashlib.sha256(call().tobytes()).hexdigest() for name, (call, _) in cases.items()}),
-          flush=True)
-    for line in sys.stdin:
-        call, reps = cases[line.strip()]
-        call()
-        print(json.dumps(time_once(lambda: [call() for _ in range(reps)])[0] / reps), flush=True)
-    return 0
+    """The worker of :func:`side_by_side` (:func:`side_by_side.serve` over
+    :func:`side_by_side_cases` of ``ucav-case1``)."""
+    return side_by_side_timing.serve(side_by_side_cases(ms.get_registry().make_problem("ucav-case1")))
 
 
 def side_by_side(other: Path, rounds: int) -> tuple[list[str], bool]:
@@ -415,11 +404,7 @@ def main(argv=None) -> int:
     if args.serve_cases:
         return serve_cases()
     if args.against is not None:
-        if not side_by_side_timing.is_checkout(args.against):
-            parser.error(f"--against {args.against}: not a checkout of this project (no problems/metaswarm_ucav)")
-        lines, same = side_by_side(args.against, max(4, args.rounds or 21))
-        print("\n".join(lines))
-        return 0 if same else 1
+        return side_by_side_timing.against(parser, args.against, args.rounds, side_by_side)
     rounds = max(5, args.rounds or (5 if args.quick else 9))
     memory = args.memory_paths if args.memory_paths is not None else (20_000 if args.quick else 100_000)
     code = 0 if args.waypoints_only else run(rounds, args.size, memory)

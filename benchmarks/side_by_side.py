@@ -9,11 +9,13 @@ then in the other, in alternating order, so that a shared machine's slow drifts 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 #: The checkout this module belongs to.
@@ -71,3 +73,31 @@ def spread(ratios: list[float]) -> str:
     """``median×  q1–q3×`` of per-round ratios."""
     q1, _, q3 = statistics.quantiles(sorted(ratios), n=4)
     return f"{statistics.median(ratios):>5.2f}×  {q1:.2f}–{q3:.2f}×"
+
+
+def serve(cases: dict) -> int:
+    """The worker's side (``--serve-cases``), for ``cases = {name: (call, calls per timing)}``,
+    each call returning an array: the digests of every case's result as one JSON line, then for
+    each case name read from standard input the CPU seconds per call of that case (one call to
+    warm the caches, then its calls timed), until standard input closes."""
+    print(json.dumps({name: hashlib.sha256(call().tobytes()).hexdigest() for name, (call, _) in cases.items()}),
+          flush=True)
+    for line in sys.stdin:
+        call, reps = cases[line.strip()]
+        call()
+        c0 = time.process_time()
+        for _ in range(reps):
+            call()
+        print(json.dumps((time.process_time() - c0) / reps), flush=True)
+    return 0
+
+
+def against(parser, other: Path, rounds: int | None, report) -> int:
+    """``--against other``: refused through ``parser`` (exit 2) unless ``other`` is a checkout of
+    this project; else prints ``report(other, rounds)``'s lines (``rounds`` default 21, at least
+    4) and returns 0 if both trees gave the same results, 1 if not."""
+    if not is_checkout(other):
+        parser.error(f"--against {other}: not a checkout of this project (no problems/metaswarm_ucav)")
+    lines, same = report(other, max(4, rounds or 21))
+    print("\n".join(lines))
+    return 0 if same else 1

@@ -18,3 +18,14 @@ def load_script(relative: str):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def refusal(main, argv, capsys) -> str:
+    """What a script's ``main(argv)`` writes to standard error when it refuses ``argv``, after
+    checking that it stops with exit code 2 (argparse's usage error)."""
+    import pytest
+
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    return capsys.readouterr().err

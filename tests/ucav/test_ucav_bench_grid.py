@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.scripts import load_script
+from tests.scripts import load_script, refusal
 
 bench = load_script("benchmarks/bench_grid.py")
 
@@ -60,7 +60,4 @@ def test_side_by_side_with_the_same_tree_reports_both_populations_and_the_same_c
     (["--size", "-3"], "--rounds and --size must be at least 1"),
 ])
 def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
-    with pytest.raises(SystemExit) as stop:
-        bench.main(argv)
-    assert stop.value.code == 2
-    assert message in capsys.readouterr().err
+    assert message in refusal(bench.main, argv, capsys)

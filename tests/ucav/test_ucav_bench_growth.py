@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from metaswarm import get_registry
-from tests.scripts import load_script
+from tests.scripts import load_script, refusal
 
 bench = load_script("benchmarks/bench_ucav.py")
 
@@ -71,7 +71,4 @@ def test_the_side_by_side_workers_answer_every_case_and_agree_on_the_costs():
     (["--memory-paths", "-1"], "--memory-paths must be 0 (skip) or more"),
 ])
 def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
-    with pytest.raises(SystemExit) as stop:
-        bench.main(argv)
-    assert stop.value.code == 2
-    assert message in capsys.readouterr().err
+    assert message in refusal(bench.main, argv, capsys)
