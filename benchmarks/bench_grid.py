@@ -23,10 +23,11 @@ time per call. Runs on one core (BLAS threads pinned to 1).
 ``--against TREE`` measures side by side with another checkout of the project (e.g. ``git
 worktree add --detach /tmp/base main``): one worker process per tree, each of the four costs
 (Eq. 1 and the grid, random and converged) timed in one tree and then in the other, in
-alternating order, ``--rounds`` times (default 21, at least 4). It reports per population the median times
-of both trees, each tree's grid / Eq. 1 (the median of its per-round ratios) and the grid's
-this / other (median and interquartile range of the per-round ratios), and whether both trees
-give the same costs bit for bit.
+alternating order, ``--rounds`` times (default 21, at least 4). It reports per population the
+median times of both trees, each tree's grid / Eq. 1 (the median of its per-round ratios) and
+the grid's this / other (median and interquartile range of the per-round ratios), and whether
+both trees give the same costs bit for bit. Each tree's ratio is the steadier figure: two
+workers of one tree can run some 30 % apart, both costs alike.
 """
 
 from __future__ import annotations
@@ -123,7 +124,8 @@ def side_by_side_cases(size: int = 150) -> dict[str, tuple]:
 
 
 def serve_cases() -> int:
-    """The worker of :func:`side_by_side` (:func:`side_by_side.serve` over :func:`side_by_side_cases`)."""
+    """The worker of :func:`side_by_side`: :func:`side_by_side.serve` over
+    :func:`side_by_side_cases`."""
     return side_by_side_timing.serve(side_by_side_cases())
 
 
