@@ -23,8 +23,9 @@ HERE = Path(__file__).resolve().parent.parent
 
 
 def is_checkout(root: Path) -> bool:
-    """Whether ``root`` looks like a checkout of this project (it has the UCAV problem package)."""
-    return (root / "problems" / "metaswarm_ucav").is_dir()
+    """Whether ``root`` looks like a checkout of this project: it has the core and the UCAV problem
+    packages (a folder without ``__init__.py`` would let this checkout's package stand in)."""
+    return all((root / package / "__init__.py").is_file() for package in ("metaswarm", "problems/metaswarm_ucav"))
 
 
 def tree_environment(root: Path) -> dict[str, str]:
@@ -95,9 +96,14 @@ def serve(cases: dict) -> int:
 def against(parser, other: Path, rounds: int | None, report) -> int:
     """``--against other``: refused through ``parser`` (exit 2) unless ``other`` is a checkout of
     this project; else prints ``report(other, rounds)``'s lines (``rounds`` default 21, at least
-    4) and returns 0 if both trees gave the same results, 1 if not."""
+    4) and returns 0 if both trees gave the same results, 1 if not or if a tree's worker stopped
+    (said in one line: a tree too old for the script's cases, say)."""
     if not is_checkout(other):
-        parser.error(f"--against {other}: not a checkout of this project (no problems/metaswarm_ucav)")
-    lines, same = report(other, max(4, rounds or 21))
+        parser.error(f"--against {other}: not a checkout of this project (no metaswarm/ and problems/metaswarm_ucav/ packages)")
+    try:
+        lines, same = report(other, max(4, rounds or 21))
+    except RuntimeError as stopped:
+        print(f"{parser.prog}: --against {other}: {stopped}", file=sys.stderr)
+        return 1
     print("\n".join(lines))
     return 0 if same else 1

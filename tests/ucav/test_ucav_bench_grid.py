@@ -61,3 +61,16 @@ def test_side_by_side_with_the_same_tree_reports_both_populations_and_the_same_c
 ])
 def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
     assert message in refusal(bench.main, argv, capsys)
+
+
+def test_a_tree_without_the_packages_is_refused_and_a_broken_one_stops_with_one_line(tmp_path, capsys):
+    """A folder with empty package folders is no checkout (this checkout's packages would stand in
+    for them); a tree whose package fails to import stops its worker: one line, exit 1."""
+    (tmp_path / "metaswarm").mkdir()
+    (tmp_path / "problems" / "metaswarm_ucav").mkdir(parents=True)
+    assert "not a checkout of this project" in refusal(bench.main, ["--against", str(tmp_path)], capsys)
+    (tmp_path / "metaswarm" / "__init__.py").write_text("")
+    (tmp_path / "problems" / "metaswarm_ucav" / "__init__.py").write_text("raise ImportError('a broken tree')\n")
+    assert bench.main(["--against", str(tmp_path), "--rounds", "4"]) == 1
+    err = capsys.readouterr().err
+    assert f"--against {tmp_path}: the other tree's worker stopped before it started" in err.splitlines()[-1]
