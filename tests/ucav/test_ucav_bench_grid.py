@@ -63,6 +63,7 @@ def test_bad_arguments_are_refused_before_any_work(argv, message, capsys):
     assert message in refusal(bench.main, argv, capsys)
 
 
+@pytest.mark.slow
 def test_a_tree_without_the_packages_is_refused_and_a_broken_one_stops_with_one_line(tmp_path, capsys):
     """A folder with empty package folders is no checkout (this checkout's packages would stand in
     for them); a tree whose package fails to import stops its worker: one line, exit 1."""
