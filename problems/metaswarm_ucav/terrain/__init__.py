@@ -16,6 +16,8 @@ Modules (each imports only those above it in this list, and nothing of the rest 
   below; the single pass's loop runs over the others), the same bits.
 - :mod:`.sine`: :class:`SineTerrain`, the terrain of Eq. (1), with :func:`height` (double
   precision), :func:`height_f32` and :func:`fast_error_bound` (single precision and its bound).
+- :mod:`.grid_crossings`: the crossings of a (sub-)segment with the lines of a grid and their
+  merge into pieces, one at a time (compiled), in the order of the vectorised formulation.
 - :mod:`.grid_quadratic`: the share of a cell piece below a gridded terrain (the measure where
   its clearance quadratic is negative, compiled), with the certificate that spares its roots.
 - :mod:`.grid_walk`: the compiled (numba) exact length of segments under a gridded terrain, one
